@@ -1,0 +1,48 @@
+# gesturedata — `make report` (the main job) and `make test` work on a fresh machine with only
+# Python >= 3.11 and make: they create or update .venv themselves.
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: install install-gan test lint format typecheck check bench demo-data report clean
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@# the GAN generator: torch's CPU build (kept on disk on the project's machines); a failure
+	@# here only makes the `gan` generator unavailable, the rest works without it
+	-$(BIN)/python -m pip install --quiet -e '.[gan]'
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check gesturedata tests benchmarks
+	$(BIN)/ruff format --check gesturedata tests benchmarks
+
+format: $(STAMP)
+	$(BIN)/ruff format gesturedata tests benchmarks
+	$(BIN)/ruff check --fix gesturedata tests benchmarks
+
+typecheck: $(STAMP)
+	$(BIN)/mypy
+
+check: lint typecheck test
+
+bench: $(STAMP)
+	$(BIN)/python -m benchmarks
+
+demo-data: $(STAMP)
+	$(BIN)/gesturedata demo -o recordings/ --if-missing
+
+report: demo-data
+	$(BIN)/gesturedata report --config reports/report.toml -o reports/
+
+clean:
+	rm -rf reports/report.* reports/figures reports/tables reports/audit datasets

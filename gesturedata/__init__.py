@@ -1,0 +1,44 @@
+"""gesturedata: robot gesture datasets and evaluation, from ROS recordings to reports.
+
+Stages (each a subpackage): :mod:`gesturedata.ingest` (read recordings), :mod:`gesturedata.normalize`
+(clean, lift to 3D, filter, resample, body frame), :mod:`gesturedata.robots` (kinematic models),
+:mod:`gesturedata.retarget` (keypoints to joint angles), :mod:`gesturedata.dataset` (units of
+movement, dataset folders, exports), :mod:`gesturedata.generators` (plug-in generators),
+:mod:`gesturedata.metrics` (jerk, path length, GMM, FGD, questionnaire statistics),
+:mod:`gesturedata.recognition` (segmentation and attractor-network recognition),
+:mod:`gesturedata.audit` (rerun recordings) and :mod:`gesturedata.report`.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+
+from gesturedata.errors import GestureDataError
+from gesturedata.types import (
+    CameraInfo,
+    DepthStream,
+    JointTrajectory,
+    KeypointSequence,
+    PeopleSequence,
+    Provenance,
+    Recording,
+    UnitSet,
+)
+
+try:
+    __version__ = version("gesturedata")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0.0.0+unknown"
+
+__all__ = [
+    "CameraInfo",
+    "DepthStream",
+    "GestureDataError",
+    "JointTrajectory",
+    "KeypointSequence",
+    "PeopleSequence",
+    "Provenance",
+    "Recording",
+    "UnitSet",
+    "__version__",
+]

@@ -1,0 +1,82 @@
+"""File helpers shared by the stages: content hashes and atomic writes."""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+from gesturedata.errors import GestureDataError
+
+__all__ = ["atomic_dir", "atomic_file", "sha256_path"]
+
+_CHUNK = 1 << 20
+
+
+def sha256_path(path: str | Path) -> str:
+    """Hex sha256 of a file, or of a folder (digest of ``name\\0digest\\n`` lines of its files,
+    recursively, in sorted relative-path order)."""
+    p = Path(path)
+    if p.is_dir():
+        h = hashlib.sha256()
+        for f in sorted(q for q in p.rglob("*") if q.is_file()):
+            h.update(f"{f.relative_to(p).as_posix()}\0{_sha256_file(f)}\n".encode())
+        return h.hexdigest()
+    return _sha256_file(p)
+
+
+def _sha256_file(p: Path) -> str:
+    h = hashlib.sha256()
+    with p.open("rb") as fh:
+        while chunk := fh.read(_CHUNK):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@contextlib.contextmanager
+def atomic_dir(target: str | Path, *, force: bool = False) -> Iterator[Path]:
+    """Write a folder atomically: yield a temporary folder beside ``target``, rename it into place
+    when the block ends without error, delete it otherwise.
+
+    An existing ``target`` is refused unless ``force``; with ``force`` it is replaced only after the
+    new folder is complete (the old one stays intact if anything fails or the process is killed).
+    """
+    target = Path(target)
+    if target.exists() and not force:
+        raise GestureDataError(
+            f"{target} already exists; pass --force to replace it", path=target
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
+    try:
+        yield tmp
+        if target.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
+            os.replace(target, old / target.name)
+            os.replace(tmp, target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+@contextlib.contextmanager
+def atomic_file(target: str | Path) -> Iterator[Path]:
+    """Write a file atomically: yield a temporary path beside ``target``, rename on success."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(prefix=f".{target.name}.partial-", dir=target.parent)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise

@@ -1,0 +1,49 @@
+"""The metric battery: motion measures, a numpy Gaussian mixture, the Fréchet Gesture Distance and
+questionnaire statistics.
+
+- :mod:`~gesturedata.metrics.motion`: ``mean_jerk``, ``mean_acceleration``, ``mean_speed``,
+  ``path_length``, speed histograms and their Hellinger distance, and the seed's Table 1 battery.
+- :mod:`~gesturedata.metrics.gmm`: ``GaussianMixture`` (EM in numpy, scikit-learn's estimator shape).
+- :mod:`~gesturedata.metrics.fgd`: ``frechet_distance``, feature spaces and ``fgd`` with repeats.
+- :mod:`~gesturedata.metrics.stats`: ``paired_wilcoxon``, multiple-comparison corrections,
+  questionnaire CSV readers.
+
+Names load lazily from their submodule on first use, so importing one measure does not import the
+others' dependencies.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_LAZY: dict[str, str] = {
+    "mean_jerk": "motion",
+    "mean_acceleration": "motion",
+    "mean_speed": "motion",
+    "path_length": "motion",
+    "speed_histogram": "motion",
+    "hellinger_distance": "motion",
+    "motion_battery": "motion",
+    "GaussianMixture": "gmm",
+    "frechet_distance": "fgd",
+    "fgd": "fgd",
+    "FGDResult": "fgd",
+    "GMMPosteriorSpace": "fgd",
+    "RawSpace": "fgd",
+    "paired_wilcoxon": "stats",
+    "adjust_p_values": "stats",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        module = importlib.import_module(f"gesturedata.metrics.{_LAZY[name]}")
+        return getattr(module, name)
+    raise AttributeError(f"module 'gesturedata.metrics' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return __all__

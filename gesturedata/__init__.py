@@ -1,6 +1,7 @@
 """gesturedata: robot gesture datasets and evaluation, from ROS recordings to reports.
 
-Stages (each a subpackage): :mod:`gesturedata.ingest` (read recordings), :mod:`gesturedata.normalize`
+Stages (each a subpackage): :mod:`gesturedata.ingest` (read recordings),
+:mod:`gesturedata.normalize`
 (clean, lift to 3D, filter, resample, body frame), :mod:`gesturedata.robots` (kinematic models),
 :mod:`gesturedata.retarget` (keypoints to joint angles), :mod:`gesturedata.dataset` (units of
 movement, dataset folders, exports), :mod:`gesturedata.generators` (plug-in generators),

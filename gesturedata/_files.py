@@ -47,9 +47,7 @@ def atomic_dir(target: str | Path, *, force: bool = False) -> Iterator[Path]:
     """
     target = Path(target)
     if target.exists() and not force:
-        raise GestureDataError(
-            f"{target} already exists; pass --force to replace it", path=target
-        )
+        raise GestureDataError(f"{target} already exists; pass --force to replace it", path=target)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
     try:

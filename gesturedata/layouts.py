@@ -12,11 +12,11 @@ from functools import cache
 
 __all__ = [
     "BODY_25",
+    "BONES",
     "COCO_18",
     "HAND_21",
     "KNOWN_LAYOUTS",
     "MEDIAPIPE_33",
-    "BONES",
     "bones",
     "index",
     "layout_points",

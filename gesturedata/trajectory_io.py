@@ -35,9 +35,7 @@ def trajectory_frame(traj: JointTrajectory) -> pl.DataFrame:
     }
     if traj.clipped is not None:
         names = np.array(traj.joints, dtype=object)
-        cols["clipped"] = pl.Series(
-            [",".join(names[row]) for row in traj.clipped], dtype=pl.String
-        )
+        cols["clipped"] = pl.Series([",".join(names[row]) for row in traj.clipped], dtype=pl.String)
     for j, name in enumerate(traj.joints):
         cols[name] = pl.Series(traj.q[:, j], dtype=pl.Float64)
     return pl.DataFrame(cols)
@@ -94,7 +92,10 @@ def read_trajectory(path: str | Path) -> JointTrajectory:
         )
     meta = json.loads(meta_raw[_META_KEY])
     fmt = meta.get("format", {})
-    if fmt.get("name") != TRAJECTORY_FORMAT["name"] or fmt.get("version") != TRAJECTORY_FORMAT["version"]:
+    if (
+        fmt.get("name") != TRAJECTORY_FORMAT["name"]
+        or fmt.get("version") != TRAJECTORY_FORMAT["version"]
+    ):
         raise DatasetError(
             f"{path} is trajectory format {fmt}, this gesturedata reads {TRAJECTORY_FORMAT}",
             path=path,
@@ -121,7 +122,9 @@ def read_trajectory(path: str | Path) -> JointTrajectory:
         joints=joints,
         robot=str(meta.get("robot", "")),
         start_ns=int(meta.get("start_ns", 0)),
-        segments=frame["segment"].to_numpy().astype(np.int32) if "segment" in frame.columns else None,
+        segments=frame["segment"].to_numpy().astype(np.int32)
+        if "segment" in frame.columns
+        else None,
         clipped=clipped,
         provenance=Provenance(
             file=prov.get("file", ""),

@@ -21,7 +21,10 @@ __all__ = ["main"]
 
 # verb -> (module, one-line help shown by `gesturedata --help`)
 _COMMANDS: dict[str, tuple[str, str]] = {
-    "inspect": ("_inspect", "List a recording's topics, types, counts and rates, and what is readable."),
+    "inspect": (
+        "_inspect",
+        "Topics, types, counts and rates of a recording, and what is readable.",
+    ),
     "demo": ("_demo", "Write the deterministic demo recordings."),
     "retarget": ("_retarget", "Turn a recording into a robot joint trajectory (parquet)."),
     "convert": ("_convert", "Recordings -> unit-of-movement dataset folder."),

@@ -52,7 +52,9 @@ def _nan_to_none(obj: Any) -> Any:
     return obj
 
 
-def progress(items: Iterable[T], *, desc: str, total: int | None = None, quiet: bool = False) -> Iterator[T]:
+def progress(
+    items: Iterable[T], *, desc: str, total: int | None = None, quiet: bool = False
+) -> Iterator[T]:
     """Iterate with a progress bar on stderr, silent when stderr is not a terminal or ``quiet``."""
     from tqdm import tqdm
 

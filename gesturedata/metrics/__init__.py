@@ -3,7 +3,7 @@ questionnaire statistics.
 
 - :mod:`~gesturedata.metrics.motion`: ``mean_jerk``, ``mean_acceleration``, ``mean_speed``,
   ``path_length``, speed histograms and their Hellinger distance, and the seed's Table 1 battery.
-- :mod:`~gesturedata.metrics.gmm`: ``GaussianMixture`` (EM in numpy, scikit-learn's estimator shape).
+- :mod:`~gesturedata.metrics.gmm`: ``GaussianMixture`` (EM in numpy, sklearn estimator shape).
 - :mod:`~gesturedata.metrics.fgd`: ``frechet_distance``, feature spaces and ``fgd`` with repeats.
 - :mod:`~gesturedata.metrics.stats`: ``paired_wilcoxon``, multiple-comparison corrections,
   questionnaire CSV readers.

@@ -1,0 +1,54 @@
+"""Datasets of units of movement: cutting, the dataset folder, conversion and exports.
+
+The stage after retargeting: a joint trajectory is cut into units of movement (L consecutive poses
+of J joints, never across a gap), several recordings go into one dataset folder
+(``manifest.json`` + ``frames.parquet`` + ``units.parquet``, written atomically), and a dataset
+can be exported for training code (NumPy ``.npz``), spreadsheets (CSV) and the LeRobot v3 layout.
+Names are loaded lazily, so ``import gesturedata.dataset`` stays cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__all__ = [
+    "DATASET_FORMAT",
+    "ConvertSummary",
+    "Dataset",
+    "DatasetRecording",
+    "convert",
+    "cut_units",
+    "export_csv",
+    "export_lerobot",
+    "export_npz",
+    "play_units",
+    "read_dataset",
+    "write_dataset",
+]
+
+_WHERE = {
+    "cut_units": "units",
+    "play_units": "units",
+    "DATASET_FORMAT": "folder",
+    "Dataset": "folder",
+    "DatasetRecording": "folder",
+    "read_dataset": "folder",
+    "write_dataset": "folder",
+    "ConvertSummary": "convert",
+    "convert": "convert",
+    "export_csv": "export",
+    "export_npz": "export",
+    "export_lerobot": "lerobot",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        module = importlib.import_module(f"gesturedata.dataset.{_WHERE[name]}")
+        return getattr(module, name)
+    raise AttributeError(f"module 'gesturedata.dataset' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -1,0 +1,304 @@
+"""The report's configuration (``reports/report.toml``), loaded and validated in one pass.
+
+Every problem (missing files, unknown generators or systems, bad values) is collected and reported
+together in one :class:`~gesturedata.errors.ConfigError`, before any work starts.
+"""
+
+from __future__ import annotations
+
+import glob
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from gesturedata.errors import ConfigError
+
+__all__ = ["ReportConfig", "load_config"]
+
+_KNOWN_SECTIONS = {"data", "reference", "generators", "fgd", "questionnaire"}
+
+
+@dataclass(frozen=True)
+class ReportConfig:
+    """A validated report configuration (paths resolved against the project root).
+
+    Attributes
+    ----------
+    source
+        The TOML file read (None for the built-in defaults).
+    recordings
+        Recording paths (globs expanded, sorted within each pattern).
+    fps
+        Frame rate of OpenPose JSON folders, frames/s.
+    robot, rate_hz, unit_length, stride
+        Dataset parameters.
+    robot_recording
+        A recorded robot ``/joint_states`` file shown as a system, or None.
+    reference
+        ``"builtin"`` or paths of animation files / folders.
+    generators
+        Generator names to train and sample, in order.
+    generator_params
+        Per generator, its parameters.
+    seconds
+        Seconds each generator produces.
+    seed
+        Seed of training and sampling.
+    fgd
+        ``n_components``, ``covariance_type``, ``repeats``, ``seed``.
+    questionnaire_files, questionnaire_systems, scale, alpha, correction
+        Table 3 inputs.
+    """
+
+    source: Path | None
+    recordings: tuple[Path, ...]
+    fps: float | None
+    robot: str
+    rate_hz: float
+    unit_length: int
+    stride: int
+    robot_recording: Path | None
+    reference: str | tuple[Path, ...]
+    generators: tuple[str, ...]
+    generator_params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    seconds: float = 300.0
+    seed: int = 0
+    fgd: dict[str, Any] = field(default_factory=dict)
+    questionnaire_files: tuple[Path, ...] = ()
+    questionnaire_systems: tuple[str, ...] = ()
+    scale: str = "1-5"
+    alpha: float = 0.05
+    correction: str = "bonferroni"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready view (paths as strings) for the report's provenance."""
+        return {
+            "source": None if self.source is None else str(self.source),
+            "recordings": [str(p) for p in self.recordings],
+            "fps": self.fps,
+            "robot": self.robot,
+            "rate_hz": self.rate_hz,
+            "unit_length": self.unit_length,
+            "stride": self.stride,
+            "robot_recording": None if self.robot_recording is None else str(self.robot_recording),
+            "reference": self.reference
+            if isinstance(self.reference, str)
+            else [str(p) for p in self.reference],
+            "generators": list(self.generators),
+            "generator_params": self.generator_params,
+            "seconds": self.seconds,
+            "seed": self.seed,
+            "fgd": self.fgd,
+            "questionnaire_files": [str(p) for p in self.questionnaire_files],
+            "questionnaire_systems": list(self.questionnaire_systems),
+            "scale": self.scale,
+            "alpha": self.alpha,
+            "correction": self.correction,
+        }
+
+
+def load_config(path: str | Path, *, root: str | Path | None = None) -> ReportConfig:
+    """Read and validate a report configuration.
+
+    Parameters
+    ----------
+    path
+        The TOML file.
+    root
+        Folder that relative paths are resolved against (default: the parent of the file's
+        folder, i.e. the project root for ``reports/report.toml``).
+
+    Raises
+    ------
+    ConfigError
+        Listing every problem found, each naming its key.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(
+            f"report configuration {path} does not exist; pass --config with a TOML file "
+            "(the default is reports/report.toml)",
+            path=path,
+        )
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise ConfigError(f"{path} is not valid TOML: {err}", path=path) from err
+    base = Path(root) if root is not None else path.resolve().parent.parent
+    return _validate(doc, source=path, base=base)
+
+
+def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
+    problems: list[str] = []
+    for key in doc:
+        if key not in _KNOWN_SECTIONS:
+            problems.append(
+                f"unknown section [{key}] (known: {', '.join(sorted(_KNOWN_SECTIONS))})"
+            )
+    data = _section(doc, "data", problems)
+    ref = _section(doc, "reference", problems)
+    gens = _section(doc, "generators", problems)
+    fgd = _section(doc, "fgd", problems)
+    quest = _section(doc, "questionnaire", problems)
+
+    recordings: list[Path] = []
+    for pattern in _str_list(data.get("recordings", []), "data.recordings", problems):
+        full = pattern if Path(pattern).is_absolute() else str(base / pattern)
+        matches = sorted(glob.glob(full))
+        if not matches:
+            problems.append(f"data.recordings: {pattern!r} matches no file or folder")
+        recordings.extend(Path(m) for m in matches)
+    if not recordings and not any("data.recordings" in p for p in problems):
+        problems.append("data.recordings is empty: name at least one recording")
+
+    robot_recording: Path | None = None
+    rr_value = data.get("robot_recording", "")
+    if not isinstance(rr_value, str):
+        problems.append('data.robot_recording must be a path string or ""')
+    elif rr_value:
+        robot_recording = _resolve(base, rr_value)
+        if not robot_recording.exists():
+            problems.append(f"data.robot_recording: {rr_value!r} does not exist")
+
+    from gesturedata.robots import KNOWN_ROBOTS
+
+    robot = data.get("robot", "pepper")
+    if robot not in KNOWN_ROBOTS:
+        problems.append(f"data.robot: unknown robot {robot!r} (known: {', '.join(KNOWN_ROBOTS)})")
+    rate_hz = _positive(data.get("rate_hz", 15.0), "data.rate_hz", problems)
+    fps_value = data.get("fps")
+    fps = None if fps_value is None else _positive(fps_value, "data.fps", problems)
+    unit_length = _positive_int(data.get("unit_length", 4), "data.unit_length", problems)
+    stride = _positive_int(data.get("stride", 4), "data.stride", problems)
+
+    reference: str | tuple[Path, ...] = "builtin"
+    ref_value = ref.get("animations", "builtin")
+    if ref_value != "builtin":
+        paths = []
+        for p in _str_list(
+            ref_value if isinstance(ref_value, list) else [ref_value],
+            "reference.animations",
+            problems,
+        ):
+            rp = _resolve(base, p)
+            if not rp.exists():
+                problems.append(f"reference.animations: {p!r} does not exist")
+            paths.append(rp)
+        reference = tuple(paths)
+
+    from gesturedata.generators.registry import available_generators
+
+    installed = {g.name: g for g in available_generators()}
+    names = tuple(_str_list(gens.get("names", []), "generators.names", problems))
+    for name in names:
+        if name not in installed:
+            problems.append(
+                f"generators.names: unknown generator {name!r} (installed: "
+                f"{', '.join(sorted(installed)) or 'none'})"
+            )
+    params = gens.get("params", {})
+    if not isinstance(params, dict):
+        problems.append("generators.params must be a table of tables")
+        params = {}
+    for name in params:
+        if name not in names:
+            problems.append(f"generators.params.{name}: {name!r} is not in generators.names")
+    seconds = _positive(gens.get("seconds", 300.0), "generators.seconds", problems)
+    seed = gens.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool):
+        problems.append(f"generators.seed must be an integer, got {seed!r}")
+        seed = 0
+
+    fgd_cfg = {
+        "n_components": _positive_int(fgd.get("n_components", 16), "fgd.n_components", problems),
+        "covariance_type": fgd.get("covariance_type", "full"),
+        "repeats": _positive_int(fgd.get("repeats", 10), "fgd.repeats", problems),
+        "seed": fgd.get("seed", 0),
+    }
+    if fgd_cfg["covariance_type"] not in ("full", "diag", "tied", "spherical"):
+        problems.append(
+            f"fgd.covariance_type: {fgd_cfg['covariance_type']!r} is not one of full, diag, "
+            "tied, spherical"
+        )
+
+    q_files: list[Path] = []
+    for p in _str_list(quest.get("files", []), "questionnaire.files", problems):
+        qp = _resolve(base, p)
+        if not qp.exists():
+            problems.append(f"questionnaire.files: {p!r} does not exist")
+        q_files.append(qp)
+    q_systems = tuple(_str_list(quest.get("systems", []), "questionnaire.systems", problems))
+    if q_files and len(q_systems) != 2:
+        problems.append(
+            f"questionnaire.systems must name exactly two systems to compare, got {list(q_systems)}"
+        )
+    correction = quest.get("correction", "bonferroni")
+    if correction not in ("bonferroni", "holm"):
+        problems.append(f"questionnaire.correction: {correction!r} is not bonferroni or holm")
+    alpha = quest.get("alpha", 0.05)
+    if not isinstance(alpha, (int, float)) or not 0 < alpha < 1:
+        problems.append(f"questionnaire.alpha must be in (0, 1), got {alpha!r}")
+        alpha = 0.05
+
+    if problems:
+        listing = "\n  - ".join(problems)
+        raise ConfigError(
+            f"{source} has {len(problems)} problem(s); fix them and run again:\n  - {listing}",
+            path=source,
+        )
+    return ReportConfig(
+        source=source,
+        recordings=tuple(recordings),
+        fps=fps,
+        robot=str(robot),
+        rate_hz=rate_hz,
+        unit_length=unit_length,
+        stride=stride,
+        robot_recording=robot_recording,
+        reference=reference,
+        generators=names,
+        generator_params={k: dict(v) for k, v in params.items()},
+        seconds=seconds,
+        seed=int(seed),
+        fgd=fgd_cfg,
+        questionnaire_files=tuple(q_files),
+        questionnaire_systems=q_systems,
+        scale=str(quest.get("scale", "1-5")),
+        alpha=float(alpha),
+        correction=str(correction),
+    )
+
+
+def _section(doc: dict[str, Any], name: str, problems: list[str]) -> dict[str, Any]:
+    value = doc.get(name, {})
+    if not isinstance(value, dict):
+        problems.append(f"[{name}] must be a table")
+        return {}
+    return value
+
+
+def _resolve(base: Path, value: str) -> Path:
+    p = Path(value)
+    return p if p.is_absolute() else base / p
+
+
+def _str_list(value: Any, key: str, problems: list[str]) -> list[str]:
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        problems.append(f"{key} must be a list of strings, got {value!r}")
+        return []
+    return list(value)
+
+
+def _positive(value: Any, key: str, problems: list[str]) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        problems.append(f"{key} must be a positive number, got {value!r}")
+        return 1.0
+    return float(value)
+
+
+def _positive_int(value: Any, key: str, problems: list[str]) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        problems.append(f"{key} must be a positive integer, got {value!r}")
+        return 1
+    return value

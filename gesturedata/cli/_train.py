@@ -1,0 +1,88 @@
+"""``gesturedata train``: fit a registered generator on a dataset folder."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from gesturedata.cli._common import emit_json, json_option, quiet_option
+
+
+@click.command("train")
+@click.argument("dataset", type=click.Path(path_type=Path))
+@click.option(
+    "--generator",
+    "-g",
+    "generator",
+    required=True,
+    help="Generator name (see `gesturedata generators`).",
+)
+@click.option(
+    "--output",
+    "-o",
+    "out",
+    required=True,
+    type=click.Path(path_type=Path),
+    help="Model folder to write.",
+)
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Random seed."
+)
+@click.option(
+    "--set",
+    "assignments",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Generator parameter (repeatable), e.g. --set epochs=50.",
+)
+@click.option("--force", is_flag=True, help="Replace an existing model folder.")
+@quiet_option
+@json_option
+def command(
+    dataset: Path,
+    generator: str,
+    out: Path,
+    seed: int,
+    assignments: tuple[str, ...],
+    force: bool,
+    quiet: bool,
+    as_json: bool,
+) -> None:
+    """Train generator NAME on DATASET and write the model folder (model.json, the generator's
+    files, loss.png for generators that log per-epoch curves)."""
+    from tqdm import tqdm
+
+    from gesturedata.generators.base import parse_assignments
+    from gesturedata.generators.train import read_model, train
+
+    params = parse_assignments(assignments)
+    bar: tqdm[None] | None = None
+
+    def on_progress(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(
+                total=total,
+                desc=f"train {generator}",
+                unit="epoch",
+                file=sys.stderr,
+                disable=quiet or not sys.stderr.isatty(),
+                leave=False,
+            )
+        bar.update(done - bar.n)
+
+    try:
+        path = train(
+            dataset, generator, out, seed=seed, params=params, force=force, progress=on_progress
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    doc = read_model(path)
+    if as_json:
+        emit_json({"model": str(path), **doc})
+        return
+    extra = " and loss.png" if (path / "loss.png").exists() else ""
+    click.echo(f"wrote {path} ({generator}, seed {seed}, {doc['dataset']['n_units']} units){extra}")

@@ -1,0 +1,271 @@
+"""Train a registered generator on a dataset folder, and generate a dataset from a trained model.
+
+A model folder holds ``model.json`` (format version, generator name and its package version,
+parameters, seed, the training dataset's path and manifest sha256, joints, robot, rate, unit
+length, the training log), ``generator/`` (the generator's own arrays and JSON) and, when the
+training log has per-epoch curves, ``loss.png``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Mapping
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesturedata._files import atomic_dir, sha256_path
+from gesturedata.errors import ModelError
+from gesturedata.generators.base import ProgressCallback, coerce_params, read_json, write_json
+from gesturedata.generators.playback import units_to_trajectory
+from gesturedata.generators.registry import available_generators, load_generator
+from gesturedata.types import Provenance
+
+__all__ = ["MODEL_FORMAT", "generate", "read_model", "train"]
+
+MODEL_FORMAT = 1
+_GENERATOR_DIR = "generator"
+
+
+def _gesturedata_version() -> str:
+    try:
+        return version("gesturedata")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _check_seed(seed: int) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ModelError(f"seed must be a non-negative integer, got {seed!r}", field="seed")
+    return seed
+
+
+def train(
+    dataset_path: str | Path,
+    generator: str,
+    out: str | Path,
+    *,
+    seed: int = 0,
+    params: Mapping[str, Any] | None = None,
+    force: bool = False,
+    progress: ProgressCallback | None = None,
+) -> Path:
+    """Fit the generator ``generator`` on the units of a dataset folder and save the model.
+
+    Parameters
+    ----------
+    dataset_path
+        Dataset folder written by ``gesturedata convert``.
+    generator
+        Registry name (``gesturedata generators`` lists them).
+    out
+        Model folder to write (atomically; an existing one only with ``force``).
+    seed
+        Seed of the ``numpy.random.Generator`` passed to ``fit``; recorded in ``model.json``.
+    params
+        Generator parameters; strings (``--set key=value``) are converted to each parameter's type.
+    force
+        Replace an existing ``out``.
+    progress
+        ``progress(done, total)`` passed to the generator's ``fit`` when it accepts one.
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    from gesturedata.dataset import read_dataset
+
+    seed = _check_seed(seed)
+    out = Path(out)
+    if out.exists() and not force:
+        raise ModelError(f"{out} already exists; pass --force to replace it", path=out)
+    cls = load_generator(generator)
+    values = coerce_params(generator, cls.parameters(), dict(params or {}))
+    model = cls(**values)
+    dataset_path = Path(dataset_path)
+    dataset = read_dataset(dataset_path)
+    units = dataset.units
+    rng = np.random.default_rng(seed)
+    if progress is not None and "progress" in inspect.signature(model.fit).parameters:
+        log = model.fit(units, rng, progress=progress)
+    else:
+        log = model.fit(units, rng)
+    info = next(i for i in available_generators() if i.name == generator)
+    manifest = dataset.manifest
+    doc: dict[str, Any] = {
+        "format": MODEL_FORMAT,
+        "generator": generator,
+        "package": info.package,
+        "package_version": info.version,
+        "gesturedata_version": _gesturedata_version(),
+        "params": model.describe().get("params", values),
+        "seed": seed,
+        "dataset": {
+            "path": str(dataset_path),
+            "manifest_sha256": sha256_path(dataset_path / "manifest.json"),
+            "n_units": units.n_units,
+        },
+        "joints": list(units.joints),
+        "robot": units.robot,
+        "rate_hz": float(units.rate_hz),
+        "unit_length": units.unit_length,
+        "stride": int(manifest.get("stride", units.unit_length)),
+        "training": log,
+    }
+    with atomic_dir(out, force=force) as tmp:
+        (tmp / _GENERATOR_DIR).mkdir()
+        model.save(tmp / _GENERATOR_DIR)
+        try:
+            write_json(tmp / "model.json", doc)
+        except (TypeError, ValueError) as err:
+            raise ModelError(
+                f"generator {generator!r} returned a training log that is not plain JSON ({err})",
+                field="training",
+            ) from err
+        curves = log.get("curves") if isinstance(log, dict) else None
+        if isinstance(curves, dict) and curves:
+            _plot_curves(curves, tmp / "loss.png", title=f"{generator} training")
+    return out
+
+
+def _plot_curves(curves: Mapping[str, Any], path: Path, *, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.0, 3.5), dpi=100)
+    ax = fig.add_subplot()
+    for name, values in curves.items():
+        y = np.asarray(values, dtype=np.float64)
+        ax.plot(np.arange(1, y.size + 1), y, label=name, linewidth=1.2)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("value")
+    ax.set_title(title)
+    ax.legend(loc="best", fontsize="small")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def read_model(model_path: str | Path) -> dict[str, Any]:
+    """Read and check a model folder's ``model.json``.
+
+    Raises
+    ------
+    ModelError
+        When the folder or file is missing, of another format version, or lacks a field.
+    """
+    model_path = Path(model_path)
+    if not model_path.is_dir():
+        raise ModelError(
+            f"{model_path} is not a model folder; make one with `gesturedata train`",
+            path=model_path,
+        )
+    doc = read_json(model_path / "model.json", f"the model folder {model_path}")
+    if doc.get("format") != MODEL_FORMAT:
+        raise ModelError(
+            f"{model_path / 'model.json'} has format {doc.get('format')!r}; this gesturedata "
+            f"reads format {MODEL_FORMAT}; train the model again",
+            path=model_path / "model.json",
+        )
+    needed = ("generator", "joints", "robot", "rate_hz", "unit_length")
+    lacking = [k for k in needed if k not in doc]
+    if lacking:
+        raise ModelError(
+            f"{model_path / 'model.json'} lacks {', '.join(lacking)}; train the model again",
+            path=model_path / "model.json",
+            field=lacking[0],
+        )
+    return doc
+
+
+def generate(
+    model_path: str | Path,
+    *,
+    seconds: float,
+    out: str | Path,
+    seed: int = 0,
+    force: bool = False,
+) -> Path:
+    """Sample ``ceil(seconds · rate / L)`` units, play them back and write them as a dataset.
+
+    The units are played one after another at the training dataset's rate within the robot's
+    position and velocity limits (:func:`~gesturedata.generators.playback.units_to_trajectory`);
+    the dataset holds one recording named after the generator, whose source is the model folder
+    with its sha256, so ``evaluate`` reads it like any dataset.
+
+    Parameters
+    ----------
+    model_path
+        Model folder written by :func:`train`.
+    seconds
+        Duration to generate, s (> 0); rounded up to whole units.
+    out
+        Dataset folder to write.
+    seed
+        Seed of the sampling ``numpy.random.Generator``; recorded in the manifest.
+    force
+        Replace an existing ``out``.
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    from gesturedata.dataset import DatasetRecording, write_dataset
+
+    seed = _check_seed(seed)
+    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0):
+        raise ModelError(
+            f"--seconds must be a positive number, got {seconds!r}", field="seconds", value=seconds
+        )
+    out = Path(out)
+    if out.exists() and not force:
+        raise ModelError(f"{out} already exists; pass --force to replace it", path=out)
+    model_path = Path(model_path)
+    doc = read_model(model_path)
+    name = str(doc["generator"])
+    cls = load_generator(name)
+    model = cls.load(model_path / _GENERATOR_DIR)
+    joints = tuple(str(j) for j in doc["joints"])
+    rate_hz = float(doc["rate_hz"])
+    length = int(doc["unit_length"])
+    n = math.ceil(seconds * rate_hz / length - 1e-9)
+    units = np.asarray(model.sample(n, np.random.default_rng(seed)))
+    if units.shape != (n, length, len(joints)):
+        raise ModelError(
+            f"generator {name!r} sampled an array of shape {units.shape}; expected "
+            f"{(n, length, len(joints))} (units × poses × joints of its training data)",
+            field="sample",
+            value=units.shape,
+        )
+    model_sha = sha256_path(model_path)
+    prov = Provenance(file=str(model_path), sha256=model_sha).with_step(
+        "generate", generator=name, seed=seed, seconds=float(seconds), units=n
+    )
+    traj = units_to_trajectory(
+        units, rate_hz=rate_hz, joints=joints, robot=str(doc["robot"]), provenance=prov
+    )
+    recording = DatasetRecording(
+        name=name, speaker=name, trajectory=traj, keypoints=None, source=prov
+    )
+    params = {
+        "generate": {
+            "model": str(model_path),
+            "model_sha256": model_sha,
+            "generator": name,
+            "package": doc.get("package", ""),
+            "package_version": doc.get("package_version", ""),
+            "seed": seed,
+            "seconds": float(seconds),
+            "units": n,
+            "clipped_values": int(np.count_nonzero(traj.clipped)),
+        }
+    }
+    write_dataset(out, [recording], unit_length=length, stride=length, params=params, force=force)
+    return out

@@ -205,9 +205,8 @@ def evaluate_systems(
     reference_description
         Where the reference came from (recorded in the parameters).
     """
-    from gesturedata.metrics.fgd import GMMPosteriorSpace
-
     from gesturedata.metrics import fgd, motion_battery
+    from gesturedata.metrics.fgd import GMMPosteriorSpace
 
     real_units: UnitSet = real.units
     if reference.joints != real_units.joints:

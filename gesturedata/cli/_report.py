@@ -1,0 +1,65 @@
+"""``gesturedata report``: the whole pipeline into a report."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from gesturedata.cli._common import emit_json, json_option, quiet_option
+
+__all__ = ["command"]
+
+
+@click.command("report")
+@click.option(
+    "--config",
+    "config_path",
+    type=click.Path(path_type=Path),
+    default=Path("reports/report.toml"),
+    show_default=True,
+    help="Report configuration (TOML).",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    default=Path("reports"),
+    show_default=True,
+    help="Output folder.",
+)
+@click.option("--no-audits", is_flag=True, help="Skip the rerun audits.")
+@json_option
+@quiet_option
+def command(config_path: Path, output: Path, no_audits: bool, as_json: bool, quiet: bool) -> None:
+    """Recordings → dataset → generators → evaluation → report.html."""
+    from gesturedata.report import load_config, run_report
+
+    config = load_config(config_path)
+
+    def say(msg: str) -> None:
+        if not quiet:
+            click.echo(msg, err=True)
+
+    result = run_report(config, output, say=say, audits=not no_audits)
+    doc = result.document
+    if as_json:
+        failed_names = [n for n, s in doc["systems"].items() if s.get("status") != "ok"]
+        emit_json(
+            {
+                "html": str(result.html),
+                "markdown": str(result.markdown),
+                "metrics": str(result.metrics),
+                "timings_s": doc["timings_s"],
+                "fgd_sanity": doc["fgd_sanity"],
+                "failed": failed_names,
+            }
+        )
+        return
+    failed = {n: s["error"] for n, s in doc["systems"].items() if s.get("status") != "ok"}
+    for name, err in failed.items():
+        click.echo(f"warning: system {name} failed: {err}", err=True)
+    total = sum(doc["timings_s"].values())
+    click.echo(f"report written in {total:.1f} s: {result.html.resolve()}")
+    sys.stdout.flush()

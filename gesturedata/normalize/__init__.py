@@ -1,0 +1,149 @@
+"""Normalise: raw keypoints → one speaker's clean, metric 3D keypoints in the body frame.
+
+Each step is a pure function from a sequence to a new sequence that records its parameters (and
+what it counted) with :meth:`~gesturedata.types.Provenance.with_step`. :func:`normalize` chains
+them in this order:
+
+1. :func:`pick_speaker` — track people over frames, keep the speaker (``person`` overrides);
+2. :func:`mask_low_confidence` — points below a confidence threshold become missing;
+3. :func:`lift_to_3d` — 2D pixels + aligned depth + intrinsics → metres (camera optical frame),
+   skipped for 3D input;
+4. :func:`to_body_frame` — origin neck, X forward, Y the person's left, Z up (RETARGETING.md);
+5. :func:`fill_gaps` — interpolate gaps up to ``max_gap_s``; longer gaps of the arms or torso
+   split the recording into segments;
+6. :func:`lowpass` — zero-phase Butterworth at the native rate (also the anti-alias filter);
+7. :func:`resample` — a uniform grid at ``rate_hz`` per segment, from the real timestamps.
+
+Filtering the body-frame points rather than the camera-frame ones removes trembling of the
+limbs relative to the torso, which is what the joint angles see.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gesturedata.errors import NormalizeError
+from gesturedata.normalize.body_frame import CONVENTIONS, Convention, convention_for, to_body_frame
+from gesturedata.normalize.clean import CORE_POINTS, fill_gaps, mask_low_confidence
+from gesturedata.normalize.filtering import (
+    DEFAULT_CUTOFF_HZ,
+    default_cutoff_hz,
+    lowpass,
+    resample,
+)
+from gesturedata.normalize.lift import lift_to_3d, pixels_to_rays
+from gesturedata.normalize.speaker import pick_speaker, track_people
+from gesturedata.types import KeypointSequence, Recording
+
+__all__ = [
+    "CONVENTIONS",
+    "CORE_POINTS",
+    "DEFAULT_CUTOFF_HZ",
+    "Convention",
+    "convention_for",
+    "default_cutoff_hz",
+    "fill_gaps",
+    "lift_to_3d",
+    "lowpass",
+    "mask_low_confidence",
+    "normalize",
+    "pick_speaker",
+    "pixels_to_rays",
+    "resample",
+    "to_body_frame",
+    "track_people",
+]
+
+DEFAULT_CONFIDENCE = 0.3
+"""Default confidence threshold (OpenPose part scores; MediaPipe visibility)."""
+
+
+def normalize(
+    rec: Recording,
+    *,
+    person: int | None = None,
+    confidence_threshold: float = DEFAULT_CONFIDENCE,
+    max_gap_s: float = 0.2,
+    cutoff_hz: float | None = None,
+    rate_hz: float = 15.0,
+    window_px: int = 5,
+    convention: Convention | None = None,
+) -> KeypointSequence:
+    """Clean one recording's keypoints into the speaker's body-frame motion.
+
+    Parameters
+    ----------
+    rec
+        What :func:`gesturedata.ingest.read` returned; needs ``people``, and for 2D keypoints
+        also ``depth`` and ``camera_info``.
+    person
+        Track index of the speaker (default: the most consistently present, central one).
+    confidence_threshold
+        Points below it are missing, [0, 1].
+    max_gap_s
+        Longest gap interpolated, s; longer gaps split segments.
+    cutoff_hz
+        Low-pass cutoff, Hz. Default :func:`default_cutoff_hz` of ``rate_hz`` (4 Hz at 15 Hz),
+        lowered to 40 % of the input rate when the input is slower.
+    rate_hz
+        Output frame rate, Hz.
+    window_px
+        Depth window side for lifting 2D points, pixels (odd).
+    convention
+        Source frame convention (:data:`CONVENTIONS`); default from the layout.
+
+    Returns
+    -------
+    KeypointSequence
+        (T', K, 3) float32 metres in the body frame (``frame_id="body"``), uniform at ``rate_hz``
+        within each segment, ``segments`` set; provenance lists every step with its parameters.
+
+    Raises
+    ------
+    NormalizeError
+        No keypoints; 2D keypoints without depth or camera info; and the steps' own errors.
+    """
+    src = rec.path
+    if rec.people is None:
+        raise NormalizeError(
+            f"{src} holds no keypoints to normalise (format {rec.format}); pass --topic with a "
+            "keypoint topic",
+            path=src,
+            field="keypoints",
+        )
+    seq = pick_speaker(rec.people, person=person)
+    seq = mask_low_confidence(seq, confidence_threshold)
+    if seq.points.shape[2] == 2:
+        if rec.depth is None or rec.camera_info is None:
+            lacking = " and ".join(
+                n
+                for n, v in (("depth images", rec.depth), ("camera info", rec.camera_info))
+                if v is None
+            )
+            raise NormalizeError(
+                f"{src} has 2D keypoints ({seq.space}) but no {lacking}, so they cannot be lifted "
+                "to 3D; record (or pass with --topic) an aligned depth topic and a camera-info "
+                "topic, or use 3D keypoints (e.g. OpenPose pose_keypoints_3d, MediaPipe world "
+                "landmarks)",
+                path=src,
+                field="depth/camera_info",
+            )
+        seq = lift_to_3d(seq, rec.depth, rec.camera_info, window_px=window_px)
+    elif seq.space != "metric":
+        raise NormalizeError(
+            f"{src} has 3D keypoints in {seq.space} space; the body frame needs metres",
+            path=src,
+            field="space",
+            value=seq.space,
+        )
+    seq = to_body_frame(seq, convention=convention)
+    seq = fill_gaps(seq, max_gap_s)
+    if cutoff_hz is None:
+        cutoff_hz = default_cutoff_hz(rate_hz)
+        seg = seq.segment_ids()
+        same = np.diff(seg) == 0
+        if same.any():
+            fs_in = float(1.0 / np.median(np.diff(seq.times)[same]))
+            cutoff_hz = min(cutoff_hz, 0.4 * fs_in)
+    seq = lowpass(seq, cutoff_hz)
+    return resample(seq, rate_hz)

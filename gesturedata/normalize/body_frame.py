@@ -1,0 +1,211 @@
+"""Expressing keypoints in the body frame of the person (RETARGETING.md, "Body frame")."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from gesturedata import layouts
+from gesturedata.errors import DroppedFramesWarning, GestureDataWarning, NormalizeError
+from gesturedata.types import KeypointSequence
+
+__all__ = ["CONVENTIONS", "Convention", "convention_for", "to_body_frame"]
+
+F64 = npt.NDArray[np.float64]
+
+Convention = Literal["camera_optical", "openpose_pixels", "mediapipe_world"]
+
+
+@dataclass(frozen=True)
+class _Axes:
+    """A source frame: its axes expressed in a camera frame with x forward (out of the lens),
+    y left, z up (REP-103), and a description."""
+
+    to_rep103: tuple[tuple[float, float, float], ...]
+    doc: str
+
+
+_OPTICAL = ((0.0, 0.0, 1.0), (-1.0, 0.0, 0.0), (0.0, -1.0, 0.0))
+
+CONVENTIONS: dict[str, _Axes] = {
+    "camera_optical": _Axes(
+        _OPTICAL,
+        "camera optical frame (RealSense, ROS *_optical_frame): x right, y down, z forward",
+    ),
+    "openpose_pixels": _Axes(
+        _OPTICAL,
+        "OpenPose image axes extended by depth (x right, y down in the image, z into the scene); "
+        "lifted points and OpenPose's own 3D output use it",
+    ),
+    "mediapipe_world": _Axes(
+        # MediaPipe world landmarks: x to the image right, y down, z away from the camera
+        # (smaller z is closer), origin between the hips: the optical axes, another origin
+        _OPTICAL,
+        "MediaPipe world landmarks: metres, hip-centred, x image right, y down, z away from camera",
+    ),
+}
+"""Known source conventions. All three are right-handed with y down, so the body frame (built
+from the points alone) is the same for each; the convention fixes which way the camera looks, used
+to check that the person is upright and facing it (counted as ``facing_away_frames`` and
+``upside_down_frames`` in the step, with a warning)."""
+
+_EPS_M = 1e-3  # shorter torso or shoulder line, m: degenerate
+_MIN_SIN = 0.1  # sin of the angle between shoulder line and spine below this: collinear
+
+
+def convention_for(seq: KeypointSequence) -> Convention:
+    """The convention a sequence's layout and frame imply (MediaPipe layouts → world)."""
+    if seq.layout.startswith("MEDIAPIPE"):
+        return "mediapipe_world"
+    return "camera_optical"
+
+
+def _point(pts: F64, layout: str, name: str) -> F64 | None:
+    try:
+        return pts[:, layouts.index(layout, name), :]
+    except KeyError:
+        return None
+
+
+def _mid(a: F64 | None, b: F64 | None) -> F64 | None:
+    if a is None or b is None:
+        return None
+    return 0.5 * (a + b)
+
+
+def _fallback(first: F64 | None, second: F64) -> F64:
+    """Per frame: ``first`` where present, else ``second``."""
+    if first is None:
+        return second
+    return np.where(np.isnan(first).any(axis=1, keepdims=True), second, first)
+
+
+def to_body_frame(
+    seq: KeypointSequence, *, convention: Convention | None = None
+) -> KeypointSequence:
+    """Express metric 3D keypoints in the person's body frame, frame by frame.
+
+    Origin at the neck (the shoulder midpoint when the layout has no neck, as MediaPipe, or the
+    neck is missing in a frame); z = unit(Neck − MidHip) (MidHip falls back to the hip midpoint);
+    y = unit(LShoulder − RShoulder) made orthogonal to z; x = y × z, forward out of the chest. The
+    result is right-handed, X forward, Y the person's left, Z up, metres, ``frame_id="body"``.
+
+    Frames without the torso points, or degenerate ones (torso or shoulder line shorter than
+    1 mm, shoulder line within ~6° of the spine) get all points NaN and are counted
+    (``missing_torso_frames``, ``degenerate_frames``) with a :class:`DroppedFramesWarning`;
+    :func:`~gesturedata.normalize.fill_gaps` then bridges short runs and drops long ones.
+
+    Parameters
+    ----------
+    seq
+        (T, K, 3) metric keypoints in a camera frame of ``convention``.
+    convention
+        Source convention, a key of :data:`CONVENTIONS`; default from the layout
+        (:func:`convention_for`).
+
+    Raises
+    ------
+    NormalizeError
+        Points not metric 3D, the layout lacking shoulders or hips, an unknown convention, or no
+        frame at all with a usable torso (the message counts which points were missing).
+    """
+    if seq.frame_id == "body":
+        return seq
+    conv = convention or convention_for(seq)
+    if conv not in CONVENTIONS:
+        raise NormalizeError(
+            f"unknown body-frame convention {conv!r}; known: {', '.join(CONVENTIONS)}",
+            field="convention",
+            value=conv,
+        )
+    src = seq.provenance.file or "the keypoint sequence"
+    if seq.space != "metric" or seq.points.shape[2] != 3:
+        raise NormalizeError(
+            f"{src}: the body frame needs metric 3D keypoints, got {seq.space} "
+            f"{seq.points.shape[2]}D; lift 2D keypoints with depth and camera info first",
+            path=seq.provenance.file or None,
+            field="space",
+            value=seq.space,
+        )
+    pts = seq.points.astype(np.float64)
+    ls, rs = _point(pts, seq.layout, "LShoulder"), _point(pts, seq.layout, "RShoulder")
+    hip_mid = _mid(_point(pts, seq.layout, "LHip"), _point(pts, seq.layout, "RHip"))
+    mid_hip = _point(pts, seq.layout, "MidHip")
+    hip = mid_hip if hip_mid is None else _fallback(mid_hip, hip_mid)
+    if ls is None or rs is None or hip is None:
+        raise NormalizeError(
+            f"layout {seq.layout} has no shoulders or hips; the body frame needs LShoulder, "
+            "RShoulder and MidHip (or LHip and RHip)",
+            field="layout",
+            value=seq.layout,
+        )
+    shoulder_mid = 0.5 * (ls + rs)
+    neck = _point(pts, seq.layout, "Neck")
+    origin = shoulder_mid if neck is None else _fallback(neck, shoulder_mid)
+    up = origin - hip
+    lateral = ls - rs
+    missing = np.isnan(up).any(axis=1) | np.isnan(lateral).any(axis=1)
+    up_len = np.linalg.norm(up, axis=1)
+    lat_len = np.linalg.norm(lateral, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        z = up / up_len[:, None]
+        y0 = lateral - np.einsum("ti,ti->t", lateral, z)[:, None] * z
+        y0_len = np.linalg.norm(y0, axis=1)
+        y = y0 / y0_len[:, None]
+        sin = y0_len / lat_len
+    degenerate = ~missing & ((up_len < _EPS_M) | (lat_len < _EPS_M) | ~(sin >= _MIN_SIN))
+    bad = missing | degenerate
+    n_ok = int((~bad).sum())
+    if n_ok == 0:
+        raise NormalizeError(
+            f"{src}: no frame has a usable torso for the body frame ({int(missing.sum())} of "
+            f"{seq.n_frames} frames miss shoulders, neck or hips, {int(degenerate.sum())} are "
+            "degenerate); check the topic, the person index and the confidence threshold",
+            path=seq.provenance.file or None,
+            field="torso",
+        )
+    x = np.cross(y, z)
+    axes = np.stack([x, y, z], axis=1)  # (T, 3 body axes, 3 source coords)
+    body = np.einsum("tij,tkj->tki", axes, pts - origin[:, None, :])
+    body[bad] = np.nan
+    # sanity checks in the camera frame: chest towards the camera, head up
+    r = np.asarray(CONVENTIONS[conv].to_rep103)
+    x_cam = x[~bad] @ r.T
+    z_cam = z[~bad] @ r.T
+    facing_away = int((x_cam[:, 0] > 0).sum())
+    upside_down = int((z_cam[:, 2] < 0).sum())
+    if int(bad.sum()):
+        warnings.warn(
+            f"{src}: {int(missing.sum())} frames without torso points and "
+            f"{int(degenerate.sum())} degenerate frames have no body frame (masked)",
+            DroppedFramesWarning,
+            stacklevel=2,
+        )
+    if facing_away > n_ok // 2:
+        warnings.warn(
+            f"{src}: in {facing_away} of {n_ok} frames the person's chest points away from the "
+            "camera: seen from behind, or a mirrored image with left and right swapped",
+            GestureDataWarning,
+            stacklevel=2,
+        )
+    conf = seq.confidence.copy()
+    conf[bad] = 0.0
+    return replace(
+        seq,
+        points=body.astype(np.float32),
+        confidence=conf,
+        frame_id="body",
+        provenance=seq.provenance.with_step(
+            "to_body_frame",
+            convention=conv,
+            source_frame=seq.frame_id,
+            missing_torso_frames=int(missing.sum()),
+            degenerate_frames=int(degenerate.sum()),
+            facing_away_frames=facing_away,
+            upside_down_frames=upside_down,
+        ),
+    )

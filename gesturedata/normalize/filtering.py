@@ -1,0 +1,180 @@
+"""Zero-phase low-pass filtering and resampling onto a uniform time grid, per segment."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import numpy.typing as npt
+from scipy import signal
+
+from gesturedata.errors import NormalizeError
+from gesturedata.normalize._arrays import interp_missing, segment_bounds
+from gesturedata.types import KeypointSequence
+
+__all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
+
+F64 = npt.NDArray[np.float64]
+
+DEFAULT_CUTOFF_HZ = 4.0
+"""Default low-pass cutoff, Hz. Seed 000 low-pass filters its 3D OpenPose skeleton "to stabilize
+them and avoid trembling" without giving a cutoff; its training data amount to about 15 poses/s
+(2,018 units of 4 poses from ~9 min), so the output Nyquist frequency is 7.5 Hz. Beat-gesture
+strokes last a few hundred milliseconds (content mostly below ~3 Hz) while physiological tremor
+and detector jitter sit above ~5 Hz; 4 Hz keeps the strokes and, with the default 4th-order
+filter run forwards and backwards, attenuates 7.5 Hz by about 44 dB, so the filter is also the
+anti-alias filter of the resampling that follows."""
+
+
+def default_cutoff_hz(rate_hz: float) -> float:
+    """Default cutoff for an output rate: 4 Hz, or 40 % of the output rate when that is lower."""
+    return float(min(DEFAULT_CUTOFF_HZ, 0.4 * rate_hz))
+
+
+def _check_rate(rate_hz: float, name: str) -> None:
+    if not (np.isfinite(rate_hz) and rate_hz > 0):
+        raise NormalizeError(
+            f"{name} must be a positive number of Hz, got {rate_hz!r}", field=name, value=rate_hz
+        )
+
+
+def lowpass(
+    seq: KeypointSequence, cutoff_hz: float = DEFAULT_CUTOFF_HZ, order: int = 4
+) -> KeypointSequence:
+    """Zero-phase Butterworth low-pass filter along time, segment by segment.
+
+    The filter (``scipy.signal.butter`` as second-order sections) runs forwards and backwards
+    (``sosfiltfilt``): no delay, magnitude response squared. The sampling rate is the median
+    frame rate of the timestamps. Missing values inside a segment are bridged by interpolation
+    (held at the segment's ends) only for filtering and are NaN again afterwards; a point missing
+    in a whole segment stays NaN. Segments shorter than the default padding use a shorter pad;
+    segments of fewer than 4 frames are left as they are (counted in ``unfiltered_segments``).
+
+    Parameters
+    ----------
+    seq
+        Keypoints (T, K, D) with ``segments``.
+    cutoff_hz
+        -3 dB cutoff of the one-way filter, Hz; must lie below the input Nyquist frequency.
+    order
+        Butterworth order of the one-way filter (the zero-phase result has twice the order).
+
+    References
+    ----------
+    Zabala et al., "Modeling and evaluating beat gestures for social robots" (seed 000), sec. 3.1:
+    extracted keypoints are low-pass filtered to avoid trembling.
+    """
+    _check_rate(cutoff_hz, "cutoff_hz")
+    if not (isinstance(order, int | np.integer) and 1 <= order <= 10):
+        raise NormalizeError(
+            f"filter order must be an integer in 1..10, got {order!r}", field="order", value=order
+        )
+    if seq.n_frames < 2:
+        raise NormalizeError("cannot low-pass filter fewer than 2 frames", field="frames")
+    seg = seq.segment_ids()
+    dt = np.diff(seq.times)
+    same = np.diff(seg) == 0
+    fs = float(1.0 / np.median(dt[same])) if same.any() else float("nan")
+    if np.isfinite(fs) and cutoff_hz >= 0.5 * fs:
+        raise NormalizeError(
+            f"low-pass cutoff {cutoff_hz} Hz is not below the Nyquist frequency {0.5 * fs:.3g} Hz "
+            f"of the {fs:.3g} Hz keypoints; pass a lower cutoff",
+            field="cutoff_hz",
+            value=cutoff_hz,
+        )
+    t, k, d = seq.points.shape
+    x = seq.points.astype(np.float64)
+    missing = np.isnan(x).any(axis=2)
+    bridged, _ = interp_missing(x, seq.times, seg, hold_edges=True)
+    flat = bridged.reshape(t, k * d)
+    out = flat.copy()
+    unfiltered = 0
+    if np.isfinite(fs):
+        sos = signal.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+        default_pad = 3 * (2 * len(sos) + 1)
+        for lo, hi in segment_bounds(seg):
+            n = hi - lo
+            if n < 4:
+                unfiltered += 1
+                continue
+            block = flat[lo:hi]
+            cols = np.flatnonzero(~np.isnan(block[0]))
+            if cols.size == 0:
+                continue
+            pad = min(default_pad, n - 1)
+            out[lo:hi, cols] = signal.sosfiltfilt(sos, block[:, cols], axis=0, padlen=pad)
+    else:
+        unfiltered = len(segment_bounds(seg))
+    pts = out.reshape(t, k, d)
+    pts[missing] = np.nan
+    return replace(
+        seq,
+        points=pts.astype(np.float32),
+        provenance=seq.provenance.with_step(
+            "lowpass",
+            filter="butterworth_sosfiltfilt",
+            cutoff_hz=float(cutoff_hz),
+            order=int(order),
+            sample_rate_hz=fs,
+            unfiltered_segments=int(unfiltered),
+        ),
+    )
+
+
+def resample(seq: KeypointSequence, rate_hz: float = 15.0) -> KeypointSequence:
+    """Resample onto a uniform time grid per segment, by linear interpolation in time.
+
+    Each segment ``[t_first, t_last]`` gets the times ``t_first + n / rate_hz`` that do not pass
+    ``t_last``; a single-frame segment keeps its frame. A point missing at either neighbouring
+    input frame is missing at the output frame. Confidence is interpolated the same way.
+
+    Parameters
+    ----------
+    seq
+        Keypoints (T, K, D) with strictly increasing real timestamps (s) and ``segments``.
+    rate_hz
+        Output frame rate, Hz. Default 15 Hz: seed 000's 2,018 units of 4 poses from about nine
+        minutes of speech are ~15 poses per second.
+    """
+    _check_rate(rate_hz, "rate_hz")
+    seg = seq.segment_ids()
+    idx_lo: list[npt.NDArray[np.intp]] = []
+    weights: list[F64] = []
+    grids: list[F64] = []
+    seg_out: list[npt.NDArray[np.int32]] = []
+    for lo, hi in segment_bounds(seg):
+        t = seq.times[lo:hi]
+        n = int(np.floor((t[-1] - t[0]) * rate_hz + 1e-9)) + 1
+        grid = t[0] + np.arange(n, dtype=np.float64) / rate_hz
+        if hi - lo == 1:
+            j = np.zeros(n, dtype=np.intp)
+            w = np.zeros(n)
+        else:
+            j = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, hi - lo - 2)
+            w = np.clip((grid - t[j]) / (t[j + 1] - t[j]), 0.0, 1.0)
+        idx_lo.append(j + lo)
+        weights.append(w)
+        grids.append(grid)
+        seg_out.append(np.full(n, seg[lo], dtype=np.int32))
+    j_all = np.concatenate(idx_lo)
+    w_all = np.concatenate(weights)
+    j_hi = np.minimum(j_all + 1, seq.n_frames - 1)
+    j_hi = np.where(w_all > 0, j_hi, j_all)
+    j_all = np.where(w_all >= 1, j_hi, j_all)
+    wp = w_all[:, None, None].astype(np.float32)
+    a = seq.points[j_all]
+    b = seq.points[j_hi]
+    points = a + (b - a) * wp
+    ca = seq.confidence[j_all]
+    cb = seq.confidence[j_hi]
+    conf = ca + (cb - ca) * wp[:, :, 0]
+    return replace(
+        seq,
+        times=np.concatenate(grids),
+        points=points.astype(np.float32),
+        confidence=conf.astype(np.float32),
+        segments=np.concatenate(seg_out),
+        provenance=seq.provenance.with_step(
+            "resample", rate_hz=float(rate_hz), frames_in=seq.n_frames, frames_out=len(j_all)
+        ),
+    )

@@ -1,0 +1,360 @@
+"""Recordings to a dataset folder: ingest, normalise, retarget, cut units, write.
+
+:func:`convert` runs :func:`gesturedata.pipeline.recording_to_trajectory` on each file (files in
+parallel, one process each), takes Choregraphe animations (``.qianim``, ``.xar``, ``.py``) and
+robot ``/joint_states`` recordings as they are (no retargeting), and writes every recording that
+converted into one dataset folder (:func:`gesturedata.dataset.folder.write_dataset`). A file that
+fails is reported with its reason; converting nothing is an error listing every file's reason.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesturedata._files import sha256_path
+from gesturedata.dataset.folder import DatasetRecording, write_dataset
+from gesturedata.dataset.units import unit_starts
+from gesturedata.errors import DatasetError, GestureDataError
+from gesturedata.types import JointTrajectory
+
+__all__ = ["ANIMATION_SUFFIXES", "ConvertSummary", "convert", "convert_one"]
+
+ANIMATION_SUFFIXES = (".qianim", ".xar", ".py")
+"""File suffixes read as Choregraphe animations (joint values, no retargeting)."""
+
+Progress = Callable[[int, int, str], None]
+"""``progress(done, total, path)`` called after each file."""
+
+
+@dataclass(frozen=True)
+class ConvertSummary:
+    """What :func:`convert` did.
+
+    Attributes
+    ----------
+    out
+        The dataset folder written (None when nothing converted under ``strict``).
+    files
+        Files converted.
+    frames
+        Frames written (at the dataset rate), over all recordings.
+    segments
+        Continuous segments over all recordings.
+    units
+        Units of movement cut.
+    dropped_frames
+        Frames the pipeline dropped (undetected person, gaps too long to fill), over all files.
+    dropped_tail_frames
+        Frames at segment ends that did not fill a unit.
+    clipped_frames
+        Per joint: frames where retargeting clipped the value to a joint limit.
+    failures
+        ``(path, reason)`` for each file that did not convert.
+    recordings
+        Per converted file: name, speaker, path, kind, frames, segments, units, duration_s.
+    """
+
+    out: Path | None
+    files: int
+    frames: int
+    segments: int
+    units: int
+    dropped_frames: int
+    dropped_tail_frames: int
+    clipped_frames: dict[str, int]
+    failures: tuple[tuple[str, str], ...] = ()
+    recordings: tuple[dict[str, Any], ...] = field(default=())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The summary as a JSON-ready dict."""
+        return {
+            "out": None if self.out is None else str(self.out),
+            "files": self.files,
+            "frames": self.frames,
+            "segments": self.segments,
+            "units": self.units,
+            "dropped_frames": self.dropped_frames,
+            "dropped_tail_frames": self.dropped_tail_frames,
+            "clipped_frames": dict(self.clipped_frames),
+            "failures": [{"path": p, "reason": r} for p, r in self.failures],
+            "recordings": list(self.recordings),
+        }
+
+
+@dataclass(frozen=True)
+class _Options:
+    topic: str | None
+    robot: str
+    rate_hz: float
+    fps: float | None
+    mirror: bool
+    moving_only: bool
+
+
+def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
+    """Values for joints an animation does not move: the library's relaxed talking pose."""
+    from gesturedata.reference_library import REST_POSE_DEG
+
+    return {j: (v if j.endswith("Hand") else float(np.deg2rad(v))) for j, v in
+            REST_POSE_DEG.items() if j in joints}  # fmt: skip
+
+
+def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any, dict[str, Any]]:
+    """Convert one file to ``(trajectory at the dataset rate, keypoints or None, source info)``.
+
+    Raises
+    ------
+    GestureDataError
+        Whatever the reader, normaliser or retargeter raises for this file.
+    """
+    from gesturedata.robots import get_robot
+    from gesturedata.trajectory import resample_trajectory, select_joints
+
+    p = Path(path)
+    robot = get_robot(opts.robot)
+    joints = tuple(robot.unit_joints)
+    if p.is_file() and p.suffix.lower() in ANIMATION_SUFFIXES:
+        from gesturedata.animations import read_animation
+
+        anim = read_animation(p)
+        traj = resample_trajectory(anim, opts.rate_hz)
+        traj = select_joints(traj, joints, fill=_rest_pose(joints))
+        traj = replace(traj, robot=opts.robot)
+        keypoints = None
+        source = {"topic": None, "layout": None, "format": p.suffix.lower().lstrip("."),
+                  "frames": anim.n_frames, "kind": "animation", "dropped_frames": 0}  # fmt: skip
+    else:
+        from gesturedata.pipeline import recording_to_trajectory
+
+        res = recording_to_trajectory(
+            p, topic=opts.topic, fps=opts.fps, robot=opts.robot, rate_hz=opts.rate_hz,
+            mirror=opts.mirror,
+        )  # fmt: skip
+        traj = select_joints(res.trajectory, joints, fill=_rest_pose(joints))
+        keypoints = res.keypoints
+        raw, rec = res.raw, res.recording
+        read_frames = raw.n_frames if raw is not None else rec.joints.n_frames if rec.joints else 0
+        source = {
+            "topic": (raw.provenance.topic if raw is not None else None) or opts.topic,
+            "layout": raw.layout if raw is not None else None,
+            "format": rec.format,
+            "frames": int(read_frames),
+            "kind": "keypoints" if raw is not None else "joint_states",
+            "dropped_frames": int(res.summary.get("dropped_frames", 0)),
+        }
+        if res.summary.get("sha256"):
+            source["sha256"] = str(res.summary["sha256"])
+    if opts.moving_only:
+        traj = _moving_only(traj)
+    source.setdefault("sha256", sha256_path(p))
+    source["path"] = str(p.resolve())
+    return traj, keypoints, source
+
+
+def _moving_only(traj: JointTrajectory) -> JointTrajectory:
+    try:
+        from gesturedata import recognition
+    except ImportError as err:
+        raise DatasetError(
+            "--moving-only needs gesturedata.recognition (gesture segmentation), which is not "
+            "available in this installation; convert without --moving-only",
+            field="moving_only",
+        ) from err
+    fn = getattr(recognition, "moving_segments", None)
+    if fn is None:
+        raise DatasetError(
+            "--moving-only needs gesturedata.recognition.moving_segments, which this version of "
+            "gesturedata.recognition does not provide; convert without --moving-only",
+            field="moving_only",
+        )
+    out: JointTrajectory = fn(traj)
+    return out
+
+
+def _worker(path: str, opts: _Options) -> tuple[str, Any]:
+    """Process-pool entry: ``("ok", result)`` or ``("error", reason)`` for a user error."""
+    try:
+        return "ok", convert_one(path, opts)
+    except GestureDataError as err:
+        return "error", f"{type(err).__name__}: {err}"
+
+
+def _names(paths: Sequence[Path]) -> list[str]:
+    """Recording names: the file stem (a folder's name), made unique with ``-2``, ``-3``..."""
+    out: list[str] = []
+    seen: dict[str, int] = {}
+    for p in paths:
+        base = p.name if p.is_dir() or p.suffix == "" else p.stem
+        n = seen.get(base, 0) + 1
+        seen[base] = n
+        out.append(base if n == 1 else f"{base}-{n}")
+    return out
+
+
+def _pool(jobs: int) -> cf.ProcessPoolExecutor:
+    # forkserver: children fork from a clean server process (no inherited polars/BLAS threads)
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["gesturedata.dataset.convert", "gesturedata.pipeline"])
+    return cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+
+
+def convert(
+    paths: Sequence[str | Path],
+    out: str | Path,
+    *,
+    topic: str | None = None,
+    robot: str = "pepper",
+    rate_hz: float = 15.0,
+    unit_length: int = 4,
+    stride: int = 4,
+    fps: float | None = None,
+    mirror: bool = False,
+    force: bool = False,
+    strict: bool = False,
+    jobs: int | None = None,
+    moving_only: bool = False,
+    speakers: Sequence[str] | None = None,
+    progress: Progress | None = None,
+) -> ConvertSummary:
+    """Convert recordings into one dataset folder of units of movement.
+
+    Parameters
+    ----------
+    paths
+        Recordings (MCAP, ROS 1 bag, rosbag2 folder, OpenPose JSON folder, MediaPipe CSV), robot
+        ``/joint_states`` recordings, or Choregraphe animations.
+    out
+        Dataset folder to write (atomically).
+    topic, fps, mirror
+        Passed to the pipeline (keypoint topic; frame rate of a file without timestamps, Hz;
+        mirror left and right).
+    robot
+        Robot model name (``"pepper"`` or ``"nao"``); the dataset holds its ``unit_joints``.
+    rate_hz
+        Dataset frame rate, Hz.
+    unit_length, stride
+        Unit length L and stride, frames.
+    force
+        Replace an existing dataset.
+    strict
+        Stop at the first file that fails (raise) instead of converting the others.
+    jobs
+        Worker processes (default ``min(files, cpu count)``; 1 converts in this process).
+    moving_only
+        Keep only moving stretches (needs :mod:`gesturedata.recognition`).
+    speakers
+        One speaker label per path (default: the recording name).
+    progress
+        Called as ``progress(done, total, path)`` after each file.
+
+    Returns
+    -------
+    ConvertSummary
+        Counts, and the files that failed with their reasons.
+
+    Raises
+    ------
+    DatasetError
+        When no file converts (the message lists each file's reason), or ``strict`` and one fails,
+        or the output exists without ``force``.
+    """
+    files = [Path(p) for p in paths]
+    if not files:
+        raise DatasetError("no input files given; pass recordings to convert", field="paths")
+    if speakers is not None and len(speakers) != len(files):
+        raise DatasetError(
+            f"{len(speakers)} speaker labels for {len(files)} files; give one per file",
+            field="speakers",
+        )
+    target = Path(out)
+    if target.exists() and not force:
+        raise DatasetError(f"{target} already exists; pass --force to replace it", path=target)
+    if jobs is not None and jobs < 1:
+        raise DatasetError(f"--jobs must be >= 1, got {jobs}", field="jobs", value=jobs)
+    opts = _Options(topic, robot, float(rate_hz), fps, mirror, moving_only)
+    n_jobs = min(len(files), jobs or os.cpu_count() or 1)
+    results: dict[int, tuple[str, Any]] = {}
+    failures: list[tuple[str, str]] = []
+
+    def record(i: int, outcome: tuple[str, Any]) -> None:
+        results[i] = outcome
+        if progress is not None:
+            progress(len(results), len(files), str(files[i]))
+        if outcome[0] == "error" and strict:
+            raise DatasetError(
+                f"{files[i]}: {outcome[1]} (--strict stops at the first failure)",
+                path=files[i],
+            )
+
+    if n_jobs == 1:
+        for i, f in enumerate(files):
+            record(i, _worker(str(f), opts))
+    else:
+        with _pool(n_jobs) as pool:
+            futures = {pool.submit(_worker, str(f), opts): i for i, f in enumerate(files)}
+            try:
+                for fut in cf.as_completed(futures):
+                    record(futures[fut], fut.result())
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+    names = _names(files)
+    recs: list[DatasetRecording] = []
+    info: list[dict[str, Any]] = []
+    dropped = 0
+    for i, f in enumerate(files):
+        status, value = results[i]
+        if status == "error":
+            failures.append((str(f), str(value)))
+            continue
+        traj, kp, source = value
+        dropped += int(source.pop("dropped_frames", 0))
+        kind = source.pop("kind")
+        speaker = speakers[i] if speakers is not None else names[i]
+        recs.append(DatasetRecording(names[i], speaker, traj, kp, source))
+        starts, _ = unit_starts(traj.segment_ids(), length=unit_length, stride=stride)
+        info.append({
+            "name": names[i], "speaker": speaker, "path": str(f), "kind": kind,
+            "frames": traj.n_frames, "segments": int(np.unique(traj.segment_ids()).size),
+            "units": int(starts.size),
+            "duration_s": float(traj.times[-1] - traj.times[0]) if traj.n_frames else 0.0,
+        })  # fmt: skip
+    if not recs:
+        lines = "\n".join(f"  {p}: {r}" for p, r in failures)
+        raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
+    params = {
+        "robot": robot, "rate_hz": float(rate_hz), "unit_length": int(unit_length),
+        "stride": int(stride), "topic": topic, "fps": fps, "mirror": bool(mirror),
+        "moving_only": bool(moving_only), "method": "closed_form",
+        "inputs": [str(f) for f in files],
+    }  # fmt: skip
+    write_dataset(target, recs, unit_length=unit_length, stride=stride, params=params, force=force)
+    joints = recs[0].trajectory.joints
+    clipped = dict.fromkeys(joints, 0)
+    for r in recs:
+        if r.trajectory.clipped is not None:
+            for j, name in enumerate(joints):
+                clipped[name] += int(r.trajectory.clipped[:, j].sum())
+    tail = 0
+    for r in recs:
+        tail += unit_starts(r.trajectory.segment_ids(), length=unit_length, stride=stride)[1]
+    return ConvertSummary(
+        out=target,
+        files=len(recs),
+        frames=sum(r.trajectory.n_frames for r in recs),
+        segments=sum(d["segments"] for d in info),
+        units=sum(d["units"] for d in info),
+        dropped_frames=dropped,
+        dropped_tail_frames=tail,
+        clipped_frames=clipped,
+        failures=tuple(failures),
+        recordings=tuple(info),
+    )

@@ -1,0 +1,5 @@
+"""``python -m gesturedata``: the gesturedata command."""
+
+from gesturedata.cli import main
+
+main()

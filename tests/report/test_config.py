@@ -1,0 +1,102 @@
+"""Report configuration: defaults load, and every problem is reported at once."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from gesturedata.errors import ConfigError
+from gesturedata.report.config import load_config
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    (tmp_path / "reports").mkdir(exist_ok=True)
+    path = tmp_path / "reports" / "report.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_default_config_names_the_demo_files() -> None:
+    text = (ROOT / "reports" / "report.toml").read_text(encoding="utf-8")
+    assert "recordings/speaker_a.mcap" in text
+    assert 'animations = "builtin"' in text
+
+
+def test_all_problems_listed_at_once(tmp_path: Path) -> None:
+    path = _write(
+        tmp_path,
+        """
+[data]
+recordings = ["recordings/nothing_here.mcap"]
+robot = "asimo"
+rate_hz = -3
+[generators]
+names = ["gmm", "no_such_generator"]
+[fgd]
+covariance_type = "banana"
+[questionnaire]
+files = ["missing.csv"]
+systems = ["gmm"]
+correction = "sidak"
+[extra]
+x = 1
+""",
+    )
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    msg = str(info.value)
+    for needle in (
+        "nothing_here.mcap",
+        "asimo",
+        "rate_hz",
+        "no_such_generator",
+        "banana",
+        "missing.csv",
+        "exactly two systems",
+        "sidak",
+        "[extra]",
+    ):
+        assert needle in msg, needle
+    assert "9 problem(s)" in msg
+
+
+def test_valid_config_resolves_paths(tmp_path: Path) -> None:
+    rec = tmp_path / "recordings"
+    rec.mkdir()
+    (rec / "a.mcap").write_bytes(b"x")
+    (rec / "b.mcap").write_bytes(b"x")
+    path = _write(
+        tmp_path,
+        """
+[data]
+recordings = ["recordings/*.mcap"]
+fps = 25
+[generators]
+names = ["gmm"]
+seconds = 12.5
+[generators.params.gmm]
+n_components = 4
+""",
+    )
+    cfg = load_config(path)
+    assert cfg.recordings == (rec / "a.mcap", rec / "b.mcap")
+    assert cfg.fps == 25.0
+    assert cfg.generators == ("gmm",)
+    assert cfg.generator_params == {"gmm": {"n_components": 4}}
+    assert cfg.seconds == 12.5
+    assert cfg.reference == "builtin"
+    assert cfg.to_dict()["recordings"] == [str(rec / "a.mcap"), str(rec / "b.mcap")]
+
+
+def test_not_toml(tmp_path: Path) -> None:
+    path = _write(tmp_path, "[data\nrecordings = 3")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_config(path)
+
+
+def test_missing_config_file(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_config(tmp_path / "nope.toml")

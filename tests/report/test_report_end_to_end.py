@@ -1,0 +1,110 @@
+"""`gesturedata report` end to end on the demo recordings, checked in a real browser."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _config(tmp: Path, recordings: Path, generators: list[str]) -> Path:
+    from gesturedata.metrics.stats.example import write_example_questionnaire
+
+    qcsv = tmp / "questionnaire_example.csv"
+    write_example_questionnaire(qcsv, seed=0)
+    gens = ", ".join(f'"{g}"' for g in generators)
+    text = f"""
+[data]
+recordings = ["{recordings / "speaker_a.mcap"}", "{recordings / "speaker_c_openpose"}"]
+fps = 30.0
+robot_recording = "{recordings / "robot_joint_states.mcap"}"
+[reference]
+animations = "builtin"
+[generators]
+names = [{gens}]
+seconds = 60.0
+seed = 0
+[generators.params.gan]
+epochs = 5
+[fgd]
+n_components = 8
+repeats = 3
+seed = 0
+[questionnaire]
+files = ["{qcsv}"]
+systems = ["gan", "gmm"]
+"""
+    path = tmp / "report.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory: pytest.TempPathFactory, demo_recordings: Path) -> Path:
+    tmp = tmp_path_factory.mktemp("report")
+    cfg = _config(tmp, demo_recordings, ["gmm", "gan"])
+    out = tmp / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "gesturedata.cli", "report", "--config", str(cfg), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "report.html" in proc.stdout
+    return out
+
+
+def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
+    for name in ("report.md", "report.html", "metrics.json", "tables/table1.csv",
+                 "tables/table2.csv", "tables/table3.csv", "figures/elbow_clouds.png"):  # fmt: skip
+        assert (report_dir / name).exists(), name
+    doc = json.loads((report_dir / "metrics.json").read_text())
+    ok = [n for n, s in doc["systems"].items() if s["status"] == "ok"]
+    assert {"human", "robot", "gmm", "gan", "random"} <= set(ok)
+    table2 = (report_dir / "tables" / "table2.csv").read_text().splitlines()
+    assert len(table2) == 1 + len(ok)
+    for line in table2[1:]:
+        name, mean = line.split(",")[:2]
+        assert float(mean) == pytest.approx(doc["systems"][name]["fgd"]["mean"], rel=1e-3)
+    table1 = (report_dir / "tables" / "table1.csv").read_text().splitlines()
+    assert table1[0].split(",")[2:] == ok
+    for system in ok:
+        assert (report_dir / "audit" / f"{system}.rrd").exists()
+    assert doc["fgd_sanity"]["holds"], doc["fgd_sanity"]["statement"]
+    assert doc["timings_s"]
+
+
+def test_report_opens_in_chromium(report_dir: Path, tmp_path: Path) -> None:
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        if os.environ.get("CI"):
+            pytest.fail("chromium is not installed in CI (.ci/run installs it)")
+        pytest.skip("chromium is not installed (apt-get install chromium); browser test skipped")
+    flags = [
+        "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}",
+    ]  # fmt: skip
+    url = (report_dir / "report.html").resolve().as_uri()
+    dom = subprocess.run(
+        [chromium, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=120
+    ).stdout
+    for ident in ("table-1", "table-2", "table-3"):
+        assert f'id="{ident}"' in dom, ident
+    assert dom.count("data:image/png;base64,") >= 3
+    shot = tmp_path / "shot.png"
+    subprocess.run(
+        [chromium, *flags, f"--screenshot={shot}", "--window-size=1200,2400", url],
+        capture_output=True,
+        timeout=120,
+    )
+    assert shot.exists() and shot.stat().st_size > 10_000

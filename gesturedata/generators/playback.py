@@ -3,7 +3,8 @@
 The seed plays units of movement one after the other: the length of the speech decides how many
 units are needed, and their execution in sequence is the whole movement. Here the N generated
 units (L poses each) become one trajectory of N·L frames at the dataset's frame rate, with the
-robot's position limits and then its velocity limits applied (the clip mask is kept).
+robot's position limits (coupled ones included) and velocity limits applied together
+(:meth:`~gesturedata.robots.RobotModel.enforce_limits`; the clip mask is kept).
 
 References
 ----------
@@ -11,6 +12,8 @@ Zabala U. et al. "Modeling and evaluating beat gestures for social robots", sect
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
@@ -78,29 +81,24 @@ def units_to_trajectory(
         N·L frames at times ``k / rate_hz`` s, one segment; ``clipped`` (N·L, J) is True where a
         position limit or a velocity limit changed the value.
     """
+    from gesturedata.dataset import play_units
     from gesturedata.robots import get_robot
 
     arr = _check_units(units, rate_hz, joints)
-    n, length, n_joints = arr.shape
-    q = arr.reshape(n * length, n_joints)
-    times = np.arange(n * length, dtype=np.float64) / rate_hz
-    model = get_robot(robot)
-    q, pos_mask = model.clip(q, joints)
-    q, vel_mask = model.limit_velocity(q, times, joints)
-    clipped = np.asarray(pos_mask, dtype=bool) | np.asarray(vel_mask, dtype=bool)
+    n, length, _ = arr.shape
+    played = play_units(arr, rate_hz=rate_hz, joints=joints, robot=robot)
+    q, clipped = get_robot(robot).enforce_limits(played.q, played.times, joints)
     prov = (provenance or Provenance()).with_step(
         "playback",
         units=n,
         unit_length=length,
         rate_hz=float(rate_hz),
+        limits="position+coupled+velocity",
         clipped_values=int(np.count_nonzero(clipped)),
     )
-    return JointTrajectory(
-        times=times,
+    return replace(
+        played,
         q=np.asarray(q, dtype=np.float64),
-        joints=tuple(joints),
-        robot=robot,
-        segments=np.zeros(n * length, dtype=np.int32),
-        clipped=clipped,
+        clipped=np.asarray(clipped, dtype=bool),
         provenance=prov,
     )

@@ -251,10 +251,12 @@ def generate(
     traj = units_to_trajectory(
         units, rate_hz=rate_hz, joints=joints, robot=str(doc["robot"]), provenance=prov
     )
+    source = {"path": str(model_path), "sha256": model_sha, "format": "gesturedata.model"}
     recording = DatasetRecording(
-        name=name, speaker=name, trajectory=traj, keypoints=None, source=prov
+        name=name, speaker=name, trajectory=traj, keypoints=None, source=source
     )
     params = {
+        "rate_hz": rate_hz,
         "generate": {
             "model": str(model_path),
             "model_sha256": model_sha,
@@ -265,7 +267,7 @@ def generate(
             "seconds": float(seconds),
             "units": n,
             "clipped_values": int(np.count_nonzero(traj.clipped)),
-        }
+        },
     }
     write_dataset(out, [recording], unit_length=length, stride=length, params=params, force=force)
     return out

@@ -1,0 +1,18 @@
+"""Retarget: one speaker's body-frame keypoints → a joint trajectory of Pepper or NAO.
+
+:func:`retarget` maps the arms with a closed-form inverse of the robot's arm chain
+(:mod:`~gesturedata.retarget.arms`; the seed 003 pan-tilt inverse as ``method="pantilt"``), the
+head and hands as seed 000 section 3.2 does (:mod:`~gesturedata.retarget.head`,
+:mod:`~gesturedata.retarget.hands`), fills missing frames without NaN, then clips to the position
+limits (coupled ones included) and the velocity limits, counting clipped frames per joint.
+
+Public names: ``retarget``, ``arm_angles``, ``DEFAULTS``, ``KNOWN_METHODS``, ``KNOWN_HEADS``,
+``KNOWN_LAYOUTS``.
+"""
+
+from __future__ import annotations
+
+from gesturedata.retarget.arms import arm_angles
+from gesturedata.retarget.core import DEFAULTS, KNOWN_HEADS, KNOWN_LAYOUTS, KNOWN_METHODS, retarget
+
+__all__ = ["DEFAULTS", "KNOWN_HEADS", "KNOWN_LAYOUTS", "KNOWN_METHODS", "arm_angles", "retarget"]

@@ -1,0 +1,327 @@
+"""``retarget``: body-frame keypoints of one speaker → a robot joint trajectory of 14 joints."""
+
+from __future__ import annotations
+
+import importlib
+import warnings
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from gesturedata import layouts
+from gesturedata.errors import GestureDataWarning, RetargetError
+from gesturedata.retarget import arms, hands, head
+from gesturedata.retarget._fill import hold_last
+from gesturedata.robots import RobotModel, get_robot
+from gesturedata.types import JointTrajectory, KeypointSequence
+
+__all__ = ["DEFAULTS", "KNOWN_HEADS", "KNOWN_LAYOUTS", "KNOWN_METHODS", "retarget"]
+
+F64 = npt.NDArray[np.float64]
+BoolArr = npt.NDArray[np.bool_]
+
+KNOWN_METHODS: tuple[str, ...] = ("closed_form", "pantilt")
+KNOWN_HEADS: tuple[str, ...] = ("3d", "seed")
+KNOWN_LAYOUTS: tuple[str, ...] = (
+    "BODY_25",
+    "BODY_25+HANDS",
+    "MEDIAPIPE_33",
+    "MEDIAPIPE_33+HANDS",
+    "COCO_18",
+)
+
+DEFAULTS: dict[str, Any] = {
+    "singular_deg": 0.5,  # upper arm this close to the shoulder axis: hold ShoulderPitch
+    "straight_elbow_deg": 1.5,  # elbow this close to straight: hold ElbowYaw
+    "min_bone_m": 0.01,  # shorter upper arm / forearm: the frame counts as missing
+    "head_neutral_pitch": None,  # "3d" head: None = the speaker's median pitch, else rad
+    "head_yaw_range": (-0.5, 0.5),  # "seed" head: robot HeadYaw range (rad) for rangeConv
+    "head_pitch_range": (-0.3, 0.3),  # "seed" head: robot HeadPitch range (rad)
+    "wrist_yaw_max": 1.0,  # hands: WristYaw half range (rad) for rangeConv
+    "wrist_low_scale": 0.5,  # hands: range factor while the wrist is low (chest tablet)
+    "percentiles": (5.0, 95.0),  # per-speaker robust range of rangeConv
+    "torso_length_m": 0.5,  # fallback neck–hip length when the hips are missing
+}
+"""Retarget parameters and their defaults (every one is recorded in the provenance step)."""
+
+
+def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str,
+           params: dict[str, Any]) -> tuple[RobotModel, dict[str, Any]]:  # fmt: skip
+    where = seq.provenance.file or "the keypoint sequence"
+    if method not in KNOWN_METHODS:
+        raise RetargetError(
+            f"unknown method {method!r}; known methods: {', '.join(KNOWN_METHODS)}",
+            field="method",
+            value=method,
+        )
+    if head_mode not in KNOWN_HEADS:
+        raise RetargetError(
+            f"unknown head mapping {head_mode!r}; known: {', '.join(KNOWN_HEADS)}",
+            field="head",
+            value=head_mode,
+        )
+    unknown = sorted(set(params) - set(DEFAULTS))
+    if unknown:
+        raise RetargetError(
+            f"unknown retarget parameters {unknown}; known: {', '.join(DEFAULTS)}",
+            field="params",
+            value=unknown,
+        )
+    model = get_robot(robot)
+    if seq.layout not in KNOWN_LAYOUTS:
+        raise RetargetError(
+            f"{where}: layout {seq.layout!r} cannot be retargeted; supported layouts: "
+            f"{', '.join(KNOWN_LAYOUTS)}",
+            path=seq.provenance.file or None,
+            field="layout",
+            value=seq.layout,
+        )
+    if seq.points.ndim != 3 or seq.points.shape[2] != 3 or seq.space != "metric":
+        raise RetargetError(
+            f"{where}: retargeting needs metric 3-D keypoints, got {seq.space} points of shape "
+            f"{seq.points.shape}; lift 2-D keypoints to 3-D first (gesturedata.normalize with "
+            "a depth stream and camera info, or `gesturedata retarget`, which normalises)",
+            path=seq.provenance.file or None,
+            field="points",
+            value=seq.space,
+        )
+    if seq.frame_id != "body":
+        raise RetargetError(
+            f"{where}: keypoints are in frame {seq.frame_id!r}, not the body frame; express them "
+            "in the body frame first (gesturedata.normalize), or run `gesturedata retarget` on "
+            "the recording",
+            path=seq.provenance.file or None,
+            field="frame_id",
+            value=seq.frame_id,
+        )
+    if seq.n_frames > 1 and not np.all(np.diff(seq.times) > 0):
+        raise RetargetError(
+            f"{where}: times must be strictly increasing", field="times", value="not increasing"
+        )
+    return model, {**DEFAULTS, **params}
+
+
+def _mirror(points: F64, layout: str) -> F64:
+    """Swap left and right points and negate the lateral (Y) axis."""
+    names = layouts.layout_points(layout)
+    idx = {n: i for i, n in enumerate(names)}
+    perm = []
+    for n in names:
+        other = ("R" + n[1:]) if n.startswith("L") else ("L" + n[1:]) if n.startswith("R") else n
+        perm.append(idx.get(other, idx[n]))
+    out = points[:, perm].copy()
+    out[..., 1] *= -1.0
+    return out
+
+
+class _Points:
+    """Named (T, 3) float64 access to a (T, K, 3) array of one layout (NaN for absent names)."""
+
+    def __init__(self, points: F64, layout: str) -> None:
+        self._p = points
+        self._names = set(layouts.layout_points(layout))
+        self._layout = layout
+
+    def has(self, name: str) -> bool:
+        return name in self._names
+
+    def __getitem__(self, name: str) -> F64:
+        if name not in self._names:
+            return np.full((self._p.shape[0], 3), np.nan)
+        return self._p[:, layouts.index(self._layout, name)]
+
+    def mid(self, a: str, b: str) -> F64:
+        return 0.5 * (self[a] + self[b])
+
+
+def _warn_missing(what: str, n_missing: int, n: int, fallback: str) -> None:
+    if n_missing:
+        warnings.warn(
+            f"retarget: {what} missing or degenerate in {n_missing} of {n} frames; {fallback}",
+            GestureDataWarning,
+            stacklevel=3,
+        )
+
+
+def _arm(
+    pts: _Points, side: arms.Side, model: RobotModel, method: str, times: F64, p: dict[str, Any]
+) -> F64:
+    s, e, w = pts[f"{side}Shoulder"], pts[f"{side}Elbow"], pts[f"{side}Wrist"]
+    n = s.shape[0]
+    valid = np.isfinite(s).all(1) & np.isfinite(e).all(1) & np.isfinite(w).all(1)
+    with np.errstate(invalid="ignore"):
+        valid &= np.linalg.norm(e - s, axis=1) >= p["min_bone_m"]
+        valid &= np.linalg.norm(w - e, axis=1) >= p["min_bone_m"]
+    names = [f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")]
+    neutral = np.array([model.neutral[j] for j in names])
+    out = np.tile(neutral, (n, 1))
+    if valid.any():
+        if method == "closed_form":
+            out[valid] = arms.arm_angles(s[valid], e[valid], w[valid], side=side, robot=model,
+                                         singular_deg=p["singular_deg"],
+                                         straight_elbow_deg=p["straight_elbow_deg"])  # fmt: skip
+        else:
+            pantilt = importlib.import_module("gesturedata.retarget.pantilt")
+            out[valid] = pantilt.arm_angles(
+                s[valid], e[valid], w[valid], side=side, robot=model, times=times[valid]
+            )
+    fallback = "held the last valid angles" if valid.any() else "used the neutral arm pose"
+    _warn_missing(f"{side} arm points (Shoulder, Elbow, Wrist)", int((~valid).sum()), n, fallback)
+    return hold_last(out, valid, neutral)
+
+
+def _head(pts: _Points, model: RobotModel, mode: str, p: dict[str, Any]) -> F64:
+    if mode == "3d":
+        yaw, pitch, valid = head.head_angles_3d(
+            pts["Nose"], pts["LEar"], pts["REar"], neutral_pitch=p["head_neutral_pitch"]
+        )
+    else:
+        neck = pts["Neck"] if pts.has("Neck") else pts.mid("LShoulder", "RShoulder")
+        yaw, pitch, valid = head.head_angles_seed(
+            pts["Nose"], neck, yaw_range=tuple(p["head_yaw_range"]),
+            pitch_range=tuple(p["head_pitch_range"]), percentiles=tuple(p["percentiles"]),
+        )  # fmt: skip
+    neutral = np.array([model.neutral["HeadYaw"], model.neutral["HeadPitch"]])
+    n = yaw.shape[0]
+    fallback = "held the last valid head angles" if valid.any() else "head kept straight"
+    _warn_missing("head points (Nose, ears)", int((~valid).sum()), n, fallback)
+    return hold_last(np.stack([yaw, pitch], 1), valid, neutral)
+
+
+def _hands(pts: _Points, model: RobotModel, layout: str, p: dict[str, Any]) -> tuple[F64, str]:
+    n = pts["Nose"].shape[0]
+    neutral = np.array([[model.neutral[f"{s}{j}"] for j in ("WristYaw", "Hand")] for s in "LR"])
+    if not layout.endswith("+HANDS"):
+        return np.tile(neutral.ravel(), (n, 1)), "neutral (layout has no hand points)"
+    hips = pts["MidHip"] if pts.has("MidHip") else pts.mid("LHip", "RHip")
+    neck = pts["Neck"] if pts.has("Neck") else pts.mid("LShoulder", "RShoulder")
+    lengths = np.linalg.norm(hips - neck, axis=1)
+    lengths = lengths[np.isfinite(lengths)]
+    torso = float(np.median(lengths)) if lengths.size else float(p["torso_length_m"])
+    cols = []
+    sides: tuple[hands.Side, hands.Side] = ("L", "R")
+    for k, side in enumerate(sides):
+        hp = f"{side}Hand."
+        tips = {f: pts[f"{hp}{f}Tip"] for f in ("Thumb", "Index", "Middle", "Ring", "Pinky")}
+        lo, hi, _ = model.limits((f"{side}Hand",))
+        yaw, opening, yv, ov = hands.hand_values(
+            tips, pts[f"{hp}Wrist"], pts[f"{side}Wrist"][:, 2] - neck[:, 2], torso, side=side,
+            wrist_yaw_max=float(p["wrist_yaw_max"]), hand_range=(float(lo[0]), float(hi[0])),
+            low_scale=float(p["wrist_low_scale"]), percentiles=tuple(p["percentiles"]),
+        )  # fmt: skip
+        for vals, ok, what, default in (
+            (yaw, yv, "WristYaw", neutral[k, 0]),
+            (opening, ov, "Hand", neutral[k, 1]),
+        ):
+            fallback = "held the last valid value" if ok.any() else f"neutral {default}"
+            _warn_missing(f"{side} hand points for {side}{what}", int((~ok).sum()), n, fallback)
+            cols.append(hold_last(vals, ok, default))
+    return np.stack(cols, 1), "seed"
+
+
+def retarget(
+    seq: KeypointSequence,
+    *,
+    robot: str = "pepper",
+    mirror: bool = False,
+    method: str = "closed_form",
+    head: str = "3d",
+    **params: Any,
+) -> JointTrajectory:
+    """Map one speaker's body-frame keypoints onto a robot's 14 unit joints.
+
+    Parameters
+    ----------
+    seq
+        Metric 3-D keypoints in the body frame (``frame_id == "body"``: X forward out of the
+        chest, Y to the person's left, Z up, origin at the neck), layout ``BODY_25``,
+        ``BODY_25+HANDS``, ``MEDIAPIPE_33``, ``MEDIAPIPE_33+HANDS`` or ``COCO_18``; NaN where
+        missing.
+    robot
+        ``"pepper"`` or ``"nao"``.
+    mirror
+        Mirror imitation (for a robot facing the person): swap left and right keypoints and
+        negate the lateral axis. Off: the robot's right arm follows the person's right arm.
+    method
+        Arm inverse: ``"closed_form"`` (:func:`gesturedata.retarget.arms.arm_angles`) or
+        ``"pantilt"`` (seed 003, :mod:`gesturedata.retarget.pantilt`).
+    head
+        ``"3d"`` (default: nose relative to the ears, no calibration) or ``"seed"`` (seed 000
+        eqs. 1–2 with per-speaker range conversion); see :mod:`gesturedata.retarget.head`.
+    **params
+        Overrides of :data:`DEFAULTS`.
+
+    Returns
+    -------
+    JointTrajectory
+        (T, 14) joints :attr:`RobotModel.unit_joints` (rad; hands 0 … 1) within the position
+        limits (coupled ones included) and velocity limits, ``clipped`` set where a limit changed
+        a value, segments carried over, and a ``"retarget"`` provenance step with every parameter
+        and ``clipped_frames`` per joint.
+
+    Notes
+    -----
+    Missing points never give NaN angles: an arm, the head or a hand value whose points are
+    missing (or whose bones are shorter than ``min_bone_m``) holds its last valid value (the
+    first valid one at the start); with no valid frame at all it takes the robot's neutral pose.
+    Each fallback raises one :class:`~gesturedata.errors.GestureDataWarning` with the count.
+    Without hand points (a layout without ``+HANDS``) WristYaw is 0 and hands are half open.
+
+    Raises
+    ------
+    RetargetError
+        For an unknown robot, method, head mapping or parameter, points that are not metric 3-D
+        body-frame, or a shoulder that is missing in every frame.
+    """
+    model, p = _check(seq, robot, method, head, params)
+    pts_arr = np.asarray(seq.points, dtype=np.float64)
+    if mirror:
+        pts_arr = _mirror(pts_arr, seq.layout)
+    pts = _Points(pts_arr, seq.layout)
+    for name in ("LShoulder", "RShoulder"):
+        if not np.isfinite(pts[name]).all(1).any():
+            raise RetargetError(
+                f"{seq.provenance.file or 'the keypoint sequence'}: {name} is missing in all "
+                f"{seq.n_frames} frames, so the arms cannot be retargeted; check the keypoint "
+                "source (confidence threshold, speaker choice) or the layout",
+                path=seq.provenance.file or None,
+                field=name,
+            )
+    times = np.asarray(seq.times, dtype=np.float64)
+    head_q = _head(pts, model, head, p)
+    larm = _arm(pts, "L", model, method, times, p)
+    rarm = _arm(pts, "R", model, method, times, p)
+    hands_q, hands_mode = _hands(pts, model, seq.layout, p)
+    q = np.concatenate(
+        [head_q, larm, hands_q[:, 0:2], rarm, hands_q[:, 2:4]], axis=1
+    )  # HeadYaw, HeadPitch, L arm, LWristYaw, LHand, R arm, RWristYaw, RHand
+    joints = model.unit_joints
+    if not np.isfinite(q).all():
+        raise RetargetError(
+            "retarget produced non-finite joint values; please report this with the input",
+            field="q",
+        )
+    seg = seq.segments
+    q, clipped = model.enforce_limits(q, times, joints, segments=seg)
+    counts = {j: int(clipped[:, i].sum()) for i, j in enumerate(joints)}
+    prov = seq.provenance.with_step(
+        "retarget",
+        robot=model.name,
+        mirror=bool(mirror),
+        method=method,
+        head=head,
+        hands=hands_mode,
+        **{k: (list(v) if isinstance(v, tuple) else v) for k, v in p.items()},
+        clipped_frames=counts,
+    )
+    return JointTrajectory(
+        times=times.copy(),
+        q=q,
+        joints=joints,
+        robot=model.name,
+        start_ns=seq.start_ns,
+        segments=None if seg is None else np.asarray(seg, dtype=np.int32).copy(),
+        clipped=clipped,
+        provenance=prov,
+    )

@@ -170,7 +170,7 @@ def _coerce_one(name: str, key: str, default: Any, value: Any) -> Any:
         return float(value)
     if type(value) is not kind:
         raise ModelError(
-            f"generator {name!r}: parameter {key}={value!r} must be a {kind.__name__} "
+            f"generator {name!r}: parameter {key}={value!r} must be of type {kind.__name__} "
             f"(default {default!r})",
             field=key,
             value=value,

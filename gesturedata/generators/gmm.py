@@ -41,6 +41,8 @@ class GMMGenerator(GeneratorBase):
         ``"full"``, ``"tied"``, ``"diag"`` or ``"spherical"``.
     reg_covar
         Added to covariance diagonals, in squared joint units (rad²).
+    tol
+        EM stops when the mean log-likelihood per unit gains less than this (nats).
     max_iter
         EM iterations per initialisation.
     n_init
@@ -52,6 +54,7 @@ class GMMGenerator(GeneratorBase):
         "n_components": 16,
         "covariance_type": "full",
         "reg_covar": 1e-6,
+        "tol": 1e-3,
         "max_iter": 100,
         "n_init": 1,
     }
@@ -71,9 +74,9 @@ class GMMGenerator(GeneratorBase):
                 raise ModelError(
                     f"gmm parameter {key} must be at least 1, got {p[key]}", field=key, value=p[key]
                 )
-        if not p["reg_covar"] >= 0:
+        if not (p["reg_covar"] >= 0 and p["tol"] >= 0):
             raise ModelError(
-                f"gmm reg_covar must be >= 0, got {p['reg_covar']}",
+                f"gmm reg_covar and tol must be >= 0, got {p['reg_covar']} and {p['tol']}",
                 field="reg_covar",
                 value=p["reg_covar"],
             )
@@ -101,6 +104,7 @@ class GMMGenerator(GeneratorBase):
             k,
             covariance_type=p["covariance_type"],
             reg_covar=p["reg_covar"],
+            tol=p["tol"],
             max_iter=p["max_iter"],
             n_init=p["n_init"],
             random_state=rng,

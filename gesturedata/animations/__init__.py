@@ -1,0 +1,42 @@
+"""Robot animations as joint trajectories: the FGD's independent reference sets (seed 000).
+
+Readers for Choregraphe / QiSDK ``.qianim`` XML, Choregraphe ``.xar`` behaviour timelines and
+Choregraphe Python exports (``names``/``times``/``keys`` lists, parsed with :mod:`ast`, never
+executed). Key curves are cubic Béziers between keys, sampled exactly with the keys' relative
+tangents (:mod:`gesturedata.animations._curves`); degrees become radians, hand openings stay
+0 … 1. A folder of animations becomes a reference set at a common rate.
+
+Public names
+------------
+read_animation, read_reference_set, animation_files, ANIMATION_SUFFIXES
+    By file type; sets at a rate.
+read_qianim, read_xar, read_choregraphe_py
+    One reader per format.
+
+References
+----------
+Zabala et al. (seed 000), section 4.1: a GMM fitted on Choregraphe animations as the FGD's feature
+extractor.
+"""
+
+from __future__ import annotations
+
+from gesturedata.animations.choregraphe_py import read_choregraphe_py
+from gesturedata.animations.qianim import read_qianim
+from gesturedata.animations.reference import (
+    ANIMATION_SUFFIXES,
+    animation_files,
+    read_animation,
+    read_reference_set,
+)
+from gesturedata.animations.xar import read_xar
+
+__all__ = [
+    "ANIMATION_SUFFIXES",
+    "animation_files",
+    "read_animation",
+    "read_choregraphe_py",
+    "read_qianim",
+    "read_reference_set",
+    "read_xar",
+]

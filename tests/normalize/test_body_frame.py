@@ -1,0 +1,131 @@
+"""Body frame of known poses, invariance to the camera pose, degenerate and missing torsos."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from conftest import LAYOUT, R_CAM_FROM_BODY, body_motion, camera_from_body, make_seq
+from scipy.spatial.transform import Rotation
+
+from gesturedata import layouts
+from gesturedata.errors import DroppedFramesWarning, GestureDataWarning, NormalizeError
+from gesturedata.normalize import to_body_frame
+
+T = np.arange(60) / 30.0
+
+
+def _idx(name: str, layout: str = LAYOUT) -> int:
+    return layouts.index(layout, name)
+
+
+def test_known_pose_facing_the_camera() -> None:
+    body = body_motion(T)
+    out = to_body_frame(make_seq(camera_from_body(body), T))
+    assert out.frame_id == "body" and out.space == "metric"
+    np.testing.assert_allclose(out.points, body, atol=1e-5)
+    # conventions of RETARGETING.md: the left shoulder on +Y, the nose in front (+X), head up
+    assert out.points[0, _idx("LShoulder"), 1] > 0.1
+    assert out.points[0, _idx("Nose"), 0] > 0.05
+    assert out.points[0, _idx("Nose"), 2] > 0.1
+    np.testing.assert_allclose(out.points[:, _idx("Neck")], 0.0, atol=1e-6)
+    step = out.provenance.steps[-1]
+    assert step["convention"] == "camera_optical" and step["facing_away_frames"] == 0
+
+
+def test_invariant_to_random_rigid_camera_transform() -> None:
+    rng = np.random.default_rng(7)
+    body = body_motion(T)
+    for _ in range(5):
+        rot = Rotation.random(random_state=rng).as_matrix()
+        shift = rng.uniform(-3, 3, 3)
+        with warnings.catch_warnings():
+            # a random rotation may show the person from behind: that warning is expected
+            warnings.simplefilter("ignore", GestureDataWarning)
+            out = to_body_frame(make_seq(camera_from_body(body, rot, shift), T))
+        np.testing.assert_allclose(out.points, body, atol=1e-5)
+
+
+def test_per_frame_rotation_follows_the_torso() -> None:
+    # the person turns 90 degrees on the spot: body coordinates do not change
+    body = body_motion(T)
+    yaw = np.linspace(0.0, np.pi / 2, T.size)
+    rots = Rotation.from_euler("y", yaw[:, None]).as_matrix() @ R_CAM_FROM_BODY
+    cam = np.einsum("tij,tkj->tki", rots, body) + np.array([0.0, -0.2, 2.5])
+    out = to_body_frame(make_seq(cam, T))
+    np.testing.assert_allclose(out.points, body, atol=1e-5)
+
+
+def test_degenerate_and_missing_torso_frames_are_masked_and_counted() -> None:
+    body = body_motion(T)
+    cam = camera_from_body(body)
+    cam[5, _idx("LShoulder")] = cam[5, _idx("Neck")] + 0.3 * (
+        cam[5, _idx("Neck")] - cam[5, _idx("MidHip")]
+    )  # shoulders collinear with the spine
+    cam[5, _idx("RShoulder")] = cam[5, _idx("MidHip")]
+    cam[9, _idx("MidHip")] = cam[9, _idx("Neck")]  # zero-length torso (hips also)
+    cam[9, _idx("LHip")] = cam[9, _idx("Neck")]
+    cam[9, _idx("RHip")] = cam[9, _idx("Neck")]
+    cam[12, _idx("RShoulder")] = np.nan  # missing
+    with pytest.warns(DroppedFramesWarning, match="1 frames without torso points and 2 degen"):
+        out = to_body_frame(make_seq(cam, T))
+    for f in (5, 9, 12):
+        assert np.isnan(out.points[f]).all() and (out.confidence[f] == 0).all()
+    assert np.isfinite(out.points[[0, 6, 11, 13], :19]).all()  # BODY_25 without feet
+    step = out.provenance.steps[-1]
+    assert step["degenerate_frames"] == 2 and step["missing_torso_frames"] == 1
+
+
+def test_fallbacks_neck_and_midhip() -> None:
+    body = body_motion(T)
+    cam = camera_from_body(body)
+    cam[:, _idx("MidHip")] = np.nan  # hip midpoint from LHip, RHip
+    cam[3, _idx("Neck")] = np.nan  # origin at the shoulder midpoint in that frame
+    out = to_body_frame(make_seq(cam, T))
+    keep = [i for i in range(19) if i != _idx("MidHip")]
+    np.testing.assert_allclose(out.points[:3, keep], body[:3, keep], atol=1e-5)
+    assert np.isnan(out.points[:, _idx("MidHip")]).all()
+    np.testing.assert_allclose(
+        out.points[3, _idx("LShoulder")], body[3, _idx("LShoulder")] - [0, 0, -0.02], atol=1e-5
+    )
+
+
+def test_mediapipe_world_origin_is_shoulder_midpoint() -> None:
+    mp = "MEDIAPIPE_33"
+    body = body_motion(T)
+    pts = np.full((T.size, 33, 3), np.nan)
+    for name in ("LShoulder", "RShoulder", "LElbow", "RElbow", "LWrist", "RWrist", "LHip", "RHip"):
+        pts[:, layouts.index(mp, name)] = body[:, _idx(name)]
+    pts[:, layouts.index(mp, "Nose")] = body[:, _idx("Nose")]
+    # MediaPipe world: hip-centred, x image right, y down, z away from the camera
+    hip = 0.5 * (pts[:, layouts.index(mp, "LHip")] + pts[:, layouts.index(mp, "RHip")])
+    world = camera_from_body(pts - hip[:, None], translation=(0.0, 0.0, 0.0))
+    out = to_body_frame(make_seq(world, T, layout=mp, frame_id="mediapipe_world"))
+    assert out.provenance.steps[-1]["convention"] == "mediapipe_world"
+    mid = 0.5 * (body[:, _idx("LShoulder")] + body[:, _idx("RShoulder")])
+    want = pts - mid[:, None]
+    np.testing.assert_allclose(out.points, want, atol=1e-5, equal_nan=True)
+
+
+def test_body_frame_bad_input() -> None:
+    body = body_motion(T)
+    cam = camera_from_body(body)
+    cam[:, _idx("LShoulder")] = np.nan
+    with pytest.raises(NormalizeError, match="no frame has a usable torso"):
+        to_body_frame(make_seq(cam, T))
+    seq2d = make_seq(cam[..., :2], T, space="pixel")
+    with pytest.raises(NormalizeError, match="lift 2D keypoints"):
+        to_body_frame(seq2d)
+    with pytest.raises(NormalizeError, match="unknown body-frame convention"):
+        to_body_frame(make_seq(camera_from_body(body), T), convention="kinect")  # type: ignore[arg-type]
+    hands = make_seq(np.zeros((T.size, 21, 3)), T, layout="HAND_21")
+    with pytest.raises(NormalizeError, match="no shoulders or hips"):
+        to_body_frame(hands)
+
+
+def test_mirrored_image_warns() -> None:
+    body = body_motion(T)
+    mirrored = camera_from_body(body) * np.array([-1.0, 1.0, 1.0])  # left-right flipped image
+    with pytest.warns(GestureDataWarning, match="points away from the camera"):
+        to_body_frame(make_seq(mirrored, T))

@@ -86,7 +86,7 @@ def units_to_trajectory(
 
     arr = _check_units(units, rate_hz, joints)
     n, length, _ = arr.shape
-    played = play_units(arr, rate_hz=rate_hz, joints=joints, robot=robot)
+    played: JointTrajectory = play_units(arr, rate_hz=rate_hz, joints=joints, robot=robot)
     q, clipped = get_robot(robot).enforce_limits(played.q, played.times, joints)
     prov = (provenance or Provenance()).with_step(
         "playback",

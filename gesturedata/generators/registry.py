@@ -94,7 +94,21 @@ def _dist(ep: EntryPoint) -> tuple[str, str]:
 
 def _inspect(ep: EntryPoint) -> tuple[GeneratorInfo, type[Any] | None]:
     package, version = _dist(ep)
-    base = {"name": ep.name, "target": ep.value, "package": package, "version": version}
+
+    def make(
+        available: bool, *, missing: list[str] | None = None, hint: str = "", error: str = ""
+    ) -> GeneratorInfo:
+        return GeneratorInfo(
+            name=ep.name,
+            target=ep.value,
+            package=package,
+            version=version,
+            available=available,
+            missing=list(missing or []),
+            install_hint=hint,
+            error=error,
+        )
+
     generic_hint = f"pip install {package}" if package else ""
     try:
         cls = ep.load()
@@ -109,11 +123,10 @@ def _inspect(ep: EntryPoint) -> tuple[GeneratorInfo, type[Any] | None]:
             if own
             else f"its module {module} needs {missing_name}, which is not installed"
         )
-        info = GeneratorInfo(
-            **base,
-            available=False,
+        info = make(
+            False,
             missing=[] if own else [missing_name],
-            install_hint=(f"pip install --upgrade {package}" if package else "")
+            hint=(f"pip install --upgrade {package}" if package else "")
             if own
             else f"pip install {missing_name}",
             error=why,
@@ -122,19 +135,17 @@ def _inspect(ep: EntryPoint) -> tuple[GeneratorInfo, type[Any] | None]:
     except Exception as err:
         # a broken plug-in must not break the listing of the others: its error is reported in
         # `error` (and raised by load_generator), not hidden
-        info = GeneratorInfo(
-            **base,
-            available=False,
-            install_hint=generic_hint,
+        info = make(
+            False,
+            hint=generic_hint,
             error=f"loading {ep.value} failed: {type(err).__name__}: {err}",
         )
         return info, None
     lacking = [m for m in _METHODS if not callable(getattr(cls, m, None))]
     if not isinstance(cls, type) or lacking:
-        info = GeneratorInfo(
-            **base,
-            available=False,
-            install_hint=generic_hint,
+        info = make(
+            False,
+            hint=generic_hint,
             error=f"{ep.value} is not a generator class (lacks {', '.join(lacking) or 'a class'})",
         )
         return info, None
@@ -142,15 +153,14 @@ def _inspect(ep: EntryPoint) -> tuple[GeneratorInfo, type[Any] | None]:
     hint = str(getattr(cls, "install_hint", "") or generic_hint)
     missing = [m for m in requires if importlib.util.find_spec(m) is None]
     if missing:
-        info = GeneratorInfo(
-            **base,
-            available=False,
+        info = make(
+            False,
             missing=missing,
-            install_hint=hint,
+            hint=hint,
             error=f"needs {', '.join(missing)}, not installed",
         )
         return info, cls
-    return GeneratorInfo(**base, available=True, install_hint=hint), cls
+    return make(True, hint=hint), cls
 
 
 def available_generators() -> list[GeneratorInfo]:

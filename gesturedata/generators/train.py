@@ -266,7 +266,7 @@ def generate(
             "seed": seed,
             "seconds": float(seconds),
             "units": n,
-            "clipped_values": int(np.count_nonzero(traj.clipped)),
+            "clipped_values": 0 if traj.clipped is None else int(np.count_nonzero(traj.clipped)),
         },
     }
     write_dataset(out, [recording], unit_length=length, stride=length, params=params, force=force)

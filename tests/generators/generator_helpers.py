@@ -46,13 +46,15 @@ def beat_motion(n_frames: int, seed: int, *, rate_hz: float = RATE_HZ) -> JointT
     )
 
 
-def make_dataset(out: Path, *, frames_per_recording: int = 1200, recordings: int = 2) -> Path:
+def make_dataset(
+    out: Path, *, frames_per_recording: int = 1200, recordings: int = 2, first_seed: int = 0
+) -> Path:
     """Write a dataset folder of ``recordings`` beat-motion recordings with the real writer."""
     recs = [
         DatasetRecording(
             name=f"speaker{i}",
             speaker=f"speaker{i}",
-            trajectory=beat_motion(frames_per_recording, i),
+            trajectory=beat_motion(frames_per_recording, first_seed + i),
         )
         for i in range(recordings)
     ]

@@ -103,8 +103,11 @@ def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
     """Values for joints an animation does not move: the library's relaxed talking pose."""
     from gesturedata.reference_library import REST_POSE_DEG
 
-    return {j: (v if j.endswith("Hand") else float(np.deg2rad(v))) for j, v in
-            REST_POSE_DEG.items() if j in joints}  # fmt: skip
+    return {
+        j: (v if j.endswith("Hand") else float(np.deg2rad(v)))
+        for j, v in REST_POSE_DEG.items()
+        if j in joints
+    }
 
 
 def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any, dict[str, Any]]:
@@ -129,29 +132,40 @@ def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any,
         traj = select_joints(traj, joints, fill=_rest_pose(joints))
         traj = replace(traj, robot=opts.robot)
         keypoints = None
-        source = {"topic": None, "layout": None, "format": p.suffix.lower().lstrip("."),
-                  "frames": anim.n_frames, "kind": "animation", "dropped_frames": 0}  # fmt: skip
+        source = {
+            "topic": None,
+            "layout": None,
+            "format": p.suffix.lower().lstrip("."),
+            "frames": anim.n_frames,
+            "kind": "animation",
+            "dropped_frames": 0,
+        }
     else:
         from gesturedata.pipeline import recording_to_trajectory
 
         res = recording_to_trajectory(
-            p, topic=opts.topic, fps=opts.fps, robot=opts.robot, rate_hz=opts.rate_hz,
+            p,
+            topic=opts.topic,
+            fps=opts.fps,
+            robot=opts.robot,
+            rate_hz=opts.rate_hz,
             mirror=opts.mirror,
-        )  # fmt: skip
+        )
         traj = select_joints(res.trajectory, joints, fill=_rest_pose(joints))
         keypoints = res.keypoints
         raw, rec = res.raw, res.recording
         read_frames = raw.n_frames if raw is not None else rec.joints.n_frames if rec.joints else 0
+        src = res.summary.get("source", {})
         source = {
-            "topic": (raw.provenance.topic if raw is not None else None) or opts.topic,
+            "topic": src.get("topic") or opts.topic,
             "layout": raw.layout if raw is not None else None,
             "format": rec.format,
             "frames": int(read_frames),
             "kind": "keypoints" if raw is not None else "joint_states",
             "dropped_frames": int(res.summary.get("dropped_frames", 0)),
         }
-        if res.summary.get("sha256"):
-            source["sha256"] = str(res.summary["sha256"])
+        if src.get("sha256"):
+            source["sha256"] = str(src["sha256"])
     if opts.moving_only:
         traj = _moving_only(traj)
     source.setdefault("sha256", sha256_path(p))
@@ -177,6 +191,18 @@ def _moving_only(traj: JointTrajectory) -> JointTrajectory:
         )
     out: JointTrajectory = fn(traj)
     return out
+
+
+def _pipeline_defaults() -> dict[str, Any]:
+    """The normalisation and retargeting parameters :func:`convert` leaves at their defaults,
+    read from the pipeline's signature so the manifest records what actually ran."""
+    import inspect
+
+    from gesturedata.pipeline import recording_to_trajectory
+
+    sig = inspect.signature(recording_to_trajectory)
+    keep = ("person", "method", "salvage", "confidence_threshold", "max_gap_s", "cutoff_hz")
+    return {k: sig.parameters[k].default for k in keep if k in sig.parameters}
 
 
 def _worker(path: str, opts: _Options) -> tuple[str, Any]:
@@ -321,21 +347,33 @@ def convert(
         speaker = speakers[i] if speakers is not None else names[i]
         recs.append(DatasetRecording(names[i], speaker, traj, kp, source))
         starts, _ = unit_starts(traj.segment_ids(), length=unit_length, stride=stride)
-        info.append({
-            "name": names[i], "speaker": speaker, "path": str(f), "kind": kind,
-            "frames": traj.n_frames, "segments": int(np.unique(traj.segment_ids()).size),
-            "units": int(starts.size),
-            "duration_s": float(traj.times[-1] - traj.times[0]) if traj.n_frames else 0.0,
-        })  # fmt: skip
+        info.append(
+            {
+                "name": names[i],
+                "speaker": speaker,
+                "path": str(f),
+                "kind": kind,
+                "frames": traj.n_frames,
+                "segments": int(np.unique(traj.segment_ids()).size),
+                "units": int(starts.size),
+                "duration_s": float(traj.times[-1] - traj.times[0]) if traj.n_frames else 0.0,
+            }
+        )
     if not recs:
         lines = "\n".join(f"  {p}: {r}" for p, r in failures)
         raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
     params = {
-        "robot": robot, "rate_hz": float(rate_hz), "unit_length": int(unit_length),
-        "stride": int(stride), "topic": topic, "fps": fps, "mirror": bool(mirror),
-        "moving_only": bool(moving_only), "method": "closed_form",
+        "robot": robot,
+        "rate_hz": float(rate_hz),
+        "unit_length": int(unit_length),
+        "stride": int(stride),
+        "topic": topic,
+        "fps": fps,
+        "mirror": bool(mirror),
+        "moving_only": bool(moving_only),
+        **_pipeline_defaults(),
         "inputs": [str(f) for f in files],
-    }  # fmt: skip
+    }
     write_dataset(target, recs, unit_length=unit_length, stride=stride, params=params, force=force)
     joints = recs[0].trajectory.joints
     clipped = dict.fromkeys(joints, 0)

@@ -90,11 +90,13 @@ def export_csv(dataset: str | Path | Dataset, out: str | Path, *, keypoints: boo
     frames = ds.frames
     clip_cols = [f"clip.{j}" for j in joints]
     clipped = pl.concat_str(
-        [pl.when(pl.col(c)).then(pl.lit(j)).otherwise(None) for c, j in zip(clip_cols, joints,
-         strict=True)],
+        [
+            pl.when(pl.col(c)).then(pl.lit(j)).otherwise(None)
+            for c, j in zip(clip_cols, joints, strict=True)
+        ],
         separator=";",
         ignore_nulls=True,
-    ).alias("clipped")  # fmt: skip
+    ).alias("clipped")
     cols: list[pl.Expr | str] = ["recording", "speaker", "frame", "segment", "time_s", *joints]
     table = frames.select([*cols, clipped])
     if keypoints:

@@ -86,8 +86,10 @@ def _frame_table(ds: Dataset, fps: float) -> tuple[pl.DataFrame, list[str], dict
     names = ds.recording_names()
     speakers = [r["speaker"] for r in ds.manifest["recordings"]]
     tasks = list(dict.fromkeys(f"co-speech gestures of speaker {s}" for s in speakers))
-    task_of = {n: tasks.index(f"co-speech gestures of speaker {s}") for n, s in
-               zip(names, speakers, strict=True)}  # fmt: skip
+    task_of = {
+        n: tasks.index(f"co-speech gestures of speaker {s}")
+        for n, s in zip(names, speakers, strict=True)
+    }
     order = {n: i for i, n in enumerate(names)}
     frames = ds.frames.with_columns(
         pl.col("recording").replace_strict(order, return_dtype=pl.Int64).alias("episode_index")
@@ -211,11 +213,21 @@ def _pandas_index_meta() -> str:
     """pandas schema metadata marking ``task`` as the index of ``tasks.parquet`` (LeRobot reads
     the tasks table with pandas and looks tasks up by that index)."""
     cols = [
-        {"name": "task_index", "field_name": "task_index", "pandas_type": "int64",
-         "numpy_type": "int64", "metadata": None},
-        {"name": "task", "field_name": "task", "pandas_type": "unicode", "numpy_type": "object",
-         "metadata": None},
-    ]  # fmt: skip
+        {
+            "name": "task_index",
+            "field_name": "task_index",
+            "pandas_type": "int64",
+            "numpy_type": "int64",
+            "metadata": None,
+        },
+        {
+            "name": "task",
+            "field_name": "task",
+            "pandas_type": "unicode",
+            "numpy_type": "object",
+            "metadata": None,
+        },
+    ]
     return json.dumps(
         {
             "index_columns": ["task"],

@@ -1,0 +1,52 @@
+"""``gesturedata audit``: a rerun .rrd recording of a recording or a dataset folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from gesturedata.cli._common import emit_json, json_option
+
+
+@click.command("audit")
+@click.argument("source", type=click.Path(path_type=Path))
+@click.option(
+    "--output",
+    "-o",
+    "out",
+    required=True,
+    type=click.Path(path_type=Path),
+    help=".rrd file to write.",
+)
+@click.option(
+    "--robot",
+    type=click.Choice(["pepper", "nao"]),
+    default=None,
+    help="Robot model (default: the dataset's robot, else pepper).",
+)
+@click.option("--topic", default=None, help="Recording: keypoint topic to read.")
+@click.option(
+    "--fps",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    help="Recording: frame rate of files without timestamps, Hz.",
+)
+@json_option
+def command(
+    source: Path,
+    out: Path,
+    robot: str | None,
+    topic: str | None,
+    fps: float | None,
+    as_json: bool,
+) -> None:
+    """Write a rerun recording of SOURCE (a recording or a dataset folder): the human and robot
+    skeletons side by side and the joint curves with limits. Open it with `rerun FILE.rrd`."""
+    from gesturedata.audit import write_audit
+
+    path = write_audit(source, out, robot=robot, topic=topic, fps=fps)
+    if as_json:
+        emit_json({"out": str(path), "bytes": path.stat().st_size})
+    else:
+        click.echo(f"wrote {path}; open it with: rerun {path}")

@@ -1,0 +1,129 @@
+"""Ingest: read recordings into core types.
+
+Reads MCAP files (ROS 2 CDR and the project's JSON keypoint channel, zstd/lz4 chunks), ROS 1
+bags and rosbag2 folders (sqlite3 or MCAP storage, split bags), OpenPose ``--write_json`` folders
+and MediaPipe CSV trials; returns a :class:`~gesturedata.types.Recording` holding keypoints
+(:class:`~gesturedata.types.PeopleSequence`), depth images, camera intrinsics and robot joint
+states. ``inspect`` lists what a recording holds. See ``docs/ingest.md`` for every format.
+
+Public names: ``read``, ``read_mediapipe``, ``inspect``, ``InspectResult``, ``TopicInfo``,
+``SUPPORTED_FORMATS``, ``KEYPOINTS_SCHEMA``, ``KEYPOINTS_JSONSCHEMA``, ``keypoints_json``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from gesturedata.ingest._common import KEYPOINTS_SCHEMA
+from gesturedata.ingest._formats import SUPPORTED_FORMATS
+from gesturedata.ingest._inspect import InspectResult, TopicInfo
+from gesturedata.ingest._inspect import inspect as _inspect
+from gesturedata.ingest._jsonkp import KEYPOINTS_JSONSCHEMA, keypoints_json
+from gesturedata.ingest._read import read as _read
+from gesturedata.types import Recording
+
+__all__ = [
+    "KEYPOINTS_JSONSCHEMA",
+    "KEYPOINTS_SCHEMA",
+    "SUPPORTED_FORMATS",
+    "InspectResult",
+    "TopicInfo",
+    "inspect",
+    "keypoints_json",
+    "read",
+    "read_mediapipe",
+]
+
+
+def read(
+    path: str | Path,
+    *,
+    topic: str | None = None,
+    fps: float | None = None,
+    salvage: bool = False,
+    depth_topic: str | None = None,
+    camera_info_topic: str | None = None,
+    joint_states_topic: str | None = None,
+) -> Recording:
+    """Read a recording into core types.
+
+    Parameters
+    ----------
+    path
+        An MCAP file, a ROS 1 ``.bag``, a rosbag2 folder, an OpenPose JSON folder, or a MediaPipe
+        CSV trial (any of its files, or their common prefix).
+    topic
+        Keypoint topic; None picks the only one (an error lists them when there are several).
+        ROS4HRI ``/humans/bodies/<id>/skeleton2d`` topics together form one stream.
+    fps
+        Frame rate in Hz of an OpenPose JSON folder (required there; ignored elsewhere).
+    salvage
+        For a truncated or corrupt MCAP: read the messages before (and around) the damage instead
+        of raising; ``Recording.counts`` says how many were lost.
+    depth_topic, camera_info_topic, joint_states_topic
+        Streams to read besides keypoints; None picks them when present.
+
+    Returns
+    -------
+    Recording
+        ``people``: (T, P, K, D) keypoints (``BODY_25+HANDS`` pixels for OpenPose,
+        ``COCO_18`` normalised for Skeleton2D, ``MEDIAPIPE_33+HANDS``, or the JSON channel's
+        layout), times from header stamps when set, else log times (``provenance.time_source``).
+        A file with joint states only gives ``people=None`` and ``joints``.
+
+    Raises
+    ------
+    IngestError
+        Unsupported or damaged input, no keypoint stream, unknown topic, wrong point count,
+        empty messages, nobody detected; the message names the file and what to do.
+
+    Warns
+    -----
+    DroppedFramesWarning
+        Out-of-order or repeated stamps were sorted / dropped, or NaN/inf points masked.
+    """
+    return _read(
+        path,
+        topic=topic,
+        fps=fps,
+        salvage=salvage,
+        depth_topic=depth_topic,
+        camera_info_topic=camera_info_topic,
+        joint_states_topic=joint_states_topic,
+    )
+
+
+def read_mediapipe(path: str | Path, *, world: bool = True) -> Recording:
+    """Read a MediaPipe CSV trial; ``world=False`` reads image-normalised coordinates (with
+    hands) even when ``*_world.csv`` files exist. See :func:`read`."""
+    from gesturedata.ingest import _read as r
+    from gesturedata.ingest._mediapipe import read_mediapipe_trial
+
+    stacked, space, prefix = read_mediapipe_trial(Path(path), world=world)
+    frame = "mediapipe_world" if space == "metric" else ""
+    people, counts = r._people(
+        stacked,
+        Path(path),
+        None,
+        "MEDIAPIPE_33+HANDS",
+        space,
+        frame,
+        "column",
+        "rows",
+        sha_of=prefix,
+    )
+    return Recording(str(path), "mediapipe_csv", people=people, counts=counts)
+
+
+def inspect(path: str | Path) -> InspectResult:
+    """Topics, types, counts, rates and readable roles of a recording.
+
+    Works on any MCAP or bag, also one without keypoints. OpenPose folders and MediaPipe trials
+    appear as one ``keypoints`` stream.
+
+    Raises
+    ------
+    IngestError
+        The path is not a supported recording, or it is damaged.
+    """
+    return _inspect(path)

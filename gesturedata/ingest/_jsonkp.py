@@ -1,0 +1,188 @@
+"""The project's own JSON keypoint channel (MCAP ``message_encoding="json"``).
+
+Schema name ``gesturedata/Keypoints`` (encoding ``jsonschema``). One message per frame::
+
+    {"stamp_ns": 1700000000033333333,     # int, ns since the Unix epoch (0: use the log time)
+     "layout": "BODY_25+HANDS",           # a name from gesturedata.layouts
+     "space": "pixel",                    # pixel | normalized | metric (metres)
+     "frame_id": "camera_optical",        # coordinate frame of the points
+     "image_size": [640, 480],            # optional, pixels
+     "people": [{"points": [[x, y], ...], # K points of D = 2 or 3 numbers; null = missing
+                 "confidence": [c, ...]}]}# optional, K values in [0, 1] (default 1)
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from gesturedata.layouts import n_points
+
+__all__ = ["KEYPOINTS_JSONSCHEMA", "JsonKeypointError", "decode_keypoints_json", "keypoints_json"]
+
+KEYPOINTS_JSONSCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "gesturedata/Keypoints",
+    "type": "object",
+    "required": ["stamp_ns", "layout", "space", "people"],
+    "properties": {
+        "stamp_ns": {"type": "integer", "minimum": 0},
+        "layout": {"type": "string"},
+        "space": {"enum": ["pixel", "normalized", "metric"]},
+        "frame_id": {"type": "string"},
+        "image_size": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2},
+        "people": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["points"],
+                "properties": {
+                    "points": {
+                        "type": "array",
+                        "items": {
+                            "anyOf": [
+                                {"type": "null"},
+                                {"type": "array", "items": {"type": "number"}},
+                            ]
+                        },
+                    },
+                    "confidence": {"type": "array", "items": {"type": "number"}},
+                },
+            },
+        },
+    },
+}
+
+
+class JsonKeypointError(ValueError):
+    """A JSON keypoint message does not follow the schema (message index and reason)."""
+
+
+def keypoints_json(
+    points: npt.ArrayLike,
+    confidence: npt.ArrayLike | None,
+    *,
+    stamp_ns: int,
+    layout: str,
+    space: str,
+    frame_id: str = "",
+    image_size: tuple[int, int] | None = None,
+) -> bytes:
+    """Encode one frame as a ``gesturedata/Keypoints`` JSON message.
+
+    Parameters
+    ----------
+    points
+        (P, K, D) coordinates in ``space`` units; NaN points are written as null.
+    confidence
+        (P, K) in [0, 1], or None.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    conf = None if confidence is None else np.asarray(confidence, dtype=np.float64)
+    people = []
+    for j in range(pts.shape[0]):
+        plist = [None if np.isnan(p).any() else [float(v) for v in p] for p in pts[j]]
+        person: dict[str, Any] = {"points": plist}
+        if conf is not None:
+            person["confidence"] = [float(c) for c in conf[j]]
+        people.append(person)
+    doc: dict[str, Any] = {
+        "stamp_ns": int(stamp_ns),
+        "layout": layout,
+        "space": space,
+        "frame_id": frame_id,
+        "people": people,
+    }
+    if image_size is not None:
+        doc["image_size"] = [int(image_size[0]), int(image_size[1])]
+    return json.dumps(doc, allow_nan=False).encode()
+
+
+def decode_keypoints_json(
+    docs: Sequence[Any], offset: int = 0
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], dict[str, Any]]:
+    """Decode parsed JSON keypoint messages.
+
+    Returns
+    -------
+    values
+        (N, P, K, D+1) float64 coordinates then confidence; a null point is (0, .., 0) with
+        confidence 0 (read as missing), empty slots NaN.
+    stamps
+        (N,) int64 ns.
+    people
+        (N,) int64 persons per message.
+    meta
+        ``layout``, ``space``, ``frame_id``, ``image_size`` and ``d`` of the first message.
+
+    Raises
+    ------
+    JsonKeypointError
+        A message lacks a field, changes layout or space mid-stream, or has a wrong point count.
+    """
+    meta: dict[str, Any] = {}
+    rows: list[list[Any]] = []
+    stamps = np.zeros(len(docs), np.int64)
+    for i, doc in enumerate(docs):
+        where = f"message {offset + i}"
+        if not isinstance(doc, dict):
+            raise JsonKeypointError(f"{where} is not a JSON object")
+        try:
+            layout, space, people = doc["layout"], doc["space"], doc["people"]
+            stamps[i] = int(doc["stamp_ns"])
+        except (KeyError, TypeError, ValueError) as err:
+            raise JsonKeypointError(f"{where} lacks or has a bad field {err}") from err
+        if not meta:
+            try:
+                k = n_points(layout)
+            except (KeyError, ValueError) as err:
+                raise JsonKeypointError(f"{where} names an unknown layout {layout!r}") from err
+            meta = {
+                "layout": layout,
+                "space": space,
+                "frame_id": str(doc.get("frame_id", "")),
+                "image_size": tuple(doc["image_size"]) if doc.get("image_size") else None,
+                "k": k,
+                "d": 0,
+            }
+        elif (layout, space) != (meta["layout"], meta["space"]):
+            raise JsonKeypointError(
+                f"{where} switches to layout {layout!r} / space {space!r} from "
+                f"{meta['layout']!r} / {meta['space']!r}"
+            )
+        persons = []
+        for j, person in enumerate(people):
+            pts = person.get("points") if isinstance(person, dict) else None
+            if not isinstance(pts, list) or len(pts) != meta["k"]:
+                got = len(pts) if isinstance(pts, list) else "no"
+                raise JsonKeypointError(
+                    f"{where}, person {j}: {got} points, layout {meta['layout']} needs {meta['k']}"
+                )
+            persons.append((pts, person.get("confidence")))
+            for p in pts:
+                if p is not None:
+                    if meta["d"] == 0:
+                        meta["d"] = len(p)
+                    if len(p) != meta["d"] or meta["d"] not in (2, 3):
+                        raise JsonKeypointError(f"{where}: points must all have 2 or 3 numbers")
+        rows.append(persons)
+    d = meta.get("d") or 2
+    meta["d"] = d
+    k = meta.get("k", 0)
+    p_max = max((len(r) for r in rows), default=0)
+    values = np.full((len(docs), p_max, k, d + 1), np.nan)
+    people = np.array([len(r) for r in rows], np.int64)
+    for i, persons in enumerate(rows):
+        for j, (pts, conf) in enumerate(persons):
+            null = np.array([p is None for p in pts])
+            filled = [p if p is not None else [0.0] * d for p in pts]
+            values[i, j, :, :d] = np.asarray(filled, dtype=np.float64)
+            c = np.ones(k) if conf is None else np.asarray(conf, dtype=np.float64)
+            if c.shape != (k,):
+                raise JsonKeypointError(f"message {offset + i}, person {j}: confidence needs {k}")
+            values[i, j, :, d] = np.where(null, 0.0, c)
+    return values, stamps, people, meta

@@ -1,0 +1,166 @@
+"""MediaPipe Holistic / Pose CSV exports (the layout of ``mediapipe_flesh``).
+
+A trial is ``<name>_body.csv`` (``time`` in ms, then 33 landmarks x X, Y, Z, visibility in image-
+normalised coordinates), optionally ``<name>_body_world.csv`` (the same in metres, hip-centred,
+MediaPipe's world frame: x to the image right, y down, z away from the camera),
+``<name>_hands.csv`` and ``<name>_hands_world.csv`` (``time``, then 21 x X, Y, Z of the left hand
+and 21 of the right). Columns are read by position: the body header names ``RIGHT_EYE_OUTER``
+twice. A hands row holds both hands (127 fields), one hand (64 fields: which one is found from
+the body's wrists, nearest wins) or none; rows are matched to body rows by their time.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from gesturedata.errors import GestureDataWarning, IngestError
+from gesturedata.ingest._assemble import PeopleAccumulator, Stacked
+
+__all__ = ["SUFFIXES", "read_mediapipe_trial", "trial_prefix"]
+
+SUFFIXES = ("_body_world.csv", "_hands_world.csv", "_body.csv", "_hands.csv")
+_BODY_FIELDS = 1 + 33 * 4
+_HAND_FIELDS = 21 * 3
+_L_WRIST, _R_WRIST = 15, 16
+
+F64 = npt.NDArray[np.float64]
+
+
+def trial_prefix(path: Path) -> Path | None:
+    """The trial prefix of any of a trial's files, or of a prefix itself; None if not a trial."""
+    for suffix in SUFFIXES:
+        if path.name.endswith(suffix):
+            return path.with_name(path.name[: -len(suffix)])
+    if Path(f"{path}_body.csv").is_file():
+        return path
+    return None
+
+
+def _rows(path: Path) -> list[list[str]]:
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as err:
+        raise IngestError(f"cannot read MediaPipe CSV {path}: {err}", path=path) from err
+    if not lines or not lines[0].startswith("time"):
+        raise IngestError(
+            f"{path} does not start with a 'time,...' header: not a MediaPipe CSV export",
+            path=path,
+        )
+    return [ln.split(",") for ln in lines[1:] if ln.strip()]
+
+
+def _numbers(path: Path, rows: list[list[str]], what: str) -> F64:
+    try:
+        return np.array(rows, dtype=np.float64)
+    except ValueError as err:
+        raise IngestError(f"{path}: a {what} value is not a number ({err})", path=path) from err
+
+
+def _read_body(path: Path) -> F64:
+    rows = _rows(path)
+    bad = [i for i, r in enumerate(rows) if len(r) != _BODY_FIELDS]
+    if bad:
+        raise IngestError(
+            f"{path}: row {bad[0] + 2} has {len(rows[bad[0]])} fields; a MediaPipe body row needs "
+            f"{_BODY_FIELDS} (time + 33 landmarks x 4). Is this a Pose export with another "
+            "landmark set?",
+            path=path,
+            value=len(rows[bad[0]]),
+        )
+    if not rows:
+        raise IngestError(f"{path} has a header but no rows", path=path)
+    return _numbers(path, rows, "body")
+
+
+def _read_hands(path: Path, times: F64, body_img: F64 | None) -> F64:
+    """(T, 42, 3) hand points aligned to body ``times`` (ms); NaN where no hand."""
+    out = np.full((times.shape[0], 42, 3), np.nan)
+    key = {round(float(t), 3): i for i, t in enumerate(times)}
+    for n_fields in (1 + 2 * _HAND_FIELDS, 1 + _HAND_FIELDS):
+        rows = [r for r in _rows(path) if len(r) == n_fields]
+        if not rows:
+            continue
+        vals = _numbers(path, rows, "hand")
+        at = np.array([key.get(round(float(t), 3), -1) for t in vals[:, 0]])
+        ok = at >= 0
+        hands = vals[ok, 1:].reshape(-1, n_fields // _HAND_FIELDS, 21, 3)
+        if hands.shape[1] == 2:
+            out[at[ok]] = hands.reshape(-1, 42, 3)
+            continue
+        one = hands[:, 0]
+        if body_img is None:
+            left = np.ones(one.shape[0], bool)
+        else:
+            lw = body_img[at[ok], _L_WRIST, :2]
+            rw = body_img[at[ok], _R_WRIST, :2]
+            wr = one[:, 0, :2]
+            left = np.linalg.norm(wr - lw, axis=1) <= np.linalg.norm(wr - rw, axis=1)
+        out[at[ok][left], :21] = one[left]
+        out[at[ok][~left], 21:] = one[~left]
+    return out
+
+
+def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, str, Path]:
+    """Read one trial; returns (arrays, space, prefix). ``log_ns`` holds the times in ns.
+
+    ``world=True`` prefers the ``*_world.csv`` files (metres); False reads image coordinates.
+    """
+    prefix = trial_prefix(path)
+    if prefix is None:
+        raise IngestError(f"{path} is not a MediaPipe trial file", path=path)
+    files = {s: Path(f"{prefix}{s}") for s in SUFFIXES}
+    have = {s: p for s, p in files.items() if p.is_file() and (world or "world" not in s)}
+    if "_body.csv" not in have and "_body_world.csv" not in have:
+        raise IngestError(
+            f"{prefix}: no {prefix.name}_body.csv or _body_world.csv; a MediaPipe trial needs its "
+            "body file",
+            path=path,
+        )
+    body_img = _read_body(have["_body.csv"]) if "_body.csv" in have else None
+    world = "_body_world.csv" in have
+    body = _read_body(have["_body_world.csv"]) if world or body_img is None else body_img
+    times_ms = body[:, 0]
+    lm = body[:, 1:].reshape(-1, 33, 4)
+    img_lm = None if body_img is None else body_img[:, 1:].reshape(-1, 33, 4)
+    if img_lm is not None and img_lm.shape[0] != lm.shape[0]:
+        img_lm = None
+    hands = np.full((lm.shape[0], 42, 3), np.nan)
+    hand_file = have.get("_hands_world.csv") if world else have.get("_hands.csv")
+    if world and hand_file is not None and "_hands.csv" in have:
+        img_hands = _read_hands(have["_hands.csv"], times_ms, img_lm)
+        world_hands = _read_hands(hand_file, times_ms, img_lm)
+        if np.array_equal(img_hands, world_hands, equal_nan=True):
+            warnings.warn(
+                f"{hand_file.name} repeats the image-normalised values of {have['_hands.csv'].name}"
+                " (not metres), so the metric result leaves the hands missing; use "
+                "gesturedata.ingest.read_mediapipe(path, world=False) for image coordinates "
+                "with hands",
+                GestureDataWarning,
+                stacklevel=3,
+            )
+            hand_file = None
+        else:
+            hands = world_hands
+            hand_file = None
+    if hand_file is not None:
+        hands = _read_hands(hand_file, times_ms, img_lm)
+    d = 3 if world else 2
+    values = np.zeros((lm.shape[0], 1, 75, d + 1))
+    values[:, 0, :33, :d] = lm[..., :d]
+    values[:, 0, :33, d] = lm[..., 3]
+    values[:, 0, 33:, :d] = hands[..., :d]
+    values[:, 0, 33:, d] = np.where(np.isnan(hands[..., 0]), 0.0, 1.0)
+    none = np.isnan(hands).any(axis=-1)
+    values[:, 0, 33:][none] = 0.0  # no hand: (0, 0) with confidence 0 = missing
+    t_ns = np.round(times_ms * 1e6).astype(np.int64)
+    acc = PeopleAccumulator(75, d, capacity=lm.shape[0], zero_missing=False)
+    acc.add(values, np.ones(lm.shape[0], np.int64), np.zeros_like(t_ns), t_ns)
+    stacked = acc.finish()
+    miss = np.broadcast_to(none[:, None, :], stacked.confidence[:, :, 33:].shape)
+    stacked.points[:, :, 33:][miss] = np.nan
+    stacked.confidence[:, :, 33:][miss] = 0.0
+    return stacked, ("metric" if world else "normalized"), prefix

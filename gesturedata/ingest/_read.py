@@ -1,0 +1,346 @@
+"""``read()``: open a recording, pick its streams, decode them into core types."""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesturedata._files import sha256_path
+from gesturedata.errors import DroppedFramesWarning, IngestError
+from gesturedata.ingest import _pick
+from gesturedata.ingest._assemble import PeopleAccumulator, Stacked, choose_times, order_frames
+from gesturedata.ingest._common import KEYPOINTS_SCHEMA, Source, TopicStats
+from gesturedata.ingest._generic import WrongPointCountError
+from gesturedata.ingest._streams import camera_info_from_msg, decode_depth, infer_robot, joint_rows
+from gesturedata.ingest.msgdefs import OPENPOSE_HUMAN_LIST, SKELETON_2D
+from gesturedata.types import (
+    CameraInfo,
+    DepthStream,
+    JointTrajectory,
+    PeopleSequence,
+    Provenance,
+    Recording,
+)
+
+__all__ = ["open_source", "read"]
+
+
+def open_source(path: Path, fmt: str, *, salvage: bool) -> Source:
+    """The container reader for an MCAP file/folder, ROS 1 bag or rosbag2 folder."""
+    from gesturedata.ingest._bags import BagSource
+    from gesturedata.ingest._formats import rosbag2_files
+    from gesturedata.ingest._mcap import McapSource
+
+    if fmt == "mcap":
+        files = rosbag2_files(path, ".mcap") if path.is_dir() else [path]
+        return McapSource(files, path, salvage=salvage)
+    if fmt == "ros1bag":
+        return BagSource(path, 1)
+    folder = path.parent if path.is_file() else path
+    mcaps = rosbag2_files(folder, ".mcap")
+    try:
+        return BagSource(folder, 2)
+    except IngestError:
+        if not (salvage and mcaps):
+            raise
+    src = McapSource(mcaps, folder, salvage=True)
+    src.format = "rosbag2"
+    return src
+
+
+def read(
+    path: str | Path,
+    *,
+    topic: str | None = None,
+    fps: float | None = None,
+    salvage: bool = False,
+    depth_topic: str | None = None,
+    camera_info_topic: str | None = None,
+    joint_states_topic: str | None = None,
+) -> Recording:
+    """See :func:`gesturedata.ingest.read` (the public docstring lives there)."""
+    from gesturedata.ingest._formats import detect
+
+    p = Path(path)
+    fmt = detect(p)
+    if fmt == "openpose_json":
+        from gesturedata.ingest._openpose_json import read_openpose_folder
+
+        stacked, d = read_openpose_folder(p, fps)
+        space = "metric" if d == 3 else "pixel"
+        frame = "camera_optical" if d == 3 else ""
+        people, counts = _people(stacked, p, None, "BODY_25+HANDS", space, frame, "file", "frames")
+        return Recording(str(path), fmt, people=people, counts=counts)
+    if fmt == "mediapipe_csv":
+        from gesturedata.ingest._mediapipe import read_mediapipe_trial
+
+        stacked, space, prefix = read_mediapipe_trial(p)
+        frame = "mediapipe_world" if space == "metric" else ""
+        people, counts = _people(
+            stacked, p, None, "MEDIAPIPE_33+HANDS", space, frame, "column", "rows", sha_of=prefix
+        )
+        return Recording(str(path), fmt, people=people, counts=counts)
+    source = open_source(p, fmt, salvage=salvage)
+    try:
+        return _read_container(
+            source, str(path), topic, salvage, depth_topic, camera_info_topic, joint_states_topic
+        )
+    finally:
+        close = getattr(source, "close", None)
+        if close is not None:
+            close()
+
+
+def _read_container(
+    source: Source,
+    shown: str,
+    topic: str | None,
+    salvage: bool,
+    depth_topic: str | None,
+    camera_info_topic: str | None,
+    joint_states_topic: str | None,
+) -> Recording:
+    stats = source.topics()
+    kp = _pick.keypoint_topics(source.path, stats, topic)
+    joints_t = _pick.aux_topic(source.path, stats, joint_states_topic, "joint_states")
+    if not kp and joints_t is None:
+        raise _pick.no_keypoints_error(source.path, stats)
+    counts: dict[str, int] = {}
+    people = None
+    if kp:
+        people, counts = _read_people(source, kp, salvage)
+    depth_t = _pick.aux_topic(source.path, stats, depth_topic, "depth")
+    info_t = _pick.aux_topic(source.path, stats, camera_info_topic, "camera_info", near=depth_t)
+    depth = _read_depth(source, depth_t) if depth_t else None
+    info = _read_camera_info(source, info_t) if info_t else None
+    joints = _read_joints(source, joints_t) if joints_t else None
+    counts.update(source.lost)
+    if source.lost.get("salvaged_lost") or source.lost.get("salvaged_bytes_lost"):
+        warnings.warn(
+            f"{source.path}: salvaged the readable part; lost "
+            f"{source.lost.get('salvaged_lost', 0)} message(s) in damaged chunks and "
+            f"{source.lost.get('salvaged_bytes_lost', 0)} byte(s) after the damage",
+            DroppedFramesWarning,
+            stacklevel=3,
+        )
+    return Recording(shown, source.format, people, depth, info, joints, counts)
+
+
+def _messages(source: Source, topic: str) -> Iterator[Any]:
+    decode = source.decoder(topic)
+    for batch in source.batches(topic):
+        for log_ns, data in zip(batch.log_ns, batch.data, strict=True):
+            yield log_ns, decode(data)
+
+
+def _read_people(
+    source: Source, topics: list[TopicStats], salvage: bool
+) -> tuple[PeopleSequence, dict[str, int]]:
+    from gesturedata.ingest._fastdecode import decode_openpose, decode_skeleton2d
+    from gesturedata.ingest._jsonkp import JsonKeypointError, decode_keypoints_json
+
+    msgtype = topics[0].msgtype
+    empty = 0
+    meta: dict[str, Any] = {"layout": "BODY_25+HANDS", "space": "pixel", "frame_id": ""}
+    if msgtype == SKELETON_2D:
+        meta = {"layout": "COCO_18", "space": "normalized", "frame_id": ""}
+    k = 67 if msgtype == OPENPOSE_HUMAN_LIST else 18
+    parts: list[Stacked] = []
+    for st in topics:
+        acc: PeopleAccumulator | None = None
+        decode = source.decoder(st.name)
+        seen = 0
+        for batch in source.batches(st.name):
+            data, log_ns = batch.data, np.asarray(batch.log_ns, np.int64)
+            if any(len(b) == 0 for b in data):
+                if not salvage:
+                    i = seen + next(i for i, b in enumerate(data) if len(b) == 0)
+                    raise IngestError(
+                        f"{source.path}: message {i} on {st.name} is empty (0 bytes); the "
+                        "recording is damaged. Pass salvage=True (--salvage) to skip such messages",
+                        path=source.path,
+                        field=st.name,
+                    )
+                keep = [i for i, b in enumerate(data) if len(b) > 0]
+                empty += len(data) - len(keep)
+                data, log_ns = [data[i] for i in keep], log_ns[keep]
+            try:
+                if msgtype == OPENPOSE_HUMAN_LIST:
+                    values, stamps, people = decode_openpose(data, st.encoding, decode)
+                elif msgtype == SKELETON_2D:
+                    values, stamps, people = decode_skeleton2d(data, st.encoding, decode)
+                else:
+                    values, stamps, people, meta1 = decode_keypoints_json(
+                        [decode(b) for b in data], seen
+                    )
+                    if acc is None:
+                        meta, k = meta1, meta1["k"]
+            except (WrongPointCountError, JsonKeypointError) as err:
+                raise IngestError(
+                    f"{source.path}: {st.name} ({msgtype}): {err}; this reader needs the layout's "
+                    "full point count (BODY_25 + 2 x 21 hand points for OpenPose)",
+                    path=source.path,
+                    field=st.name,
+                ) from err
+            if acc is None:
+                d = meta.get("d", 2) if msgtype == KEYPOINTS_SCHEMA else 2
+                acc = PeopleAccumulator(k, d, capacity=st.count)
+            acc.add(values, people, stamps, log_ns)
+            seen += len(data)
+        if acc is None or acc.n == 0:
+            raise IngestError(
+                f"{source.path}: keypoint topic {st.name} has no messages; record again or pick "
+                "another topic",
+                path=source.path,
+                field=st.name,
+            )
+        parts.append(acc.finish())
+    stacked = parts[0] if len(parts) == 1 else _merge_slots(parts)
+    name = topics[0].name if len(topics) == 1 else _pick.group_name(topics)
+    seq, counts = _people(
+        stacked,
+        source.path,
+        name,
+        meta["layout"],
+        meta["space"],
+        meta["frame_id"],
+        None,
+        "messages",
+    )
+    if meta.get("image_size"):
+        from dataclasses import replace
+
+        seq = replace(seq, image_size=meta["image_size"])
+    if empty:
+        counts["empty_messages"] = empty
+    return seq, counts
+
+
+def _merge_slots(parts: list[Stacked]) -> Stacked:
+    """One person slot per topic (ROS4HRI: a topic per body), frames = union of times."""
+    use_header = all(np.all(p.stamps > 0) for p in parts)
+    times = [p.stamps if use_header else p.log_ns for p in parts]
+    allt = np.unique(np.concatenate(times))
+    k, d = parts[0].points.shape[2], parts[0].points.shape[3]
+    pts = np.full((allt.size, len(parts), k, d), np.nan, np.float32)
+    conf = np.zeros((allt.size, len(parts), k), np.float32)
+    for j, (p, t) in enumerate(zip(parts, times, strict=True)):
+        at = np.searchsorted(allt, t)
+        pts[at, j] = p.points[:, 0]
+        conf[at, j] = p.confidence[:, 0]
+    nonfinite = sum(p.nonfinite for p in parts)
+    stamps = allt if use_header else np.zeros_like(allt)
+    return Stacked(pts, conf, stamps, allt, nonfinite)
+
+
+def _people(
+    stacked: Stacked,
+    path: Path,
+    topic: str | None,
+    layout: str,
+    space: Any,
+    frame_id: str,
+    time_source: str | None,
+    what: str,
+    sha_of: Path | None = None,
+) -> tuple[PeopleSequence, dict[str, int]]:
+    if time_source is None:
+        t_ns, time_source = choose_times(stacked.stamps, stacked.log_ns)
+    else:
+        t_ns = stacked.log_ns
+    order, counts = order_frames(t_ns, what=f"{topic or path.name} {what}", path=path)
+    pts, conf = stacked.points, stacked.confidence
+    if order is not None:
+        pts, conf, t_ns = pts[order], conf[order], t_ns[order]
+    if stacked.nonfinite:
+        counts["nonfinite_points"] = stacked.nonfinite
+        warnings.warn(
+            f"{path}: {stacked.nonfinite} point(s) with NaN or infinite values were treated "
+            "as missing",
+            DroppedFramesWarning,
+            stacklevel=3,
+        )
+    if not np.any(conf > 0):
+        raise IngestError(
+            f"{path}: nobody was detected in any of the {t_ns.size} frames of "
+            f"{topic or 'the recording'}; check the detector's output or pick another topic",
+            path=path,
+            field=topic,
+        )
+    start = int(t_ns[0])
+    sha_src = sha_of if sha_of is not None else path
+    sha = _sha(sha_src)
+    prov = Provenance(str(path), sha, topic, time_source)
+    times = (t_ns - start).astype(np.float64) / 1e9
+    seq = PeopleSequence(
+        times, start if time_source != "file" else 0, pts, conf, layout, space, frame_id, prov
+    )
+    return seq, counts
+
+
+def _sha(path: Path) -> str:
+    if path.exists():
+        return sha256_path(path)
+    parent = path.parent
+    files = sorted(parent.glob(path.name + "_*.csv"))
+    import hashlib
+
+    h = hashlib.sha256()
+    for f in files:
+        h.update(sha256_path(f).encode())
+    return h.hexdigest()
+
+
+def _read_depth(source: Source, topic: str) -> DepthStream:
+    images, times, scale, frame = [], [], 1.0, ""
+    for log_ns, msg in _messages(source, topic):
+        img, scale, frame = decode_depth(msg, where=f"{source.path} {topic}")
+        images.append(img)
+        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        times.append(stamp if stamp > 0 else log_ns)
+    if not images:
+        raise IngestError(f"{source.path}: depth topic {topic} has no messages", path=source.path)
+    shapes = {im.shape for im in images}
+    if len(shapes) > 1:
+        raise IngestError(
+            f"{source.path}: depth images on {topic} change size ({sorted(shapes)})",
+            path=source.path,
+            field=topic,
+        )
+    t_ns = np.asarray(times, np.int64)
+    order, _ = order_frames(t_ns, what=f"{topic} depth images", path=source.path)
+    stack = np.stack(images)
+    if order is not None:
+        stack, t_ns = stack[order], t_ns[order]
+    start = int(t_ns[0])
+    prov = Provenance(str(source.path), "", topic, "header")
+    return DepthStream((t_ns - start) / 1e9, start, stack, scale, frame, prov)
+
+
+def _read_camera_info(source: Source, topic: str) -> CameraInfo:
+    for _, msg in _messages(source, topic):
+        return CameraInfo(**camera_info_from_msg(msg))
+    raise IngestError(f"{source.path}: camera info topic {topic} has no messages", path=source.path)
+
+
+def _read_joints(source: Source, topic: str) -> JointTrajectory:
+    msgs = list(_messages(source, topic))
+    names, q = joint_rows((m for _, m in msgs), where=f"{source.path} {topic}")
+    stamps = np.array(
+        [int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec) for _, m in msgs],
+        np.int64,
+    )
+    log_ns = np.array([t for t, _ in msgs], np.int64)
+    t_ns, src = choose_times(stamps, log_ns)
+    order, _ = order_frames(t_ns, what=f"{topic} joint states", path=source.path)
+    if order is not None:
+        q, t_ns = q[order], t_ns[order]
+    start = int(t_ns[0])
+    prov = Provenance(str(source.path), sha256_path(source.path), topic, src)
+    return JointTrajectory(
+        (t_ns - start) / 1e9, q, names, infer_robot(names), start, provenance=prov
+    )

@@ -61,7 +61,8 @@ class Generator(Protocol):
     fit(units, rng, progress=None)
         Learn from ``units`` ((N, L, J) float32); every random choice draws from ``rng``. Returns
         a JSON-serialisable training log (losses per epoch, iterations, ...). A log entry
-        ``"curves"`` mapping names to per-epoch lists of numbers is plotted by ``train``.
+        ``"curves"`` mapping names to per-epoch lists of numbers is plotted by ``train`` into
+        ``loss.png`` (optionally ``"curve_groups"``: panel y label -> curve names).
         ``progress`` is optional in the signature.
     sample(n, rng)
         ``n`` new units, (n, L, J) float32, same joints as the training units.

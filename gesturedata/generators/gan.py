@@ -174,8 +174,9 @@ class GANGenerator(GeneratorBase):
         -------
         dict
             ``{"epochs", "steps", "seconds", "seed", "curves": {"d_loss", "g_loss", "d_real",
-            "d_fake"}}``: per-epoch mean losses and mean D outputs (probabilities) on real and
-            generated units.
+            "d_fake"}, "curve_groups"}``: per-epoch mean losses (nats) and mean D outputs
+            (probabilities) on real and generated units; ``curve_groups`` tells ``train`` which
+            curves share a plot panel.
         """
         torch = _torch()
         arr = check_units(self.name, units)
@@ -246,6 +247,10 @@ class GANGenerator(GeneratorBase):
             "seconds": round(time.perf_counter() - t0, 3),
             "seed": seed,
             "curves": curves,
+            "curve_groups": {
+                "BCE loss (nats)": ["d_loss", "g_loss"],
+                "mean D output (probability real)": ["d_real", "d_fake"],
+            },
         }
 
     def sample(self, n: int, rng: np.random.Generator) -> npt.NDArray[np.float32]:

@@ -128,26 +128,42 @@ def train(
             ) from err
         curves = log.get("curves") if isinstance(log, dict) else None
         if isinstance(curves, dict) and curves:
-            _plot_curves(curves, tmp / "loss.png", title=f"{generator} training")
+            groups = log.get("curve_groups")
+            _plot_curves(
+                curves,
+                tmp / "loss.png",
+                title=f"{generator} training ({units.n_units} units, seed {seed})",
+                groups=groups if isinstance(groups, dict) else None,
+            )
     return out
 
 
-def _plot_curves(curves: Mapping[str, Any], path: Path, *, title: str) -> None:
+def _plot_curves(
+    curves: Mapping[str, Any], path: Path, *, title: str, groups: Mapping[str, Any] | None = None
+) -> None:
+    """Per-epoch curves as a PNG: one panel per group (y label -> curve names), else one panel."""
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6.0, 3.5), dpi=100)
-    ax = fig.add_subplot()
-    for name, values in curves.items():
-        y = np.asarray(values, dtype=np.float64)
-        ax.plot(np.arange(1, y.size + 1), y, label=name, linewidth=1.2)
-    ax.set_xlabel("epoch")
-    ax.set_ylabel("value")
-    ax.set_title(title)
-    ax.legend(loc="best", fontsize="small")
-    ax.grid(alpha=0.3)
+    panels: list[tuple[str, list[str]]] = [
+        (str(label), [n for n in names if n in curves]) for label, names in (groups or {}).items()
+    ]
+    panels = [p for p in panels if p[1]]
+    if not panels:
+        panels = [("value", list(curves))]
+    fig = Figure(figsize=(6.5, 2.2 + 1.6 * len(panels)), dpi=100)
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (label, names) in zip(axes, panels, strict=True):
+        for name in names:
+            y = np.asarray(curves[name], dtype=np.float64)
+            ax.plot(np.arange(1, y.size + 1), y, label=name, linewidth=1.2)
+        ax.set_ylabel(label)
+        ax.legend(loc="best", fontsize="small")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("epoch")
+    axes[0].set_title(title)
     fig.tight_layout()
     fig.savefig(path)
 

@@ -38,6 +38,7 @@ from gesturedata.types import KeypointSequence, Recording
 __all__ = [
     "CONVENTIONS",
     "CORE_POINTS",
+    "DEFAULT_CONFIDENCE",
     "DEFAULT_CUTOFF_HZ",
     "Convention",
     "convention_for",

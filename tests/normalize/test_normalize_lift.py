@@ -7,7 +7,7 @@ from dataclasses import replace
 import cv2
 import numpy as np
 import pytest
-from conftest import body_motion, camera_from_body, make_seq
+from normalize_synth import body_motion, camera_from_body, make_seq
 
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize import lift_to_3d

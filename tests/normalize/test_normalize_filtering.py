@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import make_seq
+from normalize_synth import make_seq
 from scipy import signal
 
 from gesturedata.errors import NormalizeError

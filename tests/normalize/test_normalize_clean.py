@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import LAYOUT, make_seq
+from normalize_synth import LAYOUT, make_seq
 
 from gesturedata import layouts
 from gesturedata.errors import DroppedFramesWarning, NormalizeError

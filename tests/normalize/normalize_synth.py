@@ -1,12 +1,10 @@
-"""Synthetic people for the normalisation tests: a BODY_25+HANDS speaker in the body frame."""
+"""Synthetic people for the normalisation and pipeline tests: a BODY_25+HANDS speaker."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import pytest
 
 from gesturedata import layouts
 from gesturedata.types import KeypointSequence, PeopleSequence, Provenance
@@ -118,14 +116,3 @@ def make_people(
         provenance=Provenance(file="synthetic"),
         image_size=image_size,
     )
-
-
-@pytest.fixture
-def synth() -> dict[str, Callable[..., Any]]:
-    """Factories: body_motion, camera_from_body, make_seq, make_people."""
-    return {
-        "body_motion": body_motion,
-        "camera_from_body": camera_from_body,
-        "make_seq": make_seq,
-        "make_people": make_people,
-    }

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import body_motion, camera_from_body, make_people
+from normalize_synth import body_motion, camera_from_body, make_people
 
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize import pick_speaker, track_people

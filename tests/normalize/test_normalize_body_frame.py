@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import LAYOUT, R_CAM_FROM_BODY, body_motion, camera_from_body, make_seq
+from normalize_synth import LAYOUT, R_CAM_FROM_BODY, body_motion, camera_from_body, make_seq
 from scipy.spatial.transform import Rotation
 
 from gesturedata import layouts

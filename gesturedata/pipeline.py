@@ -1,0 +1,188 @@
+"""From a recording to a robot joint trajectory: ingest → normalise → retarget.
+
+:func:`recording_to_trajectory` is what ``gesturedata retarget`` runs and what the dataset stage
+calls per recording. A recording with keypoints is normalised (:func:`gesturedata.normalize.
+normalize`) and retargeted (:func:`gesturedata.retarget.retarget`); a recording with only robot
+joint states (``/joint_states``) is resampled to the output rate as it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesturedata.errors import GestureDataError
+from gesturedata.normalize import DEFAULT_CONFIDENCE, normalize
+from gesturedata.trajectory import resample_trajectory
+from gesturedata.types import JointTrajectory, KeypointSequence, PeopleSequence, Recording
+
+__all__ = ["PipelineResult", "recording_to_trajectory", "summarize"]
+
+
+@dataclass(frozen=True, eq=False)
+class PipelineResult:
+    """What :func:`recording_to_trajectory` produced.
+
+    Attributes
+    ----------
+    trajectory
+        The robot joint trajectory at ``rate_hz`` (rad; hands 0 … 1), with segments.
+    keypoints
+        The normalised speaker keypoints (body frame, metres) the trajectory was retargeted from,
+        or None for a joint-state recording.
+    raw
+        The keypoints as read (all people), or None.
+    recording
+        The recording as read.
+    summary
+        JSON-ready summary (see :func:`summarize`).
+    """
+
+    trajectory: JointTrajectory
+    keypoints: KeypointSequence | None
+    raw: PeopleSequence | None
+    recording: Recording
+    summary: dict[str, Any]
+
+
+def _step_total(steps: tuple[dict[str, Any], ...], key: str) -> int:
+    return int(sum(int(s.get(key, 0) or 0) for s in steps))
+
+
+def summarize(
+    traj: JointTrajectory, keypoints: KeypointSequence | None, rec: Recording
+) -> dict[str, Any]:
+    """Summary of a pipeline run.
+
+    Keys: ``source`` (path, format, sha256, topic), ``robot``, ``joints``, ``frames``,
+    ``segments``, ``rate_hz``, ``duration_s`` (frames / rate, s), ``span_s`` (last − first time,
+    s), ``person``, ``dropped_frames`` (frames dropped for long gaps of the arms or torso),
+    ``clipped_frames`` (per joint: frames a position or velocity limit changed), ``counts`` (what
+    the reader and each normalisation step fixed, masked or filled) and ``steps`` (every step
+    with its parameters).
+    """
+    prov = keypoints.provenance if keypoints is not None else traj.provenance
+    sha = prov.sha256
+    if not sha and Path(rec.path).exists():
+        from gesturedata._files import sha256_path
+
+        sha = sha256_path(rec.path)
+    seg = traj.segment_ids()
+    rate = float(traj.rate_hz()) if traj.n_frames > 1 else float("nan")
+    clipped = (
+        {j: int(n) for j, n in zip(traj.joints, traj.clipped.sum(axis=0), strict=True)}
+        if traj.clipped is not None
+        else dict.fromkeys(traj.joints, 0)
+    )
+    steps = traj.provenance.steps
+    counts: dict[str, int] = {f"read.{k}": int(v) for k, v in rec.counts.items()}
+    for key in (
+        "masked_points",
+        "no_depth_points",
+        "missing_torso_frames",
+        "degenerate_frames",
+        "filled_points",
+        "dropped_frames",
+    ):
+        if any(key in s for s in steps):
+            counts[key] = _step_total(steps, key)
+    return {
+        "source": {
+            "path": str(rec.path),
+            "format": rec.format,
+            "sha256": sha,
+            "topic": prov.topic,
+        },
+        "robot": traj.robot,
+        "joints": list(traj.joints),
+        "frames": traj.n_frames,
+        "segments": len(np.unique(seg)) if traj.n_frames else 0,
+        "rate_hz": rate,
+        "duration_s": float(traj.n_frames / rate) if np.isfinite(rate) and rate > 0 else 0.0,
+        "span_s": float(traj.times[-1] - traj.times[0]) if traj.n_frames else 0.0,
+        "person": keypoints.person if keypoints is not None else None,
+        "dropped_frames": _step_total(steps, "dropped_frames"),
+        "clipped_frames": clipped,
+        "counts": counts,
+        "steps": list(steps),
+    }
+
+
+def recording_to_trajectory(
+    source: str | Path | Recording,
+    *,
+    topic: str | None = None,
+    fps: float | None = None,
+    robot: str = "pepper",
+    rate_hz: float = 15.0,
+    mirror: bool = False,
+    person: int | None = None,
+    method: str = "closed_form",
+    salvage: bool = False,
+    confidence_threshold: float = DEFAULT_CONFIDENCE,
+    max_gap_s: float = 0.2,
+    cutoff_hz: float | None = None,
+) -> PipelineResult:
+    """Read a recording (or take one already read) and turn it into a robot joint trajectory.
+
+    Parameters
+    ----------
+    source
+        A recording path (MCAP, ROS 1 bag, rosbag2 folder, OpenPose JSON folder, MediaPipe CSV)
+        or a :class:`~gesturedata.types.Recording` from :func:`gesturedata.ingest.read`.
+    topic, fps, salvage
+        Passed to :func:`gesturedata.ingest.read` (ignored for a ``Recording``).
+    robot
+        ``"pepper"`` or ``"nao"``.
+    rate_hz
+        Output frame rate, Hz.
+    mirror
+        Mirror imitation (swap left and right).
+    person
+        Speaker track index (default: picked automatically).
+    method
+        Arm inverse: ``"closed_form"`` or ``"pantilt"``.
+    confidence_threshold, max_gap_s, cutoff_hz
+        Normalisation parameters (:func:`gesturedata.normalize.normalize`).
+
+    Returns
+    -------
+    PipelineResult
+
+    Raises
+    ------
+    GestureDataError
+        From each stage; a recording with neither keypoints nor joint states is an error that
+        says what the file holds.
+    """
+    if isinstance(source, Recording):
+        rec = source
+    else:
+        from gesturedata.ingest import read
+
+        rec = read(source, topic=topic, fps=fps, salvage=salvage)
+    if rec.people is None:
+        if rec.joints is None:
+            raise GestureDataError(
+                f"{rec.path} holds neither keypoints nor joint states; pass --topic with a "
+                "keypoint topic (run `gesturedata inspect` to list them)",
+                path=rec.path,
+                field="topic",
+            )
+        traj = resample_trajectory(rec.joints, rate_hz)
+        return PipelineResult(traj, None, None, rec, summarize(traj, None, rec))
+    from gesturedata.retarget import retarget
+
+    keypoints = normalize(
+        rec,
+        person=person,
+        confidence_threshold=confidence_threshold,
+        max_gap_s=max_gap_s,
+        cutoff_hz=cutoff_hz,
+        rate_hz=rate_hz,
+    )
+    traj = retarget(keypoints, robot=robot, mirror=mirror, method=method)
+    return PipelineResult(traj, keypoints, rec.people, rec, summarize(traj, keypoints, rec))

@@ -1,0 +1,136 @@
+"""Recording → trajectory: normalise + retarget end to end, joint-state recordings, bad input."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from normalize.normalize_synth import body_motion, camera_from_body, make_people
+
+from gesturedata import layouts
+from gesturedata.errors import GestureDataError, NormalizeError
+from gesturedata.pipeline import PipelineResult, recording_to_trajectory
+from gesturedata.robots import get_robot
+from gesturedata.types import (
+    CameraInfo,
+    DepthStream,
+    JointTrajectory,
+    Provenance,
+    Recording,
+)
+
+FS = 30.0
+W, H = 640, 480
+K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
+
+
+def _metric_recording(seconds: float = 6.0) -> tuple[Recording, np.ndarray]:
+    t = np.arange(int(seconds * FS)) / FS
+    cam = camera_from_body(body_motion(t))
+    cam[90:105, layouts.index("BODY_25+HANDS", "RWrist")] = np.nan  # 0.5 s: splits
+    cam[40:42, layouts.index("BODY_25+HANDS", "LElbow")] = np.nan  # short: filled
+    people = make_people(cam[:, None], t, space="metric", image_size=None)
+    return Recording(path="synthetic.mcap", format="mcap", people=people), t
+
+
+def test_metric_keypoints_to_pepper_trajectory() -> None:
+    rec, _ = _metric_recording()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = recording_to_trajectory(rec, robot="pepper", rate_hz=15.0)
+    assert isinstance(res, PipelineResult)
+    traj = res.trajectory
+    robot = get_robot("pepper")
+    assert traj.joints == robot.unit_joints and traj.robot == "pepper"
+    assert np.isfinite(traj.q).all()
+    lo, hi, vmax = robot.limits(traj.joints)
+    assert (traj.q >= lo - 1e-9).all() and (traj.q <= hi + 1e-9).all()
+    for s in np.unique(traj.segment_ids()):
+        m = traj.segment_ids() == s
+        np.testing.assert_allclose(np.diff(traj.times[m]), 1 / 15.0, atol=1e-9)
+        if m.sum() > 1:
+            v = np.abs(np.diff(traj.q[m], axis=0)) * 15.0
+            assert (v <= vmax * (1 + 1e-6)).all()
+    assert res.keypoints is not None and res.keypoints.frame_id == "body"
+    assert res.raw is rec.people and res.recording is rec
+    s = res.summary
+    assert s["frames"] == traj.n_frames and s["segments"] == 2
+    assert s["rate_hz"] == pytest.approx(15.0)
+    assert s["dropped_frames"] == 15 and s["counts"]["dropped_frames"] == 15
+    assert s["counts"]["filled_points"] >= 2
+    assert set(s["clipped_frames"]) == set(traj.joints)
+    assert s["source"]["format"] == "mcap"
+    names = [st["step"] for st in s["steps"]]
+    for step in ("pick_speaker", "mask_low_confidence", "to_body_frame", "fill_gaps", "lowpass"):
+        assert step in names
+    assert names.index("lowpass") < names.index("resample") < names.index("retarget")
+
+
+def test_retargeted_elbow_follows_the_speaker() -> None:
+    # the forearm swing of the synthetic speaker shows up in ElbowRoll at its 1 Hz frequency
+    rec, _ = _metric_recording(8.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = recording_to_trajectory(rec)
+    seg0 = res.trajectory.segment_ids() == 1
+    er = res.trajectory.column("LElbowRoll")[seg0]
+    f = np.fft.rfftfreq(er.size, 1 / 15.0)
+    spec = np.abs(np.fft.rfft(er - er.mean()))
+    assert abs(f[np.argmax(spec)] - 1.0) < 0.15
+    assert np.ptp(er) > 0.3
+
+
+def test_two_dimensional_keypoints_with_depth(tmp_path: Path) -> None:
+    t = np.arange(45) / FS
+    cam = camera_from_body(body_motion(t * 0.1))[:, :25]  # slow motion
+    uvw = cam @ K.T
+    uv = uvw[..., :2] / uvw[..., 2:3]
+    depth = np.zeros((t.size, H, W), np.uint16)
+    for f in range(t.size):  # a patch of each point's depth, nearer drawn last
+        for k in np.argsort(-cam[f, :, 2]):
+            if np.isfinite(uv[f, k]).all():
+                u, v = np.rint(uv[f, k]).astype(int)
+                depth[f, max(v - 3, 0) : v + 4, max(u - 3, 0) : u + 4] = round(cam[f, k, 2] * 1e3)
+    people = make_people(uv[:, None], t, space="pixel")
+    people = type(people)(**{**people.__dict__, "layout": "BODY_25"})
+    info = CameraInfo(W, H, K, np.zeros(5), "plumb_bob", "camera_color_optical_frame")
+    rec = Recording(
+        "synthetic.bag",
+        "ros1bag",
+        people=people,
+        depth=DepthStream(t, 0, depth, 0.001),
+        camera_info=info,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = recording_to_trajectory(rec, robot="nao")
+    assert res.trajectory.robot == "nao" and np.isfinite(res.trajectory.q).all()
+    assert res.keypoints is not None
+    assert any(s["step"] == "lift_to_3d" for s in res.keypoints.provenance.steps)
+    # without depth: the clear error
+    bare = Recording("synthetic.bag", "ros1bag", people=people)
+    with pytest.raises(NormalizeError, match=r"camera-info topic.*3D keypoints"):
+        recording_to_trajectory(bare)
+    with pytest.raises(NormalizeError, match=r"no depth images$|no depth images and camera"):
+        recording_to_trajectory(bare)
+
+
+def test_joint_state_recording_is_resampled() -> None:
+    t = np.cumsum(np.full(200, 0.01))  # 100 Hz /joint_states
+    joints = ("HeadYaw", "HeadPitch", "HipRoll")
+    q = np.stack([np.sin(t), 0.1 * t, np.zeros_like(t)], 1)
+    traj = JointTrajectory(t, q, joints, "pepper", provenance=Provenance("robot.mcap", "ab12"))
+    rec = Recording("robot.mcap", "mcap", joints=traj)
+    res = recording_to_trajectory(rec, rate_hz=15.0)
+    assert res.keypoints is None and res.raw is None
+    assert res.trajectory.joints == joints
+    np.testing.assert_allclose(np.diff(res.trajectory.times), 1 / 15.0, atol=1e-9)
+    np.testing.assert_allclose(res.trajectory.q[:, 0], np.sin(res.trajectory.times), atol=1e-3)
+    assert res.summary["source"]["sha256"] == "ab12" and res.summary["frames"] == 30
+
+
+def test_recording_without_keypoints_or_joints() -> None:
+    with pytest.raises(GestureDataError, match="neither keypoints nor joint states"):
+        recording_to_trajectory(Recording("empty.mcap", "mcap"))

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+
 from gesturedata import layouts
 from gesturedata.robots import RobotModel
 from gesturedata.types import KeypointSequence, Provenance
+
 
 def build_seq(
     named: dict[str, np.ndarray],
@@ -47,7 +49,7 @@ def head_points(yaw: np.ndarray, pitch: np.ndarray, top: np.ndarray) -> dict[str
 
 
 def body_points_from_q(model: RobotModel, q: np.ndarray) -> dict[str, np.ndarray]:
-    """Body-frame keypoints (origin at the shoulder midpoint) of the robot posed at ``q`` (T, 14)."""
+    """Body-frame keypoints (origin: shoulder midpoint) of the robot posed at (T, 14) ``q``."""
     fk = model.forward_kinematics(q)
     neck = 0.5 * (fk["LShoulder"] + fk["RShoulder"])
     pts = {

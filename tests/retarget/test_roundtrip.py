@@ -16,7 +16,9 @@ TOL = {"pepper": (0.5, 2.0), "nao": (0.01, 0.01)}  # median, 95th percentile, de
 def _errors_deg(model_name: str, q: np.ndarray, out: np.ndarray) -> dict[str, np.ndarray]:
     joints = get_robot(model_name).unit_joints
     return {
-        f"{s}{a}": np.degrees(np.abs(out[:, joints.index(f"{s}{a}")] - q[:, joints.index(f"{s}{a}")]))
+        f"{s}{a}": np.degrees(
+            np.abs(out[:, joints.index(f"{s}{a}")] - q[:, joints.index(f"{s}{a}")])
+        )
         for s in "LR"
         for a in ARM
     }

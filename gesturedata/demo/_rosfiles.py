@@ -1,0 +1,77 @@
+"""Write message streams to a ROS 2 MCAP file (mcap's writer, CDR) or a ROS 1 bag (rosbags).
+
+Both write atomically: into a temporary file beside the target, renamed into place at the end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from mcap.writer import CompressionType, Writer
+from rosbags.rosbag1 import Writer as Bag1Writer
+
+from gesturedata._files import atomic_file
+from gesturedata.demo._streams import Message
+
+__all__ = ["write_bag1", "write_mcap"]
+
+_LIBRARY = "gesturedata demo"
+
+
+def write_mcap(path: Path, messages: Iterable[Message], store: Any) -> dict[str, int]:
+    """Write ``messages`` (ROS 2 objects of ``store``) as a ``ros2`` profile MCAP.
+
+    Schemas are ``ros2msg`` text generated from the typestore (dependencies appended after
+    ``===`` separators, as rosbag2 writes them); chunks are zstd-compressed.
+
+    Returns
+    -------
+    Message count per topic.
+    """
+    counts: dict[str, int] = {}
+    channels: dict[str, int] = {}
+    with atomic_file(path) as tmp, tmp.open("wb") as fh:
+        writer = Writer(fh, chunk_size=1 << 20, compression=CompressionType.ZSTD)
+        writer.start(profile="ros2", library=_LIBRARY)
+        for m in messages:
+            if m.topic not in channels:
+                text, _ = store.generate_msgdef(m.msgtype, ros_version=2)
+                schema = writer.register_schema(m.msgtype, "ros2msg", text.encode())
+                channels[m.topic] = writer.register_channel(m.topic, "cdr", schema)
+            seq = counts.get(m.topic, 0)
+            writer.add_message(
+                channels[m.topic],
+                log_time=m.log_ns,
+                data=bytes(store.serialize_cdr(m.msg, m.msgtype)),
+                publish_time=m.log_ns,
+                sequence=seq,
+            )
+            counts[m.topic] = seq + 1
+        writer.finish()
+    return counts
+
+
+def write_bag1(path: Path, messages: Iterable[Message], store: Any) -> dict[str, int]:
+    """Write ``messages`` (ROS 1 objects of ``store``) as a ROS 1 bag with LZ4 chunks.
+
+    Returns
+    -------
+    Message count per topic.
+    """
+    counts: dict[str, int] = {}
+    with atomic_file(path) as tmp:
+        tmp.unlink()  # rosbags creates the file itself and refuses an existing one
+        writer = Bag1Writer(tmp)
+        writer.set_compression(Bag1Writer.CompressionFormat.LZ4)
+        with writer:
+            conns: dict[str, Any] = {}
+            for m in messages:
+                if m.topic not in conns:
+                    conns[m.topic] = writer.add_connection(
+                        m.topic, m.msgtype, typestore=store, callerid="/gesturedata_demo"
+                    )
+                writer.write(conns[m.topic], m.log_ns, store.serialize_ros1(m.msg, m.msgtype))
+                counts[m.topic] = counts.get(m.topic, 0) + 1
+    return counts

@@ -1,0 +1,156 @@
+"""`convert` end to end on Choregraphe animations and bad files, the CLI, and kill -9 atomicity."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+from click.testing import CliRunner
+
+from gesturedata.animations import read_animation
+from gesturedata.cli import _group
+from gesturedata.dataset.convert import convert
+from gesturedata.dataset.folder import read_dataset
+from gesturedata.dataset.units import cut_units
+from gesturedata.errors import DatasetError
+from gesturedata.reference_library import write_reference_library
+from gesturedata.trajectory import resample_trajectory
+
+GESTUREDATA = Path(sys.executable).parent / "gesturedata"
+
+
+@pytest.fixture(scope="module")
+def animations(tmp_path_factory) -> list[Path]:
+    lib = tmp_path_factory.mktemp("lib") / "anims"
+    return write_reference_library(lib, variants=1)[:6]
+
+
+def test_convert_animations(animations, tmp_path):
+    summary = convert(animations, tmp_path / "ds", jobs=1, speakers=["a", "b"] * 3)
+    assert summary.files == 6 and not summary.failures
+    ds = read_dataset(tmp_path / "ds")
+    assert ds.manifest["counts"]["units"] == summary.units == ds.units.n_units
+    assert set(ds.units.index["speaker"]) == {"a", "b"}
+    expected = 0
+    for path, name in zip(animations, ds.recording_names(), strict=True):
+        traj = resample_trajectory(read_animation(path), 15.0)
+        got = ds.trajectory(name)
+        assert got.n_frames == traj.n_frames
+        for j in traj.joints:
+            if j in got.joints:
+                np.testing.assert_allclose(got.column(j), traj.column(j))
+        expected += cut_units(got)[0].n_units
+    assert summary.units == expected
+    src = ds.manifest["sources"][0]
+    assert src["path"] == str(animations[0].resolve()) and len(src["sha256"]) == 64
+    assert src["format"] == "qianim"
+    params = ds.manifest["params"]
+    assert params["rate_hz"] == 15.0 and params["unit_length"] == 4 and params["robot"] == "pepper"
+    assert "confidence_threshold" in params and "method" in params
+
+
+def test_same_inputs_twice_give_byte_identical_units_in_parallel(animations, tmp_path):
+    convert(animations, tmp_path / "one", jobs=1)
+    convert(animations, tmp_path / "two", jobs=2)
+    for name in ("units.parquet", "frames.parquet"):
+        assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "two" / name).read_bytes()
+
+
+def test_one_bad_file_among_many(animations, tmp_path):
+    bad = tmp_path / "broken.mcap"
+    bad.write_bytes(b"\x89MCAP0\r\n this is not an mcap file")
+    summary = convert([animations[0], bad, animations[1]], tmp_path / "ds", jobs=1)
+    assert summary.files == 2
+    assert [p for p, _ in summary.failures] == [str(bad)]
+    assert summary.failures[0][1].startswith("IngestError: ")
+    assert "truncated or corrupt" in summary.failures[0][1]
+    assert read_dataset(tmp_path / "ds").recording_names() == [
+        animations[0].stem,
+        animations[1].stem,
+    ]
+    with pytest.raises(DatasetError, match="--strict"):
+        convert([animations[0], bad, animations[1]], tmp_path / "strict", jobs=1, strict=True)
+    assert not (tmp_path / "strict").exists()
+
+
+def test_nothing_readable_lists_every_file(tmp_path):
+    a = tmp_path / "a.mcap"
+    a.write_bytes(b"garbage")
+    b = tmp_path / "b.qianim"
+    b.write_text("<not xml")
+    with pytest.raises(DatasetError, match=r"no file converted") as info:
+        convert([a, b], tmp_path / "ds", jobs=2)
+    assert "a.mcap" in str(info.value) and "b.qianim" in str(info.value)
+    assert not (tmp_path / "ds").exists()
+
+
+def test_refusals(animations, tmp_path):
+    convert(animations[:1], tmp_path / "ds", jobs=1)
+    with pytest.raises(DatasetError, match="--force"):
+        convert(animations[:1], tmp_path / "ds")
+    with pytest.raises(DatasetError, match="speaker labels"):
+        convert(animations[:2], tmp_path / "x", speakers=["a"])
+    try:
+        import gesturedata.recognition as recognition
+    except ImportError:
+        recognition = None
+    if recognition is None or not hasattr(recognition, "moving_segments"):
+        with pytest.raises(DatasetError, match="--moving-only"):
+            convert(animations[:1], tmp_path / "m", moving_only=True, jobs=1)
+
+
+def test_cli_json_summary_and_exit_code(animations, tmp_path):
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"nope")
+    runner = CliRunner()
+    args = ["convert", *map(str, animations[:2]), str(bad), "-o", str(tmp_path / "ds"), "--json"]
+    res = runner.invoke(_group, args)
+    assert res.exit_code == 1
+    doc = json.loads(res.stdout)
+    assert doc["files"] == 2 and doc["failures"][0]["path"] == str(bad)
+    assert doc["units"] == read_dataset(tmp_path / "ds").units.n_units
+    res = runner.invoke(_group, ["export", str(tmp_path / "ds"), "--to", "npz", "-o",
+                                 str(tmp_path / "u.npz"), "--json"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    with np.load(tmp_path / "u.npz") as z:
+        assert z["units"].shape[0] == doc["units"]
+
+
+def test_kill_during_write_keeps_the_previous_dataset(animations, tmp_path):
+    out = tmp_path / "ds"
+    convert(animations[:1], out, jobs=1)
+    before = (out / "units.parquet").read_bytes()
+    env = {**os.environ, "GESTUREDATA_TEST_WRITE_DELAY_S": "30"}
+    cmd = [str(GESTUREDATA), "convert", *map(str, animations), "-o", str(out), "--force", "-j", "1"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60
+        partial = []
+        while time.monotonic() < deadline:
+            partial = [p for p in tmp_path.glob(".ds.partial-*") if (p / "manifest.json").exists()]
+            if partial:
+                break
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.05)
+        assert partial, "the writer never started"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    # the previous dataset is intact and readable; the half-written one is hidden beside it
+    assert (out / "units.parquet").read_bytes() == before
+    assert read_dataset(out).recording_names() == [animations[0].stem]
+    assert not (partial[0] / "units.parquet").exists()
+    # the next write to the same target removes what the killed writer left
+    convert(animations[:2], out, force=True, jobs=1)
+    assert not list(tmp_path.glob(".ds.partial-*"))
+    assert pl.read_parquet(out / "units.parquet")["recording"].n_unique() == 2

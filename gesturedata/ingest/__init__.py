@@ -20,6 +20,7 @@ from gesturedata.ingest._inspect import InspectResult, TopicInfo
 from gesturedata.ingest._inspect import inspect as _inspect
 from gesturedata.ingest._jsonkp import KEYPOINTS_JSONSCHEMA, keypoints_json
 from gesturedata.ingest._read import read as _read
+from gesturedata.ingest._read import read_mediapipe as _read_mediapipe
 from gesturedata.types import Recording
 
 __all__ = [
@@ -96,23 +97,7 @@ def read(
 def read_mediapipe(path: str | Path, *, world: bool = True) -> Recording:
     """Read a MediaPipe CSV trial; ``world=False`` reads image-normalised coordinates (with
     hands) even when ``*_world.csv`` files exist. See :func:`read`."""
-    from gesturedata.ingest import _read as r
-    from gesturedata.ingest._mediapipe import read_mediapipe_trial
-
-    stacked, space, prefix = read_mediapipe_trial(Path(path), world=world)
-    frame = "mediapipe_world" if space == "metric" else ""
-    people, counts = r._people(
-        stacked,
-        Path(path),
-        None,
-        "MEDIAPIPE_33+HANDS",
-        space,
-        frame,
-        "column",
-        "rows",
-        sha_of=prefix,
-    )
-    return Recording(str(path), "mediapipe_csv", people=people, counts=counts)
+    return _read_mediapipe(Path(path), world=world)
 
 
 def inspect(path: str | Path) -> InspectResult:

@@ -17,6 +17,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
+
 from gesturedata.errors import IngestError
 from gesturedata.ingest._common import (
     BATCH_BYTES,
@@ -198,17 +201,23 @@ class _McapFile:
                     st.last_ns = max(st.last_ns, ci.message_end_time)
                     st.count = counts.get(cid, st.count)
                     continue
-                for t in times:
-                    _count(stats, cid, t)
+                if times.size == 0:
+                    continue
+                st = stats[cid]
+                lo, hi = int(times.min()), int(times.max())
+                st.first_ns = lo if st.count == 0 else min(st.first_ns, lo)
+                st.last_ns = max(st.last_ns, hi)
+                st.count += int(times.size)
 
-    def _message_index_times(self, off: int) -> list[int] | None:
+    def _message_index_times(self, off: int) -> npt.NDArray[np.uint64] | None:
+        """Log times (ns) listed in the MessageIndex record at ``off``; None if unreadable."""
         buf = self._buf
         if off + 15 > self.size or buf[off] != 0x07:
             return None
         n = _U32.unpack_from(buf, off + 11)[0] // 16
         if off + 15 + 16 * n > self.size:
             return None
-        return list(struct.unpack_from(f"<{2 * n}Q", buf, off + 15)[0::2])
+        return np.frombuffer(buf, "<u8", count=2 * n, offset=off + 15)[0::2].copy()
 
     # -- messages -----------------------------------------------------------------------------
     def _channel_ids(self, topic: str) -> set[int]:
@@ -245,7 +254,7 @@ class _McapFile:
                 lost = 0
                 for cid in ids.intersection(ci.message_index_offsets):
                     times = self._message_index_times(ci.message_index_offsets[cid])
-                    lost += len(times or ())
+                    lost += 0 if times is None else int(times.size)
                 self.lost["salvaged_lost"] = self.lost.get("salvaged_lost", 0) + lost
                 self.lost["salvaged_damaged_chunks"] = (
                     self.lost.get("salvaged_damaged_chunks", 0) + 1

@@ -26,7 +26,7 @@ from gesturedata.types import (
     Recording,
 )
 
-__all__ = ["open_source", "read"]
+__all__ = ["open_source", "read", "read_mediapipe"]
 
 
 def open_source(path: Path, fmt: str, *, salvage: bool) -> Source:
@@ -45,9 +45,11 @@ def open_source(path: Path, fmt: str, *, salvage: bool) -> Source:
     try:
         return BagSource(folder, 2)
     except IngestError:
-        if not (salvage and mcaps):
+        # rosbags cannot open it (a definition it cannot parse, e.g. service events, or a
+        # damaged file): MCAP storage files can still be read one by one, embedded schemas and all
+        if not mcaps:
             raise
-    src = McapSource(mcaps, folder, salvage=True)
+    src = McapSource(mcaps, folder, salvage=salvage)
     src.format = "rosbag2"
     return src
 
@@ -76,14 +78,7 @@ def read(
         people, counts = _people(stacked, p, None, "BODY_25+HANDS", space, frame, "file", "frames")
         return Recording(str(path), fmt, people=people, counts=counts)
     if fmt == "mediapipe_csv":
-        from gesturedata.ingest._mediapipe import read_mediapipe_trial
-
-        stacked, space, prefix = read_mediapipe_trial(p)
-        frame = "mediapipe_world" if space == "metric" else ""
-        people, counts = _people(
-            stacked, p, None, "MEDIAPIPE_33+HANDS", space, frame, "column", "rows", sha_of=prefix
-        )
-        return Recording(str(path), fmt, people=people, counts=counts)
+        return read_mediapipe(p)
     source = open_source(p, fmt, salvage=salvage)
     try:
         return _read_container(
@@ -93,6 +88,18 @@ def read(
         close = getattr(source, "close", None)
         if close is not None:
             close()
+
+
+def read_mediapipe(path: Path, *, world: bool = True) -> Recording:
+    """A MediaPipe CSV trial as a Recording (see :func:`gesturedata.ingest.read_mediapipe`)."""
+    from gesturedata.ingest._mediapipe import read_mediapipe_trial
+
+    stacked, space, prefix = read_mediapipe_trial(path, world=world)
+    frame = "mediapipe_world" if space == "metric" else ""
+    people, counts = _people(
+        stacked, path, None, "MEDIAPIPE_33+HANDS", space, frame, "column", "rows", sha_of=prefix
+    )
+    return Recording(str(path), "mediapipe_csv", people=people, counts=counts)
 
 
 def _read_container(

@@ -11,37 +11,33 @@ mixture) and ``gan`` (seed 000's GAN, needs torch) are registered there like any
 
 Public names: ``Generator``, ``GeneratorBase``, ``GeneratorInfo``, ``available_generators``,
 ``load_generator``, ``coerce_params``, ``parse_assignments``, ``units_to_trajectory``, ``train``,
-``generate``, ``read_model``. Names load lazily from their submodule.
+``generate``, ``read_model``.
 """
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+# Imported eagerly (all light: torch loads only when the GAN trains or samples). This also keeps
+# the functions ``train`` and ``generate`` bound here rather than the submodule ``train``.
+from gesturedata.generators.base import (
+    Generator,
+    GeneratorBase,
+    coerce_params,
+    parse_assignments,
+)
+from gesturedata.generators.playback import units_to_trajectory
+from gesturedata.generators.registry import GeneratorInfo, available_generators, load_generator
+from gesturedata.generators.train import generate, read_model, train
 
-_LAZY: dict[str, str] = {
-    "Generator": "base",
-    "GeneratorBase": "base",
-    "coerce_params": "base",
-    "parse_assignments": "base",
-    "GeneratorInfo": "registry",
-    "available_generators": "registry",
-    "load_generator": "registry",
-    "units_to_trajectory": "playback",
-    "train": "train",
-    "generate": "train",
-    "read_model": "train",
-}
-
-__all__ = sorted(_LAZY)
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        module = importlib.import_module(f"gesturedata.generators.{_LAZY[name]}")
-        return getattr(module, name)
-    raise AttributeError(f"module 'gesturedata.generators' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return __all__
+__all__ = [
+    "Generator",
+    "GeneratorBase",
+    "GeneratorInfo",
+    "available_generators",
+    "coerce_params",
+    "generate",
+    "load_generator",
+    "parse_assignments",
+    "read_model",
+    "train",
+    "units_to_trajectory",
+]

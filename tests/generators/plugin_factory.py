@@ -59,6 +59,36 @@ class BootstrapGenerator:
         return {"name": self.name, "params": {"jitter": self.jitter}}
 
 
+from gesturedata.generators import GeneratorBase
+
+
+class MeanPose(GeneratorBase):
+    """The docs' example: subclasses gesturedata's optional base class."""
+
+    name = "meanpose"
+    requires = ()
+    install_hint = "pip install gd-plugin-test"
+    defaults = {"noise_rad": 0.05}
+
+    def fit(self, units, rng):
+        self.mean = units.units.mean(axis=0)
+        return {"n_units": units.n_units}
+
+    def sample(self, n, rng):
+        noise = rng.normal(0, self.params["noise_rad"], (n, *self.mean.shape))
+        return (self.mean + noise).astype(np.float32)
+
+    def save(self, folder):
+        np.save(Path(folder) / "mean.npy", self.mean, allow_pickle=False)
+        (Path(folder) / "params.json").write_text(json.dumps(self.params))
+
+    @classmethod
+    def load(cls, folder):
+        model = cls(**json.loads((Path(folder) / "params.json").read_text()))
+        model.mean = np.load(Path(folder) / "mean.npy", allow_pickle=False)
+        return model
+
+
 class NeedsMissing(BootstrapGenerator):
     name = "needs_missing"
     requires = ("gd_surely_absent_module",)
@@ -89,6 +119,7 @@ def build_plugin(site: Path, *, broken_entry: bool = False) -> Path:
         "[gesturedata.generators]",
         "bootstrap = gd_plugin_test:BootstrapGenerator",
         "needs_missing = gd_plugin_test:NeedsMissing",
+        "meanpose = gd_plugin_test:MeanPose",
     ]
     if broken_entry:
         entries.append("broken = gd_plugin_test.nowhere:Gen")

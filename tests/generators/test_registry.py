@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import numpy as np
 import pytest
 from plugin_factory import build_plugin
 
@@ -90,3 +91,23 @@ def test_plugin_that_is_not_a_generator_class(
     assert not odd.available and "not a generator class" in odd.error
     with pytest.raises(ModelError, match=r"'odd'.*unavailable.*not a generator class"):
         load_generator("odd")
+
+
+def test_plugin_on_the_base_class_trains_and_generates_in_process(
+    tmp_path: Path, dataset_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from gesturedata.dataset import read_dataset
+    from gesturedata.generators import generate, read_model, train
+
+    monkeypatch.syspath_prepend(str(build_plugin(tmp_path / "site")))
+    with pytest.raises(ModelError, match=r"no parameter 'noise'.*noise_rad \(default 0\.05\)"):
+        train(dataset_path, "meanpose", tmp_path / "m", params={"noise": "1"})
+    model = train(dataset_path, "meanpose", tmp_path / "m", seed=1, params={"noise_rad": "0"})
+    doc = read_model(model)
+    assert doc["params"] == {"noise_rad": 0.0} and doc["package"] == "gd-plugin-test"
+    out = generate(model, seconds=2.0, out=tmp_path / "d", seed=0)
+    q = read_dataset(out).trajectory("meanpose").q
+    # zero noise: every unit is the mean unit of the training data (within the limits)
+    mean_unit = read_dataset(dataset_path).units.units.mean(axis=0)
+    np.testing.assert_allclose(q[:4], mean_unit, atol=1e-5)
+    np.testing.assert_allclose(q[4:8], mean_unit, atol=1e-5)

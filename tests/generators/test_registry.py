@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from generator_helpers import small_units
 from plugin_factory import build_plugin
 
 from gesturedata.errors import ModelError
@@ -111,3 +112,21 @@ def test_plugin_on_the_base_class_trains_and_generates_in_process(
     mean_unit = read_dataset(dataset_path).units.units.mean(axis=0)
     np.testing.assert_allclose(q[:4], mean_unit, atol=1e-5)
     np.testing.assert_allclose(q[4:8], mean_unit, atol=1e-5)
+
+
+def test_gan_without_torch_is_unavailable_with_the_install_command(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "torch", None)  # what an environment without torch sees
+    gan = {i.name: i for i in available_generators()}["gan"]
+    assert not gan.available and gan.missing == ["torch"]
+    assert gan.install_hint == "pip install 'gesturedata[gan]'"
+    assert {i.name: i for i in available_generators()}["gmm"].available
+    with pytest.raises(
+        ModelError, match=r"needs torch.*install it with: pip install 'gesturedata\[gan\]'"
+    ):
+        load_generator("gan")
+    with pytest.raises(ModelError, match=r"needs torch.*gesturedata\[gan\]"):
+        GANGenerator(epochs=1).fit(small_units(8), np.random.default_rng(0))

@@ -246,7 +246,17 @@ def generate(
     model_path = Path(model_path)
     doc = read_model(model_path)
     name = str(doc["generator"])
-    cls = load_generator(name)
+    try:
+        cls = load_generator(name)
+    except ModelError as err:
+        package = doc.get("package") or "its package"
+        raise ModelError(
+            f"{model_path} was trained with generator {name!r} from {package} "
+            f"{doc.get('package_version', '')}, which cannot be loaded here: {err}",
+            path=model_path,
+            field="generator",
+            value=name,
+        ) from err
     model = cls.load(model_path / _GENERATOR_DIR)
     joints = tuple(str(j) for j in doc["joints"])
     rate_hz = float(doc["rate_hz"])

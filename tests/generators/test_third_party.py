@@ -100,3 +100,20 @@ def test_without_the_plugin_path_it_is_unknown(tmp_path: Path, dataset_path: Pat
     )
     assert run.returncode == 1
     assert "unknown generator 'bootstrap'" in run.stderr
+
+
+def test_generate_with_a_model_whose_plugin_is_gone(tmp_path: Path, dataset_path: Path) -> None:
+    site = build_plugin(tmp_path / "site")
+    model = tmp_path / "m"
+    trained = _cli(
+        ["train", str(dataset_path), "-g", "bootstrap", "-o", str(model)], site, tmp_path
+    )
+    assert trained.returncode == 0, trained.stderr
+    run = subprocess.run(
+        [*GESTUREDATA, "generate", str(model), "-s", "1", "-o", str(tmp_path / "d")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 1 and "Traceback" not in run.stderr
+    assert "trained with generator 'bootstrap' from gd-plugin-test 0.3.1" in run.stderr

@@ -93,16 +93,16 @@ def _continuous(a: F64, lower: float, upper: float) -> F64:
     return unwrapped + 2 * np.pi * k
 
 
-def _rot_y(a: F64) -> F64:
+def _rot_y_inv(a: F64 | float, v: F64) -> F64:
+    """``R_y(a)ᵀ v`` for (T,) or scalar angles and (T, 3) vectors."""
     c, s = np.cos(a), np.sin(a)
-    z, o = np.zeros_like(a), np.ones_like(a)
-    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], 1)
+    return np.stack([c * v[:, 0] - s * v[:, 2], v[:, 1], s * v[:, 0] + c * v[:, 2]], axis=1)
 
 
-def _rot_z(a: F64) -> F64:
+def _rot_z_inv(a: F64, v: F64) -> F64:
+    """``R_z(a)ᵀ v`` for (T,) angles and (T, 3) vectors."""
     c, s = np.cos(a), np.sin(a)
-    z, o = np.zeros_like(a), np.ones_like(a)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], 1)
+    return np.stack([c * v[:, 0] + s * v[:, 1], c * v[:, 1] - s * v[:, 0], v[:, 2]], axis=1)
 
 
 def _wrap(a: F64) -> F64:
@@ -201,8 +201,7 @@ def arm_angles(
     sp, sr = _shoulder(u, robot, side, np.radians(singular_deg))
     sp = _continuous(sp, lo[0], hi[0])
     _, tau = arm_geometry(robot, side)
-    frame = _rot_y(sp) @ _rot_z(sr) @ _rot_y(np.full_like(sp, tau))
-    fp = np.einsum("tji,tj->ti", frame, f)  # frameᵀ · f
+    fp = _rot_y_inv(tau, _rot_z_inv(sr, _rot_y_inv(sp, f)))  # (R_y(SP) R_z(SR) R_y(τ))ᵀ f
     if side == "L":
         er = -np.arccos(np.clip(fp[:, 0], -1.0, 1.0))
         ey = np.arctan2(-fp[:, 2], -fp[:, 1])

@@ -102,34 +102,46 @@ def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str,
     return model, {**DEFAULTS, **params}
 
 
-def _mirror(points: F64, layout: str) -> F64:
-    """Swap left and right points and negate the lateral (Y) axis."""
-    names = layouts.layout_points(layout)
-    idx = {n: i for i, n in enumerate(names)}
-    perm = []
-    for n in names:
-        other = ("R" + n[1:]) if n.startswith("L") else ("L" + n[1:]) if n.startswith("R") else n
-        perm.append(idx.get(other, idx[n]))
-    out = points[:, perm].copy()
-    out[..., 1] *= -1.0
-    return out
+def _mirrored_name(name: str) -> str:
+    if name.startswith("L"):
+        return "R" + name[1:]
+    if name.startswith("R"):
+        return "L" + name[1:]
+    return name
 
 
 class _Points:
-    """Named (T, 3) float64 access to a (T, K, 3) array of one layout (NaN for absent names)."""
+    """Named (T, 3) float64 access to the (T, K, 3) points of one layout.
 
-    def __init__(self, points: F64, layout: str) -> None:
+    Only the points asked for are converted (a whole BODY_25+HANDS hour in float64 is 170 MB).
+    Absent names give NaN. With ``mirror`` a name reads its left/right counterpart with the
+    lateral (Y) axis negated: mirror imitation.
+    """
+
+    def __init__(self, points: npt.NDArray[np.floating[Any]], layout: str, mirror: bool) -> None:
         self._p = points
         self._names = set(layouts.layout_points(layout))
         self._layout = layout
+        self._mirror = mirror
+        self._cache: dict[str, F64] = {}
 
     def has(self, name: str) -> bool:
         return name in self._names
 
     def __getitem__(self, name: str) -> F64:
-        if name not in self._names:
-            return np.full((self._p.shape[0], 3), np.nan)
-        return self._p[:, layouts.index(self._layout, name)]
+        if name in self._cache:
+            return self._cache[name]
+        source = _mirrored_name(name) if self._mirror else name
+        if source not in self._names:
+            source = name
+        if source not in self._names:
+            out = np.full((self._p.shape[0], 3), np.nan)
+        else:
+            out = self._p[:, layouts.index(self._layout, source)].astype(np.float64)
+            if self._mirror:
+                out[:, 1] *= -1.0
+        self._cache[name] = out
+        return out
 
     def mid(self, a: str, b: str) -> F64:
         return 0.5 * (self[a] + self[b])
@@ -155,20 +167,27 @@ def _arm(
         valid &= np.linalg.norm(w - e, axis=1) >= p["min_bone_m"]
     names = [f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")]
     neutral = np.array([model.neutral[j] for j in names])
-    out = np.tile(neutral, (n, 1))
-    if valid.any():
-        if method == "closed_form":
-            out[valid] = arms.arm_angles(s[valid], e[valid], w[valid], side=side, robot=model,
-                                         singular_deg=p["singular_deg"],
-                                         straight_elbow_deg=p["straight_elbow_deg"])  # fmt: skip
-        else:
-            pantilt = importlib.import_module("gesturedata.retarget.pantilt")
-            out[valid] = pantilt.arm_angles(
-                s[valid], e[valid], w[valid], side=side, robot=model, times=times[valid]
-            )
+    every = bool(valid.all())
+    if every:
+        out = _arm_method(s, e, w, side, model, method, times, p)
+    else:
+        out = np.tile(neutral, (n, 1))
+        if valid.any():
+            out[valid] = _arm_method(s[valid], e[valid], w[valid], side, model, method,
+                                     times[valid], p)  # fmt: skip
     fallback = "held the last valid angles" if valid.any() else "used the neutral arm pose"
     _warn_missing(f"{side} arm points (Shoulder, Elbow, Wrist)", int((~valid).sum()), n, fallback)
-    return hold_last(out, valid, neutral)
+    return out if every else hold_last(out, valid, neutral)
+
+
+def _arm_method(s: F64, e: F64, w: F64, side: arms.Side, model: RobotModel, method: str,
+                times: F64, p: dict[str, Any]) -> F64:  # fmt: skip
+    if method == "closed_form":
+        return arms.arm_angles(s, e, w, side=side, robot=model, singular_deg=p["singular_deg"],
+                               straight_elbow_deg=p["straight_elbow_deg"])  # fmt: skip
+    pantilt = importlib.import_module("gesturedata.retarget.pantilt")
+    out: F64 = pantilt.arm_angles(s, e, w, side=side, robot=model, times=times)
+    return out
 
 
 def _head(pts: _Points, model: RobotModel, mode: str, p: dict[str, Any]) -> F64:
@@ -275,10 +294,7 @@ def retarget(
         body-frame, or a shoulder that is missing in every frame.
     """
     model, p = _check(seq, robot, method, head, params)
-    pts_arr = np.asarray(seq.points, dtype=np.float64)
-    if mirror:
-        pts_arr = _mirror(pts_arr, seq.layout)
-    pts = _Points(pts_arr, seq.layout)
+    pts = _Points(seq.points, seq.layout, bool(mirror))
     for name in ("LShoulder", "RShoulder"):
         if not np.isfinite(pts[name]).all(1).any():
             raise RetargetError(

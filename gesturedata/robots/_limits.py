@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -51,26 +52,37 @@ def limit_velocity(
     new_segment = np.zeros(n - 1, dtype=bool)
     if segments is not None:
         new_segment = np.diff(np.asarray(segments)) != 0
-    for j in range(q.shape[1]):
-        step = vmax[j] * dt  # (T-1,) largest change allowed from frame t-1 to t
-        x = q[:, j]
-        yj = y[:, j]
-        # where the output equals the input at t-1, frame t violates iff the raw step does
-        violations = np.flatnonzero((np.abs(np.diff(x)) > step * (1 + 1e-12)) & ~new_segment) + 1
-        k = 0
-        t = 0
-        while k < len(violations):
-            t = int(violations[k])
-            # step through the lagging stretch until the output meets the input again
-            while t < n:
-                if new_segment[t - 1]:
-                    break
-                d = x[t] - yj[t - 1]
-                s = step[t - 1]
-                if abs(d) <= s:
-                    yj[t] = x[t]
-                    break
-                yj[t] = yj[t - 1] + (s if d > 0 else -s)
-                t += 1
-            k = int(np.searchsorted(violations, t, side="right"))
+    # where the output equals the input at t-1, frame t violates iff the raw step does
+    allowed = vmax[None, :] * dt[:, None]  # (T-1, J) largest change from frame t-1 to t
+    violates = (np.abs(np.diff(q, axis=0)) > allowed * (1 + 1e-12)) & ~new_segment[:, None]
+    dt_list: list[float] | None = None
+    new_list: list[bool] | None = None
+    for j in np.flatnonzero(violates.any(axis=0)):
+        if dt_list is None or new_list is None:
+            dt_list, new_list = dt.tolist(), new_segment.tolist()
+        viol = (np.flatnonzero(violates[:, j]) + 1).tolist()
+        y[:, j] = _lagging_stretches(q[:, j].tolist(), float(vmax[j]), dt_list, new_list, viol)
     return y, y != q
+
+
+def _lagging_stretches(
+    xs: list[float], vmax: float, dt: list[float], new_segment: list[bool], violations: list[int]
+) -> list[float]:
+    """Step the rate limiter through each stretch that starts at a violation until it catches up.
+
+    Plain Python floats: the stretches are short and scalar numpy indexing would dominate.
+    """
+    ys = list(xs)
+    n = len(xs)
+    k = 0
+    while k < len(violations):
+        t = violations[k]
+        while t < n and not new_segment[t - 1]:
+            d = xs[t] - ys[t - 1]
+            s = vmax * dt[t - 1]
+            if -s <= d <= s:
+                break  # caught up: ys[t] == xs[t] already
+            ys[t] = ys[t - 1] + (s if d > 0 else -s)
+            t += 1
+        k = bisect.bisect_right(violations, t, lo=k)
+    return ys

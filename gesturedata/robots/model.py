@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
-from gesturedata.robots import _limits
+from gesturedata.robots import _fk, _limits
 from gesturedata.robots._tables import CoupledLimit, JointSpec
 
 __all__ = ["UNIT_JOINTS", "RobotModel"]
@@ -26,37 +26,6 @@ UNIT_JOINTS: tuple[str, ...] = (
 
 HAND_ACTUATORS = frozenset({"LHand", "RHand"})
 """Joints whose value is an opening 0 … 1, not an angle: they do not rotate their child frame."""
-
-
-def _rot_rpy(rpy: tuple[float, float, float]) -> F64:
-    """(3, 3) rotation of URDF roll-pitch-yaw angles: ``Rz(yaw) @ Ry(pitch) @ Rx(roll)``."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def _rot_axis(axis: F64, angle: F64) -> F64:
-    """(T, 3, 3) rotations by ``angle`` (T,) rad about the unit ``axis`` (3,) (Rodrigues)."""
-    c, s = np.cos(angle), np.sin(angle)
-    x, y, z = axis
-    out = np.empty((angle.shape[0], 3, 3))
-    one_c = 1.0 - c
-    out[:, 0, 0] = c + x * x * one_c
-    out[:, 0, 1] = x * y * one_c - z * s
-    out[:, 0, 2] = x * z * one_c + y * s
-    out[:, 1, 0] = y * x * one_c + z * s
-    out[:, 1, 1] = c + y * y * one_c
-    out[:, 1, 2] = y * z * one_c - x * s
-    out[:, 2, 0] = z * x * one_c - y * s
-    out[:, 2, 1] = z * y * one_c + x * s
-    out[:, 2, 2] = c + z * z * one_c
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -277,7 +246,8 @@ class RobotModel:
             )
         col = {j: i for i, j in enumerate(joints)}
         n = q.shape[0]
-        cache: dict[str, tuple[F64 | None, F64]] = {"torso": (None, np.zeros((n, 3)))}
+        # (3, 3, T) rotations, None for the identity; (3, T) positions
+        cache: dict[str, tuple[F64 | None, F64]] = {"torso": (None, np.zeros((3, n)))}
 
         def pose(link: str) -> tuple[F64 | None, F64]:
             if link in cache:
@@ -285,30 +255,24 @@ class RobotModel:
             spec = self._by_child.get(link)
             if spec is None:
                 raise RetargetError(f"robot {self.name!r} has no link {link!r}", value=link)
-            r_par, p_par = pose(spec.parent)
-            r_org = _rot_rpy(spec.rpy)
-            xyz = np.asarray(spec.xyz)
-            if r_par is None:
-                p = p_par + xyz
-                r_fix: F64 = np.broadcast_to(r_org, (n, 3, 3))
-            else:
-                p = p_par + r_par @ xyz
-                r_fix = r_par @ r_org
+            r, p_par = pose(spec.parent)
+            p = _fk.offset(r, p_par, spec.xyz)
+            if any(spec.rpy):
+                r = _fk.times_const(r, _fk.rot_rpy(spec.rpy), n)
             if spec.name in col and spec.name not in HAND_ACTUATORS:
-                r: F64 | None = r_fix @ _rot_axis(np.asarray(spec.axis), q[:, col[spec.name]])
-            else:
-                r = None if (r_par is None and not np.any(spec.rpy)) else np.array(r_fix)
+                r = _fk.rotate(r, spec.axis, q[:, col[spec.name]])
             cache[link] = (r, p)
             return r, p
 
         out: dict[str, tuple[F64, F64]] = {}
-        eye = np.broadcast_to(np.eye(3), (n, 3, 3))
-        for name, (link, offset) in self.points.items():
+        for name, (link, off) in self.points.items():
             r_l, p_l = pose(link)
-            if r_l is None:
-                out[name] = (np.array(eye), p_l + np.asarray(offset))
-            else:
-                out[name] = (r_l, p_l + r_l @ np.asarray(offset))
+            rot = (
+                np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+                if r_l is None
+                else r_l.transpose(2, 0, 1)
+            )
+            out[name] = (rot, np.ascontiguousarray(_fk.offset(r_l, p_l, off).T))
         return out
 
     def forward_kinematics(

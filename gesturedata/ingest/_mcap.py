@@ -77,8 +77,17 @@ class McapSource:
     def __init__(self, paths: list[Path], shown: Path, *, salvage: bool = False) -> None:
         self.path = shown
         self.salvage = salvage
-        self.lost: dict[str, int] = {}
-        self._files = [_McapFile(p, salvage=salvage, lost=self.lost) for p in paths]
+        self._files = [_McapFile(p, salvage=salvage) for p in paths]
+
+    @property
+    def lost(self) -> dict[str, int]:
+        """What salvage skipped: ``salvaged_lost`` messages in damaged chunks,
+        ``salvaged_damaged_chunks``, ``salvaged_bytes_lost`` after the first damage of a file."""
+        out: dict[str, int] = {}
+        for f in self._files:
+            for k, v in f.lost().items():
+                out[k] = out.get(k, 0) + v
+        return out
 
     def topics(self) -> list[TopicStats]:
         """Every channel (merged by topic across files) with type, count and log-time range."""
@@ -110,10 +119,10 @@ class McapSource:
 
 
 class _McapFile:
-    def __init__(self, path: Path, *, salvage: bool, lost: dict[str, int]) -> None:
+    def __init__(self, path: Path, *, salvage: bool) -> None:
         self.path = path
         self.salvage = salvage
-        self.lost = lost
+        self._lost_msgs: dict[int, int] = {}  # damaged chunk offset -> messages lost there
         try:
             with path.open("rb") as fh:
                 self._buf: Any = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
@@ -146,6 +155,11 @@ class _McapFile:
                 raise self._error(self._damage) from err
             self._scan_definitions()
             return
+        if summary is not None:
+            for sid, sch in summary.schemas.items():
+                self.schemas[sid] = (sch.name, sch.encoding, bytes(sch.data))
+            for cid, ch in summary.channels.items():
+                self.channels[cid] = (ch.topic, ch.schema_id, ch.message_encoding)
         if summary is None or not summary.chunk_indexes:
             self._scan_definitions()
             return
@@ -155,10 +169,16 @@ class _McapFile:
                     _DamageError(c.chunk_start_offset, "a chunk index points past EOF")
                 )
         self._summary = summary
-        for sid, s in summary.schemas.items():
-            self.schemas[sid] = (s.name, s.encoding, bytes(s.data))
-        for cid, ch in summary.channels.items():
-            self.channels[cid] = (ch.topic, ch.schema_id, ch.message_encoding)
+
+    def lost(self) -> dict[str, int]:
+        """Salvage counts of this file (empty when nothing was skipped)."""
+        out: dict[str, int] = {}
+        if self._lost_msgs:
+            out["salvaged_lost"] = sum(self._lost_msgs.values())
+            out["salvaged_damaged_chunks"] = len(self._lost_msgs)
+        if self._damage is not None and self._summary is None:
+            out["salvaged_bytes_lost"] = self.size - self._damage.offset
+        return out
 
     def _error(self, dmg: _DamageError) -> IngestError:
         return IngestError(
@@ -255,10 +275,8 @@ class _McapFile:
                 for cid in ids.intersection(ci.message_index_offsets):
                     times = self._message_index_times(ci.message_index_offsets[cid])
                     lost += 0 if times is None else int(times.size)
-                self.lost["salvaged_lost"] = self.lost.get("salvaged_lost", 0) + lost
-                self.lost["salvaged_damaged_chunks"] = (
-                    self.lost.get("salvaged_damaged_chunks", 0) + 1
-                )
+                key = ci.chunk_start_offset
+                self._lost_msgs[key] = self._lost_msgs.get(key, 0) + lost
                 continue
             for cid, log_ns, data in found:
                 if cid in ids:
@@ -277,7 +295,6 @@ class _McapFile:
     def _linear(self, ids: set[int] | None) -> Iterator[tuple[int, int, bytes]]:
         """Every message record from the start; stops at damage (salvage) or raises."""
         buf, pos = self._buf, 8
-        seen = 0
         try:
             while pos < self.size:
                 if pos + 9 > self.size:
@@ -291,22 +308,14 @@ class _McapFile:
                     return
                 if op == _OP_CHUNK:
                     records, base = _decompress_chunk(buf, pos + 9, end)
-                    for item in _records(records, ids, base, self):
-                        seen += 1
-                        yield item
+                    yield from _records(records, ids, base, self)
                 elif op in (_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE):
-                    for item in _records(buf[pos:end], ids, pos, self):
-                        seen += 1
-                        yield item
+                    yield from _records(buf[pos:end], ids, pos, self)
                 pos = end
         except _DamageError as dmg:
             if not self.salvage:
                 raise self._error(dmg) from None
             self._damage = dmg
-            self.lost["salvaged_read"] = self.lost.get("salvaged_read", 0) + seen
-            self.lost["salvaged_bytes_lost"] = self.lost.get("salvaged_bytes_lost", 0) + (
-                self.size - dmg.offset
-            )
 
     def _scan_definitions(self) -> None:
         for _ in self._linear(set()):
@@ -334,6 +343,13 @@ def _count(stats: dict[int, TopicStats], cid: int, log_ns: int) -> None:
         st.first_ns = min(st.first_ns, log_ns)
         st.last_ns = max(st.last_ns, log_ns)
     st.count += 1
+
+
+def _zstd_error() -> type[Exception]:
+    import zstandard
+
+    err: type[Exception] = zstandard.ZstdError
+    return err
 
 
 def _decompress_chunk(buf: Any, pos: int, end: int) -> tuple[Any, int]:
@@ -365,7 +381,7 @@ def _decompress_chunk(buf: Any, pos: int, end: int) -> tuple[Any, int]:
             )
     except _DamageError:
         raise
-    except (RuntimeError, ValueError) as err:  # zstandard.ZstdError is a RuntimeError subclass
+    except (_zstd_error(), RuntimeError, ValueError) as err:  # lz4.frame raises RuntimeError
         raise _DamageError(pos, f"the {compression} chunk does not decompress ({err})") from err
     if len(records) != usize:
         raise _DamageError(pos, f"chunk holds {len(records)} bytes, its header says {usize}")

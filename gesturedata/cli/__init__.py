@@ -68,8 +68,26 @@ def _group() -> None:
     """gesturedata: robot gesture datasets and evaluation, from ROS recordings to reports."""
 
 
+def _format_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    line: str | None = None,
+) -> str:
+    """One line per warning for a user (no source line); the class name for our own warnings."""
+    from gesturedata.errors import GestureDataWarning
+
+    if issubclass(category, GestureDataWarning):
+        return f"warning: {message}\n"
+    return f"warning ({category.__name__}): {message}\n"
+
+
 def main(argv: list[str] | None = None) -> Any:
     """Run the CLI; a :class:`GestureDataError` prints as ``error: ...`` and exits with code 1."""
+    import warnings
+
+    warnings.formatwarning = _format_warning
     try:
         return _group.main(args=argv, prog_name="gesturedata", standalone_mode=False)
     except GestureDataError as err:

@@ -205,7 +205,8 @@ def evaluate_systems(
     reference_description
         Where the reference came from (recorded in the parameters).
     """
-    from gesturedata.metrics import fgd, motion_battery
+    from gesturedata.metrics.fgd import fgd
+    from gesturedata.metrics.motion import motion_battery
     from gesturedata.metrics.fgd import GMMPosteriorSpace
 
     real_units: UnitSet = real.units

@@ -147,7 +147,8 @@ def _swap_into_place(tmp: Path, out: Path) -> None:
 def _run_stages(
     config: ReportConfig, tmp: Path, *, say: Callable[[str], None], audits: bool
 ) -> dict[str, Any]:
-    from gesturedata.dataset import convert, read_dataset
+    from gesturedata.dataset.convert import convert
+    from gesturedata.dataset.folder import read_dataset
     from gesturedata.report.evaluate import evaluate_systems, load_reference_units
 
     timer = _Timer(say)
@@ -332,7 +333,7 @@ def _random_baseline(config: ReportConfig, human: Any, out: Path, seconds: float
 
 def _held_out_half(config: ReportConfig, human: Any, reference: Any) -> dict[str, Any]:
     """FGD between two random halves of the human units (the floor any system is compared to)."""
-    from gesturedata.metrics import fgd
+    from gesturedata.metrics.fgd import fgd
     from gesturedata.metrics.fgd import GMMPosteriorSpace
 
     x = human.units.flat().astype(np.float64)
@@ -378,14 +379,27 @@ def _sanity(systems: dict[str, dict[str, Any]]) -> dict[str, Any]:
 
 
 def _questionnaire(config: ReportConfig) -> dict[str, Any]:
-    from gesturedata.metrics.stats import compare_systems, read_questionnaires
+    from gesturedata.metrics.stats.compare import compare_systems
+    from gesturedata.metrics.stats.questionnaire import parse_scale, read_questionnaire
 
-    table = read_questionnaires(list(config.questionnaire_files), scale=config.scale)
+    table = read_questionnaire(list(config.questionnaire_files), scale=parse_scale(config.scale))
     a, b = config.questionnaire_systems
     rep = compare_systems(table, a, b, alpha=config.alpha, correction=config.correction).to_dict()
     rep["systems"] = [a, b]
     rep["files"] = [str(p) for p in config.questionnaire_files]
+    rep["note"] = _questionnaire_note(config)
     return rep
+
+
+def _questionnaire_note(config: ReportConfig) -> str:
+    """Say plainly when the ratings are the project's simulated example."""
+    simulated = [p.name for p in config.questionnaire_files if "example" in p.name]
+    if simulated:
+        return (
+            f"{', '.join(simulated)}: SIMULATED ratings written by `gesturedata demo` to show the "
+            "table's shape; not data from people."
+        )
+    return ""
 
 
 def _figures(

@@ -39,7 +39,7 @@ repeats = 3
 seed = 0
 [questionnaire]
 files = ["{qcsv}"]
-systems = ["gan", "gmm"]
+systems = ["OpenPose_GAN", "OpenNI_GAN"]
 """
     path = tmp / "report.toml"
     path.write_text(text, encoding="utf-8")

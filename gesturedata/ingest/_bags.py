@@ -89,7 +89,11 @@ class BagSource:
             return self._stats
         stats: dict[str, TopicStats] = {}
         for c in self._conns:
-            enc = "ros1" if self.format == "ros1bag" else c.ext.serialization_format
+            enc = (
+                "ros1"
+                if self.format == "ros1bag"
+                else getattr(c.ext, "serialization_format", "cdr")
+            )
             stats.setdefault(c.topic, TopicStats(c.topic, normalize_type(c.msgtype), enc))
         try:
             for c, t, _ in self._reader.messages():

@@ -87,7 +87,11 @@ class Source(Protocol):
 
     path: Path
     format: str
-    lost: dict[str, int]
+
+    @property
+    def lost(self) -> dict[str, int]:
+        """Counts of what salvage skipped."""
+        ...
 
     def topics(self) -> list[TopicStats]:
         """Every topic with type, encoding, count and first/last log time."""

@@ -70,7 +70,7 @@ def _groups(datas: Sequence[bytes]) -> list[tuple[npt.NDArray[np.intp], npt.NDAr
         if length < 16:
             out.append((idx, np.zeros((len(idx), 0), np.uint8)))
             continue
-        joined = b"".join([datas[i] for i in idx])
+        joined = b"".join([datas[int(i)] for i in idx])
         out.append((idx, np.frombuffer(joined, np.uint8).reshape(len(idx), int(length))))
     return out
 

@@ -15,7 +15,7 @@ import struct
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -450,7 +450,7 @@ def _decoder_for(
                     field=topic,
                 ) from err
             if fn is not None:
-                return fn
+                return cast(GenericDecoder, fn)
         from gesturedata.ingest.msgdefs import typestore
 
         store, typ = typestore(2), normalize_type(schema[0]) if schema else ""

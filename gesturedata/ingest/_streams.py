@@ -31,6 +31,7 @@ def decode_depth(msg: Any, *, where: str) -> tuple[npt.NDArray[Any], float, str]
         data = np.asarray(
             bytearray(msg.data) if isinstance(msg.data, (bytes, list)) else msg.data, dtype=np.uint8
         )
+        dtype: np.dtype[Any]
         if enc in ("16UC1", "mono16"):
             dtype, scale = np.dtype(">u2" if msg.is_bigendian else "<u2"), 0.001
         elif enc == "32FC1":
@@ -63,17 +64,19 @@ def decode_depth(msg: Any, *, where: str) -> tuple[npt.NDArray[Any], float, str]
         raise IngestError(f"{where}: compressedDepth data holds no PNG image", field="data")
     import cv2
 
-    img = cv2.imdecode(np.frombuffer(raw[start:], np.uint8), cv2.IMREAD_UNCHANGED)
-    if img is None or img.ndim != 2:
+    png: npt.NDArray[Any] | None = cv2.imdecode(
+        np.frombuffer(raw[start:], np.uint8), cv2.IMREAD_UNCHANGED
+    )
+    if png is None or png.ndim != 2:
         raise IngestError(f"{where}: the compressedDepth PNG does not decode", field="data")
     if fmt.startswith("32FC1"):
         # inverse-depth quantisation: depth = depthQuantA / (value - depthQuantB), 0 = none
         qa, qb = np.frombuffer(raw[4:12], "<f4")
-        v = img.astype(np.float32)
+        v = png.astype(np.float32)
         with np.errstate(divide="ignore"):
             depth = np.where(v > 0, qa / (v - qb), np.nan).astype(np.float32)
         return depth, 1.0, frame_id
-    return img.astype(np.uint16), 0.001, frame_id
+    return png.astype(np.uint16), 0.001, frame_id
 
 
 def camera_info_from_msg(msg: Any) -> dict[str, Any]:

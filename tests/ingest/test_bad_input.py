@@ -24,7 +24,7 @@ def _offsets(size: int, n: int = 40) -> list[int]:
 
 @pytest.mark.timeout(60)
 def test_written_mcap_cut_at_many_offsets(tmp_path: Path, openpose_recording) -> None:
-    path, stored, _ = openpose_recording("mcap", n=60, chunk_size=30_000)
+    path, _, _ = openpose_recording("mcap", n=60, chunk_size=30_000)
     blob = path.read_bytes()
     cut = tmp_path / "cut.mcap"
     full = read(path).people
@@ -187,7 +187,7 @@ def test_openpose_json_wrong_point_count(tmp_path: Path) -> None:
         "hand_right_keypoints_2d": [],
     }
     (folder / "v_000000000000_keypoints.json").write_text(json.dumps({"people": [person]}))
-    with pytest.raises(IngestError, match="pose_keypoints_2d has 54 values.*COCO"):
+    with pytest.raises(IngestError, match=r"pose_keypoints_2d has 54 values.*COCO"):
         read(folder, fps=25)
 
 

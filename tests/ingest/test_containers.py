@@ -82,7 +82,7 @@ def test_mcap_ros2_writer_and_decoder_agree(tmp_path: Path) -> None:
         w.finish()
     seq = read(path).people
     assert seq is not None
-    pts, conf = _expected(stored)
+    pts, _ = _expected(stored)
     np.testing.assert_array_equal(seq.points, pts)
     # mcap_ros2's per-message decoder gives the same values as the batch decoder, bit for bit
     datas = serialize(msgs, OP)

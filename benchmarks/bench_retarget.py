@@ -7,6 +7,7 @@ a same-run baseline it also times one float64 copy of the keypoint array and pri
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -84,7 +85,9 @@ def main() -> bool:
         t2 = time.perf_counter()
         best_rt, best_fk = min(best_rt, t1 - t0), min(best_fk, t2 - t1)
     total = best_rt + best_fk
-    assert np.isfinite(traj.q).all() and fk["LHand"].shape == (N_FRAMES, 3)
+    if not (np.isfinite(traj.q).all() and np.isfinite(fk["LHand"]).all()):
+        print("   non-finite joint values or FK positions")
+        return False
     clipped = sum(traj.provenance.steps[-1]["clipped_frames"].values())
     print(f"   frames: {N_FRAMES:,} ({N_FRAMES / RATE_HZ / 3600:.1f} h at {RATE_HZ:g} Hz)")
     print(f"   retarget: {best_rt:.3f} s ({N_FRAMES / best_rt:,.0f} frames/s)")
@@ -93,9 +96,10 @@ def main() -> bool:
         f"   retarget + FK: {total:.3f} s ({N_FRAMES / total:,.0f} frames/s); target < {TARGET_S} s"
     )
     print(
-        f"   baseline (float64 copy of the keypoints): {baseline:.4f} s; ratio {total / baseline:.0f}×"
+        f"   baseline (float64 copy of the keypoints): {baseline:.4f} s; "
+        f"ratio {total / baseline:.0f}×"
     )
-    print(f"   clipped joint-frames: {clipped}")
+    print(f"   clipped joint-frames: {clipped}; load average {os.getloadavg()[0]:.1f}")
     return total < TARGET_S
 
 

@@ -110,6 +110,13 @@ def _mirrored_name(name: str) -> str:
     return name
 
 
+_USED = frozenset(f"{s}{n}" for s in "LR" for n in ("Shoulder", "Elbow", "Wrist", "Ear", "Hip")) | {
+    "Nose",
+    "Neck",
+    "MidHip",
+}
+
+
 class _Points:
     """Named (T, 3) float64 access to the (T, K, 3) points of one layout.
 
@@ -119,11 +126,16 @@ class _Points:
     """
 
     def __init__(self, points: npt.NDArray[np.floating[Any]], layout: str, mirror: bool) -> None:
-        self._p = points
         self._names = set(layouts.layout_points(layout))
         self._layout = layout
         self._mirror = mirror
         self._cache: dict[str, F64] = {}
+        self._n = points.shape[0]
+        # gather the points retargeting reads in one pass over the (T, K, 3) array
+        wanted = [n for n in layouts.layout_points(layout) if n in _USED or "Hand." in n]
+        self._slot = {n: k for k, n in enumerate(wanted)}
+        idx = [layouts.index(layout, n) for n in wanted]
+        self._p = np.take(points, idx, axis=1).astype(np.float64)
 
     def has(self, name: str) -> bool:
         return name in self._names
@@ -134,12 +146,12 @@ class _Points:
         source = _mirrored_name(name) if self._mirror else name
         if source not in self._names:
             source = name
-        if source not in self._names:
-            out = np.full((self._p.shape[0], 3), np.nan)
+        if source not in self._slot:
+            out = np.full((self._n, 3), np.nan)
         else:
-            out = self._p[:, layouts.index(self._layout, source)].astype(np.float64)
+            out = self._p[:, self._slot[source]]
             if self._mirror:
-                out[:, 1] *= -1.0
+                out = out * np.array([1.0, -1.0, 1.0])
         self._cache[name] = out
         return out
 

@@ -48,7 +48,8 @@ class FrechetTerms:
         ``Tr(S_1) + Tr(S_2) - 2 Tr((S_1 S_2)^{1/2})``.
     n_clamped
         How many eigenvalues (of ``S_1`` and of ``S_1^{1/2} S_2 S_1^{1/2}``, plus the final value)
-        were negative by round-off and set to 0.
+        were negative by round-off and set to 0. Eigenvalues below ``D * eps * max`` (numerically
+        zero: singular covariances such as those of posteriors) are set to 0 too.
     most_negative
         The most negative of those clamped values (0.0 when none was clamped).
     """
@@ -98,7 +99,10 @@ def _clamp(values: F64, name: str) -> tuple[F64, int, float]:
             field=name,
             value=lowest,
         )
-    return np.where(negative, 0.0, values), int(negative.sum()), min(lowest, 0.0)
+    # Below ``D * eps * max`` an eigenvalue is not resolved (numerical null space); its square
+    # root would otherwise add up to sqrt(eps)-sized errors, so it is set to 0 as well.
+    floor = values.size * np.finfo(np.float64).eps * scale
+    return np.where(values < floor, 0.0, values), int(negative.sum()), min(lowest, 0.0)
 
 
 def frechet_terms(
@@ -135,8 +139,9 @@ def frechet_terms(
         np.linalg.eigvalsh(0.5 * (inner + inner.T)), "sigma1^1/2 sigma2 sigma1^1/2"
     )
     diff = m1 - m2
-    mean_term = float(diff @ diff)
-    trace_term = float(np.trace(s1) + np.trace(s2) - 2.0 * np.sqrt(w).sum())
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported just below
+        mean_term = float(diff @ diff)
+        trace_term = float(np.trace(s1) + np.trace(s2) - 2.0 * np.sqrt(w).sum())
     value = mean_term + trace_term
     if not np.isfinite(value):
         raise MetricsError(

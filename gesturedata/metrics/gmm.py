@@ -220,7 +220,7 @@ class GaussianMixture:
             Bad parameters, NaN/inf in ``X``, fewer than ``max(2, K)`` samples, or a covariance
             that is not positive definite (with the remedy).
         """
-        self.fit_predict(X)
+        self._fit(X, stacklevel=3)
         return self
 
     def fit_predict(self, X: ArrayLike) -> I64:
@@ -230,6 +230,9 @@ class GaussianMixture:
         Warns :class:`~gesturedata.errors.ConvergenceWarning` when the kept initialisation did
         not converge within ``max_iter``.
         """
+        return self._fit(X, stacklevel=3)
+
+    def _fit(self, X: ArrayLike, *, stacklevel: int) -> I64:
         X_arr = nx.check_samples(X, n_components=int(self.n_components))
         inits = self._check_params(X_arr.shape[1])
         rng = _as_generator(self.random_state)
@@ -270,7 +273,7 @@ class GaussianMixture:
                 f"(last lower-bound change above tol={self.tol:g}); increase max_iter or tol, "
                 "try other init_params, or check for degenerate data",
                 ConvergenceWarning,
-                stacklevel=2,
+                stacklevel=stacklevel,
             )
         _, log_resp = self._e_step(X_arr)
         labels: I64 = log_resp.argmax(axis=1).astype(np.int64)

@@ -1,0 +1,119 @@
+"""GMM EM iterations against scikit-learn, and FGD timing (``python -m benchmarks gmm``).
+
+Targets (issue 5):
+
+- fit on 100,000 x 56, K = 16, full covariance: each EM iteration at least 3x faster than
+  scikit-learn's ``GaussianMixture`` with the same settings and identical initial parameters,
+  and the same final lower bound;
+- FGD of 10,000 vs 10,000 units (K = 16) under 1 s once the GMM is fitted.
+
+Time per iteration is measured without the set-up both libraries do before EM: each library fits
+twice from the same initial parameters, with ``max_iter = 2`` and ``max_iter = 2 + ITERS``
+(``tol = 0`` so no early stop), and the per-iteration time is the difference divided by ``ITERS``.
+The plain ``total / n_iter_`` of the long fit is printed too.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from typing import Any
+
+import numpy as np
+
+from gesturedata.errors import ConvergenceWarning
+from gesturedata.metrics import GaussianMixture
+from gesturedata.metrics.fgd import GMMPosteriorSpace, fgd
+
+N, D, K = 100_000, 56, 16
+ITERS = 6
+TARGET_RATIO = 3.0
+FGD_UNITS = 10_000
+FGD_TARGET_S = 1.0
+
+
+def _data(rng: np.random.Generator) -> tuple[np.ndarray, dict[str, Any]]:
+    centres = rng.normal(0.0, 3.0, size=(K, D))
+    labels = rng.integers(0, K, size=N)
+    mix = rng.normal(0.0, 0.4, size=(K, D, D))
+    X = centres[labels] + np.einsum("nd,nde->ne", rng.standard_normal((N, D)), mix[labels])
+    X += rng.normal(0.0, 0.5, size=(N, D))
+    init = {
+        "weights_init": np.full(K, 1.0 / K),
+        "means_init": X[rng.choice(N, size=K, replace=False)],
+        "precisions_init": np.broadcast_to(np.eye(D) / X.var(axis=0).mean(), (K, D, D)).copy(),
+    }
+    return X, init
+
+
+def _timed_fit(cls: Any, X: np.ndarray, max_iter: int, init: dict[str, Any]) -> tuple[float, Any]:
+    model = cls(
+        K,
+        covariance_type="full",
+        tol=0.0,
+        max_iter=max_iter,
+        init_params="random_from_data",
+        random_state=0,
+        **init,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.perf_counter()
+        model.fit(X)
+        return time.perf_counter() - t0, model
+
+
+def bench_em(X: np.ndarray, init: dict[str, Any]) -> bool:
+    from sklearn.mixture import GaussianMixture as SkGaussianMixture
+
+    per_iter: dict[str, float] = {}
+    models: dict[str, Any] = {}
+    for name, cls in (("gesturedata", GaussianMixture), ("sklearn", SkGaussianMixture)):
+        short, _ = _timed_fit(cls, X, 2, init)
+        long, model = _timed_fit(cls, X, 2 + ITERS, init)
+        per_iter[name] = (long - short) / ITERS
+        models[name] = model
+        print(
+            f"   EM {name:>11}: {per_iter[name] * 1e3:7.1f} ms/iteration "
+            f"(total/n_iter {long / model.n_iter_ * 1e3:7.1f} ms, n_iter {model.n_iter_}, "
+            f"lower bound {model.lower_bound_:.10f})"
+        )
+    ours, theirs = models["gesturedata"], models["sklearn"]
+    rel = abs(ours.lower_bound_ - theirs.lower_bound_) / abs(theirs.lower_bound_)
+    ratio = per_iter["sklearn"] / per_iter["gesturedata"]
+    print(f"   EM speed-up vs scikit-learn: {ratio:.2f}x (target >= {TARGET_RATIO:.1f}x)")
+    print(f"   lower bound relative difference: {rel:.2e} (target <= 1e-8)")
+    return ratio >= TARGET_RATIO and rel <= 1e-8 and ours.n_iter_ == theirs.n_iter_
+
+
+def bench_fgd(rng: np.random.Generator) -> bool:
+    reference = rng.normal(size=(3000, D))
+    real = rng.normal(size=(FGD_UNITS, D))
+    generated = rng.normal(0.1, 1.1, size=(FGD_UNITS, D))
+    space = GMMPosteriorSpace(n_components=K)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        t0 = time.perf_counter()
+        fgd(real, generated, reference=reference, space=space, repeats=1, seed=0)
+        first = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        result = fgd(real, generated, reference=reference, space=space, repeats=1, seed=0)
+        after_fit = time.perf_counter() - t0
+    print(
+        f"   FGD {FGD_UNITS} vs {FGD_UNITS} units, K={K}: {after_fit:.3f} s with the GMM fitted "
+        f"(first call incl. GMM fit on 3000 units: {first:.3f} s); value {result.mean:.4f} "
+        f"(target < {FGD_TARGET_S:.1f} s)"
+    )
+    return after_fit < FGD_TARGET_S
+
+
+def main() -> bool:
+    rng = np.random.default_rng(0)
+    X, init = _data(rng)
+    ok_em = bench_em(X, init)
+    ok_fgd = bench_fgd(rng)
+    return ok_em and ok_fgd
+
+
+if __name__ == "__main__":
+    raise SystemExit(0 if main() else 1)

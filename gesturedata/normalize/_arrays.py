@@ -6,7 +6,8 @@ import numpy as np
 import numpy.typing as npt
 
 F64 = npt.NDArray[np.float64]
-I32 = npt.NDArray[np.int32]
+Arr = npt.NDArray[np.floating]
+IntArr = npt.NDArray[np.intp]
 BoolArr = npt.NDArray[np.bool_]
 
 
@@ -21,46 +22,65 @@ def segment_bounds(segments: npt.NDArray[np.int32]) -> list[tuple[int, int]]:
     return [(int(lo), int(hi)) for lo, hi in zip(los, his, strict=True)]
 
 
-def prev_next_valid(valid: BoolArr, segments: npt.NDArray[np.int32]) -> tuple[I32, I32]:
-    """Index of the previous and next valid frame of each (frame, column), within a segment.
+def missing_runs(
+    missing: BoolArr, segments: npt.NDArray[np.int32]
+) -> tuple[IntArr, IntArr, IntArr, IntArr, IntArr]:
+    """Runs of missing values per column, split at segment boundaries.
 
     Parameters
     ----------
-    valid
-        (T, C) bool, True where a value is present.
+    missing
+        (T, C) bool, True where a value is missing.
     segments
-        (T,) int32 segment ids; a neighbour in another segment does not count.
+        (T,) segment ids.
 
     Returns
     -------
-    prev, nxt
-        (T, C) int32: the last valid frame at or before ``t`` and the first valid frame at or after
-        ``t`` in the same segment; -1 where there is none.
+    col, start, stop, prev, nxt
+        One entry per run: its column, frames ``[start, stop)``, the valid frame before it and
+        the one after it in the same segment (-1 where the run touches the segment's edge).
     """
-    n = valid.shape[0]
-    idx = np.arange(n, dtype=np.int32)[:, None]
-    prev = np.maximum.accumulate(np.where(valid, idx, np.int32(-1)), axis=0)
-    nxt = np.where(valid, idx, np.int32(n))[::-1]
-    nxt = np.minimum.accumulate(nxt, axis=0)[::-1]
-    # a neighbour before the segment's first frame (or after its last) does not count
-    ar = np.arange(n, dtype=np.int32)
-    change = np.r_[True, segments[1:] != segments[:-1]] if n else np.zeros(0, dtype=bool)
-    first = np.maximum.accumulate(np.where(change, ar, np.int32(0)))
-    ends = np.r_[segments[1:] != segments[:-1], True] if n else np.zeros(0, dtype=bool)
-    last = np.minimum.accumulate(np.where(ends, ar, np.int32(n))[::-1])[::-1]
-    prev = np.where(prev >= first[:, None], prev, np.int32(-1))
-    nxt = np.where(nxt <= last[:, None], nxt, np.int32(-1))
-    return prev, nxt
+    t = missing.shape[0]
+    if t == 0 or not missing.any():
+        e = np.zeros(0, dtype=np.intp)
+        return e, e, e, e, e
+    seg_start = np.r_[True, segments[1:] != segments[:-1]]
+    seg_end = np.r_[segments[1:] != segments[:-1], True]
+    m = np.ascontiguousarray(missing.T)  # (C, T): runs along contiguous memory
+    before = np.zeros_like(m)
+    before[:, 1:] = m[:, :-1]
+    after = np.zeros_like(m)
+    after[:, :-1] = m[:, 1:]
+    starts = m & (~before | seg_start[None])
+    stops = m & (~after | seg_end[None])
+    col, start = np.nonzero(starts)
+    col2, last = np.nonzero(stops)  # same order: runs do not interleave within a column
+    del col2
+    stop = last + 1
+    prev = np.where(seg_start[start], -1, start - 1)
+    nxt = np.where(seg_end[last], -1, stop)
+    return col, start, stop, prev, nxt
+
+
+def _expand(start: IntArr, stop: IntArr) -> tuple[IntArr, IntArr]:
+    """Frames of runs ``[start, stop)`` laid end to end, with each frame's run index."""
+    lengths = stop - start
+    run = np.repeat(np.arange(start.size), lengths)
+    offsets = np.cumsum(lengths) - lengths
+    frames = np.arange(int(lengths.sum())) - offsets[run] + start[run]
+    return frames, run
 
 
 def interp_missing(
-    x: F64,
+    x: Arr,
     times: F64,
     segments: npt.NDArray[np.int32],
     *,
     max_span_s: float = np.inf,
     hold_edges: bool = False,
-) -> tuple[F64, BoolArr]:
+    missing: BoolArr | None = None,
+    inplace: bool = False,
+) -> tuple[Arr, BoolArr]:
     """Linearly interpolate missing runs of each point from the valid values either side.
 
     Parameters
@@ -76,37 +96,48 @@ def interp_missing(
         Only fill a run when the time between the valid samples either side is at most this (s).
     hold_edges
         Also fill runs at a segment's start or end with the nearest valid value.
+    missing
+        (T, C) missing mask, when the caller has it already.
+    inplace
+        Fill ``x`` itself (the caller owns it) instead of a copy.
 
     Returns
     -------
     filled, was_filled
-        (T, C, D) filled copy and a (T, C) mask of the points that were filled.
+        (T, C, D) filled copy (``x`` itself when ``inplace``), and a (T, C) mask of the points
+        that were filled.
     """
-    valid: BoolArr = np.asarray(~np.isnan(x).any(axis=2))
-    prev, nxt = prev_next_valid(valid, segments)
-    missing = ~valid
-    inner = missing & (prev >= 0) & (nxt >= 0)
-    rows, cols = np.nonzero(inner)
-    out = x.copy()
-    if rows.size:
-        p = prev[rows, cols]
-        q = nxt[rows, cols]
-        tp = times[p]
-        span = times[q] - tp
-        ok = span <= max_span_s + 1e-9
-        rows, cols, p, q, tp, span = rows[ok], cols[ok], p[ok], q[ok], tp[ok], span[ok]
-        w = ((times[rows] - tp) / span)[:, None]
-        xp = x[p, cols]
-        out[rows, cols] = xp + (x[q, cols] - xp) * w
-        inner = np.zeros_like(valid)
-        inner[rows, cols] = True
-    filled = inner
+    if missing is None:
+        missing = point_missing(x)
+    col, start, stop, prev, nxt = missing_runs(missing, segments)
+    out = x if inplace else x.copy()
+    filled = np.zeros(missing.shape, dtype=bool)
+    if col.size == 0:
+        return out, filled
+    inner = (prev >= 0) & (nxt >= 0)
+    span = np.where(inner, times[nxt] - times[prev], np.inf)
+    inner &= span <= max_span_s + 1e-9
+    sel = np.flatnonzero(inner)
+    frames, run = _expand(start[sel], stop[sel])
+    r = sel[run]
+    c = col[r]
+    w = ((times[frames] - times[prev[r]]) / span[r]).astype(x.dtype)[:, None]
+    xp = x[prev[r], c]
+    out[frames, c] = xp + (x[nxt[r], c] - xp) * w
+    filled[frames, c] = True
     if hold_edges:
-        lead = missing & (prev < 0) & (nxt >= 0)
-        trail = missing & (nxt < 0) & (prev >= 0)
-        r, c = np.nonzero(lead)
-        out[r, c] = x[nxt[r, c], c]
-        r, c = np.nonzero(trail)
-        out[r, c] = x[prev[r, c], c]
-        filled = filled | lead | trail
+        for cond, src in (((prev < 0) & (nxt >= 0), nxt), ((nxt < 0) & (prev >= 0), prev)):
+            sel = np.flatnonzero(cond)
+            frames, run = _expand(start[sel], stop[sel])
+            r = sel[run]
+            out[frames, col[r]] = x[src[r], col[r]]
+            filled[frames, col[r]] = True
     return out, filled
+
+
+def point_missing(x: Arr) -> BoolArr:
+    """(…, D) points → (…) bool, True where any coordinate is NaN (fast for small D)."""
+    acc = x[..., 0].copy()
+    for d in range(1, x.shape[-1]):
+        acc += x[..., d]
+    return np.isnan(acc)

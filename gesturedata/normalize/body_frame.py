@@ -64,9 +64,22 @@ def convention_for(seq: KeypointSequence) -> Convention:
     return "camera_optical"
 
 
-def _point(pts: F64, layout: str, name: str) -> F64 | None:
+def _rotate_into(pts: npt.NDArray[np.float32], origin: F64, axes: F64) -> npt.NDArray[np.float32]:
+    """``axes[t] @ (pts[t, k] - origin[t])`` for all frames and points, in float32.
+
+    Computed as ``pts @ axesᵀ − axes @ origin`` (one batched product and a broadcast
+    subtraction, no (T, K, 3) temporary for the differences).
+    """
+    a32 = axes.astype(np.float32)
+    shift = np.einsum("tij,tj->ti", axes, origin).astype(np.float32)
+    out = np.matmul(pts, a32.transpose(0, 2, 1))
+    out -= shift[:, None, :]
+    return np.asarray(out, dtype=np.float32)
+
+
+def _point(pts: npt.NDArray[np.float32], layout: str, name: str) -> F64 | None:
     try:
-        return pts[:, layouts.index(layout, name), :]
+        return pts[:, layouts.index(layout, name), :].astype(np.float64)
     except KeyError:
         return None
 
@@ -81,7 +94,7 @@ def _fallback(first: F64 | None, second: F64) -> F64:
     """Per frame: ``first`` where present, else ``second``."""
     if first is None:
         return second
-    return np.where(np.isnan(first).any(axis=1, keepdims=True), second, first)
+    return np.where(np.isnan(first.sum(axis=1, keepdims=True)), second, first)
 
 
 def to_body_frame(
@@ -131,7 +144,7 @@ def to_body_frame(
             field="space",
             value=seq.space,
         )
-    pts = seq.points.astype(np.float64)
+    pts = seq.points  # float32 (T, K, 3); torso vectors below in float64
     ls, rs = _point(pts, seq.layout, "LShoulder"), _point(pts, seq.layout, "RShoulder")
     hip_mid = _mid(_point(pts, seq.layout, "LHip"), _point(pts, seq.layout, "RHip"))
     mid_hip = _point(pts, seq.layout, "MidHip")
@@ -148,7 +161,7 @@ def to_body_frame(
     origin = shoulder_mid if neck is None else _fallback(neck, shoulder_mid)
     up = origin - hip
     lateral = ls - rs
-    missing = np.isnan(up).any(axis=1) | np.isnan(lateral).any(axis=1)
+    missing = np.isnan(up.sum(axis=1)) | np.isnan(lateral.sum(axis=1))
     up_len = np.linalg.norm(up, axis=1)
     lat_len = np.linalg.norm(lateral, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -170,8 +183,8 @@ def to_body_frame(
         )
     x = np.cross(y, z)
     axes = np.stack([x, y, z], axis=1)  # (T, 3 body axes, 3 source coords)
-    body = np.einsum("tij,tkj->tki", axes, pts - origin[:, None, :])
-    body[bad] = np.nan
+    axes[bad] = np.nan
+    body = _rotate_into(pts, origin, axes)
     # sanity checks in the camera frame: chest towards the camera, head up
     r = np.asarray(CONVENTIONS[conv].to_rep103)
     x_cam = x[~bad] @ r.T
@@ -196,7 +209,7 @@ def to_body_frame(
     conf[bad] = 0.0
     return replace(
         seq,
-        points=body.astype(np.float32),
+        points=body,
         confidence=conf,
         frame_id="body",
         provenance=seq.provenance.with_step(

@@ -9,7 +9,7 @@ import numpy as np
 
 from gesturedata import layouts
 from gesturedata.errors import DroppedFramesWarning, NormalizeError
-from gesturedata.normalize._arrays import interp_missing
+from gesturedata.normalize._arrays import interp_missing, point_missing
 from gesturedata.types import KeypointSequence
 
 __all__ = ["CORE_POINTS", "core_indices", "fill_gaps", "mask_low_confidence"]
@@ -68,12 +68,9 @@ def mask_low_confidence(seq: KeypointSequence, threshold: float = 0.3) -> Keypoi
             field="confidence_threshold",
             value=threshold,
         )
-    conf = np.nan_to_num(seq.confidence, nan=0.0)
-    low = conf < threshold
-    present = ~np.isnan(seq.points).any(axis=2)
-    newly = low & present
-    points = seq.points.copy()
-    points[low] = np.nan
+    low = ~(seq.confidence >= threshold)  # NaN confidence counts as low
+    newly = low & ~point_missing(seq.points)
+    points = np.where(low[..., None], np.float32(np.nan), seq.points)
     return replace(
         seq,
         points=points,
@@ -125,10 +122,9 @@ def fill_gaps(
             value=max_gap_s,
         )
     seg_in = seq.segment_ids()
-    x = seq.points.astype(np.float64)
-    filled, was_filled = interp_missing(x, seq.times, seg_in, max_span_s=max_gap_s)
+    filled, was_filled = interp_missing(seq.points, seq.times, seg_in, max_span_s=max_gap_s)
     ci = core_indices(seq.layout, core)
-    keep = ~np.isnan(filled[:, ci, :]).any(axis=(1, 2))
+    keep = ~np.isnan(filled[:, ci, 0].sum(axis=1))
     n_keep = int(keep.sum())
     src = seq.provenance.file or "the keypoint sequence"
     if n_keep == 0:
@@ -159,11 +155,11 @@ def fill_gaps(
             DroppedFramesWarning,
             stacklevel=2,
         )
-    conf = seq.confidence[kept_idx].copy()
+    conf = seq.confidence if n_keep == seq.n_frames else seq.confidence[kept_idx]
     return replace(
         seq,
         times=times,
-        points=filled[kept_idx].astype(np.float32),
+        points=filled if n_keep == seq.n_frames else filled[kept_idx],
         confidence=conf,
         segments=segments,
         provenance=seq.provenance.with_step(

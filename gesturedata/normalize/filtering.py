@@ -9,7 +9,7 @@ import numpy.typing as npt
 from scipy import signal
 
 from gesturedata.errors import NormalizeError
-from gesturedata.normalize._arrays import interp_missing, segment_bounds
+from gesturedata.normalize._arrays import interp_missing, point_missing, segment_bounds
 from gesturedata.types import KeypointSequence
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
@@ -83,11 +83,23 @@ def lowpass(
             value=cutoff_hz,
         )
     t, k, d = seq.points.shape
-    x = seq.points.astype(np.float64)
-    missing = np.isnan(x).any(axis=2)
-    bridged, _ = interp_missing(x, seq.times, seg, hold_edges=True)
+    missing = point_missing(seq.points)
+    bridged = seq.points
+    gap_pts = np.flatnonzero(missing.any(axis=0))
+    if gap_pts.size:
+        # bridge holes (and hold at segment ends) only for the points that have any
+        sub, _ = interp_missing(
+            seq.points[:, gap_pts],
+            seq.times,
+            seg,
+            hold_edges=True,
+            missing=missing[:, gap_pts],
+            inplace=True,  # the fancy-indexed selection is already a copy
+        )
+        bridged = seq.points.copy()
+        bridged[:, gap_pts] = sub
     flat = bridged.reshape(t, k * d)
-    out = flat.copy()
+    pts = flat.copy() if bridged is seq.points else flat
     unfiltered = 0
     if np.isfinite(fs):
         sos = signal.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
@@ -97,19 +109,24 @@ def lowpass(
             if n < 4:
                 unfiltered += 1
                 continue
-            block = flat[lo:hi]
-            cols = np.flatnonzero(~np.isnan(block[0]))
+            cols = np.flatnonzero(~np.isnan(flat[lo]))
             if cols.size == 0:
                 continue
-            pad = min(default_pad, n - 1)
-            out[lo:hi, cols] = signal.sosfiltfilt(sos, block[:, cols], axis=0, padlen=pad)
+            # (C, n) float64 with time contiguous: sosfiltfilt runs fastest along the last axis
+            src = flat[lo:hi] if cols.size == flat.shape[1] else flat[lo:hi, cols]
+            block = np.ascontiguousarray(src.T, dtype=np.float64)
+            filt = signal.sosfiltfilt(sos, block, axis=-1, padlen=min(default_pad, n - 1)).T
+            if cols.size == flat.shape[1]:
+                pts[lo:hi] = filt
+            else:
+                pts[lo:hi, cols] = filt
     else:
         unfiltered = len(segment_bounds(seg))
-    pts = out.reshape(t, k, d)
-    pts[missing] = np.nan
+    points = pts.reshape(t, k, d)
+    points[missing] = np.nan
     return replace(
         seq,
-        points=pts.astype(np.float32),
+        points=points,
         provenance=seq.provenance.with_step(
             "lowpass",
             filter="butterworth_sosfiltfilt",
@@ -163,16 +180,20 @@ def resample(seq: KeypointSequence, rate_hz: float = 15.0) -> KeypointSequence:
     j_all = np.where(w_all >= 1, j_hi, j_all)
     wp = w_all[:, None, None].astype(np.float32)
     a = seq.points[j_all]
-    b = seq.points[j_hi]
-    points = a + (b - a) * wp
+    points = seq.points[j_hi]  # becomes a + (b - a) * w, in place
+    points -= a
+    points *= wp
+    points += a
     ca = seq.confidence[j_all]
-    cb = seq.confidence[j_hi]
-    conf = ca + (cb - ca) * wp[:, :, 0]
+    conf = seq.confidence[j_hi]
+    conf -= ca
+    conf *= wp[:, :, 0]
+    conf += ca
     return replace(
         seq,
         times=np.concatenate(grids),
-        points=points.astype(np.float32),
-        confidence=conf.astype(np.float32),
+        points=points.astype(np.float32, copy=False),
+        confidence=conf.astype(np.float32, copy=False),
         segments=np.concatenate(seg_out),
         provenance=seq.provenance.with_step(
             "resample", rate_hz=float(rate_hz), frames_in=seq.n_frames, frames_out=len(j_all)

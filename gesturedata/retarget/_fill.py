@@ -66,3 +66,18 @@ def range_conv(
     frac = np.clip((value[finite] - p_lo) / (p_hi - p_lo), 0.0, 1.0)
     out[finite] = lo_out + frac * (hi_out - lo_out)
     return out
+
+
+def norm_rows(v: F64) -> F64:
+    """(T,) Euclidean norms of (T, 3) rows (faster than ``np.linalg.norm(v, axis=1)``)."""
+    out: F64 = np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
+    return out
+
+
+def finite_rows(v: F64) -> BoolArr:
+    """(T,) True where every component of a (T, C) row is finite (NaN and ±inf propagate)."""
+    total = v[:, 0].copy()
+    for k in range(1, v.shape[1]):
+        total += v[:, k]
+    out: BoolArr = np.isfinite(total)
+    return out

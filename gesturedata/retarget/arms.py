@@ -32,6 +32,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
+from gesturedata.retarget._fill import finite_rows, norm_rows
 from gesturedata.robots import RobotModel
 
 __all__ = ["arm_angles", "arm_geometry"]
@@ -56,7 +57,7 @@ def arm_geometry(robot: RobotModel, side: Side) -> tuple[F64, float]:
 
 
 def _unit(v: F64) -> tuple[F64, F64]:
-    n = np.linalg.norm(v, axis=-1)
+    n = norm_rows(v)
     with np.errstate(invalid="ignore", divide="ignore"):
         return v / n[:, None], n
 
@@ -190,10 +191,11 @@ def arm_angles(
         )
     u, _ = _unit(elbow - shoulder)
     f, _ = _unit(wrist - elbow)
-    if not (np.isfinite(u).all() and np.isfinite(f).all()):
+    ok = finite_rows(u) & finite_rows(f)
+    if not ok.all():
         raise RetargetError(
             f"{side} arm: non-finite or zero-length upper arm or forearm in "
-            f"{int((~np.isfinite(u).all(1) | ~np.isfinite(f).all(1)).sum())} frames; fill or mask "
+            f"{int((~ok).sum())} frames; fill or mask "
             "them before calling arm_angles",
             field=f"{side}arm",
         )

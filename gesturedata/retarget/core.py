@@ -12,7 +12,7 @@ import numpy.typing as npt
 from gesturedata import layouts
 from gesturedata.errors import GestureDataWarning, RetargetError
 from gesturedata.retarget import arms, hands, head
-from gesturedata.retarget._fill import hold_last
+from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.robots import RobotModel, get_robot
 from gesturedata.types import JointTrajectory, KeypointSequence
 
@@ -110,11 +110,13 @@ def _mirrored_name(name: str) -> str:
     return name
 
 
-_USED = frozenset(f"{s}{n}" for s in "LR" for n in ("Shoulder", "Elbow", "Wrist", "Ear", "Hip")) | {
-    "Nose",
-    "Neck",
-    "MidHip",
-}
+_HAND_USED = ("Wrist", "ThumbTip", "IndexTip", "MiddleTip", "RingTip", "PinkyTip")
+_USED = (
+    frozenset(f"{s}{n}" for s in "LR" for n in ("Shoulder", "Elbow", "Wrist", "Ear", "Hip"))
+    | frozenset(f"{s}Hand.{n}" for s in "LR" for n in _HAND_USED)
+    | {"Nose", "Neck", "MidHip"}
+)
+"""The points retargeting reads; the others are not converted."""
 
 
 class _Points:
@@ -132,7 +134,7 @@ class _Points:
         self._cache: dict[str, F64] = {}
         self._n = points.shape[0]
         # gather the points retargeting reads in one pass over the (T, K, 3) array
-        wanted = [n for n in layouts.layout_points(layout) if n in _USED or "Hand." in n]
+        wanted = [n for n in layouts.layout_points(layout) if n in _USED]
         self._slot = {n: k for k, n in enumerate(wanted)}
         idx = [layouts.index(layout, n) for n in wanted]
         self._p = np.take(points, idx, axis=1).astype(np.float64)
@@ -173,10 +175,10 @@ def _arm(
 ) -> F64:
     s, e, w = pts[f"{side}Shoulder"], pts[f"{side}Elbow"], pts[f"{side}Wrist"]
     n = s.shape[0]
-    valid = np.isfinite(s).all(1) & np.isfinite(e).all(1) & np.isfinite(w).all(1)
+    valid = finite_rows(s) & finite_rows(e) & finite_rows(w)
     with np.errstate(invalid="ignore"):
-        valid &= np.linalg.norm(e - s, axis=1) >= p["min_bone_m"]
-        valid &= np.linalg.norm(w - e, axis=1) >= p["min_bone_m"]
+        valid &= norm_rows(e - s) >= p["min_bone_m"]
+        valid &= norm_rows(w - e) >= p["min_bone_m"]
     names = [f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")]
     neutral = np.array([model.neutral[j] for j in names])
     every = bool(valid.all())
@@ -227,7 +229,7 @@ def _hands(pts: _Points, model: RobotModel, layout: str, p: dict[str, Any]) -> t
         return np.tile(neutral.ravel(), (n, 1)), "neutral (layout has no hand points)"
     hips = pts["MidHip"] if pts.has("MidHip") else pts.mid("LHip", "RHip")
     neck = pts["Neck"] if pts.has("Neck") else pts.mid("LShoulder", "RShoulder")
-    lengths = np.linalg.norm(hips - neck, axis=1)
+    lengths = norm_rows(hips - neck)
     lengths = lengths[np.isfinite(lengths)]
     torso = float(np.median(lengths)) if lengths.size else float(p["torso_length_m"])
     cols = []
@@ -308,7 +310,7 @@ def retarget(
     model, p = _check(seq, robot, method, head, params)
     pts = _Points(seq.points, seq.layout, bool(mirror))
     for name in ("LShoulder", "RShoulder"):
-        if not np.isfinite(pts[name]).all(1).any():
+        if not finite_rows(pts[name]).any():
             raise RetargetError(
                 f"{seq.provenance.file or 'the keypoint sequence'}: {name} is missing in all "
                 f"{seq.n_frames} frames, so the arms cannot be retargeted; check the keypoint "

@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata.retarget._fill import range_conv
+from gesturedata.retarget._fill import finite_rows, norm_rows, range_conv
 
 __all__ = ["hand_side", "hand_values"]
 
@@ -56,12 +56,12 @@ def hand_side(thumb: F64, index: F64, middle: F64, ring: F64, pinky: F64, *, sid
     t = _frontal(thumb)
     line = _frontal(pinky) - t
     count = np.zeros(t.shape[0])
-    valid = np.isfinite(line).all(1) & (np.linalg.norm(np.nan_to_num(line), axis=1) > 1e-9)
+    valid = finite_rows(line) & (np.hypot(line[:, 0], line[:, 1]) > 1e-9)
     for tip in (index, middle, ring):
         rel = _frontal(tip) - t
         above = line[:, 0] * rel[:, 1] - line[:, 1] * rel[:, 0] > 0  # y' > 0 after the rotation
         count += above
-        valid &= np.isfinite(rel).all(1)
+        valid &= finite_rows(rel)
     back_if_up = side == "R"
     up = count >= 2
     palm = ~up if back_if_up else up
@@ -110,14 +110,15 @@ def hand_values(
     """
     sgn = hand_side(tips["Thumb"], tips["Index"], tips["Middle"], tips["Ring"], tips["Pinky"],
                     side=side)  # fmt: skip
-    tp = np.linalg.norm(_frontal(tips["Pinky"]) - _frontal(tips["Thumb"]), axis=1)
+    tp_vec = _frontal(tips["Pinky"]) - _frontal(tips["Thumb"])
+    tp = np.hypot(tp_vec[:, 0], tp_vec[:, 1])
     signed = sgn * tp
     yaw_valid = np.isfinite(signed)
     unit = range_conv(signed, (-1.0, 1.0), percentiles=percentiles)
     low = np.nan_to_num(body_wrist_z, nan=0.0) < -0.5 * torso_length_m
     half = np.where(low, low_scale * wrist_yaw_max, wrist_yaw_max)
     wrist_yaw = unit * half * (1.0 if side == "L" else -1.0)
-    mw = np.linalg.norm(tips["Middle"] - hand_wrist, axis=1)
+    mw = norm_rows(tips["Middle"] - hand_wrist)
     open_valid = np.isfinite(mw)
     opening = range_conv(mw, hand_range, percentiles=percentiles)
     return wrist_yaw, opening, yaw_valid, open_valid

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata.retarget._fill import range_conv
+from gesturedata.retarget._fill import finite_rows, norm_rows, range_conv
 
 __all__ = ["head_angles_3d", "head_angles_seed"]
 
@@ -49,10 +49,11 @@ def head_angles_3d(
     yaw, pitch, valid
         (T,) radians (NaN where not valid) and (T,) bool.
     """
-    both = np.asarray(np.isfinite(lear).all(axis=1) & np.isfinite(rear).all(axis=1))
+    both = finite_rows(lear) & finite_rows(rear)
     mid = np.where(both[:, None], 0.5 * (lear + rear), np.where(np.isfinite(lear), lear, rear))
     h = nose - mid
-    valid = np.isfinite(h).all(1) & (np.linalg.norm(np.nan_to_num(h), axis=1) > 1e-6)
+    valid = finite_rows(h)
+    valid &= np.where(valid, norm_rows(h), 0.0) > 1e-6
     yaw = np.where(valid, np.arctan2(h[:, 1], h[:, 0]), np.nan)
     raw_pitch = np.where(valid, np.arctan2(-h[:, 2], np.hypot(h[:, 0], h[:, 1])), np.nan)
     if neutral_pitch is None:
@@ -86,7 +87,7 @@ def head_angles_seed(
         (T,) radians (NaN where not valid) and (T,) bool.
     """
     nn = nose - neck
-    dist = np.linalg.norm(nn, axis=1)
+    dist = norm_rows(nn)
     valid = np.isfinite(dist) & (dist > 1e-6)
     with np.errstate(invalid="ignore", divide="ignore"):
         lateral = np.where(valid, np.arcsin(np.clip(nn[:, 1] / dist, -1, 1)), np.nan)

@@ -7,12 +7,25 @@ head and hands as seed 000 section 3.2 does (:mod:`~gesturedata.retarget.head`,
 limits (coupled ones included) and the velocity limits, counting clipped frames per joint.
 
 Public names: ``retarget``, ``arm_angles``, ``DEFAULTS``, ``KNOWN_METHODS``, ``KNOWN_HEADS``,
-``KNOWN_LAYOUTS``.
+``SUPPORTED_LAYOUTS``.
 """
 
 from __future__ import annotations
 
 from gesturedata.retarget.arms import arm_angles
-from gesturedata.retarget.core import DEFAULTS, KNOWN_HEADS, KNOWN_LAYOUTS, KNOWN_METHODS, retarget
+from gesturedata.retarget.core import (
+    DEFAULTS,
+    KNOWN_HEADS,
+    KNOWN_METHODS,
+    SUPPORTED_LAYOUTS,
+    retarget,
+)
 
-__all__ = ["DEFAULTS", "KNOWN_HEADS", "KNOWN_LAYOUTS", "KNOWN_METHODS", "arm_angles", "retarget"]
+__all__ = [
+    "DEFAULTS",
+    "KNOWN_HEADS",
+    "KNOWN_METHODS",
+    "SUPPORTED_LAYOUTS",
+    "arm_angles",
+    "retarget",
+]

@@ -16,14 +16,14 @@ from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.robots import RobotModel, get_robot
 from gesturedata.types import JointTrajectory, KeypointSequence
 
-__all__ = ["DEFAULTS", "KNOWN_HEADS", "KNOWN_LAYOUTS", "KNOWN_METHODS", "retarget"]
+__all__ = ["DEFAULTS", "KNOWN_HEADS", "KNOWN_METHODS", "SUPPORTED_LAYOUTS", "retarget"]
 
 F64 = npt.NDArray[np.float64]
 BoolArr = npt.NDArray[np.bool_]
 
 KNOWN_METHODS: tuple[str, ...] = ("closed_form", "pantilt")
 KNOWN_HEADS: tuple[str, ...] = ("3d", "seed")
-KNOWN_LAYOUTS: tuple[str, ...] = (
+SUPPORTED_LAYOUTS: tuple[str, ...] = (
     "BODY_25",
     "BODY_25+HANDS",
     "MEDIAPIPE_33",
@@ -69,10 +69,10 @@ def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str,
             value=unknown,
         )
     model = get_robot(robot)
-    if seq.layout not in KNOWN_LAYOUTS:
+    if seq.layout not in SUPPORTED_LAYOUTS:
         raise RetargetError(
             f"{where}: layout {seq.layout!r} cannot be retargeted; supported layouts: "
-            f"{', '.join(KNOWN_LAYOUTS)}",
+            f"{', '.join(SUPPORTED_LAYOUTS)}",
             path=seq.provenance.file or None,
             field="layout",
             value=seq.layout,
@@ -199,7 +199,17 @@ def _arm_method(s: F64, e: F64, w: F64, side: arms.Side, model: RobotModel, meth
     if method == "closed_form":
         return arms.arm_angles(s, e, w, side=side, robot=model, singular_deg=p["singular_deg"],
                                straight_elbow_deg=p["straight_elbow_deg"])  # fmt: skip
-    pantilt = importlib.import_module("gesturedata.retarget.pantilt")
+    try:
+        pantilt = importlib.import_module("gesturedata.retarget.pantilt")
+    except ModuleNotFoundError as err:
+        if err.name != "gesturedata.retarget.pantilt":
+            raise
+        raise RetargetError(
+            "method 'pantilt' is not available in this installation (no "
+            "gesturedata.retarget.pantilt module); use method='closed_form'",
+            field="method",
+            value=method,
+        ) from err
     out: F64 = pantilt.arm_angles(s, e, w, side=side, robot=model, times=times)
     return out
 

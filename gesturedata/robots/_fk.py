@@ -43,7 +43,8 @@ def rot_axis(axis: F64, angle: F64) -> F64:
 def offset(r: F64 | None, p: F64, xyz: tuple[float, ...]) -> F64:
     """``p + r @ xyz`` for (3, 3, T) ``r`` and (3, T) ``p``, skipping zero components."""
     if r is None:
-        return p + np.asarray(xyz)[:, None]
+        shifted: F64 = p + np.asarray(xyz, dtype=np.float64)[:, None]
+        return shifted
     out = p.copy()
     for k, v in enumerate(xyz):
         if v != 0.0:

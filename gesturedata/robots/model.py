@@ -227,7 +227,8 @@ class RobotModel:
         q
             (T, J) joint values (rad; hands 0 … 1); joints not among ``joints`` are at 0.
         joints
-            Column names (default :attr:`unit_joints`).
+            Column names (default :attr:`unit_joints`). Columns the model does not have (e.g. the
+            wheels or finger joints of a robot ``/joint_states`` recording) are ignored.
 
         Returns
         -------
@@ -235,7 +236,7 @@ class RobotModel:
             Point name → (R (T, 3, 3) orientation of the point's link, p (T, 3) position, m), both
             in the ``torso`` frame (X forward, Y left, Z up). See :meth:`forward_kinematics`.
         """
-        joints = self._check_joints(joints)
+        joints = self.unit_joints if joints is None else tuple(joints)
         q = np.asarray(q, dtype=np.float64)
         if q.ndim != 2 or q.shape[1] != len(joints):
             raise RetargetError(
@@ -287,7 +288,7 @@ class RobotModel:
         q
             (T, J) joint values (rad; hands 0 … 1); modelled joints not in ``joints`` are at 0.
         joints
-            Column names (default :attr:`unit_joints`).
+            Column names (default :attr:`unit_joints`); names the model lacks are ignored.
 
         Returns
         -------

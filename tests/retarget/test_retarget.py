@@ -231,7 +231,7 @@ def test_pantilt_dispatch_is_lazy() -> None:
 
     _, seq = _seq(n=30)
     if importlib.util.find_spec("gesturedata.retarget.pantilt") is None:
-        with pytest.raises(ModuleNotFoundError):
+        with pytest.raises(RetargetError, match="'pantilt' is not available"):
             retarget(seq, method="pantilt")
     else:
         traj = retarget(seq, method="pantilt")

@@ -49,7 +49,9 @@ def test_clip_plain_and_coupled() -> None:
     out, mask = model.clip(q, joints)
     deg = np.degrees(out)
     assert deg[0, 1] == pytest.approx(25.5)
-    assert deg[0, 3] == pytest.approx(-89.5, abs=1e-3) and deg[0, 5] == pytest.approx(89.5, abs=1e-3)
+    assert deg[0, 3] == pytest.approx(-89.5, abs=1e-3) and deg[0, 5] == pytest.approx(
+        89.5, abs=1e-3
+    )
     assert deg[1, 1] == pytest.approx(13.5)
     assert deg[1, 3] == pytest.approx(-78.0) and deg[1, 5] == pytest.approx(78.0)
     # at |yaw| 47.45° (halfway 33.3 … 61.6) the head range is halfway, too

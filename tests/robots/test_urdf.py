@@ -131,3 +131,6 @@ def test_fk_unit_joints_missing_at_zero() -> None:
     np.testing.assert_allclose(fk["LElbow"][0], [-0.057 + 0.1812, 0.14974 + 0.015, 0.08695])
     assert set(fk) == set(LINKS)
     assert fk["Head"].shape == (1, 3)
+    # columns the model does not have (wheels of a /joint_states recording) are ignored
+    fk2 = model.forward_kinematics(np.array([[0.0, 5.0]]), ("LShoulderPitch", "WheelFL"))
+    np.testing.assert_allclose(fk2["LElbow"], fk["LElbow"])

@@ -32,7 +32,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
-from gesturedata.retarget._fill import finite_rows, norm_rows
+from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.robots import RobotModel
 
 __all__ = ["arm_angles", "arm_geometry"]
@@ -62,20 +62,6 @@ def _unit(v: F64) -> tuple[F64, F64]:
         return v / n[:, None], n
 
 
-def _hold(values: F64, defined: npt.NDArray[np.bool_], default: float) -> F64:
-    """Replace undefined entries by the previous defined one (the first defined one at the start,
-    ``default`` when none is defined)."""
-    n = values.shape[0]
-    if n == 0 or defined.all():
-        return values
-    if not defined.any():
-        return np.full(n, default)
-    idx = np.where(defined, np.arange(n), -1)
-    idx = np.maximum.accumulate(idx)
-    idx[idx < 0] = int(np.argmax(defined))
-    return values[idx]
-
-
 def _continuous(a: F64, lower: float, upper: float) -> F64:
     """Pick, per frame, the 2πk representative of an angle series (rad) without 2π jumps.
 
@@ -90,7 +76,7 @@ def _continuous(a: F64, lower: float, upper: float) -> F64:
     unwrapped = np.unwrap(wrapped)
     inside = (wrapped >= lower) & (wrapped <= upper)
     k = np.round((wrapped - unwrapped) / (2 * np.pi))
-    k = _hold(k, inside, float(np.round(-np.median(unwrapped) / (2 * np.pi))))
+    k = hold_last(k, inside, float(np.round(-np.median(unwrapped) / (2 * np.pi))))
     return unwrapped + 2 * np.pi * k
 
 
@@ -135,14 +121,14 @@ def _shoulder(u: F64, robot: RobotModel, side: Side, singular_rad: float) -> tup
         # ambiguous frames: follow the branch's ShoulderPitch of the previous decided frame
         decided = ~both
         sp_dec = np.where(pick2, sp2, sp1)
-        ref = _hold(sp_dec, decided, float(robot.neutral.get(f"{side}ShoulderPitch", 0.0)))
+        ref = hold_last(sp_dec, decided, float(robot.neutral.get(f"{side}ShoulderPitch", 0.0)))
         closer2 = np.abs(_wrap(sp2 - ref)) < np.abs(_wrap(sp1 - ref))
         pick2 = np.where(both, closer2, pick2)
     sp = np.where(pick2, sp2, sp1)
     sr = np.where(pick2, sr2, sr1)
     # ShoulderPitch is undefined when the upper arm lies along the shoulder (y) axis
     defined = np.hypot(u[:, 0], u[:, 2]) > np.sin(singular_rad)
-    sp = _hold(sp, defined, float(robot.neutral.get(f"{side}ShoulderPitch", 0.0)))
+    sp = hold_last(sp, defined, float(robot.neutral.get(f"{side}ShoulderPitch", 0.0)))
     return sp, sr
 
 
@@ -211,6 +197,6 @@ def arm_angles(
         er = np.arccos(np.clip(fp[:, 0], -1.0, 1.0))
         ey = np.arctan2(fp[:, 2], fp[:, 1])
     bent = np.abs(er) > np.radians(straight_elbow_deg)
-    ey = _hold(ey, bent, float(robot.neutral.get(f"{side}ElbowYaw", 0.0)))
+    ey = hold_last(ey, bent, float(robot.neutral.get(f"{side}ElbowYaw", 0.0)))
     ey = _continuous(ey, lo[1], hi[1])
     return np.stack([sp, sr, ey, er], axis=1)

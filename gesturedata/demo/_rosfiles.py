@@ -49,7 +49,7 @@ def write_mcap(path: Path, messages: Iterable[Message], store: Any) -> dict[str,
                 sequence=seq,
             )
             counts[m.topic] = seq + 1
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # mcap's writer lacks annotations
     return counts
 
 

@@ -8,6 +8,7 @@ the same code real tools' files are checked against.
 from __future__ import annotations
 
 import struct
+from functools import cache
 from typing import Any
 
 import cv2
@@ -44,6 +45,13 @@ def header(store: Any, ros: int, stamp_ns: int, frame_id: str, seq: int = 0) -> 
     return t["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
 
 
+@cache
+def _face_zeros(store: Any) -> list[Any]:
+    """70 undetected face points (the face is not tracked); shared, since messages are only read."""
+    point = store.types["openpose_ros_msgs/msg/PointWithProb"]
+    return [point(x=0.0, y=0.0, prob=0.0) for _ in range(_N_FACE)]
+
+
 def _human(store: Any, pixels: F64, prob: F64) -> Any:
     """One ``OpenPoseHuman`` from (67, 2) pixels and (67,) probabilities in BODY_25+HANDS order."""
     t = store.types
@@ -56,8 +64,9 @@ def _human(store: Any, pixels: F64, prob: F64) -> Any:
     seen = prob[:_N_BODY] > 0
     if seen.any():
         lo, hi = pixels[:_N_BODY][seen].min(axis=0), pixels[:_N_BODY][seen].max(axis=0)
-        body_box = box(x=float(lo[0]), y=float(lo[1]), width=float(hi[0] - lo[0]),
-                       height=float(hi[1] - lo[1]))  # fmt: skip
+        body_box = box(
+            x=float(lo[0]), y=float(lo[1]), width=float(hi[0] - lo[0]), height=float(hi[1] - lo[1])
+        )
     else:
         body_box = box(x=0.0, y=0.0, width=0.0, height=0.0)
     return t["openpose_ros_msgs/msg/OpenPoseHuman"](
@@ -68,7 +77,7 @@ def _human(store: Any, pixels: F64, prob: F64) -> Any:
         body_bounding_box=body_box,
         face_bounding_box=box(x=0.0, y=0.0, width=0.0, height=0.0),
         body_key_points_with_prob=body,
-        face_key_points_with_prob=[point(x=0.0, y=0.0, prob=0.0) for _ in range(_N_FACE)],
+        face_key_points_with_prob=_face_zeros(store),
         # the message lists the right hand before the left
         right_hand_key_points_with_prob=right,
         left_hand_key_points_with_prob=left,
@@ -122,7 +131,7 @@ def compressed_depth_msg(
     ``data`` is a 12-byte configuration header (int32 format 0 = PNG, two float32 depth
     quantisation parameters, unused for 16UC1) followed by the 16-bit PNG.
     """
-    ok, png = cv2.imencode(".png", depth_mm, [cv2.IMWRITE_PNG_COMPRESSION, 6])
+    ok, png = cv2.imencode(".png", depth_mm, [cv2.IMWRITE_PNG_COMPRESSION, 1])
     if not ok:  # pragma: no cover - OpenCV failing to encode a valid uint16 array
         raise RuntimeError("OpenCV could not encode a depth frame as PNG")
     data = struct.pack("<iff", 0, 0.0, 0.0) + png.tobytes()

@@ -12,7 +12,7 @@ import numpy.typing as npt
 
 from gesturedata import __version__ as _version
 from gesturedata._files import atomic_file, sha256_path
-from gesturedata.demo import _rosmsgs, _streams
+from gesturedata.demo import _rosmsgs, _streams, camera
 from gesturedata.demo._rosfiles import write_bag1, write_mcap
 from gesturedata.demo._seeds import stream_rng, stream_seed
 from gesturedata.demo.depth import render_depth_mm
@@ -53,8 +53,11 @@ JOINT_STATES_HZ = 50.0
 """Rate of the robot ``/joint_states``, Hz."""
 _MIN_DURATION_S = 20.0
 _MAX_DURATION_S = 3600.0
-_SPEAKER_FILES = {"speaker_a": "speaker_a.mcap", "speaker_b": "speaker_b.bag",
-                  "speaker_c": "speaker_c_openpose"}  # fmt: skip
+_SPEAKER_FILES = {
+    "speaker_a": "speaker_a.mcap",
+    "speaker_b": "speaker_b.bag",
+    "speaker_c": "speaker_c_openpose",
+}
 _N_DEPTH_DROPPED = 2
 
 
@@ -75,7 +78,7 @@ def _check_args(seed: int, duration_s: float) -> tuple[int, float]:
 
 
 def _frame_times(duration_s: float, rate_hz: float) -> F64:
-    return np.arange(int(round(duration_s * rate_hz))) / rate_hz
+    return np.arange(round(duration_s * rate_hz)) / rate_hz
 
 
 def _plan(name: str, seed: int, duration_s: float) -> FaultPlan:
@@ -151,14 +154,15 @@ def _speaker_file(out: Path, name: str, seed: int, duration_s: float) -> dict[st
         "faults": {
             "missed_s": _windows(plan.missed),
             "low_confidence_hand_s": _windows(plan.low_conf),
-            "passerby_s": _windows([(plan.passerby.start_s,
-                                     plan.passerby.start_s + plan.passerby.duration_s)]),
+            "passerby_s": _windows(
+                [(plan.passerby.start_s, plan.passerby.start_s + plan.passerby.duration_s)]
+            ),
             "passerby_frames": int(obs.passerby_present.sum()),
             "dropped_frames": np.flatnonzero(obs.dropped).tolist(),
             "duplicated_frames": np.flatnonzero(obs.duplicated).tolist(),
             "swapped_frames": np.flatnonzero(obs.swapped).tolist(),
         },
-    }  # fmt: skip
+    }
     if name == "speaker_c":
         info["format"] = "openpose_json"
         info["files"] = write_openpose_json(target, name, obs, stream_rng(seed, name, "noise3d"))
@@ -169,9 +173,13 @@ def _speaker_file(out: Path, name: str, seed: int, duration_s: float) -> dict[st
     d_times = _frame_times(duration_s, DEPTH_HZ)
     pb = plan.passerby
     people = [
-        (motion.keypoints(d_times), np.ones(d_times.shape, dtype=bool), motion.profile.body.height_m / 1.75),
+        (
+            motion.keypoints(d_times),
+            np.ones(d_times.shape, dtype=bool),
+            motion.profile.body.height_m / 1.75,
+        ),
         (pb.keypoints(d_times), pb.visible(d_times), pb.body.height_m / 1.75),
-    ]  # fmt: skip
+    ]
     d_dropped = np.zeros(d_times.shape, dtype=bool)
     d_rng = stream_rng(seed, name, "depth")
     d_dropped[d_rng.choice(np.arange(5, len(d_times) - 5), _N_DEPTH_DROPPED, replace=False)] = True
@@ -211,8 +219,14 @@ def _robot_file(out: Path, seed: int, duration_s: float) -> dict[str, Any]:
         for i, s in enumerate(stamps)
     )
     counts = write_mcap(out / "robot_joint_states.mcap", messages, store)
-    return {"format": "mcap", "robot": "pepper", "joint_states_hz": JOINT_STATES_HZ,
-            "joints": list(PEPPER_JOINTS), "motion_seed": motion.seed, "topics": counts}  # fmt: skip
+    return {
+        "format": "mcap",
+        "robot": "pepper",
+        "joint_states_hz": JOINT_STATES_HZ,
+        "joints": list(PEPPER_JOINTS),
+        "motion_seed": motion.seed,
+        "topics": counts,
+    }
 
 
 def missing_files(out_dir: str | Path) -> list[str]:
@@ -263,18 +277,17 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
         "seed": seed,
         "duration_s": duration_s,
         "start_ns": _streams.START_NS,
-        "camera": {"width": 320, "height": 240, "K": _camera_k(), "distortion_model": "plumb_bob",
-                   "D": [0.0] * 5, "frame_id": "camera_color_optical_frame"},
+        "camera": {
+            "width": camera.WIDTH,
+            "height": camera.HEIGHT,
+            "K": camera.camera_matrix().tolist(),
+            "distortion_model": "plumb_bob",
+            "D": [0.0] * 5,
+            "frame_id": camera.CAMERA_FRAME,
+        },
         "layout": "BODY_25+HANDS",
         "files": {f: files[f] for f in DEMO_FILES},
-    }  # fmt: skip
+    }
     with atomic_file(out / MANIFEST_NAME) as tmp:
         tmp.write_text(json.dumps(manifest, indent=2, sort_keys=False) + "\n")
     return [out / f for f in DEMO_FILES] + [out / MANIFEST_NAME]
-
-
-def _camera_k() -> list[list[float]]:
-    from gesturedata.demo.camera import camera_matrix
-
-    out: list[list[float]] = camera_matrix().tolist()
-    return out

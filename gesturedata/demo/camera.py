@@ -1,9 +1,9 @@
 """The demo camera: one pinhole model shared by every demo file, and the scene around it.
 
 The camera stands ``CAMERA_HEIGHT_M`` above the floor and looks horizontally at the speaker. Points
-are expressed in its optical frame (z forward, x right, y down, metres), as RealSense drivers publish
-them. Distortion is zero (``plumb_bob`` with five zero coefficients), so projection is exactly
-``u = fx x / z + cx``, ``v = fy y / z + cy``.
+are expressed in its optical frame (z forward, x right, y down, metres), as RealSense drivers
+publish them. Distortion is zero (``plumb_bob`` with five zero coefficients), so projection is
+exactly ``u = fx x / z + cx``, ``v = fy y / z + cy``.
 """
 
 from __future__ import annotations

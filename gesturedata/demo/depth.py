@@ -28,6 +28,7 @@ from gesturedata.demo.camera import (
 from gesturedata.layouts import layout_points
 
 F64 = npt.NDArray[np.float64]
+F32 = npt.NDArray[np.float32]
 U16 = npt.NDArray[np.uint16]
 
 __all__ = ["CAPSULES", "background_mm", "render_depth_mm"]
@@ -54,7 +55,7 @@ def _capsules() -> tuple[tuple[int, int, float], ...]:
 
 
 CAPSULES = _capsules()
-"""(point a, point b, radius in metres at height 1.75 m) of each drawn bone, BODY_25+HANDS indices."""
+"""Drawn bones: (point a, point b, radius in metres for a 1.75 m person), BODY_25+HANDS indices."""
 _HEAD_RADIUS_M = 0.095
 _U = np.arange(WIDTH, dtype=np.float32)[None, :]
 _V = np.arange(HEIGHT, dtype=np.float32)[:, None]
@@ -67,10 +68,11 @@ def background_mm() -> U16:
     with np.errstate(divide="ignore"):
         floor = np.where(v > CY, CAMERA_HEIGHT_M * FY / (v - CY), np.inf)
     z = np.minimum(np.broadcast_to(floor, (HEIGHT, WIDTH)), WALL_DEPTH_M)
-    return np.round(z * 1000.0).astype(np.uint16)
+    out: U16 = np.round(z * 1000.0).astype(np.uint16)
+    return out
 
 
-def _draw(zbuf: F64, a_px: F64, b_px: F64, za: float, zb: float, r_m: float) -> None:
+def _draw(zbuf: F32, a_px: F64, b_px: F64, za: float, zb: float, r_m: float) -> None:
     """Z-buffer one capsule (bone from a to b, radius r_m) into ``zbuf`` (metres), in place."""
     if min(za, zb) < 0.2:
         return
@@ -98,7 +100,7 @@ def _draw(zbuf: F64, a_px: F64, b_px: F64, za: float, zb: float, r_m: float) -> 
     np.minimum(region, np.where(inside, surface, np.inf), out=region)
 
 
-def _draw_person(zbuf: F64, points_m: F64, scale: float) -> None:
+def _draw_person(zbuf: F32, points_m: F64, scale: float) -> None:
     """Z-buffer one person's capsules; ``points_m`` (67, 3) optical frame, metres."""
     px = project(points_m)
     z = points_m[:, 2]
@@ -152,9 +154,11 @@ def render_depth_mm(
         mm = np.round(depth * np.float32(1000.0))
         mm[shadow] = 0
         for cu, cv, r in zip(
-            rng.uniform(0, WIDTH, n_holes), rng.uniform(0, HEIGHT, n_holes),
-            rng.uniform(1.0, 3.0, n_holes), strict=True,
-        ):  # fmt: skip
+            rng.uniform(0, WIDTH, n_holes),
+            rng.uniform(0, HEIGHT, n_holes),
+            rng.uniform(1.0, 3.0, n_holes),
+            strict=True,
+        ):
             u0, v0 = max(int(cu - r), 0), max(int(cv - r), 0)
             u = _U[:, u0 : int(cu + r) + 2] - np.float32(cu)
             v = _V[v0 : int(cv + r) + 2, :] - np.float32(cv)

@@ -69,15 +69,18 @@ class FaultPlan:
 def plan_faults(rng: np.random.Generator, duration_s: float) -> FaultPlan:
     """Draw where the faults fall in a recording of ``duration_s`` seconds (at least ~20 s)."""
     # missed-detection runs: one of 0.4-0.5 s (a real gap), three of 0.1-0.3 s, well apart
-    lengths = [float(rng.uniform(0.4, 0.5))] + list(rng.uniform(0.1, 0.3, size=3))
-    slots = np.sort(rng.choice(np.arange(1, int(duration_s // 5) - 1), size=4, replace=False))
+    # the recording is cut into slots and each fault takes a different slot, so none overlap
+    lengths = [float(rng.uniform(0.4, 0.5)), *rng.uniform(0.1, 0.3, size=3)]
+    slot = duration_s / 24.0
+    slots = np.sort(rng.choice(np.arange(1, 23), size=4, replace=False))
     missed = tuple(
-        (s := float(5.0 * k + rng.uniform(0.0, 3.0)), s + length)
+        (s := float(slot * k + rng.uniform(0.0, 0.3 * slot)), s + length)
         for k, length in zip(slots, rng.permutation(lengths), strict=True)
     )
     low = []
-    for k in np.sort(rng.choice(np.arange(1, int(duration_s // 4) - 1), size=6, replace=False)):
-        start = float(4.0 * k + rng.uniform(0.0, 2.0))
+    slot = duration_s / 30.0
+    for k in np.sort(rng.choice(np.arange(1, 29), size=6, replace=False)):
+        start = float(slot * k + rng.uniform(0.0, 0.5 * slot))
         low.append((start, start + float(rng.uniform(0.3, 1.2)), ("left", "right")[k % 2]))
     cross = float(rng.uniform(3.5, 5.0))
     start = float(rng.uniform(0.25, 0.7) * (duration_s - cross))

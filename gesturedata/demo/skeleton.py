@@ -1,11 +1,12 @@
 """A human skeleton with fingers: forward kinematics from joint angles to BODY_25+HANDS points.
 
-Segment lengths are fractions of the body height (anthropometric tables in the style of Drillis and
-Contini, as summarised by Winter, *Biomechanics and Motor Control of Human Movement*). Angles are
-given per frame as arrays, so a whole recording is posed in one vectorised call.
+Segment lengths are fractions of the body height (anthropometric tables in the style of Drillis
+and Contini, as summarised by Winter, *Biomechanics and Motor Control of Human Movement*). Angles
+are given per frame as arrays, so a whole recording is posed in one vectorised call.
 
 Body frame (REP-103): origin on the floor between the feet, x forward (out of the chest), y to the
-person's left, z up; metres. Angle channels (radians unless said otherwise; ``s`` is ``l`` or ``r``):
+person's left, z up; metres. Angle channels (radians unless said otherwise; ``s`` is ``l`` or
+``r``):
 
 - ``pelvis_yaw`` (+ turns left), ``sway_x_m``/``sway_y_m`` (pelvis shift, metres),
   ``torso_pitch`` (+ leans forward), ``torso_roll`` (+ leans to the right);
@@ -33,7 +34,7 @@ F64 = npt.NDArray[np.float64]
 __all__ = ["LAYOUT", "N_POINTS", "Proportions", "pose_points", "rot_x", "rot_y", "rot_z"]
 
 LAYOUT = "BODY_25+HANDS"
-"""Point order of :func:`pose_points`: BODY_25, then the left hand's 21, then the right hand's 21."""
+"""Point order of :func:`pose_points`: BODY_25, the left hand's 21, then the right hand's 21."""
 N_POINTS = len(BODY_25) + 2 * len(HAND_21)
 
 _B = {name: i for i, name in enumerate(BODY_25)}
@@ -41,7 +42,8 @@ _L_HAND = len(BODY_25)
 _R_HAND = len(BODY_25) + len(HAND_21)
 
 # per finger: x offset of the knuckle across the palm (fraction of palm width, thumb side +),
-# knuckle depth (fraction of palm length), phalanx lengths (fraction of hand length), fan angle (deg)
+# knuckle depth (fraction of palm length), phalanx lengths (fraction of hand length), fan angle
+# (degrees)
 _FINGERS = (
     ("Index", 0.36, 1.00, (0.23, 0.14, 0.10), -7.0),
     ("Middle", 0.11, 1.02, (0.25, 0.16, 0.10), -1.5),

@@ -89,12 +89,33 @@ DEMO_SPEAKERS: dict[str, SpeakerProfile] = {
 """The three demo speakers (different proportions, position, tempo and handedness)."""
 
 # rest pose (arms hanging, hands relaxed) and the centre of the gesture space, degrees / closure
-_REST = {"sh_flex": 4.0, "sh_abd": 7.0, "sh_rot": 8.0, "elbow": 12.0, "pron": 0.0,
-         "wrist_flex": 5.0, "close": 0.35}  # fmt: skip
-_SPACE = {"sh_flex": 28.0, "sh_abd": 14.0, "sh_rot": 28.0, "elbow": 82.0, "pron": -25.0,
-          "wrist_flex": 0.0, "close": 0.25}  # fmt: skip
-_SPREAD = {"sh_flex": 10.0, "sh_abd": 6.0, "sh_rot": 12.0, "elbow": 12.0, "pron": 30.0,
-           "wrist_flex": 10.0, "close": 0.2}  # fmt: skip
+_REST = {
+    "sh_flex": 4.0,
+    "sh_abd": 7.0,
+    "sh_rot": 8.0,
+    "elbow": 12.0,
+    "pron": 0.0,
+    "wrist_flex": 5.0,
+    "close": 0.35,
+}
+_SPACE = {
+    "sh_flex": 28.0,
+    "sh_abd": 14.0,
+    "sh_rot": 28.0,
+    "elbow": 82.0,
+    "pron": -25.0,
+    "wrist_flex": 0.0,
+    "close": 0.25,
+}
+_SPREAD = {
+    "sh_flex": 10.0,
+    "sh_abd": 6.0,
+    "sh_rot": 12.0,
+    "elbow": 12.0,
+    "pron": 30.0,
+    "wrist_flex": 10.0,
+    "close": 0.2,
+}
 # change of each channel at the bottom of a beat stroke (hand flicks down and opens a little)
 _STROKE = {"sh_flex": -5.0, "elbow": -16.0, "wrist_flex": 16.0, "pron": 6.0, "close": -0.12}
 _DRIFT = {"sh_flex": 5.0, "sh_abd": 3.0, "sh_rot": 8.0, "elbow": 7.0, "pron": 15.0}
@@ -163,8 +184,9 @@ class SpeakerMotion:
         key_t = np.concatenate([[-1.0], np.cumsum(rng.uniform(1.5, 4.0, size=n_keys))])
         key_yaw = rng.normal(0.0, 12.0, size=key_t.shape) * _DEG
         key_yaw = np.clip(key_yaw, -30 * _DEG, 30 * _DEG)
-        return cls(profile, float(duration_s), int(seed), schedule, phrase_pose, wobbles,
-                   (key_t, key_yaw))  # fmt: skip
+        return cls(
+            profile, float(duration_s), int(seed), schedule, phrase_pose, wobbles, (key_t, key_yaw)
+        )
 
     def angles(self, times_s: F64) -> dict[str, F64]:
         """Joint-angle channels at ``times_s``.
@@ -212,8 +234,9 @@ class SpeakerMotion:
         in :data:`~gesturedata.demo.skeleton.LAYOUT` order (body, left hand, right hand).
         """
         body = pose_points(self.profile.body, self.angles(times_s))
-        return _to_camera(body, self.profile.distance_m, self.profile.lateral_m,
-                          180.0 + self.profile.facing_deg)  # fmt: skip
+        return _to_camera(
+            body, self.profile.distance_m, self.profile.lateral_m, 180.0 + self.profile.facing_deg
+        )
 
 
 def _cosine_keys(t: F64, key_t: F64, key_v: F64) -> F64:
@@ -231,13 +254,20 @@ def _to_camera(points_body_m: F64, x_m: F64 | float, y_m: F64 | float, yaw_deg: 
     t = points_body_m.shape[0]
     yaw = np.broadcast_to(np.asarray(yaw_deg, dtype=np.float64) * _DEG, (t,))
     root = np.stack(
-        [np.broadcast_to(np.asarray(x_m, dtype=np.float64), (t,)),
-         np.broadcast_to(np.asarray(y_m, dtype=np.float64), (t,)), np.zeros(t)], axis=1
-    )  # fmt: skip
+        [
+            np.broadcast_to(np.asarray(x_m, dtype=np.float64), (t,)),
+            np.broadcast_to(np.asarray(y_m, dtype=np.float64), (t,)),
+            np.zeros(t),
+        ],
+        axis=1,
+    )
     world = root[:, None] + np.einsum(
         "tij,tkj->tki", rot_z(np.ascontiguousarray(yaw)), points_body_m
     )
     return optical_from_world(world)
+
+
+_PASSERBY_BODY = Proportions(1.66, shoulder_scale=0.95)
 
 
 @dataclass(frozen=True)
@@ -263,7 +293,7 @@ class Passerby:
     depth_m: float = 3.05
     y_from_m: float = 1.6
     y_to_m: float = -1.6
-    body: Proportions = Proportions(1.66, shoulder_scale=0.95)
+    body: Proportions = _PASSERBY_BODY
 
     def visible(self, times_s: F64) -> npt.NDArray[np.bool_]:
         """(T,) bool: whether the walker is in the scene at ``times_s``."""

@@ -1,0 +1,103 @@
+"""``gesturedata keypose``: key-posture imitation of a trajectory or a dataset (seed 001)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+
+from gesturedata.cli._common import emit_json, json_option
+
+__all__ = ["command"]
+
+
+@click.command("keypose")
+@click.argument("path", type=click.Path(exists=True, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    required=True,
+    type=click.Path(path_type=Path),
+    help="Regenerated motion: a trajectory parquet file for a trajectory input, a dataset "
+    "folder for a dataset input.",
+)
+@click.option(
+    "--threshold",
+    type=float,
+    default=0.8,
+    show_default=True,
+    help="Candidate threshold on eq. 1 over consecutive posture changes, in [0, 2).",
+)
+@click.option("--epsilon", type=float, default=0.0, show_default=True, help="ε of the read-out.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the read-out.")
+@click.option("--no-limits", is_flag=True, help="Do not apply the robot's limits.")
+@click.option("--force", is_flag=True, help="Replace an existing output dataset.")
+@json_option
+def command(
+    path: Path,
+    output: Path,
+    threshold: float,
+    epsilon: float,
+    seed: int,
+    no_limits: bool,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """Pick the key postures of PATH (trajectory parquet or dataset) and regenerate its motion."""
+    from gesturedata.keypose import imitate
+
+    opts: dict[str, Any] = {
+        "threshold": threshold,
+        "epsilon": epsilon,
+        "seed": seed,
+        "limits": not no_limits,
+    }
+    if path.is_dir():
+        from gesturedata.dataset.folder import DatasetRecording, read_dataset, write_dataset
+
+        ds = read_dataset(path)
+        recs = []
+        per: dict[str, Any] = {}
+        speakers = {r["name"]: r["speaker"] for r in ds.manifest.get("recordings", [])}
+        for name, traj in ds.trajectories().items():
+            res = imitate(traj, **opts)
+            per[name] = res.summary()
+            speaker = str(speakers.get(name, name))
+            recs.append(
+                DatasetRecording(
+                    name=name,
+                    speaker=speaker,
+                    trajectory=res.trajectory,
+                    source={"path": str(path), "format": "gesturedata.dataset"},
+                )
+            )
+        manifest = ds.manifest
+        write_dataset(
+            output,
+            recs,
+            unit_length=int(manifest.get("unit_length", 4)),
+            stride=int(manifest.get("stride", 4)),
+            params={"keypose": opts, "source_dataset": str(path)},
+            force=force,
+        )
+        doc: dict[str, Any] = {"input": str(path), "output": str(output), "recordings": per}
+    else:
+        from gesturedata.trajectory_io import read_trajectory, write_trajectory
+
+        res = imitate(read_trajectory(path), **opts)
+        write_trajectory(res.trajectory, output)
+        doc = {"input": str(path), "output": str(output), **res.summary()}
+        per = {path.name: res.summary()}
+    if as_json:
+        emit_json(doc)
+        return
+    for name, s in per.items():
+        worst = max(s["rmse_per_joint_rad"].items(), key=lambda kv: kv[1])
+        click.echo(
+            f"{name}: {s['key_postures']} key postures of {s['frames']} frames "
+            f"({s['keys_per_second']:.2f} per s, {s['candidates']} candidates); jerk "
+            f"{s['jerk_before_rad_s3']:.1f} -> {s['jerk_after_rad_s3']:.1f} rad/s^3; "
+            f"largest RMS error {worst[1]:.3f} rad ({worst[0]})"
+        )
+    click.echo(f"wrote {output}")

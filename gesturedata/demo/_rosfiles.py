@@ -15,9 +15,14 @@ from rosbags.rosbag1 import Writer as Bag1Writer
 from gesturedata._files import atomic_file
 from gesturedata.demo._streams import Message
 
-__all__ = ["write_bag1", "write_mcap"]
+__all__ = ["make_readable", "write_bag1", "write_mcap"]
 
 _LIBRARY = "gesturedata demo"
+
+
+def make_readable(path: Path) -> None:
+    """Give a temporary file (created 0600 / folder 0700) the usual 0644 / 0755 permissions."""
+    path.chmod(0o755 if path.is_dir() else 0o644)
 
 
 def write_mcap(path: Path, messages: Iterable[Message], store: Any) -> dict[str, int]:
@@ -50,6 +55,7 @@ def write_mcap(path: Path, messages: Iterable[Message], store: Any) -> dict[str,
             )
             counts[m.topic] = seq + 1
         writer.finish()  # type: ignore[no-untyped-call]  # mcap's writer lacks annotations
+        make_readable(tmp)
     return counts
 
 
@@ -74,4 +80,5 @@ def write_bag1(path: Path, messages: Iterable[Message], store: Any) -> dict[str,
                     )
                 writer.write(conns[m.topic], m.log_ns, store.serialize_ros1(m.msg, m.msgtype))
                 counts[m.topic] = counts.get(m.topic, 0) + 1
+        make_readable(tmp)
     return counts

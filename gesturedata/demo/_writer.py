@@ -13,7 +13,7 @@ import numpy.typing as npt
 from gesturedata import __version__ as _version
 from gesturedata._files import atomic_file, sha256_path
 from gesturedata.demo import _rosmsgs, _streams, camera
-from gesturedata.demo._rosfiles import write_bag1, write_mcap
+from gesturedata.demo._rosfiles import make_readable, write_bag1, write_mcap
 from gesturedata.demo._seeds import stream_rng, stream_seed
 from gesturedata.demo.depth import render_depth_mm
 from gesturedata.demo.faults import FaultPlan, Observations, observe, plan_faults
@@ -290,4 +290,5 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
     }
     with atomic_file(out / MANIFEST_NAME) as tmp:
         tmp.write_text(json.dumps(manifest, indent=2, sort_keys=False) + "\n")
+        make_readable(tmp)
     return [out / f for f in DEMO_FILES] + [out / MANIFEST_NAME]

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata._files import atomic_dir
+from gesturedata.demo._rosfiles import make_readable
 from gesturedata.demo.faults import Observations
 from gesturedata.layouts import BODY_25
 
@@ -95,4 +96,5 @@ def write_openpose_json(
             doc = {"version": 1.3, "people": people}
             (tmp / file_name(name, i)).write_text(json.dumps(doc, separators=(",", ":")))
             written += 1
+        make_readable(tmp)
     return written

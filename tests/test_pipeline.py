@@ -134,3 +134,87 @@ def test_joint_state_recording_is_resampled() -> None:
 def test_recording_without_keypoints_or_joints() -> None:
     with pytest.raises(GestureDataError, match="neither keypoints nor joint states"):
         recording_to_trajectory(Recording("empty.mcap", "mcap"))
+
+
+# --- real files and the demo recordings ---------------------------------------------------------
+
+
+def _within_limits(traj: JointTrajectory) -> None:
+    robot = get_robot(traj.robot)
+    lo, hi, vmax = robot.limits(traj.joints)
+    assert np.isfinite(traj.q).all()
+    assert (traj.q >= lo - 1e-9).all() and (traj.q <= hi + 1e-9).all()
+    seg = traj.segment_ids()
+    same = np.diff(seg) == 0
+    v = np.abs(np.diff(traj.q, axis=0))[same] / np.diff(traj.times)[same][:, None]
+    assert (v <= vmax * (1 + 1e-6)).all()
+
+
+def test_real_mediapipe_world_files_retarget_within_limits(shared_data: Path) -> None:
+    files = sorted((shared_data / "keypoints/mediapipe_flesh").glob("*_body_world.csv"))
+    assert len(files) == 7
+    for path in files:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = recording_to_trajectory(path, robot="pepper")
+        assert res.keypoints is not None and res.keypoints.frame_id == "body"
+        assert res.keypoints.provenance.steps[2]["convention"] == "mediapipe_world"
+        # 232 frames at 59 fps are ~3.9 s: about 59 frames at 15 Hz, one segment
+        assert res.summary["frames"] >= 50 and res.summary["segments"] == 1
+        assert len(res.summary["source"]["sha256"]) == 64
+        _within_limits(res.trajectory)
+
+
+def test_real_openpose_2d_sample_says_what_is_missing(shared_data: Path, capsys) -> None:
+    from gesturedata.cli import main
+
+    sample = shared_data / "keypoints/openpose_json"
+    with pytest.raises(NormalizeError, match=r"2D keypoints.*no depth images and camera info"):
+        recording_to_trajectory(sample, fps=30.0)
+    with pytest.raises(SystemExit) as exc:
+        main(["retarget", str(sample), "--fps", "30", "-o", "/nonexistent/x.parquet"])
+    assert exc.value.code == 1
+    err = capsys.readouterr().err
+    assert "error:" in err and "camera-info topic" in err and "3D keypoints" in err
+    assert "Traceback" not in err
+
+
+def test_demo_mcap_through_the_cli(demo_recordings: Path, tmp_path: Path, capsys) -> None:
+    import json
+
+    from gesturedata.cli import main
+    from gesturedata.trajectory_io import read_trajectory
+
+    out = tmp_path / "x.parquet"
+    capsys.readouterr()
+    main(["retarget", str(demo_recordings / "speaker_a.mcap"), "-o", str(out), "--json"])
+    doc = json.loads(capsys.readouterr().out)  # one JSON document, nothing else on stdout
+    traj = read_trajectory(out)
+    assert traj.n_frames == doc["frames"] > 1500  # two minutes at 15 Hz, minus long gaps
+    assert doc["rate_hz"] == pytest.approx(15.0) and doc["robot"] == "pepper"
+    assert doc["segments"] >= 2  # the demo has missed detections longer than 0.2 s
+    assert doc["dropped_frames"] > 0 and doc["counts"]["masked_points"] > 0
+    assert set(doc["clipped_frames"]) == set(traj.joints) and len(traj.joints) == 14
+    assert len(doc["source"]["sha256"]) == 64
+    _within_limits(traj)
+
+
+def test_demo_passerby_does_not_take_over(demo_recordings: Path) -> None:
+    import json
+
+    from gesturedata.ingest import read
+    from gesturedata.normalize import pick_speaker
+
+    manifest = json.loads((demo_recordings / "demo_manifest.json").read_text())
+    windows = manifest["files"]["speaker_a.mcap"]["faults"]["passerby_s"]
+    rec = read(demo_recordings / "speaker_a.mcap")
+    assert rec.people is not None and rec.people.n_slots >= 2 and rec.camera_info is not None
+    seq = pick_speaker(rec.people)
+    neck = seq.points[:, layouts.index(seq.layout, "Neck")]
+    ok = np.isfinite(neck).all(axis=1)
+    centre = np.median(neck[ok], axis=0)
+    for lo, hi in windows:
+        m = ok & (seq.times >= lo) & (seq.times < hi)
+        assert m.sum() > 0.5 * FS * (hi - lo)  # the speaker is still followed there
+        # the picked person's neck stays where the speaker stands (pixels)
+        assert np.abs(neck[m] - centre).max() < 0.15 * rec.camera_info.width

@@ -15,7 +15,7 @@ __all__ = ["lift_to_3d", "pixels_to_rays"]
 
 F64 = npt.NDArray[np.float64]
 
-_CHUNK_FRAMES = 2048  # keypoint frames gathered at once (bounds the window buffer's memory)
+_CHUNK_FRAMES = 1024  # keypoint frames gathered at once (bounds the window buffer's memory)
 _UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
 
 

@@ -17,6 +17,17 @@ __all__ = ["atomic_dir", "atomic_file", "sha256_path"]
 _CHUNK = 1 << 20
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _publish_mode(path: Path, *, folder: bool) -> None:
+    """Give a temporary file/folder (0600/0700 from mkstemp/mkdtemp) the usual umask-based mode."""
+    os.chmod(path, (0o777 if folder else 0o666) & ~_umask())
+
+
 def sha256_path(path: str | Path) -> str:
     """Hex sha256 of a file, or of a folder (digest of ``name\\0digest\\n`` lines of its files,
     recursively, in sorted relative-path order)."""
@@ -52,6 +63,7 @@ def atomic_dir(target: str | Path, *, force: bool = False) -> Iterator[Path]:
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
     try:
         yield tmp
+        _publish_mode(tmp, folder=True)
         if target.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
             os.replace(target, old / target.name)
@@ -74,6 +86,7 @@ def atomic_file(target: str | Path) -> Iterator[Path]:
     tmp = Path(name)
     try:
         yield tmp
+        _publish_mode(tmp, folder=False)
         os.replace(tmp, target)
     except BaseException:
         tmp.unlink(missing_ok=True)

@@ -44,6 +44,8 @@ DEMO_FILES: tuple[str, ...] = (
     "robot_joint_states.mcap",
 )
 """Names of the demo recordings inside the output folder (fixed: other stages rely on them)."""
+QUESTIONNAIRE_NAME = "questionnaire_example.csv"
+"""SIMULATED Likert ratings shaped like seed 000's study, for the report's Table 3 example."""
 MANIFEST_NAME = "demo_manifest.json"
 KEYPOINT_HZ = 30.0
 """Rate of the keypoint streams (and OpenPose frames), Hz."""
@@ -232,7 +234,8 @@ def _robot_file(out: Path, seed: int, duration_s: float) -> dict[str, Any]:
 def missing_files(out_dir: str | Path) -> list[str]:
     """Names of :data:`DEMO_FILES` (and the manifest) absent from ``out_dir``."""
     out = Path(out_dir)
-    return [n for n in (*DEMO_FILES, MANIFEST_NAME) if not (out / n).exists()]
+    names = (*DEMO_FILES, QUESTIONNAIRE_NAME, MANIFEST_NAME)
+    return [n for n in names if not (out / n).exists()]
 
 
 def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0) -> list[Path]:
@@ -252,7 +255,8 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
 
     Returns
     -------
-    Paths of the :data:`DEMO_FILES`, in that order, then of ``demo_manifest.json``.
+    Paths of the :data:`DEMO_FILES`, in that order, then of the simulated questionnaire
+    ``questionnaire_example.csv`` and of ``demo_manifest.json``.
 
     Raises
     ------
@@ -269,6 +273,10 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
     for name, file in _SPEAKER_FILES.items():
         files[file] = _speaker_file(out, name, seed, duration_s)
     files["robot_joint_states.mcap"] = _robot_file(out, seed, duration_s)
+    from gesturedata.metrics.stats.example import write_example_questionnaire
+
+    write_example_questionnaire(out / QUESTIONNAIRE_NAME, seed=seed)
+    files[QUESTIONNAIRE_NAME] = {"simulated": True, "what": "simulated Likert ratings"}
     for file, info in files.items():
         info["sha256"] = sha256_path(out / file)
     manifest = {
@@ -286,9 +294,9 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
             "frame_id": camera.CAMERA_FRAME,
         },
         "layout": "BODY_25+HANDS",
-        "files": {f: files[f] for f in DEMO_FILES},
+        "files": {f: files[f] for f in (*DEMO_FILES, QUESTIONNAIRE_NAME)},
     }
     with atomic_file(out / MANIFEST_NAME) as tmp:
         tmp.write_text(json.dumps(manifest, indent=2, sort_keys=False) + "\n")
         make_readable(tmp)
-    return [out / f for f in DEMO_FILES] + [out / MANIFEST_NAME]
+    return [out / f for f in DEMO_FILES] + [out / QUESTIONNAIRE_NAME, out / MANIFEST_NAME]

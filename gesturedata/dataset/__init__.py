@@ -4,13 +4,16 @@ The stage after retargeting: a joint trajectory is cut into units of movement (L
 of J joints, never across a gap), several recordings go into one dataset folder
 (``manifest.json`` + ``frames.parquet`` + ``units.parquet``, written atomically), and a dataset
 can be exported for training code (NumPy ``.npz``), spreadsheets (CSV) and the LeRobot v3 layout.
-Names are loaded lazily, so ``import gesturedata.dataset`` stays cheap.
+Names other than :func:`convert` are loaded lazily. :func:`convert` is bound here eagerly: its
+module has the same name, and importing a submodule would otherwise shadow the function.
 """
 
 from __future__ import annotations
 
 import importlib
 from typing import Any
+
+from gesturedata.dataset.convert import convert
 
 __all__ = [
     "DATASET_FORMAT",
@@ -36,7 +39,6 @@ _WHERE = {
     "read_dataset": "folder",
     "write_dataset": "folder",
     "ConvertSummary": "convert",
-    "convert": "convert",
     "export_csv": "export",
     "export_npz": "export",
     "export_lerobot": "lerobot",

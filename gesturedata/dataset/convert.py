@@ -12,6 +12,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -60,6 +61,10 @@ class ConvertSummary:
         ``(path, reason)`` for each file that did not convert.
     recordings
         Per converted file: name, speaker, path, kind, frames, segments, units, duration_s.
+    cpu_s
+        CPU seconds the per-file conversions took, summed over the worker processes.
+    jobs
+        Worker processes used (1: converted in this process).
     """
 
     out: Path | None
@@ -72,6 +77,8 @@ class ConvertSummary:
     clipped_frames: dict[str, int]
     failures: tuple[tuple[str, str], ...] = ()
     recordings: tuple[dict[str, Any], ...] = field(default=())
+    cpu_s: float = 0.0
+    jobs: int = 1
 
     def to_dict(self) -> dict[str, Any]:
         """The summary as a JSON-ready dict."""
@@ -86,6 +93,8 @@ class ConvertSummary:
             "clipped_frames": dict(self.clipped_frames),
             "failures": [{"path": p, "reason": r} for p, r in self.failures],
             "recordings": list(self.recordings),
+            "cpu_s": self.cpu_s,
+            "jobs": self.jobs,
         }
 
 
@@ -168,7 +177,8 @@ def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any,
             source["sha256"] = str(src["sha256"])
     if opts.moving_only:
         traj = _moving_only(traj)
-    source.setdefault("sha256", sha256_path(p))
+    if not source.get("sha256"):
+        source["sha256"] = sha256_path(p)
     source["path"] = str(p.resolve())
     return traj, keypoints, source
 
@@ -206,11 +216,15 @@ def _pipeline_defaults() -> dict[str, Any]:
 
 
 def _worker(path: str, opts: _Options) -> tuple[str, Any]:
-    """Process-pool entry: ``("ok", result)`` or ``("error", reason)`` for a user error."""
+    """Process-pool entry: ``("ok", (trajectory, keypoints, source))`` or ``("error", reason)``
+    for a user error; the source info carries the CPU seconds the conversion took."""
+    cpu0 = time.process_time()
     try:
-        return "ok", convert_one(path, opts)
+        traj, kp, source = convert_one(path, opts)
     except GestureDataError as err:
         return "error", f"{type(err).__name__}: {err}"
+    source["cpu_s"] = time.process_time() - cpu0
+    return "ok", (traj, kp, source)
 
 
 def _names(paths: Sequence[Path]) -> list[str]:
@@ -226,9 +240,15 @@ def _names(paths: Sequence[Path]) -> list[str]:
 
 
 def _pool(jobs: int) -> cf.ProcessPoolExecutor:
-    # forkserver: children fork from a clean server process (no inherited polars/BLAS threads)
-    ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["gesturedata.dataset.convert", "gesturedata.pipeline"])
+    """A process pool for the per-file conversions.
+
+    ``fork`` where the platform has it: workers start at once with everything already imported,
+    and a user's script is not re-imported (``spawn`` and ``forkserver`` re-run an unguarded
+    ``__main__``). The workers use numpy and scipy only, never polars, whose thread pool is the
+    usual reason to avoid ``fork``.
+    """
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
     return cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
 
 
@@ -336,6 +356,7 @@ def convert(
     recs: list[DatasetRecording] = []
     info: list[dict[str, Any]] = []
     dropped = 0
+    cpu_s = 0.0
     for i, f in enumerate(files):
         status, value = results[i]
         if status == "error":
@@ -343,6 +364,7 @@ def convert(
             continue
         traj, kp, source = value
         dropped += int(source.pop("dropped_frames", 0))
+        cpu_s += float(source.pop("cpu_s", 0.0))
         kind = source.pop("kind")
         speaker = speakers[i] if speakers is not None else names[i]
         recs.append(DatasetRecording(names[i], speaker, traj, kp, source))
@@ -395,4 +417,6 @@ def convert(
         clipped_frames=clipped,
         failures=tuple(failures),
         recordings=tuple(info),
+        cpu_s=cpu_s,
+        jobs=n_jobs,
     )

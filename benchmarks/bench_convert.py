@@ -1,0 +1,166 @@
+"""Benchmark: `convert` end to end (ingest -> normalise -> retarget -> units -> dataset folder).
+
+1. One hour of a 30 Hz one-person recording (MCAP, the project's JSON keypoint channel, 3-D
+   BODY_25+HANDS points in the camera optical frame from the demo speaker's motion, with
+   jitter, low-confidence hands and missed frames) into a dataset: target under 10 s wall.
+2. Ten 3-minute recordings converted by the CLI in a fresh process with ``--jobs 1`` and with
+   ``--jobs 2`` (files in parallel): both cores are used when the speed-up, or the workers' CPU
+   seconds over the wall time, is above 1.5.
+
+Throughput is printed as recorded seconds per wall second. The recordings are written first (not
+timed) into a temporary folder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HOUR_S = 3600.0
+SHORT_S = 180.0
+RATE_HZ = 30.0
+START_NS = 1_700_000_000_000_000_000
+TARGET_HOUR_S = 10.0
+TARGET_SPEEDUP = 1.5
+
+
+def write_recording(path: Path, *, duration_s: float, seed: int) -> Path:
+    """Write a one-person MCAP recording of ``gesturedata/Keypoints`` JSON messages at 30 Hz.
+
+    The motion is the demo speaker's (:func:`gesturedata.demo.true_keypoints`) with 4 mm jitter
+    and lower hand confidence, for a 2-minute stretch repeated to ``duration_s`` (so the set-up
+    stays short); 1 % of the frames have nobody detected. The JSON follows the project's channel
+    schema (:mod:`gesturedata.ingest._jsonkp`).
+    """
+    from mcap.writer import Writer
+
+    from gesturedata.demo import true_keypoints
+    from gesturedata.ingest._jsonkp import KEYPOINTS_JSONSCHEMA
+
+    base_s = min(duration_s, 120.0)
+    _, base = true_keypoints("speaker_a", seed=seed, duration_s=base_s, rate_hz=RATE_HZ)
+    rng = np.random.default_rng(seed)
+    m = base.shape[0]
+    pts = base + rng.normal(0.0, 0.004, base.shape)
+    conf = np.clip(rng.normal(0.85, 0.08, pts.shape[:2]), 0.0, 1.0)
+    conf[:, 25:] *= rng.uniform(0.3, 1.0, (m, 1))
+    xyz = np.char.mod("%.4f", pts)
+    coords = np.char.add(np.char.add(np.char.add("[", xyz[..., 0]), ","), xyz[..., 1])
+    coords = np.char.add(np.char.add(np.char.add(coords, ","), xyz[..., 2]), "]")
+    cstr = np.char.mod("%.3f", conf)
+    people = [
+        '{"points": [' + ",".join(coords[i]) + '], "confidence": [' + ",".join(cstr[i]) + "]}"
+        for i in range(m)
+    ]
+    n = round(duration_s * RATE_HZ)
+    missed = rng.random(n) < 0.01
+    stamps = START_NS + np.round(np.arange(n) / RATE_HZ * 1e9).astype(np.int64)
+    head = '{"stamp_ns": %d, "layout": "BODY_25+HANDS", "space": "metric", '
+    head += '"frame_id": "camera_color_optical_frame", "people": ['
+    with path.open("wb") as fh:
+        w = Writer(fh)
+        w.start(profile="", library="gesturedata-bench")
+        schema = w.register_schema(
+            "gesturedata/Keypoints", "jsonschema", json.dumps(KEYPOINTS_JSONSCHEMA).encode()
+        )
+        chan = w.register_channel("/humans/keypoints", "json", schema)
+        for i in range(n):
+            person = "" if missed[i] else people[i % m]
+            data = (head % stamps[i] + person + "]}").encode()
+            w.add_message(chan, log_time=int(stamps[i]), data=data, publish_time=int(stamps[i]))
+        w.finish()
+    return path
+
+
+def _cli_convert(paths: list[Path], out: Path, jobs: int) -> tuple[float, dict[str, object]]:
+    """Run ``gesturedata convert --json`` in a fresh process: (wall s, summary)."""
+    cmd = [
+        str(Path(sys.executable).parent / "gesturedata"),
+        "convert",
+        *map(str, paths),
+        "-o",
+        str(out),
+        "--jobs",
+        str(jobs),
+        "--json",
+        "--quiet",
+    ]
+    t0 = time.perf_counter()
+    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    if res.returncode != 0:
+        raise RuntimeError(f"convert failed: {res.stderr[-2000:]}")
+    doc: dict[str, object] = json.loads(res.stdout)
+    return wall, doc
+
+
+def main() -> bool:
+    from gesturedata.dataset import convert
+    from gesturedata.ingest import read
+
+    ok = True
+    with tempfile.TemporaryDirectory() as tmp_str:
+        tmp = Path(tmp_str)
+        t0 = time.perf_counter()
+        hour = write_recording(tmp / "hour.mcap", duration_s=HOUR_S, seed=0)
+        shorts = [
+            write_recording(tmp / f"short{i}.mcap", duration_s=SHORT_S, seed=i + 1)
+            for i in range(10)
+        ]
+        print(
+            f"   wrote inputs in {time.perf_counter() - t0:.1f} s "
+            f"({hour.stat().st_size / 1e6:.0f} MB for the hour)"
+        )
+
+        t0 = time.perf_counter()
+        summary = convert([hour], tmp / "ds_hour", jobs=1)
+        wall = time.perf_counter() - t0
+        hit = wall < TARGET_HOUR_S
+        ok &= hit
+        print(
+            f"   one hour at 30 Hz: {wall:.2f} s wall, {HOUR_S / wall:.0f} recorded s per wall s, "
+            f"{summary.frames} frames, {summary.units} units "
+            f"(target < {TARGET_HOUR_S:.0f} s: {'ok' if hit else 'MISSED'})"
+        )
+
+        t0 = time.perf_counter()
+        read(hour)
+        read_s = time.perf_counter() - t0
+        print(
+            f"   of which reading the MCAP (gesturedata.ingest.read, timed again alone): "
+            f"{read_s:.2f} s; the rest (normalise, retarget, units, write): "
+            f"{max(wall - read_s, 0.0):.2f} s"
+        )
+
+        # fresh processes for both, so each pays its own imports (the pool's in its forkserver)
+        serial, _ = _cli_convert(shorts, tmp / "ds_serial", 1)
+        parallel, doc = _cli_convert(shorts, tmp / "ds_parallel", 2)
+        cpu = float(doc["cpu_s"])  # type: ignore[arg-type]
+        speedup = serial / parallel
+        busy = cpu / parallel
+        hit = speedup > TARGET_SPEEDUP or busy > TARGET_SPEEDUP
+        ok &= hit
+        same = (tmp / "ds_serial" / "units.parquet").read_bytes() == (
+            tmp / "ds_parallel" / "units.parquet"
+        ).read_bytes()
+        ok &= same
+        recorded = 10 * SHORT_S
+        print(
+            f"   10 x {SHORT_S:.0f} s (CLI, fresh process): jobs=1 {serial:.2f} s, jobs=2 "
+            f"{parallel:.2f} s, speed-up {speedup:.2f}; worker CPU / wall {busy:.2f} (target "
+            f"> {TARGET_SPEEDUP} for either: {'ok' if hit else 'MISSED'}); "
+            f"{recorded / parallel:.0f} recorded s per wall s; identical units.parquet: {same}; "
+            f"cores {os.cpu_count()}"
+        )
+    return ok
+
+
+if __name__ == "__main__":
+    sys.exit(0 if main() else 1)

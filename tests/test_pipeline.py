@@ -218,3 +218,26 @@ def test_demo_passerby_does_not_take_over(demo_recordings: Path) -> None:
         assert m.sum() > 0.5 * FS * (hi - lo)  # the speaker is still followed there
         # the picked person's neck stays where the speaker stands (pixels)
         assert np.abs(neck[m] - centre).max() < 0.15 * rec.camera_info.width
+
+
+def test_demo_joint_states_and_bag_through_the_cli(
+    demo_recordings: Path, tmp_path: Path, capsys
+) -> None:
+    import json
+
+    from gesturedata.cli import main
+    from gesturedata.trajectory_io import read_trajectory
+
+    out = tmp_path / "robot.parquet"
+    capsys.readouterr()
+    main(["retarget", str(demo_recordings / "robot_joint_states.mcap"), "-o", str(out), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    traj = read_trajectory(out)
+    assert doc["person"] is None and doc["dropped_frames"] == 0
+    np.testing.assert_allclose(np.diff(traj.times), 1 / 15.0, atol=1e-6)
+    # a person index that does not exist in the ROS 1 bag: exit 1 with the tracks listed
+    with pytest.raises(SystemExit) as exc:
+        main(["retarget", str(demo_recordings / "speaker_b.bag"), "-o", str(out), "--person", "7"])
+    assert exc.value.code == 1
+    err = capsys.readouterr().err
+    assert "person 7 is out of range" in err and "seen in" in err

@@ -7,10 +7,12 @@ Targets (issue 5):
   and the same final lower bound;
 - FGD of 10,000 vs 10,000 units (K = 16) under 1 s once the GMM is fitted.
 
-Time per iteration is measured without the set-up both libraries do before EM: each library fits
-twice from the same initial parameters, with ``max_iter = 2`` and ``max_iter = 2 + ITERS``
-(``tol = 0`` so no early stop), and the per-iteration time is the difference divided by ``ITERS``.
-The plain ``total / n_iter_`` of the long fit is printed too.
+Time per iteration is measured without the set-up both libraries do around EM (validation,
+initial parameters, the final E-step): each library fits from the same initial parameters with
+``max_iter = 1`` and with ``max_iter = 1 + ITERS`` (``tol = 0``, so no early stop; scikit-learn
+1.9 fails on ``max_iter = 0`` with ``precisions_init``); the per-iteration
+time is the difference divided by ``ITERS``. Both run interleaved, ``REPEATS`` times, and the best
+of each counts (the machine is shared). The plain ``total / n_iter_`` is printed too.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ from gesturedata.metrics import GaussianMixture
 from gesturedata.metrics.fgd import GMMPosteriorSpace, fgd
 
 N, D, K = 100_000, 56, 16
-ITERS = 6
+ITERS = 5
+REPEATS = 2
 TARGET_RATIO = 3.0
 FGD_UNITS = 10_000
 FGD_TARGET_S = 1.0
@@ -66,21 +69,29 @@ def _timed_fit(cls: Any, X: np.ndarray, max_iter: int, init: dict[str, Any]) -> 
 def bench_em(X: np.ndarray, init: dict[str, Any]) -> bool:
     from sklearn.mixture import GaussianMixture as SkGaussianMixture
 
-    per_iter: dict[str, float] = {}
+    libraries = {"gesturedata": GaussianMixture, "sklearn": SkGaussianMixture}
+    per_iter = {name: np.inf for name in libraries}
     models: dict[str, Any] = {}
-    for name, cls in (("gesturedata", GaussianMixture), ("sklearn", SkGaussianMixture)):
-        short, _ = _timed_fit(cls, X, 2, init)
-        long, model = _timed_fit(cls, X, 2 + ITERS, init)
-        per_iter[name] = (long - short) / ITERS
-        models[name] = model
-        print(
-            f"   EM {name:>11}: {per_iter[name] * 1e3:7.1f} ms/iteration "
-            f"(total/n_iter {long / model.n_iter_ * 1e3:7.1f} ms, n_iter {model.n_iter_}, "
-            f"lower bound {model.lower_bound_:.10f})"
-        )
+    # interleaved and repeated (the machine is shared): the best of REPEATS for each library
+    for _ in range(REPEATS):
+        for name, cls in libraries.items():
+            setup, _ = _timed_fit(cls, X, 1, init)
+            total, model = _timed_fit(cls, X, 1 + ITERS, init)
+            per_iter[name] = min(per_iter[name], (total - setup) / ITERS)
+            models[name] = model
+            print(
+                f"   EM {name:>11}: {(total - setup) / ITERS * 1e3:7.1f} ms/iteration "
+                f"(total/n_iter {total / model.n_iter_ * 1e3:7.1f} ms, n_iter {model.n_iter_}, "
+                f"lower bound {model.lower_bound_:.10f})",
+                flush=True,
+            )
     ours, theirs = models["gesturedata"], models["sklearn"]
     rel = abs(ours.lower_bound_ - theirs.lower_bound_) / abs(theirs.lower_bound_)
     ratio = per_iter["sklearn"] / per_iter["gesturedata"]
+    print(
+        f"   EM per iteration (best of {REPEATS}): gesturedata {per_iter['gesturedata'] * 1e3:.1f} "
+        f"ms, scikit-learn {per_iter['sklearn'] * 1e3:.1f} ms"
+    )
     print(f"   EM speed-up vs scikit-learn: {ratio:.2f}x (target >= {TARGET_RATIO:.1f}x)")
     print(f"   lower bound relative difference: {rel:.2e} (target <= 1e-8)")
     return ratio >= TARGET_RATIO and rel <= 1e-8 and ours.n_iter_ == theirs.n_iter_

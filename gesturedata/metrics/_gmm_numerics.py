@@ -12,7 +12,9 @@ are stored per covariance type as scikit-learn does: ``full`` (K, D, D), ``tied`
 The kernels work on row blocks of ``_BLOCK`` samples so that temporaries stay in cache and no
 (N, K, D) array is ever built: the E-step of a ``full`` mixture is one matrix product per block
 against all K factors stacked side by side, the M-step one symmetric rank-k update per component
-and block.
+and block. The M-step uses second moments about the origin (``sum r x x^T / n_k - m m^T``), so the
+caller centres ``X`` on its mean first (:class:`~gesturedata.metrics.GaussianMixture` does, once
+per fit); round-off is then relative to the data's spread, not to its offset.
 """
 
 from __future__ import annotations
@@ -121,32 +123,39 @@ def _not_pd(k: int | None, detail: str, reg_covar: float) -> MetricsError:
     )
 
 
-def _upper_precision_factor(cov: F64, k: int | None, reg_covar: float) -> F64:
+def _upper_precision_factor(cov: F64, k: int | None, reg_covar: float, data_scale: float) -> F64:
     d = cov.shape[0]
     try:
         lower = scipy.linalg.cholesky(cov, lower=True, check_finite=False)
     except np.linalg.LinAlgError as err:
         raise _not_pd(k, "Cholesky factorisation failed", reg_covar) from err
     pivots = np.diag(lower) ** 2
-    scale = float(np.max(np.abs(np.diag(cov))))
+    scale = max(float(np.max(np.abs(np.diag(cov)))), data_scale)
     if not np.all(np.isfinite(pivots)) or pivots.min() <= d * np.finfo(np.float64).eps * scale:
         raise _not_pd(k, f"numerically singular, smallest pivot {pivots.min():.3g}", reg_covar)
     inv_lower = scipy.linalg.solve_triangular(lower, np.eye(d), lower=True, check_finite=False)
     return np.ascontiguousarray(inv_lower.T)
 
 
-def precisions_cholesky_from_covariances(cov: F64, covariance_type: str, reg_covar: float) -> F64:
+def precisions_cholesky_from_covariances(
+    cov: F64, covariance_type: str, reg_covar: float, data_scale: float = 0.0
+) -> F64:
     """Upper Cholesky factors ``U`` of the precisions (``inv(cov) = U @ U.T``).
 
     Raises :class:`MetricsError` with a remedy when a covariance is not positive definite, or is so
-    close to singular (pivot below ``D * eps * max(diag)``) that its precision is meaningless.
+    close to singular that its precision is meaningless: a Cholesky pivot (a variance, for
+    ``diag``) at or below ``D * eps * max(max(diag(cov)), data_scale)``, where ``data_scale`` is
+    the largest squared magnitude of the (centred) samples, the resolution of their second moments.
     """
     if covariance_type == "full":
-        return np.stack([_upper_precision_factor(c, k, reg_covar) for k, c in enumerate(cov)])
+        return np.stack(
+            [_upper_precision_factor(c, k, reg_covar, data_scale) for k, c in enumerate(cov)]
+        )
     if covariance_type == "tied":
-        return _upper_precision_factor(cov, None, reg_covar)
+        return _upper_precision_factor(cov, None, reg_covar, data_scale)
     var = cov if covariance_type == "diag" else cov[:, None]
-    floor = var.shape[1] * np.finfo(np.float64).eps * np.abs(var).max(axis=1)
+    scale = np.maximum(np.abs(var).max(axis=1), data_scale)
+    floor = var.shape[1] * np.finfo(np.float64).eps * scale
     bad = np.flatnonzero(~(var.min(axis=1) > floor) | ~np.isfinite(var).all(axis=1))
     if bad.size:
         raise _not_pd(int(bad[0]), "a variance is zero, negative or not finite", reg_covar)
@@ -262,10 +271,10 @@ def _full_covariances(X: F64, resp: F64, nk: F64, means: F64, reg_covar: float) 
         b = buf[: stop - start]
         xs = X[start:stop]
         for j in range(k):
-            np.subtract(xs, means[j], out=b)
-            b *= sqrt_resp[start:stop, j, None]
+            np.multiply(xs, sqrt_resp[start:stop, j, None], out=b)
             cov[j] += b.T @ b  # numpy routes A.T @ A to a symmetric rank-k update
     cov /= nk[:, None, None]
+    cov -= means[:, :, None] * means[:, None, :]
     cov[:, np.arange(d), np.arange(d)] += reg_covar
     return cov
 
@@ -275,7 +284,8 @@ def estimate_parameters(
 ) -> tuple[F64, F64, F64]:
     """M-step: component masses ``nk`` (K,), means (K, D) and covariances from responsibilities.
 
-    ``nk`` has ``10 * eps`` added (as scikit-learn), so empty components do not divide by zero.
+    ``X`` (N, D) should be centred on its mean (see the module notes). ``nk`` has ``10 * eps``
+    added (as scikit-learn), so empty components do not divide by zero.
     """
     nk = resp.sum(axis=0) + 10.0 * np.finfo(np.float64).eps
     means = (resp.T @ X) / nk[:, None]
@@ -287,10 +297,6 @@ def estimate_parameters(
         cov = 0.5 * (cov + cov.T)
         cov[np.arange(d), np.arange(d)] += reg_covar
     else:
-        # Centre first: a constant feature then has exactly zero variance, not round-off.
-        center = X.mean(axis=0)
-        xc = X - center
-        mc = means - center
-        diag = (resp.T @ (xc * xc)) / nk[:, None] - mc**2 + reg_covar
+        diag = (resp.T @ (X * X)) / nk[:, None] - means**2 + reg_covar
         cov = diag if covariance_type == "diag" else diag.mean(axis=1)
     return nk, means, cov

@@ -179,7 +179,7 @@ class GaussianMixture:
         if precisions_init is None:
             self.covariances_ = cov
             self.precisions_cholesky_ = nx.precisions_cholesky_from_covariances(
-                cov, self.covariance_type, self.reg_covar
+                cov, self.covariance_type, self.reg_covar, self._data_scale
             )
         else:
             self.precisions_cholesky_ = nx.precisions_cholesky_from_precisions(
@@ -208,7 +208,7 @@ class GaussianMixture:
         )
         self.weights_ = nk / nk.sum()
         self.precisions_cholesky_ = nx.precisions_cholesky_from_covariances(
-            self.covariances_, self.covariance_type, self.reg_covar
+            self.covariances_, self.covariance_type, self.reg_covar, self._data_scale
         )
 
     def fit(self, X: ArrayLike) -> GaussianMixture:
@@ -234,20 +234,26 @@ class GaussianMixture:
 
     def _fit(self, X: ArrayLike, *, stacklevel: int) -> I64:
         X_arr = nx.check_samples(X, n_components=int(self.n_components))
-        inits = self._check_params(X_arr.shape[1])
+        weights_init, means_init, precisions_init = self._check_params(X_arr.shape[1])
         rng = _as_generator(self.random_state)
+        # EM runs on centred samples (translation-equivariant; better round-off in the M-step's
+        # second moments); the means are shifted back at the end.
+        center = X_arr.mean(axis=0)
+        Xc = X_arr - center
+        self._data_scale = float(np.max(Xc * Xc))
+        inits = (weights_init, None if means_init is None else means_init - center, precisions_init)
         best_bound = -np.inf
         best: tuple[F64, ...] = ()
         best_bounds: list[float] = []
         best_n_iter, converged_best = 0, False
         for _ in range(int(self.n_init)):
-            self._initialize(X_arr, rng, inits)
+            self._initialize(Xc, rng, inits)
             bound, bounds, converged, n_iter = -np.inf, [], False, 0
             for iteration in range(1, int(self.max_iter) + 1):
                 n_iter = iteration
                 previous = bound
-                log_norm, log_resp = self._e_step(X_arr)
-                self._m_step(X_arr, log_resp)
+                log_norm, log_resp = self._e_step(Xc)
+                self._m_step(Xc, log_resp)
                 bound = float(log_norm.mean())
                 bounds.append(bound)
                 if abs(bound - previous) < self.tol:
@@ -259,6 +265,7 @@ class GaussianMixture:
                 converged_best = converged
         for name, value in zip(_FIT_ATTRS, best, strict=True):
             setattr(self, name, value)
+        self.means_ = self.means_ + center
         self.precisions_ = nx.precisions_from_cholesky(
             self.precisions_cholesky_, self.covariance_type
         )

@@ -113,6 +113,22 @@ def main() -> bool:
             if t3 - t0 < best[0]:
                 best = (t3 - t0, t1 - t0, t2 - t1, t3 - t2)
     total, t_norm, t_ret, t_fk = best
+    # speaker tracking is not in the single-person path above: time it on two slots, a second
+    # person (a shifted copy) present in every other minute
+    from dataclasses import replace
+
+    from gesturedata.normalize import track_people
+
+    second = people.points[:, 0] + np.array([0.9, 0.0, 0.4], dtype=np.float32)
+    second[(np.arange(FRAMES) // int(60 * FPS)) % 2 == 0] = np.nan
+    two = replace(
+        people,
+        points=np.stack([people.points[:, 0], second], axis=1),
+        confidence=np.repeat(people.confidence, 2, axis=1),
+    )
+    t0 = time.perf_counter()
+    n_tracks = int(track_people(two).max()) + 1
+    t_track = time.perf_counter() - t0
     ok = total < TARGET_S and np.isfinite(traj.q).all() and np.isfinite(fk["LHand"]).all()
     print(
         f"   normalise {t_norm:.2f} s, retarget {t_ret:.2f} s, FK {t_fk:.2f} s: "
@@ -122,6 +138,7 @@ def main() -> bool:
         f"   {seq.n_frames} output frames at 15 Hz, {int(seq.segment_ids()[-1]) + 1} segments; "
         f"one sosfiltfilt pass {base_s:.2f} s, pipeline = {total / base_s:.1f}x that"
     )
+    print(f"   tracking two person slots over the hour: {t_track:.2f} s ({n_tracks} tracks)")
     return bool(ok)
 
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import linear_sum_assignment
 
 from gesturedata import layouts
 from gesturedata.errors import NormalizeError
+from gesturedata.normalize._tracking import frame_links, merge_tracklets, tracklet_labels
 from gesturedata.types import KeypointSequence, PeopleSequence
 
 __all__ = ["pick_speaker", "track_people"]
@@ -39,14 +39,15 @@ def _torso_size(torso: F64) -> float:
 def track_people(people: PeopleSequence) -> npt.NDArray[np.int32]:
     """Assign each person slot of each frame to a track (an identity over frames).
 
-    Slots are matched to tracks by the Hungarian method (``scipy.optimize.linear_sum_assignment``)
-    on the mean distance between their torso points (neck, shoulders, hips) and each track's
-    torso predicted at constant velocity from its last two sightings; a match farther than the
-    median torso size, or a track unseen for over 1 s, starts a new track. Using the whole torso
-    (not one centroid) and the velocity keeps a person walking past from taking over a
-    standing speaker where their centroids cross. Each frame's cost matrix is computed at once
-    over slots × tracks × torso points; the assignment itself runs frame after frame (it carries
-    the tracks' state) and only for sequences with more than one person slot.
+    Two stages. (1) Consecutive frames are linked by the assignment minimising the mean distance
+    between torso points (neck, shoulders, hips), pairs farther apart than the median torso
+    size left unlinked — for all frame pairs at once (slot permutations enumerated up to five
+    slots; per-frame ``scipy.optimize.linear_sum_assignment`` beyond). Chains of links are
+    tracklets. (2) Tracklets broken by missed detections are joined into tracks with the
+    Hungarian method on the distance between a tracklet's first torso and each recently ended
+    track's last torso predicted at its velocity (a track unseen for over 1 s is not continued).
+    Using the whole torso rather than one centroid, and the velocity across gaps, keeps a person
+    walking past from taking over a standing speaker where their centroids cross.
 
     Returns
     -------
@@ -57,51 +58,11 @@ def track_people(people: PeopleSequence) -> npt.NDArray[np.int32]:
     present = np.asarray(
         ~np.isnan(people.points).all(axis=(2, 3)) & ~np.isnan(torso).all(axis=(2, 3))
     )
-    t_n, p_n = present.shape
-    ids = np.full((t_n, p_n), -1, dtype=np.int32)
     scale = _torso_size(torso)
     gate = _GATE * scale
-    last_pos: list[F64] = []  # torso (M, D) at the last sighting
-    last_vel: list[F64] = []
-    last_t: list[float] = []
-    live: list[int] = []
-    times = people.times
-    for f in np.flatnonzero(present.any(axis=1)):
-        slots = np.flatnonzero(present[f])
-        tf = float(times[f])
-        live = [k for k in live if tf - last_t[k] <= _MAX_LOST_S]
-        if live:
-            pred = np.stack(
-                [last_pos[k] + last_vel[k] * (tf - last_t[k]) for k in live]
-            )  # (L, M, D)
-            d = np.linalg.norm(torso[f, slots][:, None] - pred[None], axis=-1)  # (S, L, M)
-            ok = ~np.isnan(d)
-            cost = np.where(ok.any(-1), np.nansum(d, -1) / np.maximum(ok.sum(-1), 1), 1e9)
-            rows, cols = linear_sum_assignment(cost)
-            matched = {
-                int(r): live[c] for r, c in zip(rows, cols, strict=True) if cost[r, c] < gate
-            }
-        else:
-            matched = {}
-        for s_i, s in enumerate(slots):
-            k = matched.get(s_i)
-            pos = torso[f, s]
-            if k is None:
-                k = len(last_t)
-                last_pos.append(pos)
-                last_vel.append(np.zeros_like(pos))
-                last_t.append(tf)
-                live.append(k)
-            else:
-                dt = tf - last_t[k]
-                fill = np.where(np.isnan(pos), last_pos[k] + last_vel[k] * dt, pos)
-                if dt > 0:
-                    vel = np.nan_to_num((fill - last_pos[k]) / dt)
-                    last_vel[k] = 0.5 * last_vel[k] + 0.5 * vel
-                last_pos[k] = fill
-                last_t[k] = tf
-            ids[f, s] = k
-    return ids
+    links = frame_links(torso, present, gate)
+    labels = tracklet_labels(links, present)
+    return merge_tracklets(labels, torso, people.times, gate, _MAX_LOST_S)
 
 
 def _offcentre(people: PeopleSequence) -> F64:

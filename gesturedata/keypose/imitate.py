@@ -15,6 +15,7 @@ sections 3–4, eqs. 1–5 (seed 001).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -146,7 +147,7 @@ def key_postures(
     first = states[_solve(clean[states], rng, epsilon, min_change)]
     keys = set(int(k) for k in first)
     # second pass: the postures between consecutive selected keys
-    for a, b in zip(first[:-1], first[1:], strict=True):
+    for a, b in itertools.pairwise(first):
         if b - a >= 3:
             inner = _solve(clean[a : b + 1], rng, epsilon, min_change) + a
             keys.update(int(k) for k in inner)

@@ -1,0 +1,78 @@
+"""``gesturedata speak``: text (with style tags) in, synchronised gestures as a trajectory out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from gesturedata.cli._common import emit_json, json_option
+
+__all__ = ["command"]
+
+
+@click.command("speak")
+@click.argument("text", required=False)
+@click.option("--text-file", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option(
+    "--textgrid",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="Praat TextGrid with a 'words' tier (default: timings estimated from syllables).",
+)
+@click.option("--expressivity", type=float, default=0.5, show_default=True, help="x in [0, 1].")
+@click.option(
+    "--rate", "rate_hz", type=float, default=15.0, show_default=True, help="Frame rate, Hz."
+)
+@click.option(
+    "--syllables-per-s", type=float, default=4.5, show_default=True, help="Speaking rate."
+)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option(
+    "-o",
+    "--output",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Trajectory parquet file to write.",
+)
+@json_option
+def command(
+    text: str | None,
+    text_file: Path | None,
+    textgrid: Path | None,
+    expressivity: float,
+    rate_hz: float,
+    syllables_per_s: float,
+    seed: int,
+    output: Path,
+    as_json: bool,
+) -> None:
+    """Gestures for TEXT (or --text-file), synchronised with its words, written to -o."""
+    from gesturedata.speech import speak
+    from gesturedata.trajectory_io import write_trajectory
+
+    if (text is None) == (text_file is None):
+        raise click.UsageError("give the text either as an argument or with --text-file")
+    source = text_file.read_text(encoding="utf-8") if text_file is not None else str(text)
+    res = speak(
+        source,
+        textgrid=textgrid,
+        expressivity=expressivity,
+        rate_hz=rate_hz,
+        syllables_per_s=syllables_per_s,
+        seed=seed,
+    )
+    write_trajectory(res.trajectory, output)
+    doc = {"output": str(output), **res.summary()}
+    if as_json:
+        emit_json(doc)
+        return
+    for s in doc["spans"]:
+        if s["type"] != "none":
+            click.echo(
+                f"{s['stroke_start_s']:6.2f} s  {s['type']:<10} {s['lexeme']:<15} "
+                f"{' '.join(s['words'])}"
+            )
+    click.echo(
+        f"wrote {output}: {doc['frames']} frames, {doc['duration_s']:.1f} s, "
+        f"{len(doc['words'])} words ({doc['timing']})"
+    )

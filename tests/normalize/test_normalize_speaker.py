@@ -96,3 +96,30 @@ def test_single_slot_and_empty_input() -> None:
         pick_speaker(make_people(pts, t), person=1)
     with pytest.raises(NormalizeError, match="no keypoint frames"):
         pick_speaker(make_people(pts[:0], t[:0]))
+
+
+@pytest.mark.parametrize("n_people", [3, 7])  # 7 slots: the per-frame Hungarian fallback
+def test_many_people_shuffled_with_misses_keep_their_identity(n_people: int) -> None:
+    rng = np.random.default_rng(n_people)
+    t = np.arange(150) / FS
+    people = [
+        _pixels(
+            camera_from_body(
+                body_motion(t + i), translation=(1.2 * (i - n_people // 2), -0.3, 4.0 + 0.3 * i)
+            )
+        )
+        for i in range(n_people)
+    ]
+    slots = np.stack(people, axis=1)  # (T, P, K, 2)
+    truth = np.broadcast_to(np.arange(n_people), (t.size, n_people)).copy()
+    missed = rng.random((t.size, n_people)) < 0.05  # short misses: tracks continue
+    slots[missed] = np.nan
+    truth[missed] = -1
+    order = np.argsort(rng.random((t.size, n_people)), axis=1)  # OpenPose re-orders people
+    slots = np.take_along_axis(slots, order[:, :, None, None], axis=1)
+    truth = np.take_along_axis(truth, order, axis=1)
+    ids = track_people(make_people(slots, t, image_size=(4000, 480)))
+    np.testing.assert_array_equal(ids < 0, truth < 0)
+    for person in range(n_people):
+        assert len(np.unique(ids[truth == person])) == 1
+    assert int(ids.max()) + 1 == n_people

@@ -125,6 +125,11 @@ def _read_container(
     depth = _read_depth(source, depth_t) if depth_t else None
     info = _read_camera_info(source, info_t) if info_t else None
     joints = _read_joints(source, joints_t) if joints_t else None
+    if people is not None and people.image_size is None and info is not None:
+        # pixel streams are as large as the camera image: speaker centrality needs the size
+        from dataclasses import replace
+
+        people = replace(people, image_size=(int(info.width), int(info.height)))
     counts.update(source.lost)
     if source.lost.get("salvaged_lost") or source.lost.get("salvaged_bytes_lost"):
         warnings.warn(

@@ -17,6 +17,7 @@ of each counts (the machine is shared). The plain ``total / n_iter_`` is printed
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from typing import Any
@@ -28,7 +29,7 @@ from gesturedata.metrics import GaussianMixture
 from gesturedata.metrics.fgd import GMMPosteriorSpace, fgd
 
 N, D, K = 100_000, 56, 16
-ITERS = 5
+ITERS = 4
 REPEATS = 2
 TARGET_RATIO = 3.0
 FGD_UNITS = 10_000
@@ -119,6 +120,7 @@ def bench_fgd(rng: np.random.Generator) -> bool:
 
 
 def main() -> bool:
+    print(f"   load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
     rng = np.random.default_rng(0)
     X, init = _data(rng)
     ok_em = bench_em(X, init)

@@ -149,6 +149,14 @@ class GMMPosteriorSpace:
         }
 
     def fit(self, reference: F64, rng: np.random.Generator) -> FittedSpace:
+        if len(reference) < max(2, self.n_components):
+            raise MetricsError(
+                f"the reference set has {len(reference)} units, too few for a "
+                f"{self.n_components}-component Gaussian mixture; use a larger reference set or "
+                "fewer components (GMMPosteriorSpace(n_components=...))",
+                field="reference",
+                value=len(reference),
+            )
         seed = int(rng.integers(2**31 - 1))
         model = GaussianMixture(
             self.n_components,

@@ -262,7 +262,9 @@ def test_fgd_bad_input(change: dict[str, Any], match: str) -> None:
 
 def test_fgd_reference_too_small_for_k() -> None:
     rng = np.random.default_rng(6)
-    with pytest.raises(MetricsError, match="too few for n_components=16"):
+    with pytest.raises(
+        MetricsError, match="reference set has 10 units, too few for a 16-component"
+    ):
         fgd(_units(rng, 20), _units(rng, 20), reference=_units(rng, 10), repeats=1)
 
 

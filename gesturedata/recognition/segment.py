@@ -52,7 +52,7 @@ ARM_JOINTS: tuple[str, ...] = tuple(
 )
 """The 4-DOF arm joints of seed 003 (Fig. 7), in Pepper/NAO naming: the default for speeds."""
 
-DEFAULT_THRESHOLD_RAD_S = 0.5
+DEFAULT_THRESHOLD_RAD_S = 0.8
 """Joint speed above which a gesture is moving, rad/s (see docs/recognition.md)."""
 DEFAULT_THRESHOLD_M_S = 0.15
 """Keypoint speed above which a gesture is moving, m/s (see docs/recognition.md)."""

@@ -24,7 +24,7 @@ position (a) — upper arm down, forearm forward:
 
 Users differ in body proportions, tempo (durations scaled 0.85–1.2), amplitude (0.85–1.15 of
 every excursion), keypoint noise (1–2.5 mm) and rest posture; every repetition varies again
-(±10 % amplitude, ±12 % timing). Commands come in a random order, separated by 2.0–2.8 s of rest.
+(±10 % amplitude, ±12 % timing). Commands come in a random order, separated by 2.2–3.0 s of rest (times the tempo).
 Random streams come from :func:`gesturedata.demo._seeds.stream_rng` (seed recorded in the manifest).
 
 References
@@ -70,7 +70,7 @@ _POSES = {
     "e": np.array([-25.0, 15.0, 10.0, 30.0, 0.0]),  # backward, down and back
     "f": np.array([-42.0, 22.0, 15.0, 70.0, 0.0]),  # backward, further
     "g": np.array([55.0, 25.0, -25.0, 88.0, -30.0]),  # stop: forearm up, palm forward
-    "h": np.array([40.0, 35.0, -10.0, 80.0, -20.0]),  # speed: the waving position
+    "h": np.array([65.0, 40.0, -10.0, 80.0, -20.0]),  # speed: the waving position
 }
 # per command: (pose, move time s, hold time s) after leaving (a); then back to (a)
 _PLANS: dict[str, tuple[tuple[str, float, float], ...]] = {
@@ -78,7 +78,7 @@ _PLANS: dict[str, tuple[tuple[str, float, float], ...]] = {
     "left": (("l", 0.55, 0.35),),
     "forward": (("c", 0.45, 0.0), ("d", 0.4, 0.3)),
     "backward": (("e", 0.45, 0.0), ("f", 0.4, 0.3)),
-    "stop": (("g", 0.6, 0.75),),
+    "stop": (("g", 0.6, 0.7),),
     "slow": (("h", 0.55, 0.0),),
     "fast": (("h", 0.55, 0.0),),
 }
@@ -124,7 +124,7 @@ DEMO_USERS: tuple[UserStyle, ...] = (
               0.002, (-3, 4, -4, 5, 5)),
     UserStyle("user_4", Proportions(1.70, arm_scale=1.06, hip_scale=1.08), 0.95, 1.12, 0.0015,
               (2, 2, -6, 8, -5)),
-    UserStyle("user_5", Proportions(1.58, shoulder_scale=0.9, arm_scale=0.95), 1.2, 0.9, 0.0025,
+    UserStyle("user_5", Proportions(1.58, shoulder_scale=0.9, arm_scale=0.95), 1.2, 0.9, 0.0018,
               (-4, -2, 6, -4, 0)),
 )  # fmt: skip
 """The five demo users (proportions, tempo, amplitude, noise, rest posture)."""
@@ -185,7 +185,7 @@ def _performance(user: UserStyle, reps: int, rng: np.random.Generator
             waves.append((times[-3], times[-2], (_WAVE[command][1]) / (times[-2] - times[-3]),
                           user.amplitude * rng.uniform(0.9, 1.1)))  # fmt: skip
         labels.append((command, times[0], end))
-        t = end + rng.uniform(2.0, 2.8) * user.tempo
+        t = end + rng.uniform(2.2, 3.0) * user.tempo
     key_t.append(t)
     key_v.append(rest)
     frames = np.arange(int(np.ceil(t * COMMANDS_HZ))) / COMMANDS_HZ
@@ -197,7 +197,7 @@ def _performance(user: UserStyle, reps: int, rng: np.random.Generator
     # a slow drift of the resting arms and the torso (well under the segmentation threshold)
     drift = 1.5 * np.sin(2 * np.pi * 0.15 * frames[:, None] + rng.uniform(0, 6.3, 5))
     ch = {f"r_{c}": (arm[:, i] + drift[:, i]) * _DEG for i, c in enumerate(_CH)}
-    left = np.array([5.0, 8.0, 8.0, 40.0, 0.0])
+    left = np.array([5.0, 8.0, 8.0, 50.0, 0.0])
     for i, c in enumerate(_CH):
         ch[f"l_{c}"] = (left[i] + 0.7 * drift[:, (i + 2) % 5]) * _DEG + 0 * frames
     ch["r_close"] = ch["l_close"] = np.full(frames.shape, 0.3)

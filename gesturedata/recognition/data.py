@@ -183,8 +183,15 @@ class Recordings:
             from gesturedata.pipeline import recording_to_trajectory
 
             p = self.params
-            traj = recording_to_trajectory(path, method=p["method"],
-                                           rate_hz=float(p["rate_hz"])).trajectory  # fmt: skip
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                traj = recording_to_trajectory(path, method=p["method"],
+                                               rate_hz=float(p["rate_hz"])).trajectory  # fmt: skip
+            for w in caught:
+                # hands and wrists do not enter the arm features: their fallbacks are not news
+                if not (issubclass(w.category, GestureDataWarning) and "hand points" in str(
+                        w.message)):  # fmt: skip
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
             segs = segment_trajectory(traj, threshold_rad_s=float(p["threshold_rad_s"]),
                                       min_rest_s=float(p["min_rest_s"]),
                                       min_length_s=float(p["min_length_s"]),

@@ -56,7 +56,7 @@ DEFAULT_THRESHOLD_RAD_S = 0.8
 """Joint speed above which a gesture is moving, rad/s (see docs/recognition.md)."""
 DEFAULT_THRESHOLD_M_S = 0.15
 """Keypoint speed above which a gesture is moving, m/s (see docs/recognition.md)."""
-DEFAULT_MIN_REST_S = 1.2
+DEFAULT_MIN_REST_S = 1.5
 """Time every speed must stay below the threshold to end a gesture, s; longer than the holds
 inside a gesture (the seed's 'Stop' holds the arm for about a second)."""
 DEFAULT_MIN_LENGTH_S = 0.2

@@ -1,0 +1,185 @@
+"""``gesturedata recognize``: fit, predict and evaluate gesture recognition (seed 003's LAN)."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import click
+
+from gesturedata.cli._common import emit_json, json_option
+
+__all__ = ["command"]
+
+
+def _params(threshold: float | None, min_rest: float | None, m: int | None, rate: float | None,
+            method: str | None) -> dict[str, Any]:  # fmt: skip
+    out: dict[str, Any] = {}
+    for key, v in (("threshold_rad_s", threshold), ("min_rest_s", min_rest), ("m", m),
+                   ("rate_hz", rate), ("method", method)):  # fmt: skip
+        if v is not None:
+            out[key] = v.replace("-", "_") if isinstance(v, str) else v
+    return out
+
+
+def _sigma(value: str) -> float | str:
+    if value in ("pooled", "per-class", "per_class"):
+        return value.replace("-", "_")
+    try:
+        return float(value)
+    except ValueError as err:
+        raise click.BadParameter(f"{value!r}: a number, 'pooled' or 'per-class'") from err
+
+
+_pipeline_options = [
+    click.option("--threshold", type=float, help="Segmentation speed threshold, rad/s."),
+    click.option("--min-rest", type=float, help="Still time that ends a gesture, s."),
+    click.option("--m", "m", type=click.IntRange(min=1), help="FFT frequencies per joint."),
+    click.option("--rate", type=float, help="Joint trajectory rate, Hz."),
+    click.option(
+        "--method",
+        type=click.Choice(["pantilt", "closed-form"]),
+        help="Arm inverse kinematics (default pantilt).",
+    ),  # fmt: skip
+]
+_lan_options = [
+    click.option(
+        "--sigma",
+        default="pooled",
+        show_default=True,
+        help="Attractor width: a number (rad), 'pooled' or 'per-class'.",
+    ),  # fmt: skip
+    click.option(
+        "--sigma-z",
+        type=float,
+        default=0.1,
+        show_default=True,
+        help="Observation unreliability sigma_z (rad).",
+    ),  # fmt: skip
+    click.option(
+        "--k",
+        "k",
+        type=click.IntRange(min=1),
+        default=3,
+        show_default=True,
+        help="Neighbours of the k-NN baseline.",
+    ),  # fmt: skip
+]
+
+
+def _apply(options: list[Any]) -> Any:
+    def deco(f: Any) -> Any:
+        for o in reversed(options):
+            f = o(f)
+        return f
+
+    return deco
+
+
+@click.group("recognize")
+def command() -> None:
+    """Gesture segmentation and recognition with localist attractor networks (seed 003)."""
+
+
+@command.command("fit")
+@click.argument("demos", nargs=-1, required=True)
+@click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
+              help="Model folder to write.")  # fmt: skip
+@click.option("--force", is_flag=True, help="Replace an existing model folder.")
+@_apply(_pipeline_options + _lan_options)
+@json_option
+def fit_cmd(demos: tuple[str, ...], output: Path, force: bool, threshold: float | None,
+            min_rest: float | None, m: int | None, rate: float | None, method: str | None,
+            sigma: str, sigma_z: float, k: int, as_json: bool) -> None:  # fmt: skip
+    """Fit a model from DEMOS: labels CSVs (recording,label,start_s,stop_s[,user]) or recordings
+    per label (LABEL=PATH, or PATH named after its label)."""
+    from gesturedata.recognition.evaluate import fit
+
+    model = fit(demos, sigma=_sigma(sigma), sigma_z=sigma_z, k=k,
+                params=_params(threshold, min_rest, m, rate, method))  # fmt: skip
+    model.save(output, force=force)
+    counts = model.params["demos_per_label"]
+    doc = {"output": str(output), "labels": list(model.labels), "demos_per_label": counts,
+           "sigma": model.sigma.tolist(), "sigma_z": model.sigma_z,
+           "features": int(model.attractors.shape[1])}  # fmt: skip
+    if as_json:
+        emit_json(doc)
+        return
+    click.echo(
+        f"{output}: {len(model.labels)} attractors ("
+        + ", ".join(f"{lb} ×{c}" for lb, c in counts.items())
+        + f"), {doc['features']} features, sigma {model.sigma.min():.4g}–{model.sigma.max():.4g}"
+        f" rad, sigma_z {model.sigma_z:g} rad"
+    )
+
+
+@command.command("predict")
+@click.argument("model", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.argument("recording", type=click.Path(exists=True, path_type=Path))
+@json_option
+def predict_cmd(model: Path, recording: Path, as_json: bool) -> None:
+    """Segment RECORDING and label every gesture with MODEL."""
+    from gesturedata.recognition.evaluate import predict
+    from gesturedata.recognition.model import load_model
+
+    doc = predict(load_model(model), recording)
+    if as_json:
+        emit_json(doc)
+        return
+    for s in doc["segments"]:
+        if s["label"] is None:
+            click.echo(f"[{s['start_s']:7.2f}, {s['stop_s']:7.2f}) s  skipped ({s['skipped']})")
+            continue
+        near = sorted(s["distances"].items(), key=lambda kv: kv[1])[:3]
+        click.echo(
+            f"[{s['start_s']:7.2f}, {s['stop_s']:7.2f}) s  {s['label']:<10} "
+            f"{s['iterations']:3d} iterations  nearest: "
+            + ", ".join(f"{k} {v:.3g}" for k, v in near)
+            + f"  (centroid {s['nearest_centroid']}, k-NN {s['knn']})"
+        )
+
+
+@command.command("evaluate")
+@click.argument("data", nargs=-1)
+@click.option("--demo", is_flag=True, help="Evaluate on freshly written demo command recordings.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the --demo recordings.")  # fmt: skip
+@click.option("--train-users", help="Comma-separated users to train on (default: first half).")
+@click.option("--test-users", help="Comma-separated users to test on (default: the others).")
+@_apply(_pipeline_options + _lan_options)
+@json_option
+def evaluate_cmd(data: tuple[str, ...], demo: bool, seed: int, train_users: str | None,
+                 test_users: str | None, threshold: float | None, min_rest: float | None,
+                 m: int | None, rate: float | None, method: str | None, sigma: str,
+                 sigma_z: float, k: int, as_json: bool) -> None:  # fmt: skip
+    """Train on some users and test on held-out users: accuracy, confusion table and per-user
+    table (seed 003 Tables 3–4) for the LAN and the baselines. DATA: labels CSVs with a user
+    column; or --demo."""
+    from gesturedata.recognition.evaluate import evaluate, format_tables
+
+    if demo == bool(data):
+        raise click.UsageError("give labels CSVs as DATA or --demo (one of them)")
+
+    def run(sources: list[str]) -> dict[str, Any]:
+        return evaluate(
+            sources,
+            train_users=train_users.split(",") if train_users else None,
+            test_users=test_users.split(",") if test_users else None,
+            sigma=_sigma(sigma), sigma_z=sigma_z, k=k,
+            params=_params(threshold, min_rest, m, rate, method),
+        )  # fmt: skip
+
+    if demo:
+        from gesturedata.demo.commands import write_commands
+
+        with tempfile.TemporaryDirectory(prefix="gesturedata-commands-") as tmp:
+            labels = write_commands(tmp, seed=seed)[0]
+            result = run([str(labels)])
+        result["demo_seed"] = seed
+    else:
+        result = run(list(data))
+    if as_json:
+        emit_json(result)
+        return
+    click.echo(format_tables(result))

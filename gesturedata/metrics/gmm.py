@@ -10,9 +10,9 @@ and ``arrays.npz`` (weights, means, covariances, precision factors; read without
 
 References
 ----------
-Seed 000: "Talking gesture generation for a humanoid robot with a GAN", section 4.1 (GMM posteriors
-as features for the FGD). A. P. Dempster, N. M. Laird, D. B. Rubin, "Maximum likelihood from
-incomplete data via the EM algorithm", JRSS B 39 (1977).
+Seed 000: Zabala et al., "Modeling and evaluating beat gestures for social robots", section 4.1
+(GMM posteriors as features for the FGD). A. P. Dempster, N. M. Laird, D. B. Rubin, "Maximum
+likelihood from incomplete data via the EM algorithm", JRSS B 39 (1977).
 """
 
 from __future__ import annotations

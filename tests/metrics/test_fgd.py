@@ -217,7 +217,7 @@ class _FirstFeatures:
 
         class _Fitted:
             def transform(self, X: np.ndarray) -> np.ndarray:
-                return X[:, :2] / scale
+                return np.asarray(X[:, :2] / scale)
 
             def describe(self) -> dict[str, Any]:
                 return {"kind": "first-two", "feature_dim": 2}
@@ -274,7 +274,8 @@ def test_package_name_fgd_is_callable() -> None:
     rng = np.random.default_rng(7)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        res = metrics.fgd(
+        # the package attribute may be the submodule (made callable) or the function
+        res = metrics.fgd(  # type: ignore[operator]
             _units(rng, 30), _units(rng, 30), reference=_units(rng, 30), space="raw", repeats=1
         )
     assert isinstance(res, FGDResult)

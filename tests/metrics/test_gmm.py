@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -87,7 +88,7 @@ def test_score_samples_equals_scipy_mixture(cov_type: str) -> None:
     X = _blobs(2.0, seed=1)
     gm = GaussianMixture(K, covariance_type=cov_type, random_state=0).fit(X)
     d = X.shape[1]
-    covs = {
+    covs: Callable[[int], np.ndarray] = {
         "full": lambda k: gm.covariances_[k],
         "diag": lambda k: np.diag(gm.covariances_[k]),
         "tied": lambda k: gm.covariances_,

@@ -312,9 +312,12 @@ class GaussianMixture:
     def sample(
         self, n_samples: int = 1, rng: int | np.random.Generator | None = None
     ) -> tuple[F64, I64]:
-        """Draw ``n_samples`` samples: ``(X (n, D), labels (n,))``, grouped by component.
+        """Draw ``n_samples`` independent samples: ``(X (n, D), labels (n,))``.
 
-        ``rng`` (seed or Generator) defaults to ``random_state``.
+        Each sample picks its component with probability ``weights_`` and is then drawn from that
+        Gaussian, so the rows come in random order (scikit-learn groups them by component; a
+        generator of unit sequences needs them shuffled). ``rng`` (seed or Generator) defaults to
+        ``random_state``.
         """
         self._require_fitted()
         if not isinstance(n_samples, int | np.integer) or n_samples < 1:
@@ -322,21 +325,25 @@ class GaussianMixture:
                 f"n_samples={n_samples!r} is invalid: give an integer >= 1", field="n_samples"
             )
         gen = _as_generator(self.random_state if rng is None else rng)
-        counts = gen.multinomial(int(n_samples), self.weights_ / self.weights_.sum())
+        k_all = int(self.n_components)
+        labels = gen.choice(k_all, size=int(n_samples), p=self.weights_ / self.weights_.sum())
         d = self.means_.shape[1]
-        parts = []
-        for k, count in enumerate(counts):
-            z = gen.standard_normal((int(count), d))
+        z = gen.standard_normal((int(n_samples), d))
+        out = np.empty((int(n_samples), d))
+        for k in range(k_all):
+            rows = np.flatnonzero(labels == k)
+            if rows.size == 0:
+                continue
+            zk = z[rows]
             # x = mu + inv(U).T z has covariance inv(U).T inv(U) = inv(U U.T) = Sigma.
             if self.covariance_type == "full":
-                offset = solve_triangular(self.precisions_cholesky_[k], z.T, trans="T").T
+                offset = solve_triangular(self.precisions_cholesky_[k], zk.T, trans="T").T
             elif self.covariance_type == "tied":
-                offset = solve_triangular(self.precisions_cholesky_, z.T, trans="T").T
+                offset = solve_triangular(self.precisions_cholesky_, zk.T, trans="T").T
             else:
-                offset = z / self.precisions_cholesky_[k]
-            parts.append(self.means_[k] + offset)
-        labels = np.repeat(np.arange(self.n_components, dtype=np.int64), counts)
-        return np.concatenate(parts, axis=0), labels
+                offset = zk / self.precisions_cholesky_[k]
+            out[rows] = self.means_[k] + offset
+        return out, labels.astype(np.int64)
 
     def _n_parameters(self) -> int:
         k, d = int(self.n_components), int(self.means_.shape[1])

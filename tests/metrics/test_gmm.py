@@ -270,6 +270,7 @@ def test_sample_shapes_seeding_and_moments(cov_type: str) -> None:
     np.testing.assert_array_equal(labels1, labels2)
     assert not np.array_equal(X1, gm.sample(20_000, rng=6)[0])
     assert set(np.unique(labels1)) <= set(range(K))
+    assert not np.all(np.diff(labels1) >= 0)  # independent draws, not grouped by component
     for k in range(K):
         part = X1[labels1 == k]
         assert len(part) / len(X1) == pytest.approx(gm.weights_[k], abs=0.02)

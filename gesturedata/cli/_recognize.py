@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import click
 
@@ -12,12 +13,24 @@ from gesturedata.cli._common import emit_json, json_option
 
 __all__ = ["command"]
 
+F = TypeVar("F", bound=Callable[..., Any])
 
-def _params(threshold: float | None, min_rest: float | None, m: int | None, rate: float | None,
-            method: str | None) -> dict[str, Any]:  # fmt: skip
+
+def _params(
+    threshold: float | None,
+    min_rest: float | None,
+    m: int | None,
+    rate: float | None,
+    method: str | None,
+) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for key, v in (("threshold_rad_s", threshold), ("min_rest_s", min_rest), ("m", m),
-                   ("rate_hz", rate), ("method", method)):  # fmt: skip
+    for key, v in (
+        ("threshold_rad_s", threshold),
+        ("min_rest_s", min_rest),
+        ("m", m),
+        ("rate_hz", rate),
+        ("method", method),
+    ):
         if v is not None:
             out[key] = v.replace("-", "_") if isinstance(v, str) else v
     return out
@@ -41,7 +54,7 @@ _pipeline_options = [
         "--method",
         type=click.Choice(["pantilt", "closed-form"]),
         help="Arm inverse kinematics (default pantilt).",
-    ),  # fmt: skip
+    ),
 ]
 _lan_options = [
     click.option(
@@ -49,14 +62,14 @@ _lan_options = [
         default="pooled",
         show_default=True,
         help="Attractor width: a number (rad), 'pooled' or 'per-class'.",
-    ),  # fmt: skip
+    ),
     click.option(
         "--sigma-z",
         type=float,
         default=0.1,
         show_default=True,
         help="Observation unreliability sigma_z (rad).",
-    ),  # fmt: skip
+    ),
     click.option(
         "--k",
         "k",
@@ -64,12 +77,12 @@ _lan_options = [
         default=3,
         show_default=True,
         help="Neighbours of the k-NN baseline.",
-    ),  # fmt: skip
+    ),
 ]
 
 
-def _apply(options: list[Any]) -> Any:
-    def deco(f: Any) -> Any:
+def _apply(options: list[Any]) -> Callable[[F], F]:
+    def deco(f: F) -> F:
         for o in reversed(options):
             f = o(f)
         return f
@@ -84,25 +97,47 @@ def command() -> None:
 
 @command.command("fit")
 @click.argument("demos", nargs=-1, required=True)
-@click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
-              help="Model folder to write.")  # fmt: skip
+@click.option(
+    "-o", "--output", required=True, type=click.Path(path_type=Path), help="Model folder to write."
+)
 @click.option("--force", is_flag=True, help="Replace an existing model folder.")
 @_apply(_pipeline_options + _lan_options)
 @json_option
-def fit_cmd(demos: tuple[str, ...], output: Path, force: bool, threshold: float | None,
-            min_rest: float | None, m: int | None, rate: float | None, method: str | None,
-            sigma: str, sigma_z: float, k: int, as_json: bool) -> None:  # fmt: skip
+def fit_cmd(
+    demos: tuple[str, ...],
+    output: Path,
+    force: bool,
+    threshold: float | None,
+    min_rest: float | None,
+    m: int | None,
+    rate: float | None,
+    method: str | None,
+    sigma: str,
+    sigma_z: float,
+    k: int,
+    as_json: bool,
+) -> None:
     """Fit a model from DEMOS: labels CSVs (recording,label,start_s,stop_s[,user]) or recordings
     per label (LABEL=PATH, or PATH named after its label)."""
     from gesturedata.recognition.evaluate import fit
 
-    model = fit(demos, sigma=_sigma(sigma), sigma_z=sigma_z, k=k,
-                params=_params(threshold, min_rest, m, rate, method))  # fmt: skip
+    model = fit(
+        demos,
+        sigma=_sigma(sigma),
+        sigma_z=sigma_z,
+        k=k,
+        params=_params(threshold, min_rest, m, rate, method),
+    )
     model.save(output, force=force)
     counts = model.params["demos_per_label"]
-    doc = {"output": str(output), "labels": list(model.labels), "demos_per_label": counts,
-           "sigma": model.sigma.tolist(), "sigma_z": model.sigma_z,
-           "features": int(model.attractors.shape[1])}  # fmt: skip
+    doc = {
+        "output": str(output),
+        "labels": list(model.labels),
+        "demos_per_label": counts,
+        "sigma": model.sigma.tolist(),
+        "sigma_z": model.sigma_z,
+        "features": int(model.attractors.shape[1]),
+    }
     if as_json:
         emit_json(doc)
         return
@@ -143,16 +178,33 @@ def predict_cmd(model: Path, recording: Path, as_json: bool) -> None:
 @command.command("evaluate")
 @click.argument("data", nargs=-1)
 @click.option("--demo", is_flag=True, help="Evaluate on freshly written demo command recordings.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Seed of the --demo recordings.")  # fmt: skip
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Seed of the --demo recordings.",
+)
 @click.option("--train-users", help="Comma-separated users to train on (default: first half).")
 @click.option("--test-users", help="Comma-separated users to test on (default: the others).")
 @_apply(_pipeline_options + _lan_options)
 @json_option
-def evaluate_cmd(data: tuple[str, ...], demo: bool, seed: int, train_users: str | None,
-                 test_users: str | None, threshold: float | None, min_rest: float | None,
-                 m: int | None, rate: float | None, method: str | None, sigma: str,
-                 sigma_z: float, k: int, as_json: bool) -> None:  # fmt: skip
+def evaluate_cmd(
+    data: tuple[str, ...],
+    demo: bool,
+    seed: int,
+    train_users: str | None,
+    test_users: str | None,
+    threshold: float | None,
+    min_rest: float | None,
+    m: int | None,
+    rate: float | None,
+    method: str | None,
+    sigma: str,
+    sigma_z: float,
+    k: int,
+    as_json: bool,
+) -> None:
     """Train on some users and test on held-out users: accuracy, confusion table and per-user
     table (seed 003 Tables 3–4) for the LAN and the baselines. DATA: labels CSVs with a user
     column; or --demo."""
@@ -166,9 +218,11 @@ def evaluate_cmd(data: tuple[str, ...], demo: bool, seed: int, train_users: str 
             sources,
             train_users=train_users.split(",") if train_users else None,
             test_users=test_users.split(",") if test_users else None,
-            sigma=_sigma(sigma), sigma_z=sigma_z, k=k,
+            sigma=_sigma(sigma),
+            sigma_z=sigma_z,
+            k=k,
             params=_params(threshold, min_rest, m, rate, method),
-        )  # fmt: skip
+        )
 
     if demo:
         from gesturedata.demo.commands import write_commands

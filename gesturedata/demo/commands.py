@@ -23,8 +23,9 @@ position (a) — upper arm down, forearm forward:
   return.
 
 Users differ in body proportions, tempo (durations scaled 0.85–1.2), amplitude (0.85–1.15 of
-every excursion), keypoint noise (1–2.5 mm) and rest posture; every repetition varies again
-(±10 % amplitude, ±12 % timing). Commands come in a random order, separated by 2.2–3.0 s of rest (times the tempo).
+every excursion), keypoint noise (1–2 mm) and rest posture; every repetition varies again
+(±10 % amplitude, ±12 % timing). Commands come in a random order, separated by 2.2–3.0 s
+(times the tempo) of rest.
 Random streams come from :func:`gesturedata.demo._seeds.stream_rng` (seed recorded in the manifest).
 
 References
@@ -118,20 +119,45 @@ class UserStyle:
 
 DEMO_USERS: tuple[UserStyle, ...] = (
     UserStyle("user_1", Proportions(1.75), 1.0, 1.0, 0.0015, (0, 0, 0, 0, 0)),
-    UserStyle("user_2", Proportions(1.62, shoulder_scale=0.93, arm_scale=1.03), 0.88, 1.1, 0.001,
-              (4, -3, 5, -6, 0)),
-    UserStyle("user_3", Proportions(1.86, shoulder_scale=1.05, arm_scale=0.97), 1.15, 0.88,
-              0.002, (-3, 4, -4, 5, 5)),
-    UserStyle("user_4", Proportions(1.70, arm_scale=1.06, hip_scale=1.08), 0.95, 1.12, 0.0015,
-              (2, 2, -6, 8, -5)),
-    UserStyle("user_5", Proportions(1.58, shoulder_scale=0.9, arm_scale=0.95), 1.2, 0.9, 0.0018,
-              (-4, -2, 6, -4, 0)),
-)  # fmt: skip
+    UserStyle(
+        "user_2",
+        Proportions(1.62, shoulder_scale=0.93, arm_scale=1.03),
+        0.88,
+        1.1,
+        0.001,
+        (4, -3, 5, -6, 0),
+    ),
+    UserStyle(
+        "user_3",
+        Proportions(1.86, shoulder_scale=1.05, arm_scale=0.97),
+        1.15,
+        0.88,
+        0.002,
+        (-3, 4, -4, 5, 5),
+    ),
+    UserStyle(
+        "user_4",
+        Proportions(1.70, arm_scale=1.06, hip_scale=1.08),
+        0.95,
+        1.12,
+        0.0015,
+        (2, 2, -6, 8, -5),
+    ),
+    UserStyle(
+        "user_5",
+        Proportions(1.58, shoulder_scale=0.9, arm_scale=0.95),
+        1.2,
+        0.9,
+        0.0018,
+        (-4, -2, 6, -4, 0),
+    ),
+)
 """The five demo users (proportions, tempo, amplitude, noise, rest posture)."""
 
 
-def _knots(user: UserStyle, command: str, rng: np.random.Generator, rest: F64,
-           t0: float) -> tuple[list[float], list[F64], float]:  # fmt: skip
+def _knots(
+    user: UserStyle, command: str, rng: np.random.Generator, rest: F64, t0: float
+) -> tuple[list[float], list[F64], float]:
     """Key times and poses (deg) of one performance starting at ``t0``; returns its end time."""
     amp = user.amplitude * rng.uniform(0.9, 1.1)
     times, poses = [t0], [rest]
@@ -167,8 +193,9 @@ def _eased(t: F64, key_t: F64, key_v: F64) -> F64:
     return out
 
 
-def _performance(user: UserStyle, reps: int, rng: np.random.Generator
-                 ) -> tuple[F64, dict[str, F64], list[tuple[str, float, float]]]:  # fmt: skip
+def _performance(
+    user: UserStyle, reps: int, rng: np.random.Generator
+) -> tuple[F64, dict[str, F64], list[tuple[str, float, float]]]:
     order = [c for c in COMMANDS for _ in range(reps)]
     order = [order[i] for i in rng.permutation(len(order))]
     rest = _INITIAL + np.asarray(user.rest_offset_deg, dtype=np.float64)
@@ -182,8 +209,14 @@ def _performance(user: UserStyle, reps: int, rng: np.random.Generator
         key_t += times
         key_v += poses
         if command in _WAVE:
-            waves.append((times[-3], times[-2], (_WAVE[command][1]) / (times[-2] - times[-3]),
-                          user.amplitude * rng.uniform(0.9, 1.1)))  # fmt: skip
+            waves.append(
+                (
+                    times[-3],
+                    times[-2],
+                    (_WAVE[command][1]) / (times[-2] - times[-3]),
+                    user.amplitude * rng.uniform(0.9, 1.1),
+                )
+            )
         labels.append((command, times[0], end))
         t = end + rng.uniform(2.2, 3.0) * user.tempo
     key_t.append(t)
@@ -275,8 +308,10 @@ def write_commands(
     GestureDataError
         A bad seed, user or repetition count, or a folder that cannot be written.
     """
-    for name, v, lo, hi in (("users", users, 1, len(DEMO_USERS)), ("repetitions", repetitions, 1,
-                                                                    20)):  # fmt: skip
+    for name, v, lo, hi in (
+        ("users", users, 1, len(DEMO_USERS)),
+        ("repetitions", repetitions, 1, 20),
+    ):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
             raise GestureDataError(
                 f"write_commands: {name} must be an integer from {lo} to {hi}, got {v!r}",
@@ -305,19 +340,34 @@ def write_commands(
         _write_csv(path, frames, pts)
         files.append(path)
         label_rows += [[path.name, user.name, c, f"{a:.4f}", f"{b:.4f}"] for c, a, b in labels]
-        info.append({"user": user.name, "file": path.name, "sha256": sha256_path(path),
-                     "frames": int(frames.size), "tempo": user.tempo,
-                     "amplitude": user.amplitude, "noise_m": user.noise_m,
-                     "height_m": user.body.height_m, "gestures": len(labels)})  # fmt: skip
+        info.append(
+            {
+                "user": user.name,
+                "file": path.name,
+                "sha256": sha256_path(path),
+                "frames": int(frames.size),
+                "tempo": user.tempo,
+                "amplitude": user.amplitude,
+                "noise_m": user.noise_m,
+                "height_m": user.body.height_m,
+                "gestures": len(labels),
+            }
+        )
     labels_path = out / LABELS_NAME
     with atomic_file(labels_path) as tmp, tmp.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["recording", "user", "label", "start_s", "stop_s"])
         w.writerows(label_rows)
     manifest = out / "commands_manifest.json"
-    doc = {"generator": "gesturedata demo (commands, seed 003)", "seed": int(seed),
-           "rate_hz": COMMANDS_HZ, "repetitions": int(repetitions), "commands": list(COMMANDS),
-           "layout": "MEDIAPIPE_33", "users": info}  # fmt: skip
+    doc = {
+        "generator": "gesturedata demo (commands, seed 003)",
+        "seed": int(seed),
+        "rate_hz": COMMANDS_HZ,
+        "repetitions": int(repetitions),
+        "commands": list(COMMANDS),
+        "layout": "MEDIAPIPE_33",
+        "users": info,
+    }
     with atomic_file(manifest) as tmp:
         tmp.write_text(json.dumps(doc, indent=2) + "\n")
     return [labels_path, *files, manifest]

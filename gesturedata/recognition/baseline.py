@@ -87,4 +87,5 @@ def knn_predict(x: F64, demos: F64, demo_labels: I64, n_classes: int, k: int = 3
     np.add.at(votes, (np.arange(d.shape[0])[:, None], labels), 1.0)
     # break ties toward the nearest neighbour: a tiny bonus decreasing with rank
     np.add.at(votes, (np.arange(d.shape[0])[:, None], labels), 1e-6 / (1.0 + np.arange(kk)))
-    return np.argmax(votes, axis=1).astype(np.int64)
+    out: I64 = np.argmax(votes, axis=1).astype(np.int64)
+    return out

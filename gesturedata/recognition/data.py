@@ -185,17 +185,22 @@ class Recordings:
             p = self.params
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                traj = recording_to_trajectory(path, method=p["method"],
-                                               rate_hz=float(p["rate_hz"])).trajectory  # fmt: skip
+                traj = recording_to_trajectory(
+                    path, method=p["method"], rate_hz=float(p["rate_hz"])
+                ).trajectory
             for w in caught:
                 # hands and wrists do not enter the arm features: their fallbacks are not news
-                if not (issubclass(w.category, GestureDataWarning) and "hand points" in str(
-                        w.message)):  # fmt: skip
+                if not (
+                    issubclass(w.category, GestureDataWarning) and "hand points" in str(w.message)
+                ):
                     warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-            segs = segment_trajectory(traj, threshold_rad_s=float(p["threshold_rad_s"]),
-                                      min_rest_s=float(p["min_rest_s"]),
-                                      min_length_s=float(p["min_length_s"]),
-                                      joints=p["joints"])  # fmt: skip
+            segs = segment_trajectory(
+                traj,
+                threshold_rad_s=float(p["threshold_rad_s"]),
+                min_rest_s=float(p["min_rest_s"]),
+                min_length_s=float(p["min_length_s"]),
+                joints=p["joints"],
+            )
             self._cache[path] = (traj, segs)
         return self._cache[path]
 

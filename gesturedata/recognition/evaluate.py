@@ -53,16 +53,24 @@ def fit(
     return _fit_items(items, recs, sigma=sigma, sigma_z=sigma_z, k=k)
 
 
-def _fit_items(items: Sequence[Labelled], recs: Recordings, *, sigma: float | str,
-               sigma_z: float, k: int) -> RecognitionModel:  # fmt: skip
+def _fit_items(
+    items: Sequence[Labelled], recs: Recordings, *, sigma: float | str, sigma_z: float, k: int
+) -> RecognitionModel:
     x, rows = demonstrations(items, recs)
-    p = {**recs.params, "k": int(k), "max_iter": 100, "tol": 1e-10, "at_tol": 0.01,
-         "sources": sorted({str(r.recording) for r in rows})}  # fmt: skip
+    p = {
+        **recs.params,
+        "k": int(k),
+        "max_iter": 100,
+        "tol": 1e-10,
+        "at_tol": 0.01,
+        "sources": sorted({str(r.recording) for r in rows}),
+    }
     return fit_model(x, [r.label for r in rows], sigma=sigma, sigma_z=sigma_z, params=p)
 
 
-def predict(model: RecognitionModel, recording: str | Path,
-            recordings: Recordings | None = None) -> dict[str, Any]:  # fmt: skip
+def predict(
+    model: RecognitionModel, recording: str | Path, recordings: Recordings | None = None
+) -> dict[str, Any]:
     """Segment a recording and label each segment.
 
     Returns
@@ -80,10 +88,14 @@ def predict(model: RecognitionModel, recording: str | Path,
         When nothing in the recording moves above the threshold (no segments).
     """
     path = Path(recording)
-    recs = recordings or Recordings({k: v for k, v in model.params.items()
-                                     if k in ("joints", "m", "rate_hz", "method",
-                                              "threshold_rad_s", "min_rest_s",
-                                              "min_length_s")})  # fmt: skip
+    recs = recordings or Recordings(
+        {
+            k: v
+            for k, v in model.params.items()
+            if k
+            in ("joints", "m", "rate_hz", "method", "threshold_rad_s", "min_rest_s", "min_length_s")
+        }
+    )
     traj, segs = recs.get(path.resolve())
     if not segs:
         raise RecognitionError(
@@ -115,9 +127,7 @@ def predict(model: RecognitionModel, recording: str | Path,
                 "converged": bool(lan.converged[i]),
                 "iterations": int(lan.iterations[i]),
                 "distances": dict(zip(model.labels, lan.distances[i].tolist(), strict=True)),
-                "initial_distances": dict(
-                    zip(model.labels, lan.trace[i, 0].tolist(), strict=True)
-                ),  # fmt: skip
+                "initial_distances": dict(zip(model.labels, lan.trace[i, 0].tolist(), strict=True)),
                 "nearest_centroid": base["nearest_centroid"][i],
                 "knn": base["knn"][i],
             }
@@ -130,8 +140,9 @@ def predict(model: RecognitionModel, recording: str | Path,
     return {"recording": str(path), "labels": list(model.labels), "segments": out_segs}
 
 
-def confusion(given: Sequence[str], recognised: Sequence[str], labels: Sequence[str]
-              ) -> dict[str, dict[str, int]]:  # fmt: skip
+def confusion(
+    given: Sequence[str], recognised: Sequence[str], labels: Sequence[str]
+) -> dict[str, dict[str, int]]:
     """Counts ``table[given][recognised]`` over ``labels`` (+ ``unknown``, ``missed`` columns)."""
     cols = [*labels, "unknown", "missed"]
     table = {g: dict.fromkeys(cols, 0) for g in labels}
@@ -141,12 +152,10 @@ def confusion(given: Sequence[str], recognised: Sequence[str], labels: Sequence[
     return table
 
 
-def _split(users: list[str], train_users: Sequence[str] | None,
-           test_users: Sequence[str] | None) -> tuple[list[str], list[str]]:  # fmt: skip
-    if train_users:
-        train = list(train_users)
-    else:
-        train = users[: max(1, len(users) // 2)]
+def _split(
+    users: list[str], train_users: Sequence[str] | None, test_users: Sequence[str] | None
+) -> tuple[list[str], list[str]]:
+    train = list(train_users) if train_users else users[: max(1, len(users) // 2)]
     test = list(test_users) if test_users else [u for u in users if u not in train]
     unknown = sorted(set(train + test) - set(users))
     if unknown:
@@ -196,13 +205,15 @@ def evaluate(
     """
     items = [it for it in parse_sources(sources) if it.start_s is not None]
     if not items:
-        raise RecognitionError("evaluate needs labels CSVs with timed, labelled gestures",
-                               field="sources")  # fmt: skip
+        raise RecognitionError(
+            "evaluate needs labels CSVs with timed, labelled gestures", field="sources"
+        )
     users = list(dict.fromkeys(it.user for it in items))
     train, test = _split(users, train_users, test_users)
     recs = Recordings(params)
-    model = _fit_items([it for it in items if it.user in train], recs, sigma=sigma,
-                       sigma_z=sigma_z, k=k)  # fmt: skip
+    model = _fit_items(
+        [it for it in items if it.user in train], recs, sigma=sigma, sigma_z=sigma_z, k=k
+    )
     test_items = [it for it in items if it.user in test]
     given: list[str] = []
     who: list[str] = []
@@ -219,8 +230,11 @@ def evaluate(
         idx = match_segments([(it.start_s or 0.0, it.stop_s or 0.0) for it in its], segs)
         n_extra += len(segs) - sum(j is not None for j in idx)
         need = min_frames(int(recs.params["m"]))
-        hit = [(it, segs[j]) for it, j in zip(its, idx, strict=True)
-               if j is not None and segs[j].stop_index - segs[j].start_index >= need]  # fmt: skip
+        hit = [
+            (it, segs[j])
+            for it, j in zip(its, idx, strict=True)
+            if j is not None and segs[j].stop_index - segs[j].start_index >= need
+        ]
         for it, j in zip(its, idx, strict=True):
             if j is None or segs[j].stop_index - segs[j].start_index < need:
                 given.append(it.label)
@@ -261,7 +275,7 @@ def evaluate(
                 "mean": float(err[:, 1].mean()) if err.size else float("nan"),
                 "max": float(err[:, 1].max()) if err.size else float("nan"),
             },
-        },  # fmt: skip
+        },
         "params": {k2: v for k2, v in model.params.items() if k2 != "sources"},
         "sigma": model.sigma.tolist(),
         "sigma_z": model.sigma_z,
@@ -272,8 +286,11 @@ def evaluate(
         per_user = {}
         for u in test:
             sel = [c for c, w in zip(correct, who, strict=True) if w == u]
-            per_user[u] = {"gestures": len(sel), "errors": len(sel) - sum(sel),
-                           "accuracy": float(np.mean(sel)) if sel else float("nan")}  # fmt: skip
+            per_user[u] = {
+                "gestures": len(sel),
+                "errors": len(sel) - sum(sel),
+                "accuracy": float(np.mean(sel)) if sel else float("nan"),
+            }
         out[m] = {
             "accuracy": float(np.mean(correct)) if correct else float("nan"),
             "correct": int(sum(correct)),
@@ -281,8 +298,10 @@ def evaluate(
             "per_user": per_user,
         }
     out["lan"]["unknown"] = sum(x == "unknown" for x in rec_label["lan"])
-    out["lan"]["iterations"] = {"median": float(np.median(iters)) if iters else float("nan"),
-                                "max": int(max(iters)) if iters else 0}  # fmt: skip
+    out["lan"]["iterations"] = {
+        "median": float(np.median(iters)) if iters else float("nan"),
+        "max": int(max(iters)) if iters else 0,
+    }
     return out
 
 
@@ -306,24 +325,42 @@ def format_tables(result: dict[str, Any]) -> str:
     for m in METHODS:
         r = result[m]
         conf = r["confusion"]
-        lines += ["", f"{names[m]}: accuracy {100 * r['accuracy']:.2f} % "
-                  f"({r['correct']}/{result['n_test']})"]  # fmt: skip
+        lines += [
+            "",
+            f"{names[m]}: accuracy {100 * r['accuracy']:.2f} % ({r['correct']}/{result['n_test']})",
+        ]
         if m == "lan":
-            lines[-1] += (f", {r['unknown']} unknown, iterations median "
-                          f"{r['iterations']['median']:g} max {r['iterations']['max']}")  # fmt: skip
+            lines[-1] += (
+                f", {r['unknown']} unknown, iterations median "
+                f"{r['iterations']['median']:g} max {r['iterations']['max']}"
+            )
         lines.append(f"  Table 3 — {names[m]}: given gesture (rows) × recognised (columns)")
         lines.append("  " + "given".ljust(w) + "n".rjust(5) + "".join(c.rjust(w) for c in cols))
         totals = {c: sum(conf[g][c] for g in conf) for c in cols}
-        lines.append("  " + "total".ljust(w) + str(result["n_test"]).rjust(5)
-                     + "".join(str(totals[c]).rjust(w) for c in cols))  # fmt: skip
+        lines.append(
+            "  "
+            + "total".ljust(w)
+            + str(result["n_test"]).rjust(5)
+            + "".join(str(totals[c]).rjust(w) for c in cols)
+        )
         for g in labels:
             row = conf[g]
-            lines.append("  " + g.ljust(w) + str(sum(row.values())).rjust(5)
-                         + "".join((str(row[c]) if row[c] else "-").rjust(w) for c in cols))  # fmt: skip
+            lines.append(
+                "  "
+                + g.ljust(w)
+                + str(sum(row.values())).rjust(5)
+                + "".join((str(row[c]) if row[c] else "-").rjust(w) for c in cols)
+            )
         lines.append(f"  Table 4 — {names[m]}: per user")
-        lines.append("  " + "user".ljust(w) + "gestures".rjust(10) + "errors".rjust(8)
-                     + "accuracy".rjust(10))  # fmt: skip
+        lines.append(
+            "  " + "user".ljust(w) + "gestures".rjust(10) + "errors".rjust(8) + "accuracy".rjust(10)
+        )
         for u, v in r["per_user"].items():
-            lines.append("  " + u.ljust(w) + str(v["gestures"]).rjust(10)
-                         + str(v["errors"]).rjust(8) + f"{100 * v['accuracy']:.1f} %".rjust(10))  # fmt: skip
+            lines.append(
+                "  "
+                + u.ljust(w)
+                + str(v["gestures"]).rjust(10)
+                + str(v["errors"]).rjust(8)
+                + f"{100 * v['accuracy']:.1f} %".rjust(10)
+            )
     return "\n".join(lines)

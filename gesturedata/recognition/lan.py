@@ -200,8 +200,9 @@ def run_lan(
     -------
     LanResult
     """
-    e2, w2, s, p = _check(np.asarray(e), np.asarray(w), np.asarray(sigma), np.asarray(pi),
-                          float(sigma_z))  # fmt: skip
+    e2, w2, s, p = _check(
+        np.asarray(e), np.asarray(w), np.asarray(sigma), np.asarray(pi), float(sigma_z)
+    )
     b, n = e2.shape
     m = w2.shape[0]
     y = e2.copy()

@@ -74,10 +74,15 @@ class RecognitionModel:
     def run(self, features: F64) -> LanResult:
         """LAN dynamics from each (B, n) feature vector (see :func:`run_lan`)."""
         return run_lan(
-            features, self.attractors, self.sigma, self.pi, sigma_z=self.sigma_z,
-            max_iter=int(self.params.get("max_iter", 100)), tol=float(self.params.get("tol", 1e-10)),
+            features,
+            self.attractors,
+            self.sigma,
+            self.pi,
+            sigma_z=self.sigma_z,
+            max_iter=int(self.params.get("max_iter", 100)),
+            tol=float(self.params.get("tol", 1e-10)),
             at_tol=float(self.params.get("at_tol", 0.01)),
-        )  # fmt: skip
+        )
 
     def label_of(self, index: I64) -> list[str]:
         """Labels of indices, ``"unknown"`` for −1."""
@@ -86,8 +91,9 @@ class RecognitionModel:
     def predict_baselines(self, features: F64) -> dict[str, list[str]]:
         """Nearest-centroid and k-NN labels of (B, n) features."""
         nc, _ = nearest_centroid_predict(features, self.attractors)
-        knn = knn_predict(features, self.demos, self.demo_labels, len(self.labels),
-                          int(self.params.get("k", 3)))  # fmt: skip
+        knn = knn_predict(
+            features, self.demos, self.demo_labels, len(self.labels), int(self.params.get("k", 3))
+        )
         return {"nearest_centroid": self.label_of(nc), "knn": self.label_of(knn)}
 
     def save(self, folder: str | Path, *, force: bool = False) -> Path:
@@ -100,8 +106,14 @@ class RecognitionModel:
             "params": self.params,
         }
         with atomic_dir(folder, force=force) as tmp:
-            np.savez(tmp / "arrays.npz", attractors=self.attractors, sigma=self.sigma, pi=self.pi,
-                     demos=self.demos, demo_labels=self.demo_labels)  # fmt: skip
+            np.savez(
+                tmp / "arrays.npz",
+                attractors=self.attractors,
+                sigma=self.sigma,
+                pi=self.pi,
+                demos=self.demos,
+                demo_labels=self.demo_labels,
+            )
             (tmp / "model.json").write_text(json.dumps(doc, indent=2) + "\n")
         return Path(folder)
 
@@ -126,9 +138,11 @@ def load_model(folder: str | Path) -> RecognitionModel:
         doc = json.loads(meta.read_text())
     except (OSError, json.JSONDecodeError) as err:
         raise ModelError(f"{meta}: cannot read the model description: {err}", path=meta) from err
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+    found = doc.get("format") if isinstance(doc, dict) else None
+    if not isinstance(doc, dict) or found != FORMAT:
         raise ModelError(
-            f"{meta} is not a {FORMAT} file (format {doc.get('format') if isinstance(doc, dict) else None!r})",
+            f"{meta} is not a {FORMAT} file (format {found!r}); write models with "
+            "`gesturedata recognize fit`",
             path=meta,
             field="format",
         )
@@ -149,10 +163,16 @@ def load_model(folder: str | Path) -> RecognitionModel:
     m = len(labels)
     if a["attractors"].shape[0] != m or a["sigma"].shape != (m,) or a["pi"].shape != (m,):
         raise ModelError(f"{folder}: arrays do not match the {m} labels", path=folder)
-    return RecognitionModel(labels, a["attractors"].astype(np.float64), a["sigma"].astype(np.float64),
-                            a["pi"].astype(np.float64), float(doc["sigma_z"]),
-                            a["demos"].astype(np.float64), a["demo_labels"].astype(np.int64),
-                            dict(doc.get("params", {})))  # fmt: skip
+    return RecognitionModel(
+        labels,
+        a["attractors"].astype(np.float64),
+        a["sigma"].astype(np.float64),
+        a["pi"].astype(np.float64),
+        float(doc["sigma_z"]),
+        a["demos"].astype(np.float64),
+        a["demo_labels"].astype(np.int64),
+        dict(doc.get("params", {})),
+    )
 
 
 def fit_model(
@@ -212,8 +232,11 @@ def fit_model(
     resid2 = ((x - centres[idx]) ** 2).sum(axis=1)
     if isinstance(sigma, str):
         if sigma not in _SIGMA_MODES:
-            raise ModelError(f"sigma must be a number or one of {_SIGMA_MODES}, got {sigma!r}",
-                             field="sigma", value=sigma)  # fmt: skip
+            raise ModelError(
+                f"sigma must be a number or one of {_SIGMA_MODES}, got {sigma!r}",
+                field="sigma",
+                value=sigma,
+            )
         single = [nm for nm, c in zip(names, counts, strict=True) if c < 2]
         if sigma == "per_class" and single:
             raise ModelError(
@@ -231,8 +254,9 @@ def fit_model(
                 value=single,
             )
         if sigma == "per_class":
-            widths = np.array([np.sqrt(resid2[idx == i].sum() / ((c - 1) * n))
-                               for i, c in enumerate(counts)])  # fmt: skip
+            widths = np.array(
+                [np.sqrt(resid2[idx == i].sum() / ((c - 1) * n)) for i, c in enumerate(counts)]
+            )
         else:
             pooled = np.sqrt(resid2.sum() / ((x.shape[0] - len(names)) * n))
             widths = np.full(len(names), pooled)
@@ -243,7 +267,11 @@ def fit_model(
         widths = np.full(len(names), float(sigma))
     if not (np.isfinite(sigma_z) and sigma_z >= 0):
         raise RecognitionError(f"sigma_z must be >= 0, got {sigma_z!r}", field="sigma_z")
-    p = {**(params or {}), "sigma_mode": sigma if isinstance(sigma, str) else "fixed",
-         "demos_per_label": dict(zip(names, counts.tolist(), strict=True))}  # fmt: skip
-    return RecognitionModel(names, centres, widths, np.full(len(names), float(pi)),
-                            float(sigma_z), x.copy(), idx, p)  # fmt: skip
+    p = {
+        **(params or {}),
+        "sigma_mode": sigma if isinstance(sigma, str) else "fixed",
+        "demos_per_label": dict(zip(names, counts.tolist(), strict=True)),
+    }
+    return RecognitionModel(
+        names, centres, widths, np.full(len(names), float(pi)), float(sigma_z), x.copy(), idx, p
+    )

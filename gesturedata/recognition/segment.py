@@ -201,7 +201,7 @@ def segment_speeds(
         return []
     dt = float(np.median(np.diff(t))) if n > 1 else 0.0
     end_time = np.append(t[1:], t[-1] + dt)  # time of the frame after each frame
-    moving = (s > threshold).any(axis=1)
+    moving: npt.NDArray[np.bool_] = np.asarray((s > threshold).any(axis=1))
     ids = np.zeros(n, np.int32) if segments is None else np.asarray(segments, dtype=np.int32)
     out: list[Segment] = []
     for a, b in _runs(ids):
@@ -251,9 +251,15 @@ def segment_trajectory(
     names = _pick_channels(traj.joints, joints, ARM_JOINTS, traj.provenance.file)
     cols = [traj.joints.index(j) for j in names]
     speeds = joint_speeds(traj.times, traj.q[:, cols], traj.segments)
-    return segment_speeds(traj.times, speeds, threshold=threshold_rad_s, min_rest_s=min_rest_s,
-                          min_length_s=min_length_s, channels=names,
-                          segments=traj.segments)  # fmt: skip
+    return segment_speeds(
+        traj.times,
+        speeds,
+        threshold=threshold_rad_s,
+        min_rest_s=min_rest_s,
+        min_length_s=min_length_s,
+        channels=names,
+        segments=traj.segments,
+    )
 
 
 def segment_keypoints(
@@ -289,14 +295,21 @@ def segment_keypoints(
     names_all = layouts.layout_points(seq.layout)
     names = _pick_channels(tuple(names_all), points, _ARM_POINTS, seq.provenance.file)
     idx = [layouts.index(seq.layout, n) for n in names]
-    speeds = joint_speeds(seq.times, seq.points[:, idx, :], seq.segments)
-    return segment_speeds(seq.times, speeds, threshold=threshold_m_s, min_rest_s=min_rest_s,
-                          min_length_s=min_length_s, channels=names,
-                          segments=seq.segments)  # fmt: skip
+    speeds = joint_speeds(seq.times, seq.points[:, idx, :].astype(np.float64), seq.segments)
+    return segment_speeds(
+        seq.times,
+        speeds,
+        threshold=threshold_m_s,
+        min_rest_s=min_rest_s,
+        min_length_s=min_length_s,
+        channels=names,
+        segments=seq.segments,
+    )
 
 
-def _pick_channels(have: tuple[str, ...], asked: Sequence[str] | None,
-                   default: tuple[str, ...], where: str) -> list[str]:  # fmt: skip
+def _pick_channels(
+    have: tuple[str, ...], asked: Sequence[str] | None, default: tuple[str, ...], where: str
+) -> list[str]:
     if asked is None:
         names = [c for c in default if c in have]
         return names or list(have)
@@ -339,8 +352,13 @@ def moving_segments(
     RecognitionError
         When nothing moves above the threshold (there would be no frames left).
     """
-    found = segment_trajectory(traj, threshold_rad_s=threshold_rad_s, min_rest_s=min_rest_s,
-                               min_length_s=min_length_s, joints=joints)  # fmt: skip
+    found = segment_trajectory(
+        traj,
+        threshold_rad_s=threshold_rad_s,
+        min_rest_s=min_rest_s,
+        min_length_s=min_length_s,
+        joints=joints,
+    )
     if not found:
         where = traj.provenance.file or "the trajectory"
         peak = joint_speeds(traj.times, traj.q, traj.segments).max(initial=0.0)

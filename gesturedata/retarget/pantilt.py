@@ -56,7 +56,7 @@ import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
 from gesturedata.retarget._fill import finite_rows, norm_rows
-from gesturedata.retarget.arms import Side, arm_geometry
+from gesturedata.retarget.arms import Side, _continuous, arm_geometry
 from gesturedata.robots import RobotModel
 
 __all__ = ["PANTILT_DEFAULTS", "arm_angles", "epsilon", "pan_tilt", "pan_tilt_rates", "track"]
@@ -92,7 +92,8 @@ def epsilon(r2: F64 | float, *, eps0: float, b1: float, b2: float) -> F64:
     a1 = 2.0 * eps0 / span**3
     a2 = -3.0 * eps0 / span**2
     s = np.clip(r2 - b1, 0.0, span)
-    out: F64 = np.where(r2 < b1, eps0, np.where(r2 > b2, 0.0, eps0 + a1 * s**3 + a2 * s**2))
+    blend = np.maximum(eps0 + a1 * s**3 + a2 * s**2, 0.0)  # ≥ 0 despite rounding at b2
+    out: F64 = np.where(r2 < b1, eps0, np.where(r2 > b2, 0.0, blend))
     return out
 
 
@@ -211,8 +212,9 @@ def _unit(v: F64) -> F64:
     return out
 
 
-def _check(shoulder: F64, elbow: F64, wrist: F64, times: F64, side: str,
-           params: dict[str, float]) -> dict[str, float]:  # fmt: skip
+def _check(
+    shoulder: F64, elbow: F64, wrist: F64, times: F64, side: str, params: dict[str, float]
+) -> dict[str, float]:
     if side not in ("L", "R"):
         raise RetargetError(f"side must be 'L' or 'R', got {side!r}", field="side", value=side)
     if not (shoulder.shape == elbow.shape == wrist.shape) or shoulder.ndim != 2:
@@ -277,7 +279,10 @@ def arm_angles(
     -------
     ndarray
         (T, 4) float64 radians: ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll, not clipped to
-        the limits (ShoulderPitch and ElbowYaw continuous, so they may pass ±π).
+        the limits; on the robot's branch (``|ShoulderRoll + δ| ≤ π/2``, ElbowRoll of the side's
+        sign: after a module passes its singularity on the mirrored solution, it is folded back,
+        which flips ElbowYaw by π at a straight elbow, where it has no effect), ShoulderPitch and
+        ElbowYaw unwrapped toward their limits as the closed form does.
 
     Raises
     ------
@@ -316,4 +321,18 @@ def arm_angles(
     module = np.stack([sign * fp[:, 1], sign * fp[:, 2], fp[:, 0]], axis=1)
     ey, tilt_e = track(module, **p)
     er = sign * (tilt_e + np.pi / 2)
+    # a module that passed through its singularity may continue on the mirrored solution of
+    # the same point (pan + π, tilt over the top); fold each onto the robot's branch, as the
+    # closed form does: |SR + δ| ≤ π/2 for the shoulder, ElbowRoll of the side's sign
+    over = np.cos(alpha) < 0
+    if over.any():
+        alpha = np.where(over, np.where(alpha > 0, np.pi, -np.pi) - alpha, alpha)
+        sr = alpha - delta
+        sp = np.where(over, pan_s + np.pi, pan_s) - np.arctan2(-d[2], r * np.cos(alpha))
+    flipped = sign * er < 0
+    er = np.where(flipped, -er, er)
+    ey = np.where(flipped, ey + np.pi, ey)
+    lo, hi, _ = robot.limits((f"{side}ShoulderPitch", f"{side}ElbowYaw"))
+    sp = _continuous(sp, lo[0], hi[0])
+    ey = _continuous(ey, lo[1], hi[1])
     return np.stack([sp, sr, ey, er], axis=1)

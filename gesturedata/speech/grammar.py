@@ -36,7 +36,7 @@ __all__ = ["Candidate", "candidates"]
 
 @dataclass(frozen=True)
 class Candidate:
-    """A candidate gesture: type, lexeme and the words it spans (``first`` … ``last``, inclusive)."""
+    """A candidate gesture: type, lexeme and its words ``first`` … ``last`` (inclusive)."""
 
     gtype: str
     lexeme: str

@@ -1,3 +1,4 @@
+# ruff: noqa: E501  (the lexicon is a table of joint values, one key frame a line)
 """The gesture lexicon of the text-driven system: templates as key frames in Pepper's joint space.
 
 Each template is the stroke of one gesture lexeme: key poses (absolute joint values, radians;

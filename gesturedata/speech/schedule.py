@@ -10,7 +10,7 @@ parameter             function of α               effect
 ====================  ==========================  ===============================================
 amplitude A           0.7 + 0.5 α                 scales the stroke's offsets from the rest pose
 frequency F           0.6 + 0.8 α                 repetitions per second, preparation speed
-tension T             0.5 − α                     tight, straight strokes when calm; round when excited
+tension T             0.5 − α                     tight strokes when calm, round when excited
 continuity C          0.4 (α − 0.5)               sharper (−) or bulging (+) corners at keys
 bias B                0.4 (α − 0.5)               undershoot (−) or overshoot (+) into a key
 ====================  ==========================  ===============================================

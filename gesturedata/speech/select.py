@@ -98,5 +98,5 @@ def select_gestures(
         pool = [c for c in cands if c.gtype == gtype]
         pick = pool[int(rng.integers(len(pool)))] if len(pool) > 1 else pool[0]
         chosen.append(pick)
-        i = pick.last + 1
+        i = max(i, pick.last) + 1
     return chosen

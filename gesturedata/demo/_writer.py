@@ -46,6 +46,8 @@ DEMO_FILES: tuple[str, ...] = (
 """Names of the demo recordings inside the output folder (fixed: other stages rely on them)."""
 QUESTIONNAIRE_NAME = "questionnaire_example.csv"
 """SIMULATED Likert ratings shaped like seed 000's study, for the report's Table 3 example."""
+COMMANDS_LABELS = "commands/labels.csv"
+"""Labels of the seed-003 command recordings (``commands/``) for ``gesturedata recognize``."""
 MANIFEST_NAME = "demo_manifest.json"
 KEYPOINT_HZ = 30.0
 """Rate of the keypoint streams (and OpenPose frames), Hz."""
@@ -234,7 +236,7 @@ def _robot_file(out: Path, seed: int, duration_s: float) -> dict[str, Any]:
 def missing_files(out_dir: str | Path) -> list[str]:
     """Names of :data:`DEMO_FILES` (and the manifest) absent from ``out_dir``."""
     out = Path(out_dir)
-    names = (*DEMO_FILES, QUESTIONNAIRE_NAME, MANIFEST_NAME)
+    names = (*DEMO_FILES, QUESTIONNAIRE_NAME, COMMANDS_LABELS, MANIFEST_NAME)
     return [n for n in names if not (out / n).exists()]
 
 
@@ -256,7 +258,8 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
     Returns
     -------
     Paths of the :data:`DEMO_FILES`, in that order, then of the simulated questionnaire
-    ``questionnaire_example.csv`` and of ``demo_manifest.json``.
+    ``questionnaire_example.csv``, of the seed-003 command recordings in ``commands/``
+    (:func:`gesturedata.demo.commands.write_commands`) and of ``demo_manifest.json``.
 
     Raises
     ------
@@ -277,6 +280,9 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
 
     write_example_questionnaire(out / QUESTIONNAIRE_NAME, seed=seed)
     files[QUESTIONNAIRE_NAME] = {"simulated": True, "what": "simulated Likert ratings"}
+    from gesturedata.demo.commands import write_commands
+
+    commands = write_commands(out, seed=seed)
     for file, info in files.items():
         info["sha256"] = sha256_path(out / file)
     manifest = {
@@ -299,4 +305,9 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
     with atomic_file(out / MANIFEST_NAME) as tmp:
         tmp.write_text(json.dumps(manifest, indent=2, sort_keys=False) + "\n")
         make_readable(tmp)
-    return [out / f for f in DEMO_FILES] + [out / QUESTIONNAIRE_NAME, out / MANIFEST_NAME]
+    return [
+        *(out / f for f in DEMO_FILES),
+        out / QUESTIONNAIRE_NAME,
+        *commands,
+        out / MANIFEST_NAME,
+    ]

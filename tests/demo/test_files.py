@@ -73,7 +73,7 @@ def _mcap_messages(path: Path, topic: str) -> list[tuple[int, bytes]]:
 
 def test_every_file_written_and_nothing_partial_left(demo_recordings: Path) -> None:
     names = sorted(p.name for p in demo_recordings.iterdir())
-    assert names == sorted([*DEMO_FILES, QUESTIONNAIRE_NAME, MANIFEST_NAME])
+    assert names == sorted([*DEMO_FILES, QUESTIONNAIRE_NAME, "commands", MANIFEST_NAME])
 
 
 def test_mcap_topics_types_and_counts(demo_recordings: Path, manifest: dict[str, Any]) -> None:

@@ -185,7 +185,8 @@ class KeyPoseGenerator(GeneratorBase):
             raise ModelError(f"cannot sample {n} units", field="n", value=n)
         start = int(rng.integers(0, self._units.shape[0]))
         idx = (start + np.arange(n)) % self._units.shape[0]
-        return self._units[idx].copy()
+        out: npt.NDArray[np.float32] = self._units[idx].copy()
+        return out
 
     def save(self, folder: Path) -> None:
         """Write ``keypose_generator.json`` and ``regenerated_units.npy``."""

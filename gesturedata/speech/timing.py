@@ -163,11 +163,11 @@ def read_textgrid(path: str | Path) -> dict[str, list[tuple[float, float, str]]]
         pos += 2  # xmin, xmax
         if toks[pos] != "<exists>":
             return tiers
-        n_tiers = int(toks[pos + 1])  # type: ignore[arg-type]
+        n_tiers = int(toks[pos + 1])
         pos += 2
         for _ in range(n_tiers):
             kind, name = str(toks[pos]), str(toks[pos + 1])
-            n = int(toks[pos + 4])  # type: ignore[arg-type]
+            n = int(toks[pos + 4])
             pos += 5
             if kind == "IntervalTier":
                 items = [
@@ -175,7 +175,7 @@ def read_textgrid(path: str | Path) -> dict[str, list[tuple[float, float, str]]]
                         float(toks[pos + 3 * i]),
                         float(toks[pos + 3 * i + 1]),
                         str(toks[pos + 3 * i + 2]),
-                    )  # type: ignore[arg-type]
+                    )
                     for i in range(n)
                 ]
                 if len(toks) < pos + 3 * n:

@@ -178,7 +178,7 @@ def test_degenerate_data_needs_reg_covar(cov_type: str, make) -> None:  # type: 
 )
 def test_bad_samples(X: object, match: str) -> None:
     with pytest.raises(MetricsError, match=match):
-        GaussianMixture(3).fit(X)  # type: ignore[arg-type]
+        GaussianMixture(3).fit(X)
 
 
 @pytest.mark.parametrize(
@@ -196,7 +196,7 @@ def test_bad_samples(X: object, match: str) -> None:
 def test_bad_parameters(kwargs: dict[str, object], field: str) -> None:
     params = {"n_components": K, **kwargs}
     with pytest.raises(MetricsError, match=field) as info:
-        GaussianMixture(**params).fit(_blobs(2.0))  # type: ignore[arg-type]
+        GaussianMixture(**params).fit(_blobs(2.0))
     assert info.value.field == field
 
 

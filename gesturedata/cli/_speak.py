@@ -26,6 +26,11 @@ __all__ = ["command"]
 @click.option(
     "--syllables-per-s", type=float, default=4.5, show_default=True, help="Speaking rate."
 )
+@click.option(
+    "--sample",
+    is_flag=True,
+    help="Draw gesture types with eq. 2's probabilities (seeded) instead of the most likely.",
+)
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option(
     "-o",
@@ -42,6 +47,7 @@ def command(
     expressivity: float,
     rate_hz: float,
     syllables_per_s: float,
+    sample: bool,
     seed: int,
     output: Path,
     as_json: bool,
@@ -60,6 +66,7 @@ def command(
         rate_hz=rate_hz,
         syllables_per_s=syllables_per_s,
         seed=seed,
+        selection="sample" if sample else "most_likely",
     )
     write_trajectory(res.trajectory, output)
     doc = {"output": str(output), **res.summary()}

@@ -138,6 +138,7 @@ class RulesGenerator(GeneratorBase):
                 syllables_per_s=self.params["syllables_per_s"],
                 seed=rng,
                 robot=str(self._meta["robot"]),
+                selection="sample",
             )
             t = res.trajectory
             cols = [t.joints.index(j) for j in joints]

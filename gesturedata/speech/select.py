@@ -69,7 +69,11 @@ def type_probabilities(types: list[str] | tuple[str, ...], x: float) -> dict[str
 
 
 def select_gestures(
-    per_word: list[list[Candidate]], x: float, rng: np.random.Generator
+    per_word: list[list[Candidate]],
+    x: float,
+    rng: np.random.Generator,
+    *,
+    selection: str = "sample",
 ) -> list[Candidate]:
     """Choose one candidate per uncovered word, left to right (eq. 2 over its types).
 
@@ -80,7 +84,12 @@ def select_gestures(
     x
         Expressivity in [0, 1].
     rng
-        Draws the type, then a lexeme uniformly among that type's candidates.
+        Draws the type (``"sample"``), then a lexeme uniformly among that type's candidates.
+    selection
+        ``"sample"``: the type is drawn with eq. 2's probabilities (variety over many words; the
+        ``rules`` generator uses it). ``"most_likely"``: the type of highest eq.-2 probability
+        (the single most likely plan for one utterance; ``gesturedata speak``'s default, so the
+        same text always gets the same gesture types).
 
     Returns
     -------
@@ -88,13 +97,23 @@ def select_gestures(
         Chosen candidates (``none`` included) in word order; their spans do not overlap.
     """
     x = check_expressivity(x)
+    if selection not in ("sample", "most_likely"):
+        raise SpeechError(
+            f"selection must be 'sample' or 'most_likely', got {selection!r}",
+            field="selection",
+            value=selection,
+        )
     chosen: list[Candidate] = []
     i = 0
     while i < len(per_word):
         cands = per_word[i]
         probs = type_probabilities([c.gtype for c in cands], x)
         types = list(probs)
-        gtype = types[int(rng.choice(len(types), p=np.array([probs[t] for t in types])))]
+        p = np.array([probs[t] for t in types])
+        if selection == "most_likely":
+            gtype = types[int(np.argmax(p))]
+        else:
+            gtype = types[int(rng.choice(len(types), p=p))]
         pool = [c for c in cands if c.gtype == gtype]
         pick = pool[int(rng.integers(len(pool)))] if len(pool) > 1 else pool[0]
         chosen.append(pick)

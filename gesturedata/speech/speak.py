@@ -97,6 +97,7 @@ def speak(
     seed: int | np.random.Generator = 0,
     robot: str = "pepper",
     tagger: str = "auto",
+    selection: str = "most_likely",
 ) -> SpeechGestures:
     """Gestures for spoken text, synchronised with its words.
 
@@ -118,6 +119,9 @@ def speak(
         Robot whose forward kinematics and limits apply (Pepper's joint names).
     tagger
         ``"auto"``, ``"builtin"`` or ``"spacy"``.
+    selection
+        ``"most_likely"`` (default: per word the gesture type of highest eq.-2 probability) or
+        ``"sample"`` (types drawn with eq. 2's probabilities, seeded).
 
     Raises
     ------
@@ -140,7 +144,7 @@ def speak(
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     tg = make_tagger(tagger)
     tags = tg.tag([w.norm for w in words])
-    chosen = select_gestures(candidates(words, tags), x, rng)
+    chosen = select_gestures(candidates(words, tags), x, rng, selection=selection)
     model = get_robot(robot)
     joints = tuple(model.unit_joints)
     performed = [

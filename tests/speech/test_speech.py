@@ -215,7 +215,7 @@ def test_goodbye_high_expressivity_waves_low_expressivity_beats_or_nothing() -> 
     high = [select_gestures(per, 0.95, rng)[0].lexeme for _ in range(200)]
     assert high.count("wave") > 180
     text = "We are building large bridges between the mountains and the sea, believe me."
-    res = [speak(text, expressivity=0.05, seed=s).chosen for s in range(10)]
+    res = [speak(text, expressivity=0.05, seed=s, selection="sample").chosen for s in range(10)]
     kinds = [g for r in res for g, *_ in r]
     assert (kinds.count("beat") + kinds.count("none")) / len(kinds) > 0.85
 
@@ -231,12 +231,12 @@ def test_grammars_seed_examples() -> None:
     assert ("self", "we") in found
 
 
-# ---------------------------------------------------------------- done-when: wave and apart
 def test_speak_cli_waves_on_goodbye_and_holds_hands_apart_on_big(tmp_path: Path) -> None:
+    """The issue's done-when command, with the defaults (expressivity 0.5, most likely types)."""
     from gesturedata.trajectory_io import read_trajectory
 
     out = tmp_path / "s.parquet"
-    res = _cli("speak", DONE_TEXT, "--expressivity", "0.9", "-o", str(out), "--json")
+    res = _cli("speak", DONE_TEXT, "-o", str(out), "--json")
     assert res.returncode == 0, res.stderr
     doc = json.loads(res.stdout)
     spans = {tuple(s["words"]): s for s in doc["spans"]}

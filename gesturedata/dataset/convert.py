@@ -31,6 +31,8 @@ __all__ = ["ANIMATION_SUFFIXES", "ConvertSummary", "convert", "convert_one"]
 ANIMATION_SUFFIXES = (".qianim", ".xar", ".py")
 """File suffixes read as Choregraphe animations (joint values, no retargeting)."""
 
+_MEDIAPIPE_TAILS = ("_body_world", "_hands_world", "_body", "_hands")
+
 Progress = Callable[[int, int, str], None]
 """``progress(done, total, path)`` called after each file."""
 
@@ -174,11 +176,12 @@ def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any,
             "dropped_frames": int(res.summary.get("dropped_frames", 0)),
         }
         if src.get("sha256"):
-            source["sha256"] = str(src["sha256"])
+            # the reader's digest of what it read (for a MediaPipe trial: all of its files)
+            source["content_sha256"] = str(src["sha256"])
     if opts.moving_only:
         traj = _moving_only(traj)
-    if not source.get("sha256"):
-        source["sha256"] = sha256_path(p)
+    # what read_dataset checks: the digest of the path as given (sha256_path)
+    source["sha256"] = sha256_path(p)
     source["path"] = str(p.resolve())
     return traj, keypoints, source
 
@@ -228,11 +231,17 @@ def _worker(path: str, opts: _Options) -> tuple[str, Any]:
 
 
 def _names(paths: Sequence[Path]) -> list[str]:
-    """Recording names: the file stem (a folder's name), made unique with ``-2``, ``-3``..."""
+    """Recording names: the file stem (a folder's name; a MediaPipe trial's prefix), made unique
+    with ``-2``, ``-3``..."""
     out: list[str] = []
     seen: dict[str, int] = {}
     for p in paths:
         base = p.name if p.is_dir() or p.suffix == "" else p.stem
+        if p.suffix.lower() == ".csv":
+            for tail in _MEDIAPIPE_TAILS:
+                if base.endswith(tail) and len(base) > len(tail):
+                    base = base[: -len(tail)]
+                    break
         n = seen.get(base, 0) + 1
         seen[base] = n
         out.append(base if n == 1 else f"{base}-{n}")

@@ -117,8 +117,10 @@ def test_cli_json_summary_and_exit_code(animations, tmp_path):
     doc = json.loads(res.stdout)
     assert doc["files"] == 2 and doc["failures"][0]["path"] == str(bad)
     assert doc["units"] == read_dataset(tmp_path / "ds").units.n_units
-    res = runner.invoke(_group, ["export", str(tmp_path / "ds"), "--to", "npz", "-o",
-                                 str(tmp_path / "u.npz"), "--json"])  # fmt: skip
+    res = runner.invoke(
+        _group,
+        ["export", str(tmp_path / "ds"), "--to", "npz", "-o", str(tmp_path / "u.npz"), "--json"],
+    )
     assert res.exit_code == 0, res.output
     with np.load(tmp_path / "u.npz") as z:
         assert z["units"].shape[0] == doc["units"]

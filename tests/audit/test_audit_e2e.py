@@ -1,0 +1,68 @@
+"""`gesturedata audit` on a demo recording and on a converted dataset, checked with rerun."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import rerun as rr
+from click.testing import CliRunner
+
+from gesturedata.cli import _group
+from gesturedata.dataset import convert, read_dataset
+from gesturedata.errors import AuditError
+
+RERUN = Path(sys.executable).parent / "rerun"
+
+
+def _rows(path: Path) -> dict[str, int]:
+    rows: dict[str, int] = defaultdict(int)
+    for chunk in rr.chunk.RrdReader(path).stream():
+        if not chunk.is_static:
+            rows[chunk.entity_path] += chunk.num_rows
+    return rows
+
+
+def test_audit_of_a_2d_recording_has_the_image_skeleton(demo_recordings, tmp_path):
+    out = tmp_path / "a.rrd"
+    res = CliRunner().invoke(
+        _group, ["audit", str(demo_recordings / "speaker_a.mcap"), "-o", str(out), "--json"]
+    )
+    assert res.exit_code == 0, res.output
+    # read back with the SDK; `rerun rrd verify` runs on the dataset audit below (it takes
+    # ~70 us per bone per frame, so each test verifies one file)
+    rows = _rows(out)
+    frames = rows["/speaker_a/joints/head/HeadYaw"]
+    assert frames > 1000
+    assert rows["/speaker_a/world/human/points"] == frames
+    assert rows["/speaker_a/world/robot/bones"] == frames
+    assert rows["/speaker_a/image/people/person0/points"] > frames  # raw 30 Hz vs 15 Hz
+
+
+def test_audit_of_a_dataset_every_recording_every_frame(demo_recordings, tmp_path):
+    ds_dir = tmp_path / "ds"
+    convert(
+        [demo_recordings / "speaker_c_openpose", demo_recordings / "robot_joint_states.mcap"],
+        ds_dir,
+        fps=30.0,
+        jobs=2,
+    )
+    ds = read_dataset(ds_dir)
+    out = tmp_path / "ds.rrd"
+    res = CliRunner().invoke(_group, ["audit", str(ds_dir), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert subprocess.run([str(RERUN), "rrd", "verify", str(out)], check=False).returncode == 0
+    rows = _rows(out)
+    for name, traj in ds.trajectories().items():
+        assert rows[f"/{name}/world/robot/points"] == traj.n_frames
+        for joint in ("HeadPitch", "LShoulderPitch", "RElbowRoll"):
+            group = {"H": "head", "L": "left_arm", "R": "right_arm"}[joint[0]]
+            assert rows[f"/{name}/joints/{group}/{joint}"] == traj.n_frames
+    n_c = ds.trajectory("speaker_c_openpose").n_frames
+    assert rows["/speaker_c_openpose/world/human/points"] == n_c
+    assert rows["/speaker_c_openpose/world/human/bones"] == n_c
+    assert "/robot_joint_states/world/human/points" not in rows  # joint states: no person
+    res = CliRunner().invoke(_group, ["audit", str(ds_dir), "-o", str(out), "--robot", "nao"])
+    assert isinstance(res.exception, AuditError) and "--robot pepper" in str(res.exception)

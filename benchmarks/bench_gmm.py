@@ -26,7 +26,7 @@ import numpy as np
 
 from gesturedata.errors import ConvergenceWarning
 from gesturedata.metrics import GaussianMixture
-from gesturedata.metrics.fgd import GMMPosteriorSpace, fgd
+from gesturedata.metrics.gesture_distance import GMMPosteriorSpace, fgd
 
 N, D, K = 100_000, 56, 16
 ITERS = 4

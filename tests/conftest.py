@@ -21,7 +21,7 @@ def _shared_or_skip(sub: str) -> Path:
     if not path.exists():
         if os.environ.get("CI"):
             pytest.fail(f"{path} is missing in CI, where ../shared must be present")
-        pytest.skip(f"{path} is absent (no ../shared beside this checkout); real-data tests skipped")
+        pytest.skip(f"{path} is absent (no ../shared beside this checkout); real-data test skipped")
     return path
 
 

@@ -4,7 +4,8 @@ questionnaire statistics.
 - :mod:`~gesturedata.metrics.motion`: ``mean_jerk``, ``mean_acceleration``, ``mean_speed``,
   ``path_length``, speed histograms and their Hellinger distance, and the seed's Table 1 battery.
 - :mod:`~gesturedata.metrics.gmm`: ``GaussianMixture`` (EM in numpy, sklearn estimator shape).
-- :mod:`~gesturedata.metrics.fgd`: ``frechet_distance``, feature spaces and ``fgd`` with repeats.
+- :mod:`~gesturedata.metrics.gesture_distance`: ``frechet_distance``, feature spaces and ``fgd``
+  with repeats.
 - :mod:`~gesturedata.metrics.stats`: ``paired_wilcoxon``, multiple-comparison corrections,
   questionnaire CSV readers.
 
@@ -26,11 +27,11 @@ _LAZY: dict[str, str] = {
     "hellinger_distance": "motion",
     "motion_battery": "motion",
     "GaussianMixture": "gmm",
-    "frechet_distance": "fgd",
-    "fgd": "fgd",
-    "FGDResult": "fgd",
-    "GMMPosteriorSpace": "fgd",
-    "RawSpace": "fgd",
+    "frechet_distance": "gesture_distance",
+    "fgd": "gesture_distance",
+    "FGDResult": "gesture_distance",
+    "GMMPosteriorSpace": "gesture_distance",
+    "RawSpace": "gesture_distance",
     "paired_wilcoxon": "stats",
     "adjust_p_values": "stats",
 }

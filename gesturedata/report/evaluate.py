@@ -205,9 +205,8 @@ def evaluate_systems(
     reference_description
         Where the reference came from (recorded in the parameters).
     """
-    from gesturedata.metrics.fgd import fgd
+    from gesturedata.metrics.gesture_distance import GMMPosteriorSpace, fgd
     from gesturedata.metrics.motion import motion_battery
-    from gesturedata.metrics.fgd import GMMPosteriorSpace
 
     real_units: UnitSet = real.units
     if reference.joints != real_units.joints:

@@ -333,8 +333,7 @@ def _random_baseline(config: ReportConfig, human: Any, out: Path, seconds: float
 
 def _held_out_half(config: ReportConfig, human: Any, reference: Any) -> dict[str, Any]:
     """FGD between two random halves of the human units (the floor any system is compared to)."""
-    from gesturedata.metrics.fgd import fgd
-    from gesturedata.metrics.fgd import GMMPosteriorSpace
+    from gesturedata.metrics.gesture_distance import GMMPosteriorSpace, fgd
 
     x = human.units.flat().astype(np.float64)
     rng = np.random.default_rng(int(config.fgd["seed"]))

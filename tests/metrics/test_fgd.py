@@ -13,7 +13,7 @@ import scipy.linalg
 
 from gesturedata.errors import MetricsError
 from gesturedata.metrics import GaussianMixture, GMMPosteriorSpace, RawSpace, frechet_distance
-from gesturedata.metrics.fgd import (
+from gesturedata.metrics.gesture_distance import (
     FGDResult,
     FittedSpace,
     fgd,
@@ -274,8 +274,8 @@ def test_package_name_fgd_is_callable() -> None:
     rng = np.random.default_rng(7)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        # the package attribute may be the submodule (made callable) or the function
-        res = metrics.fgd(  # type: ignore[operator]
+        # the package's lazy name is the function (no submodule of that name shadows it)
+        res = metrics.fgd(
             _units(rng, 30), _units(rng, 30), reference=_units(rng, 30), space="raw", repeats=1
         )
     assert isinstance(res, FGDResult)

@@ -22,8 +22,6 @@ Table 2.
 from __future__ import annotations
 
 import hashlib
-import sys
-import types
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any, Final
@@ -281,19 +279,3 @@ def fgd(
         values=tuple(values),
         parameters=parameters,
     )
-
-
-class _CallableModule(types.ModuleType):
-    """This module, callable as :func:`fgd`.
-
-    ``gesturedata.metrics`` exposes the function ``fgd`` lazily from this module, which is also
-    named ``fgd``; once imported, the import system binds the package attribute ``fgd`` to this
-    module, so ``from gesturedata.metrics import fgd`` yields the module. Making the module
-    callable keeps ``fgd(real, generated, reference=...)`` working either way.
-    """
-
-    def __call__(self, *args: Any, **kwargs: Any) -> FGDResult:
-        return fgd(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule

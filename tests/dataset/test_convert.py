@@ -98,13 +98,6 @@ def test_refusals(animations, tmp_path):
         convert(animations[:1], tmp_path / "ds")
     with pytest.raises(DatasetError, match="speaker labels"):
         convert(animations[:2], tmp_path / "x", speakers=["a"])
-    try:
-        import gesturedata.recognition as recognition
-    except ImportError:
-        recognition = None
-    if recognition is None or not hasattr(recognition, "moving_segments"):
-        with pytest.raises(DatasetError, match="--moving-only"):
-            convert(animations[:1], tmp_path / "m", moving_only=True, jobs=1)
 
 
 def test_cli_json_summary_and_exit_code(animations, tmp_path):
@@ -156,3 +149,14 @@ def test_kill_during_write_keeps_the_previous_dataset(animations, tmp_path):
     convert(animations[:2], out, force=True, jobs=1)
     assert not list(tmp_path.glob(".ds.partial-*"))
     assert pl.read_parquet(out / "units.parquet")["recording"].n_unique() == 2
+
+
+def test_moving_only_keeps_moving_stretches(animations, tmp_path):
+    full = convert(animations[:3], tmp_path / "full", jobs=1)
+    moving = convert(animations[:3], tmp_path / "moving", jobs=1, moving_only=True)
+    assert moving.files == 3 and not moving.failures
+    assert 0 < moving.frames <= full.frames and moving.units <= full.units
+    ds = read_dataset(tmp_path / "moving")
+    assert ds.manifest["params"]["moving_only"] is True
+    steps = [s["step"] for s in ds.manifest["recordings"][0]["steps"]]
+    assert "moving_segments" in steps

@@ -174,9 +174,9 @@ def _limits(model: Any, joints: Sequence[str]) -> tuple[Any, Any]:
 
 
 def _on_frames(kp: KeypointSequence, times: np.ndarray[Any, Any]) -> tuple[Any, Any]:
-    from gesturedata.dataset.folder import _keypoints_on_frames
+    from gesturedata.dataset._tables import keypoints_on_frames
 
-    return _keypoints_on_frames(kp, times)
+    return keypoints_on_frames(kp, times)
 
 
 def audit_blueprint(logged: Sequence[dict[str, Any]]) -> rrb.Blueprint:

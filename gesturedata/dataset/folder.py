@@ -37,7 +37,6 @@ import json
 import os
 import shutil
 import time
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,11 +45,17 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from gesturedata._files import atomic_dir, sha256_path
-from gesturedata.dataset.units import INDEX_SCHEMA, cut_units, empty_units
-from gesturedata.errors import DatasetError, GestureDataWarning
-from gesturedata.layouts import layout_points
-from gesturedata.types import JointTrajectory, KeypointSequence, Provenance, UnitSet
+from gesturedata._files import atomic_dir
+from gesturedata.dataset._tables import (
+    DATASET_FORMAT,
+    frames_table,
+    json_default,
+    unit_columns,
+    units_table,
+)
+from gesturedata.dataset.units import cut_units
+from gesturedata.errors import DatasetError
+from gesturedata.types import JointTrajectory, KeypointSequence, UnitSet
 
 __all__ = [
     "DATASET_FORMAT",
@@ -61,8 +66,6 @@ __all__ = [
     "write_dataset",
 ]
 
-DATASET_FORMAT: dict[str, Any] = {"name": "gesturedata.dataset", "version": 1}
-_FILES = ("manifest.json", "frames.parquet", "units.parquet")
 _PID_FILE = ".writer.pid"
 _DELAY_ENV = "GESTUREDATA_TEST_WRITE_DELAY_S"
 
@@ -93,11 +96,6 @@ class DatasetRecording:
     source: dict[str, Any] = field(default_factory=dict)
 
 
-def unit_columns(length: int, joints: Sequence[str]) -> list[str]:
-    """Value column names of ``units.parquet``: ``p{i}_{joint}``, pose-major."""
-    return [f"p{i}_{j}" for i in range(length) for j in joints]
-
-
 def _check_recordings(recordings: Sequence[DatasetRecording]) -> tuple[tuple[str, ...], str]:
     if not recordings:
         raise DatasetError("no recordings to write into the dataset", field="recordings")
@@ -120,59 +118,6 @@ def _check_recordings(recordings: Sequence[DatasetRecording]) -> tuple[tuple[str
                 value=rec.name,
             )
     return first.joints, first.robot
-
-
-def _frames_table(rec: DatasetRecording) -> pl.DataFrame:
-    t = rec.trajectory
-    n = t.n_frames
-    cols: dict[str, pl.Series] = {
-        "recording": pl.Series([rec.name] * n, dtype=pl.String),
-        "speaker": pl.Series([rec.speaker] * n, dtype=pl.String),
-        "frame": pl.Series(np.arange(n, dtype=np.int32)),
-        "segment": pl.Series(t.segment_ids().astype(np.int32)),
-        "time_s": pl.Series(t.times.astype(np.float64)),
-    }
-    for j, name in enumerate(t.joints):
-        cols[name] = pl.Series(t.q[:, j].astype(np.float64))
-    clipped = t.clipped if t.clipped is not None else np.zeros((n, len(t.joints)), dtype=bool)
-    for j, name in enumerate(t.joints):
-        cols[f"clip.{name}"] = pl.Series(clipped[:, j].astype(bool))
-    kp = rec.keypoints
-    if kp is not None and kp.n_frames > 0:
-        pts, conf = _keypoints_on_frames(kp, t.times)
-        axes = "xyz"[: pts.shape[2]]
-        for k, point in enumerate(layout_points(kp.layout)):
-            for a, axis in enumerate(axes):
-                cols[f"kp.{point}.{axis}"] = pl.Series(pts[:, k, a], dtype=pl.Float32)
-            cols[f"kp.{point}.c"] = pl.Series(conf[:, k], dtype=pl.Float32)
-    return pl.DataFrame(cols)
-
-
-def _keypoints_on_frames(
-    kp: KeypointSequence, times: np.ndarray[Any, Any]
-) -> tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]:
-    """Keypoints (T, K, D) and confidence (T, K) at the trajectory's frames, nearest in time
-    within half a frame; NaN (confidence 0) where none is that close."""
-    if kp.n_frames == times.shape[0] and np.allclose(kp.times, times, atol=1e-6):
-        return kp.points.astype(np.float32), kp.confidence.astype(np.float32)
-    step = float(np.median(np.diff(times))) if times.shape[0] > 1 else 1.0
-    right = np.clip(np.searchsorted(kp.times, times), 0, kp.n_frames - 1)
-    left = np.clip(right - 1, 0, kp.n_frames - 1)
-    pick = np.where(np.abs(kp.times[left] - times) <= np.abs(kp.times[right] - times), left, right)
-    near = np.abs(kp.times[pick] - times) <= step / 2 + 1e-9
-    pts = kp.points[pick].astype(np.float32)
-    conf = kp.confidence[pick].astype(np.float32)
-    pts[~near] = np.nan
-    conf[~near] = 0.0
-    return pts, conf
-
-
-def _units_table(units: UnitSet) -> pl.DataFrame:
-    flat = units.flat()
-    names = unit_columns(units.unit_length, units.joints)
-    values = pl.DataFrame({c: pl.Series(flat[:, i], dtype=pl.Float32) for i, c in enumerate(names)})
-    index: pl.DataFrame = units.index.cast(INDEX_SCHEMA)
-    return pl.concat([index, values], how="horizontal")
 
 
 def _remove_stale_partials(target: Path) -> None:
@@ -285,11 +230,11 @@ def write_dataset(
                 "steps": list(t.provenance.steps),
             }
         )
-    units_frame = pl.concat([_units_table(u) for u in unit_sets], how="vertical")
+    units_frame = pl.concat([units_table(u) for u in unit_sets], how="vertical")
     units_frame = units_frame.with_columns(
         pl.int_range(0, units_frame.height, dtype=pl.Int64).alias("unit_id")
     )
-    frames = pl.concat([_frames_table(r) for r in recordings], how="diagonal_relaxed")
+    frames = pl.concat([frames_table(r) for r in recordings], how="diagonal_relaxed")
     manifest = {
         "format": DATASET_FORMAT,
         "gesturedata_version": __version__,
@@ -315,7 +260,7 @@ def write_dataset(
     with atomic_dir(target, force=force) as tmp:
         (tmp / _PID_FILE).write_text(str(os.getpid()))
         (tmp / "manifest.json").write_text(
-            json.dumps(manifest, indent=2, sort_keys=False, default=_json_default) + "\n"
+            json.dumps(manifest, indent=2, sort_keys=False, default=json_default) + "\n"
         )
         _pause()
         frames.write_parquet(tmp / "frames.parquet")
@@ -326,219 +271,5 @@ def write_dataset(
     return target
 
 
-@dataclass(frozen=True, eq=False)
-class Dataset:
-    """A dataset folder read back.
-
-    Attributes
-    ----------
-    path
-        The folder.
-    manifest
-        ``manifest.json`` as a dict.
-    frames
-        ``frames.parquet`` (one row per frame).
-    units
-        The units (N, L, J) with their index table.
-    """
-
-    path: Path
-    manifest: dict[str, Any]
-    frames: pl.DataFrame
-    units: UnitSet
-
-    @property
-    def joints(self) -> tuple[str, ...]:
-        """Joint names, in column order."""
-        return tuple(self.manifest["joints"])
-
-    @property
-    def rate_hz(self) -> float:
-        """Frame rate, Hz."""
-        return float(self.manifest["rate_hz"])
-
-    def recording_names(self) -> list[str]:
-        """Recording names, in dataset order."""
-        return [r["name"] for r in self.manifest["recordings"]]
-
-    def _rows(self, name: str) -> pl.DataFrame:
-        if name not in self.recording_names():
-            raise DatasetError(
-                f"{self.path} has no recording {name!r}; it has {self.recording_names()}",
-                path=self.path,
-                field="recording",
-                value=name,
-            )
-        return self.frames.filter(pl.col("recording") == name).sort("frame")
-
-    def trajectory(self, name: str) -> JointTrajectory:
-        """The joint trajectory of one recording."""
-        rows = self._rows(name)
-        meta = next(r for r in self.manifest["recordings"] if r["name"] == name)
-        src: dict[str, Any] = next((s for s in self.manifest["sources"] if s["name"] == name), {})
-        clip_cols = [f"clip.{j}" for j in self.joints]
-        return JointTrajectory(
-            times=rows["time_s"].to_numpy().astype(np.float64),
-            q=rows.select(self.joints).to_numpy().astype(np.float64),
-            joints=self.joints,
-            robot=str(self.manifest["robot"]),
-            start_ns=int(meta.get("start_ns", 0)),
-            segments=rows["segment"].to_numpy().astype(np.int32),
-            clipped=rows.select(clip_cols).to_numpy().astype(bool),
-            provenance=Provenance(
-                file=str(src.get("path", "")),
-                sha256=str(src.get("sha256", "")),
-                topic=src.get("topic"),
-                steps=tuple(meta.get("steps", ())),
-            ),
-        )
-
-    def trajectories(self) -> dict[str, JointTrajectory]:
-        """Every recording's joint trajectory, by name."""
-        return {name: self.trajectory(name) for name in self.recording_names()}
-
-    def keypoints(self, name: str) -> KeypointSequence | None:
-        """Normalised body-frame keypoints (T, K, 3) of one recording, or None if it had none."""
-        rows = self._rows(name)
-        meta = next(r for r in self.manifest["recordings"] if r["name"] == name)
-        layout = meta.get("keypoint_layout")
-        if not layout:
-            return None
-        points = layout_points(layout)
-        axes = [a for a in "xyz" if f"kp.{points[0]}.{a}" in rows.columns]
-        xyz = rows.select([f"kp.{p}.{a}" for p in points for a in axes]).to_numpy()
-        conf = rows.select([f"kp.{p}.c" for p in points]).to_numpy()
-        return KeypointSequence(
-            times=rows["time_s"].to_numpy().astype(np.float64),
-            start_ns=int(meta.get("start_ns", 0)),
-            points=xyz.astype(np.float32).reshape(rows.height, len(points), len(axes)),
-            confidence=conf.astype(np.float32),
-            layout=layout,
-            space="metric",
-            frame_id="body",
-            person=meta.get("person"),
-            segments=rows["segment"].to_numpy().astype(np.int32),
-        )
-
-
-def read_dataset(path: str | Path, *, check_sources: bool = True) -> Dataset:
-    """Read a dataset folder written by :func:`write_dataset`.
-
-    Parameters
-    ----------
-    path
-        The dataset folder.
-    check_sources
-        Compare each source file's sha256 with the manifest's (a source that no longer exists
-        only warns: generated datasets and moved recordings have none).
-
-    Raises
-    ------
-    DatasetError
-        Not a dataset folder, another format version, a missing file, or a changed source.
-    """
-    root = Path(path)
-    if not root.is_dir():
-        raise DatasetError(
-            f"{root} is not a folder; a dataset is a folder written by `gesturedata convert`",
-            path=root,
-        )
-    if not (root / "manifest.json").is_file():
-        raise DatasetError(
-            f"{root} is not a gesturedata dataset (no manifest.json); write one with "
-            "`gesturedata convert RECORDING... -o DATASET`",
-            path=root,
-        )
-    try:
-        manifest = json.loads((root / "manifest.json").read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise DatasetError(
-            f"{root / 'manifest.json'} is not valid JSON ({err})", path=root
-        ) from err
-    fmt = manifest.get("format") if isinstance(manifest, dict) else None
-    if not isinstance(fmt, dict) or fmt.get("name") != DATASET_FORMAT["name"]:
-        raise DatasetError(
-            f"{root / 'manifest.json'} is not a gesturedata dataset manifest (format {fmt!r})",
-            path=root,
-            field="format",
-            value=fmt,
-        )
-    if fmt.get("version") != DATASET_FORMAT["version"]:
-        raise DatasetError(
-            f"{root} is dataset format version {fmt.get('version')!r}; this gesturedata reads "
-            f"version {DATASET_FORMAT['version']}; convert the recordings again with this version",
-            path=root,
-            field="format.version",
-            value=fmt.get("version"),
-        )
-    missing = [f for f in _FILES if not (root / f).is_file()]
-    if missing:
-        raise DatasetError(f"{root} lacks {', '.join(missing)}; convert again", path=root)
-    if check_sources:
-        _check_sources(root, manifest)
-    try:
-        frames = pl.read_parquet(root / "frames.parquet")
-        units_frame = pl.read_parquet(root / "units.parquet")
-    except (OSError, pl.exceptions.PolarsError) as err:
-        raise DatasetError(f"{root} has an unreadable parquet file ({err})", path=root) from err
-    return Dataset(root, manifest, frames, _unit_set(root, manifest, units_frame))
-
-
-def _unit_set(root: Path, manifest: dict[str, Any], frame: pl.DataFrame) -> UnitSet:
-    joints = tuple(manifest["joints"])
-    length = int(manifest["unit_length"])
-    cols = unit_columns(length, joints)
-    lacking = [c for c in (*INDEX_SCHEMA, *cols) if c not in frame.columns]
-    if lacking:
-        raise DatasetError(
-            f"{root / 'units.parquet'} lacks columns {lacking[:5]} named by the manifest",
-            path=root,
-        )
-    if frame.height == 0:
-        return empty_units(joints, manifest["robot"], manifest["rate_hz"], length)
-    values = frame.select(cols).to_numpy().astype(np.float32)
-    return UnitSet(
-        units=np.ascontiguousarray(values.reshape(frame.height, length, len(joints))),
-        joints=joints,
-        robot=str(manifest["robot"]),
-        rate_hz=float(manifest["rate_hz"]),
-        index=frame.select(list(INDEX_SCHEMA)),
-    )
-
-
-def _check_sources(root: Path, manifest: dict[str, Any]) -> None:
-    gone: list[str] = []
-    for src in manifest.get("sources", []):
-        path, digest = src.get("path"), src.get("sha256")
-        if not path or not digest:
-            continue
-        if not Path(path).exists():
-            gone.append(str(path))
-            continue
-        now = sha256_path(path)
-        if now != digest:
-            raise DatasetError(
-                f"source {path} of dataset {root} changed since conversion (sha256 {now[:12]}…, "
-                f"the manifest has {digest[:12]}…); convert again with --force, or read with "
-                "check_sources=False",
-                path=path,
-                field="sha256",
-                value=now,
-            )
-    if gone:
-        warnings.warn(
-            f"{len(gone)} source(s) of dataset {root} no longer exist ({', '.join(gone[:3])}); "
-            "their hashes were not checked",
-            GestureDataWarning,
-            stacklevel=3,
-        )
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+# the reader lives in its own module; re-exported here, where the folder format is documented
+from gesturedata.dataset.reader import Dataset, read_dataset  # noqa: E402

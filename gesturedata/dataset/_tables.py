@@ -1,0 +1,100 @@
+"""Building the parquet tables of a dataset folder (layout in :mod:`gesturedata.dataset.folder`)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import polars as pl
+
+from gesturedata.dataset.units import INDEX_SCHEMA
+from gesturedata.layouts import layout_points
+from gesturedata.types import KeypointSequence, UnitSet
+
+DATASET_FORMAT: dict[str, Any] = {"name": "gesturedata.dataset", "version": 1}
+"""Format name and version written to, and required in, ``manifest.json``."""
+FILES = ("manifest.json", "frames.parquet", "units.parquet")
+"""The files of a dataset folder."""
+
+if TYPE_CHECKING:
+    from gesturedata.dataset.folder import DatasetRecording
+
+__all__ = [
+    "DATASET_FORMAT",
+    "FILES",
+    "frames_table",
+    "json_default",
+    "keypoints_on_frames",
+    "unit_columns",
+    "units_table",
+]
+
+
+def unit_columns(length: int, joints: Sequence[str]) -> list[str]:
+    """Value column names of ``units.parquet``: ``p{i}_{joint}``, pose-major."""
+    return [f"p{i}_{j}" for i in range(length) for j in joints]
+
+
+def frames_table(rec: DatasetRecording) -> pl.DataFrame:
+    t = rec.trajectory
+    n = t.n_frames
+    cols: dict[str, pl.Series] = {
+        "recording": pl.Series([rec.name] * n, dtype=pl.String),
+        "speaker": pl.Series([rec.speaker] * n, dtype=pl.String),
+        "frame": pl.Series(np.arange(n, dtype=np.int32)),
+        "segment": pl.Series(t.segment_ids().astype(np.int32)),
+        "time_s": pl.Series(t.times.astype(np.float64)),
+    }
+    for j, name in enumerate(t.joints):
+        cols[name] = pl.Series(t.q[:, j].astype(np.float64))
+    clipped = t.clipped if t.clipped is not None else np.zeros((n, len(t.joints)), dtype=bool)
+    for j, name in enumerate(t.joints):
+        cols[f"clip.{name}"] = pl.Series(clipped[:, j].astype(bool))
+    kp = rec.keypoints
+    if kp is not None and kp.n_frames > 0:
+        pts, conf = keypoints_on_frames(kp, t.times)
+        axes = "xyz"[: pts.shape[2]]
+        for k, point in enumerate(layout_points(kp.layout)):
+            for a, axis in enumerate(axes):
+                cols[f"kp.{point}.{axis}"] = pl.Series(pts[:, k, a], dtype=pl.Float32)
+            cols[f"kp.{point}.c"] = pl.Series(conf[:, k], dtype=pl.Float32)
+    return pl.DataFrame(cols)
+
+
+def keypoints_on_frames(
+    kp: KeypointSequence, times: np.ndarray[Any, Any]
+) -> tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]:
+    """Keypoints (T, K, D) and confidence (T, K) at the trajectory's frames, nearest in time
+    within half a frame; NaN (confidence 0) where none is that close."""
+    if kp.n_frames == times.shape[0] and np.allclose(kp.times, times, atol=1e-6):
+        return kp.points.astype(np.float32), kp.confidence.astype(np.float32)
+    step = float(np.median(np.diff(times))) if times.shape[0] > 1 else 1.0
+    right = np.clip(np.searchsorted(kp.times, times), 0, kp.n_frames - 1)
+    left = np.clip(right - 1, 0, kp.n_frames - 1)
+    pick = np.where(np.abs(kp.times[left] - times) <= np.abs(kp.times[right] - times), left, right)
+    near = np.abs(kp.times[pick] - times) <= step / 2 + 1e-9
+    pts = kp.points[pick].astype(np.float32)
+    conf = kp.confidence[pick].astype(np.float32)
+    pts[~near] = np.nan
+    conf[~near] = 0.0
+    return pts, conf
+
+
+def units_table(units: UnitSet) -> pl.DataFrame:
+    flat = units.flat()
+    names = unit_columns(units.unit_length, units.joints)
+    values = pl.DataFrame({c: pl.Series(flat[:, i], dtype=pl.Float32) for i, c in enumerate(names)})
+    index: pl.DataFrame = units.index.cast(INDEX_SCHEMA)
+    return pl.concat([index, values], how="horizontal")
+
+
+def json_default(obj: Any) -> Any:
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

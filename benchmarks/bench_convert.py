@@ -3,7 +3,7 @@
 1. One hour of a 30 Hz one-person recording (MCAP, the project's JSON keypoint channel, 3-D
    BODY_25+HANDS points in the camera optical frame from the demo speaker's motion, with
    jitter, low-confidence hands and missed frames) into a dataset: target under 10 s wall.
-2. Ten 3-minute recordings converted by the CLI in a fresh process with ``--jobs 1`` and with
+2. Ten 6-minute recordings converted by the CLI in a fresh process with ``--jobs 1`` and with
    ``--jobs 2`` (files in parallel): both cores are used when the speed-up, or the workers' CPU
    seconds over the wall time, is above 1.5.
 
@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 HOUR_S = 3600.0
-SHORT_S = 180.0
+SHORT_S = 360.0
 RATE_HZ = 30.0
 START_NS = 1_700_000_000_000_000_000
 TARGET_HOUR_S = 10.0

@@ -153,6 +153,8 @@ def command(
             "  clipped frames: "
             + (", ".join(f"{j} {n}" for j, n in clipped.items()) if clipped else "none")
         )
+    for path, reason in summary.skipped:
+        click.echo(f"skipped: {path}: {reason}", err=True)
     for path, reason in summary.failures:
         click.echo(f"failed: {path}: {reason}", err=True)
     if summary.failures:

@@ -60,7 +60,10 @@ class ConvertSummary:
     clipped_frames
         Per joint: frames where retargeting clipped the value to a joint limit.
     failures
-        ``(path, reason)`` for each file that did not convert.
+        ``(path, reason)`` for each recording that did not convert.
+    skipped
+        ``(path, reason)`` for each input that is not a recording at all (e.g. a questionnaire
+        CSV or a manifest caught by ``recordings/*``); skipping one is not a failure.
     recordings
         Per converted file: name, speaker, path, kind, frames, segments, units, duration_s.
     cpu_s
@@ -79,6 +82,7 @@ class ConvertSummary:
     clipped_frames: dict[str, int]
     failures: tuple[tuple[str, str], ...] = ()
     recordings: tuple[dict[str, Any], ...] = field(default=())
+    skipped: tuple[tuple[str, str], ...] = ()
     cpu_s: float = 0.0
     jobs: int = 1
 
@@ -94,6 +98,7 @@ class ConvertSummary:
             "dropped_tail_frames": self.dropped_tail_frames,
             "clipped_frames": dict(self.clipped_frames),
             "failures": [{"path": p, "reason": r} for p, r in self.failures],
+            "skipped": [{"path": p, "reason": r} for p, r in self.skipped],
             "recordings": list(self.recordings),
             "cpu_s": self.cpu_s,
             "jobs": self.jobs,
@@ -248,6 +253,30 @@ def _names(paths: Sequence[Path]) -> list[str]:
     return out
 
 
+_NEVER_SKIPPED = (*ANIMATION_SUFFIXES, ".mcap", ".bag", ".db3")
+
+
+def _not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
+    """Inputs that are no recording at all (their format is not one the readers know).
+
+    Existing paths only: a missing path, or a damaged file with a recording's suffix (``.mcap``,
+    ``.bag``, ``.db3``), is a failure, not a skip.
+    """
+    from gesturedata.errors import IngestError
+    from gesturedata.ingest._formats import detect
+
+    out: list[tuple[str, str]] = []
+    for f in files:
+        if not f.exists() or (f.is_file() and f.suffix.lower() in _NEVER_SKIPPED):
+            continue
+        try:
+            detect(f)
+        except IngestError:
+            kind = "folder" if f.is_dir() else f"{f.suffix or 'suffix-less'} file"
+            out.append((str(f), f"not a recording ({kind} of no supported format)"))
+    return out
+
+
 def _pool(jobs: int) -> cf.ProcessPoolExecutor:
     """A process pool for the per-file conversions.
 
@@ -324,6 +353,15 @@ def convert(
     files = [Path(p) for p in paths]
     if not files:
         raise DatasetError("no input files given; pass recordings to convert", field="paths")
+    skipped = _not_recordings(files)
+    if skipped and len(skipped) == len(files):
+        lines = "\n".join(f"  {p}: {r}" for p, r in skipped)
+        raise DatasetError(f"no input is a recording:\n{lines}", path=Path(out))
+    if skipped:
+        keep = [i for i, f in enumerate(files) if str(f) not in dict(skipped)]
+        files = [files[i] for i in keep]
+        if speakers is not None:
+            speakers = [speakers[i] for i in keep]
     if speakers is not None and len(speakers) != len(files):
         raise DatasetError(
             f"{len(speakers)} speaker labels for {len(files)} files; give one per file",
@@ -391,7 +429,7 @@ def convert(
             }
         )
     if not recs:
-        lines = "\n".join(f"  {p}: {r}" for p, r in failures)
+        lines = "\n".join(f"  {p}: {r}" for p, r in [*failures, *skipped])
         raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
     params = {
         "robot": robot,
@@ -426,6 +464,7 @@ def convert(
         clipped_frames=clipped,
         failures=tuple(failures),
         recordings=tuple(info),
+        skipped=tuple(skipped),
         cpu_s=cpu_s,
         jobs=n_jobs,
     )

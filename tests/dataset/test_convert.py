@@ -81,6 +81,28 @@ def test_one_bad_file_among_many(animations, tmp_path):
     assert not (tmp_path / "strict").exists()
 
 
+def test_inputs_that_are_not_recordings_are_skipped_not_failed(animations, tmp_path):
+    """`convert recordings/*` also meets the demo's manifest and questionnaire: skipped, exit 0."""
+    manifest = tmp_path / "demo_manifest.json"
+    manifest.write_text('{"generator": "gesturedata demo"}')
+    quest = tmp_path / "questionnaire.csv"
+    quest.write_text("participant,naturalness_A,naturalness_B\np1,3,4\n")
+    folder = tmp_path / "notes"
+    folder.mkdir()
+    (folder / "readme.txt").write_text("hello")
+    summary = convert([animations[0], manifest, quest, folder], tmp_path / "ds", jobs=1)
+    assert summary.files == 1 and not summary.failures
+    assert [p for p, _ in summary.skipped] == [str(manifest), str(quest), str(folder)]
+    assert all("not a recording" in r for _, r in summary.skipped)
+    res = CliRunner().invoke(
+        _group, ["convert", str(animations[1]), str(manifest), "-o", str(tmp_path / "ds2")]
+    )
+    assert res.exit_code == 0, res.output
+    assert "skipped:" in res.output
+    with pytest.raises(DatasetError, match="no input is a recording"):
+        convert([manifest, quest], tmp_path / "ds3")
+
+
 def test_nothing_readable_lists_every_file(tmp_path):
     a = tmp_path / "a.mcap"
     a.write_bytes(b"garbage")

@@ -10,7 +10,15 @@ import pytest
 
 from gesturedata._files import sha256_path
 from gesturedata.cli import main
-from gesturedata.demo import DEMO_FILES, demo_speaker, missing_files, true_keypoints, write_demo
+from gesturedata.demo import (
+    DEMO_FILES,
+    MANIFEST_NAME,
+    QUESTIONNAIRE_NAME,
+    demo_speaker,
+    missing_files,
+    true_keypoints,
+    write_demo,
+)
 from gesturedata.demo.camera import camera_info, project
 from gesturedata.errors import GestureDataError
 from gesturedata.layouts import bones, index
@@ -101,7 +109,9 @@ def test_cli_writes_into_an_empty_folder(
     out = tmp_path / "rec"
     main(["demo", "-o", str(out), "--duration", "20", "--seed", "4", "--if-missing", "--json"])
     doc = json.loads(capsys.readouterr().out)
-    assert doc["skipped"] is False and len(doc["written"]) == 5
+    written = {Path(p).name for p in doc["written"]}
+    assert doc["skipped"] is False
+    assert {*DEMO_FILES, QUESTIONNAIRE_NAME, "labels.csv", MANIFEST_NAME} <= written
     assert missing_files(out) == []
 
 

@@ -74,7 +74,9 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
     assert len(table2) == 1 + len(ok)
     for line in table2[1:]:
         name, mean = line.split(",")[:2]
-        assert float(mean) == pytest.approx(doc["systems"][name]["fgd"]["mean"], rel=1e-3)
+        # the table prints 4 decimals (3 significant digits below 1e-3)
+        want = doc["systems"][name]["fgd"]["mean"]
+        assert float(mean) == pytest.approx(want, rel=1e-3, abs=5e-5)
     table1 = (report_dir / "tables" / "table1.csv").read_text().splitlines()
     assert table1[0].split(",")[2:] == ok
     for system in ok:

@@ -102,6 +102,67 @@ def keypoints_json(
     return json.dumps(doc, allow_nan=False).encode()
 
 
+def _full_points(pts: list[Any]) -> npt.NDArray[np.float64] | None:
+    """(K, D) array of a person's points when every point is present with 2 or 3 numbers, else
+    None (a null point or a ragged list: the caller checks point by point)."""
+    try:
+        arr = np.asarray(pts, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
+        return None
+    return arr
+
+
+def _decode_uniform(
+    docs: Sequence[Any],
+) -> (
+    tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], dict[str, Any]]
+    | None
+):
+    """Batch decoder for the common case: every message has the same layout, space and number of
+    people, every point present with the same dimension. One ``numpy.asarray`` over the whole
+    batch instead of a Python loop over points; None when the batch is not uniform (the general
+    decoder then validates it message by message and says what is wrong)."""
+    if not docs or not all(isinstance(d, dict) for d in docs):
+        return None
+    first = docs[0]
+    try:
+        layout, space = first["layout"], first["space"]
+        n_people = len(first["people"])
+        k = n_points(layout)
+        if any(
+            d.get("layout") != layout or d.get("space") != space or len(d["people"]) != n_people
+            for d in docs
+        ):
+            return None
+        stamps = np.array([int(d["stamp_ns"]) for d in docs], np.int64)
+        if n_people == 0:
+            return None
+        pts = np.asarray([[p["points"] for p in d["people"]] for d in docs], dtype=np.float64)
+        conf_lists = [[p.get("confidence") for p in d["people"]] for d in docs]
+        if any(c is None for row in conf_lists for c in row):
+            return None
+        conf = np.asarray(conf_lists, dtype=np.float64)
+    except (KeyError, TypeError, ValueError):
+        return None
+    if pts.ndim != 4 or pts.shape[2] != k or pts.shape[3] not in (2, 3):
+        return None
+    if conf.shape != pts.shape[:3]:
+        return None
+    d = int(pts.shape[3])
+    values = np.concatenate([pts, conf[..., None]], axis=3)
+    meta = {
+        "layout": layout,
+        "space": space,
+        "frame_id": str(first.get("frame_id", "")),
+        "image_size": tuple(first["image_size"]) if first.get("image_size") else None,
+        "k": k,
+        "d": d,
+    }
+    return values, stamps, np.full(len(docs), n_people, np.int64), meta
+
+
 def decode_keypoints_json(
     docs: Sequence[Any], offset: int = 0
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], dict[str, Any]]:
@@ -124,6 +185,9 @@ def decode_keypoints_json(
     JsonKeypointError
         A message lacks a field, changes layout or space mid-stream, or has a wrong point count.
     """
+    fast = _decode_uniform(docs)
+    if fast is not None:
+        return fast
     meta: dict[str, Any] = {}
     rows: list[list[Any]] = []
     stamps = np.zeros(len(docs), np.int64)
@@ -162,6 +226,14 @@ def decode_keypoints_json(
                 raise JsonKeypointError(
                     f"{where}, person {j}: {got} points, layout {meta['layout']} needs {meta['k']}"
                 )
+            arr = _full_points(pts)
+            if arr is not None:
+                if meta["d"] == 0:
+                    meta["d"] = arr.shape[1]
+                if arr.shape[1] != meta["d"]:
+                    raise JsonKeypointError(f"{where}: points must all have 2 or 3 numbers")
+                persons.append((arr, person.get("confidence")))
+                continue
             persons.append((pts, person.get("confidence")))
             for p in pts:
                 if p is not None:
@@ -178,9 +250,13 @@ def decode_keypoints_json(
     people = np.array([len(r) for r in rows], np.int64)
     for i, persons in enumerate(rows):
         for j, (pts, conf) in enumerate(persons):
-            null = np.array([p is None for p in pts])
-            filled = [p if p is not None else [0.0] * d for p in pts]
-            values[i, j, :, :d] = np.asarray(filled, dtype=np.float64)
+            if isinstance(pts, np.ndarray):
+                null = np.zeros(k, dtype=bool)
+                values[i, j, :, :d] = pts
+            else:
+                null = np.array([p is None for p in pts])
+                filled = [p if p is not None else [0.0] * d for p in pts]
+                values[i, j, :, :d] = np.asarray(filled, dtype=np.float64)
             c = np.ones(k) if conf is None else np.asarray(conf, dtype=np.float64)
             if c.shape != (k,):
                 raise JsonKeypointError(f"message {offset + i}, person {j}: confidence needs {k}")

@@ -100,7 +100,7 @@ def command(
     of movement. Exit code 1 when any file failed (the others are converted)."""
     from tqdm import tqdm
 
-    from gesturedata.dataset.convert import convert
+    from gesturedata.dataset.conversion import convert
 
     bar = tqdm(
         total=len(paths),

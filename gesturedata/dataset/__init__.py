@@ -13,8 +13,6 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from gesturedata.dataset.convert import convert
-
 __all__ = [
     "DATASET_FORMAT",
     "ConvertSummary",
@@ -38,7 +36,8 @@ _WHERE = {
     "DatasetRecording": "folder",
     "read_dataset": "reader",
     "write_dataset": "folder",
-    "ConvertSummary": "convert",
+    "ConvertSummary": "conversion",
+    "convert": "conversion",
     "export_csv": "export",
     "export_npz": "export",
     "export_lerobot": "lerobot",

@@ -147,7 +147,7 @@ def _swap_into_place(tmp: Path, out: Path) -> None:
 def _run_stages(
     config: ReportConfig, tmp: Path, *, say: Callable[[str], None], audits: bool
 ) -> dict[str, Any]:
-    from gesturedata.dataset.convert import convert
+    from gesturedata.dataset.conversion import convert
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.report.evaluate import evaluate_systems, load_reference_units
 

@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 from gesturedata.animations import read_animation
 from gesturedata.cli import _group
-from gesturedata.dataset.convert import convert
+from gesturedata.dataset.conversion import convert
 from gesturedata.dataset.folder import read_dataset
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError

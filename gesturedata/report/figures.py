@@ -51,7 +51,9 @@ def elbow_clouds(
     names = list(positions)
     cols = min(len(names), 4)
     rows = int(np.ceil(len(names) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 3.2 * rows), squeeze=False)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.2 * cols, 3.2 * rows), squeeze=False, layout="constrained"
+    )
     for ax, name in zip(axes.flat, names, strict=False):
         for key, colour in (("LElbow", "tab:blue"), ("RElbow", "tab:red")):
             p = positions[name][key]

@@ -157,14 +157,17 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
     ]
     blocks.append(("table", "Data", (["what", "value"], summary)))
     rec_rows = [
-        [r["name"], r["speaker"], r["format"], str(r["frames"]), str(r["units"]),
-         str(r["dropped_frames"]), r["sha256"][:12]]
+        [r["name"], r["speaker"], r["format"], str(r["source_frames"]), str(r["frames"]),
+         str(r["segments"]), str(r["units"]), str(r["dropped_frames"]), r["sha256"][:12]]
         for r in data["recordings"]
     ]  # fmt: skip
-    blocks.append(
-        ("table", "Recordings",
-         (["recording", "speaker", "format", "frames", "units", "dropped", "sha256"], rec_rows))
-    )  # fmt: skip
+    header = ["recording", "speaker", "format", "frames read", "frames (resampled)", "segments",
+              "units", "dropped", "sha256"]  # fmt: skip
+    blocks.append(("table", "Recordings", (header, rec_rows)))
+    if data.get("failures"):
+        blocks.append(
+            ("list", "Recordings that did not convert", [f"{p}: {r}" for p, r in data["failures"]])
+        )
     failed = {n: s for n, s in doc["systems"].items() if s.get("status") != "ok"}
     if failed:
         blocks.append(

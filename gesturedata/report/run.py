@@ -431,19 +431,26 @@ def _figures(
 
 
 def _data_summary(summary: Any, human: Any) -> dict[str, Any]:
+    """The report's data section from the conversion summary and the dataset manifest."""
     man = human.manifest
+    per_rec = {r["name"]: r for r in man.get("recordings", [])}
     recs = []
     for src in man.get("sources", []):
+        name = src.get("name", Path(src.get("path", "")).name)
+        rec = per_rec.get(name, {})
+        dropped = sum(int(st.get("dropped_frames", 0)) for st in rec.get("steps", []))
         recs.append(
             {
-                "name": src.get("name", Path(src.get("path", "")).name),
-                "speaker": src.get("speaker", src.get("name", "")),
+                "name": name,
+                "speaker": src.get("speaker", name),
                 "path": src.get("path", ""),
                 "format": src.get("format", ""),
                 "sha256": src.get("sha256", ""),
-                "frames": int(src.get("frames", 0)),
-                "units": int(src.get("units", 0)),
-                "dropped_frames": int(src.get("dropped_frames", 0)),
+                "source_frames": int(src.get("frames", 0)),
+                "frames": int(rec.get("frames", 0)),
+                "segments": int(rec.get("segments", 0)),
+                "units": int(rec.get("units", 0)),
+                "dropped_frames": dropped,
             }
         )
     s = summary.to_dict() if hasattr(summary, "to_dict") else dict(summary)
@@ -454,7 +461,8 @@ def _data_summary(summary: Any, human: Any) -> dict[str, Any]:
         "rate_hz": float(human.units.rate_hz),
         "dropped_frames": int(s.get("dropped_frames", 0)),
         "clipped_frames": {k: int(v) for k, v in (s.get("clipped_frames") or {}).items()},
-        "failures": [list(map(str, f)) for f in s.get("failures", [])],
+        "failures": [[f["path"], f["reason"]] for f in s.get("failures", [])],
+        "skipped": [[f["path"], f["reason"]] for f in s.get("skipped", [])],
     }
 
 

@@ -85,6 +85,21 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
     assert doc["timings_s"]
 
 
+def test_same_inputs_and_seeds_give_the_same_numbers(report_dir: Path) -> None:
+    cfg = report_dir.parent / "report.toml"
+    again = report_dir.parent / "again"
+    proc = subprocess.run(
+        [sys.executable, "-m", "gesturedata.cli", "report", "--config", str(cfg), "-o", str(again),
+         "--no-audits", "-q"],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    first = json.loads((report_dir / "metrics.json").read_text())
+    second = json.loads((again / "metrics.json").read_text())
+    for key in ("systems", "data", "fgd_sanity", "questionnaire", "parameters"):
+        assert first[key] == second[key], key
+
+
 def test_report_opens_in_chromium(report_dir: Path, tmp_path: Path) -> None:
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     if chromium is None:

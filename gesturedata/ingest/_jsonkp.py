@@ -218,7 +218,7 @@ def decode_keypoints_json(
                 f"{where} switches to layout {layout!r} / space {space!r} from "
                 f"{meta['layout']!r} / {meta['space']!r}"
             )
-        persons = []
+        persons: list[tuple[Any, Any]] = []
         for j, person in enumerate(people):
             pts = person.get("points") if isinstance(person, dict) else None
             if not isinstance(pts, list) or len(pts) != meta["k"]:

@@ -124,10 +124,11 @@ def speed_histograms(
     bins
         Bin edges, m/s (default 0 … 1.5 m/s in 30 bins; faster values go in the last bin).
     """
-    edges = np.linspace(0.0, 1.5, 31) if bins is None else bins
+    edges = np.linspace(0.0, 1.5, 31) if bins is None else np.asarray(bins, dtype=np.float64)
+    edge_list = [float(e) for e in edges]
     fig, ax = plt.subplots(figsize=(7, 3.4))
     for name, v in speeds.items():
-        ax.hist(np.clip(v, edges[0], edges[-1]), bins=edges, histtype="step", density=True,
+        ax.hist(np.clip(v, edges[0], edges[-1]), bins=edge_list, histtype="step", density=True,
                 lw=1.3, label=name)  # fmt: skip
     ax.set_xlabel("hand speed (m/s; the last bin holds all faster values)")
     ax.set_ylabel("density")

@@ -24,7 +24,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -154,16 +154,21 @@ def _run_stages(
     timer = _Timer(say)
     work = tmp / "work"
     ds_dir = work / "datasets"
-    common = {
-        "robot": config.robot,
-        "rate_hz": config.rate_hz,
-        "unit_length": config.unit_length,
-        "stride": config.stride,
-        "fps": config.fps,
-        "force": True,
-    }
+
+    def _convert(paths: list[Path], out: Path) -> Any:
+        return convert(
+            paths,
+            out,
+            robot=config.robot,
+            rate_hz=config.rate_hz,
+            unit_length=config.unit_length,
+            stride=config.stride,
+            fps=config.fps,
+            force=True,
+        )
+
     with timer.stage("convert recordings"):
-        summary = convert(list(config.recordings), ds_dir / "human", **common)
+        summary = _convert(list(config.recordings), ds_dir / "human")
         human = read_dataset(ds_dir / "human", check_sources=True)
     datasets: dict[str, Any] = {"human": human}
     kinds: dict[str, str] = {"human": "human motion, retargeted (direct)"}
@@ -171,7 +176,7 @@ def _run_stages(
     if config.robot_recording is not None:
         with timer.stage("convert robot recording"):
             try:
-                convert([config.robot_recording], ds_dir / "robot", **common)
+                _convert([config.robot_recording], ds_dir / "robot")
                 datasets["robot"] = read_dataset(ds_dir / "robot")
                 kinds["robot"] = "recorded robot (/joint_states)"
             except GestureDataError as err:
@@ -383,7 +388,10 @@ def _questionnaire(config: ReportConfig) -> dict[str, Any]:
 
     table = read_questionnaire(list(config.questionnaire_files), scale=parse_scale(config.scale))
     a, b = config.questionnaire_systems
-    rep = compare_systems(table, a, b, alpha=config.alpha, correction=config.correction).to_dict()
+    correction: Literal["bonferroni", "holm"] = (
+        "holm" if config.correction == "holm" else "bonferroni"
+    )
+    rep = compare_systems(table, a, b, alpha=config.alpha, correction=correction).to_dict()
     rep["systems"] = [a, b]
     rep["files"] = [str(p) for p in config.questionnaire_files]
     rep["note"] = _questionnaire_note(config)

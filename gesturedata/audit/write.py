@@ -232,6 +232,21 @@ def _items_from_source(
         raise AuditError(
             f"{source} does not exist; give a recording or a dataset folder", path=source
         )
+    if source.is_file() and source.suffix.lower() == ".parquet":
+        # a joint trajectory (`gesturedata retarget`, `speak`, `keypose` output): robot only
+        from gesturedata.trajectory_io import read_trajectory
+
+        traj = read_trajectory(source)
+        traj_robot = traj.robot or robot or "pepper"
+        if robot is not None and traj.robot and robot != traj.robot:
+            raise AuditError(
+                f"trajectory {source} holds {traj.robot} joints; audit it with --robot "
+                f"{traj.robot} (or leave --robot out), not {robot}",
+                path=source,
+                field="robot",
+                value=robot,
+            )
+        return [AuditItem(source.stem, traj)], traj_robot
     from gesturedata.pipeline import recording_to_trajectory
 
     robot = robot or "pepper"
@@ -254,7 +269,8 @@ def write_audit(
     Parameters
     ----------
     source
-        Dataset folder (``manifest.json`` inside) or a recording the pipeline reads.
+        Dataset folder (``manifest.json`` inside), a joint-trajectory ``.parquet`` file (robot
+        only), or a recording the pipeline reads.
     out_rrd
         ``.rrd`` file to write (atomically; replaced if present).
     robot

@@ -66,3 +66,23 @@ def test_audit_of_a_dataset_every_recording_every_frame(demo_recordings, tmp_pat
     assert "/robot_joint_states/world/human/points" not in rows  # joint states: no person
     res = CliRunner().invoke(_group, ["audit", str(ds_dir), "-o", str(out), "--robot", "nao"])
     assert isinstance(res.exception, AuditError) and "--robot pepper" in str(res.exception)
+
+
+def test_audit_of_a_trajectory_file_has_the_robot_and_its_joints(tmp_path):
+    """A `speak`/`retarget`/`keypose` parquet output opens in rerun: robot skeleton and joints."""
+    from gesturedata.speech import speak
+    from gesturedata.trajectory_io import write_trajectory
+
+    traj = speak("Hello, it is a big pleasure to be here. Goodbye!").trajectory
+    src = write_trajectory(traj, tmp_path / "s.parquet")
+    out = tmp_path / "s.rrd"
+    res = CliRunner().invoke(_group, ["audit", str(src), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    verified = subprocess.run([str(RERUN), "rrd", "verify", str(out)], capture_output=True)
+    assert verified.returncode == 0, verified.stderr
+    rows = _rows(out)
+    assert rows["/s/world/robot/bones"] == traj.n_frames
+    assert rows["/s/joints/right_arm/RElbowRoll"] == traj.n_frames
+    assert not any(path.startswith("/s/world/human") for path in rows)
+    res = CliRunner().invoke(_group, ["audit", str(src), "-o", str(out), "--robot", "nao"])
+    assert isinstance(res.exception, AuditError) and "--robot pepper" in str(res.exception)

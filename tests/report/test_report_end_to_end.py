@@ -125,3 +125,27 @@ def test_report_opens_in_chromium(report_dir: Path, tmp_path: Path) -> None:
         timeout=120,
     )
     assert shot.exists() and shot.stat().st_size > 10_000
+
+
+def test_ctrl_c_leaves_the_previous_report_intact(report_dir: Path, tmp_path: Path) -> None:
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    shutil.copytree(report_dir, out)
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    cfg = report_dir.parent / "report.toml"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gesturedata.cli", "report", "--config", str(cfg), "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(4.0)  # inside the first stages (converting the recordings takes longer)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    after = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    assert after == before
+    assert not [p for p in out.iterdir() if p.name.startswith(".report-")]

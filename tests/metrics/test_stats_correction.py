@@ -1,4 +1,8 @@
-"""Bonferroni and Holm corrections (R's p.adjust) and seed 000 Table 3's decisions."""
+"""Bonferroni and Holm corrections (R's p.adjust) and seed 000 Table 3's decisions.
+
+The R values are real output of R 4.2.2 (``print(p.adjust(...), digits = 15)``), pasted with the
+command that printed them. R is not a dependency; it was installed once to take them.
+"""
 
 from __future__ import annotations
 
@@ -21,23 +25,43 @@ TABLE3 = {
 
 
 def test_bonferroni_known_values() -> None:
-    # R> p.adjust(c(0.01, 0.02, 0.03, 0.04, 0.05), "bonferroni")
+    # R 4.2.2> p.adjust(c(0.01, 0.02, 0.03, 0.04, 0.05), "bonferroni")
     # [1] 0.05 0.10 0.15 0.20 0.25
     out = adjust_p_values([0.01, 0.02, 0.03, 0.04, 0.05], "bonferroni")
     np.testing.assert_allclose(out, [0.05, 0.10, 0.15, 0.20, 0.25])
-    # R> p.adjust(c(0.5, 0.3), "bonferroni")  ->  1.0 0.6
+    # R 4.2.2> p.adjust(c(0.5, 0.3), "bonferroni")
+    # [1] 1.0 0.6
     np.testing.assert_allclose(adjust_p_values([0.5, 0.3]), [1.0, 0.6])
 
 
 def test_holm_known_values() -> None:
-    # R> p.adjust(c(0.01, 0.02, 0.03, 0.04, 0.05), "holm")
+    # R 4.2.2> p.adjust(c(0.01, 0.02, 0.03, 0.04, 0.05), "holm")
     # [1] 0.05 0.08 0.09 0.09 0.09
     out = adjust_p_values([0.01, 0.02, 0.03, 0.04, 0.05], "holm")
     np.testing.assert_allclose(out, [0.05, 0.08, 0.09, 0.09, 0.09])
-    # R> p.adjust(c(0.04, 0.001, 0.03, 0.5), "holm")
+    # R 4.2.2> p.adjust(c(0.04, 0.001, 0.03, 0.5), "holm")
     # [1] 0.090 0.004 0.090 0.500   (sorted: 4 * 0.001, 3 * 0.03, max(2 * 0.04, 0.09), 0.5)
     out = adjust_p_values([0.04, 0.001, 0.03, 0.5], "holm")
     np.testing.assert_allclose(out, [0.09, 0.004, 0.09, 0.5])
+    # tied p-values: R 4.2.2> p.adjust(c(0.02, 0.02, 0.5, 0.01), "holm")
+    # [1] 0.06 0.06 0.50 0.04
+    out = adjust_p_values([0.02, 0.02, 0.5, 0.01], "holm")
+    np.testing.assert_allclose(out, [0.06, 0.06, 0.5, 0.04])
+
+
+def test_table3_adjusted_values_match_r() -> None:
+    p = list(TABLE3.values())
+    # R 4.2.2> p <- c(0.013, 0.0007, 0.12, 7.71e-5, 0.41, 0.042)
+    # R 4.2.2> print(p.adjust(p, "bonferroni"), digits = 15)
+    # [1] 0.0780000 0.0042000 0.7200000 0.0004626 1.0000000 0.2520000
+    np.testing.assert_allclose(
+        adjust_p_values(p, "bonferroni"), [0.078, 0.0042, 0.72, 0.0004626, 1.0, 0.252], rtol=1e-6
+    )
+    # R 4.2.2> print(p.adjust(p, "holm"), digits = 15)
+    # [1] 0.0520000 0.0035000 0.2400000 0.0004626 0.4100000 0.1260000
+    np.testing.assert_allclose(
+        adjust_p_values(p, "holm"), [0.052, 0.0035, 0.24, 0.0004626, 0.41, 0.126], rtol=1e-6
+    )
 
 
 def test_holm_never_below_raw_and_at_most_bonferroni() -> None:

@@ -1,8 +1,9 @@
 """Paired Wilcoxon signed-rank test against R's wilcox.test, scipy and a brute-force enumeration.
 
-R is not installed where these tests run. The R values below come from two sources, each said at
-the case: R's own help page (?wilcox.test, data of Hollander & Wolfe), and hand evaluations of the
-formulas of R's ``wilcox.test.default`` (stats package), written out step by step.
+Every R value below is real output of R 4.2.2 (Debian bookworm ``r-base-core``), pasted with the
+command that printed it: the line ``print(wilcox.test(...))`` shows, then the p-value to 15
+significant digits (``sprintf("%.15g", t$p.value)``). R is not a dependency: it was installed once
+to take these values, the tests only compare with them.
 """
 
 from __future__ import annotations
@@ -24,10 +25,11 @@ Y_HW = [0.878, 0.647, 0.598, 2.05, 1.06, 1.29, 1.06, 3.14, 1.29]
 
 
 def test_r_help_page_example_exact() -> None:
-    # R> wilcox.test(x, y, paired = TRUE)
+    # R 4.2.2> wilcox.test(x, y, paired = TRUE)
     #   Wilcoxon signed rank exact test
-    #   V = 40, p-value = 0.03906
-    # (the help page runs alternative = "greater": V = 40, p-value = 0.01953; two-sided doubles it)
+    #   V = 40, p-value = 0.03906                    (%.15g: 0.0390625)
+    # R 4.2.2> wilcox.test(x, y, paired = TRUE, alternative = "greater")   # the help page's call
+    #   V = 40, p-value = 0.01953                    (%.15g: 0.01953125; two-sided doubles it)
     res = paired_wilcoxon(X_HW, Y_HW)
     assert res.statistic == 40
     assert res.method == "exact"
@@ -37,12 +39,12 @@ def test_r_help_page_example_exact() -> None:
 
 
 def test_r_ties_and_zero_normal_approximation() -> None:
-    # R> wilcox.test(c(1, 1, 2, 2, 2, -3, 4, 0), mu = 0)   # same as paired with these differences
-    # R drops the zero (n = 7) and, with ties, uses the normal approximation:
-    #   ranks of |d| = 1.5 1.5 4 4 4 6 7; V = 1.5 + 1.5 + 4 + 4 + 4 + 7 = 22
-    #   mean = 7 * 8 / 4 = 14; var = 7 * 8 * 15 / 24 - ((2^3 - 2) + (3^3 - 3)) / 48 = 34.375
-    #   z = (22 - 14 - 0.5) / sqrt(34.375) = 1.279204; p = 2 * pnorm(-1.279204) = 0.2008
-    #   V = 22, p-value = 0.2008   (with warnings: cannot compute exact p-value with ties/zeroes)
+    # R 4.2.2> wilcox.test(c(1, 1, 2, 2, 2, -3, 4, 0), mu = 0)   # = paired with these differences
+    #   Wilcoxon signed rank test with continuity correction
+    #   V = 22, p-value = 0.2008                     (%.15g: 0.200825122695145)
+    #   Warnings: cannot compute exact p-value with ties / with zeroes
+    # R drops the zero (n = 7): ranks of |d| = 1.5 1.5 4 4 4 6 7, V = 22, mean 14,
+    # var = 7 * 8 * 15 / 24 - ((2^3 - 2) + (3^3 - 3)) / 48 = 34.375, z = 7.5 / sqrt(34.375)
     d = np.array([1, 1, 2, 2, 2, -3, 4, 0])
     res = paired_wilcoxon(d)
     assert res.statistic == 22
@@ -50,27 +52,106 @@ def test_r_ties_and_zero_normal_approximation() -> None:
     assert res.method == "normal approximation with continuity correction"
     assert res.z == pytest.approx(1.2792042981336624, rel=1e-12)
     assert res.p_value == pytest.approx(0.20082512269514552, rel=1e-12)
+    assert res.p_value == pytest.approx(0.200825122695145, rel=1e-6)  # R's printed value
 
 
 def test_r_zero_without_ties_uses_normal_approximation() -> None:
-    # R> wilcox.test(c(3, 1, -2, 0, 5), mu = 0)
-    #   zero dropped: d = 3 1 -2 5, n = 4, ranks 3 1 2 4, V = 8, no ties
-    #   mean = 5, var = 4 * 5 * 9 / 24 = 7.5, z = (8 - 5 - 0.5) / sqrt(7.5) = 0.912871
-    #   V = 8, p-value = 0.3613
+    # R 4.2.2> wilcox.test(c(3, 1, -2, 0, 5), mu = 0)
+    #   Wilcoxon signed rank test with continuity correction
+    #   V = 8, p-value = 0.3613                      (%.15g: 0.361310428526179)
+    #   Warning: cannot compute exact p-value with zeroes
+    # zero dropped: d = 3 1 -2 5, n = 4, no ties, mean 5, var 7.5, z = (8 - 5 - 0.5) / sqrt(7.5)
     res = paired_wilcoxon([3, 1, -2, 0, 5])
     assert res.statistic == 8
     assert res.method.startswith("normal approximation")
     assert res.p_value == pytest.approx(2 * scipy.stats.norm.sf(2.5 / math.sqrt(7.5)), rel=1e-12)
-    assert res.p_value == pytest.approx(0.3613, abs=5e-5)
+    assert res.p_value == pytest.approx(0.361310428526179, rel=1e-6)
 
 
 def test_r_small_exact_all_positive() -> None:
-    # R> wilcox.test(c(1, 2, 3, 4, 5), mu = 0)
-    #   V = 15, p-value = 0.0625   (2 * 1 / 2^5)
+    # R 4.2.2> wilcox.test(c(1, 2, 3, 4, 5), mu = 0)
+    #   Wilcoxon signed rank exact test
+    #   V = 15, p-value = 0.0625                     (%.15g: 0.0625 = 2 * 1 / 2^5)
     res = paired_wilcoxon([2, 3, 4, 5, 6], [1, 1, 1, 1, 1])
     assert res.statistic == 15 and res.method == "exact"
     assert res.p_value == pytest.approx(0.0625, abs=1e-15)
     assert res.rank_biserial == 1.0
+
+
+# Likert ratings (1-5) of two systems by the same participants
+LIKERT_X = [4, 5, 3, 4, 2, 5, 4, 3, 5, 4, 3, 4, 5, 2]
+LIKERT_Y = [3, 4, 1, 2, 1, 4, 5, 2, 3, 3, 1, 2, 4, 3]
+LIKERT_X0 = [5, 4, 4, 3, 5, 2, 4, 3, 4, 5, 3, 4]
+LIKERT_Y0 = [5, 3, 4, 1, 2, 2, 3, 3, 4, 1, 2, 4]
+STEP_50 = [
+    -k if k % 3 == 0 else k for k in range(1, 51)
+]  # R: k <- 1:50; ifelse(k %% 3 == 0, -k, k)
+STEP_60 = [-k / 10 if k % 4 == 0 else k / 10 for k in range(1, 61)]  # ifelse(k %% 4 == 0, ...)
+
+EXACT = "exact"
+NORMAL_CC = "normal approximation with continuity correction"
+NORMAL = "normal approximation"
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "correction", "v", "p", "method"),
+    [
+        # R 4.2.2> wilcox.test(c(-1.2, 0.4, -2.7, -0.9, 1.6, -3.1, -0.25, -1.85, 0.7, -2.2,
+        #                        -0.05, -1.45), mu = 0)
+        #   Wilcoxon signed rank exact test
+        #   V = 15, p-value = 0.06396                  (%.15g: 0.06396484375)
+        pytest.param(
+            [-1.2, 0.4, -2.7, -0.9, 1.6, -3.1, -0.25, -1.85, 0.7, -2.2, -0.05, -1.45],
+            None,
+            True,
+            15,
+            0.06396484375,
+            EXACT,
+            id="exact-n12-V-below-mean",
+        ),
+        # R 4.2.2> wilcox.test(x, y, paired = TRUE)            # x, y = LIKERT_X, LIKERT_Y
+        #   Wilcoxon signed rank test with continuity correction
+        #   V = 95, p-value = 0.006285                 (%.15g: 0.00628518164338448)
+        #   Warning: cannot compute exact p-value with ties
+        pytest.param(LIKERT_X, LIKERT_Y, True, 95, 0.00628518164338448, NORMAL_CC, id="ties"),
+        # R 4.2.2> wilcox.test(x, y, paired = TRUE, correct = FALSE)
+        #   Wilcoxon signed rank test
+        #   V = 95, p-value = 0.005691                 (%.15g: 0.00569140352421993)
+        pytest.param(LIKERT_X, LIKERT_Y, False, 95, 0.00569140352421993, NORMAL, id="ties-no-cc"),
+        # R 4.2.2> wilcox.test(x2, y2, paired = TRUE)          # x2, y2 = LIKERT_X0, LIKERT_Y0
+        #   Wilcoxon signed rank test with continuity correction
+        #   V = 21, p-value = 0.03401                  (%.15g: 0.034006402864387)
+        #   Warnings: cannot compute exact p-value with ties / with zeroes
+        pytest.param(LIKERT_X0, LIKERT_Y0, True, 21, 0.034006402864387, NORMAL_CC, id="zeros"),
+        # R 4.2.2> wilcox.test(d[1:49], mu = 0)                # d = STEP_50
+        #   Wilcoxon signed rank exact test
+        #   V = 817, p-value = 0.0417                  (%.15g: 0.0417038542324235)
+        pytest.param(STEP_50[:49], None, True, 817, 0.0417038542324235, EXACT, id="exact-n49"),
+        # R 4.2.2> wilcox.test(d, mu = 0)
+        #   Wilcoxon signed rank test with continuity correction
+        #   V = 867, p-value = 0.02706                 (%.15g: 0.0270634921760479)
+        pytest.param(STEP_50, None, True, 867, 0.0270634921760479, NORMAL_CC, id="normal-n50"),
+        # R 4.2.2> wilcox.test(d, mu = 0, correct = FALSE)
+        #   Wilcoxon signed rank test
+        #   V = 867, p-value = 0.02673                 (%.15g: 0.0267307385473927)
+        pytest.param(STEP_50, None, False, 867, 0.0267307385473927, NORMAL, id="normal-n50-no-cc"),
+        # R 4.2.2> k <- 1:60; wilcox.test(ifelse(k %% 4 == 0, -k / 10, k / 10), mu = 0)
+        #   Wilcoxon signed rank test with continuity correction
+        #   V = 1350, p-value = 0.001381               (%.15g: 0.0013808872498144)
+        pytest.param(STEP_60, None, True, 1350, 0.0013808872498144, NORMAL_CC, id="normal-n60"),
+        # R 4.2.2> wilcox.test(c(1, 2, -3), mu = 0)
+        #   Wilcoxon signed rank exact test
+        #   V = 3, p-value = 1                         (V at the mean: min(2 * P(V <= 3), 1))
+        pytest.param([1, 2, -3], None, True, 3, 1.0, EXACT, id="exact-V-at-mean"),
+    ],
+)
+def test_matches_r_output(
+    a: list[float], b: list[float] | None, correction: bool, v: float, p: float, method: str
+) -> None:
+    res = paired_wilcoxon(a, b, correction=correction)
+    assert res.statistic == v
+    assert res.method == method
+    assert res.p_value == pytest.approx(p, rel=1e-6)
 
 
 @pytest.mark.parametrize("n", range(1, 13))

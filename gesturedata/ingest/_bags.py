@@ -2,6 +2,11 @@
 
 Message definitions embedded in the file are used when present; a bag without them (rosbag2
 sqlite3 files written before ROS 2 Iron) falls back to :func:`gesturedata.ingest.msgdefs.typestore`.
+
+A ROS 1 bag that rosbags cannot read (cut short, so without its index, or with a damaged chunk) is
+scanned from the start by :mod:`gesturedata.ingest._ros1_salvage`: with ``salvage=True`` the
+messages before the damage are served from that scan, otherwise the scan only says where the bag
+breaks in the error.
 """
 
 from __future__ import annotations
@@ -11,6 +16,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from gesturedata.errors import IngestError
 from gesturedata.ingest._common import (
     BATCH_BYTES,
@@ -19,6 +26,7 @@ from gesturedata.ingest._common import (
     TopicStats,
     normalize_type,
 )
+from gesturedata.ingest._ros1_salvage import SalvagedBag, SalvagedConnection, scan_bag
 
 __all__ = ["BagSource"]
 
@@ -43,7 +51,13 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
         EOFError,
         OSError,
         UnicodeDecodeError,
+        RuntimeError,  # lz4.frame's error for a corrupt frame in a chunk
     )
+
+
+def _says(err: BaseException) -> str:
+    """An error's message without a trailing full stop (its class name when it has none)."""
+    return str(err).rstrip(".") or type(err).__name__
 
 
 class BagSource:
@@ -55,9 +69,14 @@ class BagSource:
         A ``.bag`` file or a rosbag2 folder (with ``metadata.yaml``).
     ros
         1 for a ROS 1 bag, 2 for rosbag2.
+    salvage
+        ROS 1 only: when rosbags cannot read the bag, serve the messages that a linear scan
+        recovers before the damage; :attr:`lost` then says what was lost
+        (``salvaged_lost`` messages when the bag's index says how many it held,
+        ``salvaged_damaged_chunks``, ``salvaged_bytes_lost`` after the first broken record).
     """
 
-    def __init__(self, path: Path, ros: int) -> None:
+    def __init__(self, path: Path, ros: int, *, salvage: bool = False) -> None:
         from rosbags.highlevel import AnyReader
 
         from gesturedata.ingest.msgdefs import typestore
@@ -66,27 +85,73 @@ class BagSource:
         self.format = "ros1bag" if ros == 1 else "rosbag2"
         self.lost: dict[str, int] = {}
         self._errors = _reader_errors()
-        try:
-            self._reader: Any = AnyReader([path], default_typestore=typestore(ros))
-            self._reader.open()
-        except self._errors as err:
-            raise self._error(err) from err
-        self._conns = list(self._reader.connections)
+        self._salvage = salvage and ros == 1
+        self._salvaged: SalvagedBag | None = None
         self._stats: list[TopicStats] | None = None
+        self._reader: Any = None
+        try:
+            self._reader = AnyReader([path], default_typestore=typestore(ros))
+            self._reader.open()
+            self._conns = list(self._reader.connections)
+            if self._salvage:
+                self._stats = self._scan_stats()  # reads every chunk: damage shows up here
+        except self._errors as err:
+            if not self._salvage:
+                raise self._error(err) from err
+            self._use_scan(err)
 
     def _error(self, err: BaseException) -> IngestError:
-        what = "bag file" if self.format == "ros1bag" else "rosbag2 folder"
+        if self.format == "ros1bag":
+            where = ""
+            try:
+                scanned = scan_bag(self.path, keep=False)
+            except OSError:
+                scanned = None
+            if scanned is not None and scanned.damaged:
+                where = f" It breaks {scanned.where()}."
+            return IngestError(
+                f"{self.path} is not a readable bag file: {_says(err)}.{where} "
+                "It may be truncated or corrupt (a bag cut short loses its index at the end); "
+                "re-copy it, or pass salvage=True (--salvage) to read the messages before the "
+                "damage",
+                path=self.path,
+            )
         return IngestError(
-            f"{self.path} is not a readable {what}: {err or type(err).__name__}. It may be "
-            "truncated or corrupt (a bag cut short loses its index at the end); re-copy it, or "
-            "for MCAP storage pass salvage=True (--salvage) to read what precedes the damage",
+            f"{self.path} is not a readable rosbag2 folder: {_says(err)}. It may "
+            "be truncated or corrupt; re-copy it, or for MCAP storage pass salvage=True "
+            "(--salvage) to read what precedes the damage",
             path=self.path,
         )
 
+    def _use_scan(self, err: BaseException) -> None:
+        """Switch to the linear scan of :func:`scan_bag` after rosbags failed with ``err``."""
+        if self._reader is not None and getattr(self._reader, "isopen", False):
+            self._reader.close()
+        self._reader = None
+        try:
+            scanned = scan_bag(self.path)
+        except OSError as os_err:
+            raise self._error(os_err) from os_err
+        if not scanned.connections:
+            raise IngestError(
+                f"{self.path}: nothing is readable before the damage; the bag breaks "
+                f"{scanned.where()} (rosbags: {_says(err)}). Re-copy the file",
+                path=self.path,
+            ) from err
+        self._salvaged = scanned
+        self.lost = scanned.lost()
+        self._stats = _salvaged_stats(scanned)
+
     def topics(self) -> list[TopicStats]:
         """Every topic with type, message count and log-time range (scans the timestamps)."""
-        if self._stats is not None:
-            return self._stats
+        if self._stats is None:
+            try:
+                self._stats = self._scan_stats()
+            except self._errors as err:
+                raise self._error(err) from err
+        return self._stats
+
+    def _scan_stats(self) -> list[TopicStats]:
         stats: dict[str, TopicStats] = {}
         for c in self._conns:
             enc = (
@@ -95,20 +160,19 @@ class BagSource:
                 else getattr(c.ext, "serialization_format", "cdr")
             )
             stats.setdefault(c.topic, TopicStats(c.topic, normalize_type(c.msgtype), enc))
-        try:
-            for c, t, _ in self._reader.messages():
-                st = stats[c.topic]
-                if st.count == 0:
-                    st.first_ns = st.last_ns = t
-                st.first_ns, st.last_ns = min(st.first_ns, t), max(st.last_ns, t)
-                st.count += 1
-        except self._errors as err:
-            raise self._error(err) from err
-        self._stats = sorted(stats.values(), key=lambda s: s.name)
-        return self._stats
+        for c, t, _ in self._reader.messages():
+            st = stats[c.topic]
+            if st.count == 0:
+                st.first_ns = st.last_ns = t
+            st.first_ns, st.last_ns = min(st.first_ns, t), max(st.last_ns, t)
+            st.count += 1
+        return sorted(stats.values(), key=lambda s: s.name)
 
     def batches(self, topic: str) -> Iterator[RawBatch]:
         """Raw messages of ``topic`` in batches of about :data:`BATCH_BYTES`, log-time order."""
+        if self._salvaged is not None:
+            yield from _salvaged_batches(self._salvaged, topic)
+            return
         conns = [c for c in self._conns if c.topic == topic]
         if not conns:
             return
@@ -128,14 +192,26 @@ class BagSource:
 
     def decoder(self, topic: str) -> GenericDecoder:
         """rosbags' deserialiser for ``topic``'s type, with the bag's own definitions."""
-        conns = [c for c in self._conns if c.topic == topic]
-        if not conns:
-            raise IngestError(f"{self.path}: no topic named {topic!r}", path=self.path, field=topic)
-        msgtype, reader, errors = conns[0].msgtype, self._reader, self._errors
+        if self._salvaged is not None:
+            found = [c for c in self._salvaged.connections.values() if c.topic == topic]
+            if not found:
+                raise IngestError(
+                    f"{self.path}: no topic named {topic!r}", path=self.path, field=topic
+                )
+            msgtype = normalize_type(found[0].msgtype)
+            deserialize = _embedded_store(found[0], msgtype).deserialize_ros1
+        else:
+            conns = [c for c in self._conns if c.topic == topic]
+            if not conns:
+                raise IngestError(
+                    f"{self.path}: no topic named {topic!r}", path=self.path, field=topic
+                )
+            msgtype, deserialize = conns[0].msgtype, self._reader.deserialize
+        errors = self._errors
 
         def decode(data: bytes) -> object:
             try:
-                return reader.deserialize(data, msgtype)
+                return deserialize(data, msgtype)
             except errors as err:
                 raise IngestError(
                     f"{self.path}: a {msgtype} message on {topic} does not deserialise ({err}); "
@@ -147,5 +223,55 @@ class BagSource:
         return decode
 
     def close(self) -> None:
-        """Close the underlying reader."""
-        self._reader.close()
+        """Close the underlying reader (nothing to close after a salvage scan)."""
+        if self._reader is not None:
+            self._reader.close()
+
+
+def _salvaged_stats(bag: SalvagedBag) -> list[TopicStats]:
+    stats: dict[str, TopicStats] = {}
+    for c in bag.connections.values():
+        st = stats.setdefault(c.topic, TopicStats(c.topic, normalize_type(c.msgtype), "ros1"))
+        if not c.log_ns:
+            continue
+        lo, hi = min(c.log_ns), max(c.log_ns)
+        st.first_ns = lo if st.count == 0 else min(st.first_ns, lo)
+        st.last_ns = hi if st.count == 0 else max(st.last_ns, hi)
+        st.count += len(c.log_ns)
+    return sorted(stats.values(), key=lambda s: s.name)
+
+
+def _salvaged_batches(bag: SalvagedBag, topic: str) -> Iterator[RawBatch]:
+    """The recovered messages of ``topic`` (all its connections), stably sorted by log time."""
+    conns = [c for c in bag.connections.values() if c.topic == topic]
+    times = np.concatenate([np.asarray(c.log_ns, np.int64) for c in conns])
+    datas = [d for c in conns for d in c.data]
+    batch = RawBatch()
+    for k in np.argsort(times, kind="stable").tolist():
+        data = datas[k]
+        batch.log_ns.append(int(times[k]))
+        batch.data.append(data)
+        batch.nbytes += len(data)
+        if batch.nbytes >= BATCH_BYTES:
+            yield batch
+            batch = RawBatch()
+    if batch.data:
+        yield batch
+
+
+def _embedded_store(conn: SalvagedConnection, msgtype: str) -> Any:
+    """A typestore with ``conn``'s embedded definition, or the project's own when it has none
+    (or it does not parse)."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    from rosbags.typesys.base import TypesysError
+
+    from gesturedata.ingest.msgdefs import typestore
+
+    if conn.msgdef:
+        store = get_typestore(Stores.EMPTY)
+        try:
+            store.register(get_types_from_msg(conn.msgdef, msgtype))
+        except TypesysError:
+            return typestore(1)
+        return store
+    return typestore(1)

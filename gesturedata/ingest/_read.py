@@ -39,7 +39,7 @@ def open_source(path: Path, fmt: str, *, salvage: bool) -> Source:
         files = rosbag2_files(path, ".mcap") if path.is_dir() else [path]
         return McapSource(files, path, salvage=salvage)
     if fmt == "ros1bag":
-        return BagSource(path, 1)
+        return BagSource(path, 1, salvage=salvage)
     folder = path.parent if path.is_file() else path
     mcaps = rosbag2_files(folder, ".mcap")
     try:

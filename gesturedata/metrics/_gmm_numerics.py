@@ -259,20 +259,36 @@ def estimate_log_gaussian_prob(X: F64, means: F64, prec_chol: F64, covariance_ty
     return out
 
 
+_SPARSE_RESP: Final = 1e-12
+"""Responsibilities below this are left out of a component's covariance sum. A left-out row adds
+at most ``1e-12 * |x|^2`` to a sum of mass ``nk``, far below the 1e-6 agreement with scikit-learn
+that the tests check; on separated data most rows are left out of most components (sparse EM)."""
+
+
 def _full_covariances(X: F64, resp: F64, nk: F64, means: F64, reg_covar: float) -> F64:
     n, d = X.shape
     k = means.shape[0]
     cov = np.zeros((k, d, d))
-    sqrt_resp = np.sqrt(resp)
-    block = min(_BLOCK, n)
-    buf = np.empty((block, d))
-    for start in range(0, n, block):
-        stop = min(start + block, n)
-        b = buf[: stop - start]
-        xs = X[start:stop]
-        for j in range(k):
-            np.multiply(xs, sqrt_resp[start:stop, j, None], out=b)
-            cov[j] += b.T @ b  # numpy routes A.T @ A to a symmetric rank-k update
+    active = resp > _SPARSE_RESP
+    counts = active.sum(axis=0)
+    dense = [j for j in range(k) if counts[j] > n // 2]
+    for j in range(k):
+        if j in dense:
+            continue
+        rows = np.flatnonzero(active[:, j])
+        b = X[rows] * np.sqrt(resp[rows, j])[:, None]
+        cov[j] = b.T @ b  # numpy routes A.T @ A to a symmetric rank-k update
+    if dense:
+        sqrt_resp = np.sqrt(resp[:, dense])
+        block = min(_BLOCK, n)
+        buf = np.empty((block, d))
+        for start in range(0, n, block):
+            stop = min(start + block, n)
+            b = buf[: stop - start]
+            xs = X[start:stop]
+            for i, j in enumerate(dense):
+                np.multiply(xs, sqrt_resp[start:stop, i, None], out=b)
+                cov[j] += b.T @ b
     cov /= nk[:, None, None]
     cov -= means[:, :, None] * means[:, None, :]
     cov[:, np.arange(d), np.arange(d)] += reg_covar

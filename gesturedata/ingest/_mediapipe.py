@@ -60,7 +60,32 @@ def _numbers(path: Path, rows: list[list[str]], what: str) -> F64:
         raise IngestError(f"{path}: a {what} value is not a number ({err})", path=path) from err
 
 
+def _read_numeric_csv(path: Path, n_fields: int) -> F64 | None:
+    """Fast path: the whole CSV as (rows, n_fields) float64 with polars (columns by position, the
+    header skipped: it repeats a name). None when the file is not that regular (the slow path then
+    says which row is wrong)."""
+    import polars as pl
+
+    try:
+        with path.open("rb") as fh:
+            if not fh.read(4).startswith(b"time"):
+                return None
+        frame = pl.read_csv(
+            path, has_header=False, skip_rows=1, infer_schema=False, truncate_ragged_lines=False
+        )
+        if frame.width != n_fields or frame.height == 0:
+            return None
+        values = frame.select(pl.all().cast(pl.Float64, strict=True)).to_numpy()
+    except (OSError, pl.exceptions.PolarsError):
+        return None
+    out: F64 = np.ascontiguousarray(values, dtype=np.float64)
+    return out
+
+
 def _read_body(path: Path) -> F64:
+    fast = _read_numeric_csv(path, _BODY_FIELDS)
+    if fast is not None:
+        return fast
     rows = _rows(path)
     bad = [i for i, r in enumerate(rows) if len(r) != _BODY_FIELDS]
     if bad:

@@ -430,6 +430,33 @@ def _records(
 def _decoder_for(
     path: Path, topic: str, encoding: str, schema: tuple[str, str, bytes] | None
 ) -> GenericDecoder:
+    """The per-message decoder of a channel; a message that does not decode is an IngestError."""
+    decode = _raw_decoder_for(path, topic, encoding, schema)
+
+    def checked(data: bytes) -> object:
+        try:
+            return decode(data)
+        except (ValueError, IndexError, KeyError, TypeError, UnicodeDecodeError) as err:
+            raise IngestError(
+                f"{path}: a message on {topic} does not decode ({type(err).__name__}: {err}); "
+                "the recording is damaged",
+                path=path,
+                field=topic,
+            ) from err
+        except struct.error as err:
+            raise IngestError(
+                f"{path}: a message on {topic} is shorter than its type ({err}); the recording "
+                "is damaged",
+                path=path,
+                field=topic,
+            ) from err
+
+    return checked
+
+
+def _raw_decoder_for(
+    path: Path, topic: str, encoding: str, schema: tuple[str, str, bytes] | None
+) -> GenericDecoder:
     if encoding == "json":
         return _json_decode
     if encoding == "cdr":

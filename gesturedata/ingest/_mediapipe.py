@@ -61,24 +61,21 @@ def _numbers(path: Path, rows: list[list[str]], what: str) -> F64:
 
 
 def _read_numeric_csv(path: Path, n_fields: int) -> F64 | None:
-    """Fast path: the whole CSV as (rows, n_fields) float64 with polars (columns by position, the
-    header skipped: it repeats a name). None when the file is not that regular (the slow path then
-    says which row is wrong)."""
-    import polars as pl
-
+    """Fast path: the whole CSV as (rows, n_fields) float64 (columns by position, the header
+    skipped: it repeats a name; blank lines skipped, as the line-by-line reader does). None when
+    the file is not that regular — an empty or non-numeric field, a row of another length — so the
+    line-by-line reader says what is wrong. numpy's C parser, not polars: this runs in forked
+    conversion workers."""
     try:
         with path.open("rb") as fh:
             if not fh.read(4).startswith(b"time"):
                 return None
-        frame = pl.read_csv(
-            path, has_header=False, skip_rows=1, infer_schema=False, truncate_ragged_lines=False
-        )
-        if frame.width != n_fields or frame.height == 0:
-            return None
-        values = frame.select(pl.all().cast(pl.Float64, strict=True)).to_numpy()
-    except (OSError, pl.exceptions.PolarsError):
+        values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
+    except (OSError, ValueError):
         return None
-    out: F64 = np.ascontiguousarray(values, dtype=np.float64)
+    if values.shape[0] == 0 or values.shape[1] != n_fields or not np.isfinite(values[:, 0]).all():
+        return None
+    out: F64 = np.ascontiguousarray(values)
     return out
 
 

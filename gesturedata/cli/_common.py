@@ -11,7 +11,7 @@ from typing import Any, TypeVar
 import click
 import numpy as np
 
-__all__ = ["emit_json", "json_default", "json_option", "progress", "quiet_option"]
+__all__ = ["emit_json", "json_default", "json_option", "nan_to_none", "progress", "quiet_option"]
 
 T = TypeVar("T")
 
@@ -36,19 +36,19 @@ def json_default(obj: Any) -> Any:
 
 def emit_json(doc: Any) -> None:
     """Print ``doc`` as one JSON document on stdout (NaN written as null)."""
-    text = json.dumps(_nan_to_none(doc), default=json_default, indent=2, allow_nan=False)
+    text = json.dumps(nan_to_none(doc), default=json_default, indent=2, allow_nan=False)
     click.echo(text)
 
 
-def _nan_to_none(obj: Any) -> Any:
+def nan_to_none(obj: Any) -> Any:
     if isinstance(obj, float) and not np.isfinite(obj):
         return None
     if isinstance(obj, np.floating) and not np.isfinite(obj):
         return None
     if isinstance(obj, dict):
-        return {k: _nan_to_none(v) for k, v in obj.items()}
+        return {k: nan_to_none(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_nan_to_none(v) for v in obj]
+        return [nan_to_none(v) for v in obj]
     return obj
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_default, json_option
+from gesturedata.cli._common import emit_json, json_default, json_option, nan_to_none
 from gesturedata.errors import GestureDataError
 
 __all__ = ["command"]
@@ -38,7 +38,13 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
               help="NAME=DATASET of a system to evaluate (repeatable).")  # fmt: skip
 @click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
               help="metrics.json to write (tables go beside it as CSV).")  # fmt: skip
-@click.option("--seed", default=0, show_default=True, help="Seed of the FGD repeats.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Seed of the FGD repeats.",
+)
 @click.option("--repeats", default=10, show_default=True, help="FGD repetitions.")
 @click.option("--n-components", default=16, show_default=True, help="Components of the GMM.")
 @click.option(
@@ -99,7 +105,8 @@ def command(
     doc = result.to_dict()
     shaped = {"systems": {n: {"status": "ok", **s} for n, s in doc["systems"].items()}}
     with atomic_file(output) as tmp:
-        tmp.write_text(json.dumps(doc, indent=2, default=json_default) + "\n", encoding="utf-8")
+        text = json.dumps(nan_to_none(doc), indent=2, default=json_default, allow_nan=False)
+        tmp.write_text(text + "\n", encoding="utf-8")
     tables = {}
     for name, fn in (("table1", table1_rows), ("table2", table2_rows)):
         header, rows = fn(shaped)
@@ -121,4 +128,7 @@ def command(
         for row in (header, *rows):
             click.echo("  ".join(str(c).ljust(w) for c, w in zip(row, widths, strict=True)))
         click.echo("")
+    for name, s in doc["systems"].items():
+        if s.get("status") == "failed":
+            click.echo(f"system {name} failed: {s['error']}", err=True)
     click.echo(f"written: {output} and {output.stem}_table1.csv, {output.stem}_table2.csv")

@@ -30,7 +30,9 @@ __all__ = ["command"]
     help="Candidate threshold on eq. 1 over consecutive posture changes, in [0, 2).",
 )
 @click.option("--epsilon", type=float, default=0.0, show_default=True, help="ε of the read-out.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the read-out.")
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the read-out."
+)
 @click.option("--no-limits", is_flag=True, help="Do not apply the robot's limits.")
 @click.option("--force", is_flag=True, help="Replace an existing output dataset.")
 @json_option

@@ -31,7 +31,7 @@ __all__ = ["command"]
     is_flag=True,
     help="Draw gesture types with eq. 2's probabilities (seeded) instead of the most likely.",
 )
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option(
     "-o",
     "--output",

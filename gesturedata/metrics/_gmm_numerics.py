@@ -260,9 +260,11 @@ def estimate_log_gaussian_prob(X: F64, means: F64, prec_chol: F64, covariance_ty
 
 
 _SPARSE_RESP: Final = 1e-12
-"""Responsibilities below this are left out of a component's covariance sum. A left-out row adds
-at most ``1e-12 * |x|^2`` to a sum of mass ``nk``, far below the 1e-6 agreement with scikit-learn
-that the tests check; on separated data most rows are left out of most components (sparse EM)."""
+"""A component's covariance sum may leave out rows whose responsibility is at most this, but only
+when the mass left out is at most ``_SPARSE_RESP`` of the component's mass ``nk`` (else that
+component takes the dense path): the covariance then changes by at most that fraction of the
+largest ``|x|^2`` (x centred), far below the 1e-6 agreement with scikit-learn the tests check. On
+separated data most rows drop out of most components (sparse EM)."""
 
 
 def _full_covariances(X: F64, resp: F64, nk: F64, means: F64, reg_covar: float) -> F64:
@@ -270,13 +272,14 @@ def _full_covariances(X: F64, resp: F64, nk: F64, means: F64, reg_covar: float) 
     k = means.shape[0]
     cov = np.zeros((k, d, d))
     active = resp > _SPARSE_RESP
-    counts = active.sum(axis=0)
-    dense = [j for j in range(k) if counts[j] > n // 2]
+    dense: list[int] = []
     for j in range(k):
-        if j in dense:
-            continue
         rows = np.flatnonzero(active[:, j])
-        b = X[rows] * np.sqrt(resp[rows, j])[:, None]
+        kept = resp[rows, j]
+        if rows.size > n // 2 or nk[j] - kept.sum() > _SPARSE_RESP * nk[j]:
+            dense.append(j)
+            continue
+        b = X[rows] * np.sqrt(kept)[:, None]
         cov[j] = b.T @ b  # numpy routes A.T @ A to a symmetric rank-k update
     if dense:
         sqrt_resp = np.sqrt(resp[:, dense])

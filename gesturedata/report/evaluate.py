@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from gesturedata._files import sha256_path
-from gesturedata.errors import MetricsError
+from gesturedata.errors import GestureDataError, MetricsError
 from gesturedata.trajectory import select_joints
 from gesturedata.types import JointTrajectory, UnitSet
 
@@ -79,6 +79,8 @@ def concat_trajectories(trajs: Sequence[JointTrajectory]) -> JointTrajectory:
         next_seg = int(segs[-1].max()) + 1
         step = float(np.median(np.diff(tr.times))) if tr.n_frames > 1 else 1.0
         offset = float(t[-1]) + step
+    if not times:
+        raise MetricsError("every trajectory to evaluate is empty (0 frames)")
     return replace(
         trajs[0],
         times=np.concatenate(times),
@@ -151,9 +153,21 @@ def load_reference_units(
             trajs = read_reference_set(files, rate_hz=rate_hz)
             desc["files"] = len(trajs)
             desc["sha256"] = {Path(t.provenance.file).name: t.provenance.sha256 for t in trajs}
+    if not trajs:
+        raise MetricsError(
+            f"the reference set {desc.get('source')} holds no animation; point it at .qianim, "
+            ".xar or Choregraphe .py files, or a dataset folder",
+            field="reference",
+        )
     filled = sorted({j for t in trajs for j in joints if j not in t.joints})
     trajs = [select_joints(t, joints, fill=rest) for t in trajs]
     unit_sets = [cut_units(t, length=unit_length, stride=stride, joints=joints)[0] for t in trajs]
+    if not any(u.n_units for u in unit_sets):
+        raise MetricsError(
+            f"no reference animation of {desc.get('source')} is {unit_length} frames long at "
+            f"{rate_hz:g} Hz; use longer animations or a shorter unit length",
+            field="reference",
+        )
     units = np.concatenate([u.units for u in unit_sets if u.n_units], axis=0)
     import polars as pl
 
@@ -205,8 +219,7 @@ def evaluate_systems(
     reference_description
         Where the reference came from (recorded in the parameters).
     """
-    from gesturedata.metrics.gesture_distance import GMMPosteriorSpace, fgd
-    from gesturedata.metrics.motion import motion_battery
+    from gesturedata.metrics.gesture_distance import GMMPosteriorSpace
 
     real_units: UnitSet = real.units
     if reference.joints != real_units.joints:
@@ -226,31 +239,12 @@ def evaluate_systems(
     results: dict[str, dict[str, Any]] = {}
     hashes: dict[str, str] = {"real": sha256_path(Path(real.path) / "units.parquet")}
     for name, ds in systems.items():
-        units: UnitSet = ds.units
-        if units.joints != real_units.joints:
-            raise MetricsError(
-                f"system {name!r} has joints {list(units.joints)}, the real data "
-                f"{list(real_units.joints)}",
-                field="joints",
-            )
-        traj = concat_trajectories(list(ds.trajectories().values()))
-        battery = motion_battery(traj).to_dict()
-        res = fgd(
-            real_units.flat().astype(np.float64),
-            units.flat().astype(np.float64),
-            reference=reference.flat().astype(np.float64),
-            space=space,
-            repeats=repeats,
-            seed=seed,
-        )
-        battery["fgd"] = {
-            "mean": float(res.mean),
-            "std": float(res.std),
-            "values": [float(v) for v in res.values],
-            "parameters": dict(res.parameters),
-        }
-        battery["n_units"] = units.n_units
-        results[name] = battery
+        try:
+            results[name] = _evaluate_one(name, ds, real_units, reference, space, repeats, seed)
+        except GestureDataError as err:
+            # one system's bad data must not sink the others: report it and go on
+            results[name] = {"status": "failed", "error": f"{type(err).__name__}: {err}"}
+            continue
         hashes[name] = sha256_path(Path(ds.path) / "units.parquet")
     parameters = {
         "units": {"jerk": "m/s^3", "path_length": "m", "head_jerk": "rad/s^3", "fgd": "1"},
@@ -270,3 +264,48 @@ def evaluate_systems(
         "input_sha256": hashes,
     }
     return EvaluationResult(results, parameters)
+
+
+def _evaluate_one(
+    name: str,
+    ds: Any,
+    real_units: UnitSet,
+    reference: UnitSet,
+    space: Any,
+    repeats: int,
+    seed: int,
+) -> dict[str, Any]:
+    """Table 1 measures and the FGD of one system."""
+    from gesturedata.metrics.gesture_distance import fgd
+    from gesturedata.metrics.motion import motion_battery
+
+    units: UnitSet = ds.units
+    if units.joints != real_units.joints:
+        raise MetricsError(
+            f"system {name!r} has joints {list(units.joints)}, the real data "
+            f"{list(real_units.joints)}",
+            field="joints",
+        )
+    if units.n_units < 2:
+        raise MetricsError(
+            f"system {name!r} has {units.n_units} unit(s); the FGD needs at least 2",
+            field="units",
+        )
+    traj = concat_trajectories(list(ds.trajectories().values()))
+    battery = motion_battery(traj).to_dict()
+    res = fgd(
+        real_units.flat().astype(np.float64),
+        units.flat().astype(np.float64),
+        reference=reference.flat().astype(np.float64),
+        space=space,
+        repeats=repeats,
+        seed=seed,
+    )
+    battery["fgd"] = {
+        "mean": float(res.mean),
+        "std": float(res.std),
+        "values": [float(v) for v in res.values],
+        "parameters": dict(res.parameters),
+    }
+    battery["n_units"] = units.n_units
+    return battery

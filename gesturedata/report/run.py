@@ -229,10 +229,15 @@ def _run_stages(
             seed=int(config.fgd["seed"]),
             reference_description=ref_desc,
         )
-        held = _held_out_half(config, human, reference)
         for name, res in ev.systems.items():
-            systems[name] = {"status": "ok", "kind": kinds[name], **res}
-        systems["human"]["fgd"] = held
+            if res.get("status") == "failed":
+                systems[name] = {"kind": kinds[name], **res}
+            else:
+                systems[name] = {"status": "ok", "kind": kinds[name], **res}
+        if systems.get("human", {}).get("status") == "ok":
+            held = _held_out_half(config, human, reference)
+            systems["human"]["fgd"] = held
+            systems["human"]["n_units"] = held["parameters"]["n_generated"]
     sanity = _sanity(systems)
 
     questionnaire = None
@@ -293,7 +298,8 @@ def _training_log(model: Path) -> dict[str, list[float]]:
     meta_path = model / "model.json"
     if not meta_path.exists():
         return {}
-    log = json.loads(meta_path.read_text(encoding="utf-8")).get("training_log", {}) or {}
+    training = json.loads(meta_path.read_text(encoding="utf-8")).get("training", {}) or {}
+    log = training.get("curves", {}) if isinstance(training, dict) else {}
     curves = {
         k: [float(x) for x in v]
         for k, v in log.items()
@@ -372,13 +378,18 @@ def _sanity(systems: dict[str, dict[str, Any]]) -> dict[str, Any]:
         if systems.get(n, {}).get("status") == "ok"
     }
     names = [n for n in ("human", "gmm", "random") if n in vals]
-    holds = all(vals[a] < vals[b] for a, b in itertools.pairwise(names))
+    missing = [n for n in ("human", "gmm", "random") if n not in vals]
+    holds = not missing and all(vals[a] < vals[b] for a, b in itertools.pairwise(names))
     labels = {"human": "held-out half of human", "gmm": "gmm", "random": "uniform random"}
     statement = " < ".join(f"FGD({labels[n]}) = {vals[n]:.4g}" for n in names)
+    verdict = "holds" if holds else "DOES NOT HOLD"
+    if missing:
+        verdict = f"cannot be checked: {', '.join(missing)} did not run"
     return {
         "values": vals,
         "holds": holds,
-        "statement": f"{statement}: {'holds' if holds else 'DOES NOT HOLD'}",
+        "missing": missing,
+        "statement": f"{statement}: {verdict}",
     }
 
 

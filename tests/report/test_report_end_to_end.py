@@ -82,6 +82,8 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
     for system in ok:
         assert (report_dir / "audit" / f"{system}.rrd").exists()
     assert doc["fgd_sanity"]["holds"], doc["fgd_sanity"]["statement"]
+    assert doc["figures"]["loss_curves"] == "figures/loss_curves.png"  # the GAN's curves
+    assert (report_dir / "figures" / "loss_curves.png").exists()
     assert doc["timings_s"]
 
 

@@ -296,10 +296,15 @@ class JointTrajectory:
         return self.segments
 
     def rate_hz(self) -> float:
-        """Median frame rate from the timestamps, in Hz (NaN for fewer than two frames)."""
+        """Median frame rate from the timestamps within segments, in Hz (the steps across a gap
+        between segments do not count; NaN when no two consecutive frames share a segment)."""
         if self.n_frames < 2:
             return float("nan")
-        return float(1.0 / np.median(np.diff(self.times)))
+        seg = self.segment_ids()
+        steps = np.diff(self.times)[seg[1:] == seg[:-1]]
+        if steps.size == 0:
+            return float("nan")
+        return float(1.0 / np.median(steps))
 
     def column(self, joint: str) -> F64:
         """(T,) values of one joint, by name."""

@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._files import sha256_path
 from gesturedata.dataset.folder import DatasetRecording, write_dataset
 from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import DatasetError, GestureDataError
@@ -185,8 +184,11 @@ def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any,
             source["content_sha256"] = str(src["sha256"])
     if opts.moving_only:
         traj = _moving_only(traj)
-    # what read_dataset checks: the digest of the path as given (sha256_path)
-    source["sha256"] = sha256_path(p)
+    # what read_dataset checks: the digest of the path as given (a MediaPipe trial may be named
+    # by its prefix, which is no file: then the digest of the trial's files)
+    from gesturedata.ingest._read import source_sha256
+
+    source["sha256"] = source_sha256(p)
     source["path"] = str(p.resolve())
     return traj, keypoints, source
 

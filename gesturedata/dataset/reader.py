@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from gesturedata._files import sha256_path
 from gesturedata.dataset._tables import DATASET_FORMAT, FILES, unit_columns
 from gesturedata.dataset.units import INDEX_SCHEMA, empty_units
 from gesturedata.errors import DatasetError, GestureDataWarning
@@ -208,10 +207,13 @@ def _check_sources(root: Path, manifest: dict[str, Any]) -> None:
         path, digest = src.get("path"), src.get("sha256")
         if not path or not digest:
             continue
-        if not Path(path).exists():
+        from gesturedata.ingest._read import source_sha256
+
+        exists = Path(path).exists() or any(Path(path).parent.glob(Path(path).name + "_*.csv"))
+        if not exists:
             gone.append(str(path))
             continue
-        now = sha256_path(path)
+        now = source_sha256(Path(path))
         if now != digest:
             raise DatasetError(
                 f"source {path} of dataset {root} changed since conversion (sha256 {now[:12]}…, "

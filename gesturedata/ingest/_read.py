@@ -294,17 +294,24 @@ def _people(
     return seq, counts
 
 
-def _sha(path: Path) -> str:
+def source_sha256(path: Path) -> str:
+    """sha256 of a recording as given: its file or folder, or for a MediaPipe trial named by its
+    prefix (``.../trial`` for ``trial_body.csv`` ...) the digest of the trial's own files."""
     if path.exists():
         return sha256_path(path)
-    parent = path.parent
-    files = sorted(parent.glob(path.name + "_*.csv"))
     import hashlib
 
+    from gesturedata.ingest._mediapipe import SUFFIXES
+
     h = hashlib.sha256()
-    for f in files:
-        h.update(sha256_path(f).encode())
+    for suffix in SUFFIXES:
+        f = Path(f"{path}{suffix}")
+        if f.is_file():
+            h.update(sha256_path(f).encode())
     return h.hexdigest()
+
+
+_sha = source_sha256
 
 
 def _read_depth(source: Source, topic: str) -> DepthStream:

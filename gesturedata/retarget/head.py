@@ -5,8 +5,9 @@ Two variants:
 ``"3d"`` (default; needs no calibration): ``h = Nose − mid(LEar, REar)`` in the body frame,
 ``HeadYaw = atan2(h_y, h_x)`` (> 0 turns left), ``HeadPitch = atan2(−h_z, |h_xy|) − neutral``
 (> 0 looks down), with ``neutral`` the speaker's median pitch (the nose sits lower than the ears
-when one looks straight ahead) or a given angle. Where one ear is missing the other ear is used
-with the neutral taken from frames with both; with no ear, the frame counts as missing.
+when one looks straight ahead) or a given angle. A frame with one ear only counts as missing (the
+previous value is held) when other frames show both ears, since a single ear sits several cm to
+the side of the midpoint; only a speaker never seen with both ears uses the one ear there is.
 
 ``"seed"`` (seed 000 eqs. 1–2, calibrated per speaker): ``NN = Nose − Neck``; HeadPitch is
 ``rangeConv(|NN|)`` onto ``pitch_range`` inverted (a shorter nose–neck distance means looking
@@ -54,6 +55,10 @@ def head_angles_3d(
     h = nose - mid
     valid = finite_rows(h)
     valid &= np.where(valid, norm_rows(h), 0.0) > 1e-6
+    if both.any():
+        # one ear alone is ~7 cm off the ears' midpoint sideways: the yaw would jump by ~35°,
+        # so such frames count as missing (held) whenever the speaker shows both ears elsewhere
+        valid &= both
     yaw = np.where(valid, np.arctan2(h[:, 1], h[:, 0]), np.nan)
     raw_pitch = np.where(valid, np.arctan2(-h[:, 2], np.hypot(h[:, 0], h[:, 1])), np.nan)
     if neutral_pitch is None:

@@ -237,3 +237,18 @@ def test_pantilt_dispatch_is_lazy() -> None:
         traj = retarget(seq, method="pantilt")
         assert traj.provenance.steps[-1]["method"] == "pantilt"
         assert np.isfinite(traj.q).all()
+
+
+def test_losing_one_ear_does_not_turn_the_head() -> None:
+    """A frame with one ear only is held, not read as a ~35° turn (the ear is off-centre)."""
+    import numpy as np
+
+    from gesturedata.retarget.head import head_angles_3d
+
+    nose = np.array([[0.10, 0.0, 0.05]] * 4)
+    lear = np.array([[0.0, 0.075, 0.07]] * 4)
+    rear = np.array([[0.0, -0.075, 0.07]] * 4)
+    lear[2] = np.nan
+    yaw, _, valid = head_angles_3d(nose, lear, rear)
+    assert valid.tolist() == [True, True, False, True]
+    assert np.allclose(yaw[valid], 0.0)

@@ -43,7 +43,7 @@ class ConvertSummary:
     Attributes
     ----------
     out
-        The dataset folder written (None when nothing converted under ``strict``).
+        The dataset folder written.
     files
         Files converted.
     frames

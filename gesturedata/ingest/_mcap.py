@@ -9,6 +9,7 @@ record from the start until the damage.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import mmap
 import struct
@@ -79,6 +80,11 @@ class McapSource:
         self.salvage = salvage
         self._files = [_McapFile(p, salvage=salvage) for p in paths]
 
+    def close(self) -> None:
+        """Release every file's memory map (the reader calls this when it is done)."""
+        for f in self._files:
+            f.close()
+
     @property
     def lost(self) -> dict[str, int]:
         """What salvage skipped: ``salvaged_lost`` messages in damaged chunks,
@@ -142,6 +148,12 @@ class _McapFile:
         self._load_summary()
 
     # -- summary ------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Release the file's memory map (left to the garbage collector while a view of it is
+        still alive)."""
+        with contextlib.suppress(BufferError):
+            self._buf.close()
+
     def _load_summary(self) -> None:
         from mcap.exceptions import McapError
         from mcap.reader import SeekingReader

@@ -191,6 +191,17 @@ def _read_people(
                     )
                     if acc is None:
                         meta, k = meta1, meta1["k"]
+                    elif (meta1["layout"], meta1["space"], meta1["d"]) != (
+                        meta["layout"],
+                        meta["space"],
+                        meta["d"],
+                    ):
+                        raise JsonKeypointError(
+                            f"from message {seen} on, layout {meta1['layout']} / space "
+                            f"{meta1['space']} / {meta1['d']}-D points, earlier "
+                            f"{meta['layout']} / {meta['space']} / {meta['d']}-D; one channel "
+                            "must keep one layout"
+                        )
             except (WrongPointCountError, JsonKeypointError) as err:
                 raise IngestError(
                     f"{source.path}: {st.name} ({msgtype}): {err}; this reader needs the layout's "

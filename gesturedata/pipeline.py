@@ -172,7 +172,7 @@ def recording_to_trajectory(
                 path=rec.path,
                 field="topic",
             )
-        traj = resample_trajectory(rec.joints, rate_hz)
+        traj = resample_trajectory(_fill_joint_gaps(rec.joints), rate_hz)
         return PipelineResult(traj, None, None, rec, summarize(traj, None, rec))
     from gesturedata.retarget import retarget
 
@@ -186,3 +186,44 @@ def recording_to_trajectory(
     )
     traj = retarget(keypoints, robot=robot, mirror=mirror, method=method)
     return PipelineResult(traj, keypoints, rec.people, rec, summarize(traj, keypoints, rec))
+
+
+def _fill_joint_gaps(traj: JointTrajectory) -> JointTrajectory:
+    """Joint-state messages that name only some joints leave NaN in the others: interpolate each
+    joint over its own valid samples (held at the ends), say how many values were filled, and drop
+    a joint that no message names (never NaN passed on)."""
+    import warnings
+    from dataclasses import replace
+
+    import numpy as np
+
+    from gesturedata.errors import DroppedFramesWarning
+
+    bad = ~np.isfinite(traj.q)
+    if not bad.any():
+        return traj
+    keep = [j for j in range(len(traj.joints)) if not bad[:, j].all()]
+    dropped = [traj.joints[j] for j in range(len(traj.joints)) if bad[:, j].all()]
+    q = traj.q[:, keep].copy()
+    filled = 0
+    for col in range(q.shape[1]):
+        miss = ~np.isfinite(q[:, col])
+        if miss.any():
+            q[miss, col] = np.interp(traj.times[miss], traj.times[~miss], q[~miss, col])
+            filled += int(miss.sum())
+    warnings.warn(
+        f"{traj.provenance.file}: joint states left {filled} value(s) unset (messages naming only "
+        f"some joints); interpolated per joint"
+        + (f"; no message names {dropped}, dropped" if dropped else ""),
+        DroppedFramesWarning,
+        stacklevel=3,
+    )
+    return replace(
+        traj,
+        q=q,
+        joints=tuple(traj.joints[j] for j in keep),
+        clipped=None if traj.clipped is None else traj.clipped[:, keep],
+        provenance=traj.provenance.with_step(
+            "fill_joint_gaps", filled_values=filled, dropped_joints=dropped
+        ),
+    )

@@ -241,3 +241,23 @@ def test_demo_joint_states_and_bag_through_the_cli(
     assert exc.value.code == 1
     err = capsys.readouterr().err
     assert "person 7 is out of range" in err and "seen in" in err
+
+
+def test_partial_joint_state_messages_are_filled_not_passed_on_as_nan() -> None:
+    import numpy as np
+
+    from gesturedata.errors import DroppedFramesWarning
+    from gesturedata.pipeline import recording_to_trajectory
+    from gesturedata.types import JointTrajectory, Provenance, Recording
+
+    t = np.arange(0.0, 2.0, 0.02)
+    q = np.stack([np.sin(t), np.cos(t), np.full_like(t, np.nan)], axis=1)
+    q[10:15, 0] = np.nan  # messages that named only the second joint
+    joints = JointTrajectory(t, q, ("HeadYaw", "HeadPitch", "LHand"), "pepper",
+                             provenance=Provenance(file="robot.mcap"))  # fmt: skip
+    rec = Recording("robot.mcap", "mcap", joints=joints)
+    with pytest.warns(DroppedFramesWarning, match=r"5 value\(s\) unset.*LHand"):
+        res = recording_to_trajectory(rec, rate_hz=10.0)
+    assert res.trajectory.joints == ("HeadYaw", "HeadPitch")
+    assert np.isfinite(res.trajectory.q).all()
+    assert np.allclose(res.trajectory.column("HeadYaw"), np.sin(res.trajectory.times), atol=2e-3)

@@ -237,3 +237,57 @@ def evaluate_cmd(
         emit_json(result)
         return
     click.echo(format_tables(result))
+
+
+@command.command("segment")
+@click.argument("recording", type=click.Path(exists=True, path_type=Path))
+@click.option(
+    "--threshold",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Absolute speed that starts a gesture, m/s (default: relative to the recording's rest).",
+)
+@click.option("--enter", type=click.FloatRange(min=0, min_open=True), help="Start level, × rest.")
+@click.option("--leave", type=click.FloatRange(min=0, min_open=True), help="End level, × rest.")
+@click.option("--min-rest", type=click.FloatRange(min=0), help="Still time that ends one, s.")
+@click.option("--min-length", type=click.FloatRange(min=0), help="Shortest gesture kept, s.")
+@click.option("--max-gap", type=click.FloatRange(min=0), help="Longest timestamp gap bridged, s.")
+@json_option
+def segment_cmd(
+    recording: Path,
+    threshold: float | None,
+    enter: float | None,
+    leave: float | None,
+    min_rest: float | None,
+    min_length: float | None,
+    max_gap: float | None,
+    as_json: bool,
+) -> None:
+    """Print the gesture intervals of RECORDING (start, stop, peak wrist speed), found from the
+    wrists' speed with thresholds relative to the recording's rest level — the defaults of
+    ``convert --moving-only``. Intervals are half-open, in seconds from the recording start."""
+    from gesturedata.recognition.recording import segment_recording
+    from gesturedata.recognition.segment import DEFAULT_KEYPOINT_PARAMS
+
+    params = DEFAULT_KEYPOINT_PARAMS.with_(
+        threshold=threshold,
+        enter=enter,
+        leave=leave,
+        min_rest_s=min_rest,
+        min_length_s=min_length,
+        max_gap_s=max_gap,
+    )
+    res = segment_recording(recording, params)
+    if as_json:
+        emit_json(res.as_dict())
+        return
+    lv = res.levels
+    click.echo(
+        f"{recording}: {len(res.segments)} gestures in {res.duration_s:.2f} s "
+        f"(points {', '.join(res.points)}, {res.frame} frame; rest level {lv['rest_level']:.3g} "
+        f"m/s, enter {lv['enter']:.3g} / leave {lv['leave']:.3g} m/s)"
+    )
+    for s in res.segments:
+        click.echo(
+            f"[{s.start_s:7.2f}, {s.stop_s:7.2f}) s  {s.duration_s:5.2f} s  "
+            f"peak {s.peak_speed:.2f} m/s ({s.peak_channel})"
+        )

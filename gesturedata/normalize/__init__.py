@@ -69,6 +69,8 @@ def normalize(
     rate_hz: float = 15.0,
     window_px: int = 5,
     convention: Convention | None = None,
+    core: tuple[str, ...] | None = None,
+    body_frame: bool = True,
 ) -> KeypointSequence:
     """Clean one recording's keypoints into the speaker's body-frame motion.
 
@@ -137,8 +139,9 @@ def normalize(
             field="space",
             value=seq.space,
         )
-    seq = to_body_frame(seq, convention=convention)
-    seq = fill_gaps(seq, max_gap_s)
+    if body_frame:
+        seq = to_body_frame(seq, convention=convention)
+    seq = fill_gaps(seq, max_gap_s, core=core)
     if cutoff_hz is None:
         cutoff_hz = default_cutoff_hz(rate_hz)
         seg = seq.segment_ids()

@@ -28,9 +28,7 @@ from gesturedata.errors import GestureDataWarning, RecognitionError
 from gesturedata.recognition.features import DEFAULT_M, segment_features
 from gesturedata.recognition.segment import (
     ARM_JOINTS,
-    DEFAULT_MIN_LENGTH_S,
-    DEFAULT_MIN_REST_S,
-    DEFAULT_THRESHOLD_RAD_S,
+    DEFAULT_JOINT_PARAMS,
     Segment,
     segment_trajectory,
 )
@@ -42,6 +40,7 @@ __all__ = [
     "Recordings",
     "demonstrations",
     "match_segments",
+    "no_movement_phrase",
     "parse_sources",
     "read_labels",
 ]
@@ -53,11 +52,14 @@ DEFAULT_PARAMS: dict[str, Any] = {
     "m": DEFAULT_M,
     "rate_hz": 30.0,
     "method": "pantilt",
-    "threshold_rad_s": DEFAULT_THRESHOLD_RAD_S,
-    "min_rest_s": DEFAULT_MIN_REST_S,
-    "min_length_s": DEFAULT_MIN_LENGTH_S,
+    "threshold_rad_s": None,
+    "min_rest_s": DEFAULT_JOINT_PARAMS.min_rest_s,
+    "min_length_s": DEFAULT_JOINT_PARAMS.min_length_s,
 }
-"""Pipeline, segmentation and feature parameters (recorded in every model)."""
+"""Pipeline, segmentation and feature parameters (recorded in every model). ``threshold_rad_s``
+None: thresholds relative to each recording's rest level (the segmentation defaults of
+:data:`~gesturedata.recognition.segment.DEFAULT_JOINT_PARAMS`); a number: the absolute
+single-threshold segmenter (models fitted before the relative default record 0.8 rad/s)."""
 
 _SUFFIXES = ("_body_world.csv", "_hands_world.csv", "_body.csv", "_hands.csv")
 
@@ -194,9 +196,10 @@ class Recordings:
                     issubclass(w.category, GestureDataWarning) and "hand points" in str(w.message)
                 ):
                     warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            thr = p["threshold_rad_s"]
             segs = segment_trajectory(
                 traj,
-                threshold_rad_s=float(p["threshold_rad_s"]),
+                threshold_rad_s=None if thr is None else float(thr),
                 min_rest_s=float(p["min_rest_s"]),
                 min_length_s=float(p["min_length_s"]),
                 joints=p["joints"],
@@ -227,6 +230,14 @@ def match_segments(
             out[i] = j
             used.add(j)
     return out
+
+
+def no_movement_phrase(params: dict[str, Any]) -> str:
+    """What \"nothing moves\" means under these segmentation parameters (for error messages)."""
+    thr = params.get("threshold_rad_s")
+    if thr is None:
+        return "no movement above the recording's rest level"
+    return f"no movement above {float(thr):g} rad/s (lower --threshold)"
 
 
 def _interval_segment(traj: JointTrajectory, a: float, b: float) -> Segment:
@@ -262,9 +273,8 @@ def demonstrations(items: Sequence[Labelled], recs: Recordings) -> tuple[F64, li
         for it in whole:
             if not segs:
                 raise RecognitionError(
-                    f"{path}: no movement above {recs.params['threshold_rad_s']:g} rad/s, so no "
-                    f"demonstration of {it.label!r} was found; lower --threshold or check the "
-                    "recording",
+                    f"{path}: {no_movement_phrase(recs.params)}, so no demonstration of {it.label!r} "
+                    "was found; check the recording",
                     path=path,
                     field="threshold_rad_s",
                 )

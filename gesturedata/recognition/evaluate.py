@@ -21,6 +21,7 @@ from gesturedata.errors import GestureDataWarning, RecognitionError
 from gesturedata.recognition.data import (
     Labelled,
     Recordings,
+    no_movement_phrase,
     demonstrations,
     match_segments,
     parse_sources,
@@ -99,9 +100,9 @@ def predict(
     traj, segs = recs.get(path.resolve())
     if not segs:
         raise RecognitionError(
-            f"{path}: no segments — nothing moves faster than "
-            f"{recs.params['threshold_rad_s']:g} rad/s (min rest {recs.params['min_rest_s']:g} s)"
-            "; lower the model's threshold (refit with --threshold) if the gestures are slower",
+            f"{path}: no segments — {no_movement_phrase(recs.params)}, min rest "
+            f"{recs.params['min_rest_s']:g} s; refit the model with other segmentation "
+            "parameters if the gestures are slower",
             path=path,
             field="threshold_rad_s",
         )

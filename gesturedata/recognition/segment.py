@@ -1,14 +1,18 @@
 """Velocity-threshold gesture segmentation (seed 003, section III.E).
 
 A gesture starts when any joint's speed exceeds a threshold and ends when every joint stays below
-it for at least ``min_rest_s``. Speeds are central differences over time within each gap-free
-stretch of the input (``segments`` of the trajectory or keypoints); a gesture never spans a gap.
+it for at least ``min_rest_s``. By default the thresholds are relative to the recording's own rest
+level, with hysteresis, gap bridging and hold detection (:mod:`~gesturedata.recognition.motion`,
+:func:`segment_motion`); an absolute threshold (``threshold_rad_s`` / ``threshold_m_s``, or
+:func:`segment_speeds`) gives the single-threshold segmenter, whose speeds are central
+differences within each gap-free stretch and whose gestures never span a gap.
 
 Segments are half-open ``[start, stop)``: in frames, ``start_index`` is the first moving frame and
 ``stop_index`` one past the last; in seconds, ``start_s = times[start_index]`` and ``stop_s`` the
 time of frame ``stop_index`` (one median frame interval after the last frame at the very end).
 
-Defaults (``DEFAULT_THRESHOLD_RAD_S``, ``DEFAULT_MIN_REST_S``, ``DEFAULT_THRESHOLD_M_S``) were
+Defaults (:data:`DEFAULT_JOINT_PARAMS`, :data:`DEFAULT_KEYPOINT_PARAMS`; for the absolute
+segmenter ``DEFAULT_THRESHOLD_RAD_S``, ``DEFAULT_MIN_REST_S``, ``DEFAULT_THRESHOLD_M_S``) were
 chosen on data; ``docs/recognition.md`` gives the measurements behind them.
 
 References
@@ -28,10 +32,18 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import RecognitionError
+from gesturedata.recognition.motion import (
+    DEFAULT_PARAMS,
+    SegmentParams,
+    bridge_gaps,
+    motion_intervals,
+)
 from gesturedata.types import JointTrajectory, KeypointSequence
 
 __all__ = [
     "ARM_JOINTS",
+    "DEFAULT_JOINT_PARAMS",
+    "DEFAULT_KEYPOINT_PARAMS",
     "DEFAULT_MIN_LENGTH_S",
     "DEFAULT_MIN_REST_S",
     "DEFAULT_THRESHOLD_M_S",
@@ -40,6 +52,7 @@ __all__ = [
     "joint_speeds",
     "moving_segments",
     "segment_keypoints",
+    "segment_motion",
     "segment_speeds",
     "segment_trajectory",
 ]
@@ -52,17 +65,24 @@ ARM_JOINTS: tuple[str, ...] = tuple(
 )
 """The 4-DOF arm joints of seed 003 (Fig. 7), in Pepper/NAO naming: the default for speeds."""
 
+DEFAULT_JOINT_PARAMS = DEFAULT_PARAMS.with_(hold_distance=0.3)
+"""Default for joint trajectories: relative thresholds; a still stretch with some arm joint more
+than 0.3 rad (17°) from its rest angle is a hold (see docs/recognition.md)."""
+DEFAULT_KEYPOINT_PARAMS = DEFAULT_PARAMS.with_(hold_distance=0.2)
+"""Default for metric keypoints: relative thresholds; a still stretch with a wrist more than
+0.2 m from its rest position is a hold (see docs/recognition.md)."""
+
 DEFAULT_THRESHOLD_RAD_S = 0.8
-"""Joint speed above which a gesture is moving, rad/s (see docs/recognition.md)."""
+"""Absolute segmenter: joint speed above which a gesture is moving, rad/s (docs/recognition.md)."""
 DEFAULT_THRESHOLD_M_S = 0.15
-"""Keypoint speed above which a gesture is moving, m/s (see docs/recognition.md)."""
+"""Absolute segmenter: keypoint speed above which a gesture is moving, m/s."""
 DEFAULT_MIN_REST_S = 1.5
-"""Time every speed must stay below the threshold to end a gesture, s; longer than the holds
-inside a gesture (the seed's 'Stop' holds the arm for about a second)."""
+"""Absolute segmenter: time every speed must stay below the threshold to end a gesture, s."""
 DEFAULT_MIN_LENGTH_S = 0.2
-"""Moving stretches shorter than this are noise, not gestures, s."""
+"""Absolute segmenter: moving stretches shorter than this are noise, not gestures, s."""
 
 _ARM_POINTS = tuple(f"{s}{p}" for s in "LR" for p in ("Elbow", "Wrist"))
+_WRISTS = ("LWrist", "RWrist")
 
 
 @dataclass(frozen=True)
@@ -223,12 +243,66 @@ def segment_speeds(
     return out
 
 
+def segment_motion(
+    times: F64,
+    speeds: F64,
+    params: SegmentParams = DEFAULT_PARAMS,
+    *,
+    channels: Sequence[str] | None = None,
+    segments: I32 | None = None,
+    positions: F64 | None = None,
+) -> tuple[list[Segment], dict[str, float]]:
+    """Gestures from per-frame channel speeds with rest-relative hysteresis thresholds.
+
+    Parameters
+    ----------
+    times
+        (T,) seconds, strictly increasing.
+    speeds
+        (T, C) speeds (units/s); NaN counts as still.
+    params
+        See :class:`~gesturedata.recognition.motion.SegmentParams`.
+    channels
+        C channel names (for ``peak_channel``).
+    segments
+        (T,) input segment ids; gaps up to ``params.max_gap_s`` are bridged.
+    positions
+        (T, C, D) positions for hold detection, or None.
+
+    Returns
+    -------
+    segments, levels
+        Gestures in time order, and the rest level and thresholds used (units/s).
+    """
+    t = np.asarray(times, dtype=np.float64)
+    s = np.nan_to_num(np.asarray(speeds, dtype=np.float64), nan=0.0)
+    names = list(channels) if channels is not None else [str(i) for i in range(s.shape[1])]
+    fastest = s.max(axis=1) if s.shape[1] else np.zeros(t.size)
+    found, levels = motion_intervals(t, fastest, params, segments=segments, positions=positions)
+    if not found:
+        return [], levels
+    step = np.diff(t)
+    dt = float(np.median(step)) if step.size else 0.0
+    end_time = t + np.minimum(np.append(step, dt), dt)
+    out = []
+    for i0, i1 in found:
+        block = s[i0:i1]
+        k = int(np.argmax(block.max(axis=0)))
+        out.append(
+            Segment(
+                float(t[i0]), float(end_time[i1 - 1]), i0, i1, float(block[:, k].max()), names[k]
+            )
+        )
+    return out, levels
+
+
 def segment_trajectory(
     traj: JointTrajectory,
+    params: SegmentParams | None = None,
     *,
-    threshold_rad_s: float = DEFAULT_THRESHOLD_RAD_S,
-    min_rest_s: float = DEFAULT_MIN_REST_S,
-    min_length_s: float = DEFAULT_MIN_LENGTH_S,
+    threshold_rad_s: float | None = None,
+    min_rest_s: float | None = None,
+    min_length_s: float | None = None,
     joints: Sequence[str] | None = None,
 ) -> list[Segment]:
     """Gestures of a robot (or human joint-space) trajectory by joint speed.
@@ -236,9 +310,13 @@ def segment_trajectory(
     Parameters
     ----------
     traj
-        Joint trajectory (rad); its ``segments`` are gaps no gesture spans.
-    threshold_rad_s, min_rest_s, min_length_s
-        See :func:`segment_speeds` (rad/s, s, s).
+        Joint trajectory (rad); its ``segments`` are gaps (bridged up to ``params.max_gap_s``).
+    params
+        Default :data:`DEFAULT_JOINT_PARAMS` (relative thresholds, holds farther than
+        0.3 rad from the rest pose); ``min_rest_s`` / ``min_length_s`` override it.
+    threshold_rad_s
+        An absolute threshold (rad/s): the single-threshold segmenter of
+        :func:`segment_speeds` (gestures never span a gap), ``min_rest_s`` default 1.5 s.
     joints
         Joints whose speeds count; default the arm joints :data:`ARM_JOINTS` that ``traj`` has,
         else every joint.
@@ -246,28 +324,37 @@ def segment_trajectory(
     Returns
     -------
     list of Segment
-        Empty when no joint moves faster than ``threshold_rad_s``.
+        Empty when nothing moves.
     """
     names = _pick_channels(traj.joints, joints, ARM_JOINTS, traj.provenance.file)
     cols = [traj.joints.index(j) for j in names]
-    speeds = joint_speeds(traj.times, traj.q[:, cols], traj.segments)
-    return segment_speeds(
-        traj.times,
-        speeds,
-        threshold=threshold_rad_s,
-        min_rest_s=min_rest_s,
-        min_length_s=min_length_s,
-        channels=names,
-        segments=traj.segments,
-    )
+    if threshold_rad_s is not None:
+        speeds = joint_speeds(traj.times, traj.q[:, cols], traj.segments)
+        return segment_speeds(
+            traj.times,
+            speeds,
+            threshold=threshold_rad_s,
+            min_rest_s=DEFAULT_MIN_REST_S if min_rest_s is None else min_rest_s,
+            min_length_s=DEFAULT_MIN_LENGTH_S if min_length_s is None else min_length_s,
+            channels=names,
+            segments=traj.segments,
+        )
+    p = (params or DEFAULT_JOINT_PARAMS).with_(min_rest_s=min_rest_s, min_length_s=min_length_s)
+    q = traj.q[:, cols].astype(np.float64)
+    ids = bridge_gaps(traj.times, traj.segments, p.max_gap_s)
+    speeds = joint_speeds(traj.times, q, ids)
+    return segment_motion(
+        traj.times, speeds, p, channels=names, segments=ids, positions=q[:, :, None]
+    )[0]
 
 
 def segment_keypoints(
     seq: KeypointSequence,
+    params: SegmentParams | None = None,
     *,
-    threshold_m_s: float = DEFAULT_THRESHOLD_M_S,
-    min_rest_s: float = DEFAULT_MIN_REST_S,
-    min_length_s: float = DEFAULT_MIN_LENGTH_S,
+    threshold_m_s: float | None = None,
+    min_rest_s: float | None = None,
+    min_length_s: float | None = None,
     points: Sequence[str] | None = None,
 ) -> list[Segment]:
     """Gestures of metric keypoints by point speed (e.g. normalised, body-frame keypoints).
@@ -276,10 +363,13 @@ def segment_keypoints(
     ----------
     seq
         Keypoints with ``space == "metric"`` (m); NaN points count as still.
-    threshold_m_s, min_rest_s, min_length_s
-        See :func:`segment_speeds` (m/s, s, s).
+    params
+        Default :data:`DEFAULT_KEYPOINT_PARAMS` (relative thresholds, holds farther than 0.2 m
+        from the rest pose); ``min_rest_s`` / ``min_length_s`` override it.
+    threshold_m_s
+        An absolute threshold (m/s): the single-threshold segmenter of :func:`segment_speeds`.
     points
-        Points whose speeds count; default the elbows and wrists.
+        Points whose speeds count; default the wrists (else the elbows and wrists, else all).
     """
     from gesturedata import layouts
 
@@ -293,18 +383,24 @@ def segment_keypoints(
             value=seq.space,
         )
     names_all = layouts.layout_points(seq.layout)
-    names = _pick_channels(tuple(names_all), points, _ARM_POINTS, seq.provenance.file)
+    default = _WRISTS if threshold_m_s is None else _ARM_POINTS
+    names = _pick_channels(tuple(names_all), points, default, seq.provenance.file)
     idx = [layouts.index(seq.layout, n) for n in names]
-    speeds = joint_speeds(seq.times, seq.points[:, idx, :].astype(np.float64), seq.segments)
-    return segment_speeds(
-        seq.times,
-        speeds,
-        threshold=threshold_m_s,
-        min_rest_s=min_rest_s,
-        min_length_s=min_length_s,
-        channels=names,
-        segments=seq.segments,
-    )
+    pts = seq.points[:, idx, :].astype(np.float64)
+    if threshold_m_s is not None:
+        return segment_speeds(
+            seq.times,
+            joint_speeds(seq.times, pts, seq.segments),
+            threshold=threshold_m_s,
+            min_rest_s=DEFAULT_MIN_REST_S if min_rest_s is None else min_rest_s,
+            min_length_s=DEFAULT_MIN_LENGTH_S if min_length_s is None else min_length_s,
+            channels=names,
+            segments=seq.segments,
+        )
+    p = (params or DEFAULT_KEYPOINT_PARAMS).with_(min_rest_s=min_rest_s, min_length_s=min_length_s)
+    ids = bridge_gaps(seq.times, seq.segments, p.max_gap_s)
+    speeds = joint_speeds(seq.times, pts, ids)
+    return segment_motion(seq.times, speeds, p, channels=names, segments=ids, positions=pts)[0]
 
 
 def _pick_channels(
@@ -325,10 +421,11 @@ def _pick_channels(
 
 def moving_segments(
     traj: JointTrajectory,
+    params: SegmentParams | None = None,
     *,
-    threshold_rad_s: float = DEFAULT_THRESHOLD_RAD_S,
-    min_rest_s: float = DEFAULT_MIN_REST_S,
-    min_length_s: float = DEFAULT_MIN_LENGTH_S,
+    threshold_rad_s: float | None = None,
+    min_rest_s: float | None = None,
+    min_length_s: float | None = None,
     joints: Sequence[str] | None = None,
 ) -> JointTrajectory:
     """Keep only the moving stretches of a trajectory (``gesturedata convert --moving-only``).
@@ -337,8 +434,9 @@ def moving_segments(
     ----------
     traj
         Joint trajectory (rad).
-    threshold_rad_s, min_rest_s, min_length_s, joints
-        As :func:`segment_trajectory`.
+    params, threshold_rad_s, min_rest_s, min_length_s, joints
+        As :func:`segment_trajectory` (default :data:`DEFAULT_JOINT_PARAMS`, the same defaults
+        as ``gesturedata recognize segment``).
 
     Returns
     -------
@@ -350,10 +448,11 @@ def moving_segments(
     Raises
     ------
     RecognitionError
-        When nothing moves above the threshold (there would be no frames left).
+        When nothing moves (there would be no frames left).
     """
     found = segment_trajectory(
         traj,
+        params,
         threshold_rad_s=threshold_rad_s,
         min_rest_s=min_rest_s,
         min_length_s=min_length_s,
@@ -362,10 +461,14 @@ def moving_segments(
     if not found:
         where = traj.provenance.file or "the trajectory"
         peak = joint_speeds(traj.times, traj.q, traj.segments).max(initial=0.0)
+        what = (
+            f"above {threshold_rad_s:g} rad/s"
+            if threshold_rad_s is not None
+            else "above the recording's rest level"
+        )
         raise RecognitionError(
-            f"{where}: no movement above {threshold_rad_s:g} rad/s (fastest joint speed "
-            f"{peak:.3g} rad/s), so --moving-only would keep nothing; lower the threshold or "
-            "convert without --moving-only",
+            f"{where}: no movement {what} (fastest joint speed {peak:.3g} rad/s), so "
+            "--moving-only would keep nothing; convert without --moving-only",
             path=traj.provenance.file or None,
             field="threshold_rad_s",
             value=threshold_rad_s,
@@ -374,11 +477,16 @@ def moving_segments(
     seg = np.concatenate(
         [np.full(g.stop_index - g.start_index, k, np.int32) for k, g in enumerate(found)]
     )
+    used = (
+        {"threshold_rad_s": threshold_rad_s, "min_rest_s": min_rest_s, "min_length_s": min_length_s}
+        if threshold_rad_s is not None
+        else (params or DEFAULT_JOINT_PARAMS)
+        .with_(min_rest_s=min_rest_s, min_length_s=min_length_s)
+        .as_dict()
+    )
     prov = traj.provenance.with_step(
         "moving_segments",
-        threshold_rad_s=threshold_rad_s,
-        min_rest_s=min_rest_s,
-        min_length_s=min_length_s,
+        **used,
         joints=list(joints) if joints is not None else None,
         kept=[[g.start_s, g.stop_s] for g in found],
         kept_frames=int(keep.size),

@@ -46,7 +46,11 @@ def _sigma(value: str) -> float | str:
 
 
 _pipeline_options = [
-    click.option("--threshold", type=float, help="Segmentation speed threshold, rad/s."),
+    click.option(
+        "--threshold",
+        type=float,
+        help="Absolute segmentation threshold, rad/s (default: relative to each recording's rest).",
+    ),
     click.option("--min-rest", type=float, help="Still time that ends a gesture, s."),
     click.option("--m", "m", type=click.IntRange(min=1), help="FFT frequencies per joint."),
     click.option("--rate", type=float, help="Joint trajectory rate, Hz."),

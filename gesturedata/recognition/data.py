@@ -273,8 +273,8 @@ def demonstrations(items: Sequence[Labelled], recs: Recordings) -> tuple[F64, li
         for it in whole:
             if not segs:
                 raise RecognitionError(
-                    f"{path}: {no_movement_phrase(recs.params)}, so no demonstration of {it.label!r} "
-                    "was found; check the recording",
+                    f"{path}: {no_movement_phrase(recs.params)}, so no demonstration of "
+                    f"{it.label!r} was found; check the recording",
                     path=path,
                     field="threshold_rad_s",
                 )

@@ -21,9 +21,9 @@ from gesturedata.errors import GestureDataWarning, RecognitionError
 from gesturedata.recognition.data import (
     Labelled,
     Recordings,
-    no_movement_phrase,
     demonstrations,
     match_segments,
+    no_movement_phrase,
     parse_sources,
 )
 from gesturedata.recognition.features import min_frames

@@ -7,8 +7,9 @@ person. So the thresholds are set relative to the recording:
 1. the speed of a frame is the fastest channel's speed (central differences within stretches
    without long gaps), smoothed by a centred moving average of ``smooth_s``;
 2. the *rest level* is the ``rest_quantile`` quantile of that smoothed speed over the whole
-   recording (floored at 2 % of its 99th percentile, so a perfectly still synthetic rest does not
-   give a zero threshold);
+   recording, floored at 2 % of its 99th percentile (so a perfectly still synthetic rest does not
+   give a zero threshold) and capped at ``max_rest_level`` (a recording that never rests would
+   otherwise put its "rest" inside the motion and cut it at every slower moment);
 3. hysteresis: a moving stretch is a run of frames above ``leave × rest`` that somewhere exceeds
    ``enter × rest`` (with :attr:`SegmentParams.threshold` set, ``enter`` and ``leave`` are
    replaced by an absolute speed: a movement starts above it and lasts while the speed stays
@@ -30,6 +31,7 @@ the numbers.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -67,6 +69,9 @@ class SegmentParams:
         lasts while the speed stays above ``threshold × leave / enter``.
     rest_quantile
         Quantile of the smoothed speed taken as the rest level, (0, 1).
+    max_rest_level
+        Highest rest level believed, units/s (None: no cap); the sensor noise at rest stays
+        below it, the motion of a recording without rest does not.
     smooth_s
         Width of the centred moving average on the speed, s (0: none).
     min_rest_s
@@ -86,6 +91,7 @@ class SegmentParams:
     enter: float = 5.0
     leave: float = 2.5
     rest_quantile: float = 0.1
+    max_rest_level: float | None = None
     smooth_s: float = 0.1
     min_rest_s: float = 1.0
     min_length_s: float = 0.3
@@ -99,6 +105,7 @@ class SegmentParams:
             ("enter", self.enter, self.enter > 0),
             ("leave", self.leave, 0 < self.leave <= self.enter),
             ("rest_quantile", self.rest_quantile, 0 < self.rest_quantile < 1),
+            ("max_rest_level", self.max_rest_level, (self.max_rest_level or 1.0) > 0),
             ("smooth_s", self.smooth_s, self.smooth_s >= 0),
             ("min_rest_s", self.min_rest_s, self.min_rest_s >= 0),
             ("min_length_s", self.min_length_s, self.min_length_s >= 0),
@@ -199,24 +206,13 @@ def rest_pose_distance(positions: F64, rest_frames: B) -> F64:
     p = np.asarray(positions, dtype=np.float64)
     if not rest_frames.any():
         return np.zeros(p.shape[0])
-    with np.errstate(all="ignore"), _quiet():
+    with warnings.catch_warnings():  # an untracked channel is simply unknown (all-NaN)
+        warnings.simplefilter("ignore", RuntimeWarning)
         rest = np.nanmedian(p[rest_frames], axis=0)  # (C, D)
         d = np.linalg.norm(p - rest[None], axis=2)
-    return np.nan_to_num(np.nanmax(np.where(np.isnan(d), -np.inf, d), axis=1), neginf=0.0)
-
-
-class _quiet:
-    """Silence numpy's all-NaN RuntimeWarnings (an untracked channel is simply unknown)."""
-
-    def __enter__(self) -> None:
-        import warnings
-
-        self._cm = warnings.catch_warnings()
-        self._cm.__enter__()
-        warnings.simplefilter("ignore", RuntimeWarning)
-
-    def __exit__(self, *exc: object) -> None:
-        self._cm.__exit__(*exc)
+    d = np.where(np.isnan(d), 0.0, d)
+    out: F64 = d.max(axis=1) if d.shape[1] else np.zeros(p.shape[0])
+    return out
 
 
 def _runs(mask: B, stretch: I32) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
@@ -267,9 +263,11 @@ def motion_intervals(
     stretch = bridge_gaps(t, segments, params.max_gap_s)
     same = np.diff(stretch) == 0
     dt = float(np.median(np.diff(t)[same])) if same.any() else 1.0
-    width = int(round(params.smooth_s / dt)) if params.smooth_s > 0 else 1
+    width = round(params.smooth_s / dt) if params.smooth_s > 0 else 1
     s = smooth(np.nan_to_num(np.asarray(speed, dtype=np.float64), nan=0.0), stretch, width)
     rest = max(float(np.quantile(s, params.rest_quantile)), 0.02 * float(np.quantile(s, 0.99)))
+    if params.max_rest_level is not None:
+        rest = min(rest, params.max_rest_level)
     if params.threshold is None:
         enter, leave = params.enter * rest, params.leave * rest
     else:  # absolute: the threshold starts a movement, the same ratio ends it

@@ -58,7 +58,7 @@ def test_segmentation_finds_every_performed_command(commands: Path, recs: Record
         ]
     err = np.abs(np.array(errors))
     print(f"segment boundary errors (s): mean {err.mean(0)}, max {err.max(0)}")
-    assert err.max() < 0.2
+    assert err.max() < 0.17  # the issue: all 105 found, ends within 0.17 s
 
 
 def test_lan_on_held_out_users_beside_the_baseline(commands: Path) -> None:

@@ -94,7 +94,7 @@ class SegmentParams:
     max_rest_level: float | None = None
     smooth_s: float = 0.1
     min_rest_s: float = 1.0
-    min_length_s: float = 0.3
+    min_length_s: float = 0.5
     max_gap_s: float = 0.5
     hold_distance: float | None = None
     max_hold_s: float = 3.0
@@ -133,7 +133,7 @@ class SegmentParams:
 
 
 DEFAULT_PARAMS = SegmentParams()
-"""Relative thresholds (5× / 2.5× the 10 % speed quantile), 1 s rest, 0.3 s length, 0.5 s gaps."""
+"""Relative thresholds (5× / 2.5× the 10 % speed quantile), 1 s rest, 0.5 s length, 0.5 s gaps."""
 
 
 def bridge_gaps(times: F64, segments: I32 | None, max_gap_s: float) -> I32:

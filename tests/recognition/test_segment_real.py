@@ -131,8 +131,9 @@ def test_flesh_trials_match_the_labels_above_the_floors(shared_data: Path) -> No
     assert len(labels) == 7
     res = _evaluate(shared_data / "keypoints/mediapipe_flesh", labels)
     f1, acc = res["ours"]  # type: ignore[misc]
-    # measured: F1 0.93 (7 of 7 units found, one extra short detection), frame accuracy 0.95
-    assert f1 >= 0.9 and acc >= 0.92
+    # measured: F1 1.00 (7 of 7 units, nothing extra), frame accuracy 0.963; fixed thresholds
+    # 0.15 m/s, 1.5 s: F1 0.86, accuracy 0.80; 0.5 m/s, 1.0 s: F1 0.32, accuracy 0.76
+    assert f1 >= 0.9 and acc >= 0.93
     for name, (bf1, bacc) in res["fixed"].items():  # type: ignore[attr-defined]
         assert f1 > bf1 and acc > bacc, name
 

@@ -321,7 +321,11 @@ def moving_segments(
         [np.full(g.stop_index - g.start_index, k, np.int32) for k, g in enumerate(found)]
     )
     used = (
-        {"threshold_rad_s": threshold_rad_s, "min_rest_s": min_rest_s, "min_length_s": min_length_s}
+        {
+            "threshold_rad_s": threshold_rad_s,
+            "min_rest_s": DEFAULT_MIN_REST_S if min_rest_s is None else min_rest_s,
+            "min_length_s": DEFAULT_MIN_LENGTH_S if min_length_s is None else min_length_s,
+        }
         if threshold_rad_s is not None
         else (params or DEFAULT_JOINT_PARAMS)
         .with_(min_rest_s=min_rest_s, min_length_s=min_length_s)

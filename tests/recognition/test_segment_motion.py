@@ -27,7 +27,7 @@ def _oracle(t: np.ndarray, s: np.ndarray, p: SegmentParams) -> tuple[list[tuple[
     def q(x: float) -> float:
         h = (n - 1) * x
         lo = int(np.floor(h))
-        return srt[lo] + (h - lo) * (srt[min(lo + 1, n - 1)] - srt[lo])
+        return float(srt[lo] + (h - lo) * (srt[min(lo + 1, n - 1)] - srt[lo]))
 
     rest = max(q(p.rest_quantile), 0.02 * q(0.99))
     if p.max_rest_level is not None:

@@ -102,7 +102,11 @@ def _fixed_threshold(rec: Recording, threshold: float, min_rest: float) -> list[
     return out
 
 
-def _evaluate(folder: Path, labels: dict[str, list[Interval]]) -> dict[str, object]:
+def _evaluate(
+    folder: Path, labels: dict[str, list[Interval]]
+) -> tuple[tuple[float, float], dict[str, tuple[float, float]]]:
+    """``recognize segment --json`` on every labelled recording: (F1, accuracy) of ours and of
+    the fixed-threshold baselines."""
     runner = CliRunner()
     from gesturedata.ingest import read
 
@@ -123,18 +127,17 @@ def _evaluate(folder: Path, labels: dict[str, list[Interval]]) -> dict[str, obje
     fixed = {k: _scores(labels, v, dur) for k, v in base.items()}
     print(f"F1, frame accuracy: ours {ours}, fixed thresholds {fixed}")
     print("detected:", {k.split("_p0_")[-1][:12]: v for k, v in found.items()})
-    return {"ours": ours, "fixed": fixed, "found": found}
+    return ours, fixed
 
 
 def test_flesh_trials_match_the_labels_above_the_floors(shared_data: Path) -> None:
     labels = _labels("mediapipe_flesh.csv")
     assert len(labels) == 7
-    res = _evaluate(shared_data / "keypoints/mediapipe_flesh", labels)
-    f1, acc = res["ours"]  # type: ignore[misc]
+    (f1, acc), fixed = _evaluate(shared_data / "keypoints/mediapipe_flesh", labels)
     # measured: F1 1.00 (7 of 7 units, nothing extra), frame accuracy 0.963; fixed thresholds
     # 0.15 m/s, 1.5 s: F1 0.86, accuracy 0.80; 0.5 m/s, 1.0 s: F1 0.32, accuracy 0.76
     assert f1 >= 0.9 and acc >= 0.93
-    for name, (bf1, bacc) in res["fixed"].items():  # type: ignore[attr-defined]
+    for name, (bf1, bacc) in fixed.items():
         assert f1 > bf1 and acc > bacc, name
 
 
@@ -147,12 +150,11 @@ def test_cmu_bvh_clips_match_the_labels_above_the_floors(shared_data: Path) -> N
             "missing from this tree; this test runs once it is merged"
         )
     labels = _labels("cmu_bvh.csv")
-    res = _evaluate(shared_data / "bvh", labels)
-    f1, acc = res["ours"]  # type: ignore[misc]
+    (f1, acc), fixed = _evaluate(shared_data / "bvh", labels)
     # measured with the issue-14 reader: F1 1.0, frame accuracy 0.96; these clips move nearly
     # all the time, so the fixed thresholds do as well here: not worse is what is asked
     assert f1 >= 0.9 and acc >= 0.9
-    for name, (bf1, bacc) in res["fixed"].items():  # type: ignore[attr-defined]
+    for name, (bf1, bacc) in fixed.items():
         assert f1 >= bf1 and acc >= bacc - 0.01, name
 
 

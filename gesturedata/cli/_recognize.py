@@ -255,6 +255,12 @@ def evaluate_cmd(
 @click.option("--min-rest", type=click.FloatRange(min=0), help="Still time that ends one, s.")
 @click.option("--min-length", type=click.FloatRange(min=0), help="Shortest gesture kept, s.")
 @click.option("--max-gap", type=click.FloatRange(min=0), help="Longest timestamp gap bridged, s.")
+@click.option("--topic", help="Keypoint topic (bags with several).")
+@click.option(
+    "--fps",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Frame rate of inputs without timestamps (OpenPose JSON folders), Hz.",
+)
 @json_option
 def segment_cmd(
     recording: Path,
@@ -264,11 +270,14 @@ def segment_cmd(
     min_rest: float | None,
     min_length: float | None,
     max_gap: float | None,
+    topic: str | None,
+    fps: float | None,
     as_json: bool,
 ) -> None:
     """Print the gesture intervals of RECORDING (start, stop, peak wrist speed), found from the
     wrists' speed with thresholds relative to the recording's rest level — the defaults of
     ``convert --moving-only``. Intervals are half-open, in seconds from the recording start."""
+    from gesturedata.ingest import read
     from gesturedata.recognition.recording import segment_recording
     from gesturedata.recognition.segment import DEFAULT_KEYPOINT_PARAMS
 
@@ -280,7 +289,7 @@ def segment_cmd(
         min_length_s=min_length,
         max_gap_s=max_gap,
     )
-    res = segment_recording(recording, params)
+    res = segment_recording(read(recording, topic=topic, fps=fps), params)
     if as_json:
         emit_json(res.as_dict())
         return

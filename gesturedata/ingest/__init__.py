@@ -45,14 +45,18 @@ def read(
     depth_topic: str | None = None,
     camera_info_topic: str | None = None,
     joint_states_topic: str | None = None,
+    units: str | None = None,
+    up: str | None = None,
+    mapping: str | Path | None = None,
+    keep_tpose: bool = False,
 ) -> Recording:
     """Read a recording into core types.
 
     Parameters
     ----------
     path
-        An MCAP file, a ROS 1 ``.bag``, a rosbag2 folder, an OpenPose JSON folder, or a MediaPipe
-        CSV trial (any of its files, or their common prefix).
+        An MCAP file, a ROS 1 ``.bag``, a rosbag2 folder, an OpenPose JSON folder, a MediaPipe
+        CSV trial (any of its files, or their common prefix), or a BVH file.
     topic
         Keypoint topic; None picks the only one (an error lists them when there are several).
         ROS4HRI ``/humans/bodies/<id>/skeleton2d`` topics together form one stream.
@@ -63,13 +67,22 @@ def read(
         of raising; ``Recording.counts`` says how many were lost.
     depth_topic, camera_info_topic, joint_states_topic
         Streams to read besides keypoints; None picks them when present.
+    units, up, mapping, keep_tpose
+        BVH only (ignored elsewhere): the length unit (``"m"``, ``"dm"``, ``"cm"``, ``"mm"``,
+        ``"inch"``, ``"cmu"``; default guessed from the stature), the up axis (``"y"``, ``"z"``,
+        ...; default from the rest pose), a rig mapping file (TOML; default
+        ``bvh-mapping.toml`` beside the file when present, else the rig found by name) and
+        whether to keep a converter's T-pose first frame (dropped by default, counted as
+        ``counts["tpose_frames_dropped"]``). See ``docs/ingest.md``, "BVH".
 
     Returns
     -------
     Recording
         ``people``: (T, P, K, D) keypoints (``BODY_25+HANDS`` pixels for OpenPose,
         ``COCO_18`` normalised for Skeleton2D, ``MEDIAPIPE_33+HANDS``, or the JSON channel's
-        layout), times from header stamps when set, else log times (``provenance.time_source``).
+        layout; ``BODY_25+HANDS`` metres for BVH, in a virtual camera frame facing the person),
+        times from header stamps when set, else log times (``provenance.time_source``), or
+        for BVH ``frame * Frame Time``.
         A file with joint states only gives ``people=None`` and ``joints``.
 
     Raises
@@ -91,6 +104,10 @@ def read(
         depth_topic=depth_topic,
         camera_info_topic=camera_info_topic,
         joint_states_topic=joint_states_topic,
+        units=units,
+        up=up,
+        mapping=mapping,
+        keep_tpose=keep_tpose,
     )
 
 

@@ -18,6 +18,7 @@ SUPPORTED_FORMATS: dict[str, str] = {
     "rosbag2": "rosbag2 folder (metadata.yaml + sqlite3 .db3 or .mcap files, split bags)",
     "openpose_json": "OpenPose --write_json folder (*_keypoints.json per frame; needs fps)",
     "mediapipe_csv": "MediaPipe CSV trial (<name>_body[_world].csv [+ _hands[_world].csv])",
+    "bvh": "BVH motion capture (.bvh; any common rig, or a mapping file)",
 }
 _ROSBAG1 = b"#ROSBAG V2.0\n"
 
@@ -56,6 +57,12 @@ def detect(path: Path) -> str:
             return "openpose_json"
         if any(n.endswith(".mcap") for n in names):
             return "mcap"
+        if any(n.lower().endswith(".bvh") for n in names):
+            raise IngestError(
+                f"{path} is a folder of BVH files: read or inspect one file at a time; "
+                "`gesturedata convert` takes the folder",
+                path=path,
+            )
         if any(n.endswith(".db3") for n in names):
             raise IngestError(
                 f"{path} holds .db3 files but no metadata.yaml; rosbag2 sqlite3 bags need their "
@@ -74,6 +81,10 @@ def detect(path: Path) -> str:
         return "mcap"
     if head.startswith(_ROSBAG1) or (head and _ROSBAG1.startswith(head)):
         return "ros1bag"
+    if path.suffix.lower() == ".bvh" or head.lstrip(b"\xef\xbb\xbf \t\r\n").startswith(
+        b"HIERARCHY"
+    ):
+        return "bvh"
     if path.name == "metadata.yaml":
         return "rosbag2"
     if path.suffix == ".db3":

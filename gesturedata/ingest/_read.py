@@ -63,12 +63,20 @@ def read(
     depth_topic: str | None = None,
     camera_info_topic: str | None = None,
     joint_states_topic: str | None = None,
+    units: str | None = None,
+    up: str | None = None,
+    mapping: str | Path | None = None,
+    keep_tpose: bool = False,
 ) -> Recording:
     """See :func:`gesturedata.ingest.read` (the public docstring lives there)."""
     from gesturedata.ingest._formats import detect
 
     p = Path(path)
     fmt = detect(p)
+    if fmt == "bvh":
+        from gesturedata.ingest._bvh import read_bvh
+
+        return read_bvh(p, units=units, up=up, mapping=mapping, keep_tpose=keep_tpose)
     if fmt == "openpose_json":
         from gesturedata.ingest._openpose_json import read_openpose_folder
 

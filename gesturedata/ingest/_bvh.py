@@ -23,7 +23,7 @@ from gesturedata import layouts
 from gesturedata.errors import IngestError
 from gesturedata.ingest._bvh_fk import forward_kinematics, rest_positions
 from gesturedata.ingest._bvh_parse import BvhFile, parse_bvh
-from gesturedata.ingest._bvh_rig import FINGERS, RigMapping, find_mapping, read_mapping_file
+from gesturedata.ingest._bvh_rig import RigMapping, find_mapping, read_mapping_file
 from gesturedata.types import PeopleSequence, Provenance, Recording
 
 __all__ = ["LAYOUT", "UNITS", "BvhInfo", "bvh_info", "read_bvh", "resolve"]

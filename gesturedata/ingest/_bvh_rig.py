@@ -293,7 +293,7 @@ def read_mapping_file(path: Path) -> tuple[dict[str, str], dict[str, str]]:
                 field=k,
                 value=v,
             )
-    extra = {k: str(doc[k]) for k in ("units", "up") if k in doc}
+    extra: dict[str, str] = {k: str(doc[k]) for k in ("units", "up") if k in doc}
     return {str(k): str(v) for k, v in joints.items()}, extra
 
 
@@ -363,11 +363,8 @@ def find_mapping(path: Path, hier: BvhHierarchy, user: dict[str, str] | None) ->
             )
         name = "user mapping"
     else:
-        hit = None
-        for name, table in CONVENTIONS.items():
-            hit = _try(hier, table)
-            if hit is not None:
-                break
+        hits = ((n, _try(hier, t)) for n, t in CONVENTIONS.items())
+        name, hit = next(((n, h) for n, h in hits if h is not None), ("", None))
         if hit is None:
             raise _missing_error(path, hier)
         found = hit

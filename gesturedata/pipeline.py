@@ -8,6 +8,7 @@ joint states (``/joint_states``) is resampled to the output rate as it is.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -125,6 +126,7 @@ def recording_to_trajectory(
     confidence_threshold: float = DEFAULT_CONFIDENCE,
     max_gap_s: float = 0.2,
     cutoff_hz: float | None = None,
+    read_options: Mapping[str, Any] | None = None,
 ) -> PipelineResult:
     """Read a recording (or take one already read) and turn it into a robot joint trajectory.
 
@@ -147,6 +149,9 @@ def recording_to_trajectory(
         Arm inverse: ``"closed_form"`` or ``"pantilt"``.
     confidence_threshold, max_gap_s, cutoff_hz
         Normalisation parameters (:func:`gesturedata.normalize.normalize`).
+    read_options
+        Further keyword arguments of :func:`gesturedata.ingest.read` (the BVH reader's
+        ``units``, ``up``, ``mapping``, ``keep_tpose``); ignored for a ``Recording``.
 
     Returns
     -------
@@ -163,7 +168,7 @@ def recording_to_trajectory(
     else:
         from gesturedata.ingest import read
 
-        rec = read(source, topic=topic, fps=fps, salvage=salvage)
+        rec = read(source, topic=topic, fps=fps, salvage=salvage, **dict(read_options or {}))
     if rec.people is None:
         if rec.joints is None:
             raise GestureDataError(

@@ -381,4 +381,5 @@ class UnitSet:
 
     def flat(self) -> F32:
         """(N, L*J) float32 units flattened pose-major (all joints of pose 0, then pose 1, ...)."""
-        return self.units.reshape(self.units.shape[0], -1)
+        n, length, j = self.units.shape
+        return self.units.reshape(n, length * j)  # not -1: a recording may give 0 units

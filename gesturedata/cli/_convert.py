@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
 from gesturedata.cli._common import emit_json, json_option, quiet_option
 
 
@@ -75,6 +76,7 @@ from gesturedata.cli._common import emit_json, json_option, quiet_option
 @click.option(
     "--moving-only", is_flag=True, help="Keep only moving stretches (needs gesture segmentation)."
 )
+@bvh_options
 @quiet_option
 @json_option
 def command(
@@ -92,12 +94,17 @@ def command(
     strict: bool,
     jobs: int | None,
     moving_only: bool,
+    units: str | None,
+    up: str | None,
+    mapping: Path | None,
+    keep_tpose: bool,
     quiet: bool,
     as_json: bool,
 ) -> None:
     """Convert recordings (MCAP, ROS 1 bags, rosbag2 folders, OpenPose JSON folders, MediaPipe
-    CSV, robot /joint_states recordings, Choregraphe animations) into one dataset folder of units
-    of movement. Exit code 1 when any file failed (the others are converted)."""
+    CSV, robot /joint_states recordings, Choregraphe animations, BVH files or folders of them)
+    into one dataset folder of units of movement. Exit code 1 when any file failed (the others
+    are converted)."""
     from tqdm import tqdm
 
     from gesturedata.dataset.conversion import convert
@@ -132,6 +139,7 @@ def command(
             moving_only=moving_only,
             speakers=list(speakers) if speakers else None,
             progress=tick,
+            read_options=bvh_read_options(units, up, mapping, keep_tpose),
         )
     finally:
         bar.close()

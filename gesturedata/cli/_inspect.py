@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import click
 
+from gesturedata.cli._bvh_options import bvh_options, bvh_read_options, echo_bvh
 from gesturedata.cli._common import emit_json, json_option
 
 __all__ = ["command"]
@@ -13,12 +15,17 @@ __all__ = ["command"]
 
 @click.command("inspect")
 @click.argument("path", type=click.Path(path_type=str))
+@bvh_options
 @json_option
-def command(path: str, as_json: bool) -> None:
+def command(
+    path: str, units: str | None, up: str | None, mapping: Path | None, keep_tpose: bool,
+    as_json: bool,
+) -> None:  # fmt: skip
     """Topics, types, counts and rates of the recording at PATH, and what is readable."""
     from gesturedata.ingest import inspect
 
-    res = inspect(path)
+    opts = bvh_read_options(units, up, mapping, False)
+    res = inspect(path, **opts)
     if as_json:
         emit_json(res.to_dict())
         return
@@ -36,5 +43,7 @@ def command(path: str, as_json: bool) -> None:
                 for i, (c, w) in enumerate(zip(r, widths, strict=True))
             )
         )
+    if res.bvh is not None:
+        echo_bvh(res.bvh)
     if not res.keypoint_topics():
         click.echo("no keypoint stream: gesturedata cannot read keypoints from this recording")

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
 from gesturedata.cli._common import emit_json, json_option
 
 __all__ = ["command"]
@@ -36,6 +37,7 @@ __all__ = ["command"]
     help="Arm inverse kinematics.",
 )
 @click.option("--salvage", is_flag=True, help="Read what is readable of a damaged recording.")
+@bvh_options
 @json_option
 def command(
     path: Path,
@@ -48,6 +50,10 @@ def command(
     person: int | None,
     method: str,
     salvage: bool,
+    units: str | None,
+    up: str | None,
+    mapping: Path | None,
+    keep_tpose: bool,
     as_json: bool,
 ) -> None:
     """Turn the recording PATH into a robot joint trajectory written to -o TRAJECTORY.parquet."""
@@ -64,6 +70,7 @@ def command(
         person=person,
         method=method.replace("-", "_"),
         salvage=salvage,
+        read_options=bvh_read_options(units, up, mapping, keep_tpose),
     )
     write_trajectory(result.trajectory, output)
     summary = {**result.summary, "output": str(output)}

@@ -112,6 +112,7 @@ class _Options:
     fps: float | None
     mirror: bool
     moving_only: bool
+    read_options: tuple[tuple[str, Any], ...] = ()  # BVH units/up/mapping/keep_tpose (issue 14)
 
 
 def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
@@ -165,6 +166,7 @@ def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any,
             robot=opts.robot,
             rate_hz=opts.rate_hz,
             mirror=opts.mirror,
+            read_options=dict(opts.read_options),
         )
         traj = select_joints(res.trajectory, joints, fill=_rest_pose(joints))
         keypoints = res.keypoints
@@ -309,6 +311,7 @@ def convert(
     moving_only: bool = False,
     speakers: Sequence[str] | None = None,
     progress: Progress | None = None,
+    read_options: dict[str, Any] | None = None,
 ) -> ConvertSummary:
     """Convert recordings into one dataset folder of units of movement.
 
@@ -340,6 +343,8 @@ def convert(
         One speaker label per path (default: the recording name).
     progress
         Called as ``progress(done, total, path)`` after each file.
+    read_options
+        Further :func:`gesturedata.ingest.read` options (BVH ``units``, ``up``, ``mapping``).
 
     Returns
     -------
@@ -352,7 +357,9 @@ def convert(
         When no file converts (the message lists each file's reason), or ``strict`` and one fails,
         or the output exists without ``force``.
     """
-    files = [Path(p) for p in paths]
+    from gesturedata.ingest._bvh import expand_bvh_folders
+
+    files = expand_bvh_folders([Path(p) for p in paths])
     if not files:
         raise DatasetError("no input files given; pass recordings to convert", field="paths")
     skipped = _not_recordings(files)
@@ -374,7 +381,8 @@ def convert(
         raise DatasetError(f"{target} already exists; pass --force to replace it", path=target)
     if jobs is not None and jobs < 1:
         raise DatasetError(f"--jobs must be >= 1, got {jobs}", field="jobs", value=jobs)
-    opts = _Options(topic, robot, float(rate_hz), fps, mirror, moving_only)
+    opts = _Options(topic, robot, float(rate_hz), fps, mirror, moving_only,
+                    tuple(sorted((read_options or {}).items())))  # fmt: skip
     n_jobs = min(len(files), jobs or os.cpu_count() or 1)
     results: dict[int, tuple[str, Any]] = {}
     failures: list[tuple[str, str]] = []

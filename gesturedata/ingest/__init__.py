@@ -117,15 +117,25 @@ def read_mediapipe(path: str | Path, *, world: bool = True) -> Recording:
     return _read_mediapipe(Path(path), world=world)
 
 
-def inspect(path: str | Path) -> InspectResult:
+def inspect(
+    path: str | Path,
+    *,
+    units: str | None = None,
+    up: str | None = None,
+    mapping: str | Path | None = None,
+) -> InspectResult:
     """Topics, types, counts, rates and readable roles of a recording.
 
-    Works on any MCAP or bag, also one without keypoints. OpenPose folders and MediaPipe trials
-    appear as one ``keypoints`` stream.
+    Works on any MCAP or bag, also one without keypoints. OpenPose folders, MediaPipe trials and
+    BVH files appear as one ``keypoints`` stream; for BVH, ``InspectResult.bvh`` lists the
+    joints, frames, rate, unit guess, up axis and the rig mapping that matched (``units``,
+    ``up``, ``mapping`` as in :func:`read`).
 
     Raises
     ------
     IngestError
         The path is not a supported recording, or it is damaged.
     """
-    return _inspect(path)
+    if units is None and up is None and mapping is None:
+        return _inspect(path)
+    return _inspect(path, units=units, up=up, mapping=mapping)

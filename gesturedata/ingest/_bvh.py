@@ -26,7 +26,7 @@ from gesturedata.ingest._bvh_parse import BvhFile, parse_bvh
 from gesturedata.ingest._bvh_rig import RigMapping, find_mapping, read_mapping_file
 from gesturedata.types import PeopleSequence, Provenance, Recording
 
-__all__ = ["LAYOUT", "UNITS", "BvhInfo", "bvh_info", "read_bvh", "resolve"]
+__all__ = ["LAYOUT", "UNITS", "BvhInfo", "bvh_info", "expand_bvh_folders", "read_bvh", "resolve"]
 
 F64 = npt.NDArray[np.float64]
 
@@ -371,3 +371,17 @@ def read_bvh(
         prov,
     )
     return Recording(str(path), "bvh", people=seq, counts=counts)
+
+
+def expand_bvh_folders(paths: list[Path]) -> list[Path]:
+    """Each folder holding ``.bvh`` files (and no other recording format) replaced by its
+    ``.bvh`` files in name order; other paths unchanged."""
+    out: list[Path] = []
+    for p in paths:
+        if p.is_dir() and not (p / "metadata.yaml").is_file():
+            found = sorted(f for f in p.iterdir() if f.is_file() and f.suffix.lower() == ".bvh")
+            if found:
+                out.extend(found)
+                continue
+        out.append(p)
+    return out

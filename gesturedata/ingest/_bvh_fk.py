@@ -13,14 +13,37 @@ from scipy.spatial.transform import Rotation
 
 from gesturedata.ingest._bvh_parse import BvhHierarchy
 
-__all__ = ["forward_kinematics", "rest_positions"]
+__all__ = ["additive_position_joints", "forward_kinematics", "rest_positions"]
 
 F64 = npt.NDArray[np.float64]
 
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
 
 
-def _local(hier: BvhHierarchy, j: int, motion: F64) -> tuple[Rotation | None, F64 | None]:
+def additive_position_joints(hier: BvhHierarchy, motion: F64) -> frozenset[int]:
+    """Non-root joints whose position channels hold offsets *from* their OFFSET, not the
+    translation itself: their values stay nearer zero than the OFFSET (MakeHuman writes position
+    channels on every joint this way; Blender and bvhio read such values as the translation,
+    which collapses the skeleton)."""
+    out = set()
+    for j, chans in enumerate(hier.channels):
+        pos = [i for i, c in enumerate(chans) if c.endswith("position")]
+        if hier.parents[j] < 0 or not pos:
+            continue
+        first = int(hier.first_channel[j])
+        axes = [_AXIS[chans[i][0]] for i in pos]
+        vals = motion[:, [first + i for i in pos]]
+        off = hier.offsets[j, axes]
+        as_delta = float(np.median(np.linalg.norm(vals, axis=1)))
+        as_value = float(np.median(np.linalg.norm(vals - off, axis=1)))
+        if as_delta < as_value:
+            out.add(j)
+    return frozenset(out)
+
+
+def _local(
+    hier: BvhHierarchy, j: int, motion: F64, additive: bool
+) -> tuple[Rotation | None, F64 | None]:
     """Joint ``j``'s local rotation (None = identity) and (T, 3) translation (None = offset)."""
     chans = hier.channels[j]
     first = int(hier.first_channel[j])
@@ -32,12 +55,19 @@ def _local(hier: BvhHierarchy, j: int, motion: F64) -> tuple[Rotation | None, F6
     if pos:
         trans = np.broadcast_to(hier.offsets[j], (motion.shape[0], 3)).copy()
         for col, axis in pos:
-            trans[:, axis] = motion[:, col]
+            if additive:
+                trans[:, axis] += motion[:, col]
+            else:
+                trans[:, axis] = motion[:, col]
     return rot, trans
 
 
 def forward_kinematics(
-    hier: BvhHierarchy, motion: F64, *, rotations_of: tuple[int, ...] = ()
+    hier: BvhHierarchy,
+    motion: F64,
+    *,
+    rotations_of: tuple[int, ...] = (),
+    additive: frozenset[int] | None = None,
 ) -> tuple[F64, dict[int, F64]]:
     """World positions of every joint and End Site, and global rotations of chosen joints.
 
@@ -49,6 +79,9 @@ def forward_kinematics(
         (T, C) channel values (degrees, file units).
     rotations_of
         Joint indices whose (T, 3, 3) global rotation matrices to return.
+    additive
+        Joints whose position channels add to their OFFSET instead of replacing it; default
+        :func:`additive_position_joints` of the motion.
 
     Returns
     -------
@@ -64,8 +97,9 @@ def forward_kinematics(
     glob: list[Rotation | None] = [None] * n_j  # None = identity
     want = set(rotations_of)
     rots: dict[int, F64] = {}
+    add = additive_position_joints(hier, motion) if additive is None else additive
     for j in range(n_j):
-        rot, trans = _local(hier, j, motion)
+        rot, trans = _local(hier, j, motion, j in add)
         p = int(hier.parents[j])
         t = hier.offsets[j] if trans is None else trans
         if p < 0:
@@ -94,6 +128,6 @@ def rest_positions(hier: BvhHierarchy) -> F64:
         for i, c in enumerate(chans):
             if c.endswith("position"):
                 motion[0, int(hier.first_channel[j]) + i] = hier.offsets[j, _AXIS[c[0]]]
-    pos, _ = forward_kinematics(hier, motion)
+    pos, _ = forward_kinematics(hier, motion, additive=frozenset())
     out: F64 = pos[0]
     return out

@@ -38,6 +38,9 @@ class InspectResult:
         First message time, ns since the Unix epoch (0 when the format has no clock).
     topics
         Every topic or stream.
+    bvh
+        For a BVH file: joints, frames, rate, unit guess, up axis, matched mapping, T-pose
+        (:meth:`gesturedata.ingest._bvh.BvhInfo.to_dict`); None otherwise.
     """
 
     path: str
@@ -45,6 +48,7 @@ class InspectResult:
     duration_s: float
     start_time_ns: int
     topics: tuple[TopicInfo, ...]
+    bvh: dict[str, Any] | None = None
 
     @property
     def start_time(self) -> str | None:
@@ -66,6 +70,7 @@ class InspectResult:
             "start_time_ns": self.start_time_ns,
             "start_time": self.start_time,
             "topics": [asdict(t) for t in self.topics],
+            **({"bvh": self.bvh} if self.bvh is not None else {}),
         }
 
 
@@ -92,13 +97,22 @@ def _from_stats(path: Path, fmt: str, stats: list[TopicStats]) -> InspectResult:
     return InspectResult(str(path), fmt, (end - start) / 1e9, start, topics)
 
 
-def inspect(path: str | Path) -> InspectResult:
-    """See :func:`gesturedata.ingest.inspect`."""
+def inspect(path: str | Path, **bvh_options: Any) -> InspectResult:
+    """See :func:`gesturedata.ingest.inspect`; ``bvh_options`` are the BVH reader's ``units``,
+    ``up`` and ``mapping``."""
     from gesturedata.ingest._formats import detect
     from gesturedata.ingest._read import open_source, read
 
     p = Path(path)
     fmt = detect(p)
+    if fmt == "bvh":
+        from gesturedata.ingest._bvh import bvh_info
+
+        b = bvh_info(p, **bvh_options)
+        kind = f"bvh {b.mapping} rig -> BODY_25+HANDS"
+        info = TopicInfo("keypoints", kind, b.n_frames, b.rate_hz, "keypoints")
+        dur = (b.n_frames - 1) * b.frame_time_s
+        return InspectResult(str(p), fmt, dur, 0, (info,), b.to_dict())
     if fmt in ("mcap", "ros1bag", "rosbag2"):
         src = open_source(p, fmt, salvage=False)
         try:

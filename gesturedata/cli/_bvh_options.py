@@ -1,0 +1,77 @@
+"""``--units``, ``--up``, ``--mapping``, ``--keep-tpose``: the BVH reader's options, shared by the
+commands that read recordings."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+__all__ = ["bvh_options", "bvh_read_options", "echo_bvh"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+_UNITS = ("m", "dm", "cm", "mm", "inch", "cmu")
+_UP = ("x", "y", "z", "-x", "-y", "-z")
+
+
+def bvh_options(fn: F) -> F:
+    """Add the four BVH options (parameters ``units``, ``up``, ``mapping``, ``keep_tpose``)."""
+    fn = click.option(
+        "--keep-tpose",
+        is_flag=True,
+        help="BVH: keep a converter's T-pose first frame (dropped by default).",
+    )(fn)
+    fn = click.option(
+        "--mapping",
+        type=click.Path(exists=True, dir_okay=False, path_type=Path),
+        default=None,
+        help="BVH: rig mapping file (TOML [joints] table; default bvh-mapping.toml beside the "
+        "file, else the rig found by joint names).",
+    )(fn)
+    fn = click.option(
+        "--up",
+        type=click.Choice(_UP, case_sensitive=False),
+        default=None,
+        help="BVH: up axis of the file (default: detected from the rest pose).",
+    )(fn)
+    fn = click.option(
+        "--units",
+        type=click.Choice(_UNITS, case_sensitive=False),
+        default=None,
+        help="BVH: length unit of the file; cmu = CMU units, 1/0.45 inch (default: guessed "
+        "from the skeleton's stature).",
+    )(fn)
+    return fn
+
+
+def bvh_read_options(
+    units: str | None, up: str | None, mapping: Path | None, keep_tpose: bool
+) -> dict[str, Any]:
+    """The options given, as keyword arguments of :func:`gesturedata.ingest.read`."""
+    out: dict[str, Any] = {}
+    if units is not None:
+        out["units"] = units.lower()
+    if up is not None:
+        out["up"] = up.lower()
+    if mapping is not None:
+        out["mapping"] = str(mapping)
+    if keep_tpose:
+        out["keep_tpose"] = True
+    return out
+
+
+def echo_bvh(info: dict[str, Any]) -> None:
+    """Print what ``inspect`` found in a BVH file (``InspectResult.bvh``)."""
+    click.echo(
+        f"bvh: {len(info['joints'])} joints, {info['n_frames']} frames, "
+        f"Frame Time {info['frame_time_s']:g} s ({info['rate_hz']:.4g} Hz); units "
+        f"{info['units']} ({info['units_source']}; stature {info['stature']:.4g} file units), "
+        f"up {info['up']} ({info['up_source']}); rig {info['mapping']}"
+        + ("; frame 0 is a T-pose (dropped unless --keep-tpose)" if info["tpose_first_frame"]
+           else "")
+    )  # fmt: skip
+    click.echo("  mapped: " + ", ".join(f"{k}={v}" for k, v in info["mapped"].items()))
+    click.echo("  joints: " + " ".join(info["joints"]))

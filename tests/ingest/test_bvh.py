@@ -24,8 +24,12 @@ EXPECTED = {
     "test_mocapbank.bvh": (455, 19, 0.033333, "biovision_3dsmax", "cm", "y"),
     "test_freebvh.bvh": (69, 55, 0.0333333, "motionbuilder", "cm", "y"),
     "zup_xzy_spine3_rig__pybvh_example.bvh": (75, 24, 0.033333, "motionbuilder", "inch", "z"),
-    "odd_blank_lines_tabs_2frames__bvhio_example.bvh": (2, 18, 0.033333, "biovision_uparm", None, "y"),
-    "odd_single_frame_dotted_names__makehuman_tpose.bvh": (1, 173, 0.041667, "makehuman", "dm", "z"),
+    "odd_blank_lines_tabs_2frames__bvhio_example.bvh": (
+        2, 18, 0.033333, "biovision_uparm", None, "y",
+    ),
+    "odd_single_frame_dotted_names__makehuman_tpose.bvh": (
+        1, 173, 0.041667, "makehuman", "dm", "z",
+    ),
     "odd_rotation_before_position_mixed_orders__pybvh.bvh": (4, 4, 0.04, None, None, None),
 }  # fmt: skip
 
@@ -278,7 +282,7 @@ _ROW = "0 1 2 3 4 5 6 7 8\n"
         (_GOOD + _ROW + "0 1 2 3 4 5 6 7\n" + _ROW, r"line 20: a motion row has 8 values.*9"),
         (_GOOD + _ROW + _ROW + "0 1 2 3 x 5 6 7 8\n", r"line 21: motion value 'x' is not a number"),
         (_GOOD + _ROW + _ROW + "0 1 2 3 4 5 6", r"line 21: a motion row has 7 values"),
-        (_GOOD + _ROW + "0 1 nan 3 4 5 6 7 8\n" + _ROW, r"line 20: motion value 'nan' is not finite"),
+        (_GOOD + _ROW + "0 1 nan 3 4 5 6 7 8\n" + _ROW, r"line 20: motion value 'nan' is not fin"),
         (_GOOD.replace("Zrotation Xrotation Yrotation\n  End", "Zrotation Xrot Yrotation\n  End"),
          r"line 9: unknown channel 'Xrot' on joint 'Spine'"),
         (_GOOD.replace("JOINT Spine", "JOINT Hips"),

@@ -1,15 +1,15 @@
 """Forward kinematics of a BVH skeleton, vectorised over frames (a loop over joints only).
 
-Each joint's local rotation is built from its rotation channels with
-:meth:`scipy.spatial.transform.Rotation.from_euler` (intrinsic, in channel order, degrees) for all
-frames at once; global rotations and positions are composed parent before child.
+Each joint's local rotation is built from its rotation channels (intrinsic, in channel order,
+degrees) as a batch of quaternions for all frames at once; global rotations and positions are
+composed parent before child. Plain numpy: scipy's ``Rotation.from_euler`` and ``*`` cost ~10x
+more per frame here.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial.transform import Rotation
 
 from gesturedata.ingest._bvh_parse import BvhHierarchy
 
@@ -41,24 +41,84 @@ def additive_position_joints(hier: BvhHierarchy, motion: F64) -> frozenset[int]:
     return frozenset(out)
 
 
+Quat = tuple[F64, F64, F64, F64]
+"""A batch of unit quaternions as four (T,) component arrays (w, x, y, z)."""
+
+
+def _mul_axis(q: Quat | None, axis: int, c: F64, s: F64) -> Quat:
+    """``q ⊗ (c, s·e_axis)``: compose with an elementary rotation (half-angle cos / sin)."""
+    if q is None:
+        zero = np.zeros_like(c)
+        parts = [zero, zero, zero]
+        parts[axis] = s
+        return (c, parts[0], parts[1], parts[2])
+    w, x, y, z = q
+    if axis == 0:
+        return (w * c - x * s, w * s + x * c, y * c + z * s, z * c - y * s)
+    if axis == 1:
+        return (w * c - y * s, x * c - z * s, w * s + y * c, x * s + z * c)
+    return (w * c - z * s, x * c + y * s, y * c - x * s, w * s + z * c)
+
+
+def _mul(a: Quat, b: Quat) -> Quat:
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
+def _rotate(q: Quat, v: F64) -> F64:
+    """(T, 3) ``q`` applied to ``v`` ((3,) or (T, 3)): v + w·t + u × t with t = 2 u × v."""
+    w, x, y, z = q
+    vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    out = np.empty((w.shape[0], 3))
+    out[:, 0] = vx + w * tx + (y * tz - z * ty)
+    out[:, 1] = vy + w * ty + (z * tx - x * tz)
+    out[:, 2] = vz + w * tz + (x * ty - y * tx)
+    return out
+
+
+def _matrix(q: Quat) -> F64:
+    w, x, y, z = q
+    m = np.empty((w.shape[0], 3, 3))
+    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    m[:, 0, 1] = 2 * (x * y - w * z)
+    m[:, 0, 2] = 2 * (x * z + w * y)
+    m[:, 1, 0] = 2 * (x * y + w * z)
+    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    m[:, 1, 2] = 2 * (y * z - w * x)
+    m[:, 2, 0] = 2 * (x * z - w * y)
+    m[:, 2, 1] = 2 * (y * z + w * x)
+    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return m
+
+
 def _local(
     hier: BvhHierarchy, j: int, motion: F64, additive: bool
-) -> tuple[Rotation | None, F64 | None]:
-    """Joint ``j``'s local rotation (None = identity) and (T, 3) translation (None = offset)."""
+) -> tuple[Quat | None, F64 | None]:
+    """Joint ``j``'s local rotation (None = identity; intrinsic, in channel order) and (T, 3)
+    translation (None = its OFFSET)."""
     chans = hier.channels[j]
     first = int(hier.first_channel[j])
-    rot_axes = "".join(c[0] for c in chans if c.endswith("rotation"))
-    rot_cols = [first + i for i, c in enumerate(chans) if c.endswith("rotation")]
-    pos = [(first + i, _AXIS[c[0]]) for i, c in enumerate(chans) if c.endswith("position")]
-    rot = Rotation.from_euler(rot_axes, motion[:, rot_cols], degrees=True) if rot_axes else None
+    rot: Quat | None = None
     trans = None
-    if pos:
-        trans = np.broadcast_to(hier.offsets[j], (motion.shape[0], 3)).copy()
-        for col, axis in pos:
-            if additive:
-                trans[:, axis] += motion[:, col]
-            else:
-                trans[:, axis] = motion[:, col]
+    for i, c in enumerate(chans):
+        col = motion[:, first + i]
+        if c.endswith("rotation"):
+            half = np.radians(col) * 0.5
+            rot = _mul_axis(rot, _AXIS[c[0]], np.cos(half), np.sin(half))
+        else:
+            if trans is None:
+                trans = np.broadcast_to(hier.offsets[j], (motion.shape[0], 3)).copy()
+            axis = _AXIS[c[0]]
+            trans[:, axis] = trans[:, axis] + col if additive else col
     return rot, trans
 
 
@@ -70,6 +130,9 @@ def forward_kinematics(
     additive: frozenset[int] | None = None,
 ) -> tuple[F64, dict[int, F64]]:
     """World positions of every joint and End Site, and global rotations of chosen joints.
+
+    Rotations are composed as quaternions in numpy, for all frames at once (a loop over joints
+    only); the elementary rotations of each channel are applied in channel order.
 
     Parameters
     ----------
@@ -94,7 +157,7 @@ def forward_kinematics(
     n_j = len(hier.names)
     n_e = int(hier.end_parents.shape[0])
     out = np.empty((n_t, n_j + n_e, 3), np.float64)
-    glob: list[Rotation | None] = [None] * n_j  # None = identity
+    glob: list[Quat | None] = [None] * n_j  # None = identity
     want = set(rotations_of)
     rots: dict[int, F64] = {}
     add = additive_position_joints(hier, motion) if additive is None else additive
@@ -107,16 +170,16 @@ def forward_kinematics(
             glob[j] = rot
         else:
             pr = glob[p]
-            out[:, j] = out[:, p] + (np.broadcast_to(t, (n_t, 3)) if pr is None else pr.apply(t))
-            glob[j] = rot if pr is None else (pr if rot is None else pr * rot)
+            out[:, j] = out[:, p] + (t if pr is None else _rotate(pr, t))
+            glob[j] = rot if pr is None else (pr if rot is None else _mul(pr, rot))
         if j in want:
             g = glob[j]
-            rots[j] = np.broadcast_to(np.eye(3), (n_t, 3, 3)).copy() if g is None else g.as_matrix()
+            rots[j] = np.broadcast_to(np.eye(3), (n_t, 3, 3)).copy() if g is None else _matrix(g)
     for e in range(n_e):
         p = int(hier.end_parents[e])
         pr = glob[p]
         off = hier.end_offsets[e]
-        out[:, n_j + e] = out[:, p] + (off if pr is None else pr.apply(off))
+        out[:, n_j + e] = out[:, p] + (off if pr is None else _rotate(pr, off))
     return out, rots
 
 

@@ -72,16 +72,16 @@ def _mul(a: Quat, b: Quat) -> Quat:
 
 
 def _rotate(q: Quat, v: F64) -> F64:
-    """(T, 3) ``q`` applied to ``v`` ((3,) or (T, 3)): v + w·t + u × t with t = 2 u × v."""
+    """(3, T) ``q`` applied to ``v`` ((3, 1) or (3, T)): v + w·t + u × t with t = 2 u × v."""
     w, x, y, z = q
-    vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
+    vx, vy, vz = v[0], v[1], v[2]
     tx = 2.0 * (y * vz - z * vy)
     ty = 2.0 * (z * vx - x * vz)
     tz = 2.0 * (x * vy - y * vx)
-    out = np.empty((w.shape[0], 3))
-    out[:, 0] = vx + w * tx + (y * tz - z * ty)
-    out[:, 1] = vy + w * ty + (z * tx - x * tz)
-    out[:, 2] = vz + w * tz + (x * ty - y * tx)
+    out = np.empty((3, w.shape[0]))
+    out[0] = vx + w * tx + (y * tz - z * ty)
+    out[1] = vy + w * ty + (z * tx - x * tz)
+    out[2] = vz + w * tz + (x * ty - y * tx)
     return out
 
 
@@ -101,24 +101,23 @@ def _matrix(q: Quat) -> F64:
 
 
 def _local(
-    hier: BvhHierarchy, j: int, motion: F64, additive: bool
+    hier: BvhHierarchy, j: int, channels: F64, cos: F64, sin: F64, additive: bool
 ) -> tuple[Quat | None, F64 | None]:
-    """Joint ``j``'s local rotation (None = identity; intrinsic, in channel order) and (T, 3)
-    translation (None = its OFFSET)."""
+    """Joint ``j``'s local rotation (None = identity; intrinsic, in channel order) and (3, T)
+    translation (None = its OFFSET), from (C, T) channel values and their half-angle cos / sin."""
     chans = hier.channels[j]
     first = int(hier.first_channel[j])
     rot: Quat | None = None
     trans = None
     for i, c in enumerate(chans):
-        col = motion[:, first + i]
+        k = first + i
         if c.endswith("rotation"):
-            half = np.radians(col) * 0.5
-            rot = _mul_axis(rot, _AXIS[c[0]], np.cos(half), np.sin(half))
+            rot = _mul_axis(rot, _AXIS[c[0]], cos[k], sin[k])
         else:
             if trans is None:
-                trans = np.broadcast_to(hier.offsets[j], (motion.shape[0], 3)).copy()
+                trans = np.repeat(hier.offsets[j][:, None], channels.shape[1], axis=1)
             axis = _AXIS[c[0]]
-            trans[:, axis] = trans[:, axis] + col if additive else col
+            trans[axis] = trans[axis] + channels[k] if additive else channels[k]
     return rot, trans
 
 
@@ -156,31 +155,52 @@ def forward_kinematics(
     n_t = motion.shape[0]
     n_j = len(hier.names)
     n_e = int(hier.end_parents.shape[0])
-    out = np.empty((n_t, n_j + n_e, 3), np.float64)
-    glob: list[Quat | None] = [None] * n_j  # None = identity
-    want = set(rotations_of)
-    rots: dict[int, F64] = {}
     add = additive_position_joints(hier, motion) if additive is None else additive
+    out = np.empty((n_t, n_j + n_e, 3), np.float64)
+    rots = {j: np.empty((n_t, 3, 3)) for j in rotations_of}
+    # blocks of frames keep the temporaries in cache (one pass over the joints per block)
+    for a in range(0, n_t, _BLOCK):
+        b = min(n_t, a + _BLOCK)
+        sub = {j: r[a:b] for j, r in rots.items()}
+        _fk_block(hier, np.ascontiguousarray(motion[a:b].T), add, out[a:b], sub)
+    return out, rots
+
+
+_BLOCK = 8192
+
+
+def _fk_block(
+    hier: BvhHierarchy, channels: F64, add: frozenset[int], out: F64, rots: dict[int, F64]
+) -> None:
+    """Forward kinematics of one block of frames; ``channels`` is (C, T) (channel-major)."""
+    n_j = len(hier.names)
+    n_e = int(hier.end_parents.shape[0])
+    n_t = channels.shape[1]
+    half = np.radians(channels) * 0.5
+    cos, sin = np.cos(half), np.sin(half)
+    pos = np.empty((n_j + n_e, 3, n_t))  # point-major, transposed into ``out`` at the end
+    glob: list[Quat | None] = [None] * n_j  # None = identity
+    want = set(rots)
     for j in range(n_j):
-        rot, trans = _local(hier, j, motion, j in add)
+        rot, trans = _local(hier, j, channels, cos, sin, j in add)
         p = int(hier.parents[j])
-        t = hier.offsets[j] if trans is None else trans
+        t = hier.offsets[j][:, None] if trans is None else trans
         if p < 0:
-            out[:, j] = t
+            pos[j] = t
             glob[j] = rot
         else:
             pr = glob[p]
-            out[:, j] = out[:, p] + (t if pr is None else _rotate(pr, t))
+            pos[j] = pos[p] + (t if pr is None else _rotate(pr, t))
             glob[j] = rot if pr is None else (pr if rot is None else _mul(pr, rot))
         if j in want:
             g = glob[j]
-            rots[j] = np.broadcast_to(np.eye(3), (n_t, 3, 3)).copy() if g is None else _matrix(g)
+            rots[j][:] = np.eye(3) if g is None else _matrix(g)
     for e in range(n_e):
         p = int(hier.end_parents[e])
         pr = glob[p]
-        off = hier.end_offsets[e]
-        out[:, n_j + e] = out[:, p] + (off if pr is None else _rotate(pr, off))
-    return out, rots
+        off = hier.end_offsets[e][:, None]
+        pos[n_j + e] = pos[p] + (off if pr is None else _rotate(pr, off))
+    out[:] = pos.transpose(2, 0, 1)
 
 
 def rest_positions(hier: BvhHierarchy) -> F64:

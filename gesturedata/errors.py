@@ -21,6 +21,7 @@ __all__ = [
     "MetricsError",
     "ModelError",
     "NormalizeError",
+    "OutputExistsError",
     "RecognitionError",
     "RetargetError",
     "StatsError",
@@ -98,6 +99,10 @@ class AuditError(GestureDataError):
 
 class ConfigError(GestureDataError):
     """A configuration file (e.g. ``reports/report.toml``) names missing or unknown things."""
+
+
+class OutputExistsError(GestureDataError):
+    """An output file or folder exists and ``--force`` (``force=True``) was not given."""
 
 
 class GestureDataWarning(UserWarning):

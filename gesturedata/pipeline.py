@@ -17,7 +17,7 @@ import numpy as np
 from gesturedata.errors import GestureDataError
 from gesturedata.normalize import DEFAULT_CONFIDENCE, normalize
 from gesturedata.trajectory import resample_trajectory
-from gesturedata.types import JointTrajectory, KeypointSequence, PeopleSequence, Recording
+from gesturedata.types import DEFAULT_RATE_HZ, JointTrajectory, KeypointSequence, PeopleSequence, Recording
 
 __all__ = ["PipelineResult", "recording_to_trajectory", "summarize"]
 
@@ -117,7 +117,7 @@ def recording_to_trajectory(
     topic: str | None = None,
     fps: float | None = None,
     robot: str = "pepper",
-    rate_hz: float = 15.0,
+    rate_hz: float = DEFAULT_RATE_HZ,
     mirror: bool = False,
     person: int | None = None,
     method: str = "closed_form",

@@ -14,6 +14,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
+SHARED_DATA = SHARED / "data"
+"""``../shared/data``; no test names an absolute path (``tests/ingest/conftest.py`` repeats this
+rule for modules that list the folder's files at collection time)."""
 
 
 def _shared_or_skip(sub: str) -> Path:
@@ -28,7 +31,7 @@ def _shared_or_skip(sub: str) -> Path:
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     """``../shared/data``: real public recordings (skip when absent outside CI)."""
-    return _shared_or_skip("data")
+    return _shared_or_skip(SHARED_DATA.name)
 
 
 @pytest.fixture(scope="session")

@@ -3,8 +3,10 @@
 Each verb lives in its own module ``gesturedata.cli._<verb>`` exposing a click command named
 ``command``; this group loads a verb's module only when it runs (fast ``--help``, and one stage's
 heavy imports never slow another). Conventions (DESIGN.md): ``--json`` prints one JSON document on
-stdout and nothing else there; exit codes are 0 success, 1 a :class:`GestureDataError` (bad input,
-printed without a traceback), 2 wrong usage.
+stdout and nothing else there, an error included (``{"error", "kind", "path"}``); exit codes are 0
+success, 1 a :class:`GestureDataError` (bad input, printed without a traceback), 2 wrong usage;
+a verb that writes refuses an existing output unless ``--force``; rates and counts are
+range-checked; robots are :data:`gesturedata.robots.KNOWN_ROBOTS`.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import Any
 
 import click
 
-from gesturedata.errors import GestureDataError
+from gesturedata.errors import GestureDataError, GestureDataWarning
 
 __all__ = ["main"]
 
@@ -36,8 +38,14 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("_evaluate", "Jerk, path length and FGD of systems against real data."),
     "stats": ("_stats", "Wilcoxon signed-rank tests with correction on questionnaire CSVs."),
     "report": ("_report", "Run the whole pipeline and write the report."),
-    "keypose": ("_keypose", "Key-posture imitation of a trajectory or dataset (seed 001)."),
-    "speak": ("_speak", "Text-driven rule-based gestures with TCB splines (seed 002)."),
+    "keypose": (
+        "_keypose",
+        "Key-posture imitation of a trajectory or dataset (De Silva et al.).",
+    ),
+    "speak": (
+        "_speak",
+        "Text-driven rule-based gestures with TCB splines (Ng-Thow-Hing et al.).",
+    ),
     "recognize": ("_recognize", "Gesture segmentation and recognition with attractor networks."),
 }
 
@@ -76,28 +84,60 @@ def _format_warning(
     line: str | None = None,
 ) -> str:
     """One line per warning for a user (no source line); the class name for our own warnings."""
-    from gesturedata.errors import GestureDataWarning
-
     if issubclass(category, GestureDataWarning):
         return f"warning: {message}\n"
     return f"warning ({category.__name__}): {message}\n"
 
 
+def _wants_json(args: list[str]) -> bool:
+    """Whether ``--json`` is among the options (before a ``--`` that ends them)."""
+    head = args[: args.index("--")] if "--" in args else args
+    return "--json" in head
+
+
+def _error_document(err: BaseException, kind: str, path: str | None) -> None:
+    from gesturedata.cli._common import emit_json
+
+    field = getattr(err, "field", None)
+    doc: dict[str, Any] = {"error": str(err), "kind": kind, "path": path}
+    if field is not None:
+        doc["field"] = field
+    emit_json(doc)
+
+
+def _error_document_click(err: click.ClickException, path: str | None) -> None:
+    from gesturedata.cli._common import emit_json
+
+    emit_json({"error": err.format_message(), "kind": type(err).__name__, "path": path})
+
+
 def main(argv: list[str] | None = None) -> Any:
-    """Run the CLI; a :class:`GestureDataError` prints as ``error: ...`` and exits with code 1."""
+    """Run the CLI; a :class:`GestureDataError` prints as ``error: ...`` and exits with code 1.
+
+    With ``--json`` an error is also one JSON document on stdout,
+    ``{"error": message, "kind": class name, "path": file or null}``, with the same exit code
+    (1 bad input, 2 wrong usage).
+    """
     import warnings
 
+    args = list(sys.argv[1:] if argv is None else argv)
+    as_json = _wants_json(args)
     warnings.formatwarning = _format_warning
     try:
-        return _group.main(args=argv, prog_name="gesturedata", standalone_mode=False)
+        return _group.main(args=args, prog_name="gesturedata", standalone_mode=False)
     except GestureDataError as err:
         click.echo(f"error: {err}", err=True)
+        if as_json:
+            _error_document(err, type(err).__name__, err.path)
         sys.exit(1)
     except click.exceptions.Abort:
         click.echo("aborted", err=True)
         sys.exit(130)
     except click.ClickException as err:
         err.show()
+        if as_json:
+            path = getattr(err, "filename", None)
+            _error_document_click(err, None if path is None else str(path))
         sys.exit(err.exit_code)
     except click.exceptions.Exit as err:
         sys.exit(err.exit_code)

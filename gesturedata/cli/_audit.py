@@ -6,7 +6,13 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    refuse_existing,
+    robot_option,
+)
 
 
 @click.command("audit")
@@ -19,19 +25,15 @@ from gesturedata.cli._common import emit_json, json_option
     type=click.Path(path_type=Path),
     help=".rrd file to write.",
 )
-@click.option(
-    "--robot",
-    type=click.Choice(["pepper", "nao"]),
-    default=None,
-    help="Robot model (default: the dataset's robot, else pepper).",
-)
+@robot_option(default=None, help="Robot model (default: the dataset's robot, else pepper).")
 @click.option("--topic", default=None, help="Recording: keypoint topic to read.")
 @click.option(
     "--fps",
-    type=click.FloatRange(min=0, min_open=True),
+    type=click.FloatRange(min=0, min_open=True, max=1000.0),
     default=None,
     help="Recording: frame rate of files without timestamps, Hz.",
 )
+@force_option
 @json_option
 def command(
     source: Path,
@@ -39,12 +41,14 @@ def command(
     robot: str | None,
     topic: str | None,
     fps: float | None,
+    force: bool,
     as_json: bool,
 ) -> None:
     """Write a rerun recording of SOURCE (a recording or a dataset folder): the human and robot
     skeletons side by side and the joint curves with limits. Open it with `rerun FILE.rrd`."""
     from gesturedata.audit import write_audit
 
+    refuse_existing(out, force)
     path = write_audit(source, out, robot=robot, topic=topic, fps=fps)
     if as_json:
         emit_json({"out": str(path), "bytes": path.stat().st_size})

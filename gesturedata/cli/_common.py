@@ -1,24 +1,106 @@
-"""Helpers shared by the CLI verbs: JSON output, progress bars, paths."""
+"""Helpers shared by the CLI verbs: the common options, JSON output, progress bars, outputs.
+
+The conventions every verb follows (see the ``gesturedata.cli`` docstring): a verb that writes
+refuses an existing output unless ``--force`` (:func:`refuse_existing`); rates and counts are
+range-checked by click; robots come from :data:`gesturedata.robots.KNOWN_ROBOTS`; one arm
+inverse-kinematics default (:data:`DEFAULT_METHOD`); ``--json`` prints one document on stdout.
+"""
 
 from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
 import click
 import numpy as np
 
-__all__ = ["emit_json", "json_default", "json_option", "nan_to_none", "progress", "quiet_option"]
+from gesturedata.errors import OutputExistsError
+from gesturedata.robots import KNOWN_ROBOTS
+from gesturedata.types import DEFAULT_RATE_HZ
+
+__all__ = [
+    "DEFAULT_METHOD",
+    "DEFAULT_RATE_HZ",
+    "METHODS",
+    "emit_json",
+    "force_option",
+    "json_default",
+    "json_option",
+    "method_option",
+    "nan_to_none",
+    "progress",
+    "quiet_option",
+    "rate_option",
+    "refuse_existing",
+    "robot_option",
+]
 
 T = TypeVar("T")
+F = TypeVar("F", bound=Callable[..., Any])
+
+METHODS: tuple[str, ...] = ("closed-form", "pantilt")
+"""Arm inverse kinematics on the command line (``retarget`` and ``recognize``)."""
+DEFAULT_METHOD = "closed-form"
+"""The one ``--method`` default of every verb that retargets."""
 
 json_option = click.option(
     "--json", "as_json", is_flag=True, help="Print one JSON document on stdout and nothing else."
 )
 quiet_option = click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+force_option = click.option("--force", is_flag=True, help="Replace an existing output.")
+
+
+def robot_option(*, default: str | None = "pepper", help: str = "Robot to retarget onto.") -> Any:
+    """``--robot`` with the choices of :data:`gesturedata.robots.KNOWN_ROBOTS`."""
+    return click.option(
+        "--robot",
+        type=click.Choice(KNOWN_ROBOTS),
+        default=default,
+        show_default=default is not None,
+        help=help,
+    )
+
+
+def rate_option(
+    *, default: float | None = DEFAULT_RATE_HZ, help: str = "Output frame rate, Hz."
+) -> Any:
+    """``--rate`` (stored as ``rate_hz``): a positive number of Hz, at most 1 kHz."""
+    return click.option(
+        "--rate",
+        "rate_hz",
+        type=click.FloatRange(min=0, min_open=True, max=1000.0),
+        default=default,
+        show_default=default is not None,
+        help=help,
+    )
+
+
+def method_option(*, default: str | None = DEFAULT_METHOD) -> Any:
+    """``--method``: the arm inverse kinematics, one of :data:`METHODS`."""
+    return click.option(
+        "--method",
+        type=click.Choice(METHODS),
+        default=default,
+        show_default=default is not None,
+        help="Arm inverse kinematics: closed-form (the default of every verb) or pantilt "
+        "(the singularity-robust pan-tilt inverse of Yan et al. (2012)).",
+    )
+
+
+def refuse_existing(paths: Path | Sequence[Path], force: bool) -> None:
+    """Raise :class:`OutputExistsError` when one of ``paths`` exists and ``force`` is off.
+
+    Called by every verb that writes before it starts the work, so a run never ends by
+    silently replacing an earlier result.
+    """
+    for p in [paths] if isinstance(paths, Path) else paths:
+        if (p.exists() or p.is_symlink()) and not force:
+            raise OutputExistsError(
+                f"{p} already exists; pass --force to replace it (or choose another -o)", path=p
+            )
 
 
 def json_default(obj: Any) -> Any:
@@ -41,6 +123,7 @@ def emit_json(doc: Any) -> None:
 
 
 def nan_to_none(obj: Any) -> Any:
+    """``obj`` with every non-finite float replaced by None, recursively (for strict JSON)."""
     if isinstance(obj, float) and not np.isfinite(obj):
         return None
     if isinstance(obj, np.floating) and not np.isfinite(obj):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option, quiet_option
+from gesturedata.cli._common import emit_json, json_option, quiet_option, rate_option, robot_option
 
 
 @click.command("convert")
@@ -21,21 +21,8 @@ from gesturedata.cli._common import emit_json, json_option, quiet_option
     help="Dataset folder to write.",
 )
 @click.option("--topic", default=None, help="Keypoint topic to read (default: found by type).")
-@click.option(
-    "--robot",
-    type=click.Choice(["pepper", "nao"]),
-    default="pepper",
-    show_default=True,
-    help="Robot to retarget onto.",
-)
-@click.option(
-    "--rate",
-    "rate_hz",
-    type=click.FloatRange(min=0, min_open=True),
-    default=15.0,
-    show_default=True,
-    help="Dataset frame rate, Hz.",
-)
+@robot_option()
+@rate_option(help="Dataset frame rate, Hz (also the sampling rate of Choregraphe .py exports).")
 @click.option(
     "--unit-length",
     type=click.IntRange(min=1),

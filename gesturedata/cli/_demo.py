@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
 
 
 @click.command("demo")
@@ -18,7 +18,7 @@ from gesturedata.cli._common import emit_json, json_option
     type=click.Path(file_okay=False, path_type=Path),
     default=Path("recordings"),
     show_default=True,
-    help="Folder to write the demo recordings into (its demo files are replaced).",
+    help="Folder to write the demo recordings into (its demo files are replaced with --force).",
 )
 @click.option(
     "--seed",
@@ -38,16 +38,21 @@ from gesturedata.cli._common import emit_json, json_option
 @click.option(
     "--if-missing",
     is_flag=True,
-    help="Do nothing when every demo file already exists in the folder.",
+    help="Do nothing when every demo file already exists in the folder (else write them all).",
 )
+@force_option
 @json_option
-def command(out_dir: Path, seed: int, duration_s: float, if_missing: bool, as_json: bool) -> None:
+def command(
+    out_dir: Path, seed: int, duration_s: float, if_missing: bool, force: bool, as_json: bool
+) -> None:
     """Write the demo recordings: a ROS 2 MCAP, a ROS 1 bag and an OpenPose JSON folder of three
     synthetic speakers making beat gestures (with real captures' faults), and a Pepper
     /joint_states MCAP. See recordings/README.md."""
-    from gesturedata.demo import missing_files, write_demo
+    from gesturedata.demo import DEMO_FILES, missing_files, write_demo
 
     missing = missing_files(out_dir)
+    if not if_missing:
+        refuse_existing([out_dir / n for n in DEMO_FILES], force)
     if if_missing and not missing:
         doc = {"output": str(out_dir), "written": [], "skipped": True, "seconds": 0.0}
         if as_json:

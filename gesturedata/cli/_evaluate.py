@@ -8,7 +8,14 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_default, json_option, nan_to_none
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_default,
+    json_option,
+    nan_to_none,
+    refuse_existing,
+)
 from gesturedata.errors import GestureDataError
 
 __all__ = ["command"]
@@ -45,16 +52,25 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     show_default=True,
     help="Seed of the FGD repeats.",
 )
-@click.option("--repeats", default=10, show_default=True, help="FGD repetitions.")
-@click.option("--n-components", default=16, show_default=True, help="Components of the GMM.")
+@click.option(
+    "--repeats", type=click.IntRange(min=1), default=10, show_default=True, help="FGD repetitions."
+)
+@click.option(
+    "--n-components",
+    type=click.IntRange(min=1),
+    default=16,
+    show_default=True,
+    help="Components of the GMM.",
+)
 @click.option(
     "--covariance-type",
     type=click.Choice(["full", "diag", "tied", "spherical"]),
     default="full",
     show_default=True,
 )
-@click.option("--reference-stride", default=1, show_default=True,
+@click.option("--reference-stride", type=click.IntRange(min=1), default=1, show_default=True,
               help="Stride of the reference units (1: every window).")  # fmt: skip
+@force_option
 @json_option
 def command(
     reference: str,
@@ -66,6 +82,7 @@ def command(
     n_components: int,
     covariance_type: str,
     reference_stride: int,
+    force: bool,
     as_json: bool,
 ) -> None:
     """Jerk, path length (Table 1) and FGD (Table 2) of each system against the real data."""
@@ -75,6 +92,10 @@ def command(
     from gesturedata.report.render import table1_rows, table2_rows
 
     specs = _parse_systems(system_specs)
+    refuse_existing(
+        [output, *(output.with_name(f"{output.stem}_{t}.csv") for t in ("table1", "table2"))],
+        force,
+    )
     real = read_dataset(real_path)
     systems = {name: read_dataset(p) for name, p in specs.items()}
     ref_spec = reference

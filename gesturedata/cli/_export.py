@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
 
 
 @click.command("export")
@@ -28,7 +28,7 @@ from gesturedata.cli._common import emit_json, json_option
     help="File (npz, csv) or folder (lerobot) to write.",
 )
 @click.option("--keypoints", is_flag=True, help="csv: also write the human keypoint columns.")
-@click.option("--force", is_flag=True, help="lerobot: replace an existing folder.")
+@force_option
 @json_option
 def command(
     dataset: Path, fmt: str, out: Path, keypoints: bool, force: bool, as_json: bool
@@ -38,6 +38,7 @@ def command(
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.dataset.lerobot import export_lerobot
 
+    refuse_existing(out, force)
     ds = read_dataset(dataset)
     if fmt == "npz":
         path = export_npz(ds, out)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
 
 
 @click.command("generate")
@@ -29,7 +29,7 @@ from gesturedata.cli._common import emit_json, json_option
 @click.option(
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Random seed."
 )
-@click.option("--force", is_flag=True, help="Replace an existing dataset folder.")
+@force_option
 @json_option
 def command(model: Path, seconds: float, out: Path, seed: int, force: bool, as_json: bool) -> None:
     """Generate SECONDS of motion from MODEL: units played one after another at the dataset rate
@@ -38,6 +38,7 @@ def command(model: Path, seconds: float, out: Path, seed: int, force: bool, as_j
 
     from gesturedata.generators.train import generate
 
+    refuse_existing(out, force)
     path = generate(model, seconds=seconds, out=out, seed=seed, force=force)
     manifest = json.loads((path / "manifest.json").read_text(encoding="utf-8"))
     if as_json:

@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
 
 __all__ = ["command"]
 
@@ -24,17 +24,23 @@ __all__ = ["command"]
 )
 @click.option(
     "--threshold",
-    type=float,
+    type=click.FloatRange(min=0.0, max=2.0, max_open=True),
     default=0.8,
     show_default=True,
     help="Candidate threshold on eq. 1 over consecutive posture changes, in [0, 2).",
 )
-@click.option("--epsilon", type=float, default=0.0, show_default=True, help="ε of the read-out.")
+@click.option(
+    "--epsilon",
+    type=click.FloatRange(min=0.0, max=1.0),
+    default=0.0,
+    show_default=True,
+    help="ε of the read-out, in [0, 1].",
+)
 @click.option(
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the read-out."
 )
 @click.option("--no-limits", is_flag=True, help="Do not apply the robot's limits.")
-@click.option("--force", is_flag=True, help="Replace an existing output dataset.")
+@force_option
 @json_option
 def command(
     path: Path,
@@ -49,6 +55,7 @@ def command(
     """Pick the key postures of PATH (trajectory parquet or dataset) and regenerate its motion."""
     from gesturedata.keypose import imitate
 
+    refuse_existing(output, force)
     opts: dict[str, Any] = {
         "threshold": threshold,
         "epsilon": epsilon,

@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import METHODS, emit_json, json_option
 
 __all__ = ["command"]
 
@@ -46,14 +46,26 @@ def _sigma(value: str) -> float | str:
 
 
 _pipeline_options = [
-    click.option("--threshold", type=float, help="Segmentation speed threshold, rad/s."),
-    click.option("--min-rest", type=float, help="Still time that ends a gesture, s."),
+    click.option(
+        "--threshold",
+        type=click.FloatRange(min=0, min_open=True),
+        help="Segmentation speed threshold, rad/s.",
+    ),
+    click.option(
+        "--min-rest", type=click.FloatRange(min=0), help="Still time that ends a gesture, s."
+    ),
     click.option("--m", "m", type=click.IntRange(min=1), help="FFT frequencies per joint."),
-    click.option("--rate", type=float, help="Joint trajectory rate, Hz."),
+    click.option(
+        "--rate",
+        type=click.FloatRange(min=0, min_open=True, max=1000.0),
+        help="Joint trajectory rate, Hz (default 30, the recognition pipeline's).",
+    ),
+    # the recognition features are defined on Yan et al. (2012)'s pan-tilt inverse: the
+    # pipeline's own default, not DEFAULT_METHOD (a model keeps the method it was fitted with)
     click.option(
         "--method",
-        type=click.Choice(["pantilt", "closed-form"]),
-        help="Arm inverse kinematics (default pantilt).",
+        type=click.Choice(METHODS),
+        help="Arm inverse kinematics (default pantilt, the recognition pipeline's).",
     ),
 ]
 _lan_options = [

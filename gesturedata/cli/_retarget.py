@@ -6,7 +6,15 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    method_option,
+    rate_option,
+    refuse_existing,
+    robot_option,
+)
 
 __all__ = ["command"]
 
@@ -20,22 +28,23 @@ __all__ = ["command"]
     type=click.Path(dir_okay=False, path_type=Path),
     help="Trajectory parquet file to write (one row per frame: time, segment, one column a joint).",
 )
-@click.option("--robot", type=click.Choice(["pepper", "nao"]), default="pepper", show_default=True)
+@robot_option()
 @click.option("--mirror", is_flag=True, help="Mirror imitation (robot facing the person).")
 @click.option("--topic", help="Keypoint topic or channel to read (default: the one found).")
-@click.option("--fps", type=float, help="Frame rate of files without timestamps (OpenPose JSON).")
 @click.option(
-    "--rate", "rate_hz", type=float, default=15.0, show_default=True, help="Output rate, Hz."
+    "--fps",
+    type=click.FloatRange(min=0, min_open=True, max=1000.0),
+    help="Frame rate of files without timestamps (OpenPose JSON folders), Hz.",
 )
-@click.option("--person", type=int, help="Speaker track index (default: picked automatically).")
+@rate_option()
 @click.option(
-    "--method",
-    type=click.Choice(["closed-form", "pantilt"]),
-    default="closed-form",
-    show_default=True,
-    help="Arm inverse kinematics.",
+    "--person",
+    type=click.IntRange(min=0),
+    help="Speaker track index (default: picked automatically).",
 )
+@method_option()
 @click.option("--salvage", is_flag=True, help="Read what is readable of a damaged recording.")
+@force_option
 @json_option
 def command(
     path: Path,
@@ -48,12 +57,14 @@ def command(
     person: int | None,
     method: str,
     salvage: bool,
+    force: bool,
     as_json: bool,
 ) -> None:
     """Turn the recording PATH into a robot joint trajectory written to -o TRAJECTORY.parquet."""
     from gesturedata.pipeline import recording_to_trajectory
     from gesturedata.trajectory_io import write_trajectory
 
+    refuse_existing(output, force)
     result = recording_to_trajectory(
         path,
         topic=topic,

@@ -6,7 +6,13 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    rate_option,
+    refuse_existing,
+)
 
 __all__ = ["command"]
 
@@ -19,12 +25,20 @@ __all__ = ["command"]
     type=click.Path(exists=True, dir_okay=False, path_type=Path),
     help="Praat TextGrid with a 'words' tier (default: timings estimated from syllables).",
 )
-@click.option("--expressivity", type=float, default=0.5, show_default=True, help="x in [0, 1].")
 @click.option(
-    "--rate", "rate_hz", type=float, default=15.0, show_default=True, help="Frame rate, Hz."
+    "--expressivity",
+    type=click.FloatRange(0.0, 1.0),
+    default=0.5,
+    show_default=True,
+    help="x in [0, 1].",
 )
+@rate_option(help="Frame rate, Hz.")
 @click.option(
-    "--syllables-per-s", type=float, default=4.5, show_default=True, help="Speaking rate."
+    "--syllables-per-s",
+    type=click.FloatRange(min=0, min_open=True, max=20.0),
+    default=4.5,
+    show_default=True,
+    help="Speaking rate, syllables per second.",
 )
 @click.option(
     "--sample",
@@ -39,6 +53,7 @@ __all__ = ["command"]
     type=click.Path(dir_okay=False, path_type=Path),
     help="Trajectory parquet file to write.",
 )
+@force_option
 @json_option
 def command(
     text: str | None,
@@ -50,6 +65,7 @@ def command(
     sample: bool,
     seed: int,
     output: Path,
+    force: bool,
     as_json: bool,
 ) -> None:
     """Gestures for TEXT (or --text-file), synchronised with its words, written to -o."""
@@ -58,6 +74,7 @@ def command(
 
     if (text is None) == (text_file is None):
         raise click.UsageError("give the text either as an argument or with --text-file")
+    refuse_existing(output, force)
     source = text_file.read_text(encoding="utf-8") if text_file is not None else str(text)
     res = speak(
         source,

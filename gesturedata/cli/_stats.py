@@ -38,7 +38,13 @@ def _parse_p_values(text: str) -> dict[str, float]:
 @click.argument("csv_files", nargs=-1, type=click.Path(path_type=Path))
 @click.option("--systems", help="The two systems to compare, 'A,B' (differences are A - B).")
 @click.option("--scale", default="1-5", show_default=True, help="Allowed rating range LOW-HIGH.")
-@click.option("--alpha", type=float, default=0.05, show_default=True, help="Family-wise alpha.")
+@click.option(
+    "--alpha",
+    type=click.FloatRange(0.0, 1.0, min_open=True, max_open=True),
+    default=0.05,
+    show_default=True,
+    help="Family-wise alpha, in (0, 1).",
+)
 @click.option(
     "--correction",
     type=click.Choice(["bonferroni", "holm"]),

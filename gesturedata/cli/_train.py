@@ -7,7 +7,13 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option, quiet_option
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    quiet_option,
+    refuse_existing,
+)
 
 
 @click.command("train")
@@ -37,7 +43,7 @@ from gesturedata.cli._common import emit_json, json_option, quiet_option
     metavar="KEY=VALUE",
     help="Generator parameter (repeatable), e.g. --set epochs=50.",
 )
-@click.option("--force", is_flag=True, help="Replace an existing model folder.")
+@force_option
 @quiet_option
 @json_option
 def command(
@@ -57,6 +63,7 @@ def command(
     from gesturedata.generators.base import parse_assignments
     from gesturedata.generators.train import read_model, train
 
+    refuse_existing(out, force)
     params = parse_assignments(assignments)
     bar: tqdm[None] | None = None
 

@@ -23,7 +23,7 @@ import numpy as np
 from gesturedata.dataset.folder import DatasetRecording, write_dataset
 from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import DatasetError, GestureDataError
-from gesturedata.types import JointTrajectory
+from gesturedata.types import DEFAULT_RATE_HZ, JointTrajectory
 
 __all__ = ["ANIMATION_SUFFIXES", "ConvertSummary", "convert", "convert_one"]
 
@@ -142,7 +142,7 @@ def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any,
     if p.is_file() and p.suffix.lower() in ANIMATION_SUFFIXES:
         from gesturedata.animations import read_animation
 
-        anim = read_animation(p)
+        anim = read_animation(p, rate_hz=opts.rate_hz)  # a Python export samples at --rate
         traj = resample_trajectory(anim, opts.rate_hz)
         traj = select_joints(traj, joints, fill=_rest_pose(joints))
         traj = replace(traj, robot=opts.robot)
@@ -298,7 +298,7 @@ def convert(
     *,
     topic: str | None = None,
     robot: str = "pepper",
-    rate_hz: float = 15.0,
+    rate_hz: float = DEFAULT_RATE_HZ,
     unit_length: int = 4,
     stride: int = 4,
     fps: float | None = None,

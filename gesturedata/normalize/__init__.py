@@ -33,7 +33,7 @@ from gesturedata.normalize.filtering import (
 )
 from gesturedata.normalize.lift import lift_to_3d, pixels_to_rays
 from gesturedata.normalize.speaker import pick_speaker, track_people
-from gesturedata.types import KeypointSequence, Recording
+from gesturedata.types import DEFAULT_RATE_HZ, KeypointSequence, Recording
 
 __all__ = [
     "CONVENTIONS",
@@ -66,7 +66,7 @@ def normalize(
     confidence_threshold: float = DEFAULT_CONFIDENCE,
     max_gap_s: float = 0.2,
     cutoff_hz: float | None = None,
-    rate_hz: float = 15.0,
+    rate_hz: float = DEFAULT_RATE_HZ,
     window_px: int = 5,
     convention: Convention | None = None,
 ) -> KeypointSequence:

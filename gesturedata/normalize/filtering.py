@@ -10,7 +10,7 @@ from scipy import signal
 
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize._arrays import interp_missing, point_missing, segment_bounds
-from gesturedata.types import KeypointSequence
+from gesturedata.types import DEFAULT_RATE_HZ, KeypointSequence
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
 
@@ -138,7 +138,7 @@ def lowpass(
     )
 
 
-def resample(seq: KeypointSequence, rate_hz: float = 15.0) -> KeypointSequence:
+def resample(seq: KeypointSequence, rate_hz: float = DEFAULT_RATE_HZ) -> KeypointSequence:
     """Resample onto a uniform time grid per segment, by linear interpolation in time.
 
     Each segment ``[t_first, t_last]`` gets the times ``t_first + n / rate_hz`` that do not pass

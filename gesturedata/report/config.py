@@ -162,11 +162,12 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
             problems.append(f"data.robot_recording: {rr_value!r} does not exist")
 
     from gesturedata.robots import KNOWN_ROBOTS
+    from gesturedata.types import DEFAULT_RATE_HZ
 
     robot = data.get("robot", "pepper")
     if robot not in KNOWN_ROBOTS:
         problems.append(f"data.robot: unknown robot {robot!r} (known: {', '.join(KNOWN_ROBOTS)})")
-    rate_hz = _positive(data.get("rate_hz", 15.0), "data.rate_hz", problems)
+    rate_hz = _positive(data.get("rate_hz", DEFAULT_RATE_HZ), "data.rate_hz", problems)
     fps_value = data.get("fps")
     fps = None if fps_value is None else _positive(fps_value, "data.fps", problems)
     unit_length = _positive_int(data.get("unit_length", 4), "data.unit_length", problems)

@@ -15,7 +15,7 @@ from gesturedata.speech.schedule import GestureSpan, look_at_hands, render
 from gesturedata.speech.select import check_expressivity, select_gestures
 from gesturedata.speech.text import SpeechError, Word, parse_text
 from gesturedata.speech.timing import WordTiming, estimate_timings, match_textgrid
-from gesturedata.types import JointTrajectory, Provenance
+from gesturedata.types import DEFAULT_RATE_HZ, JointTrajectory, Provenance
 
 __all__ = ["SpeechGestures", "speak"]
 
@@ -92,7 +92,7 @@ def speak(
     *,
     textgrid: str | Path | None = None,
     expressivity: float = 0.5,
-    rate_hz: float = 15.0,
+    rate_hz: float = DEFAULT_RATE_HZ,
     syllables_per_s: float = 4.5,
     seed: int | np.random.Generator = 0,
     robot: str = "pepper",

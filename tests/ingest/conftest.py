@@ -18,6 +18,11 @@ from ingest_builders import (
     write_mcap,
 )
 
+SHARED_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
+"""``../shared/data`` as ``tests/conftest.py`` resolves it, for modules that list its files at
+collection time (``from conftest import SHARED_DATA``); their tests still take the ``shared_data``
+fixture, which skips (or fails in CI) when the folder is absent."""
+
 
 @pytest.fixture
 def openpose_recording(tmp_path: Path) -> Callable[..., tuple[Path, np.ndarray, list[int]]]:

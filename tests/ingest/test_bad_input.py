@@ -10,12 +10,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SHARED_DATA
 from ingest_builders import OP, make_people, openpose_msgs, serialize, write_mcap
 
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest import SUPPORTED_FORMATS, inspect, read
 
-TALKER = Path("/work/shared/data/bags/ros2_mcap/rosbag2_py/test/resources/mcap/talker/talker.mcap")
+TALKER = SHARED_DATA / "bags/ros2_mcap/rosbag2_py/test/resources/mcap/talker/talker.mcap"
 
 
 def _offsets(size: int, n: int = 40) -> list[int]:

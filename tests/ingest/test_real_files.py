@@ -7,11 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SHARED_DATA
 
 from gesturedata.errors import IngestError
 from gesturedata.ingest import inspect, read, read_mediapipe
 
-ROOT = Path("/work/shared/data")
+ROOT = SHARED_DATA
 _MCAPS = sorted((ROOT / "bags" / "ros2_mcap").rglob("*.mcap")) if ROOT.exists() else []
 _BAGS = sorted((ROOT / "bags" / "ros1").glob("*.bag")) if ROOT.exists() else []
 _FOLDERS = (

@@ -8,16 +8,24 @@ joint states (``/joint_states``) is resampled to the output rate as it is.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gesturedata.errors import GestureDataError
+from gesturedata.errors import DroppedFramesWarning, GestureDataError, RetargetError
 from gesturedata.normalize import DEFAULT_CONFIDENCE, normalize
+from gesturedata.robots import KNOWN_ROBOTS, get_robot
 from gesturedata.trajectory import resample_trajectory
-from gesturedata.types import DEFAULT_RATE_HZ, JointTrajectory, KeypointSequence, PeopleSequence, Recording
+from gesturedata.types import (
+    DEFAULT_RATE_HZ,
+    JointTrajectory,
+    KeypointSequence,
+    PeopleSequence,
+    Recording,
+)
 
 __all__ = ["PipelineResult", "recording_to_trajectory", "summarize"]
 
@@ -172,7 +180,8 @@ def recording_to_trajectory(
                 path=rec.path,
                 field="topic",
             )
-        traj = resample_trajectory(_fill_joint_gaps(rec.joints), rate_hz)
+        joints = replace(rec.joints, robot=_joint_state_robot(rec.joints, robot, rec.path))
+        traj = resample_trajectory(_fill_joint_gaps(joints), rate_hz)
         return PipelineResult(traj, None, None, rec, summarize(traj, None, rec))
     from gesturedata.retarget import retarget
 
@@ -188,17 +197,44 @@ def recording_to_trajectory(
     return PipelineResult(traj, keypoints, rec.people, rec, summarize(traj, keypoints, rec))
 
 
+def _joint_state_robot(traj: JointTrajectory, robot: str, path: str) -> str:
+    """The robot of a joint-state recording: ``robot`` (the caller's ``--robot``), checked.
+
+    A recording that names only joints both robots have (the 14 head and arm joints) is the
+    robot asked for; one whose leg or hip joints say it is another robot, or that names no joint
+    of the robot asked for, is an error (never an empty robot name downstream).
+    """
+    model = get_robot(robot)
+    names = set(traj.joints)
+    if not names & set(model.joints):
+        matching = [r for r in KNOWN_ROBOTS if names & set(get_robot(r).joints)]
+        shown = ", ".join(sorted(names)[:8]) + (", ..." if len(names) > 8 else "")
+        hint = (
+            f"it looks like {' or '.join(matching)}: pass --robot {matching[0]}"
+            if matching
+            else f"it matches no known robot ({', '.join(KNOWN_ROBOTS)})"
+        )
+        raise RetargetError(
+            f"{path}: the joint states name {shown}, none of them a joint of {model.name}; {hint}",
+            path=path,
+            field="robot",
+            value=robot,
+        )
+    if traj.robot and traj.robot != model.name:
+        raise RetargetError(
+            f"{path}: the joint states are a {traj.robot} recording (its leg/hip joints say so), "
+            f"not {model.name}; pass --robot {traj.robot}",
+            path=path,
+            field="robot",
+            value=robot,
+        )
+    return model.name
+
+
 def _fill_joint_gaps(traj: JointTrajectory) -> JointTrajectory:
     """Joint-state messages that name only some joints leave NaN in the others: interpolate each
     joint over its own valid samples (held at the ends), say how many values were filled, and drop
     a joint that no message names (never NaN passed on)."""
-    import warnings
-    from dataclasses import replace
-
-    import numpy as np
-
-    from gesturedata.errors import DroppedFramesWarning
-
     bad = ~np.isfinite(traj.q)
     if not bad.any():
         return traj

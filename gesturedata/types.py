@@ -51,8 +51,8 @@ BoolArr = npt.NDArray[np.bool_]
 
 DEFAULT_RATE_HZ: float = 15.0
 """The one default output frame rate of the toolkit, Hz: robot poses per second of a retargeted
-trajectory and of a dataset's units (4 poses at 15 Hz are a 0.27 s unit, as in Zabala et al. (2022)).
-Every function and CLI option with a default rate takes this constant."""
+trajectory and of a dataset's units (4 poses at 15 Hz are a 0.27 s unit, as in Zabala et al.
+(2022)). Every function and CLI option with a default rate takes this constant."""
 
 Space = Literal["pixel", "normalized", "metric"]
 """Coordinate space of keypoints: image pixels, image coordinates in [0, 1], or metres."""

@@ -8,6 +8,8 @@ CI the folder is present and such tests must run: there, a missing folder fails 
 from __future__ import annotations
 
 import os
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -48,3 +50,41 @@ def demo_recordings(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demo_recordings")
     write_demo(out)
     return out
+
+
+_SLOW_WRITE_CLI = """\
+import sys
+import time
+
+import polars as pl
+
+_write = pl.DataFrame.write_parquet
+
+
+def _slow_write(self, *args, **kwargs):
+    time.sleep(float(sys.argv[1]))
+    return _write(self, *args, **kwargs)
+
+
+pl.DataFrame.write_parquet = _slow_write
+from gesturedata.cli import main  # noqa: E402
+
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+@pytest.fixture
+def slow_write_cli(tmp_path_factory: pytest.TempPathFactory) -> Callable[[float], list[str]]:
+    """``make(delay_s)`` -> the argv prefix of a ``gesturedata`` command whose every parquet
+    write first sleeps ``delay_s`` seconds (a test can then kill it while it writes a dataset).
+
+    The delay lives here, in the tests, not in the package: the launcher wraps polars'
+    ``DataFrame.write_parquet`` in the child process before running the CLI.
+    """
+    script = tmp_path_factory.mktemp("slow_write_cli") / "slow_write_cli.py"
+    script.write_text(_SLOW_WRITE_CLI, encoding="utf-8")
+
+    def make(delay_s: float) -> list[str]:
+        return [sys.executable, str(script), str(delay_s)]
+
+    return make

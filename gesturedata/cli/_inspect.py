@@ -1,4 +1,4 @@
-"""``gesturedata inspect PATH [--json]``."""
+"""``gesturedata inspect PATH [--json]``: what a recording holds, as ``mcap info`` shows it."""
 
 from __future__ import annotations
 
@@ -7,34 +7,68 @@ import math
 import click
 
 from gesturedata.cli._common import emit_json, json_option
+from gesturedata.ingest import InspectResult, inspect
 
-__all__ = ["command"]
+__all__ = ["command", "format_inspect"]
 
 
-@click.command("inspect")
-@click.argument("path", type=click.Path(path_type=str))
-@json_option
-def command(path: str, as_json: bool) -> None:
-    """Topics, types, counts and rates of the recording at PATH, and what is readable."""
-    from gesturedata.ingest import inspect
+def _size(n: int) -> str:
+    value = float(n)
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if value < 1024 or unit == "GiB":
+            return f"{n} B" if unit == "B" else f"{value:.2f} {unit}"
+        value /= 1024
+    raise AssertionError("unreachable")
 
-    res = inspect(path)
-    if as_json:
-        emit_json(res.to_dict())
-        return
+
+def _time(iso: str | None, ns: int) -> str:
+    return "unknown (no clock)" if iso is None else f"{iso} ({ns / 1e9:.9f})"
+
+
+def format_inspect(res: InspectResult) -> list[str]:
+    """The lines ``gesturedata inspect`` prints for ``res`` (labels in a column, then topics)."""
     dur = "unknown" if math.isnan(res.duration_s) else f"{res.duration_s:.3f} s"
-    click.echo(f"{res.path}  [{res.format}]  duration {dur}  start {res.start_time or 'unknown'}")
+    files = f"{res.files} file" + ("s" if res.files != 1 else "")
+    lines = [
+        f"path:        {res.path}",
+        f"format:      {res.format}",
+        f"storage:     {res.storage}, {files}, {_size(res.size_bytes)}",
+        f"compression: {res.compression}",
+        f"start:       {_time(res.start_time, res.start_time_ns)}",
+        f"end:         {_time(res.end_time, res.end_time_ns)}",
+        f"duration:    {dur}",
+        f"messages:    {res.message_count}",
+        f"topics:      {len(res.topics)}",
+    ]
     rows = [("topic", "type", "count", "rate Hz", "role")]
     for t in res.topics:
         rate = "-" if math.isnan(t.rate_hz) else f"{t.rate_hz:.2f}"
         rows.append((t.name, t.type, str(t.count), rate, t.role or "-"))
     widths = [max(len(r[i]) for r in rows) for i in range(5)]
     for r in rows:
-        click.echo(
-            "  ".join(
-                c.ljust(w) if i < 2 else c.rjust(w) if i < 4 else c
-                for i, (c, w) in enumerate(zip(r, widths, strict=True))
-            )
+        cells = (
+            c.ljust(w) if i < 2 else c.rjust(w) if i < 4 else c
+            for i, (c, w) in enumerate(zip(r, widths, strict=True))
         )
-    if not res.keypoint_topics():
-        click.echo("no keypoint stream: gesturedata cannot read keypoints from this recording")
+        lines.append("  " + "  ".join(cells).rstrip())
+    readable = ", ".join(res.readable_as) if res.readable_as else "nothing gesturedata can convert"
+    lines.append(f"readable:    {readable}")
+    lines.append(f"needs:       {' '.join(res.needs) if res.needs else 'no options'}")
+    lines.extend(f"note:        {n}" for n in res.notes)
+    return lines
+
+
+@click.command("inspect")
+@click.argument("path", type=click.Path(path_type=str))
+@json_option
+def command(path: str, as_json: bool) -> None:
+    """Format, storage, size, compression, start, end, duration, message total and per-topic
+    type/count/rate/role of the recording at PATH, what gesturedata reads from it, and which
+    options reading it needs (e.g. --fps for an OpenPose folder). Robot animations (.qianim,
+    .xar, Choregraphe .py) and /joint_states recordings show as convert takes them."""
+    res = inspect(path)
+    if as_json:
+        emit_json(res.to_dict())
+        return
+    for line in format_inspect(res):
+        click.echo(line)

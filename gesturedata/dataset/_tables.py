@@ -3,33 +3,58 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import polars as pl
 
 from gesturedata.dataset.units import INDEX_SCHEMA
 from gesturedata.layouts import layout_points
-from gesturedata.types import KeypointSequence, UnitSet
+from gesturedata.types import JointTrajectory, KeypointSequence, UnitSet
 
 DATASET_FORMAT: dict[str, Any] = {"name": "gesturedata.dataset", "version": 1}
 """Format name and version written to, and required in, ``manifest.json``."""
 FILES = ("manifest.json", "frames.parquet", "units.parquet")
 """The files of a dataset folder."""
 
-if TYPE_CHECKING:
-    from gesturedata.dataset.folder import DatasetRecording
-
 __all__ = [
     "DATASET_FORMAT",
     "FILES",
+    "DatasetRecording",
     "frames_table",
     "json_default",
     "keypoints_on_frames",
     "unit_columns",
     "units_table",
 ]
+
+
+@dataclass(frozen=True, eq=False)
+class DatasetRecording:
+    """One recording going into a dataset.
+
+    Attributes
+    ----------
+    name
+        Recording name (unique within the dataset), e.g. the file's stem.
+    speaker
+        Speaker label (several recordings may share one).
+    trajectory
+        (T, J) joint trajectory at the dataset rate.
+    keypoints
+        Normalised body-frame 3-D keypoints on the same frames (matched by time), or None.
+    source
+        ``path``, ``sha256``, ``topic``, ``layout``, ``format``, ``frames`` (frames read) of the
+        source file; empty for generated data.
+    """
+
+    name: str
+    speaker: str
+    trajectory: JointTrajectory
+    keypoints: KeypointSequence | None = None
+    source: dict[str, Any] = field(default_factory=dict)
 
 
 def unit_columns(length: int, joints: Sequence[str]) -> list[str]:

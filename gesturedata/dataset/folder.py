@@ -27,8 +27,7 @@ Layout (format ``gesturedata.dataset`` version 1)
 The folder is written atomically (:func:`gesturedata._files.atomic_dir`): into a hidden temporary
 folder beside the target, renamed into place when complete. A process killed while writing leaves
 the previous dataset intact; the hidden folder it leaves is removed by the next write to the same
-target. For tests, the environment variable ``GESTUREDATA_TEST_WRITE_DELAY_S`` makes the writer
-sleep that many seconds between files (so a test can kill it halfway).
+target.
 """
 
 from __future__ import annotations
@@ -36,9 +35,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -48,14 +45,18 @@ import polars as pl
 from gesturedata._files import atomic_dir
 from gesturedata.dataset._tables import (
     DATASET_FORMAT,
+    DatasetRecording,
     frames_table,
     json_default,
     unit_columns,
     units_table,
 )
+
+# the reader lives in its own module; re-exported here, where the folder format is documented
+from gesturedata.dataset.reader import Dataset, read_dataset
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
-from gesturedata.types import JointTrajectory, KeypointSequence, UnitSet
+from gesturedata.types import UnitSet
 
 __all__ = [
     "DATASET_FORMAT",
@@ -67,33 +68,6 @@ __all__ = [
 ]
 
 _PID_FILE = ".writer.pid"
-_DELAY_ENV = "GESTUREDATA_TEST_WRITE_DELAY_S"
-
-
-@dataclass(frozen=True, eq=False)
-class DatasetRecording:
-    """One recording going into a dataset.
-
-    Attributes
-    ----------
-    name
-        Recording name (unique within the dataset), e.g. the file's stem.
-    speaker
-        Speaker label (several recordings may share one).
-    trajectory
-        (T, J) joint trajectory at the dataset rate.
-    keypoints
-        Normalised body-frame 3-D keypoints on the same frames (matched by time), or None.
-    source
-        ``path``, ``sha256``, ``topic``, ``layout``, ``format``, ``frames`` (frames read) of the
-        source file; empty for generated data.
-    """
-
-    name: str
-    speaker: str
-    trajectory: JointTrajectory
-    keypoints: KeypointSequence | None = None
-    source: dict[str, Any] = field(default_factory=dict)
 
 
 def _check_recordings(recordings: Sequence[DatasetRecording]) -> tuple[tuple[str, ...], str]:
@@ -141,12 +115,6 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
-
-
-def _pause() -> None:
-    delay = os.environ.get(_DELAY_ENV)
-    if delay:
-        time.sleep(float(delay))
 
 
 def write_dataset(
@@ -262,14 +230,7 @@ def write_dataset(
         (tmp / "manifest.json").write_text(
             json.dumps(manifest, indent=2, sort_keys=False, default=json_default) + "\n"
         )
-        _pause()
         frames.write_parquet(tmp / "frames.parquet")
-        _pause()
         units_frame.write_parquet(tmp / "units.parquet")
-        _pause()
         (tmp / _PID_FILE).unlink()
     return target
-
-
-# the reader lives in its own module; re-exported here, where the folder format is documented
-from gesturedata.dataset.reader import Dataset, read_dataset  # noqa: E402

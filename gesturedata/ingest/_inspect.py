@@ -2,20 +2,26 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from gesturedata.ingest._common import TopicStats, role_of
+from gesturedata.ingest._formats import detect
+from gesturedata.ingest._inspect_storage import storage_info
+from gesturedata.ingest._openpose_json import frame_files
+from gesturedata.ingest._read import open_source, read
+from gesturedata.types import DEFAULT_RATE_HZ
 
-__all__ = ["InspectResult", "TopicInfo", "inspect"]
+__all__ = ["ANIMATION_FORMATS", "InspectResult", "TopicInfo", "inspect"]
 
 
 @dataclass(frozen=True)
 class TopicInfo:
     """One topic: name, message type, message count, mean rate (Hz; NaN below 2 messages) and
-    the role gesturedata can read it as (keypoints, depth, camera_info, joint_states or None)."""
+    the role gesturedata can read it as (keypoints, depth, camera_info, joint_states, animation or
+    None)."""
 
     name: str
     type: str
@@ -24,20 +30,42 @@ class TopicInfo:
     role: str | None
 
 
+ANIMATION_FORMATS: dict[str, str] = {
+    ".qianim": "qianim",
+    ".xar": "xar",
+    ".py": "choregraphe_py",
+}
+"""Robot animation suffixes (what ``convert`` takes as joint values) and their format names."""
+
+
 @dataclass(frozen=True)
 class InspectResult:
-    """What :func:`inspect` found.
+    """What :func:`inspect` found, in the manner of ``mcap info`` / ``ros2 bag info``.
 
     Attributes
     ----------
     path, format
-        The path and its format (a key of ``SUPPORTED_FORMATS``).
+        The path and its format (a key of ``SUPPORTED_FORMATS``, or ``qianim``, ``xar``,
+        ``choregraphe_py`` for a robot animation).
     duration_s
-        Last minus first message time, seconds.
+        Last minus first message time, seconds (NaN when the file has no clock).
     start_time_ns
         First message time, ns since the Unix epoch (0 when the format has no clock).
     topics
         Every topic or stream.
+    end_time_ns
+        Last message time, ns since the Unix epoch (0 when the format has no clock).
+    storage, files, size_bytes, compression
+        How it is stored: ``"mcap"``, ``"rosbag2 sqlite3"``, ``"ros1 bag"``, ...; the number of
+        files and their total size in bytes; the chunk or file compression.
+    readable_as
+        What ``read``/``convert`` take from it, in the order they use: ``"keypoints"`` (a person,
+        retargeted), ``"joint_states"`` (the robot's own trajectory), ``"animation"`` (robot key
+        frames); empty when nothing.
+    needs
+        Options a reader needs for this file on the command line (e.g. ``"--fps"``).
+    notes
+        One line each: how it is read, what it lacks.
     """
 
     path: str
@@ -45,34 +73,82 @@ class InspectResult:
     duration_s: float
     start_time_ns: int
     topics: tuple[TopicInfo, ...]
+    end_time_ns: int = 0
+    storage: str = ""
+    files: int = 1
+    size_bytes: int = 0
+    compression: str = "unknown"
+    readable_as: tuple[str, ...] = ()
+    needs: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
     @property
     def start_time(self) -> str | None:
         """ISO 8601 UTC start time, None when unknown."""
-        if self.start_time_ns <= 0:
-            return None
-        return datetime.fromtimestamp(self.start_time_ns / 1e9, tz=UTC).isoformat()
+        return _iso(self.start_time_ns)
+
+    @property
+    def end_time(self) -> str | None:
+        """ISO 8601 UTC end time, None when unknown."""
+        return _iso(self.end_time_ns)
+
+    @property
+    def message_count(self) -> int:
+        """Messages (frames, key frames) over all topics."""
+        return sum(t.count for t in self.topics)
 
     def keypoint_topics(self) -> list[str]:
         """Names of the topics readable as keypoints."""
         return [t.name for t in self.topics if t.role == "keypoints"]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: path, format, duration_s, start_time_ns, start_time, topics."""
+        """JSON-ready dict of every field (the ``inspect --json`` document)."""
         return {
             "path": self.path,
             "format": self.format,
-            "duration_s": self.duration_s,
+            "storage": self.storage,
+            "files": self.files,
+            "size_bytes": self.size_bytes,
+            "compression": self.compression,
             "start_time_ns": self.start_time_ns,
             "start_time": self.start_time,
+            "end_time_ns": self.end_time_ns,
+            "end_time": self.end_time,
+            "duration_s": self.duration_s,
+            "message_count": self.message_count,
             "topics": [asdict(t) for t in self.topics],
+            "readable_as": list(self.readable_as),
+            "needs": list(self.needs),
+            "notes": list(self.notes),
         }
+
+
+def _iso(ns: int) -> str | None:
+    if ns <= 0:
+        return None
+    return datetime.fromtimestamp(ns / 1e9, tz=UTC).isoformat()
 
 
 def _rate(count: int, first: int, last: int) -> float:
     if count < 2 or last <= first:
         return float("nan")
     return (count - 1) / ((last - first) / 1e9)
+
+
+def _readable(topics: tuple[TopicInfo, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    roles = {t.role for t in topics if t.count > 0}
+    readable = tuple(r for r in ("keypoints", "joint_states") if r in roles)
+    notes: list[str] = []
+    if readable[:1] == ("joint_states",):
+        notes.append(
+            "a robot /joint_states recording: convert and retarget take its joint values as the "
+            "robot's own trajectory (no retargeting; --robot names the robot)"
+        )
+    elif not readable:
+        notes.append("no keypoint or joint_states stream: nothing gesturedata can convert")
+    if len([t for t in topics if t.role == "keypoints"]) > 1:
+        notes.append("several keypoint topics: pick one with --topic")
+    return readable, tuple(notes)
 
 
 def _from_stats(path: Path, fmt: str, stats: list[TopicStats]) -> InspectResult:
@@ -89,15 +165,63 @@ def _from_stats(path: Path, fmt: str, stats: list[TopicStats]) -> InspectResult:
         )
         for s in stats
     )
-    return InspectResult(str(path), fmt, (end - start) / 1e9, start, topics)
+    readable, notes = _readable(topics)
+    return _with_storage(
+        InspectResult(
+            str(path),
+            fmt,
+            (end - start) / 1e9,
+            start,
+            topics,
+            end_time_ns=end,
+            readable_as=readable,
+            notes=notes,
+        ),
+        path,
+    )
+
+
+def _with_storage(res: InspectResult, path: Path) -> InspectResult:
+    st = storage_info(path, res.format)
+    return replace(
+        res,
+        storage=st.storage,
+        files=st.files,
+        size_bytes=st.size_bytes,
+        compression=st.compression,
+    )
+
+
+def _animation(path: Path, fmt: str) -> InspectResult:
+    """A robot animation, as ``convert`` reads it (joint values, no retargeting)."""
+    from gesturedata.animations import read_animation
+
+    needs_rate = fmt == "choregraphe_py"
+    traj = read_animation(path, rate_hz=DEFAULT_RATE_HZ if needs_rate else None)
+    n = traj.n_frames
+    dur = float(traj.times[-1] - traj.times[0]) if n else 0.0
+    rate = float("nan") if needs_rate else traj.rate_hz()
+    info = TopicInfo(
+        "animation", f"{fmt} joint key curves ({len(traj.joints)} joints)", n, rate, "animation"
+    )
+    notes = ["a robot animation: convert takes its joint values as they are (no retargeting)"]
+    if needs_rate:
+        notes.append(
+            "a Choregraphe Python export has key times but no frame rate: convert samples it at "
+            f"--rate (default {DEFAULT_RATE_HZ:g} Hz); frames counted here at that default"
+        )
+    res = InspectResult(
+        str(path), fmt, dur, 0, (info,), readable_as=("animation",), notes=tuple(notes)
+    )
+    return _with_storage(res, path)
 
 
 def inspect(path: str | Path) -> InspectResult:
     """See :func:`gesturedata.ingest.inspect`."""
-    from gesturedata.ingest._formats import detect
-    from gesturedata.ingest._read import open_source, read
-
     p = Path(path)
+    anim = ANIMATION_FORMATS.get(p.suffix.lower())
+    if anim is not None and p.is_file():
+        return _animation(p, anim)
     fmt = detect(p)
     if fmt in ("mcap", "ros1bag", "rosbag2"):
         src = open_source(p, fmt, salvage=False)
@@ -108,17 +232,29 @@ def inspect(path: str | Path) -> InspectResult:
             if close is not None:
                 close()
     if fmt == "openpose_json":
-        from gesturedata.ingest._openpose_json import frame_files
-
         n = len(frame_files(p))
         info = TopicInfo("keypoints", "openpose/json BODY_25+HANDS", n, float("nan"), "keypoints")
-        return InspectResult(str(p), fmt, float("nan"), 0, (info,))
+        res = InspectResult(
+            str(p),
+            fmt,
+            float("nan"),
+            0,
+            (info,),
+            readable_as=("keypoints",),
+            needs=("--fps",),
+            notes=(
+                "OpenPose JSON frames carry no timestamps: give their frame rate with --fps "
+                "(convert, retarget, audit)",
+            ),
+        )
+        return _with_storage(res, p)
     rec = read(p)
     seq = rec.people
     n = 0 if seq is None else seq.n_frames
-    dur = float(seq.times[-1]) if seq is not None and n else 0.0
+    dur = float(seq.times[-1] - seq.times[0]) if seq is not None and n else 0.0
     rate = float((n - 1) / dur) if dur > 0 else float("nan")
     info = TopicInfo(
         "keypoints", f"mediapipe/csv {seq.layout if seq else ''}", n, rate, "keypoints"
     )
-    return InspectResult(str(p), fmt, dur, 0, (info,))
+    res = InspectResult(str(p), fmt, dur, 0, (info,), readable_as=("keypoints",) if n else ())
+    return _with_storage(res, p)

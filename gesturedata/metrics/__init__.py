@@ -2,7 +2,8 @@
 questionnaire statistics.
 
 - :mod:`~gesturedata.metrics.motion`: ``mean_jerk``, ``mean_acceleration``, ``mean_speed``,
-  ``path_length``, speed histograms and their Hellinger distance, and the seed's Table 1 battery.
+  ``path_length``, speed histograms and their Hellinger distance; ``motion_battery`` (Table 1)
+  from ``metrics._battery``.
 - :mod:`~gesturedata.metrics.gmm`: ``GaussianMixture`` (EM in numpy, sklearn estimator shape).
 - :mod:`~gesturedata.metrics.gesture_distance`: ``frechet_distance``, feature spaces and ``fgd``
   with repeats.
@@ -25,7 +26,7 @@ _LAZY: dict[str, str] = {
     "path_length": "motion",
     "speed_histogram": "motion",
     "hellinger_distance": "motion",
-    "motion_battery": "motion",
+    "motion_battery": "_battery",
     "GaussianMixture": "gmm",
     "frechet_distance": "gesture_distance",
     "fgd": "gesture_distance",

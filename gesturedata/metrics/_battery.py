@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import MetricsError
+from gesturedata.metrics.motion import mean_jerk, path_length
 from gesturedata.types import JointTrajectory
 
 __all__ = ["EFFECTORS", "MotionBattery", "motion_battery"]
@@ -137,7 +138,6 @@ def motion_battery(
     ----------
     Seed 000, section 4.1, Table 1.
     """
-    from gesturedata.metrics.motion import mean_jerk, path_length
 
     bounds = _segment_bounds(traj)
     fps = _check_battery_input(traj, bounds)

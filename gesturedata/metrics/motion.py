@@ -1,12 +1,13 @@
-"""Motion measures: mean jerk, acceleration and speed, path length, speed histograms, and the
-seed's Table 1 battery on a robot joint trajectory.
+"""Motion measures: mean jerk, acceleration and speed, path length and speed histograms (the
+Table 1 battery on a robot joint trajectory, built on them, is :mod:`gesturedata.metrics._battery`,
+public as ``gesturedata.metrics.motion_battery``).
 
 Conventions. A position array is (T, D) — one point of D coordinates per frame, the norm taken
 over D — or (T, P, 3) — P points, the norm over xyz, then the mean over the P points. Derivatives
 are finite differences scaled by the frame rate: the k-th difference times ``fps**k``. ``fps`` is
 always an argument (frames per second of the data, > 0); nothing is hard-coded. NaN or infinite
 input is an error (:class:`~gesturedata.errors.MetricsError`): cut the data into gap-free segments
-first, as :func:`motion_battery` does.
+first, as ``motion_battery`` does.
 
 References
 ----------
@@ -25,14 +26,11 @@ import numpy.typing as npt
 from gesturedata.errors import MetricsError
 
 __all__ = [
-    "EFFECTORS",
-    "MotionBattery",
     "SpeedHistogram",
     "hellinger_distance",
     "mean_acceleration",
     "mean_jerk",
     "mean_speed",
-    "motion_battery",
     "path_length",
     "speed_histogram",
 ]
@@ -279,7 +277,3 @@ def hellinger_distance(
             )
     bc = float(np.sum(np.sqrt((p / p.sum()) * (q / q.sum()))))
     return float(np.sqrt(max(0.0, 1.0 - bc)))
-
-
-# the Table 1 battery lives in its own module; re-exported here (the lazy namespace points here)
-from gesturedata.metrics._battery import EFFECTORS, MotionBattery, motion_battery  # noqa: E402

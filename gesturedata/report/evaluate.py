@@ -276,8 +276,8 @@ def _evaluate_one(
     seed: int,
 ) -> dict[str, Any]:
     """Table 1 measures and the FGD of one system."""
+    from gesturedata.metrics._battery import motion_battery
     from gesturedata.metrics.gesture_distance import fgd
-    from gesturedata.metrics.motion import motion_battery
 
     units: UnitSet = ds.units
     if units.joints != real_units.joints:

@@ -3,25 +3,34 @@
 from __future__ import annotations
 
 import bisect
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-if TYPE_CHECKING:
-    from gesturedata.robots.model import RobotModel
+from gesturedata.errors import RetargetError
+from gesturedata.robots._tables import CoupledLimit
 
 F64 = npt.NDArray[np.float64]
 BoolArr = npt.NDArray[np.bool_]
 
 
+class _CoupledRobot(Protocol):
+    """What the clipper needs of a robot (:class:`gesturedata.robots.model.RobotModel` is one):
+    its coupled limits and their bounds. A protocol, so this module does not import the model
+    that imports it."""
+
+    @property
+    def coupled(self) -> tuple[CoupledLimit, ...]: ...
+
+    def coupled_bounds(self, joint: str, depends_value: F64) -> tuple[F64, F64]: ...
+
+
 def clip(
-    robot: RobotModel, q: F64, joints: tuple[str, ...], lower: F64, upper: F64
+    robot: _CoupledRobot, q: F64, joints: tuple[str, ...], lower: F64, upper: F64
 ) -> tuple[F64, BoolArr]:
     """Clip (T, J) ``q`` to plain then coupled limits; see :meth:`RobotModel.clip`."""
     if q.ndim != 2 or q.shape[1] != len(joints):
-        from gesturedata.errors import RetargetError
-
         raise RetargetError(
             f"joint values have shape {q.shape}; expected (frames, {len(joints)})",
             field="q",

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 from gesturedata.cli import _group
 from gesturedata.dataset import convert, read_dataset
-from gesturedata.errors import AuditError
+from gesturedata.errors import AuditError, OutputExistsError
 
 RERUN = Path(sys.executable).parent / "rerun"
 
@@ -65,6 +65,9 @@ def test_audit_of_a_dataset_every_recording_every_frame(demo_recordings, tmp_pat
     assert rows["/speaker_c_openpose/world/human/bones"] == n_c
     assert "/robot_joint_states/world/human/points" not in rows  # joint states: no person
     res = CliRunner().invoke(_group, ["audit", str(ds_dir), "-o", str(out), "--robot", "nao"])
+    assert isinstance(res.exception, OutputExistsError) and "--force" in str(res.exception)
+    args = ["audit", str(ds_dir), "-o", str(out), "--robot", "nao", "--force"]
+    res = CliRunner().invoke(_group, args)
     assert isinstance(res.exception, AuditError) and "--robot pepper" in str(res.exception)
 
 
@@ -84,5 +87,6 @@ def test_audit_of_a_trajectory_file_has_the_robot_and_its_joints(tmp_path):
     assert rows["/s/world/robot/bones"] == traj.n_frames
     assert rows["/s/joints/right_arm/RElbowRoll"] == traj.n_frames
     assert not any(path.startswith("/s/world/human") for path in rows)
-    res = CliRunner().invoke(_group, ["audit", str(src), "-o", str(out), "--robot", "nao"])
+    args = ["audit", str(src), "-o", str(out), "--robot", "nao", "--force"]
+    res = CliRunner().invoke(_group, args)
     assert isinstance(res.exception, AuditError) and "--robot pepper" in str(res.exception)

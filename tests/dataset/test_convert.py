@@ -141,13 +141,13 @@ def test_cli_json_summary_and_exit_code(animations, tmp_path):
         assert z["units"].shape[0] == doc["units"]
 
 
-def test_kill_during_write_keeps_the_previous_dataset(animations, tmp_path):
+def test_kill_during_write_keeps_the_previous_dataset(animations, tmp_path, slow_write_cli):
     out = tmp_path / "ds"
     convert(animations[:1], out, jobs=1)
     before = (out / "units.parquet").read_bytes()
-    env = {**os.environ, "GESTUREDATA_TEST_WRITE_DELAY_S": "30"}
-    cmd = [str(GESTUREDATA), "convert", *map(str, animations), "-o", str(out), "--force", "-j", "1"]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    args = ["convert", *map(str, animations), "-o", str(out), "--force", "-j", "1"]
+    cmd = [*slow_write_cli(30.0), *args]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 60
         partial = []

@@ -131,7 +131,6 @@ def test_report_opens_in_chromium(report_dir: Path, tmp_path: Path) -> None:
 
 def test_ctrl_c_leaves_the_previous_report_intact(report_dir: Path, tmp_path: Path) -> None:
     import signal
-    import time
 
     out = tmp_path / "out"
     shutil.copytree(report_dir, out)
@@ -143,9 +142,18 @@ def test_ctrl_c_leaves_the_previous_report_intact(report_dir: Path, tmp_path: Pa
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(4.0)  # inside the first stages (converting the recordings takes longer)
+    # wait for the report to say that its first stage began (a stage line on stderr), not for a
+    # fixed time: the interrupt then lands inside the stages however fast the machine is
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if line.startswith("[report] "):
+            break
+    assert seen and seen[-1].startswith("[report] "), "".join(seen)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    _, rest = proc.communicate(timeout=120)
+    err = "".join(seen) + rest
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     after = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}

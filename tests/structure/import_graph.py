@@ -54,10 +54,11 @@ def import_edges(root: Path, *, function_level: bool) -> dict[str, set[str]]:
     """Module -> package modules it imports.
 
     Module-level imports always count, also those under ``if TYPE_CHECKING:`` (they never run,
-    but a cycle of type references is a cycle of the design all the same); with ``function_level`` the imports inside functions count too (they run on first call, and
-    a cycle through them is a cycle of the design even when it never deadlocks at import).
-    Importing ``a.b.c`` also imports its packages ``a.b`` and ``a``, which counts as an edge to
-    the nearest package only (the package imports its parents itself).
+    but a cycle of type references is a cycle of the design all the same). With
+    ``function_level`` the imports inside functions count too: they run on first call, and a
+    cycle through them is a cycle of the design even when it never deadlocks at import.
+    Importing ``a.b.c`` also imports its packages, which counts as an edge to the nearest
+    package only (the package imports its parents itself).
     """
     mods = module_names(root)
     known = set(mods)

@@ -9,6 +9,7 @@ import click
 from gesturedata.cli._common import (
     emit_json,
     force_option,
+    fps_option,
     json_option,
     refuse_existing,
     robot_option,
@@ -27,12 +28,7 @@ from gesturedata.cli._common import (
 )
 @robot_option(default=None, help="Robot model (default: the dataset's robot, else pepper).")
 @click.option("--topic", default=None, help="Recording: keypoint topic to read.")
-@click.option(
-    "--fps",
-    type=click.FloatRange(min=0, min_open=True, max=1000.0),
-    default=None,
-    help="Recording: frame rate of files without timestamps, Hz.",
-)
+@fps_option(help="Recording: frame rate of files without timestamps, Hz.")
 @force_option
 @json_option
 def command(

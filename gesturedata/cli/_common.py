@@ -25,8 +25,10 @@ __all__ = [
     "DEFAULT_METHOD",
     "DEFAULT_RATE_HZ",
     "METHODS",
+    "FiniteFloatRange",
     "emit_json",
     "force_option",
+    "fps_option",
     "json_default",
     "json_option",
     "method_option",
@@ -53,6 +55,18 @@ quiet_option = click.option("--quiet", "-q", is_flag=True, help="No progress bar
 force_option = click.option("--force", is_flag=True, help="Replace an existing output.")
 
 
+class FiniteFloatRange(click.FloatRange):
+    """:class:`click.FloatRange` that also refuses NaN (which compares false with every bound)."""
+
+    name = "float range"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        out = super().convert(value, param, ctx)
+        if out is not None and not np.isfinite(out):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return out
+
+
 def robot_option(*, default: str | None = "pepper", help: str = "Robot to retarget onto.") -> Any:
     """``--robot`` with the choices of :data:`gesturedata.robots.KNOWN_ROBOTS`."""
     return click.option(
@@ -71,10 +85,19 @@ def rate_option(
     return click.option(
         "--rate",
         "rate_hz",
-        type=click.FloatRange(min=0, min_open=True, max=1000.0),
+        type=FiniteFloatRange(min=0, min_open=True, max=1000.0),
         default=default,
         show_default=default is not None,
         help=help,
+    )
+
+
+def fps_option(
+    *, help: str = "Frame rate of files without timestamps (OpenPose JSON folders), Hz."
+) -> Any:
+    """``--fps``: a positive, finite number of Hz, at most 1 kHz; no default (the data's)."""
+    return click.option(
+        "--fps", type=FiniteFloatRange(min=0, min_open=True, max=1000.0), default=None, help=help
     )
 
 

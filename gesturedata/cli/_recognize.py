@@ -77,7 +77,7 @@ _lan_options = [
     ),
     click.option(
         "--sigma-z",
-        type=float,
+        type=click.FloatRange(min=0, min_open=True),
         default=0.1,
         show_default=True,
         help="Observation unreliability sigma_z (rad).",

@@ -9,6 +9,7 @@ import click
 from gesturedata.cli._common import (
     emit_json,
     force_option,
+    fps_option,
     json_option,
     method_option,
     rate_option,
@@ -31,11 +32,7 @@ __all__ = ["command"]
 @robot_option()
 @click.option("--mirror", is_flag=True, help="Mirror imitation (robot facing the person).")
 @click.option("--topic", help="Keypoint topic or channel to read (default: the one found).")
-@click.option(
-    "--fps",
-    type=click.FloatRange(min=0, min_open=True, max=1000.0),
-    help="Frame rate of files without timestamps (OpenPose JSON folders), Hz.",
-)
+@fps_option()
 @rate_option()
 @click.option(
     "--person",

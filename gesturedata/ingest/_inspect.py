@@ -10,6 +10,8 @@ from typing import Any
 from gesturedata.ingest._common import TopicStats, role_of
 from gesturedata.ingest._formats import detect
 from gesturedata.ingest._inspect_storage import storage_info
+from gesturedata.ingest._openpose_json import _is_3d as openpose_is_3d
+from gesturedata.ingest._openpose_json import _load as load_openpose_frame
 from gesturedata.ingest._openpose_json import frame_files
 from gesturedata.ingest._read import open_source, read
 from gesturedata.types import DEFAULT_RATE_HZ
@@ -36,6 +38,8 @@ ANIMATION_FORMATS: dict[str, str] = {
     ".py": "choregraphe_py",
 }
 """Robot animation suffixes (what ``convert`` takes as joint values) and their format names."""
+_OPENPOSE_PROBE = 50
+"""Frames of an OpenPose folder opened to tell 2D from 3D (the first that holds a person)."""
 
 
 @dataclass(frozen=True)
@@ -216,6 +220,45 @@ def _animation(path: Path, fmt: str) -> InspectResult:
     return _with_storage(res, path)
 
 
+def _openpose(folder: Path) -> InspectResult:
+    """An OpenPose folder: frames counted; 2D or 3D from the first frames that hold a person."""
+    files = frame_files(folder)
+    dims = "2d"
+    for _, f in files[:_OPENPOSE_PROBE]:
+        doc = load_openpose_frame(f)
+        if doc["people"]:
+            dims = "3d" if openpose_is_3d(doc) else "2d"
+            break
+    info = TopicInfo(
+        "keypoints",
+        f"openpose/json BODY_25+HANDS {dims.upper()}",
+        len(files),
+        float("nan"),
+        "keypoints",
+    )
+    notes = [
+        "OpenPose JSON frames carry no timestamps: give their frame rate with --fps "
+        "(convert, retarget, audit)"
+    ]
+    if dims == "2d":
+        notes.append(
+            "2D pixel keypoints and no depth images: read() takes them, but convert and retarget "
+            "cannot lift them to 3D (they need pose_keypoints_3d, or a recording with depth and "
+            "camera info)"
+        )
+    res = InspectResult(
+        str(folder),
+        "openpose_json",
+        float("nan"),
+        0,
+        (info,),
+        readable_as=("keypoints",),
+        needs=("--fps",),
+        notes=tuple(notes),
+    )
+    return _with_storage(res, folder)
+
+
 def inspect(path: str | Path) -> InspectResult:
     """See :func:`gesturedata.ingest.inspect`."""
     p = Path(path)
@@ -232,22 +275,7 @@ def inspect(path: str | Path) -> InspectResult:
             if close is not None:
                 close()
     if fmt == "openpose_json":
-        n = len(frame_files(p))
-        info = TopicInfo("keypoints", "openpose/json BODY_25+HANDS", n, float("nan"), "keypoints")
-        res = InspectResult(
-            str(p),
-            fmt,
-            float("nan"),
-            0,
-            (info,),
-            readable_as=("keypoints",),
-            needs=("--fps",),
-            notes=(
-                "OpenPose JSON frames carry no timestamps: give their frame rate with --fps "
-                "(convert, retarget, audit)",
-            ),
-        )
-        return _with_storage(res, p)
+        return _openpose(p)
     rec = read(p)
     seq = rec.people
     n = 0 if seq is None else seq.n_frames

@@ -243,3 +243,26 @@ def test_integer_ratings_keep_ties_exact() -> None:
 def test_bad_input(a: list[float], b: list[float], kwargs: dict[str, str], message: str) -> None:
     with pytest.raises(StatsError, match=message):
         paired_wilcoxon(a, b, **kwargs)  # type: ignore[arg-type]
+
+
+def test_r_rule_at_fifty_differences_not_scipys_auto() -> None:
+    """R uses the exact distribution below n = 50 only; scipy's "auto" is exact up to 50. At 49
+    and 50 untied differences the method follows R, and the p-values equal an independent
+    enumeration (``signed_rank_cdf``) and the normal approximation written out here."""
+    import math
+
+    for n in (49, 50):
+        d = np.arange(1, n + 1) * np.where(np.arange(n) % 3 == 0, -1, 1)
+        res = paired_wilcoxon(d)
+        v = float(d[d > 0].sum())
+        assert res.statistic == v
+        if n == 49:
+            assert res.method == "exact"
+            mean = n * (n + 1) / 4
+            tail = 1 - signed_rank_cdf(v - 1, n) if v > mean else signed_rank_cdf(v, n)
+            assert res.p_value == pytest.approx(min(1.0, 2 * tail), rel=1e-12)
+        else:
+            assert res.method == "normal approximation with continuity correction"
+            mean, var = n * (n + 1) / 4, n * (n + 1) * (2 * n + 1) / 24
+            z = (v - mean - math.copysign(0.5, v - mean)) / math.sqrt(var)
+            assert res.p_value == pytest.approx(math.erfc(abs(z) / math.sqrt(2)), rel=1e-12)

@@ -8,23 +8,28 @@ ranking (``zero_method="wilcox"``, R's only behaviour); Pratt's method (rank wit
 drop their ranks) and the zero-split method (half of each zero's rank to each sign) are offered as
 in :func:`scipy.stats.wilcoxon`; both use the normal approximation when zeros are present.
 
+The p-value comes from :func:`scipy.stats.wilcoxon` with the method R would choose (scipy's own
+``"auto"`` differs at n = 50); ``V``, ``z`` and the effect sizes are computed here as R reports
+them. :func:`signed_rank_cdf` (R's ``psignrank``) is an independent enumeration kept for checks.
+
 References
 ----------
-Zabala et al., "Modeling and evaluating beat gestures for social robots" (seed 000), section 4.2:
+Zabala et al. (2022), "Modeling and evaluating beat gestures for social robots", section 4.2:
 Wilcoxon signed-rank tests on Likert ratings of two systems, Table 3.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-from scipy.special import ndtr
 from scipy.stats import rankdata
+from scipy.stats import wilcoxon as scipy_wilcoxon
 
 from gesturedata.errors import StatsError
 
@@ -118,12 +123,6 @@ def signed_rank_cdf(v: float, n: int) -> float:
     if k < 0:
         return 0.0
     return float(counts[: k + 1].sum() / 2.0**n)
-
-
-def _signed_rank_sf(v: float, n: int) -> float:
-    """P(V >= v) under H0, summed from the upper tail (no cancellation for small p)."""
-    counts = np.asarray(_signed_rank_counts(n))
-    return float(counts[max(0, math.ceil(v)) :].sum() / 2.0**n)
 
 
 def _check_pairs(
@@ -262,14 +261,22 @@ def paired_wilcoxon(
             value=method,
         )
     use_exact = method == "exact" or (method == "auto" and can_exact)
+    # the p-value is scipy's, with the method chosen by R's rule above (scipy's own "auto" picks
+    # the exact distribution up to n = 50 inclusive, R below 50); V, z and the effect sizes are
+    # R's and computed here (scipy's two-sided statistic is min(R+, R-), not V)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # scipy's "sample size too small" note
+        res = scipy_wilcoxon(
+            d.astype(np.float64),
+            zero_method=zero_method,
+            correction=correction,
+            alternative="two-sided",
+            method="exact" if use_exact else "asymptotic",
+        )
+    p_value = float(res.pvalue)
+    used_method = METHOD_NORMAL_CC if correction else METHOD_NORMAL
     if use_exact:
-        # R: psignrank(V - 1, n, lower.tail = FALSE) above the mean, psignrank(V, n) below
-        p = _signed_rank_sf(statistic, n) if statistic > mean else signed_rank_cdf(statistic, n)
-        p_value = min(1.0, 2.0 * p)
         used_method = METHOD_EXACT
-    else:
-        p_value = float(2.0 * ndtr(-abs(z)))
-        used_method = METHOD_NORMAL_CC if correction else METHOD_NORMAL
     total = r_plus + r_minus
     return WilcoxonResult(
         statistic=statistic,

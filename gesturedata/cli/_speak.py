@@ -13,6 +13,7 @@ from gesturedata.cli._common import (
     rate_option,
     refuse_existing,
 )
+from gesturedata.speech.pos import TAGGERS
 
 __all__ = ["command"]
 
@@ -47,6 +48,14 @@ __all__ = ["command"]
 )
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option(
+    "--tagger",
+    type=click.Choice(TAGGERS),
+    default="builtin",
+    show_default=True,
+    help="Part-of-speech tagger: the built-in one, or spaCy (the optional extra "
+    "gesturedata[spacy]; used only when chosen here).",
+)
+@click.option(
     "-o",
     "--output",
     required=True,
@@ -64,6 +73,7 @@ def command(
     syllables_per_s: float,
     sample: bool,
     seed: int,
+    tagger: str,
     output: Path,
     force: bool,
     as_json: bool,
@@ -83,6 +93,7 @@ def command(
         rate_hz=rate_hz,
         syllables_per_s=syllables_per_s,
         seed=seed,
+        tagger=tagger,
         selection="sample" if sample else "most_likely",
     )
     write_trajectory(res.trajectory, output)

@@ -11,9 +11,9 @@ scores.
 
 References
 ----------
-Ng-Thow-Hing V. et al. "Synchronized gesture and speech production for humanoid robots", section
-IV-D (gesture templates of few key points, hands held apart for size, waving for goodbye,
-outward "erupt" motions, cyclic motions, pointing) (seed 002).
+Ng-Thow-Hing et al. (2010), "Synchronized gesture and speech production for humanoid robots",
+section IV-D (gesture templates of few key points, hands held apart for size, waving for goodbye,
+outward "erupt" motions, cyclic motions, pointing).
 """
 
 from __future__ import annotations
@@ -85,7 +85,12 @@ class Template:
     min_stroke_s: float = 0.5
 
 
-_WAVE_UP = _arm("R", -0.55, 0.45, -1.9, -1.0, 0.0, 0.98)
+# A lateral wave as a listener facing the robot sees it: the upper arm raised up and out to the
+# side, the forearm upright, the open palm to the listener (+x), and the forearm swinging side to
+# side about the elbow. With RElbowYaw at 0.4 rad the elbow's roll axis lies along the torso's x
+# axis, so RElbowRoll (0.6 <-> 1.4 rad) moves the hand along y (about 14 cm) and hardly along x
+# (checked through forward kinematics in tests/speech/test_wave.py).
+_WAVE_UP = _arm("R", -1.1, 1.2, -0.4, -1.0, 0.3, 0.98)
 _CIRCLE = tuple(
     _arm("R", sp, sr, -1.4, -0.5, -0.2, 0.7)
     for sp, sr in ((0.1, 0.6), (0.4, 0.9), (0.7, 0.6), (0.4, 0.3))
@@ -97,8 +102,7 @@ LEXICON: dict[str, Template] = {
         Template(
             "wave", "emblem", "right",
             ((0.0, _WAVE_UP), (1.0, _WAVE_UP)),
-            cycle=({**_WAVE_UP, "RElbowRoll": 0.55, "RShoulderRoll": -0.3},
-                   {**_WAVE_UP, "RElbowRoll": 1.35, "RShoulderRoll": -0.6}),
+            cycle=({**_WAVE_UP, "RElbowRoll": 0.6}, {**_WAVE_UP, "RElbowRoll": 1.4}),
             cycles_per_s=1.6, min_stroke_s=1.2,
         ),
         Template(

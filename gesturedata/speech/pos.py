@@ -5,12 +5,14 @@ prepositions, conjunctions, auxiliaries, interjections, common adverbs) and tags
 rules, with one look-back rule (a word after a determiner or adjective-like word is not a verb).
 Tags are coarse universal ones: ``NOUN VERB ADJ ADV PRON DET ADP CONJ AUX NUM PART INTJ``, and
 ``VBG`` marks a verb in progressive form (``-ing``), which the grammars treat as cyclic.
-:func:`tagger` returns a spaCy-backed tagger when spaCy and its ``en_core_web_sm`` model are
-installed, otherwise the built-in one; both have the :class:`Tagger` interface.
+:func:`tagger` returns the built-in tagger unless spaCy is asked for by name (``"spacy"``, the
+optional extra ``gesturedata[spacy]`` with its ``en_core_web_sm`` model); an installed spaCy is
+never picked silently. Both have the :class:`Tagger` interface.
 
 References
 ----------
-Ng-Thow-Hing V. et al., section IV-C (the seed uses the Stanford log-linear tagger) (seed 002).
+Ng-Thow-Hing et al. (2010), "Synchronized gesture and speech production for humanoid robots",
+section IV-C (the paper uses the Stanford log-linear tagger).
 """
 
 from __future__ import annotations
@@ -19,7 +21,9 @@ import importlib.util
 from collections.abc import Sequence
 from typing import Any, Protocol
 
-__all__ = ["BuiltinTagger", "Tagger", "tagger"]
+from gesturedata.speech.text import SpeechError
+
+__all__ = ["TAGGERS", "BuiltinTagger", "Tagger", "tagger"]
 
 _CLOSED: dict[str, str] = {}
 for _tag, _words in {
@@ -218,21 +222,45 @@ class _SpacyTagger:
         return out
 
 
-def tagger(prefer: str = "auto") -> Tagger:
-    """The tagger to use: ``"auto"`` (spaCy when its English model loads, else built-in),
-    ``"builtin"`` or ``"spacy"``."""
-    if prefer == "builtin":
+TAGGERS: tuple[str, ...] = ("builtin", "spacy")
+"""The taggers one can choose; ``"builtin"`` is the default everywhere."""
+
+
+def tagger(name: str = "builtin") -> Tagger:
+    """The tagger named ``name``: ``"builtin"`` (the default) or ``"spacy"``.
+
+    The choice is explicit: an installed spaCy is never used unless asked for, so the rules
+    generator's output does not depend on what else the machine has installed.
+
+    Raises
+    ------
+    SpeechError
+        An unknown name; ``"spacy"`` without spaCy (``pip install 'gesturedata[spacy]'``) or
+        without its ``en_core_web_sm`` model.
+    """
+    if name == "builtin":
         return BuiltinTagger()
-    if importlib.util.find_spec("spacy") is not None:
-        import spacy
+    if name != "spacy":
+        raise SpeechError(
+            f"unknown tagger {name!r}; choose one of {', '.join(TAGGERS)} (default builtin)",
+            field="tagger",
+            value=name,
+        )
+    if importlib.util.find_spec("spacy") is None:
+        raise SpeechError(
+            "tagger 'spacy' needs spaCy: pip install 'gesturedata[spacy]' and "
+            "python -m spacy download en_core_web_sm (or use the built-in tagger)",
+            field="tagger",
+            value=name,
+        )
+    import spacy
 
-        try:
-            return _SpacyTagger(spacy.load("en_core_web_sm"))
-        except OSError:
-            if prefer == "spacy":
-                raise
-    if prefer == "spacy":
-        from gesturedata.speech.text import SpeechError
-
-        raise SpeechError("spaCy is not installed; use the built-in tagger", field="tagger")
-    return BuiltinTagger()
+    try:
+        return _SpacyTagger(spacy.load("en_core_web_sm"))
+    except OSError as err:
+        raise SpeechError(
+            "tagger 'spacy' needs its English model: python -m spacy download en_core_web_sm "
+            f"({err})",
+            field="tagger",
+            value=name,
+        ) from err

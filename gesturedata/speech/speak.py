@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata.robots import get_robot
 from gesturedata.speech.grammar import candidates
 from gesturedata.speech.pos import tagger as make_tagger
 from gesturedata.speech.schedule import GestureSpan, look_at_hands, render
@@ -96,7 +97,7 @@ def speak(
     syllables_per_s: float = 4.5,
     seed: int | np.random.Generator = 0,
     robot: str = "pepper",
-    tagger: str = "auto",
+    tagger: str = "builtin",
     selection: str = "most_likely",
 ) -> SpeechGestures:
     """Gestures for spoken text, synchronised with its words.
@@ -118,7 +119,7 @@ def speak(
     robot
         Robot whose forward kinematics and limits apply (Pepper's joint names).
     tagger
-        ``"auto"``, ``"builtin"`` or ``"spacy"``.
+        ``"builtin"`` (default) or ``"spacy"`` (the optional extra; only when named).
     selection
         ``"most_likely"`` (default: per word the gesture type of highest eq.-2 probability) or
         ``"sample"`` (types drawn with eq. 2's probabilities, seeded).
@@ -128,8 +129,6 @@ def speak(
     SpeechError
         For bad text, tags, TextGrid, expressivity or rate.
     """
-    from gesturedata.robots import get_robot
-
     x = check_expressivity(expressivity)
     if not (isinstance(rate_hz, (int, float)) and np.isfinite(rate_hz) and rate_hz > 0):
         raise SpeechError(

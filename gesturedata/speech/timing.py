@@ -1,6 +1,8 @@
 """Word timings: from a Praat TextGrid (a forced alignment) or estimated from syllable counts.
 
-TextGrid: Praat's long ("ooTextFile" with ``xmin = …`` lines) and short formats, UTF-8 or UTF-16.
+TextGrid: Praat's long ("ooTextFile" with ``xmin = …`` lines) and short text formats, UTF-8 or
+UTF-16, parsed and validated by :mod:`praatio` (Praat's binary format is refused with a message:
+praatio reads text TextGrids only).
 The word tier is the interval tier named ``words`` (or ``word``), or the only interval tier.
 Intervals with an empty label or a silence marker (``sil``, ``sp``, ``spn``, ``<sil>``, ``#``,
 ``<p:>``) are pauses; the others must be the text's words, in order.
@@ -22,6 +24,10 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+from praatio.data_classes.interval_tier import IntervalTier
+from praatio.data_classes.textgrid import Textgrid
+from praatio.utilities import errors as praatio_errors
+from praatio.utilities import textgrid_io
 
 from gesturedata.speech.text import SpeechError, Word
 
@@ -106,9 +112,6 @@ def estimate_timings(
     return WordTiming(starts=starts, ends=starts + dur, source="estimate")
 
 
-_TG_TOKEN = re.compile(r'"((?:[^"]|"")*)"|(<exists>|<absent>)|(-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)')
-
-
 def _decode(path: Path) -> str:
     raw = path.read_bytes()
     for bom, enc in (
@@ -124,70 +127,75 @@ def _decode(path: Path) -> str:
         return raw.decode("latin-1")
 
 
+def _check_tiling(
+    items: list[tuple[float, float, str]], xmin: float, xmax: float, name: str
+) -> None:
+    """Praat's interval tiers tile their domain: the first interval starts at ``xmin``, each ends
+    where the next starts, the last ends at ``xmax``. A file cut short breaks this (praatio reads
+    the intervals it finds and does not compare them with the declared count)."""
+    bounds = [xmin, *(b for it in items for b in it[:2]), xmax]
+    gaps = [abs(a - b) for a, b in zip(bounds[::2], bounds[1::2], strict=True)]
+    if not items or max(gaps) > 1e-6:
+        raise ValueError(
+            f"interval tier {name!r} does not cover {xmin:g}-{xmax:g} s without gaps "
+            f"({len(items)} intervals read)"
+        )
+
+
 def read_textgrid(path: str | Path) -> dict[str, list[tuple[float, float, str]]]:
-    """Interval tiers of a Praat TextGrid (long or short text format).
+    """Interval tiers of a Praat TextGrid (long or short text format), parsed and validated by
+    :mod:`praatio`.
 
     Returns
     -------
     dict
-        Tier name -> list of (xmin s, xmax s, label). Point tiers are skipped.
+        Tier name -> list of (xmin s, xmax s, label), empty labels (silences) included. Point
+        tiers are skipped.
 
     Raises
     ------
     SpeechError
-        When the file is missing, not a text TextGrid, or truncated.
+        When the file is missing, binary (praatio reads text TextGrids only), not a TextGrid,
+        truncated, or invalid (an interval that ends before it starts, overlaps the next, or lies
+        outside the grid; intervals that do not tile their tier, as Praat writes them; two tiers
+        of one name).
     """
     path = Path(path)
     try:
         text = _decode(path)
     except OSError as err:
         raise SpeechError(f"cannot read TextGrid {path}: {err}", path=path) from err
+    if text.startswith("ooBinaryFile"):
+        raise SpeechError(
+            f"{path} is a binary Praat TextGrid; save it from Praat as a text file "
+            "(Save as text file / short text file)",
+            path=path,
+        )
     if "ooTextFile" not in text[:200] or "TextGrid" not in text[:200]:
         raise SpeechError(
             f"{path} is not a Praat TextGrid in text format (no 'ooTextFile' / 'TextGrid' "
             "header); save it from Praat as a text file",
             path=path,
         )
-    body = re.sub(r"\[\s*\d*\s*\]", " ", text)  # drop "item [1]:" / "intervals [3]:" indices
-    toks: list[str | float] = []
-    for m in _TG_TOKEN.finditer(body):
-        if m.group(1) is not None:
-            toks.append(m.group(1).replace('""', '"'))
-        elif m.group(2) is not None:
-            toks.append(m.group(2))
-        else:
-            toks.append(float(m.group(3)))
     tiers: dict[str, list[tuple[float, float, str]]] = {}
     try:
-        pos = 2  # "ooTextFile", "TextGrid"
-        pos += 2  # xmin, xmax
-        if toks[pos] != "<exists>":
-            return tiers
-        n_tiers = int(toks[pos + 1])
-        pos += 2
-        for _ in range(n_tiers):
-            kind, name = str(toks[pos]), str(toks[pos + 1])
-            n = int(toks[pos + 4])
-            pos += 5
-            if kind == "IntervalTier":
-                items = [
-                    (
-                        float(toks[pos + 3 * i]),
-                        float(toks[pos + 3 * i + 1]),
-                        str(toks[pos + 3 * i + 2]),
-                    )
-                    for i in range(n)
-                ]
-                if len(toks) < pos + 3 * n:
-                    raise IndexError(pos + 3 * n)
-                tiers[name] = items
-                pos += 3 * n
-            else:
-                pos += 2 * n
-    except (IndexError, ValueError, TypeError) as err:
+        doc = textgrid_io.parseTextgridStr(text, includeEmptyIntervals=True)
+        grid = Textgrid(float(doc["xmin"]), float(doc["xmax"]))
+        for tier in doc["tiers"]:
+            if tier["class"] != "IntervalTier":
+                continue
+            if tier["name"] in tiers:
+                raise praatio_errors.DuplicateTierName(f"two tiers are named {tier['name']!r}")
+            entries = [(float(e.start), float(e.end), str(e.label)) for e in tier["entries"]]
+            parsed = IntervalTier(tier["name"], entries, float(tier["xmin"]), float(tier["xmax"]))
+            grid.addTier(parsed, reportingMode="error")
+            got = [(e.start, e.end, e.label) for e in parsed.entries]
+            _check_tiling(got, float(tier["xmin"]), float(tier["xmax"]), tier["name"])
+            tiers[tier["name"]] = got
+    except (praatio_errors.PraatioException, IndexError, KeyError, ValueError, TypeError) as err:
         raise SpeechError(
-            f"{path} is a truncated or malformed TextGrid (token {err}); export it again from "
-            "Praat",
+            f"{path} is a truncated, malformed or invalid TextGrid ({type(err).__name__}: {err}); "
+            "export it again from Praat",
             path=path,
         ) from err
     return tiers

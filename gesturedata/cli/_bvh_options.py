@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 
 import click
 
-__all__ = ["bvh_options", "bvh_read_options", "echo_bvh"]
+__all__ = ["bvh_lines", "bvh_options", "bvh_read_options"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -63,15 +63,16 @@ def bvh_read_options(
     return out
 
 
-def echo_bvh(info: dict[str, Any]) -> None:
-    """Print what ``inspect`` found in a BVH file (``InspectResult.bvh``)."""
-    click.echo(
-        f"bvh: {len(info['joints'])} joints, {info['n_frames']} frames, "
+def bvh_lines(info: dict[str, Any]) -> list[str]:
+    """The lines ``inspect`` prints about a BVH file (``InspectResult.bvh``)."""
+    tpose = (
+        "; frame 0 is a T-pose (dropped unless --keep-tpose)" if info["tpose_first_frame"] else ""
+    )
+    return [
+        f"bvh:         {len(info['joints'])} joints, {info['n_frames']} frames, "
         f"Frame Time {info['frame_time_s']:g} s ({info['rate_hz']:.4g} Hz); units "
         f"{info['units']} ({info['units_source']}; stature {info['stature']:.4g} file units), "
-        f"up {info['up']} ({info['up_source']}); rig {info['mapping']}"
-        + ("; frame 0 is a T-pose (dropped unless --keep-tpose)" if info["tpose_first_frame"]
-           else "")
-    )  # fmt: skip
-    click.echo("  mapped: " + ", ".join(f"{k}={v}" for k, v in info["mapped"].items()))
-    click.echo("  joints: " + " ".join(info["joints"]))
+        f"up {info['up']} ({info['up_source']}); rig {info['mapping']}{tpose}",
+        "  mapped: " + ", ".join(f"{k}={v}" for k, v in info["mapped"].items()),
+        "  joints: " + " ".join(info["joints"]),
+    ]

@@ -1,4 +1,4 @@
-"""``gesturedata inspect PATH [--json]``."""
+"""``gesturedata inspect PATH [--json]``: what a recording holds, as ``mcap info`` shows it."""
 
 from __future__ import annotations
 
@@ -7,10 +7,59 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._bvh_options import bvh_options, bvh_read_options, echo_bvh
+from gesturedata.cli._bvh_options import bvh_lines, bvh_options, bvh_read_options
 from gesturedata.cli._common import emit_json, json_option
+from gesturedata.ingest import InspectResult, inspect
 
-__all__ = ["command"]
+__all__ = ["command", "format_inspect"]
+
+
+def _size(n: int) -> str:
+    value = float(n)
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if value < 1024 or unit == "GiB":
+            return f"{n} B" if unit == "B" else f"{value:.2f} {unit}"
+        value /= 1024
+    raise AssertionError("unreachable")
+
+
+def _time(iso: str | None, ns: int) -> str:
+    return "unknown (no clock)" if iso is None else f"{iso} ({ns / 1e9:.9f})"
+
+
+def format_inspect(res: InspectResult) -> list[str]:
+    """The lines ``gesturedata inspect`` prints for ``res`` (labels in a column, then topics)."""
+    dur = "unknown" if math.isnan(res.duration_s) else f"{res.duration_s:.3f} s"
+    files = f"{res.files} file" + ("s" if res.files != 1 else "")
+    lines = [
+        f"path:        {res.path}",
+        f"format:      {res.format}",
+        f"storage:     {res.storage}, {files}, {_size(res.size_bytes)}",
+        f"compression: {res.compression}",
+        f"start:       {_time(res.start_time, res.start_time_ns)}",
+        f"end:         {_time(res.end_time, res.end_time_ns)}",
+        f"duration:    {dur}",
+        f"messages:    {res.message_count}",
+        f"topics:      {len(res.topics)}",
+    ]
+    rows = [("topic", "type", "count", "rate Hz", "role")]
+    for t in res.topics:
+        rate = "-" if math.isnan(t.rate_hz) else f"{t.rate_hz:.2f}"
+        rows.append((t.name, t.type, str(t.count), rate, t.role or "-"))
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    for r in rows:
+        cells = (
+            c.ljust(w) if i < 2 else c.rjust(w) if i < 4 else c
+            for i, (c, w) in enumerate(zip(r, widths, strict=True))
+        )
+        lines.append("  " + "  ".join(cells).rstrip())
+    readable = ", ".join(res.readable_as) if res.readable_as else "nothing gesturedata can convert"
+    lines.append(f"readable:    {readable}")
+    lines.append(f"needs:       {' '.join(res.needs) if res.needs else 'no options'}")
+    lines.extend(f"note:        {n}" for n in res.notes)
+    if res.bvh is not None:
+        lines.extend(bvh_lines(res.bvh))
+    return lines
 
 
 @click.command("inspect")
@@ -18,32 +67,20 @@ __all__ = ["command"]
 @bvh_options
 @json_option
 def command(
-    path: str, units: str | None, up: str | None, mapping: Path | None, keep_tpose: bool,
+    path: str,
+    units: str | None,
+    up: str | None,
+    mapping: Path | None,
+    keep_tpose: bool,
     as_json: bool,
-) -> None:  # fmt: skip
-    """Topics, types, counts and rates of the recording at PATH, and what is readable."""
-    from gesturedata.ingest import inspect
-
-    opts = bvh_read_options(units, up, mapping, False)
-    res = inspect(path, **opts)
+) -> None:
+    """Format, storage, size, compression, start, end, duration, message total and per-topic
+    type/count/rate/role of the recording at PATH, what gesturedata reads from it, and which
+    options reading it needs (e.g. --fps for an OpenPose folder). Robot animations (.qianim,
+    .xar, Choregraphe .py) and /joint_states recordings show as convert takes them."""
+    res = inspect(path, **bvh_read_options(units, up, mapping, False))
     if as_json:
         emit_json(res.to_dict())
         return
-    dur = "unknown" if math.isnan(res.duration_s) else f"{res.duration_s:.3f} s"
-    click.echo(f"{res.path}  [{res.format}]  duration {dur}  start {res.start_time or 'unknown'}")
-    rows = [("topic", "type", "count", "rate Hz", "role")]
-    for t in res.topics:
-        rate = "-" if math.isnan(t.rate_hz) else f"{t.rate_hz:.2f}"
-        rows.append((t.name, t.type, str(t.count), rate, t.role or "-"))
-    widths = [max(len(r[i]) for r in rows) for i in range(5)]
-    for r in rows:
-        click.echo(
-            "  ".join(
-                c.ljust(w) if i < 2 else c.rjust(w) if i < 4 else c
-                for i, (c, w) in enumerate(zip(r, widths, strict=True))
-            )
-        )
-    if res.bvh is not None:
-        echo_bvh(res.bvh)
-    if not res.keypoint_topics():
-        click.echo("no keypoint stream: gesturedata cannot read keypoints from this recording")
+    for line in format_inspect(res):
+        click.echo(line)

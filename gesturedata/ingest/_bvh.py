@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata import layouts
+from gesturedata._files import sha256_path
 from gesturedata.errors import IngestError
 from gesturedata.ingest._bvh_fk import forward_kinematics, rest_positions
 from gesturedata.ingest._bvh_parse import BvhFile, parse_bvh
@@ -319,8 +320,6 @@ def read_bvh(
     keep_tpose: bool = False,
 ) -> Recording:
     """Read a BVH file as ``BODY_25+HANDS`` keypoints (see :func:`gesturedata.ingest.read`)."""
-    from gesturedata.ingest._read import source_sha256
-
     p = Path(path)
     res = resolve(p, units=units, up=up, mapping=mapping)
     head = res.rig.joints["Head"]
@@ -342,7 +341,7 @@ def read_bvh(
     times = (np.arange(pos.shape[0]) + first) * res.bvh.frame_time
     times = times - times[0]
     names = res.bvh.hierarchy.names
-    prov = Provenance(str(path), source_sha256(p), None, "file").with_step(
+    prov = Provenance(str(path), sha256_path(p), None, "file").with_step(
         "read_bvh",
         frame_time_s=res.bvh.frame_time,
         rate_hz=res.bvh.rate_hz,

@@ -7,9 +7,10 @@ person. So the thresholds are set relative to the recording:
 1. the speed of a frame is the fastest channel's speed (central differences within stretches
    without long gaps), smoothed by a centred moving average of ``smooth_s``;
 2. the *rest level* is the ``rest_quantile`` quantile of that smoothed speed over the whole
-   recording, floored at 2 % of its 99th percentile (so a perfectly still synthetic rest does not
-   give a zero threshold) and capped at ``max_rest_level`` (a recording that never rests would
-   otherwise put its "rest" inside the motion and cut it at every slower moment);
+   recording, floored at 2 % of its 99th percentile and at ``min_rest_level`` (so a perfectly
+   still rest does not make numerical noise a movement) and capped at ``max_rest_level`` (a
+   recording that never rests would otherwise put its "rest" inside the motion and cut it at
+   every slower moment);
 3. hysteresis: a moving stretch is a run of frames above ``leave × rest`` that somewhere exceeds
    ``enter × rest`` (with :attr:`SegmentParams.threshold` set, ``enter`` and ``leave`` are
    replaced by an absolute speed: a movement starts above it and lasts while the speed stays
@@ -72,6 +73,8 @@ class SegmentParams:
     max_rest_level
         Highest rest level believed, units/s (None: no cap); the sensor noise at rest stays
         below it, the motion of a recording without rest does not.
+    min_rest_level
+        Lowest rest level, units/s: speeds a few times this are never movement.
     smooth_s
         Width of the centred moving average on the speed, s (0: none).
     min_rest_s
@@ -92,6 +95,7 @@ class SegmentParams:
     leave: float = 2.5
     rest_quantile: float = 0.1
     max_rest_level: float | None = None
+    min_rest_level: float = 0.0
     smooth_s: float = 0.1
     min_rest_s: float = 1.0
     min_length_s: float = 0.5
@@ -106,6 +110,7 @@ class SegmentParams:
             ("leave", self.leave, 0 < self.leave <= self.enter),
             ("rest_quantile", self.rest_quantile, 0 < self.rest_quantile < 1),
             ("max_rest_level", self.max_rest_level, (self.max_rest_level or 1.0) > 0),
+            ("min_rest_level", self.min_rest_level, self.min_rest_level >= 0),
             ("smooth_s", self.smooth_s, self.smooth_s >= 0),
             ("min_rest_s", self.min_rest_s, self.min_rest_s >= 0),
             ("min_length_s", self.min_length_s, self.min_length_s >= 0),
@@ -268,6 +273,7 @@ def motion_intervals(
     rest = max(float(np.quantile(s, params.rest_quantile)), 0.02 * float(np.quantile(s, 0.99)))
     if params.max_rest_level is not None:
         rest = min(rest, params.max_rest_level)
+    rest = max(rest, params.min_rest_level)
     if params.threshold is None:
         enter, leave = params.enter * rest, params.leave * rest
     else:  # absolute: the threshold starts a movement, the same ratio ends it

@@ -73,12 +73,16 @@ ARM_JOINTS: tuple[str, ...] = tuple(
 )
 """The 4-DOF arm joints of seed 003 (Fig. 7), in Pepper/NAO naming: the default for speeds."""
 
-DEFAULT_JOINT_PARAMS = DEFAULT_PARAMS.with_(hold_distance=0.3, max_rest_level=0.3)
-"""Default for joint trajectories: relative thresholds with the rest level capped at 0.3 rad/s;
-a still stretch with some arm joint more than 0.3 rad (17°) from its rest angle is a hold (see
-docs/recognition.md)."""
-DEFAULT_KEYPOINT_PARAMS = DEFAULT_PARAMS.with_(hold_distance=0.2, max_rest_level=0.1)
-"""Default for metric keypoints: relative thresholds with the rest level capped at 0.1 m/s; a
+DEFAULT_JOINT_PARAMS = DEFAULT_PARAMS.with_(
+    hold_distance=0.3, max_rest_level=0.13, min_rest_level=0.01
+)
+"""Default for joint trajectories: relative thresholds with the rest level capped at 0.13 rad/s
+(robot animations never rest) and floored at 0.01 rad/s; a still stretch with some arm joint
+more than 0.3 rad (17°) from its rest angle is a hold (see docs/recognition.md)."""
+DEFAULT_KEYPOINT_PARAMS = DEFAULT_PARAMS.with_(
+    hold_distance=0.2, max_rest_level=0.1, min_rest_level=0.005
+)
+"""Default for metric keypoints: relative thresholds with the rest level in [0.005, 0.1] m/s; a
 still stretch with a wrist more than 0.2 m from its rest position is a hold (see
 docs/recognition.md)."""
 

@@ -32,6 +32,7 @@ def _oracle(t: np.ndarray, s: np.ndarray, p: SegmentParams) -> tuple[list[tuple[
     rest = max(q(p.rest_quantile), 0.02 * q(0.99))
     if p.max_rest_level is not None:
         rest = min(rest, p.max_rest_level)
+    rest = max(rest, p.min_rest_level)
     enter, leave = p.enter * rest, p.leave * rest
     runs: list[list[int]] = []
     i = 0

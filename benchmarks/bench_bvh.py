@@ -59,7 +59,7 @@ def _ours(path: Path) -> tuple[float, int, int]:
     t0, c0 = time.perf_counter(), time.process_time()
     bvh = parse_bvh(path)
     t1, c1 = time.perf_counter(), time.process_time()
-    pos, _ = forward_kinematics(bvh.hierarchy, bvh.motion)
+    forward_kinematics(bvh.hierarchy, bvh.motion)
     t2, c2 = time.perf_counter(), time.process_time()
     print(
         f"   {bvh.n_frames} frames: parse {t1 - t0:.2f} s wall ({c1 - c0:.2f} s CPU), "

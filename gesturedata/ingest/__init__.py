@@ -3,8 +3,9 @@
 Reads MCAP files (ROS 2 CDR and the project's JSON keypoint channel, zstd/lz4 chunks), ROS 1
 bags and rosbag2 folders (sqlite3 or MCAP storage, split bags), OpenPose ``--write_json`` folders,
 MediaPipe CSV trials and BVH motion capture (any common rig, or a TOML mapping); returns a
-:class:`~gesturedata.types.Recording` holding keypoints (:class:`~gesturedata.types.PeopleSequence`),
-depth images, camera intrinsics and robot joint states. ``inspect`` lists what a recording holds. See ``docs/ingest.md`` for every format.
+:class:`~gesturedata.types.Recording` holding keypoints
+(:class:`~gesturedata.types.PeopleSequence`), depth images, camera intrinsics and robot joint
+states. ``inspect`` lists what a recording holds. See ``docs/ingest.md`` for every format.
 
 Public names: ``read``, ``read_mediapipe``, ``inspect``, ``InspectResult``, ``TopicInfo``,
 ``SUPPORTED_FORMATS``, ``KEYPOINTS_SCHEMA``, ``KEYPOINTS_JSONSCHEMA``, ``keypoints_json``.

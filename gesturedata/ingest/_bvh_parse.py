@@ -356,6 +356,8 @@ def parse_bvh(path: str | Path) -> BvhFile:
         raw = p.read_bytes()
     except OSError as err:
         raise IngestError(f"cannot read {p}: {err}", path=p) from err
+    if raw.startswith(b"\xef\xbb\xbf"):  # UTF-8 byte order mark
+        raw = raw[3:]
     m = re.search(rb"^[ \t]*MOTION[ \t\r]*$", raw, re.MULTILINE)
     if m is None:
         raise IngestError(
@@ -364,7 +366,7 @@ def parse_bvh(path: str | Path) -> BvhFile:
             path=p,
         )
     head = raw[: m.start()].decode("latin-1").splitlines()
-    first = next((ln.strip().lstrip("\ufeff") for ln in head if ln.strip()), "")
+    first = next((ln.strip() for ln in head if ln.strip()), "")
     if first != "HIERARCHY":
         raise IngestError(f"{p}: does not start with HIERARCHY: not a BVH file", path=p)
     hier = parse_hierarchy(p, head)

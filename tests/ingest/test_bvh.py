@@ -342,3 +342,13 @@ def test_user_mapping_file_and_its_errors(tmp_path: Path, bvh_dir: Path) -> None
         'RShoulder = "Rupper"\nRElbow = "Rlower"\nRWrist = "Rpalm"\nMidHip = "Hips"\n'
     )
     assert read(path).people.provenance.steps[0]["mapping"] == "user mapping"  # type: ignore[union-attr]
+
+
+def test_crlf_bom_and_trailing_spaces_read_the_same(tmp_path: Path, bvh_dir: Path) -> None:
+    src = (bvh_dir / "test_freebvh.bvh").read_bytes()
+    odd = b"\xef\xbb\xbf" + src.replace(b"\n", b"  \r\n")
+    path = tmp_path / "windows.bvh"
+    path.write_bytes(odd)
+    a, b = parse_bvh(bvh_dir / "test_freebvh.bvh"), parse_bvh(path)
+    assert a.hierarchy.names == b.hierarchy.names
+    np.testing.assert_array_equal(a.motion, b.motion)

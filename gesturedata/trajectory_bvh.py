@@ -53,7 +53,8 @@ def _zyx_deg(m: F64) -> F64:
     lock = np.abs(sy) > 1 - 1e-12
     a = np.where(lock, 0.0, np.arctan2(m[:, 1, 0], m[:, 0, 0]))
     c = np.where(lock, np.arctan2(-m[:, 1, 2], m[:, 1, 1]), np.arctan2(m[:, 2, 1], m[:, 2, 2]))
-    return np.degrees(np.stack([a, b, c], axis=1))
+    out: F64 = np.degrees(np.stack([a, b, c], axis=1))
+    return out
 
 
 def write_bvh(

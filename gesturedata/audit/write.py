@@ -207,7 +207,11 @@ def audit_blueprint(logged: Sequence[dict[str, Any]]) -> rrb.Blueprint:
 
 
 def _items_from_source(
-    source: Path, robot: str | None, topic: str | None, fps: float | None
+    source: Path,
+    robot: str | None,
+    topic: str | None,
+    fps: float | None,
+    read_options: dict[str, Any] | None = None,
 ) -> tuple[list[AuditItem], str]:
     if source.is_dir() and (source / "manifest.json").is_file():
         from gesturedata.dataset.folder import read_dataset
@@ -250,7 +254,9 @@ def _items_from_source(
     from gesturedata.pipeline import recording_to_trajectory
 
     robot = robot or "pepper"
-    res = recording_to_trajectory(source, topic=topic, fps=fps, robot=robot)
+    res = recording_to_trajectory(
+        source, topic=topic, fps=fps, robot=robot, read_options=read_options
+    )
     name = source.name if source.is_dir() or not source.suffix else source.stem
     return [AuditItem(name, res.trajectory, res.keypoints, res.raw)], robot
 
@@ -262,6 +268,7 @@ def write_audit(
     robot: str | None = None,
     topic: str | None = None,
     fps: float | None = None,
+    read_options: dict[str, Any] | None = None,
 ) -> Path:
     """Write a rerun recording of a dataset folder or one recording (contents in the module
     docstring), with its blueprint.
@@ -277,6 +284,9 @@ def write_audit(
         Robot model (default: the dataset's robot, else ``"pepper"``).
     topic, fps
         For a recording: keypoint topic, and frame rate when the file has no timestamps, Hz.
+    read_options
+        For a recording: further :func:`gesturedata.ingest.read` options (BVH ``units``, ``up``,
+        ``mapping``, ``keep_tpose``).
 
     Returns
     -------
@@ -288,7 +298,7 @@ def write_audit(
     AuditError
         When the source is missing or the robot does not match the dataset's.
     """
-    items, robot_name = _items_from_source(Path(source), robot, topic, fps)
+    items, robot_name = _items_from_source(Path(source), robot, topic, fps, read_options)
     return write_items(items, out_rrd, robot=robot_name, recording_id=f"audit-{Path(source).name}")
 
 

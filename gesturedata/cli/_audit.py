@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
 from gesturedata.cli._common import emit_json, json_option
 
 
@@ -32,6 +33,7 @@ from gesturedata.cli._common import emit_json, json_option
     default=None,
     help="Recording: frame rate of files without timestamps, Hz.",
 )
+@bvh_options
 @json_option
 def command(
     source: Path,
@@ -39,13 +41,24 @@ def command(
     robot: str | None,
     topic: str | None,
     fps: float | None,
+    units: str | None,
+    up: str | None,
+    mapping: Path | None,
+    keep_tpose: bool,
     as_json: bool,
 ) -> None:
     """Write a rerun recording of SOURCE (a recording or a dataset folder): the human and robot
     skeletons side by side and the joint curves with limits. Open it with `rerun FILE.rrd`."""
     from gesturedata.audit import write_audit
 
-    path = write_audit(source, out, robot=robot, topic=topic, fps=fps)
+    path = write_audit(
+        source,
+        out,
+        robot=robot,
+        topic=topic,
+        fps=fps,
+        read_options=bvh_read_options(units, up, mapping, keep_tpose),
+    )
     if as_json:
         emit_json({"out": str(path), "bytes": path.stat().st_size})
     else:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
 from gesturedata.cli._common import (
     emit_json,
     force_option,
@@ -30,6 +31,7 @@ from gesturedata.cli._common import (
 @click.option("--topic", default=None, help="Recording: keypoint topic to read.")
 @fps_option(help="Recording: frame rate of files without timestamps, Hz.")
 @force_option
+@bvh_options
 @json_option
 def command(
     source: Path,
@@ -38,6 +40,10 @@ def command(
     topic: str | None,
     fps: float | None,
     force: bool,
+    units: str | None,
+    up: str | None,
+    mapping: Path | None,
+    keep_tpose: bool,
     as_json: bool,
 ) -> None:
     """Write a rerun recording of SOURCE (a recording or a dataset folder): the human and robot
@@ -45,7 +51,14 @@ def command(
     from gesturedata.audit import write_audit
 
     refuse_existing(out, force)
-    path = write_audit(source, out, robot=robot, topic=topic, fps=fps)
+    path = write_audit(
+        source,
+        out,
+        robot=robot,
+        topic=topic,
+        fps=fps,
+        read_options=bvh_read_options(units, up, mapping, keep_tpose),
+    )
     if as_json:
         emit_json({"out": str(path), "bytes": path.stat().st_size})
     else:

@@ -67,7 +67,9 @@ class FiniteFloatRange(click.FloatRange):
         return out
 
 
-def robot_option(*, default: str | None = "pepper", help: str = "Robot to retarget onto.") -> Any:
+def robot_option(
+    *, default: str | None = "pepper", help: str = "Robot to retarget onto."
+) -> Callable[[F], F]:
     """``--robot`` with the choices of :data:`gesturedata.robots.KNOWN_ROBOTS`."""
     return click.option(
         "--robot",
@@ -80,7 +82,7 @@ def robot_option(*, default: str | None = "pepper", help: str = "Robot to retarg
 
 def rate_option(
     *, default: float | None = DEFAULT_RATE_HZ, help: str = "Output frame rate, Hz."
-) -> Any:
+) -> Callable[[F], F]:
     """``--rate`` (stored as ``rate_hz``): a positive number of Hz, at most 1 kHz."""
     return click.option(
         "--rate",
@@ -94,14 +96,14 @@ def rate_option(
 
 def fps_option(
     *, help: str = "Frame rate of files without timestamps (OpenPose JSON folders), Hz."
-) -> Any:
+) -> Callable[[F], F]:
     """``--fps``: a positive, finite number of Hz, at most 1 kHz; no default (the data's)."""
     return click.option(
         "--fps", type=FiniteFloatRange(min=0, min_open=True, max=1000.0), default=None, help=help
     )
 
 
-def method_option(*, default: str | None = DEFAULT_METHOD) -> Any:
+def method_option(*, default: str | None = DEFAULT_METHOD) -> Callable[[F], F]:
     """``--method``: the arm inverse kinematics, one of :data:`METHODS`."""
     return click.option(
         "--method",

@@ -94,13 +94,13 @@ def _ros1_chunk_compressions(fh: BinaryIO, size: int) -> dict[str, int]:
         i = 0
         while i + 4 <= len(header):
             (flen,) = struct.unpack_from("<I", header, i)
-            name, _, value = header[i + 4 : i + 4 + flen].partition(b"=")
-            fields[name] = value
+            key, _, value = header[i + 4 : i + 4 + flen].partition(b"=")
+            fields[key] = value
             i += 4 + flen
         (dlen,) = struct.unpack("<I", fh.read(4))
         if fields.get(b"op") == bytes([_ROS1_CHUNK]):
-            name = fields.get(b"compression", b"none").decode("ascii", "replace")
-            out[name] = out.get(name, 0) + 1
+            comp = fields.get(b"compression", b"none").decode("ascii", "replace")
+            out[comp] = out.get(comp, 0) + 1
         pos += 4 + hlen + 4 + dlen
         fh.seek(pos)
     return out

@@ -71,6 +71,7 @@ def resample_trajectory(traj: JointTrajectory, rate_hz: float) -> JointTrajector
         segments=np.concatenate(seg_out) if seg_out else np.zeros(0, dtype=np.int32),
         clipped=np.concatenate(clip_out) if traj.clipped is not None and clip_out else None,
         provenance=traj.provenance.with_step("resample", rate_hz=float(rate_hz)),
+        sample_rate_hz=float(rate_hz),
     )
 
 

@@ -279,6 +279,11 @@ class JointTrajectory:
         (T, J) bool, True where retargeting clipped a value to a limit, or None.
     provenance
         Source and steps.
+    sample_rate_hz
+        The rate of the uniform grid the frames lie on, Hz, when the trajectory was sampled on
+        one (:func:`gesturedata.trajectory.resample_trajectory`, generators); None otherwise.
+        Carried with the data so that later stages (datasets, metrics) use the rate it was made
+        at instead of re-estimating it; :meth:`rate_hz` estimates it from the timestamps.
     """
 
     times: F64
@@ -289,6 +294,7 @@ class JointTrajectory:
     segments: I32 | None = None
     clipped: BoolArr | None = None
     provenance: Provenance = field(default_factory=Provenance)
+    sample_rate_hz: float | None = None
 
     @property
     def n_frames(self) -> int:

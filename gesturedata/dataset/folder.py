@@ -117,6 +117,37 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _dataset_rate(recordings: Sequence[DatasetRecording], params: dict[str, Any] | None) -> float:
+    """The dataset's frame rate, Hz: the rate the trajectories carry (``sample_rate_hz``), else
+    the one rate their timestamps show; a ``params["rate_hz"]`` that says otherwise is an error
+    (it documents the rate, it never overrides the data)."""
+    carried = {
+        r.trajectory.sample_rate_hz for r in recordings if r.trajectory.sample_rate_hz is not None
+    }
+    if len(carried) > 1:
+        raise DatasetError(
+            f"the recordings are sampled at different rates {sorted(carried)} Hz; resample them "
+            "to one rate first",
+            field="rate_hz",
+            value=sorted(carried),
+        )
+    if carried:
+        rate_hz = float(next(iter(carried)))
+    else:
+        rates = {round(r.trajectory.rate_hz(), 6) for r in recordings if r.trajectory.n_frames > 1}
+        rate_hz = float(next(iter(rates))) if len(rates) == 1 else float("nan")
+    stated = None if not params or "rate_hz" not in params else float(params["rate_hz"])
+    if stated is not None:
+        if np.isfinite(rate_hz) and not np.isclose(stated, rate_hz, rtol=1e-6, atol=0.0):
+            raise DatasetError(
+                f"params say rate_hz = {stated:g} Hz but the recordings are at {rate_hz:g} Hz",
+                field="rate_hz",
+                value=stated,
+            )
+        rate_hz = stated if not np.isfinite(rate_hz) else rate_hz
+    return rate_hz
+
+
 def write_dataset(
     out: str | Path,
     recordings: Sequence[DatasetRecording],
@@ -163,10 +194,7 @@ def write_dataset(
             "--force; pick another output folder",
             path=target,
         )
-    rates = {round(r.trajectory.rate_hz(), 6) for r in recordings if r.trajectory.n_frames > 1}
-    rate_hz = float(next(iter(rates))) if len(rates) == 1 else float("nan")
-    if params and "rate_hz" in params:
-        rate_hz = float(params["rate_hz"])
+    rate_hz = _dataset_rate(recordings, params)
     unit_sets: list[UnitSet] = []
     per_rec: list[dict[str, Any]] = []
     clipped_total = dict.fromkeys(joints, 0)

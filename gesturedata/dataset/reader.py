@@ -86,6 +86,7 @@ class Dataset:
                 topic=src.get("topic"),
                 steps=tuple(meta.get("steps", ())),
             ),
+            sample_rate_hz=self.rate_hz if np.isfinite(self.rate_hz) else None,
         )
 
     def trajectories(self) -> dict[str, JointTrajectory]:

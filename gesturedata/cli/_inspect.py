@@ -22,7 +22,7 @@ def _size(n: int) -> str:
 
 
 def _time(iso: str | None, ns: int) -> str:
-    return "unknown (no clock)" if iso is None else f"{iso} ({ns / 1e9:.9f})"
+    return "unknown (no clock)" if iso is None else f"{iso} ({ns // 10**9}.{ns % 10**9:09d})"
 
 
 def format_inspect(res: InspectResult) -> list[str]:
@@ -51,7 +51,11 @@ def format_inspect(res: InspectResult) -> list[str]:
             for i, (c, w) in enumerate(zip(r, widths, strict=True))
         )
         lines.append("  " + "  ".join(cells).rstrip())
-    readable = ", ".join(res.readable_as) if res.readable_as else "nothing gesturedata can convert"
+    parts = []
+    for role in res.readable_as:
+        names = [t.name for t in res.topics if t.role == role]
+        parts.append(f"{role} ({', '.join(names)})" if names and names != [role] else role)
+    readable = ", ".join(parts) if parts else "nothing gesturedata can convert"
     lines.append(f"readable:    {readable}")
     lines.append(f"needs:       {' '.join(res.needs) if res.needs else 'no options'}")
     lines.extend(f"note:        {n}" for n in res.notes)

@@ -1,4 +1,4 @@
-"""``gesturedata keypose``: key-posture imitation of a trajectory or a dataset (seed 001)."""
+"""``gesturedata keypose``: key-posture imitation of a trajectory or a dataset (De Silva et al.)."""
 
 from __future__ import annotations
 

@@ -88,7 +88,7 @@ def command(
     p_values: str | None,
     as_json: bool,
 ) -> None:
-    """Compare two systems' ratings per item (seed 000 Table 3)."""
+    """Compare two systems' ratings per item (Zabala et al. (2022), Table 3)."""
     from gesturedata.metrics.stats import (
         compare_systems,
         decisions_from_p_values,

@@ -1,4 +1,5 @@
-"""Text-driven gestures (seed 002): words in, synchronised rule-based robot gestures out.
+"""Text-driven gestures (Ng-Thow-Hing et al., 2010): words in, synchronised rule-based robot
+gestures out.
 
 Text with optional style tags is split into words (:mod:`.text`), timed from a Praat TextGrid
 or from syllable counts (:mod:`.timing`) and tagged with parts of speech (:mod:`.pos`); one

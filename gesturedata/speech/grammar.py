@@ -21,8 +21,8 @@ of no gesture. Rules, after the seed's examples:
 
 References
 ----------
-Ng-Thow-Hing V. et al. "Synchronized gesture and speech production for humanoid robots", sections
-III and IV-C (seed 002).
+Ng-Thow-Hing et al. (2010), "Synchronized gesture and speech production for humanoid robots",
+sections III and IV-C.
 """
 
 from __future__ import annotations

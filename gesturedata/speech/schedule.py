@@ -1,4 +1,5 @@
-"""From chosen gestures and word timings to continuous joint motion (seed 002, section IV-D).
+"""From chosen gestures and word timings to continuous joint motion (Ng-Thow-Hing et al.
+(2010), section IV-D).
 
 Every stroke starts on the first word boundary of its span and lasts at least to the end of its
 last word (longer when the lexeme needs it and the next stroke leaves room). The style of the
@@ -23,8 +24,8 @@ at the centroid of the active hands (forward kinematics), fading in and out arou
 
 References
 ----------
-Ng-Thow-Hing V. et al. "Synchronized gesture and speech production for humanoid robots", section
-IV-D, eq. 3 (seed 002).
+Ng-Thow-Hing et al. (2010), "Synchronized gesture and speech production for humanoid robots",
+section IV-D, eq. 3.
 """
 
 from __future__ import annotations

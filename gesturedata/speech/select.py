@@ -1,4 +1,4 @@
-"""Gesture-type selection by expressivity (seed 002, eqs. 1–2).
+"""Gesture-type selection by expressivity (Ng-Thow-Hing et al. (2010), eqs. 1–2).
 
 Each type i has a Gaussian weight over expressivity x ∈ [0, 1], ``w_i(x) = exp(−(x − μ_i)² /
 (2 σ_i²)) / (σ_i √(2π))`` (eq. 1); over the set C of types proposed for a word the probability of
@@ -10,8 +10,8 @@ span covers are not selected again.
 
 References
 ----------
-Ng-Thow-Hing V. et al. "Synchronized gesture and speech production for humanoid robots", section
-IV-B, eqs. 1–2 and Fig. 4 (seed 002).
+Ng-Thow-Hing et al. (2010), "Synchronized gesture and speech production for humanoid robots",
+section IV-B, eqs. 1–2 and Fig. 4.
 """
 
 from __future__ import annotations

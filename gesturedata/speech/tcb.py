@@ -14,7 +14,7 @@ at each key); lowering it below 0 makes the curve rounder and wider.
 References
 ----------
 Kochanek D. H. U., Bartels R. H. "Interpolating splines with local tension, continuity, and bias
-control", SIGGRAPH 1984; cited by Ng-Thow-Hing V. et al., section IV-D (seed 002).
+control", SIGGRAPH 1984; cited by Ng-Thow-Hing et al. (2010), section IV-D.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Input text with style tags, split into words (seed 002, section III).
+"""Input text with style tags, split into words (Ng-Thow-Hing et al. (2010), section III).
 
 Tags: ``<excited>…</excited>``, ``<neutral>…</neutral>`` and ``<calm>…</calm>`` set the style of
 the words they enclose (they may nest; the innermost wins; outside any tag the style is

@@ -12,8 +12,8 @@ a comma adds a short pause and a sentence end a longer one.
 
 References
 ----------
-Ng-Thow-Hing V. et al. "Synchronized gesture and speech production for humanoid robots", section
-III (word timings from the text-to-speech engine) (seed 002).
+Ng-Thow-Hing et al. (2010), "Synchronized gesture and speech production for humanoid robots",
+section III (word timings from the text-to-speech engine).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Reads Likert questionnaires (CSV, long or wide form), tests each item with the paired Wilcoxon
 signed-rank test (matching R's ``wilcox.test(x, y, paired = TRUE)``), corrects across items
-(Bonferroni, as seed 000 does, or Holm) and reports seed 000's Table 3.
+(Bonferroni, as Zabala et al. (2022) do, or Holm) and reports Table 3 of Zabala et al. (2022).
 
 Public names
 ------------

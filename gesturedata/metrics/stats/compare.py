@@ -1,4 +1,4 @@
-"""Paired comparison of two systems over questionnaire items (seed 000 Table 3).
+"""Paired comparison of two systems over questionnaire items (Zabala et al. (2022), Table 3).
 
 For each item: the participants who rated both systems, mean ± SD of each system's ratings over
 those pairs (sample SD, ddof = 1), the Wilcoxon signed-rank test of the paired differences
@@ -7,7 +7,7 @@ multiple-comparison correction across items (Bonferroni by default, Holm as an o
 
 References
 ----------
-Zabala et al. (seed 000), section 4.2 and Table 3.
+Zabala et al. (2022), section 4.2 and Table 3.
 """
 
 from __future__ import annotations
@@ -217,9 +217,9 @@ def compare_systems(
     system_a, system_b
         Systems to compare; differences are ``a - b``.
     alpha
-        Family-wise significance level (0.05 in seed 000).
+        Family-wise significance level (0.05 in Zabala et al. (2022)).
     correction
-        ``"bonferroni"`` (seed 000) or ``"holm"``.
+        ``"bonferroni"`` (Zabala et al. (2022)) or ``"holm"``.
     zero_method, continuity, method
         Passed to :func:`~gesturedata.metrics.stats.paired_wilcoxon` (R's defaults).
 
@@ -333,7 +333,7 @@ def _fmt_p(p: float) -> str:
 
 
 def format_table(report: StatsReport) -> str:
-    """The report as a text table shaped like seed 000 Table 3."""
+    """The report as a text table shaped like Zabala et al. (2022), Table 3."""
     head = [
         "item",
         f"{report.system_a} (mean ± SD)",

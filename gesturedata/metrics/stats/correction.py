@@ -1,4 +1,4 @@
-"""Multiple-comparison corrections: Bonferroni (default, as in seed 000) and Holm.
+"""Multiple-comparison corrections: Bonferroni (default, as in Zabala et al. (2022)) and Holm.
 
 Adjusted p-values follow R's ``p.adjust``: Bonferroni ``min(1, m p)``; Holm's step-down
 ``max_{j <= i} min(1, (m - j + 1) p_(j))`` over the ascending p-values. A hypothesis is rejected
@@ -7,7 +7,7 @@ when its adjusted p-value is below α, which is the same as comparing the raw p-
 
 References
 ----------
-Zabala et al. (seed 000), section 4.2: six hypotheses, α = 0.05 / 6 = 0.0083.
+Zabala et al. (2022), section 4.2: six hypotheses, α = 0.05 / 6 = 0.0083.
 """
 
 from __future__ import annotations
@@ -158,7 +158,7 @@ def decisions_from_p_values(
     Parameters
     ----------
     p
-        Hypothesis name -> raw p-value, e.g. seed 000 Table 3's six items.
+        Hypothesis name -> raw p-value, e.g. Table 3 of Zabala et al. (2022): its six items.
     alpha
         Family-wise significance level.
     correction

@@ -1,9 +1,10 @@
-"""A deterministic, SIMULATED example questionnaire shaped like seed 000's study (Table 3).
+"""A deterministic, SIMULATED example questionnaire shaped like the study of Zabala et al.
+(2022), Table 3.
 
 The ratings are drawn at random (seeded), not collected from people: they exist to exercise the
 readers, the tests and ``gesturedata stats``. Each simulated participant rates two systems on the
-six items of seed 000 section 4.2 on a five-point Likert scale; per-item means are set near the
-seed's Table 3 so the example prints a table of the same shape.
+six items of Zabala et al. (2022), section 4.2, on a five-point Likert scale; per-item means are
+set near the paper's Table 3 so the example prints a table of the same shape.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from gesturedata._files import atomic_file
 __all__ = ["EXAMPLE_ITEMS", "EXAMPLE_SYSTEMS", "write_example_questionnaire"]
 
 EXAMPLE_SYSTEMS = ("OpenPose_GAN", "OpenNI_GAN")
-"""The two systems of seed 000 Table 3."""
+"""The two systems of Zabala et al. (2022), Table 3."""
 
 EXAMPLE_ITEMS: dict[str, tuple[float, float]] = {
     "naturalness": (3.72, 3.36),
@@ -28,7 +29,7 @@ EXAMPLE_ITEMS: dict[str, tuple[float, float]] = {
     "synchronization": (3.56, 3.49),
     "liking": (3.78, 3.44),
 }
-"""Item -> target means (system A, system B), from seed 000 Table 3."""
+"""Item -> target means (system A, system B), from Zabala et al. (2022), Table 3."""
 
 
 def write_example_questionnaire(

@@ -6,7 +6,7 @@ participant and one column per item × system, named by a pattern such as ``"{it
 The form is detected from the header unless given. Every reader call returns a
 :class:`QuestionnaireTable` whose ``columns`` lines say how each column was understood.
 
-Validation (METRICS.md): ratings must be numbers within the declared scale, a participant may
+Validation (docs/metrics.md): ratings must be numbers within the declared scale, a participant may
 answer an (item, system) once, and empty cells (``""``, ``NA``, ``NaN``) are missing answers; the
 pairing of systems is checked per item by :func:`~gesturedata.metrics.stats.compare_systems`.
 Errors name the file, the CSV line (the header is line 1) and the column.

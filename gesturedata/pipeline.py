@@ -15,8 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from gesturedata._files import sha256_path
 from gesturedata.errors import DroppedFramesWarning, GestureDataError, RetargetError
+from gesturedata.ingest import read
 from gesturedata.normalize import DEFAULT_CONFIDENCE, normalize
+from gesturedata.retarget import retarget
 from gesturedata.robots import KNOWN_ROBOTS, get_robot
 from gesturedata.trajectory import resample_trajectory
 from gesturedata.types import (
@@ -75,8 +78,6 @@ def summarize(
     prov = keypoints.provenance if keypoints is not None else traj.provenance
     sha = prov.sha256
     if not sha and Path(rec.path).exists():
-        from gesturedata._files import sha256_path
-
         sha = sha256_path(rec.path)
     seg = traj.segment_ids()
     rate = float(traj.rate_hz()) if traj.n_frames > 1 else float("nan")
@@ -169,8 +170,6 @@ def recording_to_trajectory(
     if isinstance(source, Recording):
         rec = source
     else:
-        from gesturedata.ingest import read
-
         rec = read(source, topic=topic, fps=fps, salvage=salvage)
     if rec.people is None:
         if rec.joints is None:
@@ -183,8 +182,6 @@ def recording_to_trajectory(
         joints = replace(rec.joints, robot=_joint_state_robot(rec.joints, robot, rec.path))
         traj = resample_trajectory(_fill_joint_gaps(joints), rate_hz)
         return PipelineResult(traj, None, None, rec, summarize(traj, None, rec))
-    from gesturedata.retarget import retarget
-
     keypoints = normalize(
         rec,
         person=person,

@@ -7,6 +7,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from gesturedata.animations import read_animation
 from gesturedata.ingest._common import TopicStats, role_of
 from gesturedata.ingest._formats import detect
 from gesturedata.ingest._inspect_storage import storage_info
@@ -198,8 +199,6 @@ def _with_storage(res: InspectResult, path: Path) -> InspectResult:
 
 def _animation(path: Path, fmt: str) -> InspectResult:
     """A robot animation, as ``convert`` reads it (joint values, no retargeting)."""
-    from gesturedata.animations import read_animation
-
     needs_rate = fmt == "choregraphe_py"
     traj = read_animation(path, rate_hz=DEFAULT_RATE_HZ if needs_rate else None)
     n = traj.n_frames

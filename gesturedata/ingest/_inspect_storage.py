@@ -12,6 +12,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
+import yaml
+
+from gesturedata.ingest._mediapipe import SUFFIXES, trial_prefix
+
 __all__ = ["StorageInfo", "storage_info"]
 
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -126,8 +130,6 @@ def _chunks(path: Path, walk: str) -> dict[str, int]:
 
 def _rosbag2_yaml(folder: Path) -> tuple[str, str, str]:
     """``(storage_identifier, compression_format, compression_mode)`` from metadata.yaml."""
-    import yaml
-
     try:
         doc = yaml.safe_load((folder / "metadata.yaml").read_text(encoding="utf-8"))
         info = doc["rosbag2_bagfile_information"]
@@ -151,8 +153,6 @@ def storage_info(path: Path, fmt: str) -> StorageInfo:
         Its format (a key of ``SUPPORTED_FORMATS``, or an animation format).
     """
     if fmt == "mediapipe_csv":
-        from gesturedata.ingest._mediapipe import SUFFIXES, trial_prefix
-
         prefix = trial_prefix(path) or path
         files = [f for f in (Path(f"{prefix}{s}") for s in SUFFIXES) if f.is_file()]
         return StorageInfo("csv", len(files), sum(_file_size(f) for f in files), "none")

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata.robots import get_robot
 from gesturedata.speech.lexicon import LEXICON, REST
 from gesturedata.speech.tcb import tcb_evaluate
 
@@ -240,8 +241,6 @@ def look_at_hands(
         (T, J) copy with the head columns replaced; outside gestures the head is at rest, with a
         fade of 0.3 s in and out.
     """
-    from gesturedata.robots import get_robot
-
     model = get_robot(robot)
     fk = model.forward_kinematics(q, joints)
     neck = np.asarray(model.spec("HeadYaw").xyz, dtype=np.float64)

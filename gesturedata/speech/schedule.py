@@ -1,4 +1,5 @@
-"""From chosen gestures and word timings to continuous joint motion (seed 002, section IV-D).
+"""From chosen gestures and word timings to continuous joint motion (Ng-Thow-Hing et al.
+(2010), section IV-D).
 
 Every stroke starts on the first word boundary of its span and lasts at least to the end of its
 last word (longer when the lexeme needs it and the next stroke leaves room). The style of the
@@ -23,8 +24,8 @@ at the centroid of the active hands (forward kinematics), fading in and out arou
 
 References
 ----------
-Ng-Thow-Hing V. et al. "Synchronized gesture and speech production for humanoid robots", section
-IV-D, eq. 3 (seed 002).
+Ng-Thow-Hing et al. (2010), "Synchronized gesture and speech production for humanoid robots",
+section IV-D, eq. 3.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata.robots import get_robot
 from gesturedata.speech.lexicon import LEXICON, REST
 from gesturedata.speech.tcb import tcb_evaluate
 
@@ -239,8 +241,6 @@ def look_at_hands(
         (T, J) copy with the head columns replaced; outside gestures the head is at rest, with a
         fade of 0.3 s in and out.
     """
-    from gesturedata.robots import get_robot
-
     model = get_robot(robot)
     fk = model.forward_kinematics(q, joints)
     neck = np.asarray(model.spec("HeadYaw").xyz, dtype=np.float64)

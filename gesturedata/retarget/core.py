@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import warnings
 from typing import Any
 
@@ -11,18 +10,27 @@ import numpy.typing as npt
 
 from gesturedata import layouts
 from gesturedata.errors import GestureDataWarning, RetargetError
-from gesturedata.retarget import arms, hands, head
+from gesturedata.retarget import _armstage, hands, head, shape
+from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.robots import RobotModel, get_robot
 from gesturedata.types import JointTrajectory, KeypointSequence
 
-__all__ = ["DEFAULTS", "KNOWN_HEADS", "KNOWN_METHODS", "SUPPORTED_LAYOUTS", "retarget"]
+__all__ = [
+    "DEFAULTS",
+    "KNOWN_HEADS",
+    "KNOWN_METHODS",
+    "KNOWN_SOLVERS",
+    "SUPPORTED_LAYOUTS",
+    "retarget",
+]
 
 F64 = npt.NDArray[np.float64]
 BoolArr = npt.NDArray[np.bool_]
 
 KNOWN_METHODS: tuple[str, ...] = ("closed_form", "pantilt")
 KNOWN_HEADS: tuple[str, ...] = ("3d", "seed")
+KNOWN_SOLVERS = _armstage.KNOWN_SOLVERS
 SUPPORTED_LAYOUTS: tuple[str, ...] = (
     "BODY_25",
     "BODY_25+HANDS",
@@ -42,13 +50,20 @@ DEFAULTS: dict[str, Any] = {
     "wrist_low_scale": 0.5,  # hands: range factor while the wrist is low (chest tablet)
     "percentiles": (5.0, 95.0),  # per-speaker robust range of rangeConv
     "torso_length_m": 0.5,  # fallback neck–hip length when the hips are missing
+    **SOLVER_DEFAULTS,  # limit-aware solver: weights, iterations (limit_aware.SOLVER_DEFAULTS)
 }
 """Retarget parameters and their defaults (every one is recorded in the provenance step)."""
 
 
-def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str,
+def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str, solver: str,
            params: dict[str, Any]) -> tuple[RobotModel, dict[str, Any]]:  # fmt: skip
     where = seq.provenance.file or "the keypoint sequence"
+    if solver not in KNOWN_SOLVERS:
+        raise RetargetError(
+            f"unknown solver {solver!r}; known solvers: {', '.join(KNOWN_SOLVERS)}",
+            field="solver",
+            value=solver,
+        )
     if method not in KNOWN_METHODS:
         raise RetargetError(
             f"unknown method {method!r}; known methods: {', '.join(KNOWN_METHODS)}",
@@ -170,50 +185,6 @@ def _warn_missing(what: str, n_missing: int, n: int, fallback: str) -> None:
         )
 
 
-def _arm(
-    pts: _Points, side: arms.Side, model: RobotModel, method: str, times: F64, p: dict[str, Any]
-) -> F64:
-    s, e, w = pts[f"{side}Shoulder"], pts[f"{side}Elbow"], pts[f"{side}Wrist"]
-    n = s.shape[0]
-    valid = finite_rows(s) & finite_rows(e) & finite_rows(w)
-    with np.errstate(invalid="ignore"):
-        valid &= norm_rows(e - s) >= p["min_bone_m"]
-        valid &= norm_rows(w - e) >= p["min_bone_m"]
-    names = [f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")]
-    neutral = np.array([model.neutral[j] for j in names])
-    every = bool(valid.all())
-    if every:
-        out = _arm_method(s, e, w, side, model, method, times, p)
-    else:
-        out = np.tile(neutral, (n, 1))
-        if valid.any():
-            out[valid] = _arm_method(s[valid], e[valid], w[valid], side, model, method,
-                                     times[valid], p)  # fmt: skip
-    fallback = "held the last valid angles" if valid.any() else "used the neutral arm pose"
-    _warn_missing(f"{side} arm points (Shoulder, Elbow, Wrist)", int((~valid).sum()), n, fallback)
-    return out if every else hold_last(out, valid, neutral)
-
-
-def _arm_method(s: F64, e: F64, w: F64, side: arms.Side, model: RobotModel, method: str,
-                times: F64, p: dict[str, Any]) -> F64:  # fmt: skip
-    if method == "closed_form":
-        return arms.arm_angles(s, e, w, side=side, robot=model, singular_deg=p["singular_deg"],
-                               straight_elbow_deg=p["straight_elbow_deg"])  # fmt: skip
-    try:
-        pantilt = importlib.import_module("gesturedata.retarget.pantilt")
-    except ModuleNotFoundError as err:
-        if err.name != "gesturedata.retarget.pantilt":
-            raise
-        raise RetargetError(
-            "method 'pantilt' is not available in this installation (no "
-            "gesturedata.retarget.pantilt module); use method='closed_form'",
-            field="method",
-            value=method,
-        ) from err
-    out: F64 = pantilt.arm_angles(s, e, w, side=side, robot=model, times=times)
-    return out
-
-
 def _head(pts: _Points, model: RobotModel, mode: str, p: dict[str, Any]) -> F64:
     if mode == "3d":
         yaw, pitch, valid = head.head_angles_3d(
@@ -263,6 +234,9 @@ def _hands(pts: _Points, model: RobotModel, layout: str, p: dict[str, Any]) -> t
     return np.stack(cols, 1), "seed"
 
 
+_ARM = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
+
+
 def retarget(
     seq: KeypointSequence,
     *,
@@ -270,6 +244,7 @@ def retarget(
     mirror: bool = False,
     method: str = "closed_form",
     head: str = "3d",
+    solver: str = "limit_aware",
     **params: Any,
 ) -> JointTrajectory:
     """Map one speaker's body-frame keypoints onto a robot's 14 unit joints.
@@ -292,6 +267,10 @@ def retarget(
     head
         ``"3d"`` (default: nose relative to the ears, no calibration) or ``"seed"`` (seed 000
         eqs. 1–2 with per-speaker range conversion); see :mod:`gesturedata.retarget.head`.
+    solver
+        ``"limit_aware"`` (default: per frame the in-limit arm pose of least weighted upper-arm
+        and forearm direction error, :mod:`gesturedata.retarget.limit_aware`) or
+        ``"closed_form"`` (each joint clipped on its own, the behaviour before issue 12).
     **params
         Overrides of :data:`DEFAULTS`.
 
@@ -300,8 +279,10 @@ def retarget(
     JointTrajectory
         (T, 14) joints :attr:`RobotModel.unit_joints` (rad; hands 0 … 1) within the position
         limits (coupled ones included) and velocity limits, ``clipped`` set where a limit changed
-        a value, segments carried over, and a ``"retarget"`` provenance step with every parameter
-        and ``clipped_frames`` per joint.
+        a value, segments carried over, and a ``"retarget"`` provenance step with every parameter,
+        ``clipped_frames`` per joint, ``solver_counts`` (constrained, not converged and fallback
+        frames, seconds in the constrained frames, per arm) and ``shape_error`` per arm
+        (:func:`gesturedata.retarget.shape.summary`).
 
     Notes
     -----
@@ -317,7 +298,7 @@ def retarget(
         For an unknown robot, method, head mapping or parameter, points that are not metric 3-D
         body-frame, or a shoulder that is missing in every frame.
     """
-    model, p = _check(seq, robot, method, head, params)
+    model, p = _check(seq, robot, method, head, solver, params)
     pts = _Points(seq.points, seq.layout, bool(mirror))
     for name in ("LShoulder", "RShoulder"):
         if not finite_rows(pts[name]).any():
@@ -330,11 +311,14 @@ def retarget(
             )
     times = np.asarray(seq.times, dtype=np.float64)
     head_q = _head(pts, model, head, p)
-    larm = _arm(pts, "L", model, method, times, p)
-    rarm = _arm(pts, "R", model, method, times, p)
+    res = {
+        side: _armstage.arm(pts[f"{side}Shoulder"], pts[f"{side}Elbow"], pts[f"{side}Wrist"],
+                            side, model, method, solver, times, p)  # fmt: skip
+        for side in ("L", "R")
+    }
     hands_q, hands_mode = _hands(pts, model, seq.layout, p)
     q = np.concatenate(
-        [head_q, larm, hands_q[:, 0:2], rarm, hands_q[:, 2:4]], axis=1
+        [head_q, res["L"].q, hands_q[:, 0:2], res["R"].q, hands_q[:, 2:4]], axis=1
     )  # HeadYaw, HeadPitch, L arm, LWristYaw, LHand, R arm, RWristYaw, RHand
     joints = model.unit_joints
     if not np.isfinite(q).all():
@@ -343,7 +327,30 @@ def retarget(
             field="q",
         )
     seg = seq.segments
+    q_pos, _ = model.clip(q, joints)
     q, clipped = model.enforce_limits(q, times, joints, segments=seg)
+    shape_error, solver_counts = {}, {}
+    for side, r in res.items():
+        cols = [joints.index(f"{side}{j}") for j in _ARM]
+        limited = shape.at_limit(q_pos[:, cols], model, side)
+        if r.info is not None:
+            # the solver placed these joints on a limit: count them as clipped
+            cons = np.zeros(q.shape[0], dtype=bool)
+            cons[r.valid] = r.info.constrained
+            clipped[:, cols] |= cons[:, None] & shape.at_bounds(q_pos[:, cols], model, side)
+            solver_counts[side] = {
+                "constrained_frames": int(r.info.constrained.sum()),
+                "not_converged_frames": r.info.not_converged,
+                "fallback_frames": r.info.fallback,
+                "constrained_s": round(r.info.constrained_s, 4),
+            }
+        v = r.valid
+        shape_error[side] = shape.summary(
+            shape.arm_errors_deg(q[v][:, cols], r.u_t, r.f_t, model, side),
+            shape.arm_errors_deg(q_pos[v][:, cols], r.u_t, r.f_t, model, side),
+            limited[v],
+            int((~v).sum()),
+        )
     counts = {j: int(clipped[:, i].sum()) for i, j in enumerate(joints)}
     prov = seq.provenance.with_step(
         "retarget",
@@ -351,9 +358,12 @@ def retarget(
         mirror=bool(mirror),
         method=method,
         head=head,
+        solver=solver,
         hands=hands_mode,
         **{k: (list(v) if isinstance(v, tuple) else v) for k, v in p.items()},
         clipped_frames=counts,
+        solver_counts=solver_counts,
+        shape_error=shape_error,
     )
     return JointTrajectory(
         times=times.copy(),

@@ -1,0 +1,404 @@
+"""Limit-aware arm inverse: the in-limit joint vector that best reproduces the person's arm shape.
+
+Per frame, with ``u*`` and ``f*`` the person's unit upper-arm and forearm directions (body
+frame) and ``u(q)``, ``f(q)`` the robot's (:mod:`gesturedata.retarget._armfk`), the solver returns
+the joint vector ``q = (ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll)`` inside the position
+limits, Pepper's coupled ElbowRoll(ElbowYaw) limit included, that minimises
+
+    ``E(q) = w_u |u(q) − u*|² + w_f |f(q) − f*|² + w_h |h(q) − h*|²``
+
+with ``|a − b|² = 2 − 2 cos ∠(a, b)`` the squared chord between two directions and
+``h = (l_u u + l_f f) / (l_u + l_f)`` the hand point on the robot's own link lengths (shoulder at
+the origin, so ``|h − h*|`` is a fraction of the arm's length). Defaults (:data:`SOLVER_DEFAULTS`):
+``w_u = w_f = 1``, ``w_h = 0``: upper arm and forearm count the same, the hand point not at all.
+
+How:
+
+1. **Closed form, whole arm.** Both shoulder branches of the closed-form inverse
+   (:mod:`gesturedata.retarget.arms`) are completed with their exact elbow; a branch is feasible
+   when all four joints, ElbowRoll's coupled range included, are inside the limits. A feasible
+   branch reproduces the arm exactly (``E = 0``), so the frame is done; where both are, the one
+   whose ShoulderPitch is nearer the previous decided frame's is kept.
+2. **Constrained frames** (no feasible branch): a batched projected Gauss–Newton (damped, with
+   backtracking) on the four joints, over all such frames at once. The coupled limit becomes a
+   box by solving for ``s ∈ [0, 1]`` with ``ElbowRoll = lo(EY) + s (hi(EY) − lo(EY))``; joints at a
+   bound whose gradient points outward are held for the step. Starts: each branch with its
+   shoulder clipped and the elbow solved again for the clipped shoulder, and the best of a coarse
+   ShoulderPitch grid (ShoulderRoll and elbow fitted for each value), so the global minimum is
+   found where the closed-form branch is the wrong one (arm raised sideways, forearm up).
+3. **Warm start.** Up to two sweeps start each constrained frame that jumps (more than 0.05 rad
+   summed over the joints) from the previous frame's solution; it replaces the frame's solution when it is lower, or within ``tie_cost`` and nearer the
+   previous frame (continuity).
+4. **Fallback.** A frame still iterating after ``max_iter`` steps counts as not converged; if its
+   cost is not below the clipped closed form's, the clipped closed form is used. Never NaN.
+
+Cost: about 40 vector operations per Gauss–Newton step on the constrained frames only, plus one
+4×4 solve per frame and step; timings are returned in :class:`SolveInfo`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from gesturedata.retarget import _armfk as fk
+from gesturedata.retarget._fill import hold_last
+from gesturedata.robots import RobotModel
+
+__all__ = ["SOLVER_DEFAULTS", "SolveInfo", "solve_arm"]
+
+F64 = npt.NDArray[np.float64]
+BoolArr = npt.NDArray[np.bool_]
+
+SOLVER_DEFAULTS: dict[str, float] = {
+    "upper_arm_weight": 1.0,  # w_u
+    "forearm_weight": 1.0,  # w_f
+    "hand_weight": 0.0,  # w_h
+    "max_iter": 60,  # Gauss–Newton steps per start
+    "grid_step_deg": 30.0,  # ShoulderPitch grid of the third start
+    "grid_cost": 0.02,  # ... tried where both branch starts cost more (about 8° of one segment)
+    "tie_cost": 1e-6,  # warm start kept if within this cost and nearer the previous frame
+}
+"""Parameters of the limit-aware solver and their defaults (recorded in provenance)."""
+
+
+@dataclass
+class SolveInfo:
+    """What one :func:`solve_arm` call did: counts (frames) and timings (s)."""
+
+    constrained: BoolArr
+    not_converged: int = 0
+    fallback: int = 0
+    constrained_s: float = 0.0
+    iterations: int = 0
+
+
+class _Problem:
+    """Bounds, weights and targets of one arm's constrained problem."""
+
+    def __init__(self, robot: RobotModel, side: str, p: dict[str, Any]) -> None:
+        self.g = fk.geometry(robot, side)
+        self.robot = robot
+        self.er_name = f"{side}ElbowRoll"
+        names = [f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")]
+        self.lo, self.hi, _ = robot.limits(names)
+        self.xlo = np.array([self.lo[0], self.lo[1], self.lo[2], 0.0])
+        self.xhi = np.array([self.hi[0], self.hi[1], self.hi[2], 1.0])
+        lu = float(np.linalg.norm(self.g.d))
+        lf = float(np.linalg.norm(robot.spec(f"{side}WristYaw").xyz))
+        self.wu = float(np.sqrt(p["upper_arm_weight"]))
+        self.wf = float(np.sqrt(p["forearm_weight"]))
+        self.wh = float(np.sqrt(p["hand_weight"]))
+        self.hu, self.hf = lu / (lu + lf), lf / (lu + lf)
+
+        coupled = [c for c in robot.coupled if c.joint == self.er_name]
+        self.bp = np.asarray(coupled[0].breakpoints) if coupled else np.zeros(0)
+        if coupled:
+            lo_b, hi_b = robot.coupled_bounds(self.er_name, self.bp)
+            self.slope_lo = np.diff(lo_b) / np.diff(self.bp)
+            self.slope_hi = np.diff(hi_b) / np.diff(self.bp)
+
+    # ------------------------------------------------------------------ parametrisation
+    def er_bounds(self, ey: F64) -> tuple[F64, F64]:
+        return self.robot.coupled_bounds(self.er_name, ey)
+
+    def er_slopes(self, ey: F64) -> tuple[F64, F64]:
+        """d lo / d EY and d hi / d EY of the coupled ElbowRoll range (0 outside it)."""
+        if self.bp.size < 2:
+            return np.zeros_like(ey), np.zeros_like(ey)
+        k = np.searchsorted(self.bp, ey) - 1
+        inside = (k >= 0) & (k < self.bp.size - 1)
+        k = np.clip(k, 0, self.bp.size - 2)
+        return np.where(inside, self.slope_lo[k], 0.0), np.where(inside, self.slope_hi[k], 0.0)
+
+    def to_q(self, x: F64) -> F64:
+        lo, hi = self.er_bounds(x[:, 2])
+        q = x.copy()
+        q[:, 3] = lo + x[:, 3] * (hi - lo)
+        return q
+
+    def to_x(self, q: F64) -> F64:
+        lo, hi = self.er_bounds(q[:, 2])
+        x = q.copy()
+        x[:, 3] = np.clip((q[:, 3] - lo) / (hi - lo), 0.0, 1.0)
+        return x
+
+    # ------------------------------------------------------------------ cost and Jacobian
+    def cost(self, x: F64, ut: fk.Vec, ft: fk.Vec) -> F64:
+        u, f = fk.directions(self.to_q(x), self.g)
+        du = [u[i] - ut[i] for i in range(3)]
+        df = [f[i] - ft[i] for i in range(3)]
+        c = self.wu**2 * (du[0] ** 2 + du[1] ** 2 + du[2] ** 2)
+        c = c + self.wf**2 * (df[0] ** 2 + df[1] ** 2 + df[2] ** 2)
+        if self.wh:
+            c = c + self.wh**2 * sum((self.hu * a + self.hf * b) ** 2 for a, b in zip(du, df))
+        out: F64 = c
+        return out
+
+    def normal_equations(self, x: F64, ut: fk.Vec, ft: fk.Vec) -> tuple[list[list[F64]], list[F64]]:
+        """Gauss–Newton matrix ``JᵀJ`` (4×4 lists of (N,)) and gradient ``Jᵀr`` in ``x``."""
+        q = self.to_q(x)
+        u, f, du, df = fk.jacobian(q, self.g)
+        n = x.shape[0]
+        zero = np.zeros(n)
+        z3: fk.Vec = (zero, zero, zero)
+        du4 = [du[0], du[1], z3, z3]
+        res = [self.wu * (u[i] - ut[i]) for i in range(3)]
+        res += [self.wf * (f[i] - ft[i]) for i in range(3)]
+        cols = [[self.wu * du4[k][i] for i in range(3)] + [self.wf * df[k][i] for i in range(3)]
+                for k in range(4)]  # fmt: skip
+        if self.wh:
+            res += [self.wh * (self.hu * (u[i] - ut[i]) + self.hf * (f[i] - ft[i]))
+                    for i in range(3)]  # fmt: skip
+            for k in range(4):
+                cols[k] += [self.wh * (self.hu * du4[k][i] + self.hf * df[k][i]) for i in range(3)]
+        # chain rule through ElbowRoll = lo(EY) + s (hi(EY) - lo(EY))
+        lo, hi = self.er_bounds(x[:, 2])
+        dlo, dhi = self.er_slopes(x[:, 2])
+        d_ey = dlo + x[:, 3] * (dhi - dlo)
+        cols[2] = [a + b * d_ey for a, b in zip(cols[2], cols[3])]
+        cols[3] = [b * (hi - lo) for b in cols[3]]
+        hess = [[sum(a * b for a, b in zip(cols[k], cols[m])) for m in range(4)] for k in range(4)]
+        grad = [sum(a * b for a, b in zip(cols[k], res)) for k in range(4)]
+        return hess, grad
+
+
+def _solve4(h: list[list[F64]], g: list[F64]) -> list[F64]:
+    """Solve the symmetric positive definite 4×4 systems ``h x = g`` (Cholesky, per frame)."""
+    ell: list[list[F64]] = [[np.zeros(0)] * 4 for _ in range(4)]
+    for j in range(4):
+        s = h[j][j] - sum((ell[j][k] ** 2 for k in range(j)), np.zeros_like(g[0]))
+        ell[j][j] = np.sqrt(np.maximum(s, 1e-300))
+        for i in range(j + 1, 4):
+            acc = h[i][j] - sum((ell[i][k] * ell[j][k] for k in range(j)), np.zeros_like(g[0]))
+            ell[i][j] = acc / ell[j][j]
+    y: list[F64] = []
+    for i in range(4):
+        y.append((g[i] - sum((ell[i][k] * y[k] for k in range(i)), np.zeros_like(g[0]))) / ell[i][i])
+    out: list[F64] = [np.zeros(0)] * 4
+    for i in (3, 2, 1, 0):
+        acc = y[i] - sum((ell[k][i] * out[k] for k in range(i + 1, 4)), np.zeros_like(g[0]))
+        out[i] = acc / ell[i][i]
+    return out
+
+
+def _gauss_newton(pb: _Problem, x0: F64, ut: fk.Vec, ft: fk.Vec,
+                  max_iter: int) -> tuple[F64, F64, BoolArr, int]:  # fmt: skip
+    """Projected damped Gauss–Newton from (N, 4) box starts ``x0``; returns x, cost, converged."""
+    x = np.clip(x0, pb.xlo, pb.xhi)
+    cost = pb.cost(x, ut, ft)
+    n = x.shape[0]
+    converged = np.zeros(n, dtype=bool)
+    act = np.arange(n)
+    steps = 0
+    for _ in range(max_iter):
+        if act.size == 0:
+            break
+        steps += 1
+        xa = x[act]
+        uta: fk.Vec = (ut[0][act], ut[1][act], ut[2][act])
+        fta: fk.Vec = (ft[0][act], ft[1][act], ft[2][act])
+        hess, grad = pb.normal_equations(xa, uta, fta)
+        free = [
+            ~(((xa[:, k] <= pb.xlo[k] + 1e-12) & (grad[k] > 0))
+              | ((xa[:, k] >= pb.xhi[k] - 1e-12) & (grad[k] < 0)))
+            for k in range(4)
+        ]  # fmt: skip
+        fr = [m.astype(np.float64) for m in free]
+        h = [[hess[k][m] * fr[k] * fr[m] for m in range(4)] for k in range(4)]
+        for k in range(4):
+            h[k][k] = h[k][k] * 1.001 + 1e-9 + (1.0 - fr[k])
+        dx = _solve4(h, [-grad[k] * fr[k] for k in range(4)])
+        step = np.stack(dx, axis=1)
+        best_x, best_c = xa.copy(), cost[act].copy()
+        todo = np.arange(act.size)
+        for a in (1.0, 0.5, 0.2, 0.05):
+            xt = np.clip(xa[todo] + a * step[todo], pb.xlo, pb.xhi)
+            ct = pb.cost(xt, tuple(c[todo] for c in uta), tuple(c[todo] for c in fta))  # type: ignore[arg-type]
+            better = ct < best_c[todo]
+            best_x[todo[better]] = xt[better]
+            best_c[todo[better]] = ct[better]
+            todo = todo[~better]
+            if todo.size == 0:
+                break
+        moved = np.abs(best_x - xa).max(axis=1)
+        gain = cost[act] - best_c
+        x[act], cost[act] = best_x, best_c
+        done = (moved < 1e-8) | (gain <= 1e-14 + 1e-9 * best_c)
+        converged[act[done]] = True
+        act = act[~done]
+    return x, cost, converged, steps
+
+
+def _elbow_exact(sp: F64, sr: F64, f: fk.Vec, pb: _Problem, left: bool) -> tuple[F64, F64]:
+    """ElbowYaw, ElbowRoll (unclipped) that reproduce ``f`` exactly for the given shoulder."""
+    fp = fk.rot_y(-pb.g.tau, fk.rot_z(-sr, fk.rot_y(-sp, f)))
+    er = np.arccos(np.clip(fp[0], -1.0, 1.0))
+    if left:
+        return np.arctan2(-fp[2], -fp[1]), -er
+    return np.arctan2(fp[2], fp[1]), er
+
+
+def _project(sp: F64, sr: F64, f: fk.Vec, pb: _Problem, left: bool) -> F64:
+    """(N, 4) box start: clipped shoulder, the elbow solved again for it, clipped (EY, then ER)."""
+    sp = np.clip(_wrap(sp), pb.lo[0], pb.hi[0])
+    sr = np.clip(sr, pb.lo[1], pb.hi[1])
+    ey, _ = _elbow_exact(sp, sr, f, pb, left)
+    ey = np.clip(ey, pb.lo[2], pb.hi[2])
+    fe = fk.rot_x(-ey, fk.rot_y(-pb.g.tau, fk.rot_z(-sr, fk.rot_y(-sp, f))))
+    er = np.arctan2(fe[1], fe[0])
+    lo, hi = pb.er_bounds(ey)
+    return pb.to_x(np.stack([sp, sr, ey, np.clip(er, lo, hi)], axis=1))
+
+
+def _wrap(a: F64) -> F64:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def _branches(u: fk.Vec, pb: _Problem) -> list[tuple[F64, F64]]:
+    """The two closed-form shoulder solutions (ShoulderPitch wrapped, ShoulderRoll), rad."""
+    g = pb.g
+    s = np.clip(u[1] * np.linalg.norm(g.d) / g.r, -1.0, 1.0)
+    a1 = np.arcsin(s)
+    a2 = np.where(s >= 0, np.pi, -np.pi) - a1
+    phi = np.arctan2(-u[2], u[0])
+    return [(_wrap(phi - np.arctan2(-g.d[2], g.r * np.cos(a))), a - g.delta) for a in (a1, a2)]
+
+
+def _feasible(q: F64, pb: _Problem) -> BoolArr:
+    lo, hi = pb.er_bounds(q[:, 2])
+    eps = 1e-12
+    box = np.all((q[:, :3] >= pb.lo[:3] - eps) & (q[:, :3] <= pb.hi[:3] + eps), axis=1)
+    out: BoolArr = box & (q[:, 3] >= lo - eps) & (q[:, 3] <= hi + eps)
+    return out
+
+
+def _grid_start(u: fk.Vec, f: fk.Vec, pb: _Problem, left: bool, step_deg: float) -> F64:
+    """Best (N, 4) box start over a ShoulderPitch grid, ShoulderRoll and elbow fitted to each."""
+    n = u[0].shape[0]
+    best_x, best_c = np.zeros((n, 4)), np.full(n, np.inf)
+    for sp0 in np.arange(pb.lo[0], pb.hi[0] + 1e-9, np.radians(step_deg)):
+        sp = np.full(n, sp0)
+        ul = fk.rot_y(-sp, u)
+        sr = np.arctan2(ul[1], ul[0]) - pb.g.delta
+        x = _project(sp, sr, f, pb, left)
+        c = pb.cost(x, u, f)
+        better = c < best_c
+        best_x[better], best_c[better] = x[better], c[better]
+    return best_x
+
+
+def solve_arm(u_t: F64, f_t: F64, robot: RobotModel, side: str, fallback_q: F64,
+              params: dict[str, Any] | None = None) -> tuple[F64, SolveInfo]:  # fmt: skip
+    """In-limit arm joints minimising the weighted direction error (module docstring), per frame.
+
+    Parameters
+    ----------
+    u_t, f_t
+        (T, 3) unit upper-arm and forearm directions of the person, body frame, finite.
+    robot, side
+        Robot model and ``"L"``/``"R"``.
+    fallback_q
+        (T, 4) clipped closed-form joints (rad), used where the solver does not converge to
+        something better.
+    params
+        Overrides of :data:`SOLVER_DEFAULTS`.
+
+    Returns
+    -------
+    q, info
+        (T, 4) rad ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll inside the position limits
+        (coupled included), and a :class:`SolveInfo`.
+    """
+    p = {**SOLVER_DEFAULTS, **(params or {})}
+    pb = _Problem(robot, side, p)
+    left = side == "L"
+    n = u_t.shape[0]
+    u, f = fk.as_vec(u_t), fk.as_vec(f_t)
+    cands, feas = [], []
+    for sp, sr in _branches(u, pb):
+        ey, er = _elbow_exact(sp, sr, f, pb, left)
+        q = np.stack([sp, sr, _wrap(ey), er], axis=1)
+        cands.append(q)
+        feas.append(_feasible(q, pb))
+    both = feas[0] & feas[1]
+    constrained = ~(feas[0] | feas[1])
+    # provisional choice; ambiguous frames follow the nearest decided ShoulderPitch
+    pick2 = feas[1] & ~feas[0]
+    out = np.where(pick2[:, None], cands[1], cands[0])
+    neutral_sp = float(robot.neutral.get(f"{side}ShoulderPitch", 0.0))
+    info = SolveInfo(constrained=constrained)
+    t0 = time.perf_counter()
+    idx = np.flatnonzero(constrained)
+    if idx.size:
+        uc, fc = tuple(c[idx] for c in u), tuple(c[idx] for c in f)
+        starts = [_project(q[idx, 0], q[idx, 1], fc, pb, left) for q in cands]  # type: ignore[arg-type]
+        # the ShoulderPitch grid only where both branch starts are poor (> grid_cost)
+        c0 = np.minimum(*(pb.cost(x, uc, fc) for x in starts))  # type: ignore[arg-type]
+        grid = np.flatnonzero(c0 > float(p["grid_cost"]))
+        gs = np.minimum(starts[0], starts[0])
+        if grid.size:
+            gs[grid] = _grid_start(tuple(a[grid] for a in uc), tuple(a[grid] for a in fc), pb,  # type: ignore[arg-type]
+                                   left, float(p["grid_step_deg"]))  # fmt: skip
+        starts.append(gs)
+        m = idx.size
+        # the start of least cost per frame, then Gauss–Newton to convergence
+        costs = np.stack([pb.cost(x, uc, fc) for x in starts])  # type: ignore[arg-type]
+        k = np.argmin(costs, axis=0)
+        x0 = np.stack(starts)[k, np.arange(m)]
+        it = 0
+        xc, cc, convc, it2 = _gauss_newton(pb, x0, uc, fc, int(p["max_iter"]))  # type: ignore[arg-type]
+        info.iterations += it + it2
+        out[idx] = pb.to_q(xc)
+        xc, cc, convc = _warm_sweeps(pb, out, idx, xc, cc, convc, uc, fc, int(p["max_iter"]),
+                                     float(p["tie_cost"]), info)  # type: ignore[arg-type]  # fmt: skip
+        # fallback: a start that did not converge and is no better than the clipped closed form
+        fb = fallback_q[idx]
+        fb_cost = pb.cost(pb.to_x(fb), uc, fc)  # type: ignore[arg-type]
+        bad = (~convc & (cc >= fb_cost)) | ~np.isfinite(cc)
+        info.not_converged = int((~convc).sum())
+        info.fallback = int(bad.sum())
+        qc = pb.to_q(xc)
+        qc[bad] = fb[bad]
+        out[idx] = qc
+    info.constrained_s = time.perf_counter() - t0
+    if both.any():
+        decided = ~both
+        ref = hold_last(out[:, 0], decided, neutral_sp)
+        closer2 = np.abs(_wrap(cands[1][:, 0] - ref)) < np.abs(_wrap(cands[0][:, 0] - ref))
+        out[both] = np.where(closer2[both, None], cands[1][both], cands[0][both])
+    return out, info
+
+
+def _warm_sweeps(pb: _Problem, out: F64, idx: npt.NDArray[np.intp], xc: F64, cc: F64,
+                 convc: BoolArr, uc: fk.Vec, fc: fk.Vec, max_iter: int, tie: float,
+                 info: SolveInfo, sweeps: int = 2, jump: float = 0.05) -> tuple[F64, F64, BoolArr]:  # fmt: skip
+    """Start each constrained frame that jumps from the previous frame's solution (more than
+    ``jump`` rad summed over the four joints) from that solution; keep the result if lower, or
+    if within ``tie`` and nearer the previous frame."""
+    moved = np.ones(out.shape[0], dtype=bool)  # frames whose solution changed last sweep
+    for _ in range(sweeps):
+        prev = np.maximum(idx - 1, 0)
+        d_old = np.abs(_wrap(out[idx] - out[prev])).sum(axis=1)
+        sub = np.flatnonzero((idx > 0) & (d_old > jump) & moved[prev])
+        if sub.size == 0:
+            break
+        prev_q = out[idx[sub] - 1]
+        x, c, conv, it = _gauss_newton(pb, pb.to_x(prev_q), tuple(a[sub] for a in uc),
+                                       tuple(a[sub] for a in fc), max_iter)  # type: ignore[arg-type]  # fmt: skip
+        info.iterations += it
+        q_new = pb.to_q(x)
+        d_new = np.abs(_wrap(q_new - prev_q)).sum(axis=1)
+        take = (c < cc[sub] - tie) | ((c <= cc[sub] + tie) & (d_new < d_old[sub] - 1e-9))
+        if not take.any():
+            break
+        t = sub[take]
+        xc[t], cc[t], convc[t] = x[take], c[take], conv[take]
+        out[idx[t]] = q_new[take]
+        moved[:] = False
+        moved[idx[t]] = True
+    return xc, cc, convc

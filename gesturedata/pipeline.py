@@ -19,7 +19,7 @@ from gesturedata.normalize import DEFAULT_CONFIDENCE, normalize
 from gesturedata.trajectory import resample_trajectory
 from gesturedata.types import JointTrajectory, KeypointSequence, PeopleSequence, Recording
 
-__all__ = ["PipelineResult", "recording_to_trajectory", "summarize"]
+__all__ = ["PipelineResult", "recording_to_trajectory", "shape_error_of", "summarize"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +52,16 @@ def _step_total(steps: tuple[dict[str, Any], ...], key: str) -> int:
     return int(sum(int(s.get(key, 0) or 0) for s in steps))
 
 
+def _retarget_step(traj: JointTrajectory) -> dict[str, Any]:
+    return next((s for s in reversed(traj.provenance.steps) if s.get("step") == "retarget"), {})
+
+
+def shape_error_of(traj: JointTrajectory) -> dict[str, Any] | None:
+    """The per-arm shape error the retarget step recorded (None where there was none)."""
+    out: dict[str, Any] | None = _retarget_step(traj).get("shape_error")
+    return out
+
+
 def summarize(
     traj: JointTrajectory, keypoints: KeypointSequence | None, rec: Recording
 ) -> dict[str, Any]:
@@ -60,7 +70,9 @@ def summarize(
     Keys: ``source`` (path, format, sha256, topic), ``robot``, ``joints``, ``frames``,
     ``segments``, ``rate_hz``, ``duration_s`` (frames / rate, s), ``span_s`` (last − first time,
     s), ``person``, ``dropped_frames`` (frames dropped for long gaps of the arms or torso),
-    ``clipped_frames`` (per joint: frames a position or velocity limit changed), ``counts`` (what
+    ``clipped_frames`` (per joint: frames a position or velocity limit changed), ``shape_error``
+    (per arm, :func:`gesturedata.retarget.shape.summary`; None for a joint-state recording),
+    ``solver_counts`` (per arm: constrained, not converged and fallback frames), ``counts`` (what
     the reader and each normalisation step fixed, masked or filled) and ``steps`` (every step
     with its parameters).
     """
@@ -106,6 +118,8 @@ def summarize(
         "person": keypoints.person if keypoints is not None else None,
         "dropped_frames": _step_total(steps, "dropped_frames"),
         "clipped_frames": clipped,
+        "shape_error": shape_error_of(traj),
+        "solver_counts": _retarget_step(traj).get("solver_counts"),
         "counts": counts,
         "steps": list(steps),
     }
@@ -121,6 +135,7 @@ def recording_to_trajectory(
     mirror: bool = False,
     person: int | None = None,
     method: str = "closed_form",
+    solver: str = "limit_aware",
     salvage: bool = False,
     confidence_threshold: float = DEFAULT_CONFIDENCE,
     max_gap_s: float = 0.2,
@@ -145,6 +160,10 @@ def recording_to_trajectory(
         Speaker track index (default: picked automatically).
     method
         Arm inverse: ``"closed_form"`` or ``"pantilt"``.
+    solver
+        Joint limits: ``"limit_aware"`` (the in-limit arm pose of least shape error) or
+        ``"closed_form"`` (each joint clipped on its own); see
+        :func:`gesturedata.retarget.retarget`.
     confidence_threshold, max_gap_s, cutoff_hz
         Normalisation parameters (:func:`gesturedata.normalize.normalize`).
 
@@ -184,7 +203,7 @@ def recording_to_trajectory(
         cutoff_hz=cutoff_hz,
         rate_hz=rate_hz,
     )
-    traj = retarget(keypoints, robot=robot, mirror=mirror, method=method)
+    traj = retarget(keypoints, robot=robot, mirror=mirror, method=method, solver=solver)
     return PipelineResult(traj, keypoints, rec.people, rec, summarize(traj, keypoints, rec))
 
 

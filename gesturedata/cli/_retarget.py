@@ -35,6 +35,14 @@ __all__ = ["command"]
     show_default=True,
     help="Arm inverse kinematics.",
 )
+@click.option(
+    "--solver",
+    type=click.Choice(["limit-aware", "closed-form"]),
+    default="limit-aware",
+    show_default=True,
+    help="Joint limits: the in-limit arm pose of least shape error, or clip each joint "
+    "(closed-form, the behaviour before).",
+)
 @click.option("--salvage", is_flag=True, help="Read what is readable of a damaged recording.")
 @json_option
 def command(
@@ -47,6 +55,7 @@ def command(
     rate_hz: float,
     person: int | None,
     method: str,
+    solver: str,
     salvage: bool,
     as_json: bool,
 ) -> None:
@@ -63,6 +72,7 @@ def command(
         mirror=mirror,
         person=person,
         method=method.replace("-", "_"),
+        solver=solver.replace("-", "_"),
         salvage=salvage,
     )
     write_trajectory(result.trajectory, output)
@@ -77,3 +87,11 @@ def command(
         f"{summary['duration_s']:.1f} s; {summary['dropped_frames']} input frames dropped, "
         f"{clipped} joint values clipped to limits"
     )
+    for side, se in (summary.get("shape_error") or {}).items():
+        if se["frames"]:
+            click.echo(
+                f"  {side} arm shape error (deg, median / 95th pct): upper arm "
+                f"{se['upper_arm_deg']['median']:.1f} / {se['upper_arm_deg']['p95']:.1f}, forearm "
+                f"{se['forearm_deg']['median']:.1f} / {se['forearm_deg']['p95']:.1f}; "
+                f"{100 * se['at_limit_fraction']:.0f} % of frames at a joint limit"
+            )

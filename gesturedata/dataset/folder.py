@@ -149,6 +149,12 @@ def _pause() -> None:
         time.sleep(float(delay))
 
 
+def _shape_error(t: JointTrajectory) -> Any:
+    """Per-arm shape error of the retargeting (issue 12; None for joint-state recordings)."""
+    steps = [s for s in t.provenance.steps if s.get("step") == "retarget"]
+    return steps[-1].get("shape_error") if steps else None
+
+
 def write_dataset(
     out: str | Path,
     recordings: Sequence[DatasetRecording],
@@ -227,6 +233,7 @@ def write_dataset(
                 "duration_s": float(t.times[-1] - t.times[0]) if t.n_frames else 0.0,
                 "keypoint_layout": rec.keypoints.layout if rec.keypoints is not None else None,
                 "person": rec.keypoints.person if rec.keypoints is not None else None,
+                "shape_error": _shape_error(t),
                 "steps": list(t.provenance.steps),
             }
         )

@@ -164,6 +164,9 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
     header = ["recording", "speaker", "format", "frames read", "frames (resampled)", "segments",
               "units", "dropped", "sha256"]  # fmt: skip
     blocks.append(("table", "Recordings", (header, rec_rows)))
+    if data.get("shape_error") and data["shape_error"][1]:  # issue 12: retargeting shape error
+        blocks.append(("table", "Shape error of the retargeting (robot vs person arm directions)",
+                       tuple(data["shape_error"])))  # fmt: skip
     if data.get("failures"):
         blocks.append(
             ("list", "Recordings that did not convert", [f"{p}: {r}" for p, r in data["failures"]])

@@ -451,6 +451,8 @@ def _figures(
 
 def _data_summary(summary: Any, human: Any) -> dict[str, Any]:
     """The report's data section from the conversion summary and the dataset manifest."""
+    from gesturedata.report.shape_table import shape_error_rows
+
     man = human.manifest
     per_rec = {r["name"]: r for r in man.get("recordings", [])}
     recs = []
@@ -482,6 +484,7 @@ def _data_summary(summary: Any, human: Any) -> dict[str, Any]:
         "clipped_frames": {k: int(v) for k, v in (s.get("clipped_frames") or {}).items()},
         "failures": [[f["path"], f["reason"]] for f in s.get("failures", [])],
         "skipped": [[f["path"], f["reason"]] for f in s.get("skipped", [])],
+        "shape_error": shape_error_rows(man),  # issue 12: per recording and arm
     }
 
 

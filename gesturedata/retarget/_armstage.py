@@ -53,8 +53,17 @@ def warn_missing(what: str, n_missing: int, n: int, fallback: str) -> None:
         )
 
 
-def arm(s: F64, e: F64, w: F64, side: arms.Side, model: RobotModel, method: str, solver: str,
-        times: F64, p: dict[str, Any]) -> ArmResult:  # fmt: skip
+def arm(
+    s: F64,
+    e: F64,
+    w: F64,
+    side: arms.Side,
+    model: RobotModel,
+    method: str,
+    solver: str,
+    times: F64,
+    p: dict[str, Any],
+) -> ArmResult:
     """Solve one arm from (T, 3) body-frame shoulder, elbow and wrist points (NaN = missing)."""
     n = s.shape[0]
     valid = finite_rows(s) & finite_rows(e) & finite_rows(w)
@@ -95,11 +104,26 @@ def arm(s: F64, e: F64, w: F64, side: arms.Side, model: RobotModel, method: str,
     return ArmResult(out, valid, u_t, f_t, info)
 
 
-def _method(s: F64, e: F64, w: F64, side: arms.Side, model: RobotModel, method: str,
-            times: F64, p: dict[str, Any]) -> F64:  # fmt: skip
+def _method(
+    s: F64,
+    e: F64,
+    w: F64,
+    side: arms.Side,
+    model: RobotModel,
+    method: str,
+    times: F64,
+    p: dict[str, Any],
+) -> F64:
     if method == "closed_form":
-        return arms.arm_angles(s, e, w, side=side, robot=model, singular_deg=p["singular_deg"],
-                               straight_elbow_deg=p["straight_elbow_deg"])  # fmt: skip
+        return arms.arm_angles(
+            s,
+            e,
+            w,
+            side=side,
+            robot=model,
+            singular_deg=p["singular_deg"],
+            straight_elbow_deg=p["straight_elbow_deg"],
+        )
     try:
         pantilt = importlib.import_module("gesturedata.retarget.pantilt")
     except ModuleNotFoundError as err:

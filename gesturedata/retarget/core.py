@@ -11,8 +11,8 @@ import numpy.typing as npt
 from gesturedata import layouts
 from gesturedata.errors import GestureDataWarning, RetargetError
 from gesturedata.retarget import _armstage, hands, head, shape
-from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
+from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
 from gesturedata.robots import RobotModel, get_robot
 from gesturedata.types import JointTrajectory, KeypointSequence
 
@@ -114,7 +114,31 @@ def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str, solve
         raise RetargetError(
             f"{where}: times must be strictly increasing", field="times", value="not increasing"
         )
-    return model, {**DEFAULTS, **params}
+    p = {**DEFAULTS, **params}
+    for key in ("upper_arm_weight", "forearm_weight", "hand_weight", "tie_cost", "grid_cost"):
+        if not (isinstance(p[key], (int, float)) and np.isfinite(p[key]) and p[key] >= 0):
+            raise RetargetError(
+                f"{key} must be a finite number >= 0, got {p[key]!r}", field=key, value=p[key]
+            )
+    if p["upper_arm_weight"] + p["forearm_weight"] + p["hand_weight"] <= 0:
+        raise RetargetError(
+            "upper_arm_weight, forearm_weight and hand_weight are all 0; give one a weight > 0",
+            field="forearm_weight",
+            value=0,
+        )
+    if not (isinstance(p["max_iter"], int) and p["max_iter"] >= 1):
+        raise RetargetError(
+            f"max_iter must be an integer >= 1, got {p['max_iter']!r}",
+            field="max_iter",
+            value=p["max_iter"],
+        )
+    if not (isinstance(p["grid_step_deg"], (int, float)) and 0 < p["grid_step_deg"] <= 240):
+        raise RetargetError(
+            f"grid_step_deg must be in (0, 240], got {p['grid_step_deg']!r}",
+            field="grid_step_deg",
+            value=p["grid_step_deg"],
+        )
+    return model, p
 
 
 def _mirrored_name(name: str) -> str:
@@ -312,8 +336,17 @@ def retarget(
     times = np.asarray(seq.times, dtype=np.float64)
     head_q = _head(pts, model, head, p)
     res = {
-        side: _armstage.arm(pts[f"{side}Shoulder"], pts[f"{side}Elbow"], pts[f"{side}Wrist"],
-                            side, model, method, solver, times, p)  # fmt: skip
+        side: _armstage.arm(
+            pts[f"{side}Shoulder"],
+            pts[f"{side}Elbow"],
+            pts[f"{side}Wrist"],
+            side,
+            model,
+            method,
+            solver,
+            times,
+            p,
+        )
         for side in ("L", "R")
     }
     hands_q, hands_mode = _hands(pts, model, seq.layout, p)

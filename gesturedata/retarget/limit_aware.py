@@ -27,8 +27,8 @@ How:
    ShoulderPitch grid (ShoulderRoll and elbow fitted for each value), so the global minimum is
    found where the closed-form branch is the wrong one (arm raised sideways, forearm up).
 3. **Warm start.** Up to two sweeps start each constrained frame that jumps (more than 0.05 rad
-   summed over the joints) from the previous frame's solution; it replaces the frame's solution when it is lower, or within ``tie_cost`` and nearer the
-   previous frame (continuity).
+   summed over the joints) from the previous frame's solution; it replaces the frame's
+   solution when it is lower, or within ``tie_cost`` and nearer the previous frame (continuity).
 4. **Fallback.** A frame still iterating after ``max_iter`` steps counts as not converged; if its
    cost is not below the clipped closed form's, the clipped closed form is used. Never NaN.
 
@@ -58,7 +58,7 @@ SOLVER_DEFAULTS: dict[str, float] = {
     "upper_arm_weight": 1.0,  # w_u
     "forearm_weight": 1.0,  # w_f
     "hand_weight": 0.0,  # w_h
-    "max_iter": 60,  # Gauss–Newton steps per start
+    "max_iter": 60,  # Gauss–Newton steps
     "grid_step_deg": 30.0,  # ShoulderPitch grid of the third start
     "grid_cost": 0.02,  # ... tried where both branch starts cost more (about 8° of one segment)
     "tie_cost": 1e-6,  # warm start kept if within this cost and nearer the previous frame
@@ -135,7 +135,9 @@ class _Problem:
         c = self.wu**2 * (du[0] ** 2 + du[1] ** 2 + du[2] ** 2)
         c = c + self.wf**2 * (df[0] ** 2 + df[1] ** 2 + df[2] ** 2)
         if self.wh:
-            c = c + self.wh**2 * sum((self.hu * a + self.hf * b) ** 2 for a, b in zip(du, df))
+            c = c + self.wh**2 * sum(
+                (self.hu * a + self.hf * b) ** 2 for a, b in zip(du, df, strict=True)
+            )
         out: F64 = c
         return out
 
@@ -149,22 +151,33 @@ class _Problem:
         du4 = [du[0], du[1], z3, z3]
         res = [self.wu * (u[i] - ut[i]) for i in range(3)]
         res += [self.wf * (f[i] - ft[i]) for i in range(3)]
-        cols = [[self.wu * du4[k][i] for i in range(3)] + [self.wf * df[k][i] for i in range(3)]
-                for k in range(4)]  # fmt: skip
+        cols = [
+            [self.wu * du4[k][i] for i in range(3)] + [self.wf * df[k][i] for i in range(3)]
+            for k in range(4)
+        ]
         if self.wh:
-            res += [self.wh * (self.hu * (u[i] - ut[i]) + self.hf * (f[i] - ft[i]))
-                    for i in range(3)]  # fmt: skip
+            res += [
+                self.wh * (self.hu * (u[i] - ut[i]) + self.hf * (f[i] - ft[i])) for i in range(3)
+            ]
             for k in range(4):
                 cols[k] += [self.wh * (self.hu * du4[k][i] + self.hf * df[k][i]) for i in range(3)]
         # chain rule through ElbowRoll = lo(EY) + s (hi(EY) - lo(EY))
         lo, hi = self.er_bounds(x[:, 2])
         dlo, dhi = self.er_slopes(x[:, 2])
         d_ey = dlo + x[:, 3] * (dhi - dlo)
-        cols[2] = [a + b * d_ey for a, b in zip(cols[2], cols[3])]
+        cols[2] = [a + b * d_ey for a, b in zip(cols[2], cols[3], strict=True)]
         cols[3] = [b * (hi - lo) for b in cols[3]]
-        hess = [[sum(a * b for a, b in zip(cols[k], cols[m])) for m in range(4)] for k in range(4)]
-        grad = [sum(a * b for a, b in zip(cols[k], res)) for k in range(4)]
+        hess = [[_dot(cols[k], cols[m]) for m in range(4)] for k in range(4)]
+        grad = [_dot(cols[k], res) for k in range(4)]
         return hess, grad
+
+
+def _dot(a: list[F64], b: list[F64]) -> F64:
+    """Per-frame dot product of two lists of (N,) components."""
+    out = a[0] * b[0]
+    for x, y in zip(a[1:], b[1:], strict=True):
+        out = out + x * y
+    return out
 
 
 def _solve4(h: list[list[F64]], g: list[F64]) -> list[F64]:
@@ -178,7 +191,9 @@ def _solve4(h: list[list[F64]], g: list[F64]) -> list[F64]:
             ell[i][j] = acc / ell[j][j]
     y: list[F64] = []
     for i in range(4):
-        y.append((g[i] - sum((ell[i][k] * y[k] for k in range(i)), np.zeros_like(g[0]))) / ell[i][i])
+        y.append(
+            (g[i] - sum((ell[i][k] * y[k] for k in range(i)), np.zeros_like(g[0]))) / ell[i][i]
+        )
     out: list[F64] = [np.zeros(0)] * 4
     for i in (3, 2, 1, 0):
         acc = y[i] - sum((ell[k][i] * out[k] for k in range(i + 1, 4)), np.zeros_like(g[0]))
@@ -186,8 +201,9 @@ def _solve4(h: list[list[F64]], g: list[F64]) -> list[F64]:
     return out
 
 
-def _gauss_newton(pb: _Problem, x0: F64, ut: fk.Vec, ft: fk.Vec,
-                  max_iter: int) -> tuple[F64, F64, BoolArr, int]:  # fmt: skip
+def _gauss_newton(
+    pb: _Problem, x0: F64, ut: fk.Vec, ft: fk.Vec, max_iter: int
+) -> tuple[F64, F64, BoolArr, int]:
     """Projected damped Gauss–Newton from (N, 4) box starts ``x0``; returns x, cost, converged."""
     x = np.clip(x0, pb.xlo, pb.xhi)
     cost = pb.cost(x, ut, ft)
@@ -204,10 +220,12 @@ def _gauss_newton(pb: _Problem, x0: F64, ut: fk.Vec, ft: fk.Vec,
         fta: fk.Vec = (ft[0][act], ft[1][act], ft[2][act])
         hess, grad = pb.normal_equations(xa, uta, fta)
         free = [
-            ~(((xa[:, k] <= pb.xlo[k] + 1e-12) & (grad[k] > 0))
-              | ((xa[:, k] >= pb.xhi[k] - 1e-12) & (grad[k] < 0)))
+            ~(
+                ((xa[:, k] <= pb.xlo[k] + 1e-12) & (grad[k] > 0))
+                | ((xa[:, k] >= pb.xhi[k] - 1e-12) & (grad[k] < 0))
+            )
             for k in range(4)
-        ]  # fmt: skip
+        ]
         fr = [m.astype(np.float64) for m in free]
         h = [[hess[k][m] * fr[k] * fr[m] for m in range(4)] for k in range(4)]
         for k in range(4):
@@ -218,7 +236,7 @@ def _gauss_newton(pb: _Problem, x0: F64, ut: fk.Vec, ft: fk.Vec,
         todo = np.arange(act.size)
         for a in (1.0, 0.5, 0.2, 0.05):
             xt = np.clip(xa[todo] + a * step[todo], pb.xlo, pb.xhi)
-            ct = pb.cost(xt, tuple(c[todo] for c in uta), tuple(c[todo] for c in fta))  # type: ignore[arg-type]
+            ct = pb.cost(xt, _take(uta, todo), _take(fta, todo))
             better = ct < best_c[todo]
             best_x[todo[better]] = xt[better]
             best_c[todo[better]] = ct[better]
@@ -253,6 +271,11 @@ def _project(sp: F64, sr: F64, f: fk.Vec, pb: _Problem, left: bool) -> F64:
     er = np.arctan2(fe[1], fe[0])
     lo, hi = pb.er_bounds(ey)
     return pb.to_x(np.stack([sp, sr, ey, np.clip(er, lo, hi)], axis=1))
+
+
+def _take(v: fk.Vec, idx: npt.NDArray[np.intp]) -> fk.Vec:
+    """The frames ``idx`` of a component-tuple vector."""
+    return v[0][idx], v[1][idx], v[2][idx]
 
 
 def _wrap(a: F64) -> F64:
@@ -292,8 +315,14 @@ def _grid_start(u: fk.Vec, f: fk.Vec, pb: _Problem, left: bool, step_deg: float)
     return best_x
 
 
-def solve_arm(u_t: F64, f_t: F64, robot: RobotModel, side: str, fallback_q: F64,
-              params: dict[str, Any] | None = None) -> tuple[F64, SolveInfo]:  # fmt: skip
+def solve_arm(
+    u_t: F64,
+    f_t: F64,
+    robot: RobotModel,
+    side: str,
+    fallback_q: F64,
+    params: dict[str, Any] | None = None,
+) -> tuple[F64, SolveInfo]:
     """In-limit arm joints minimising the weighted direction error (module docstring), per frame.
 
     Parameters
@@ -317,7 +346,6 @@ def solve_arm(u_t: F64, f_t: F64, robot: RobotModel, side: str, fallback_q: F64,
     p = {**SOLVER_DEFAULTS, **(params or {})}
     pb = _Problem(robot, side, p)
     left = side == "L"
-    n = u_t.shape[0]
     u, f = fk.as_vec(u_t), fk.as_vec(f_t)
     cands, feas = [], []
     for sp, sr in _branches(u, pb):
@@ -335,30 +363,36 @@ def solve_arm(u_t: F64, f_t: F64, robot: RobotModel, side: str, fallback_q: F64,
     t0 = time.perf_counter()
     idx = np.flatnonzero(constrained)
     if idx.size:
-        uc, fc = tuple(c[idx] for c in u), tuple(c[idx] for c in f)
-        starts = [_project(q[idx, 0], q[idx, 1], fc, pb, left) for q in cands]  # type: ignore[arg-type]
+        uc, fc = _take(u, idx), _take(f, idx)
+        starts = [_project(q[idx, 0], q[idx, 1], fc, pb, left) for q in cands]
         # the ShoulderPitch grid only where both branch starts are poor (> grid_cost)
-        c0 = np.minimum(*(pb.cost(x, uc, fc) for x in starts))  # type: ignore[arg-type]
+        c0 = np.minimum(*(pb.cost(x, uc, fc) for x in starts))
         grid = np.flatnonzero(c0 > float(p["grid_cost"]))
         gs = np.minimum(starts[0], starts[0])
         if grid.size:
-            gs[grid] = _grid_start(tuple(a[grid] for a in uc), tuple(a[grid] for a in fc), pb,  # type: ignore[arg-type]
-                                   left, float(p["grid_step_deg"]))  # fmt: skip
+            gs[grid] = _grid_start(
+                _take(uc, grid),
+                _take(fc, grid),
+                pb,
+                left,
+                float(p["grid_step_deg"]),
+            )
         starts.append(gs)
         m = idx.size
         # the start of least cost per frame, then Gauss–Newton to convergence
-        costs = np.stack([pb.cost(x, uc, fc) for x in starts])  # type: ignore[arg-type]
+        costs = np.stack([pb.cost(x, uc, fc) for x in starts])
         k = np.argmin(costs, axis=0)
         x0 = np.stack(starts)[k, np.arange(m)]
         it = 0
-        xc, cc, convc, it2 = _gauss_newton(pb, x0, uc, fc, int(p["max_iter"]))  # type: ignore[arg-type]
+        xc, cc, convc, it2 = _gauss_newton(pb, x0, uc, fc, int(p["max_iter"]))
         info.iterations += it + it2
         out[idx] = pb.to_q(xc)
-        xc, cc, convc = _warm_sweeps(pb, out, idx, xc, cc, convc, uc, fc, int(p["max_iter"]),
-                                     float(p["tie_cost"]), info)  # type: ignore[arg-type]  # fmt: skip
+        xc, cc, convc = _warm_sweeps(
+            pb, out, idx, xc, cc, convc, uc, fc, int(p["max_iter"]), float(p["tie_cost"]), info
+        )
         # fallback: a start that did not converge and is no better than the clipped closed form
         fb = fallback_q[idx]
-        fb_cost = pb.cost(pb.to_x(fb), uc, fc)  # type: ignore[arg-type]
+        fb_cost = pb.cost(pb.to_x(fb), uc, fc)
         bad = (~convc & (cc >= fb_cost)) | ~np.isfinite(cc)
         info.not_converged = int((~convc).sum())
         info.fallback = int(bad.sum())
@@ -374,9 +408,21 @@ def solve_arm(u_t: F64, f_t: F64, robot: RobotModel, side: str, fallback_q: F64,
     return out, info
 
 
-def _warm_sweeps(pb: _Problem, out: F64, idx: npt.NDArray[np.intp], xc: F64, cc: F64,
-                 convc: BoolArr, uc: fk.Vec, fc: fk.Vec, max_iter: int, tie: float,
-                 info: SolveInfo, sweeps: int = 2, jump: float = 0.05) -> tuple[F64, F64, BoolArr]:  # fmt: skip
+def _warm_sweeps(
+    pb: _Problem,
+    out: F64,
+    idx: npt.NDArray[np.intp],
+    xc: F64,
+    cc: F64,
+    convc: BoolArr,
+    uc: fk.Vec,
+    fc: fk.Vec,
+    max_iter: int,
+    tie: float,
+    info: SolveInfo,
+    sweeps: int = 2,
+    jump: float = 0.05,
+) -> tuple[F64, F64, BoolArr]:
     """Start each constrained frame that jumps from the previous frame's solution (more than
     ``jump`` rad summed over the four joints) from that solution; keep the result if lower, or
     if within ``tie`` and nearer the previous frame."""
@@ -388,8 +434,9 @@ def _warm_sweeps(pb: _Problem, out: F64, idx: npt.NDArray[np.intp], xc: F64, cc:
         if sub.size == 0:
             break
         prev_q = out[idx[sub] - 1]
-        x, c, conv, it = _gauss_newton(pb, pb.to_x(prev_q), tuple(a[sub] for a in uc),
-                                       tuple(a[sub] for a in fc), max_iter)  # type: ignore[arg-type]  # fmt: skip
+        x, c, conv, it = _gauss_newton(
+            pb, pb.to_x(prev_q), _take(uc, sub), _take(fc, sub), max_iter
+        )
         info.iterations += it
         q_new = pb.to_q(x)
         d_new = np.abs(_wrap(q_new - prev_q)).sum(axis=1)

@@ -45,14 +45,14 @@ def at_bounds(q: F64, robot: RobotModel, side: str, tol: float = 1e-6) -> BoolAr
     names = tuple(f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll"))
     lo, hi, _ = robot.limits(names)
     blo, bhi = robot.coupled_bounds(names[3], q[:, 2])
-    out: BoolArr = (q <= lo + tol) | (q >= hi - tol)
+    out: BoolArr = np.asarray((q <= lo + tol) | (q >= hi - tol))
     out[:, 3] = (q[:, 3] <= blo + tol) | (q[:, 3] >= bhi - tol)
     return out
 
 
 def at_limit(q: F64, robot: RobotModel, side: str, tol: float = 1e-6) -> BoolArr:
     """(T,) True where one of the (T, 4) arm joints is within ``tol`` rad of a limit."""
-    out: BoolArr = at_bounds(q, robot, side, tol).any(axis=1)
+    out: BoolArr = np.asarray(at_bounds(q, robot, side, tol).any(axis=1))
     return out
 
 

@@ -85,6 +85,9 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
     assert doc["figures"]["loss_curves"] == "figures/loss_curves.png"  # the GAN's curves
     assert (report_dir / "figures" / "loss_curves.png").exists()
     assert doc["timings_s"]
+    # issue 12: the data section has the retargeting's shape-error table, per recording and arm
+    assert "Shape error of the retargeting" in (report_dir / "report.md").read_text()
+    assert len(doc["data"]["shape_error"][1]) >= 2
 
 
 def test_same_inputs_and_seeds_give_the_same_numbers(report_dir: Path) -> None:

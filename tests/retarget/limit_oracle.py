@@ -68,8 +68,14 @@ class Oracle:
         bounds = [(self.lo[k], self.hi[k]) for k in range(3)] + [(0.0, 1.0)]
         best, best_c = picked[0], cost_grad(picked[0])[0]
         for x0 in picked:
-            r = minimize(cost_grad, x0, jac=True, method="SLSQP", bounds=bounds,
-                         options={"ftol": 1e-13, "maxiter": 200})  # fmt: skip
+            r = minimize(
+                cost_grad,
+                x0,
+                jac=True,
+                method="SLSQP",
+                bounds=bounds,
+                options={"ftol": 1e-13, "maxiter": 200},
+            )
             if r.fun < best_c:
                 best, best_c = r.x, float(r.fun)
         out: np.ndarray = self.to_q(best[None, :])[0]

@@ -33,8 +33,9 @@ def _combined(e: np.ndarray) -> np.ndarray:
 
 def _solve(u: np.ndarray, f: np.ndarray, robot: str, side: str) -> np.ndarray:
     model = get_robot(robot)
-    q, info = solve_arm(u, f, model, side, np.tile(
-        [model.neutral[f"{side}{j}"] for j in ARM], (u.shape[0], 1)))  # fmt: skip
+    q, _ = solve_arm(
+        u, f, model, side, np.tile([model.neutral[f"{side}{j}"] for j in ARM], (u.shape[0], 1))
+    )
     assert np.isfinite(q).all()
     return q
 
@@ -101,8 +102,10 @@ def _real_directions(shared_data: Path) -> dict[str, tuple[np.ndarray, np.ndarra
 
             p = seq.points.astype(np.float64)
             for s in "LR":
-                sh, el, wr = (p[:, layouts.index(seq.layout, f"{s}{n}")]
-                              for n in ("Shoulder", "Elbow", "Wrist"))  # fmt: skip
+                sh, el, wr = (
+                    p[:, layouts.index(seq.layout, f"{s}{n}")]
+                    for n in ("Shoulder", "Elbow", "Wrist")
+                )
                 u, f = el - sh, wr - el
                 ok = np.isfinite(u).all(1) & np.isfinite(f).all(1)
                 out[f"{s}u"].append(u[ok] / np.linalg.norm(u[ok], axis=1, keepdims=True))
@@ -150,8 +153,9 @@ def test_in_limit_round_trip_is_exact_including_large_shoulder_roll(robot: str) 
         col = joints.index(c.joint)
         q[:, col] = np.clip(q[:, col], blo, bhi)
     pts = body_points_from_q(model, q)
-    traj = retarget(build_seq(pts, times=np.arange(q.shape[0]) * 10.0), robot=robot,
-                    head_neutral_pitch=0.0)  # fmt: skip
+    traj = retarget(
+        build_seq(pts, times=np.arange(q.shape[0]) * 10.0), robot=robot, head_neutral_pitch=0.0
+    )
     for side in "LR":
         cols = [joints.index(f"{side}{j}") for j in ARM]
         s, e, w = (pts[f"{side}{p}"] for p in ("Shoulder", "Elbow", "Wrist"))

@@ -113,6 +113,17 @@ def main() -> bool:
             if t3 - t0 < best[0]:
                 best = (t3 - t0, t1 - t0, t2 - t1, t3 - t2)
     total, t_norm, t_ret, t_fk = best
+    # same-run baseline of the retarget stage: the closed-form solver (each joint clipped alone)
+    step = traj.provenance.steps[-1]
+    constrained = {k: v["constrained_frames"] for k, v in step["solver_counts"].items()}
+    t_cons = sum(v["constrained_s"] for v in step["solver_counts"].values())
+    t_cf = np.inf
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(REPEATS):
+            t0 = time.perf_counter()
+            retarget(seq, robot="pepper", solver="closed_form")
+            t_cf = min(t_cf, time.perf_counter() - t0)
     # speaker tracking is not in the single-person path above: time it on two slots, a second
     # person (a shifted copy) present in every other minute
     from dataclasses import replace
@@ -139,6 +150,10 @@ def main() -> bool:
         f"one sosfiltfilt pass {base_s:.2f} s, pipeline = {total / base_s:.1f}x that"
     )
     print(f"   tracking two person slots over the hour: {t_track:.2f} s ({n_tracks} tracks)")
+    print(
+        f"   retarget with the limit-aware solver {t_ret:.2f} s vs closed form {t_cf:.2f} s "
+        f"(ratio {t_ret / t_cf:.2f}); constrained frames {constrained}, {t_cons:.3f} s in them"
+    )
     return bool(ok)
 
 

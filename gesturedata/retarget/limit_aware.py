@@ -26,7 +26,7 @@ How:
    shoulder clipped and the elbow solved again for the clipped shoulder, and the best of a coarse
    ShoulderPitch grid (ShoulderRoll and elbow fitted for each value), so the global minimum is
    found where the closed-form branch is the wrong one (arm raised sideways, forearm up).
-3. **Warm start.** Up to two sweeps start each constrained frame that jumps (more than 0.05 rad
+3. **Warm start.** Up to two sweeps start each constrained frame that jumps (more than 0.25 rad
    summed over the joints) from the previous frame's solution; it replaces the frame's
    solution when it is lower, or within ``tie_cost`` and nearer the previous frame (continuity).
 4. **Fallback.** A frame still iterating after ``max_iter`` steps counts as not converged; if its
@@ -246,7 +246,7 @@ def _gauss_newton(
         moved = np.abs(best_x - xa).max(axis=1)
         gain = cost[act] - best_c
         x[act], cost[act] = best_x, best_c
-        done = (moved < 1e-8) | (gain <= 1e-14 + 1e-9 * best_c)
+        done = (moved < 1e-6) | (gain <= 1e-12 + 1e-8 * best_c)
         converged[act[done]] = True
         act = act[~done]
     return x, cost, converged, steps
@@ -421,7 +421,7 @@ def _warm_sweeps(
     tie: float,
     info: SolveInfo,
     sweeps: int = 2,
-    jump: float = 0.05,
+    jump: float = 0.25,
 ) -> tuple[F64, F64, BoolArr]:
     """Start each constrained frame that jumps from the previous frame's solution (more than
     ``jump`` rad summed over the four joints) from that solution; keep the result if lower, or

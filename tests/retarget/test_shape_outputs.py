@@ -146,3 +146,28 @@ def test_hand_weight_pulls_the_hand_point_closer() -> None:
     q0, _ = solve_arm(u, f, model, "L", fb)
     q1, _ = solve_arm(u, f, model, "L", fb, {"hand_weight": 10.0})
     assert hand_error(q1) <= hand_error(q0) + 1e-9
+
+
+def test_real_trials_continuity_no_jumps_beyond_the_closed_form(shared_data: Path) -> None:
+    """The limit-aware poses move no faster than the robot may wherever the clipped closed form
+    does not either: the velocity limits add no error the closed form's would not."""
+    from gesturedata.ingest import read
+    from gesturedata.normalize import normalize
+
+    files = sorted((shared_data / "keypoints" / "mediapipe_flesh").glob("*_body_world.csv"))
+    model = get_robot("pepper")
+    _, _, vmax = model.limits()
+    for path in files:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GestureDataWarning)
+            seq = normalize(read(path))
+            la = retarget(seq)
+            cf = retarget(seq, solver="closed_form")
+        same = np.diff(la.segment_ids()) == 0
+        speed = np.abs(np.diff(la.q, axis=0))[same] / np.diff(la.times)[same, None]
+        assert np.all(speed <= vmax * (1 + 1e-9)), path.name
+        for side in "LR":
+            a = la.provenance.steps[-1]["shape_error"][side]["velocity_added_deg"]
+            b = cf.provenance.steps[-1]["shape_error"][side]["velocity_added_deg"]
+            if a["max"] is not None:
+                assert a["p95"] <= b["p95"] + 1e-6 and a["max"] <= b["max"] + 1e-6, (path, side)

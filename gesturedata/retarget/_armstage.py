@@ -79,18 +79,19 @@ def arm(
     f_t = fb / norm_rows(fb)[:, None]
     info: SolveInfo | None = None
     if valid.any():
-        qv = _method(sv, ev, wv, side, model, method, times[valid], p)
         if solver == "limit_aware":
-            clipped, _ = model.clip(qv, names)
             sp = {k: p[k] for k in SOLVER_DEFAULTS}
-            qla, info = solve_arm(u_t, f_t, model, side, clipped, sp)
+            qla, info = solve_arm(u_t, f_t, model, side, None, sp)
             if method != "closed_form":
+                qv = _method(sv, ev, wv, side, model, method, times[valid], p)
                 # keep the method's own angles where they are inside the limits
                 wrapped = qv.copy()
                 wrapped[:, [0, 2]] = (qv[:, [0, 2]] + np.pi) % (2 * np.pi) - np.pi
                 inside = np.all(model.clip(wrapped, names)[0] == wrapped, axis=1)
                 qla[inside] = wrapped[inside]
             qv = qla
+        else:
+            qv = _method(sv, ev, wv, side, model, method, times[valid], p)
     else:
         qv = np.zeros((0, 4))
     if every:

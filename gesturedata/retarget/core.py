@@ -378,12 +378,15 @@ def retarget(
                 "constrained_s": round(r.info.constrained_s, 4),
             }
         v = r.valid
-        shape_error[side] = shape.summary(
-            shape.arm_errors_deg(q[v][:, cols], r.u_t, r.f_t, model, side),
-            shape.arm_errors_deg(q_pos[v][:, cols], r.u_t, r.f_t, model, side),
-            limited[v],
-            int((~v).sum()),
-        )
+        q_v, pos_v = q[v][:, cols], q_pos[v][:, cols]
+        e_pos = shape.arm_errors_deg(pos_v, r.u_t, r.f_t, model, side)
+        e_fin = e_pos
+        moved = np.any(q_v != pos_v, axis=1)  # frames the velocity limits changed
+        if moved.any():
+            e_mov = shape.arm_errors_deg(q_v[moved], r.u_t[moved], r.f_t[moved], model, side)
+            e_fin = (e_pos[0].copy(), e_pos[1].copy())
+            e_fin[0][moved], e_fin[1][moved] = e_mov
+        shape_error[side] = shape.summary(e_fin, e_pos, limited[v], int((~v).sum()))
     counts = {j: int(clipped[:, i].sum()) for i, j in enumerate(joints)}
     prov = seq.provenance.with_step(
         "retarget",

@@ -47,6 +47,7 @@ import numpy.typing as npt
 
 from gesturedata.retarget import _armfk as fk
 from gesturedata.retarget._fill import hold_last
+from gesturedata.retarget._gn import Problem, gauss_newton, take
 from gesturedata.robots import RobotModel
 
 __all__ = ["SOLVER_DEFAULTS", "SolveInfo", "solve_arm"]
@@ -77,182 +78,7 @@ class SolveInfo:
     iterations: int = 0
 
 
-class _Problem:
-    """Bounds, weights and targets of one arm's constrained problem."""
-
-    def __init__(self, robot: RobotModel, side: str, p: dict[str, Any]) -> None:
-        self.g = fk.geometry(robot, side)
-        self.robot = robot
-        self.er_name = f"{side}ElbowRoll"
-        names = [f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")]
-        self.lo, self.hi, _ = robot.limits(names)
-        self.xlo = np.array([self.lo[0], self.lo[1], self.lo[2], 0.0])
-        self.xhi = np.array([self.hi[0], self.hi[1], self.hi[2], 1.0])
-        lu = float(np.linalg.norm(self.g.d))
-        lf = float(np.linalg.norm(robot.spec(f"{side}WristYaw").xyz))
-        self.wu = float(np.sqrt(p["upper_arm_weight"]))
-        self.wf = float(np.sqrt(p["forearm_weight"]))
-        self.wh = float(np.sqrt(p["hand_weight"]))
-        self.hu, self.hf = lu / (lu + lf), lf / (lu + lf)
-
-        coupled = [c for c in robot.coupled if c.joint == self.er_name]
-        self.bp = np.asarray(coupled[0].breakpoints) if coupled else np.zeros(0)
-        if coupled:
-            lo_b, hi_b = robot.coupled_bounds(self.er_name, self.bp)
-            self.slope_lo = np.diff(lo_b) / np.diff(self.bp)
-            self.slope_hi = np.diff(hi_b) / np.diff(self.bp)
-
-    # ------------------------------------------------------------------ parametrisation
-    def er_bounds(self, ey: F64) -> tuple[F64, F64]:
-        return self.robot.coupled_bounds(self.er_name, ey)
-
-    def er_slopes(self, ey: F64) -> tuple[F64, F64]:
-        """d lo / d EY and d hi / d EY of the coupled ElbowRoll range (0 outside it)."""
-        if self.bp.size < 2:
-            return np.zeros_like(ey), np.zeros_like(ey)
-        k = np.searchsorted(self.bp, ey) - 1
-        inside = (k >= 0) & (k < self.bp.size - 1)
-        k = np.clip(k, 0, self.bp.size - 2)
-        return np.where(inside, self.slope_lo[k], 0.0), np.where(inside, self.slope_hi[k], 0.0)
-
-    def to_q(self, x: F64) -> F64:
-        lo, hi = self.er_bounds(x[:, 2])
-        q = x.copy()
-        q[:, 3] = lo + x[:, 3] * (hi - lo)
-        return q
-
-    def to_x(self, q: F64) -> F64:
-        lo, hi = self.er_bounds(q[:, 2])
-        x = q.copy()
-        x[:, 3] = np.clip((q[:, 3] - lo) / (hi - lo), 0.0, 1.0)
-        return x
-
-    # ------------------------------------------------------------------ cost and Jacobian
-    def cost(self, x: F64, ut: fk.Vec, ft: fk.Vec) -> F64:
-        u, f = fk.directions(self.to_q(x), self.g)
-        du = [u[i] - ut[i] for i in range(3)]
-        df = [f[i] - ft[i] for i in range(3)]
-        c = self.wu**2 * (du[0] ** 2 + du[1] ** 2 + du[2] ** 2)
-        c = c + self.wf**2 * (df[0] ** 2 + df[1] ** 2 + df[2] ** 2)
-        if self.wh:
-            c = c + self.wh**2 * sum(
-                (self.hu * a + self.hf * b) ** 2 for a, b in zip(du, df, strict=True)
-            )
-        out: F64 = c
-        return out
-
-    def normal_equations(self, x: F64, ut: fk.Vec, ft: fk.Vec) -> tuple[list[list[F64]], list[F64]]:
-        """Gauss–Newton matrix ``JᵀJ`` (4×4 lists of (N,)) and gradient ``Jᵀr`` in ``x``."""
-        q = self.to_q(x)
-        u, f, du, df = fk.jacobian(q, self.g)
-        n = x.shape[0]
-        zero = np.zeros(n)
-        z3: fk.Vec = (zero, zero, zero)
-        du4 = [du[0], du[1], z3, z3]
-        res = [self.wu * (u[i] - ut[i]) for i in range(3)]
-        res += [self.wf * (f[i] - ft[i]) for i in range(3)]
-        cols = [
-            [self.wu * du4[k][i] for i in range(3)] + [self.wf * df[k][i] for i in range(3)]
-            for k in range(4)
-        ]
-        if self.wh:
-            res += [
-                self.wh * (self.hu * (u[i] - ut[i]) + self.hf * (f[i] - ft[i])) for i in range(3)
-            ]
-            for k in range(4):
-                cols[k] += [self.wh * (self.hu * du4[k][i] + self.hf * df[k][i]) for i in range(3)]
-        # chain rule through ElbowRoll = lo(EY) + s (hi(EY) - lo(EY))
-        lo, hi = self.er_bounds(x[:, 2])
-        dlo, dhi = self.er_slopes(x[:, 2])
-        d_ey = dlo + x[:, 3] * (dhi - dlo)
-        cols[2] = [a + b * d_ey for a, b in zip(cols[2], cols[3], strict=True)]
-        cols[3] = [b * (hi - lo) for b in cols[3]]
-        hess = [[_dot(cols[k], cols[m]) for m in range(4)] for k in range(4)]
-        grad = [_dot(cols[k], res) for k in range(4)]
-        return hess, grad
-
-
-def _dot(a: list[F64], b: list[F64]) -> F64:
-    """Per-frame dot product of two lists of (N,) components."""
-    out = a[0] * b[0]
-    for x, y in zip(a[1:], b[1:], strict=True):
-        out = out + x * y
-    return out
-
-
-def _solve4(h: list[list[F64]], g: list[F64]) -> list[F64]:
-    """Solve the symmetric positive definite 4×4 systems ``h x = g`` (Cholesky, per frame)."""
-    ell: list[list[F64]] = [[np.zeros(0)] * 4 for _ in range(4)]
-    for j in range(4):
-        s = h[j][j] - sum((ell[j][k] ** 2 for k in range(j)), np.zeros_like(g[0]))
-        ell[j][j] = np.sqrt(np.maximum(s, 1e-300))
-        for i in range(j + 1, 4):
-            acc = h[i][j] - sum((ell[i][k] * ell[j][k] for k in range(j)), np.zeros_like(g[0]))
-            ell[i][j] = acc / ell[j][j]
-    y: list[F64] = []
-    for i in range(4):
-        y.append(
-            (g[i] - sum((ell[i][k] * y[k] for k in range(i)), np.zeros_like(g[0]))) / ell[i][i]
-        )
-    out: list[F64] = [np.zeros(0)] * 4
-    for i in (3, 2, 1, 0):
-        acc = y[i] - sum((ell[k][i] * out[k] for k in range(i + 1, 4)), np.zeros_like(g[0]))
-        out[i] = acc / ell[i][i]
-    return out
-
-
-def _gauss_newton(
-    pb: _Problem, x0: F64, ut: fk.Vec, ft: fk.Vec, max_iter: int
-) -> tuple[F64, F64, BoolArr, int]:
-    """Projected damped Gauss–Newton from (N, 4) box starts ``x0``; returns x, cost, converged."""
-    x = np.clip(x0, pb.xlo, pb.xhi)
-    cost = pb.cost(x, ut, ft)
-    n = x.shape[0]
-    converged = np.zeros(n, dtype=bool)
-    act = np.arange(n)
-    steps = 0
-    for _ in range(max_iter):
-        if act.size == 0:
-            break
-        steps += 1
-        xa = x[act]
-        uta: fk.Vec = (ut[0][act], ut[1][act], ut[2][act])
-        fta: fk.Vec = (ft[0][act], ft[1][act], ft[2][act])
-        hess, grad = pb.normal_equations(xa, uta, fta)
-        free = [
-            ~(
-                ((xa[:, k] <= pb.xlo[k] + 1e-12) & (grad[k] > 0))
-                | ((xa[:, k] >= pb.xhi[k] - 1e-12) & (grad[k] < 0))
-            )
-            for k in range(4)
-        ]
-        fr = [m.astype(np.float64) for m in free]
-        h = [[hess[k][m] * fr[k] * fr[m] for m in range(4)] for k in range(4)]
-        for k in range(4):
-            h[k][k] = h[k][k] * 1.001 + 1e-9 + (1.0 - fr[k])
-        dx = _solve4(h, [-grad[k] * fr[k] for k in range(4)])
-        step = np.stack(dx, axis=1)
-        best_x, best_c = xa.copy(), cost[act].copy()
-        todo = np.arange(act.size)
-        for a in (1.0, 0.5, 0.2, 0.05):
-            xt = np.clip(xa[todo] + a * step[todo], pb.xlo, pb.xhi)
-            ct = pb.cost(xt, _take(uta, todo), _take(fta, todo))
-            better = ct < best_c[todo]
-            best_x[todo[better]] = xt[better]
-            best_c[todo[better]] = ct[better]
-            todo = todo[~better]
-            if todo.size == 0:
-                break
-        moved = np.abs(best_x - xa).max(axis=1)
-        gain = cost[act] - best_c
-        x[act], cost[act] = best_x, best_c
-        done = (moved < 1e-6) | (gain <= 1e-12 + 1e-8 * best_c)
-        converged[act[done]] = True
-        act = act[~done]
-    return x, cost, converged, steps
-
-
-def _elbow_exact(sp: F64, sr: F64, f: fk.Vec, pb: _Problem, left: bool) -> tuple[F64, F64]:
+def _elbow_exact(sp: F64, sr: F64, f: fk.Vec, pb: Problem, left: bool) -> tuple[F64, F64]:
     """ElbowYaw, ElbowRoll (unclipped) that reproduce ``f`` exactly for the given shoulder."""
     fp = fk.rot_y(-pb.g.tau, fk.rot_z(-sr, fk.rot_y(-sp, f)))
     er = np.arccos(np.clip(fp[0], -1.0, 1.0))
@@ -261,7 +87,7 @@ def _elbow_exact(sp: F64, sr: F64, f: fk.Vec, pb: _Problem, left: bool) -> tuple
     return np.arctan2(fp[2], fp[1]), er
 
 
-def _project(sp: F64, sr: F64, f: fk.Vec, pb: _Problem, left: bool) -> F64:
+def _project(sp: F64, sr: F64, f: fk.Vec, pb: Problem, left: bool) -> F64:
     """(N, 4) box start: clipped shoulder, the elbow solved again for it, clipped (EY, then ER)."""
     sp = np.clip(_wrap(sp), pb.lo[0], pb.hi[0])
     sr = np.clip(sr, pb.lo[1], pb.hi[1])
@@ -273,16 +99,11 @@ def _project(sp: F64, sr: F64, f: fk.Vec, pb: _Problem, left: bool) -> F64:
     return pb.to_x(np.stack([sp, sr, ey, np.clip(er, lo, hi)], axis=1))
 
 
-def _take(v: fk.Vec, idx: npt.NDArray[np.intp]) -> fk.Vec:
-    """The frames ``idx`` of a component-tuple vector."""
-    return v[0][idx], v[1][idx], v[2][idx]
-
-
 def _wrap(a: F64) -> F64:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def _branches(u: fk.Vec, pb: _Problem) -> list[tuple[F64, F64]]:
+def _branches(u: fk.Vec, pb: Problem) -> list[tuple[F64, F64]]:
     """The two closed-form shoulder solutions (ShoulderPitch wrapped, ShoulderRoll), rad."""
     g = pb.g
     s = np.clip(u[1] * np.linalg.norm(g.d) / g.r, -1.0, 1.0)
@@ -292,7 +113,7 @@ def _branches(u: fk.Vec, pb: _Problem) -> list[tuple[F64, F64]]:
     return [(_wrap(phi - np.arctan2(-g.d[2], g.r * np.cos(a))), a - g.delta) for a in (a1, a2)]
 
 
-def _feasible(q: F64, pb: _Problem) -> BoolArr:
+def _feasible(q: F64, pb: Problem) -> BoolArr:
     lo, hi = pb.er_bounds(q[:, 2])
     eps = 1e-12
     box = np.all((q[:, :3] >= pb.lo[:3] - eps) & (q[:, :3] <= pb.hi[:3] + eps), axis=1)
@@ -300,7 +121,7 @@ def _feasible(q: F64, pb: _Problem) -> BoolArr:
     return out
 
 
-def _grid_start(u: fk.Vec, f: fk.Vec, pb: _Problem, left: bool, step_deg: float) -> F64:
+def _grid_start(u: fk.Vec, f: fk.Vec, pb: Problem, left: bool, step_deg: float) -> F64:
     """Best (N, 4) box start over a ShoulderPitch grid, ShoulderRoll and elbow fitted to each."""
     n = u[0].shape[0]
     best_x, best_c = np.zeros((n, 4)), np.full(n, np.inf)
@@ -320,7 +141,7 @@ def solve_arm(
     f_t: F64,
     robot: RobotModel,
     side: str,
-    fallback_q: F64,
+    fallback_q: F64 | None = None,
     params: dict[str, Any] | None = None,
 ) -> tuple[F64, SolveInfo]:
     """In-limit arm joints minimising the weighted direction error (module docstring), per frame.
@@ -332,8 +153,10 @@ def solve_arm(
     robot, side
         Robot model and ``"L"``/``"R"``.
     fallback_q
-        (T, 4) clipped closed-form joints (rad), used where the solver does not converge to
-        something better.
+        (T, 4) clipped joints (rad) used where the solver does not converge to something better;
+        default: the closed-form branch the upper arm alone selects (the one nearer the
+        ShoulderRoll and ShoulderPitch limits, as in :func:`gesturedata.retarget.arms.arm_angles`)
+        with its exact elbow, each joint clipped (coupled limit included).
     params
         Overrides of :data:`SOLVER_DEFAULTS`.
 
@@ -344,7 +167,7 @@ def solve_arm(
         (coupled included), and a :class:`SolveInfo`.
     """
     p = {**SOLVER_DEFAULTS, **(params or {})}
-    pb = _Problem(robot, side, p)
+    pb = Problem(robot, side, p)
     left = side == "L"
     u, f = fk.as_vec(u_t), fk.as_vec(f_t)
     cands, feas = [], []
@@ -363,7 +186,7 @@ def solve_arm(
     t0 = time.perf_counter()
     idx = np.flatnonzero(constrained)
     if idx.size:
-        uc, fc = _take(u, idx), _take(f, idx)
+        uc, fc = take(u, idx), take(f, idx)
         starts = [_project(q[idx, 0], q[idx, 1], fc, pb, left) for q in cands]
         # the ShoulderPitch grid only where both branch starts are poor (> grid_cost)
         c0 = np.minimum(*(pb.cost(x, uc, fc) for x in starts))
@@ -371,8 +194,8 @@ def solve_arm(
         gs = np.minimum(starts[0], starts[0])
         if grid.size:
             gs[grid] = _grid_start(
-                _take(uc, grid),
-                _take(fc, grid),
+                take(uc, grid),
+                take(fc, grid),
                 pb,
                 left,
                 float(p["grid_step_deg"]),
@@ -384,14 +207,14 @@ def solve_arm(
         k = np.argmin(costs, axis=0)
         x0 = np.stack(starts)[k, np.arange(m)]
         it = 0
-        xc, cc, convc, it2 = _gauss_newton(pb, x0, uc, fc, int(p["max_iter"]))
+        xc, cc, convc, it2 = gauss_newton(pb, x0, uc, fc, int(p["max_iter"]))
         info.iterations += it + it2
         out[idx] = pb.to_q(xc)
         xc, cc, convc = _warm_sweeps(
             pb, out, idx, xc, cc, convc, uc, fc, int(p["max_iter"]), float(p["tie_cost"]), info
         )
         # fallback: a start that did not converge and is no better than the clipped closed form
-        fb = fallback_q[idx]
+        fb = _clipped_closed_form(cands, idx, pb) if fallback_q is None else fallback_q[idx]
         fb_cost = pb.cost(pb.to_x(fb), uc, fc)
         bad = (~convc & (cc >= fb_cost)) | ~np.isfinite(cc)
         info.not_converged = int((~convc).sum())
@@ -408,8 +231,23 @@ def solve_arm(
     return out, info
 
 
+def _clipped_closed_form(cands: list[F64], idx: npt.NDArray[np.intp], pb: Problem) -> F64:
+    """The clipped closed form on frames ``idx``: the branch whose shoulder is nearer its limits
+    (distance outside them, 0 inside; ties: the first), each joint clipped, ElbowRoll to its
+    coupled range at the clipped ElbowYaw."""
+    viol = [
+        np.sum(np.maximum(pb.lo[:2] - c[idx, :2], 0) + np.maximum(c[idx, :2] - pb.hi[:2], 0), 1)
+        for c in cands
+    ]
+    q = np.where((viol[1] < viol[0])[:, None], cands[1][idx], cands[0][idx])
+    q[:, :3] = np.clip(q[:, :3], pb.lo[:3], pb.hi[:3])
+    lo, hi = pb.er_bounds(q[:, 2])
+    q[:, 3] = np.clip(q[:, 3], lo, hi)
+    return q
+
+
 def _warm_sweeps(
-    pb: _Problem,
+    pb: Problem,
     out: F64,
     idx: npt.NDArray[np.intp],
     xc: F64,
@@ -434,18 +272,16 @@ def _warm_sweeps(
         if sub.size == 0:
             break
         prev_q = out[idx[sub] - 1]
-        x, c, conv, it = _gauss_newton(
-            pb, pb.to_x(prev_q), _take(uc, sub), _take(fc, sub), max_iter
-        )
+        x, c, conv, it = gauss_newton(pb, pb.to_x(prev_q), take(uc, sub), take(fc, sub), max_iter)
         info.iterations += it
         q_new = pb.to_q(x)
         d_new = np.abs(_wrap(q_new - prev_q)).sum(axis=1)
-        take = (c < cc[sub] - tie) | ((c <= cc[sub] + tie) & (d_new < d_old[sub] - 1e-9))
-        if not take.any():
+        keep = (c < cc[sub] - tie) | ((c <= cc[sub] + tie) & (d_new < d_old[sub] - 1e-9))
+        if not keep.any():
             break
-        t = sub[take]
-        xc[t], cc[t], convc[t] = x[take], c[take], conv[take]
-        out[idx[t]] = q_new[take]
+        t = sub[keep]
+        xc[t], cc[t], convc[t] = x[keep], c[keep], conv[keep]
+        out[idx[t]] = q_new[keep]
         moved[:] = False
         moved[idx[t]] = True
     return xc, cc, convc

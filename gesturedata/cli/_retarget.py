@@ -41,6 +41,14 @@ __all__ = ["command"]
     help="Speaker track index (default: picked automatically).",
 )
 @method_option()
+@click.option(
+    "--solver",
+    type=click.Choice(["limit-aware", "closed-form"]),
+    default="limit-aware",
+    show_default=True,
+    help="Joint limits: the in-limit arm pose of least shape error, or clip each joint "
+    "(closed-form, the behaviour before).",
+)
 @click.option("--salvage", is_flag=True, help="Read what is readable of a damaged recording.")
 @bvh_options
 @force_option
@@ -55,6 +63,7 @@ def command(
     rate_hz: float,
     person: int | None,
     method: str,
+    solver: str,
     salvage: bool,
     units: str | None,
     up: str | None,
@@ -77,6 +86,7 @@ def command(
         mirror=mirror,
         person=person,
         method=method.replace("-", "_"),
+        solver=solver.replace("-", "_"),
         salvage=salvage,
         read_options=bvh_read_options(units, up, mapping, keep_tpose),
     )
@@ -92,3 +102,11 @@ def command(
         f"{summary['duration_s']:.1f} s; {summary['dropped_frames']} input frames dropped, "
         f"{clipped} joint values clipped to limits"
     )
+    for side, se in (summary.get("shape_error") or {}).items():
+        if se["frames"]:
+            click.echo(
+                f"  {side} arm shape error (deg, median / 95th pct): upper arm "
+                f"{se['upper_arm_deg']['median']:.1f} / {se['upper_arm_deg']['p95']:.1f}, forearm "
+                f"{se['forearm_deg']['median']:.1f} / {se['forearm_deg']['p95']:.1f}; "
+                f"{100 * se['at_limit_fraction']:.0f} % of frames at a joint limit"
+            )

@@ -25,10 +25,12 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import solve_triangular
+from threadpoolctl import threadpool_info, threadpool_limits
 
 from gesturedata._files import atomic_dir
 from gesturedata.errors import ConvergenceWarning, MetricsError, ModelError
 from gesturedata.metrics import _gmm_numerics as nx
+from gesturedata.metrics._gmm_full import FullEM, parameters_from_moments
 from gesturedata.metrics._gmm_init import INIT_METHODS, initial_responsibilities
 from gesturedata.metrics._gmm_io import load_model_files, save_model_files
 
@@ -38,6 +40,12 @@ F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
 
 _FIT_ATTRS: Final = ("weights_", "means_", "covariances_", "precisions_cholesky_")
+
+
+def _blas_threads() -> int:
+    """Threads the BLAS may use now (honours an enclosing ``threadpoolctl`` limit)."""
+    counts = [int(p["num_threads"]) for p in threadpool_info() if p.get("user_api") == "blas"]
+    return max(1, max(counts, default=1))
 
 
 def _as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -167,13 +175,22 @@ class GaussianMixture:
 
     # ------------------------------------------------------------------ EM
     def _initialize(
-        self, X: F64, rng: np.random.Generator, inits: tuple[F64 | None, F64 | None, F64 | None]
+        self,
+        X: F64,
+        rng: np.random.Generator,
+        inits: tuple[F64 | None, F64 | None, F64 | None],
+        em: FullEM | None,
     ) -> None:
         weights_init, means_init, precisions_init = inits
         n = X.shape[0]
         if weights_init is None or means_init is None or precisions_init is None:
             resp = initial_responsibilities(X, self.n_components, self.init_params, rng)
-            nk, means, cov = nx.estimate_parameters(X, resp, self.reg_covar, self.covariance_type)
+            if em is not None:
+                nk, means, cov = parameters_from_moments(em.moments(resp), self.reg_covar)
+            else:
+                nk, means, cov = nx.estimate_parameters(
+                    X, resp, self.reg_covar, self.covariance_type
+                )
         self.weights_ = nk / n if weights_init is None else weights_init.copy()
         self.means_ = means if means_init is None else means_init.copy()
         if precisions_init is None:
@@ -211,6 +228,23 @@ class GaussianMixture:
             self.covariances_, self.covariance_type, self.reg_covar, self._data_scale
         )
 
+    def _em_iteration(self, X: F64, em: FullEM | None) -> float:
+        """One EM iteration (E-step at the current parameters, then M-step); the lower bound."""
+        if em is None:
+            log_norm, log_resp = self._e_step(X)
+            self._m_step(X, log_resp)
+            return float(log_norm.mean())
+        log_det = nx.log_det_cholesky(self.precisions_cholesky_, "full", X.shape[1])
+        total, moments = em.e_step_moments(
+            self.weights_, self.means_, self.precisions_cholesky_, np.asarray(log_det)
+        )
+        nk, self.means_, self.covariances_ = parameters_from_moments(moments, self.reg_covar)
+        self.weights_ = nk / nk.sum()
+        self.precisions_cholesky_ = nx.precisions_cholesky_from_covariances(
+            self.covariances_, "full", self.reg_covar, self._data_scale
+        )
+        return total / X.shape[0]
+
     def fit(self, X: ArrayLike) -> GaussianMixture:
         """Fit the mixture to samples ``X`` (N, D) by EM; returns ``self``.
 
@@ -220,7 +254,7 @@ class GaussianMixture:
             Bad parameters, NaN/inf in ``X``, fewer than ``max(2, K)`` samples, or a covariance
             that is not positive definite (with the remedy).
         """
-        self._fit(X, stacklevel=3)
+        self._fit(X, stacklevel=3, labels=False)
         return self
 
     def fit_predict(self, X: ArrayLike) -> I64:
@@ -230,39 +264,31 @@ class GaussianMixture:
         Warns :class:`~gesturedata.errors.ConvergenceWarning` when the kept initialisation did
         not converge within ``max_iter``.
         """
-        return self._fit(X, stacklevel=3)
+        labels = self._fit(X, stacklevel=3, labels=True)
+        assert labels is not None
+        return labels
 
-    def _fit(self, X: ArrayLike, *, stacklevel: int) -> I64:
+    def _fit(self, X: ArrayLike, *, stacklevel: int, labels: bool) -> I64 | None:
         X_arr = nx.check_samples(X, n_components=int(self.n_components))
         weights_init, means_init, precisions_init = self._check_params(X_arr.shape[1])
         rng = _as_generator(self.random_state)
         # EM runs on centred samples (translation-equivariant; better round-off in the M-step's
         # second moments); the means are shifted back at the end.
         center = X_arr.mean(axis=0)
-        Xc = X_arr - center
-        self._data_scale = float(np.max(Xc * Xc))
         inits = (weights_init, None if means_init is None else means_init - center, precisions_init)
-        best_bound = -np.inf
-        best: tuple[F64, ...] = ()
-        best_bounds: list[float] = []
-        best_n_iter, converged_best = 0, False
-        for _ in range(int(self.n_init)):
-            self._initialize(Xc, rng, inits)
-            bound, bounds, converged, n_iter = -np.inf, [], False, 0
-            for iteration in range(1, int(self.max_iter) + 1):
-                n_iter = iteration
-                previous = bound
-                log_norm, log_resp = self._e_step(Xc)
-                self._m_step(Xc, log_resp)
-                bound = float(log_norm.mean())
-                bounds.append(bound)
-                if abs(bound - previous) < self.tol:
-                    converged = True
-                    break
-            if not best or bound > best_bound:
-                best_bound, best_bounds, best_n_iter = bound, bounds, n_iter
-                best = tuple(getattr(self, a) for a in _FIT_ATTRS)
-                converged_best = converged
+        if self.covariance_type == "full":
+            # fused blocked EM: Python threads over row chunks, each with single-threaded BLAS
+            n_threads = _blas_threads()
+            with threadpool_limits(1, user_api="blas"), FullEM(
+                X_arr, center, int(self.n_components), n_threads
+            ) as em:
+                best, best_bound, best_bounds, best_n_iter, converged_best = self._em_runs(
+                    em.centred, rng, inits, em
+                )
+        else:
+            best, best_bound, best_bounds, best_n_iter, converged_best = self._em_runs(
+                X_arr - center, rng, inits, None
+            )
         for name, value in zip(_FIT_ATTRS, best, strict=True):
             setattr(self, name, value)
         self.means_ = self.means_ + center
@@ -282,9 +308,41 @@ class GaussianMixture:
                 ConvergenceWarning,
                 stacklevel=stacklevel,
             )
-        _, log_resp = self._e_step(X_arr)
-        labels: I64 = log_resp.argmax(axis=1).astype(np.int64)
-        return labels
+        if not labels:
+            return None
+        # the final E-step, at the kept parameters (the same kernel as predict)
+        found: I64 = self._estimate_weighted_log_prob(X_arr).argmax(axis=1).astype(np.int64)
+        return found
+
+    def _em_runs(
+        self,
+        Xc: F64,
+        rng: np.random.Generator,
+        inits: tuple[F64 | None, F64 | None, F64 | None],
+        em: FullEM | None,
+    ) -> tuple[tuple[F64, ...], float, list[float], int, bool]:
+        """``n_init`` EM runs on centred ``Xc`` (N, D); the kept run's parameters and trace."""
+        self._data_scale = float(max(Xc.max(), -Xc.min())) ** 2  # max x^2, no (N, D) temporary
+        best_bound = -np.inf
+        best: tuple[F64, ...] = ()
+        best_bounds: list[float] = []
+        best_n_iter, converged_best = 0, False
+        for _ in range(int(self.n_init)):
+            self._initialize(Xc, rng, inits, em)
+            bound, bounds, converged, n_iter = -np.inf, [], False, 0
+            for iteration in range(1, int(self.max_iter) + 1):
+                n_iter = iteration
+                previous = bound
+                bound = self._em_iteration(Xc, em)
+                bounds.append(bound)
+                if abs(bound - previous) < self.tol:
+                    converged = True
+                    break
+            if not best or bound > best_bound:
+                best_bound, best_bounds, best_n_iter = bound, bounds, n_iter
+                best = tuple(getattr(self, a) for a in _FIT_ATTRS)
+                converged_best = converged
+        return best, best_bound, best_bounds, best_n_iter, converged_best
 
     # ------------------------------------------------------------------ inference
     def _checked(self, X: ArrayLike) -> F64:

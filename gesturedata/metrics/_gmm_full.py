@@ -130,7 +130,7 @@ class FullEM:
         return out
 
     def moments(self, resp: F64) -> F64:
-        """M-step sums from responsibilities ``resp`` (N, K): (K, D + 1, D + 1), see module notes."""
+        """M-step sums (K, D + 1, D + 1) from responsibilities ``resp`` (N, K); see the module."""
 
         def work(span: tuple[int, int]) -> tuple[float, F64]:
             buf = self._buffers()

@@ -279,9 +279,10 @@ class GaussianMixture:
         if self.covariance_type == "full":
             # fused blocked EM: Python threads over row chunks, each with single-threaded BLAS
             n_threads = _blas_threads()
-            with threadpool_limits(1, user_api="blas"), FullEM(
-                X_arr, center, int(self.n_components), n_threads
-            ) as em:
+            with (
+                threadpool_limits(1, user_api="blas"),
+                FullEM(X_arr, center, int(self.n_components), n_threads) as em,
+            ):
                 best, best_bound, best_bounds, best_n_iter, converged_best = self._em_runs(
                     em.centred, rng, inits, em
                 )

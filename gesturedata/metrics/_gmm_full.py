@@ -45,6 +45,24 @@ _CHUNK: Final = 16 * _BLOCK
 """Samples per unit of work of a thread (and per partial sum)."""
 
 
+def _per_thread_blas_limit() -> Callable[[], None] | None:
+    """A thread initialiser limiting BLAS to one thread where the limit is per thread.
+
+    OpenBLAS built with the OpenMP threading layer keeps one thread team per calling thread, so
+    the caller's ``threadpool_limits`` does not reach the workers; with the pthreads layer (the
+    numpy and scipy wheels) the caller's process-wide limit already applies.
+    """
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    if not any(p.get("threading_layer") == "openmp" for p in threadpool_info()):
+        return None
+
+    def limit() -> None:
+        threadpool_limits(1, user_api="blas")
+
+    return limit
+
+
 class _Buffers:
     """Per-thread work arrays for blocks of ``m`` rows."""
 
@@ -79,7 +97,11 @@ class FullEM:
         self.x1[:, d] = 1.0
         self._chunks = [(s, min(s + _CHUNK, n)) for s in range(0, n, _CHUNK)]
         self.n_threads = max(1, min(int(n_threads), len(self._chunks)))
-        self._pool = ThreadPoolExecutor(self.n_threads) if self.n_threads > 1 else None
+        self._pool = (
+            ThreadPoolExecutor(self.n_threads, initializer=_per_thread_blas_limit())
+            if self.n_threads > 1
+            else None
+        )
         self._local = threading.local()
 
     @property

@@ -243,7 +243,7 @@ class GaussianMixture:
         self.precisions_cholesky_ = nx.precisions_cholesky_from_covariances(
             self.covariances_, "full", self.reg_covar, self._data_scale
         )
-        return total / X.shape[0]
+        return float(total / X.shape[0])
 
     def fit(self, X: ArrayLike) -> GaussianMixture:
         """Fit the mixture to samples ``X`` (N, D) by EM; returns ``self``.

@@ -185,7 +185,8 @@ class GaussianMixture:
         n = X.shape[0]
         if weights_init is None or means_init is None or precisions_init is None:
             resp = initial_responsibilities(X, self.n_components, self.init_params, rng)
-            if em is not None:
+            if em is not None and self.init_params == "random":
+                # dense responsibilities: the blocked moments; hard ones: per-component rows
                 nk, means, cov = parameters_from_moments(em.moments(resp), self.reg_covar)
             else:
                 nk, means, cov = nx.estimate_parameters(

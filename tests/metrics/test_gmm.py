@@ -11,6 +11,7 @@ import pytest
 from scipy.special import logsumexp
 from scipy.stats import multivariate_normal
 from sklearn.mixture import GaussianMixture as SkGaussianMixture
+from threadpoolctl import threadpool_limits
 
 from gesturedata.errors import ConvergenceWarning, MetricsError, ModelError
 from gesturedata.metrics import GaussianMixture
@@ -63,6 +64,30 @@ def test_matches_sklearn_from_identical_initial_parameters(cov_type: str, data: 
     np.testing.assert_array_equal(ours.predict(X), theirs.predict(X))
     assert ours.bic(X) == pytest.approx(theirs.bic(X), rel=1e-10)
     assert ours.aic(X) == pytest.approx(theirs.aic(X), rel=1e-10)
+
+
+@pytest.mark.parametrize("data", sorted(DATASETS))
+def test_many_row_chunks_match_sklearn_and_do_not_depend_on_threads(data: str) -> None:
+    # 9,000 rows: several row chunks of the fused full-covariance EM (4,096 rows each), taken by
+    # worker threads when BLAS may use more than one; the fit must not depend on that count.
+    X = _blobs(DATASETS[data], n_per=3000, seed=8)
+    kw = dict(covariance_type="full", tol=1e-6, max_iter=500, **_init(X, "full"))
+    theirs = SkGaussianMixture(K, **kw).fit(X)
+    fits = []
+    for threads in (1, 2, 3):
+        with threadpool_limits(threads, user_api="blas"):
+            fits.append(GaussianMixture(K, **kw).fit(X))
+    ours = fits[0]
+    for other in fits[1:]:
+        np.testing.assert_array_equal(other.means_, ours.means_)
+        np.testing.assert_array_equal(other.covariances_, ours.covariances_)
+        assert other.lower_bounds_ == ours.lower_bounds_
+    assert ours.converged_ and ours.n_iter_ == theirs.n_iter_
+    np.testing.assert_allclose(ours.weights_, theirs.weights_, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(ours.means_, theirs.means_, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(ours.covariances_, theirs.covariances_, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(ours.lower_bounds_, theirs.lower_bounds_, rtol=1e-8)
+    np.testing.assert_array_equal(GaussianMixture(K, **kw).fit_predict(X), ours.predict(X))
 
 
 @pytest.mark.parametrize("init_params", ["kmeans", "k-means++", "random", "random_from_data"])

@@ -10,10 +10,8 @@ record from the start until the damage.
 from __future__ import annotations
 
 import contextlib
-import json
 import mmap
 import struct
-import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, cast
@@ -29,35 +27,23 @@ from gesturedata.ingest._common import (
     TopicStats,
     normalize_type,
 )
+from gesturedata.ingest._mcap_records import (
+    OP_CHANNEL,
+    OP_CHUNK,
+    OP_DATA_END,
+    OP_FOOTER,
+    OP_MESSAGE,
+    OP_SCHEMA,
+    DamageError,
+    decompress_chunk,
+    records,
+)
 
 __all__ = ["MAGIC", "McapSource"]
 
 MAGIC = b"\x89MCAP0\r\n"
-_U16 = struct.Struct("<H")
 _U32 = struct.Struct("<I")
 _U64 = struct.Struct("<Q")
-_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_DATA_END = 0x03, 0x04, 0x05, 0x06, 0x0F
-
-
-class _DamageError(Exception):
-    """Internal: the bytes at ``offset`` are not a valid record (caught and translated here)."""
-
-    def __init__(self, offset: int, what: str) -> None:
-        super().__init__(what)
-        self.offset = offset
-        self.what = what
-
-
-def _str(buf: Any, pos: int, end: int) -> tuple[str, int]:
-    if pos + 4 > end:
-        raise _DamageError(pos, "string length runs past the record")
-    (n,) = _U32.unpack_from(buf, pos)
-    if pos + 4 + n > end:
-        raise _DamageError(pos, "string runs past the record")
-    try:
-        return bytes(buf[pos + 4 : pos + 4 + n]).decode(), pos + 4 + n
-    except UnicodeDecodeError as err:
-        raise _DamageError(pos, f"string is not UTF-8 ({err.reason})") from err
 
 
 class McapSource:
@@ -123,6 +109,13 @@ class McapSource:
                 return dec
         raise IngestError(f"{self.path}: no channel named {topic!r}", path=self.path, field=topic)
 
+    @property
+    def counts_from(self) -> str:
+        """Where the message counts come from: ``message_index``, ``statistics`` or ``scan``
+        (several, comma-separated, when the files of a split bag differ)."""
+        seen = dict.fromkeys(f.counts_from for f in self._files)
+        return ",".join(seen)
+
 
 class _McapFile:
     def __init__(self, path: Path, *, salvage: bool) -> None:
@@ -144,7 +137,9 @@ class _McapFile:
         self.schemas: dict[int, tuple[str, str, bytes]] = {}  # id -> (name, encoding, data)
         self.channels: dict[int, tuple[str, int, str]] = {}  # id -> (topic, schema_id, encoding)
         self._summary: Any = None
-        self._damage: _DamageError | None = None
+        self._damage: DamageError | None = None
+        self._scanned: dict[int, list[int]] | None = None  # cid -> [count, first, last]
+        self.counts_from = "scan"
         self._load_summary()
 
     # -- summary ------------------------------------------------------------------------------
@@ -155,14 +150,13 @@ class _McapFile:
             self._buf.close()
 
     def _load_summary(self) -> None:
-        from mcap.exceptions import McapError
         from mcap.reader import SeekingReader
 
         try:
             with self.path.open("rb") as fh:
                 summary = SeekingReader(fh, record_size_limit=self.size).get_summary()
-        except (McapError, ValueError, KeyError, struct.error, EOFError, OSError) as err:
-            self._damage = _DamageError(self.size, f"no valid footer or summary at the end ({err})")
+        except Exception as err:  # the library's errors (any kind) on a damaged summary
+            self._damage = DamageError(self.size, f"no valid footer or summary at the end ({err})")
             if not self.salvage:
                 raise self._error(self._damage) from err
             self._scan_definitions()
@@ -178,9 +172,56 @@ class _McapFile:
         for c in summary.chunk_indexes:
             if c.chunk_start_offset + c.chunk_length > self.size:
                 raise self._error(
-                    _DamageError(c.chunk_start_offset, "a chunk index points past EOF")
+                    DamageError(c.chunk_start_offset, "a chunk index points past EOF")
                 )
         self._summary = summary
+        indexed = all(ci.message_index_offsets for ci in summary.chunk_indexes)
+        stats = summary.statistics
+        if indexed:
+            self.counts_from = "message_index"
+        elif stats is not None and stats.channel_message_counts:
+            self.counts_from = "statistics"
+        if self._definitions_missing() or self.counts_from == "scan":
+            # definitions only inside the chunks (no repeated channels / schemas in the summary)
+            # or nothing to count with: one pass over every chunk, which also counts exactly
+            self._scan_chunks()
+            self.counts_from = "scan"
+
+    def _definitions_missing(self) -> bool:
+        """True when the summary lacks a channel or schema that the file uses."""
+        s = self._summary
+        used: set[int] = set()
+        for ci in s.chunk_indexes:
+            used.update(ci.message_index_offsets)
+        if s.statistics is not None:
+            used.update(s.statistics.channel_message_counts)
+            if s.statistics.channel_count > len(self.channels):
+                return True
+            if s.statistics.schema_count > len(self.schemas):
+                return True
+        if not self.channels or not used.issubset(self.channels):
+            return True
+        return any(sid != 0 and sid not in self.schemas for _, sid, _ in self.channels.values())
+
+    def _scan_chunks(self) -> None:
+        """Register the schemas and channels of every chunk and count its messages."""
+        counts: dict[int, list[int]] = {}
+        for ci in self._summary.chunk_indexes:
+            try:
+                data, base = self._chunk_records(ci.chunk_start_offset)
+                for cid, log_ns, _ in records(data, None, base, self):
+                    have = counts.get(cid)
+                    if have is None:
+                        counts[cid] = [1, log_ns, log_ns]
+                    else:
+                        have[0] += 1
+                        have[1] = log_ns if log_ns < have[1] else have[1]
+                        have[2] = log_ns if log_ns > have[2] else have[2]
+            except DamageError as dmg:
+                if not self.salvage:
+                    raise self._error(dmg) from None
+                self._lost_msgs.setdefault(ci.chunk_start_offset, 0)
+        self._scanned = counts
 
     def lost(self) -> dict[str, int]:
         """Salvage counts of this file (empty when nothing was skipped)."""
@@ -192,7 +233,7 @@ class _McapFile:
             out["salvaged_bytes_lost"] = self.size - self._damage.offset
         return out
 
-    def _error(self, dmg: _DamageError) -> IngestError:
+    def _error(self, dmg: DamageError) -> IngestError:
         return IngestError(
             f"{self.path} is truncated or corrupt: {dmg.what}, at byte {dmg.offset} of "
             f"{self.size}; pass salvage=True (--salvage) to read the messages before the damage",
@@ -209,30 +250,30 @@ class _McapFile:
         stats: dict[int, TopicStats] = {}
         for cid, (topic, sid, enc) in self.channels.items():
             stats[cid] = TopicStats(topic, self._msgtype(sid, enc), _encoding(enc))
-        if self._summary is not None:
-            self._index_stats(stats)
-        else:
+        if self._summary is None:
             for cid, log_ns, _ in self._linear(None):
                 _count(stats, cid, log_ns)
+        elif self._scanned is not None:
+            for cid, (n, lo, hi) in self._scanned.items():
+                if cid in stats:
+                    stats[cid].count, stats[cid].first_ns, stats[cid].last_ns = n, lo, hi
+        elif self.counts_from == "statistics":
+            st = self._summary.statistics
+            for cid, n in st.channel_message_counts.items():
+                if cid in stats and n:
+                    # the Statistics record has only the file's time range, not per channel
+                    s = stats[cid]
+                    s.count, s.first_ns, s.last_ns = n, st.message_start_time, st.message_end_time
+        else:
+            self._index_stats(stats)
         return list(stats.values())
 
     def _index_stats(self, stats: dict[int, TopicStats]) -> None:
-        counts = (
-            {}
-            if self._summary.statistics is None
-            else dict(self._summary.statistics.channel_message_counts)
-        )
         for ci in self._summary.chunk_indexes:
             for cid, off in ci.message_index_offsets.items():
                 if cid not in stats:
                     continue
-                times = self._message_index_times(off)
-                if times is None:  # no readable message index: chunk-level times
-                    st = stats[cid]
-                    st.first_ns = ci.message_start_time if st.count == 0 else st.first_ns
-                    st.last_ns = max(st.last_ns, ci.message_end_time)
-                    st.count = counts.get(cid, st.count)
-                    continue
+                times = self._message_index_times(off, ci)
                 if times.size == 0:
                     continue
                 st = stats[cid]
@@ -241,14 +282,14 @@ class _McapFile:
                 st.last_ns = max(st.last_ns, hi)
                 st.count += int(times.size)
 
-    def _message_index_times(self, off: int) -> npt.NDArray[np.uint64] | None:
-        """Log times (ns) listed in the MessageIndex record at ``off``; None if unreadable."""
+    def _message_index_times(self, off: int, ci: Any) -> npt.NDArray[np.uint64]:
+        """Log times (ns) listed in the MessageIndex record at ``off``."""
         buf = self._buf
         if off + 15 > self.size or buf[off] != 0x07:
-            return None
+            raise self._error(DamageError(off, "a chunk index points to no message index"))
         n = _U32.unpack_from(buf, off + 11)[0] // 16
         if off + 15 + 16 * n > self.size:
-            return None
+            raise self._error(DamageError(off, "a message index runs past the end of the file"))
         return np.frombuffer(buf, "<u8", count=2 * n, offset=off + 15)[0::2].copy()
 
     # -- messages -----------------------------------------------------------------------------
@@ -278,53 +319,52 @@ class _McapFile:
             if ci.message_index_offsets and not ids.intersection(ci.message_index_offsets):
                 continue
             try:
-                records, base = self._chunk_records(ci.chunk_start_offset)
-                found = list(_records(records, ids, base))
-            except _DamageError as dmg:
+                data, base = self._chunk_records(ci.chunk_start_offset)
+                found = list(records(data, ids, base))
+            except DamageError as dmg:
                 if not self.salvage:
                     raise self._error(dmg) from None
                 lost = 0
                 for cid in ids.intersection(ci.message_index_offsets):
-                    times = self._message_index_times(ci.message_index_offsets[cid])
-                    lost += 0 if times is None else int(times.size)
+                    with contextlib.suppress(IngestError):
+                        lost += self._message_index_times(ci.message_index_offsets[cid], ci).size
                 key = ci.chunk_start_offset
                 self._lost_msgs[key] = self._lost_msgs.get(key, 0) + lost
                 continue
-            for cid, log_ns, data in found:
-                if cid in ids:
-                    yield cid, log_ns, data
+            yield from found
 
     def _chunk_records(self, start: int) -> tuple[Any, int]:
         buf = self._buf
-        if start + 9 > self.size or buf[start] != _OP_CHUNK:
-            raise _DamageError(start, "expected a chunk record")
+        if start + 9 > self.size or buf[start] != OP_CHUNK:
+            raise DamageError(start, "expected a chunk record")
         (length,) = _U64.unpack_from(buf, start + 1)
         end = start + 9 + length
         if end > self.size:
-            raise _DamageError(start, "the chunk runs past the end of the file")
-        return _decompress_chunk(buf, start + 9, end)
+            raise DamageError(start, "the chunk runs past the end of the file")
+        return decompress_chunk(buf, start + 9, end)
 
     def _linear(self, ids: set[int] | None) -> Iterator[tuple[int, int, bytes]]:
-        """Every message record from the start; stops at damage (salvage) or raises."""
+        """Every message record from the start up to the DataEnd or Footer record; stops at
+        damage (salvage) or raises."""
         buf, pos = self._buf, 8
         try:
             while pos < self.size:
                 if pos + 9 > self.size:
-                    raise _DamageError(pos, "a record header is cut short")
+                    raise DamageError(pos, "a record header is cut short")
                 op = buf[pos]
                 (length,) = _U64.unpack_from(buf, pos + 1)
                 end = pos + 9 + length
                 if end > self.size:
-                    raise _DamageError(pos, f"a record (opcode 0x{op:02x}) runs past the end")
-                if op == _OP_DATA_END:
+                    raise DamageError(pos, f"a record (opcode 0x{op:02x}) runs past the end")
+                if op in (OP_DATA_END, OP_FOOTER):
                     return
-                if op == _OP_CHUNK:
-                    records, base = _decompress_chunk(buf, pos + 9, end)
-                    yield from _records(records, ids, base, self)
-                elif op in (_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE):
-                    yield from _records(buf[pos:end], ids, pos, self)
+                if op == OP_CHUNK:
+                    data, base = decompress_chunk(buf, pos + 9, end)
+                    yield from records(data, ids, base, self)
+                elif op in (OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
+                    yield from records(buf[pos:end], ids, pos, self)
                 pos = end
-        except _DamageError as dmg:
+        except DamageError as dmg:
             if not self.salvage:
                 raise self._error(dmg) from None
             self._damage = dmg
@@ -355,88 +395,6 @@ def _count(stats: dict[int, TopicStats], cid: int, log_ns: int) -> None:
         st.first_ns = min(st.first_ns, log_ns)
         st.last_ns = max(st.last_ns, log_ns)
     st.count += 1
-
-
-def _zstd_error() -> type[Exception]:
-    import zstandard
-
-    err: type[Exception] = zstandard.ZstdError
-    return err
-
-
-def _decompress_chunk(buf: Any, pos: int, end: int) -> tuple[Any, int]:
-    """Records of a chunk body ``buf[pos:end]``; returns (bytes, offset base for messages)."""
-    if pos + 28 > end:
-        raise _DamageError(pos, "chunk header cut short")
-    usize, crc = _U64.unpack_from(buf, pos + 16)[0], _U32.unpack_from(buf, pos + 24)[0]
-    compression, p = _str(buf, pos + 28, end)
-    if p + 8 > end:
-        raise _DamageError(p, "chunk records length cut short")
-    (n,) = _U64.unpack_from(buf, p)
-    if p + 8 + n > end:
-        raise _DamageError(p, "chunk records run past the chunk")
-    raw = buf[p + 8 : p + 8 + n]
-    try:
-        if compression == "":
-            records = raw
-        elif compression == "zstd":
-            import zstandard
-
-            records = zstandard.ZstdDecompressor().decompress(raw, max_output_size=usize)
-        elif compression == "lz4":
-            import lz4.frame
-
-            records = lz4.frame.decompress(raw)
-        else:
-            raise _DamageError(
-                pos, f"unsupported chunk compression {compression!r} (zstd, lz4, none)"
-            )
-    except _DamageError:
-        raise
-    except (_zstd_error(), RuntimeError, ValueError) as err:  # lz4.frame raises RuntimeError
-        raise _DamageError(pos, f"the {compression} chunk does not decompress ({err})") from err
-    if len(records) != usize:
-        raise _DamageError(pos, f"chunk holds {len(records)} bytes, its header says {usize}")
-    if crc and zlib.crc32(records) != crc:
-        raise _DamageError(pos, "chunk CRC mismatch")
-    return records, pos
-
-
-def _records(
-    buf: Any, ids: set[int] | None, base: int, defs: _McapFile | None = None
-) -> Iterator[tuple[int, int, bytes]]:
-    """(channel id, log time ns, payload) of the message records in ``buf``; schemas and
-    channels found on the way are registered in ``defs`` (linear scans)."""
-    pos, size = 0, len(buf)
-    unpack_u64, unpack_u16 = _U64.unpack_from, _U16.unpack_from
-    while pos < size:
-        if pos + 9 > size:
-            raise _DamageError(base + pos, "a record header is cut short")
-        op = buf[pos]
-        end = pos + 9 + unpack_u64(buf, pos + 1)[0]
-        if end > size:
-            raise _DamageError(base + pos, f"a record (opcode 0x{op:02x}) runs past its chunk")
-        if op == _OP_MESSAGE:
-            if end < pos + 31:
-                raise _DamageError(base + pos, "message record too short")
-            cid = unpack_u16(buf, pos + 9)[0]
-            if ids is None or cid in ids:
-                yield cid, unpack_u64(buf, pos + 15)[0], bytes(buf[pos + 31 : end])
-        elif defs is not None and op == _OP_SCHEMA:
-            sid = unpack_u16(buf, pos + 9)[0]
-            name, p = _str(buf, pos + 11, end)
-            enc, p = _str(buf, p, end)
-            (n,) = _U32.unpack_from(buf, p) if p + 4 <= end else (end,)
-            if p + 4 + n > end:
-                raise _DamageError(base + pos, "schema data runs past the record")
-            defs.schemas[sid] = (name, enc, bytes(buf[p + 4 : p + 4 + n]))
-        elif defs is not None and op == _OP_CHANNEL:
-            cid = unpack_u16(buf, pos + 9)[0]
-            sid = unpack_u16(buf, pos + 11)[0]
-            topic, p = _str(buf, pos + 13, end)
-            enc, p = _str(buf, p, end)
-            defs.channels[cid] = (topic, sid, enc)
-        pos = end
 
 
 def _decoder_for(
@@ -509,4 +467,6 @@ def _raw_decoder_for(
 
 
 def _json_decode(data: bytes) -> object:
-    return json.loads(data)
+    import orjson
+
+    return orjson.loads(data)

@@ -38,6 +38,10 @@ class InspectResult:
         First message time, ns since the Unix epoch (0 when the format has no clock).
     topics
         Every topic or stream.
+    counts_from
+        Where the counts come from: ``message_index``, ``statistics`` or ``scan`` (MCAP),
+        ``metadata.yaml`` (rosbag2, cross-checked with the storage), ``index`` (ROS 1 bag),
+        ``files`` (OpenPose JSON frames), ``rows`` (MediaPipe CSV).
     """
 
     path: str
@@ -45,6 +49,7 @@ class InspectResult:
     duration_s: float
     start_time_ns: int
     topics: tuple[TopicInfo, ...]
+    counts_from: str = ""
 
     @property
     def start_time(self) -> str | None:
@@ -66,6 +71,7 @@ class InspectResult:
             "start_time_ns": self.start_time_ns,
             "start_time": self.start_time,
             "topics": [asdict(t) for t in self.topics],
+            "counts_from": self.counts_from,
         }
 
 
@@ -75,7 +81,9 @@ def _rate(count: int, first: int, last: int) -> float:
     return (count - 1) / ((last - first) / 1e9)
 
 
-def _from_stats(path: Path, fmt: str, stats: list[TopicStats]) -> InspectResult:
+def _from_stats(
+    path: Path, fmt: str, stats: list[TopicStats], counts_from: str = ""
+) -> InspectResult:
     used = [s for s in stats if s.count > 0]
     start = min((s.first_ns for s in used), default=0)
     end = max((s.last_ns for s in used), default=0)
@@ -89,7 +97,7 @@ def _from_stats(path: Path, fmt: str, stats: list[TopicStats]) -> InspectResult:
         )
         for s in stats
     )
-    return InspectResult(str(path), fmt, (end - start) / 1e9, start, topics)
+    return InspectResult(str(path), fmt, (end - start) / 1e9, start, topics, counts_from)
 
 
 def inspect(path: str | Path) -> InspectResult:
@@ -102,7 +110,8 @@ def inspect(path: str | Path) -> InspectResult:
     if fmt in ("mcap", "ros1bag", "rosbag2"):
         src = open_source(p, fmt, salvage=False)
         try:
-            return _from_stats(p, src.format, src.topics())
+            stats = src.topics()
+            return _from_stats(p, src.format, stats, str(getattr(src, "counts_from", "")))
         finally:
             close = getattr(src, "close", None)
             if close is not None:
@@ -112,7 +121,7 @@ def inspect(path: str | Path) -> InspectResult:
 
         n = len(frame_files(p))
         info = TopicInfo("keypoints", "openpose/json BODY_25+HANDS", n, float("nan"), "keypoints")
-        return InspectResult(str(p), fmt, float("nan"), 0, (info,))
+        return InspectResult(str(p), fmt, float("nan"), 0, (info,), "files")
     rec = read(p)
     seq = rec.people
     n = 0 if seq is None else seq.n_frames
@@ -121,4 +130,4 @@ def inspect(path: str | Path) -> InspectResult:
     info = TopicInfo(
         "keypoints", f"mediapipe/csv {seq.layout if seq else ''}", n, rate, "keypoints"
     )
-    return InspectResult(str(p), fmt, dur, 0, (info,))
+    return InspectResult(str(p), fmt, dur, 0, (info,), "rows")

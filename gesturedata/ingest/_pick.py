@@ -5,8 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from gesturedata.errors import IngestError
-from gesturedata.ingest._common import KEYPOINT_TYPES, TopicStats, role_of
+from gesturedata.ingest._common import KEYPOINT_TYPES, KEYPOINTS_SCHEMA, TopicStats, role_of
 from gesturedata.ingest.msgdefs import SKELETON_2D
+
+SCHEMALESS_JSON = "(json without schema)"
 
 __all__ = ["aux_topic", "group_name", "keypoint_topics", "list_topics", "no_keypoints_error"]
 
@@ -49,6 +51,13 @@ def keypoint_topics(path: Path, stats: list[TopicStats], topic: str | None) -> l
                 value=topic,
             )
         st = by_name[topic]
+        if st.msgtype == SCHEMALESS_JSON:
+            # a JSON channel without a schema: read as the project's keypoint channel when asked
+            return [
+                TopicStats(
+                    st.name, KEYPOINTS_SCHEMA, st.encoding, st.count, st.first_ns, st.last_ns
+                )
+            ]
         if role_of(st.name, st.msgtype) != "keypoints":
             raise IngestError(
                 f"{path}: topic {topic} carries {st.msgtype}, which gesturedata cannot read as "

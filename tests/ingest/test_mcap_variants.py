@@ -1,0 +1,262 @@
+"""MCAP writer variants: every option of the real ``mcap`` writer, each file inspected and read.
+
+The matrix is compression (none, lz4, zstd) x chunking x index types (all, none, chunk, chunk +
+message, message) x repeated channels x repeated schemas x statistics x summary offsets x
+attachments/metadata x chunk size (512 B: many chunks; 1 MiB: one): 1,120 combinations, of which
+unchunked files ignore compression and chunk size. Each file carries the project's JSON keypoint
+channel and a CDR OpenPose channel with interleaved log times; the oracle is what was written.
+The full product runs in one test over a shared message set (writing and checking a file takes a
+few milliseconds); a covering subset of it is also read through ``read()`` point by point.
+"""
+
+from __future__ import annotations
+
+import io
+import itertools
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from ingest_builders import OP, make_people, msgdef, openpose_msgs, serialize, to_layout
+
+from gesturedata.ingest import KEYPOINTS_JSONSCHEMA, KEYPOINTS_SCHEMA, inspect, keypoints_json, read
+
+N = 12
+T0 = 1_700_000_000_000_000_000
+STEP = 33_333_333
+JSON_TOPIC, CDR_TOPIC = "/gesturedata/keypoints", "/openpose/humans"
+
+COMPRESSIONS = ("none", "lz4", "zstd")
+INDEXES = ("all", "none", "chunk", "chunk+message", "message")
+CHUNK_SIZES = (512, 1 << 20)
+
+
+def _variants() -> list[dict[str, Any]]:
+    out, seen = [], set()
+    for comp, chunked, idx, rc, rs, st, so, extra, cs in itertools.product(
+        COMPRESSIONS,
+        (True, False),
+        INDEXES,
+        (True, False),
+        (True, False),
+        (True, False),
+        (True, False),
+        (True, False),
+        CHUNK_SIZES,
+    ):
+        if not chunked:
+            comp, cs = "none", 0
+        key = (comp, chunked, idx, rc, rs, st, so, extra, cs)
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append(dict(zip(FACTORS, key, strict=True)))
+    return out
+
+
+def _pairwise(variants: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """A subset (greedy, deterministic) in which every pair of factor levels that occurs in
+    ``variants`` occurs at least once."""
+
+    def pairs(v: dict[str, Any]) -> set[tuple[Any, ...]]:
+        return {(a, v[a], b, v[b]) for a, b in itertools.combinations(FACTORS, 2)}
+
+    todo = set().union(*(pairs(v) for v in variants))
+    chosen = []
+    while todo:
+        best = max(variants, key=lambda v: len(pairs(v) & todo))
+        chosen.append(best)
+        todo -= pairs(best)
+    return chosen
+
+
+FACTORS = ("comp", "chunked", "idx", "rc", "rs", "st", "so", "extra", "cs")
+VARIANTS = _variants()
+COVERING = _pairwise(VARIANTS)
+
+
+def _vid(v: dict[str, Any]) -> str:
+    return "-".join(str(v[k]) for k in FACTORS)
+
+
+@pytest.fixture(scope="module")
+def payloads() -> dict[str, Any]:
+    """The messages every variant writes, with the expected arrays."""
+    rng = np.random.default_rng(13)
+    jpts = rng.uniform(1, 600, (N, 1, 25, 2)).astype(np.float32).astype(np.float64)
+    jconf = rng.uniform(0.1, 1, (N, 1, 25)).astype(np.float32).astype(np.float64)
+    jlog = [T0 + i * STEP for i in range(N)]
+    jdata = [
+        keypoints_json(jpts[i], jconf[i], stamp_ns=jlog[i], layout="BODY_25", space="pixel")
+        for i in range(N)
+    ]
+    stored = make_people(N, [1, 2, 1])
+    cstamps = [T0 + 5_000_000 + i * STEP for i in range(N)]
+    cdata = serialize(openpose_msgs(stored, cstamps, 2), OP, 2)
+    clog = [s + 1_000 for s in cstamps]
+    v = to_layout(stored)
+    missing = ((v[..., 0] == 0) & (v[..., 1] == 0) & (v[..., 2] == 0)) | np.isnan(v[..., 0])
+    cpts = v[..., :2].astype(np.float32)
+    cpts[missing] = np.nan
+    return {
+        "json": (jdata, jlog, jpts.astype(np.float32), jconf.astype(np.float32)),
+        "cdr": (cdata, clog, cpts, np.where(missing, 0, v[..., 2]).astype(np.float32), cstamps),
+    }
+
+
+def write_variant(v: dict[str, Any], p: dict[str, Any]) -> bytes:
+    """One MCAP file of variant ``v`` written with the mcap library's Writer."""
+    from mcap.writer import CompressionType, IndexType, Writer
+
+    comp = {"none": CompressionType.NONE, "lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD}
+    idx = {
+        "all": IndexType.ALL,
+        "none": IndexType.NONE,
+        "chunk": IndexType.CHUNK,
+        "chunk+message": IndexType.CHUNK | IndexType.MESSAGE,
+        "message": IndexType.MESSAGE,
+    }[v["idx"]]
+    if v["extra"] and v["idx"] != "none":
+        idx |= IndexType.ATTACHMENT | IndexType.METADATA
+    buf = io.BytesIO()
+    w = Writer(
+        buf,
+        chunk_size=v["cs"] or 1 << 20,
+        compression=comp[v["comp"]],
+        index_types=idx,
+        repeat_channels=v["rc"],
+        repeat_schemas=v["rs"],
+        use_chunking=v["chunked"],
+        use_statistics=v["st"],
+        use_summary_offsets=v["so"],
+    )
+    w.start(profile="ros2", library="gesturedata-variant-tests")
+    js = w.register_schema(
+        KEYPOINTS_SCHEMA, "jsonschema", json.dumps(KEYPOINTS_JSONSCHEMA).encode()
+    )
+    jc = w.register_channel(JSON_TOPIC, "json", js)
+    cs = w.register_schema(OP, "ros2msg", msgdef(OP).encode())
+    cc = w.register_channel(CDR_TOPIC, "cdr", cs)
+    if v["extra"]:
+        w.add_attachment(T0, T0, "calib.txt", "text/plain", b"fx 500\n" * 50)
+        w.add_metadata("session", {"speaker": "p0", "site": "lab"})
+    jdata, jlog = p["json"][:2]
+    cdata, clog = p["cdr"][:2]
+    for i in range(N):
+        w.add_message(jc, log_time=jlog[i], data=jdata[i], publish_time=jlog[i])
+        w.add_message(cc, log_time=clog[i], data=cdata[i], publish_time=clog[i])
+    w.finish()
+    return buf.getvalue()
+
+
+def _check_inspect(path: Path, p: dict[str, Any]) -> str:
+    res = inspect(path)
+    got = {t.name: (t.type, t.count) for t in res.topics}
+    want = {JSON_TOPIC: (KEYPOINTS_SCHEMA, N), CDR_TOPIC: (OP, N)}
+    assert got == want, got
+    jlog, clog = p["json"][1], p["cdr"][1]
+    assert res.start_time_ns == min(jlog[0], clog[0])
+    assert res.duration_s == (max(jlog[-1], clog[-1]) - res.start_time_ns) / 1e9
+    assert res.counts_from in ("message_index", "statistics", "scan")
+    return res.counts_from
+
+
+def _check_read(path: Path, p: dict[str, Any]) -> None:
+    seq = read(path, topic=JSON_TOPIC).people
+    assert seq is not None
+    _, jlog, jpts, jconf = p["json"]
+    np.testing.assert_array_equal(seq.points, jpts)
+    np.testing.assert_array_equal(seq.confidence, jconf)
+    assert seq.start_ns == jlog[0]
+    seq = read(path, topic=CDR_TOPIC).people
+    assert seq is not None
+    _, _, cpts, cconf, cstamps = p["cdr"]
+    np.testing.assert_array_equal(seq.points, cpts)
+    np.testing.assert_array_equal(seq.confidence, cconf)
+    assert seq.start_ns == cstamps[0] and seq.provenance.time_source == "header"
+
+
+def test_variant_matrix_is_the_full_product() -> None:
+    assert len(VARIANTS) == 1120
+    assert 10 < len(COVERING) < 60
+
+
+def test_every_variant_inspects_exactly(tmp_path: Path, payloads: dict) -> None:
+    """All 1,120 variants: exact topics, counts, start and end (the counts' source is the best
+    one the file allows)."""
+    sources: dict[str, int] = {}
+    path = tmp_path / "v.mcap"
+    for v in VARIANTS:
+        path.write_bytes(write_variant(v, payloads))
+        try:
+            src = _check_inspect(path, payloads)
+        except AssertionError as err:
+            raise AssertionError(f"variant {_vid(v)}: {err}") from err
+        sources[src] = sources.get(src, 0) + 1
+        chunk_index = v["chunked"] and v["idx"] in ("all", "chunk", "chunk+message")
+        if chunk_index and v["idx"] != "chunk" and v["rc"] and v["rs"]:
+            assert src == "message_index", _vid(v)
+        if chunk_index and v["idx"] == "chunk" and v["st"] and v["rc"] and v["rs"]:
+            assert src == "statistics", _vid(v)
+    assert set(sources) == {"message_index", "statistics", "scan"}
+
+
+@pytest.mark.parametrize("v", COVERING, ids=_vid)
+def test_covering_variants_read_exact_points(tmp_path: Path, payloads: dict, v: dict) -> None:
+    """Every pair of factor levels (all 2-way combinations of the matrix) read point by point;
+    the full product is read in :func:`test_full_product_reads` (slow)."""
+    path = tmp_path / "v.mcap"
+    path.write_bytes(write_variant(v, payloads))
+    _check_read(path, payloads)
+
+
+@pytest.mark.skipif(
+    not os.environ.get("GESTUREDATA_FULL_MATRIX"),
+    reason="reading all 1,120 variants takes ~1 min; set GESTUREDATA_FULL_MATRIX=1 to run it",
+)
+def test_full_product_reads(tmp_path: Path, payloads: dict) -> None:
+    path = tmp_path / "v.mcap"
+    for v in VARIANTS:
+        path.write_bytes(write_variant(v, payloads))
+        try:
+            _check_read(path, payloads)
+        except AssertionError as err:
+            raise AssertionError(f"variant {_vid(v)}: {err}") from err
+
+
+def test_schemaless_json_channel_reads_with_topic(tmp_path: Path, payloads: dict) -> None:
+    from mcap.writer import Writer
+
+    path = tmp_path / "schemaless.mcap"
+    with path.open("wb") as fh:
+        w = Writer(fh)
+        w.start()
+        cid = w.register_channel(JSON_TOPIC, "json", 0)
+        jdata, jlog, jpts, _ = payloads["json"]
+        for i in range(N):
+            w.add_message(cid, log_time=jlog[i], data=jdata[i], publish_time=jlog[i])
+        w.finish()
+    res = inspect(path)
+    assert [(t.name, t.type, t.count, t.role) for t in res.topics] == [
+        (JSON_TOPIC, "(json without schema)", N, None)
+    ]
+    seq = read(path, topic=JSON_TOPIC).people
+    assert seq is not None
+    np.testing.assert_array_equal(seq.points, jpts)
+
+
+def test_footer_ends_the_linear_scan(tmp_path: Path, payloads: dict) -> None:
+    """A summary-less file whose DataEnd record is missing: the scan stops at the Footer and
+    does not call the trailing magic a cut-short record."""
+    v = dict(VARIANTS[0], chunked=False, idx="none", rc=False, rs=False, st=False, so=False)
+    v.update(extra=False, cs=0)
+    data = write_variant(v, payloads)
+    foot = data.rindex(b"\x02" + (20).to_bytes(8, "little"))
+    end = data.rindex(b"\x0f" + (4).to_bytes(8, "little"), 0, foot)
+    path = tmp_path / "nodataend.mcap"
+    path.write_bytes(data[:end] + data[foot:])
+    assert _check_inspect(path, payloads) == "scan"
+    _check_read(path, payloads)

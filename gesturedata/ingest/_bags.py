@@ -26,7 +26,15 @@ from gesturedata.ingest._common import (
     TopicStats,
     normalize_type,
 )
+from gesturedata.ingest._limits import check_regular
 from gesturedata.ingest._ros1_salvage import SalvagedBag, SalvagedConnection, scan_bag
+from gesturedata.ingest._rosbag2 import (
+    Sqlite3Storage,
+    cross_check,
+    metadata,
+    storage_files,
+    yaml_counts,
+)
 
 __all__ = ["BagSource"]
 
@@ -83,15 +91,34 @@ class BagSource:
 
         self.path = path
         self.format = "ros1bag" if ros == 1 else "rosbag2"
+        self.counts_from = "scan"
         self.lost: dict[str, int] = {}
+        self._sqlite: Sqlite3Storage | None = None
+        self._stated: dict[str, int] | None = None
+        if ros == 2:
+            info = metadata(path)
+            self._stated = yaml_counts(info)
+            compressed = str(info.get("compression_mode") or "").lower() not in ("", "none")
+            if info.get("storage_identifier") == "sqlite3" and not compressed:
+                self._sqlite = Sqlite3Storage(path, storage_files(path, info, ".db3"))
+        else:
+            check_regular(path, "ROS 1 bag")
         self._errors = _reader_errors()
         self._salvage = salvage and ros == 1
         self._salvaged: SalvagedBag | None = None
         self._stats: list[TopicStats] | None = None
         self._reader: Any = None
+        self._raw_stores: dict[str, Any] | None = None  # msgtype -> typestore (raw ROS 1 path)
         try:
-            self._reader = AnyReader([path], default_typestore=typestore(ros))
-            self._reader.open()
+            try:
+                self._reader = AnyReader([path], default_typestore=typestore(ros))
+                self._reader.open()
+            except self._errors as err:
+                if ros != 1 or not _definition_error(err):
+                    raise
+                # a definition embedded in the bag does not parse (rosbags' own test bags carry
+                # a fake one): read the raw messages, decode with a per-type store
+                self._open_raw_ros1()
             self._conns = list(self._reader.connections)
             if self._salvage:
                 self._stats = self._scan_stats()  # reads every chunk: damage shows up here
@@ -99,6 +126,19 @@ class BagSource:
             if not self._salvage:
                 raise self._error(err) from err
             self._use_scan(err)
+
+    def _open_raw_ros1(self) -> None:
+        from rosbags.rosbag1 import Reader
+
+        if self._reader is not None and getattr(self._reader, "isopen", False):
+            self._reader.close()
+        self._reader = Reader(self.path)
+        self._reader.open()
+        self._raw_stores = {}
+        for c in self._reader.connections:
+            text = getattr(c.msgdef, "data", c.msgdef)
+            if c.msgtype not in self._raw_stores:
+                self._raw_stores[c.msgtype] = _store_for(str(text or ""), c.msgtype, 1)
 
     def _error(self, err: BaseException) -> IngestError:
         if self.format == "ros1bag":
@@ -152,6 +192,13 @@ class BagSource:
         return self._stats
 
     def _scan_stats(self) -> list[TopicStats]:
+        if self._sqlite is not None:
+            found = self._sqlite.stats()
+            for st in found.values():
+                st.msgtype = normalize_type(st.msgtype)
+            out = sorted(found.values(), key=lambda s: s.name)
+            cross_check(self.path, out, self._stated or {})
+            return out
         stats: dict[str, TopicStats] = {}
         for c in self._conns:
             enc = (
@@ -166,7 +213,10 @@ class BagSource:
                 st.first_ns = st.last_ns = t
             st.first_ns, st.last_ns = min(st.first_ns, t), max(st.last_ns, t)
             st.count += 1
-        return sorted(stats.values(), key=lambda s: s.name)
+        out = sorted(stats.values(), key=lambda s: s.name)
+        if self._stated is not None:
+            cross_check(self.path, out, self._stated)
+        return out
 
     def batches(self, topic: str) -> Iterator[RawBatch]:
         """Raw messages of ``topic`` in batches of about :data:`BATCH_BYTES`, log-time order."""
@@ -178,7 +228,12 @@ class BagSource:
             return
         batch = RawBatch()
         try:
-            for _, t, data in self._reader.messages(connections=conns):
+            found: Iterator[tuple[Any, int, bytes]] = (
+                self._reader.messages(connections=conns)
+                if self._sqlite is None
+                else ((None, t, d) for t, d in self._sqlite.messages(topic))
+            )
+            for _, t, data in found:
                 batch.log_ns.append(t)
                 batch.data.append(bytes(data))
                 batch.nbytes += len(data)
@@ -206,7 +261,11 @@ class BagSource:
                 raise IngestError(
                     f"{self.path}: no topic named {topic!r}", path=self.path, field=topic
                 )
-            msgtype, deserialize = conns[0].msgtype, self._reader.deserialize
+            msgtype = conns[0].msgtype
+            if self._raw_stores is not None:
+                deserialize = self._raw_stores[msgtype].deserialize_ros1
+            else:
+                deserialize = self._reader.deserialize
         errors = self._errors
 
         def decode(data: bytes) -> object:
@@ -259,19 +318,37 @@ def _salvaged_batches(bag: SalvagedBag, topic: str) -> Iterator[RawBatch]:
         yield batch
 
 
+def _definition_error(err: BaseException) -> bool:
+    """True when rosbags refused a bag because an embedded message definition does not parse."""
+    from rosbags.typesys.base import TypesysError
+
+    seen: BaseException | None = err
+    while seen is not None:
+        if isinstance(seen, TypesysError) or "Could not parse" in str(seen):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
+
+
 def _embedded_store(conn: SalvagedConnection, msgtype: str) -> Any:
     """A typestore with ``conn``'s embedded definition, or the project's own when it has none
     (or it does not parse)."""
+    return _store_for(conn.msgdef, msgtype, 1)
+
+
+def _store_for(msgdef: str, msgtype: str, ros: int) -> Any:
+    """A typestore holding ``msgdef`` (a ROS message definition) as ``msgtype``, or the
+    project's own store when the text is empty or does not parse."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     from rosbags.typesys.base import TypesysError
 
     from gesturedata.ingest.msgdefs import typestore
 
-    if conn.msgdef:
+    if msgdef:
         store = get_typestore(Stores.EMPTY)
         try:
-            store.register(get_types_from_msg(conn.msgdef, msgtype))
-        except TypesysError:
-            return typestore(1)
+            store.register(get_types_from_msg(msgdef, msgtype))
+        except (TypesysError, ValueError, KeyError, IndexError, RecursionError):
+            return typestore(ros)
         return store
-    return typestore(1)
+    return typestore(ros)

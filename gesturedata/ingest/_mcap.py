@@ -57,13 +57,24 @@ class McapSource:
         The path the user gave (file or rosbag2 folder), used in messages.
     salvage
         Read what can be read before (or around) damage instead of raising.
+    stated
+        Message counts per topic that a rosbag2 ``metadata.yaml`` states: a topic whose count
+        differs is warned about with both numbers.
     """
 
     format = "mcap"
 
-    def __init__(self, paths: list[Path], shown: Path, *, salvage: bool = False) -> None:
+    def __init__(
+        self,
+        paths: list[Path],
+        shown: Path,
+        *,
+        salvage: bool = False,
+        stated: dict[str, int] | None = None,
+    ) -> None:
         self.path = shown
         self.salvage = salvage
+        self._stated = stated
         self._files = [_McapFile(p, salvage=salvage) for p in paths]
 
     def close(self) -> None:
@@ -94,7 +105,12 @@ class McapSource:
                     have.first_ns = t.first_ns
                 have.last_ns = max(have.last_ns, t.last_ns)
                 have.count += t.count
-        return sorted(merged.values(), key=lambda t: t.name)
+        out = sorted(merged.values(), key=lambda t: t.name)
+        if self._stated is not None:
+            from gesturedata.ingest._rosbag2 import cross_check
+
+            cross_check(self.path, out, self._stated)
+        return out
 
     def batches(self, topic: str) -> Iterator[RawBatch]:
         """Raw messages of ``topic`` in batches of about :data:`BATCH_BYTES`, file order."""

@@ -34,6 +34,7 @@ def open_source(path: Path, fmt: str, *, salvage: bool) -> Source:
     from gesturedata.ingest._bags import BagSource
     from gesturedata.ingest._formats import rosbag2_files
     from gesturedata.ingest._mcap import McapSource
+    from gesturedata.ingest._rosbag2 import metadata, storage_files, yaml_counts
 
     if fmt == "mcap":
         files = rosbag2_files(path, ".mcap") if path.is_dir() else [path]
@@ -41,17 +42,15 @@ def open_source(path: Path, fmt: str, *, salvage: bool) -> Source:
     if fmt == "ros1bag":
         return BagSource(path, 1, salvage=salvage)
     folder = path.parent if path.is_file() else path
-    mcaps = rosbag2_files(folder, ".mcap")
-    try:
-        return BagSource(folder, 2)
-    except IngestError:
-        # rosbags cannot open it (a definition it cannot parse, e.g. service events, or a
-        # damaged file): MCAP storage files can still be read one by one, embedded schemas and all
-        if not mcaps:
-            raise
-    src = McapSource(mcaps, folder, salvage=salvage)
-    src.format = "rosbag2"
-    return src
+    info = metadata(folder)
+    compressed = str(info.get("compression_mode") or "").lower() not in ("", "none")
+    if info.get("storage_identifier") == "mcap" and not compressed:
+        # MCAP storage read directly: every channel whatever its QoS, embedded schemas and all
+        mcaps = storage_files(folder, info, ".mcap")
+        src = McapSource(mcaps, folder, salvage=salvage, stated=yaml_counts(info))
+        src.format = "rosbag2"
+        return src
+    return BagSource(folder, 2)
 
 
 def read(

@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from gesturedata.ingest._limits import MAX_CHUNK_BYTES
+
 __all__ = ["MAGIC", "SalvagedBag", "SalvagedConnection", "scan_bag"]
 
 MAGIC = b"#ROSBAG V2.0\n"
@@ -175,6 +177,15 @@ def _records(
         if d0 > end:
             raise _BrokenRecordError(at, "a record data length is cut off")
         dlen = _u32(buf, d0 - 4)
+        if op_raw[0] == _OP_HEADER and buf[d0 - 4 : d0] == b"    ":
+            # the bag header padded with spaces up to 4096 bytes and no data length (as
+            # rosbags' own tests write it): the first record follows the padding
+            pad = at + 4096
+            if pad > end or bytes(buf[d0 - 4 : pad].rstrip(b" ")):
+                raise _BrokenRecordError(at, "the bag header's space padding is not 4096 bytes")
+            yield _Record(at, op_raw[0], fields, slice(pad, pad), pad)
+            at = pad
+            continue
         if dlen > end - d0:
             if partial_last:
                 yield _Record(at, op_raw[0], fields, slice(d0, end), end, complete=False)
@@ -209,11 +220,19 @@ def _decompress(kind: str, data: bytes, size: int) -> tuple[bytes, str]:
         return b"", f"unknown chunk compression {kind!r}"
     out: list[bytes] = []
     why = ""
+    if size > MAX_CHUNK_BYTES:
+        return b"", f"the chunk claims {size} bytes, over the limit of {MAX_CHUNK_BYTES}"
+    room = size + 1  # output limit: a bomb stops here, whatever its own header claims
     for i in range(0, max(len(data), 1), _FEED):
         try:
-            out.append(dec.decompress(data[i : i + _FEED]))
+            part = dec.decompress(data[i : i + _FEED], max_length=room)
         except errors as err:
             why = f"{kind} data breaks: {err}"
+            break
+        out.append(part)
+        room -= len(part)
+        if room <= 0:
+            why = f"{kind} data decompresses to more than the chunk's {size} bytes"
             break
     got = b"".join(out)
     if not why and len(got) != size:

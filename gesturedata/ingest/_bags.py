@@ -11,6 +11,7 @@ breaks in the error.
 
 from __future__ import annotations
 
+import contextlib
 import struct
 from collections.abc import Iterator
 from pathlib import Path
@@ -113,13 +114,19 @@ class BagSource:
             try:
                 self._reader = AnyReader([path], default_typestore=typestore(ros))
                 self._reader.open()
-            except self._errors as err:
-                if ros != 1 or not _definition_error(err):
+            except (*self._errors, AssertionError) as err:
+                if self._sqlite is not None:
+                    # rosbags cannot open this sqlite3 bag (a version's assertion on the
+                    # definitions, an unknown serialization format): the storage is read here
+                    # and definitions come from its message_definitions table
+                    self._close_reader()
+                elif ros == 1 and _definition_error(err):
+                    # a definition embedded in the bag does not parse (rosbags' own test bags
+                    # carry a fake one): read the raw messages, decode with a per-type store
+                    self._open_raw_ros1()
+                else:
                     raise
-                # a definition embedded in the bag does not parse (rosbags' own test bags carry
-                # a fake one): read the raw messages, decode with a per-type store
-                self._open_raw_ros1()
-            self._conns = list(self._reader.connections)
+            self._conns = [] if self._reader is None else list(self._reader.connections)
             if self._salvage:
                 self._stats = self._scan_stats()  # reads every chunk: damage shows up here
         except self._errors as err:
@@ -127,11 +134,16 @@ class BagSource:
                 raise self._error(err) from err
             self._use_scan(err)
 
+    def _close_reader(self) -> None:
+        if self._reader is not None and getattr(self._reader, "isopen", False):
+            with contextlib.suppress(Exception):
+                self._reader.close()
+        self._reader = None
+
     def _open_raw_ros1(self) -> None:
         from rosbags.rosbag1 import Reader
 
-        if self._reader is not None and getattr(self._reader, "isopen", False):
-            self._reader.close()
+        self._close_reader()
         self._reader = Reader(self.path)
         self._reader.open()
         self._raw_stores = {}
@@ -224,7 +236,7 @@ class BagSource:
             yield from _salvaged_batches(self._salvaged, topic)
             return
         conns = [c for c in self._conns if c.topic == topic]
-        if not conns:
+        if not conns and self._sqlite is None:
             return
         batch = RawBatch()
         try:
@@ -255,6 +267,8 @@ class BagSource:
                 )
             msgtype = normalize_type(found[0].msgtype)
             deserialize = _embedded_store(found[0], msgtype).deserialize_ros1
+        elif self._reader is None and self._sqlite is not None:
+            msgtype, deserialize = self._sqlite.deserializer(topic)
         else:
             conns = [c for c in self._conns if c.topic == topic]
             if not conns:

@@ -10,6 +10,7 @@ is read by :mod:`gesturedata.ingest._mcap`; rosbags is used for the message defi
 
 from __future__ import annotations
 
+import contextlib
 import sqlite3
 import warnings
 from collections.abc import Iterator
@@ -155,3 +156,46 @@ class Sqlite3Storage:
                 raise self._error(f, err) from err
             finally:
                 db.close()
+
+    def deserializer(self, topic: str) -> tuple[str, Any]:
+        """(message type, ``deserialize(data, type)``) for ``topic`` from the storage's own
+        ``topics`` and ``message_definitions`` tables (the project's definitions otherwise).
+
+        Raises
+        ------
+        IngestError
+            No such topic, or a serialization format other than CDR.
+        """
+        from gesturedata.ingest._bags import _store_for
+
+        typ = fmt = text = ""
+        for f in self.files:
+            db = self._connect(f)
+            try:
+                row = db.execute(
+                    "SELECT type, serialization_format FROM topics WHERE name = ?", (topic,)
+                ).fetchone()
+                if row is not None:
+                    typ, fmt = str(row[0]), str(row[1])
+                    with contextlib.suppress(sqlite3.Error):
+                        found = db.execute(
+                            "SELECT encoded_message_definition FROM message_definitions "
+                            "WHERE topic_type = ? AND encoding = 'ros2msg'",
+                            (typ,),
+                        ).fetchone()
+                        text = str(found[0]) if found else ""
+            except sqlite3.Error as err:
+                raise self._error(f, err) from err
+            finally:
+                db.close()
+            if typ:
+                break
+        if not typ:
+            raise IngestError(f"{self.path}: no topic named {topic!r}", path=self.path, field=topic)
+        if fmt != "cdr":
+            raise IngestError(
+                f"{self.path}: {topic} is serialised as {fmt!r}; gesturedata reads CDR only",
+                path=self.path,
+                field=topic,
+            )
+        return typ, _store_for(text, typ, 2).deserialize_cdr

@@ -48,10 +48,6 @@ def test_the_shared_bag_folders_are_all_there(shared_data: Path) -> None:
 @pytest.mark.parametrize("folder", FOLDERS, ids=_ids)
 def test_rosbag2_counts_equal_metadata_yaml(shared_data: Path, folder: Path) -> None:
     want = _yaml_counts(folder)
-    if folder.name == "wrong_rmw_test" and "sqlite3" in str(folder):
-        with pytest.raises(IngestError, match="wrong_format"):
-            inspect(folder)
-        return
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a count warning would mean a disagreement
         res = inspect(folder)

@@ -19,12 +19,15 @@ Before the first key a curve holds its first value, after the last key its last 
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from gesturedata._files import sha256_path
+from gesturedata.errors import IngestError
+from gesturedata.ingest._limits import MAX_KEYFRAME
 from gesturedata.types import JointTrajectory, Provenance
 
 __all__ = ["Curve", "auto_tangent", "fill_tangents", "sample_curve", "trajectory_from_curves"]
@@ -173,7 +176,20 @@ def trajectory_from_curves(
     """
     start = min(float(c.frames[0]) for c in curves)
     stop = max(float(c.frames[-1]) for c in curves)
-    n = int(np.floor((stop - start) / step + 1e-9)) + 1
+    span = (stop - start) / step
+    # the grid is as long as the key frames say: bounded before anything is allocated, by a
+    # fixed limit on samples (frames x curves) and by the file (100 frames per byte of file)
+    limit = min(MAX_KEYFRAME // len(curves), max(100_000, 100 * _file_size(path)))
+    if not np.isfinite(span) or span > limit:
+        raise IngestError(
+            f"{path}: key frames span {stop - start:g} ({span:.3g} samples at rate {rate_hz:g}); "
+            f"gesturedata samples at most {limit} frames from a file of this size: a key time "
+            "is wrong",
+            path=path,
+            field="frame",
+            value=stop,
+        )
+    n = int(np.floor(span + 1e-9)) + 1
     grid = start + step * np.arange(n, dtype=np.float64)
     q = np.stack([sample_curve(c, grid) for c in curves], axis=1)
     prov = Provenance(file=path, sha256=sha256_path(path), time_source="file").with_step(
@@ -191,3 +207,10 @@ def trajectory_from_curves(
         robot=robot,
         provenance=prov,
     )
+
+
+def _file_size(path: str) -> int:
+    try:
+        return os.stat(path).st_size
+    except OSError:
+        return 0

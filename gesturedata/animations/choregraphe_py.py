@@ -28,6 +28,7 @@ import numpy as np
 
 from gesturedata.animations._curves import Curve, trajectory_from_curves
 from gesturedata.errors import IngestError
+from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.types import JointTrajectory
 
 __all__ = ["read_choregraphe_py"]
@@ -122,6 +123,7 @@ def _curve(name: Any, times: Any, keys: Any, path: Path, i: int) -> Curve:
     return Curve(name, frames, values, left, right, 1.0)
 
 
+@reader_boundary
 def read_choregraphe_py(
     path: str | Path, *, rate_hz: float, robot: str = "pepper"
 ) -> JointTrajectory:

@@ -25,6 +25,7 @@ import numpy as np
 
 from gesturedata.animations._curves import Curve, trajectory_from_curves
 from gesturedata.errors import IngestError
+from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.types import JointTrajectory
 
 __all__ = ["parse_curve", "read_qianim"]
@@ -133,14 +134,48 @@ def parse_curve(elem: ET.Element, path: Path, index: int) -> Curve | None:
     return Curve(actuator, frames, values, left, right, _UNIT_SCALE[unit])
 
 
+class _DeclarationRefusedError(Exception):
+    """Internal: the document declares a DOCTYPE or an entity."""
+
+
+def _refuse(*_: object) -> None:
+    raise _DeclarationRefusedError
+
+
+def _refuse_external(*_: object) -> int:
+    raise _DeclarationRefusedError
+
+
 def parse_xml(path: Path) -> ET.Element:
-    """Parse an XML file; errors name the file and the line."""
+    """Parse an XML file; errors name the file and the line.
+
+    A document with a DOCTYPE or an entity declaration is refused before it is built (animation
+    files have neither): no external entity is resolved and no entity is expanded.
+    """
+    from xml.parsers import expat
+
+    from gesturedata.ingest._limits import check_regular
+
+    check_regular(path, "robot animation")
     try:
-        return ET.parse(path).getroot()
-    except ET.ParseError as err:
-        raise IngestError(f"{path}: not well-formed XML ({err})", path=path) from err
+        data = path.read_bytes()
     except OSError as err:
         raise IngestError(f"{path}: cannot read ({err})", path=path) from err
+    check = expat.ParserCreate()
+    check.StartDoctypeDeclHandler = _refuse
+    check.EntityDeclHandler = _refuse
+    check.ExternalEntityRefHandler = _refuse_external
+    try:
+        check.Parse(data, True)
+        return ET.fromstring(data)
+    except _DeclarationRefusedError:
+        raise IngestError(
+            f"{path}: the XML declares a DOCTYPE or entities; animation files have none, and "
+            "gesturedata neither resolves external entities nor expands entities",
+            path=path,
+        ) from None
+    except (ET.ParseError, expat.ExpatError) as err:
+        raise IngestError(f"{path}: not well-formed XML ({err})", path=path) from err
 
 
 def curves_of(container: ET.Element, path: Path) -> tuple[list[Curve], list[str]]:
@@ -166,6 +201,7 @@ def curves_of(container: ET.Element, path: Path) -> tuple[list[Curve], list[str]
     return curves, muted
 
 
+@reader_boundary
 def read_qianim(path: str | Path, *, robot: str = "pepper") -> JointTrajectory:
     """Read a ``.qianim`` file, sampled once per frame at the file's rate.
 

@@ -9,6 +9,7 @@ from gesturedata.animations.choregraphe_py import read_choregraphe_py
 from gesturedata.animations.qianim import read_qianim
 from gesturedata.animations.xar import read_xar
 from gesturedata.errors import GestureDataError, IngestError
+from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.trajectory import resample_trajectory
 from gesturedata.types import JointTrajectory
 
@@ -18,6 +19,7 @@ ANIMATION_SUFFIXES = (".qianim", ".xar", ".py")
 """File types read as animations."""
 
 
+@reader_boundary
 def read_animation(
     path: str | Path, *, rate_hz: float | None = None, robot: str = "pepper"
 ) -> JointTrajectory:

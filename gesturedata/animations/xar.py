@@ -25,11 +25,13 @@ from pathlib import Path
 from gesturedata.animations._curves import trajectory_from_curves
 from gesturedata.animations.qianim import attr, curves_of, local, parse_xml
 from gesturedata.errors import IngestError
+from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.types import JointTrajectory
 
 __all__ = ["read_xar"]
 
 
+@reader_boundary
 def read_xar(path: str | Path, *, robot: str = "pepper", timeline: int = 0) -> JointTrajectory:
     """Read the key curves of a behaviour's timeline, sampled once per frame.
 

@@ -110,11 +110,12 @@ class BagSource:
         self._stats: list[TopicStats] | None = None
         self._reader: Any = None
         self._raw_stores: dict[str, Any] | None = None  # msgtype -> typestore (raw ROS 1 path)
+        open_errors: tuple[type[BaseException], ...] = (*self._errors, AssertionError)
         try:
             try:
                 self._reader = AnyReader([path], default_typestore=typestore(ros))
                 self._reader.open()
-            except (*self._errors, AssertionError) as err:
+            except open_errors as err:
                 if self._sqlite is not None:
                     # rosbags cannot open this sqlite3 bag (a version's assertion on the
                     # definitions, an unknown serialization format): the storage is read here

@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 from gesturedata.errors import IngestError
+from gesturedata.ingest._limits import check_regular
 from gesturedata.ingest._mcap import MAGIC
 from gesturedata.ingest._mediapipe import trial_prefix
 from gesturedata.ingest._openpose_json import FRAME_FILE
@@ -36,6 +37,18 @@ def rosbag2_files(folder: Path, suffix: str) -> list[Path]:
     return sorted(folder.glob(f"*{suffix}"), key=_numkey)
 
 
+def _check_children(folder: Path) -> None:
+    """Refuse a folder holding a FIFO or device under a name a reader would open."""
+    try:
+        children = list(folder.iterdir())
+    except OSError as err:
+        raise IngestError(f"cannot list {folder}: {err.strerror or err}", path=folder) from err
+    for child in children:
+        n = child.name
+        if n == "metadata.yaml" or n.endswith((".mcap", ".db3", ".json", ".csv")):
+            check_regular(child, "recording file")
+
+
 def detect(path: Path) -> str:
     """The format name (a key of :data:`SUPPORTED_FORMATS`) of ``path``.
 
@@ -48,7 +61,9 @@ def detect(path: Path) -> str:
         if trial_prefix(path) is not None:
             return "mediapipe_csv"
         raise IngestError(f"{path} does not exist", path=path)
+    check_regular(path)
     if path.is_dir():
+        _check_children(path)
         if (path / "metadata.yaml").is_file():
             return "rosbag2"
         names = [p.name for p in path.iterdir()]

@@ -7,6 +7,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.ingest._common import TopicStats, role_of
 
 __all__ = ["InspectResult", "TopicInfo", "inspect"]
@@ -100,6 +101,7 @@ def _from_stats(
     return InspectResult(str(path), fmt, (end - start) / 1e9, start, topics, counts_from)
 
 
+@reader_boundary
 def inspect(path: str | Path) -> InspectResult:
     """See :func:`gesturedata.ingest.inspect`."""
     from gesturedata.ingest._formats import detect

@@ -23,6 +23,7 @@ __all__ = [
     "MAX_MESSAGE_BYTES",
     "bounded_capacity",
     "check_regular",
+    "path_bytes",
 ]
 
 MAX_CHUNK_BYTES = 256 << 20
@@ -37,9 +38,10 @@ MAX_ARRAY_LEN = 1 << 24
 MAX_JSON_DEPTH = 1024
 """Deepest JSON nesting (orjson's own limit; a deeper document is an IngestError)."""
 
-MAX_KEYFRAME = 10_000_000
-"""Largest key-frame index in a robot animation (about 4.6 days at 25 fps); key frames are also
-bounded by the file's size (see :func:`gesturedata.animations._curves`)."""
+MAX_KEYFRAME = 20_000_000
+"""Most samples (frames x curves) of a robot animation's grid (160 MB of float64); the frames
+are also at most ``max(100000, 100 x file bytes)`` (see
+:func:`gesturedata.animations._curves.trajectory_from_curves`)."""
 
 
 def check_regular(path: Path, what: str = "recording") -> None:
@@ -76,3 +78,13 @@ def bounded_capacity(count: int, nbytes: int, min_bytes: int) -> int:
     """A buffer capacity from a count stated in a file, never more than ``nbytes // min_bytes``
     (what ``nbytes`` of the file can really hold at ``min_bytes`` per item) and never negative."""
     return max(0, min(int(count), nbytes // max(1, min_bytes)))
+
+
+def path_bytes(path: Path) -> int:
+    """Bytes of a file, or of the files directly inside a folder (a split bag)."""
+    try:
+        if path.is_dir():
+            return sum(p.stat().st_size for p in path.iterdir() if p.is_file())
+        return path.stat().st_size
+    except OSError:
+        return 0

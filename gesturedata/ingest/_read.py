@@ -13,8 +13,10 @@ from gesturedata._files import sha256_path
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest import _pick
 from gesturedata.ingest._assemble import PeopleAccumulator, Stacked, choose_times, order_frames
+from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.ingest._common import KEYPOINTS_SCHEMA, Source, TopicStats
 from gesturedata.ingest._generic import WrongPointCountError
+from gesturedata.ingest._limits import bounded_capacity, path_bytes
 from gesturedata.ingest._streams import camera_info_from_msg, decode_depth, infer_robot, joint_rows
 from gesturedata.ingest.msgdefs import OPENPOSE_HUMAN_LIST, SKELETON_2D
 from gesturedata.types import (
@@ -53,6 +55,7 @@ def open_source(path: Path, fmt: str, *, salvage: bool) -> Source:
     return BagSource(folder, 2)
 
 
+@reader_boundary
 def read(
     path: str | Path,
     *,
@@ -89,6 +92,7 @@ def read(
             close()
 
 
+@reader_boundary
 def read_mediapipe(path: Path, *, world: bool = True) -> Recording:
     """A MediaPipe CSV trial as a Recording (see :func:`gesturedata.ingest.read_mediapipe`)."""
     from gesturedata.ingest._mediapipe import read_mediapipe_trial
@@ -161,12 +165,22 @@ def _read_people(
         meta = {"layout": "COCO_18", "space": "normalized", "frame_id": ""}
     k = 67 if msgtype == OPENPOSE_HUMAN_LIST else 18
     parts: list[Stacked] = []
+    _nbytes = path_bytes(source.path)
     for st in topics:
         acc: PeopleAccumulator | None = None
         decode = source.decoder(st.name)
         seen = 0
         for batch in source.batches(st.name):
-            data, log_ns = batch.data, np.asarray(batch.log_ns, np.int64)
+            data = batch.data
+            try:
+                log_ns = np.asarray(batch.log_ns, np.int64)
+            except OverflowError:
+                raise IngestError(
+                    f"{source.path}: a message on {st.name} has a log time past 2^63 ns (year "
+                    "2262); the recording is damaged",
+                    path=source.path,
+                    field=st.name,
+                ) from None
             if any(len(b) == 0 for b in data):
                 if not salvage:
                     i = seen + next(i for i, b in enumerate(data) if len(b) == 0)
@@ -210,7 +224,9 @@ def _read_people(
                 ) from err
             if acc is None:
                 d = meta.get("d", 2) if msgtype == KEYPOINTS_SCHEMA else 2
-                acc = PeopleAccumulator(k, d, capacity=st.count)
+                # the count comes from the file (index or Statistics): never more slots than
+                # its bytes can hold at the smallest message record
+                acc = PeopleAccumulator(k, d, capacity=bounded_capacity(st.count, _nbytes, 64))
             acc.add(values, people, stamps, log_ns)
             seen += len(data)
         if acc is None or acc.n == 0:

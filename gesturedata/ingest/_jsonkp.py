@@ -120,38 +120,43 @@ def _decode_uniform(
     tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], dict[str, Any]]
     | None
 ):
-    """Batch decoder for the common case: every message has the same layout, space and number of
-    people, every point present with the same dimension. One ``numpy.asarray`` over the whole
-    batch instead of a Python loop over points; None when the batch is not uniform (the general
-    decoder then validates it message by message and says what is wrong)."""
-    if not docs or not all(isinstance(d, dict) for d in docs):
+    """Batch decoder for the common case: one layout and space, every present person with all
+    K points of the same dimension D and K confidences (frames may hold any number of people,
+    none included). Python touches each message and each person once (list comprehensions);
+    the points become one array in a single ``numpy.asarray`` over the batch, which also checks
+    the shape. None when the batch is not of that kind: the general decoder then validates it
+    message by message and says what is wrong."""
+    if not docs or not all(type(d) is dict for d in docs):
         return None
-    first = docs[0]
     try:
+        layouts = {d["layout"] for d in docs}
+        spaces = {d["space"] for d in docs}
+        if len(layouts) != 1 or len(spaces) != 1:
+            return None
+        first = docs[0]
         layout, space = first["layout"], first["space"]
-        n_people = len(first["people"])
         k = n_points(layout)
-        if any(
-            d.get("layout") != layout or d.get("space") != space or len(d["people"]) != n_people
-            for d in docs
-        ):
+        stamps = np.fromiter((d["stamp_ns"] for d in docs), np.int64, count=len(docs))
+        people_lists = [d["people"] for d in docs]
+        counts = np.fromiter(map(len, people_lists), np.int64, count=len(docs))
+        persons = [p for pl in people_lists for p in pl]
+        if not persons:
             return None
-        stamps = np.array([int(d["stamp_ns"]) for d in docs], np.int64)
-        if n_people == 0:
-            return None
-        pts = np.asarray([[p["points"] for p in d["people"]] for d in docs], dtype=np.float64)
-        conf_lists = [[p.get("confidence") for p in d["people"]] for d in docs]
-        if any(c is None for row in conf_lists for c in row):
-            return None
-        conf = np.asarray(conf_lists, dtype=np.float64)
-    except (KeyError, TypeError, ValueError):
+        pts = np.asarray([p["points"] for p in persons], dtype=np.float64)
+        conf = np.asarray([p["confidence"] for p in persons], dtype=np.float64)
+    except (KeyError, TypeError, ValueError, OverflowError):
         return None
-    if pts.ndim != 4 or pts.shape[2] != k or pts.shape[3] not in (2, 3):
+    if pts.ndim != 3 or pts.shape[1] != k or pts.shape[2] not in (2, 3):
         return None
-    if conf.shape != pts.shape[:3]:
+    if conf.shape != pts.shape[:2] or not all(type(p) is dict for p in persons):
         return None
-    d = int(pts.shape[3])
-    values = np.concatenate([pts, conf[..., None]], axis=3)
+    d = int(pts.shape[2])
+    p_max = int(counts.max())
+    values = np.full((len(docs), p_max, k, d + 1), np.nan)
+    rows = np.repeat(np.arange(len(docs)), counts)
+    slots = np.arange(len(persons)) - np.repeat(np.cumsum(counts) - counts, counts)
+    values[rows, slots, :, :d] = pts
+    values[rows, slots, :, d] = conf
     meta = {
         "layout": layout,
         "space": space,
@@ -160,7 +165,7 @@ def _decode_uniform(
         "k": k,
         "d": d,
     }
-    return values, stamps, np.full(len(docs), n_people, np.int64), meta
+    return values, stamps, counts, meta
 
 
 def decode_keypoints_json(

@@ -195,13 +195,19 @@ class _McapFile:
         stats = summary.statistics
         if indexed:
             self.counts_from = "message_index"
-        elif stats is not None and stats.channel_message_counts:
+        elif stats is not None and stats.channel_message_counts and self._stats_plausible():
             self.counts_from = "statistics"
         if self._definitions_missing() or self.counts_from == "scan":
             # definitions only inside the chunks (no repeated channels / schemas in the summary)
             # or nothing to count with: one pass over every chunk, which also counts exactly
             self._scan_chunks()
             self.counts_from = "scan"
+
+    def _stats_plausible(self) -> bool:
+        """The Statistics counts fit in the chunks (a message record is at least 31 bytes);
+        a record claiming more is not trusted (the chunks are scanned instead)."""
+        room = sum(ci.uncompressed_size for ci in self._summary.chunk_indexes) // 31
+        return sum(self._summary.statistics.channel_message_counts.values()) <= room
 
     def _definitions_missing(self) -> bool:
         """True when the summary lacks a channel or schema that the file uses."""

@@ -6,7 +6,8 @@ CSV trial cut from ../shared/data (their own small copies when it is absent); a 
 ``.xar`` and a Choregraphe Python export. Mutations are short programs drawn from a generator
 with a fixed seed (hypothesis took 20-30 s to draw 2,000 of them on the project's 2-core
 machine, more than the readers need for them) of byte edits (bit flips, interesting bytes,
-4- and 8-byte integers set to extreme values, insertions, deletions, duplications, truncation) and for text
+4- and 8-byte integers set to extreme values, insertions, deletions, duplications, truncation)
+and for text
 formats token edits (numbers replaced by huge / negative / non-finite ones, deep nesting).
 Each input is read in a worker process under a 2 GB address-space cap (``RLIMIT_AS``) and a
 timeout; a worker that dies or hangs counts as a failure. Every format gets up to

@@ -16,11 +16,9 @@ from pathlib import Path
 from gesturedata.errors import IngestError
 
 __all__ = [
-    "MAX_ARRAY_LEN",
     "MAX_CHUNK_BYTES",
     "MAX_JSON_DEPTH",
     "MAX_KEYFRAME",
-    "MAX_MESSAGE_BYTES",
     "bounded_capacity",
     "check_regular",
     "path_bytes",
@@ -28,12 +26,6 @@ __all__ = [
 
 MAX_CHUNK_BYTES = 256 << 20
 """Largest decompressed MCAP chunk or ROS 1 bag chunk, bytes (256 MiB)."""
-
-MAX_MESSAGE_BYTES = 256 << 20
-"""Largest single message payload, bytes (256 MiB)."""
-
-MAX_ARRAY_LEN = 1 << 24
-"""Largest array length in one message (elements; also bounded by the message's bytes)."""
 
 MAX_JSON_DEPTH = 1024
 """Deepest JSON nesting (orjson's own limit; a deeper document is an IngestError)."""

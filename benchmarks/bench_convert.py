@@ -28,6 +28,7 @@ SHORT_S = 360.0
 RATE_HZ = 30.0
 START_NS = 1_700_000_000_000_000_000
 TARGET_HOUR_S = 10.0
+TARGET_JSON_READ_S = 3.0  # one hour of the JSON keypoint channel read (issue 16)
 TARGET_SPEEDUP = 1.5
 
 
@@ -186,7 +187,9 @@ def main() -> bool:
         read_s = time.perf_counter() - t0
         print(
             f"   of which reading the MCAP (gesturedata.ingest.read, timed again alone): "
-            f"{read_s:.2f} s; the rest (normalise, retarget, units, write): "
+            f"{read_s:.2f} s = {read_s / TARGET_JSON_READ_S:.2f}x the {TARGET_JSON_READ_S:.0f} s "
+            f"target; convert {wall:.2f} s = {wall / TARGET_HOUR_S:.2f}x its "
+            f"{TARGET_HOUR_S:.0f} s target; the rest (normalise, retarget, units, write): "
             f"{max(wall - read_s, 0.0):.2f} s"
         )
 

@@ -206,8 +206,9 @@ class _McapFile:
     def _stats_plausible(self) -> bool:
         """The Statistics counts fit in the chunks (a message record is at least 31 bytes);
         a record claiming more is not trusted (the chunks are scanned instead)."""
-        room = sum(ci.uncompressed_size for ci in self._summary.chunk_indexes) // 31
-        return sum(self._summary.statistics.channel_message_counts.values()) <= room
+        room = sum(int(ci.uncompressed_size) for ci in self._summary.chunk_indexes) // 31
+        claimed = sum(int(n) for n in self._summary.statistics.channel_message_counts.values())
+        return claimed <= room
 
     def _definitions_missing(self) -> bool:
         """True when the summary lacks a channel or schema that the file uses."""

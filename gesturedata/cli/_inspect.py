@@ -39,7 +39,8 @@ def format_inspect(res: InspectResult) -> list[str]:
         f"start:       {_time(res.start_time, res.start_time_ns)}",
         f"end:         {_time(res.end_time, res.end_time_ns)}",
         f"duration:    {dur}",
-        f"messages:    {res.message_count}",
+        f"messages:    {res.message_count}"
+        + (f" (counts from {res.counts_from})" if res.counts_from else ""),
         f"topics:      {len(res.topics)}",
     ]
     rows = [("topic", "type", "count", "rate Hz", "role")]

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from gesturedata.animations import read_animation
+from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.ingest._common import TopicStats, role_of
 from gesturedata.ingest._formats import detect
 from gesturedata.ingest._inspect_storage import storage_info
@@ -74,6 +75,10 @@ class InspectResult:
     bvh
         For a BVH file: joints, frames, rate, unit guess, up axis, matched mapping, T-pose
         (:meth:`gesturedata.ingest._bvh.BvhInfo.to_dict`); None otherwise.
+    counts_from
+        Where the counts come from: ``message_index``, ``statistics`` or ``scan`` (MCAP),
+        ``metadata.yaml`` (rosbag2, cross-checked with the storage), ``index`` (ROS 1 bag),
+        ``files`` (OpenPose JSON frames), ``rows`` (MediaPipe CSV).
     """
 
     path: str
@@ -90,6 +95,7 @@ class InspectResult:
     needs: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     bvh: dict[str, Any] | None = None
+    counts_from: str = ""
 
     @property
     def start_time(self) -> str | None:
@@ -130,6 +136,7 @@ class InspectResult:
             "needs": list(self.needs),
             "notes": list(self.notes),
             **({"bvh": self.bvh} if self.bvh is not None else {}),
+            "counts_from": self.counts_from,
         }
 
 
@@ -161,7 +168,9 @@ def _readable(topics: tuple[TopicInfo, ...]) -> tuple[tuple[str, ...], tuple[str
     return readable, tuple(notes)
 
 
-def _from_stats(path: Path, fmt: str, stats: list[TopicStats]) -> InspectResult:
+def _from_stats(
+    path: Path, fmt: str, stats: list[TopicStats], counts_from: str = ""
+) -> InspectResult:
     used = [s for s in stats if s.count > 0]
     start = min((s.first_ns for s in used), default=0)
     end = max((s.last_ns for s in used), default=0)
@@ -186,6 +195,7 @@ def _from_stats(path: Path, fmt: str, stats: list[TopicStats]) -> InspectResult:
             end_time_ns=end,
             readable_as=readable,
             notes=notes,
+            counts_from=counts_from,
         ),
         path,
     )
@@ -263,6 +273,7 @@ def _openpose(folder: Path) -> InspectResult:
     return _with_storage(res, folder)
 
 
+@reader_boundary
 def inspect(path: str | Path, **bvh_options: Any) -> InspectResult:
     """See :func:`gesturedata.ingest.inspect`; ``bvh_options`` are the BVH reader's ``units``,
     ``up`` and ``mapping``."""
@@ -287,18 +298,20 @@ def inspect(path: str | Path, **bvh_options: Any) -> InspectResult:
             readable_as=("keypoints",),
             notes=("motion capture: read through the rig mapping shown under bvh",),
             bvh=b.to_dict(),
+            counts_from="frames",
         )
         return _with_storage(res, p)
     if fmt in ("mcap", "ros1bag", "rosbag2"):
         src = open_source(p, fmt, salvage=False)
         try:
-            return _from_stats(p, src.format, src.topics())
+            stats = src.topics()
+            return _from_stats(p, src.format, stats, str(getattr(src, "counts_from", "")))
         finally:
             close = getattr(src, "close", None)
             if close is not None:
                 close()
     if fmt == "openpose_json":
-        return _openpose(p)
+        return replace(_openpose(p), counts_from="files")
     rec = read(p)
     seq = rec.people
     n = 0 if seq is None else seq.n_frames
@@ -307,5 +320,7 @@ def inspect(path: str | Path, **bvh_options: Any) -> InspectResult:
     info = TopicInfo(
         "keypoints", f"mediapipe/csv {seq.layout if seq else ''}", n, rate, "keypoints"
     )
-    res = InspectResult(str(p), fmt, dur, 0, (info,), readable_as=("keypoints",) if n else ())
+    res = InspectResult(
+        str(p), fmt, dur, 0, (info,), readable_as=("keypoints",) if n else (), counts_from="rows"
+    )
     return _with_storage(res, p)

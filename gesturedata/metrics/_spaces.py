@@ -1,4 +1,9 @@
-"""Feature spaces for the Fréchet Gesture Distance: GMM posteriors (sum-to-zero projection), raw.
+"""Feature spaces for the Fréchet Gesture Distance: GMM posteriors (sum-to-zero projection), raw,
+and windowed joint positions + velocities.
+
+Spaces that read units take (N, L*J) arrays; spaces with a ``window`` attribute (an int, frames)
+take windows of that many consecutive frames of the played motion, flattened to (N, W*J), which
+may span unit boundaries (so they see what playback does between units).
 
 A feature space is a recipe (:class:`FeatureSpace`: ``fit(reference, rng)``, ``describe()``) whose
 ``fit`` returns a fitted extractor (:class:`FittedSpace`: ``transform(X) -> (N, F)``,
@@ -17,11 +22,20 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from gesturedata.errors import MetricsError
 from gesturedata.metrics.gmm import GaussianMixture
 
-__all__ = ["FeatureSpace", "FittedSpace", "GMMPosteriorSpace", "RawSpace", "sum_to_zero_basis"]
+__all__ = [
+    "FeatureSpace",
+    "FittedSpace",
+    "GMMPosteriorSpace",
+    "PosVelSpace",
+    "RawSpace",
+    "posterior_diagnostics",
+    "sum_to_zero_basis",
+]
 
 F64 = NDArray[np.float64]
 
@@ -75,11 +89,58 @@ class _FittedPosteriors:
     info: dict[str, Any]
 
     def transform(self, X: F64) -> F64:
-        projected: F64 = self.model.predict_proba(X) @ self.basis
+        with threadpool_limits(1):
+            projected: F64 = self.model.predict_proba(X) @ self.basis
         return projected
+
+    def posteriors(self, X: F64) -> F64:
+        """(N, K) posterior component probabilities."""
+        with threadpool_limits(1):
+            post: F64 = self.model.predict_proba(X)
+        return post
 
     def describe(self) -> dict[str, Any]:
         return dict(self.info)
+
+
+def posterior_diagnostics(post: F64) -> dict[str, Any]:
+    """How informative GMM posteriors are as features.
+
+    Parameters
+    ----------
+    post
+        (N, K) posterior probabilities.
+
+    Returns
+    -------
+    dict
+        ``mean_max_posterior`` (1.0: every unit is assigned to one component with certainty, the
+        feature is a one-hot histogram), ``components_used`` (components that are the most
+        probable one for at least one unit), ``n_components``, ``mean_entropy`` (nats; 0 for
+        one-hot), ``degenerate`` (mean max posterior > 0.95 or fewer than half the components
+        used) and ``warning`` (a sentence, or "").
+    """
+    k = int(post.shape[1])
+    mmp = float(post.max(axis=1).mean())
+    used = int(np.unique(post.argmax(axis=1)).size)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ent = -np.where(post > 0, post * np.log(post), 0.0).sum(axis=1)
+    degenerate = mmp > 0.95 or used < k / 2
+    warning = (
+        f"the GMM-posterior space is degenerate on these data (mean max posterior {mmp:.3f}, "
+        f"{used} of {k} components used): its feature is close to a one-hot histogram and "
+        "cannot see motion within a component"
+        if degenerate
+        else ""
+    )
+    return {
+        "mean_max_posterior": mmp,
+        "components_used": used,
+        "n_components": k,
+        "mean_entropy": float(ent.mean()),
+        "degenerate": bool(degenerate),
+        "warning": warning,
+    }
 
 
 @dataclass(frozen=True)
@@ -125,7 +186,20 @@ class GMMPosteriorSpace:
                 value=len(reference),
             )
         seed = int(rng.integers(2**31 - 1))
-        model = GaussianMixture(
+        # one BLAS thread: the mixture's matrices are small (K x D x D, D = 56), and on a loaded
+        # 2-core machine OpenBLAS threads fighting over the cores made the fit 4x slower
+        with threadpool_limits(1):
+            model = self._fit_model(reference, seed)
+        info = self.describe() | {
+            "gmm_seed": seed,
+            "gmm_converged": bool(model.converged_),
+            "gmm_n_iter": int(model.n_iter_),
+            "gmm_lower_bound": float(model.lower_bound_),
+        }
+        return _FittedPosteriors(model, sum_to_zero_basis(self.n_components), info)
+
+    def _fit_model(self, reference: F64, seed: int) -> GaussianMixture:
+        return GaussianMixture(
             self.n_components,
             covariance_type=self.covariance_type,
             reg_covar=self.reg_covar,
@@ -135,13 +209,6 @@ class GMMPosteriorSpace:
             init_params=self.init_params,
             random_state=seed,
         ).fit(reference)
-        info = self.describe() | {
-            "gmm_seed": seed,
-            "gmm_converged": bool(model.converged_),
-            "gmm_n_iter": int(model.n_iter_),
-            "gmm_lower_bound": float(model.lower_bound_),
-        }
-        return _FittedPosteriors(model, sum_to_zero_basis(self.n_components), info)
 
 
 @dataclass(frozen=True)
@@ -164,3 +231,107 @@ class RawSpace:
 
     def fit(self, reference: F64, rng: np.random.Generator) -> FittedSpace:
         return _FittedRaw(int(reference.shape[1]))
+
+
+def posvel_features(X: F64, window: int, rate_hz: float) -> F64:
+    """Joint positions and velocities of windows.
+
+    Parameters
+    ----------
+    X
+        (N, W*J) windows of W frames, radians.
+    window
+        W.
+    rate_hz
+        Frame rate, Hz (velocities in rad/s).
+
+    Returns
+    -------
+    (N, W*J + (W-1)*J) positions then velocities, flattened.
+    """
+    n = X.shape[0]
+    w = X.reshape(n, window, -1)
+    vel = np.diff(w, axis=1) * rate_hz
+    return np.concatenate([w.reshape(n, -1), vel.reshape(n, -1)], axis=1)
+
+
+@dataclass(frozen=True)
+class _FittedPosVel:
+    window: int
+    rate_hz: float
+    mean: F64
+    scale: F64
+    components: F64
+    info: dict[str, Any]
+
+    def transform(self, X: F64) -> F64:
+        z = (posvel_features(X, self.window, self.rate_hz) - self.mean) / self.scale
+        out: F64 = z @ self.components
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        return dict(self.info)
+
+
+@dataclass(frozen=True)
+class PosVelSpace:
+    """Joint positions plus velocities over windows of the played motion (GENEA's raw and
+    velocity FGDs in one space), z-scored and projected on principal axes of the reference.
+
+    Each of the W*J positions and (W-1)*J velocities (rad/s) is standardised by its mean and
+    standard deviation on the reference windows (so radians and rad/s weigh alike), then projected
+    on the reference's first ``n_dims`` principal axes (an orthonormal map, keeping the Fréchet
+    distance of the retained directions; it also keeps the covariance estimable from a few
+    hundred windows).
+
+    Parameters
+    ----------
+    window
+        Frames per window W (default 12: 0.8 s at 15 Hz, three 4-pose units, so most windows
+        span unit boundaries).
+    rate_hz
+        Frame rate, Hz.
+    n_dims
+        Principal axes kept.
+    """
+
+    window: int = 12
+    rate_hz: float = 15.0
+    n_dims: int = 24
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "kind": "posvel_windows",
+            "window": self.window,
+            "rate_hz": self.rate_hz,
+            "n_dims": self.n_dims,
+            "standardised": "per feature, on the reference windows",
+            "feature_dim": self.n_dims,
+        }
+
+    def fit(self, reference: F64, rng: np.random.Generator) -> FittedSpace:
+        if len(reference) < max(3, self.n_dims + 1):
+            raise MetricsError(
+                f"the reference set has {len(reference)} windows of {self.window} frames, too few "
+                f"for {self.n_dims} principal axes; use a larger reference set, a shorter window "
+                "or fewer dimensions",
+                field="reference",
+                value=len(reference),
+            )
+        feats = posvel_features(reference, self.window, self.rate_hz)
+        mean = feats.mean(axis=0)
+        scale = feats.std(axis=0)
+        scale = np.where(scale > 1e-9, scale, 1.0)
+        z = (feats - mean) / scale
+        with threadpool_limits(1):
+            _, sv, vt = np.linalg.svd(z, full_matrices=False)
+        k = min(self.n_dims, vt.shape[0])
+        # fix the sign of each axis (largest loading positive) so fits are reproducible
+        comp = vt[:k].T
+        signs = np.sign(comp[np.argmax(np.abs(comp), axis=0), np.arange(k)])
+        comp = comp * np.where(signs == 0, 1.0, signs)
+        var = sv**2
+        info = self.describe() | {
+            "explained_variance": float(var[:k].sum() / var.sum()) if var.sum() > 0 else 0.0,
+        }
+        return _FittedPosVel(self.window, self.rate_hz, mean, scale, comp, info)

@@ -1,0 +1,52 @@
+"""Evaluation protocol: held-out split, one playback, feature spaces, sanity battery, uncertainty.
+
+Used by ``gesturedata evaluate`` and ``gesturedata report``. The human data are split
+(:func:`split_dataset`: by speaker or by time); generators train on the train part; every system
+— generators, baselines, the ``human (units shuffled)`` control and the human train part as the
+real-data row — is scored against the human test part at one matched sample size
+(:func:`evaluate_systems`). See docs/metrics.md for why each choice was made.
+"""
+
+from __future__ import annotations
+
+from gesturedata.evaluation.evaluate import EvaluationResult, Protocol, evaluate_systems
+from gesturedata.evaluation.motion import SystemMotion, run_motion_task
+from gesturedata.evaluation.reference import (
+    concat_trajectories,
+    load_reference_trajectories,
+    load_reference_units,
+)
+from gesturedata.evaluation.spaces import available_spaces, make_space, register_space
+from gesturedata.evaluation.split import Split, SplitSpec, split_dataset, write_part
+from gesturedata.evaluation.systems import (
+    continuous_system,
+    played_system,
+    random_units,
+    shuffled_units,
+    system_from_dataset,
+    write_units_dataset,
+)
+
+__all__ = [
+    "EvaluationResult",
+    "Protocol",
+    "Split",
+    "SplitSpec",
+    "SystemMotion",
+    "available_spaces",
+    "concat_trajectories",
+    "continuous_system",
+    "evaluate_systems",
+    "load_reference_trajectories",
+    "load_reference_units",
+    "make_space",
+    "played_system",
+    "random_units",
+    "register_space",
+    "run_motion_task",
+    "shuffled_units",
+    "split_dataset",
+    "system_from_dataset",
+    "write_part",
+    "write_units_dataset",
+]

@@ -1,0 +1,244 @@
+"""FGD scoring as pure tasks: one task per (feature space, fit seed).
+
+A task fits the space on the reference with its fit seed, maps the human test part, every system's
+matched sample and the battery's degraded copies into it, and computes
+
+- the point FGD of every system (its ``matched_n`` items against the whole test part),
+- ``n_boot`` paired bootstrap FGDs: draw ``b`` resamples the test part with the indices
+  ``test_draws[b]`` and every system's matched sample with the indices ``system_draws[b]`` — the
+  same indices for every system, so differences between systems are paired,
+- the noise floor (two disjoint halves of the test part) with its bootstrap,
+- with ``battery=True``, the sanity battery's FGDs (degraded test items against the train part)
+  and their bootstrap standard errors.
+
+Every random draw comes from the seeds in the task, so a task gives the same numbers in any
+process: the tasks can be mapped by any executor (``map_fn``) and give identical results.
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gesturedata.evaluation.sanity import DEGRADATIONS, degrade
+from gesturedata.metrics._frechet import frechet_terms
+
+__all__ = [
+    "SpaceTask",
+    "SpaceTaskResult",
+    "bootstrap_draws",
+    "fd_of_features",
+    "matched_sample",
+    "run_space_task",
+]
+
+F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
+
+
+def bootstrap_draws(seed: int, n: int, n_boot: int) -> I64:
+    """(n_boot, n) indices drawn with replacement from ``range(n)`` by ``default_rng(seed)``."""
+    return np.random.default_rng(seed).integers(0, n, size=(n_boot, n), dtype=np.int64)
+
+
+def matched_sample(seed: int, n_items: int, matched_n: int) -> I64:
+    """The ``matched_n`` items (without replacement) of a system that it is scored with:
+    ``default_rng(seed).permutation(n_items)[:matched_n]`` (sorted)."""
+    return np.sort(np.random.default_rng(seed).permutation(n_items)[:matched_n])
+
+
+def _stats(f: F64) -> tuple[F64, F64]:
+    return f.mean(axis=0), np.atleast_2d(np.cov(f, rowvar=False))
+
+
+def fd_of_features(a: F64, b: F64) -> float:
+    """Fréchet distance between Gaussian fits (mean, ``ddof=1`` covariance) of two feature sets."""
+    ma, sa = _stats(a)
+    mb, sb = _stats(b)
+    return frechet_terms(ma, sa, mb, sb).value
+
+
+def _boot_stats(f: F64, draws: I64) -> tuple[F64, F64]:
+    """Means (B, d) and covariances (B, d, d) of ``f[draws[b]]`` for every b, via counts."""
+    n, d = f.shape
+    n_boot, m = draws.shape
+    rows = np.repeat(np.arange(n_boot), m)
+    counts = np.bincount(rows * n + draws.ravel(), minlength=n_boot * n).reshape(n_boot, n)
+    counts = counts.astype(np.float64)
+    centre = f.mean(axis=0)
+    fc = f - centre  # centred first: the moments below then lose no precision to the mean
+    mu = counts @ fc / m
+    outer = (fc[:, :, None] * fc[:, None, :]).reshape(n, d * d)
+    s2 = (counts @ outer).reshape(n_boot, d, d)
+    cov = (s2 - m * mu[:, :, None] * mu[:, None, :]) / (m - 1)
+    return mu + centre, 0.5 * (cov + cov.transpose(0, 2, 1))
+
+
+def _boot_fd(test_stats: tuple[F64, F64], f: F64, draws: I64) -> F64:
+    mu_t, cov_t = test_stats
+    mu, cov = _boot_stats(f, draws)
+    return np.array(
+        [frechet_terms(mu_t[b], cov_t[b], mu[b], cov[b]).value for b in range(draws.shape[0])]
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class SpaceTask:
+    """Inputs of one (feature space, fit seed) task (all arrays flat: items × values).
+
+    Attributes
+    ----------
+    space_name, recipe
+        The space's name and its :class:`~gesturedata.metrics.FeatureSpace` recipe.
+    fit_index, fit_seed
+        Which fit and its seed (shared by every system).
+    reference, test, train
+        Reference items, human test items, human train items, (N, W*J) radians.
+    systems
+        Name → the system's matched sample (matched_n, W*J).
+    test_draws, system_draws
+        (B, n_test) and (B, matched_n) bootstrap indices, the same for every system.
+    halves
+        (2, n_test // 2) disjoint halves of the test part (the noise floor).
+    battery
+        Run the sanity battery.
+    item_shape
+        (W, J) of one item.
+    lower, upper
+        (J,) joint limits (noise clipping, uniform random).
+    sanity_seed
+        Seed of the degradations.
+    """
+
+    space_name: str
+    recipe: Any
+    fit_index: int
+    fit_seed: int
+    reference: F64
+    test: F64
+    train: F64
+    systems: Mapping[str, F64]
+    test_draws: I64
+    system_draws: I64
+    halves: I64
+    battery: bool
+    item_shape: tuple[int, int]
+    lower: F64
+    upper: F64
+    sanity_seed: int
+
+
+@dataclass(frozen=True, eq=False)
+class SpaceTaskResult:
+    """Outputs of :func:`run_space_task` (``error`` set, the rest empty, when the space failed)."""
+
+    space_name: str
+    fit_index: int
+    point: dict[str, float] = field(default_factory=dict)
+    boot: dict[str, F64] = field(default_factory=dict)
+    floor: float = float("nan")
+    floor_boot: F64 = field(default_factory=lambda: np.zeros(0))
+    battery: dict[str, float] = field(default_factory=dict)
+    battery_boot: dict[str, F64] = field(default_factory=dict)
+    diagnostics: dict[str, Any] = field(default_factory=dict)
+    description: dict[str, Any] = field(default_factory=dict)
+    error: str | None = None
+
+
+class _SpaceFailedError(Exception):
+    pass
+
+
+def _features(fitted: Any, x: F64, what: str, space: str) -> F64:
+    f = np.asarray(fitted.transform(x), dtype=np.float64)
+    if f.ndim != 2 or f.shape[0] != x.shape[0]:
+        raise _SpaceFailedError(
+            f"feature space {space!r} returned shape {f.shape} for {x.shape[0]} {what} items; "
+            "it must return (N, F)"
+        )
+    if not np.isfinite(f).all():
+        bad = int((~np.isfinite(f).all(axis=1)).sum())
+        raise _SpaceFailedError(
+            f"feature space {space!r} returned NaN or infinite features for {bad} of "
+            f"{x.shape[0]} {what} items"
+        )
+    return f
+
+
+def run_space_task(task: SpaceTask) -> SpaceTaskResult:
+    """Run one task (module docstring). A failing or NaN-returning space gives a result with
+    ``error`` set (reported, not raised), so one plug-in cannot sink the others."""
+    try:
+        return _run(task)
+    except _SpaceFailedError as err:
+        return SpaceTaskResult(task.space_name, task.fit_index, error=str(err))
+    except Exception as err:  # a plug-in space may fail in any way: report it
+        tb = traceback.format_exception_only(type(err), err)[-1].strip()
+        return SpaceTaskResult(
+            task.space_name, task.fit_index, error=f"feature space {task.space_name!r}: {tb}"
+        )
+
+
+def _run(task: SpaceTask) -> SpaceTaskResult:
+    fitted = task.recipe.fit(task.reference, np.random.default_rng(task.fit_seed))
+    name = task.space_name
+    f_test = _features(fitted, task.test, "test", name)
+    n_boot = task.test_draws.shape[0]
+    test_boot = _boot_stats(f_test, task.test_draws)
+    point: dict[str, float] = {}
+    boot: dict[str, F64] = {}
+    feats: dict[str, F64] = {}
+    for sys_name, items in task.systems.items():
+        f = _features(fitted, items, sys_name, name)
+        feats[sys_name] = f
+        point[sys_name] = fd_of_features(f_test, f)
+        boot[sys_name] = _boot_fd(test_boot, f, task.system_draws)
+    a, b = task.halves
+    fa, fb = f_test[a], f_test[b]
+    floor = fd_of_features(fa, fb)
+    half = a.shape[0]
+    hd = task.test_draws[:, :half] % half
+    floor_boot = _boot_fd(_boot_stats(fa, hd), fb, task.test_draws[:, half : 2 * half] % half)
+    battery: dict[str, float] = {}
+    battery_boot: dict[str, F64] = {}
+    if task.battery:
+        f_train = _features(fitted, task.train, "train", name)
+        train_stats = _stats(f_train)
+        nb = min(n_boot, 50)
+        rng = np.random.default_rng(task.sanity_seed)
+        items3 = task.test.reshape(task.test.shape[0], *task.item_shape)
+        for kind in DEGRADATIONS:
+            bad = degrade(items3, kind, lower=task.lower, upper=task.upper, rng=rng)
+            fd_ = _features(fitted, bad.reshape(task.test.shape), kind, name)
+            battery[kind] = frechet_terms(*_stats(fd_), *train_stats).value
+            mu, cov = _boot_stats(fd_, task.test_draws[:nb])
+            battery_boot[kind] = np.array(
+                [frechet_terms(mu[i], cov[i], *train_stats).value for i in range(nb)]
+            )
+    diagnostics: dict[str, Any] = {}
+    if hasattr(fitted, "posteriors"):
+        from gesturedata.metrics._spaces import posterior_diagnostics
+
+        diagnostics["test"] = posterior_diagnostics(fitted.posteriors(task.test))
+        diagnostics["systems"] = {
+            s: posterior_diagnostics(fitted.posteriors(x)) for s, x in task.systems.items()
+        }
+        pooled = np.concatenate([task.test, *task.systems.values()])
+        diagnostics["all"] = posterior_diagnostics(fitted.posteriors(pooled))
+    return SpaceTaskResult(
+        name,
+        task.fit_index,
+        point,
+        boot,
+        floor,
+        floor_boot,
+        battery,
+        battery_boot,
+        diagnostics,
+        dict(fitted.describe()),
+    )

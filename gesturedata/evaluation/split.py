@@ -1,0 +1,302 @@
+"""The held-out split: which human motion trains the generators and which one scores them.
+
+``by-speaker`` leaves whole speakers out (no person's style is in both parts: what a system is
+scored on is motion it could not have seen, from a person it never saw); it is the default when
+the data have at least 3 speakers, so that the train part still holds two people. ``by-time``
+holds out the last ``fraction`` (default 30 %) of every segment, contiguous, so that neighbouring
+frames — near copies of each other at 15 Hz — never fall on both sides (a random split of units
+would put the unit before and the unit after a test unit into training: the issue measured 0.0075
+for it against 0.036 for a split by time at equal size).
+
+Units are cut inside each part separately, so no unit straddles the cut.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+
+from gesturedata.errors import MetricsError
+from gesturedata.types import JointTrajectory, UnitSet
+
+__all__ = ["METHODS", "MIN_UNITS", "Split", "SplitSpec", "check_split", "split_dataset"]
+
+METHODS: Final = ("auto", "by-speaker", "by-time")
+#: Fewest units each part needs (the FGD of a part needs a covariance estimate).
+MIN_UNITS: Final = 20
+
+
+@dataclass(frozen=True)
+class SplitSpec:
+    """How to split (``[split]`` in report.toml, ``evaluate --split``).
+
+    Attributes
+    ----------
+    method
+        ``"auto"`` (by-speaker with >= 3 speakers, else by-time), ``"by-speaker"``, ``"by-time"``.
+    fraction
+        Test fraction: of every segment's frames (by-time), of the speakers (by-speaker, rounded,
+        at least one).
+    test_speakers
+        By-speaker: the speakers to hold out (default: drawn with ``seed``).
+    seed
+        Seed of the drawn test speakers.
+    """
+
+    method: str = "auto"
+    fraction: float = 0.3
+    test_speakers: tuple[str, ...] = ()
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise MetricsError(
+                f"split method {self.method!r} is unknown; use one of {', '.join(METHODS)}",
+                field="split.method",
+                value=self.method,
+            )
+        if not 0.0 < self.fraction < 1.0:
+            raise MetricsError(
+                f"split fraction {self.fraction!r} must be between 0 and 1 (e.g. 0.3)",
+                field="split.fraction",
+                value=self.fraction,
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class Split:
+    """The two parts of the human data.
+
+    Attributes
+    ----------
+    method
+        ``"by-speaker"`` or ``"by-time"`` (``auto`` resolved).
+    train, test
+        Recording name → trajectory of that part (frames of a part keep their segment ids).
+    train_speakers, test_speakers
+        Speaker of each recording of the part.
+    train_units, test_units
+        Units cut inside each part.
+    description
+        JSON-able: method, fraction, speakers per part, units and frames per part, seed.
+    """
+
+    method: str
+    train: dict[str, JointTrajectory]
+    test: dict[str, JointTrajectory]
+    train_speakers: dict[str, str]
+    test_speakers: dict[str, str]
+    train_units: UnitSet
+    test_units: UnitSet
+    description: dict[str, Any] = field(default_factory=dict)
+
+
+def _subset(traj: JointTrajectory, keep: np.ndarray) -> JointTrajectory:
+    return replace(
+        traj,
+        times=traj.times[keep],
+        q=traj.q[keep],
+        segments=traj.segment_ids()[keep],
+        clipped=None if traj.clipped is None else traj.clipped[keep],
+    )
+
+
+def _tail_mask(segments: np.ndarray, fraction: float) -> np.ndarray:
+    """True on the last ``fraction`` of the frames of every segment (vectorised over frames)."""
+    n = segments.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=bool)
+    bounds = np.flatnonzero(np.diff(segments) != 0) + 1
+    lo = np.r_[0, bounds]
+    hi = np.r_[bounds, n]
+    size = hi - lo
+    first_test = lo + np.ceil(size * (1.0 - fraction) - 1e-9).astype(np.int64)
+    per_frame = np.repeat(first_test, size)
+    return np.arange(n) >= per_frame
+
+
+def _units(
+    parts: dict[str, JointTrajectory], speakers: dict[str, str], length: int, stride: int,
+    like: UnitSet,
+) -> UnitSet:  # fmt: skip
+    import polars as pl
+
+    from gesturedata.dataset.units import cut_units, empty_units
+
+    sets = [
+        cut_units(t, length=length, stride=stride, recording=n, speaker=speakers[n])[0]
+        for n, t in parts.items()
+        if t.n_frames
+    ]
+    sets = [s for s in sets if s.n_units]
+    if not sets:
+        return empty_units(like.joints, like.robot, like.rate_hz, length)
+    index = pl.concat([s.index for s in sets]).with_columns(
+        pl.int_range(0, sum(s.n_units for s in sets), dtype=pl.Int64).alias("unit_id")
+    )
+    return UnitSet(
+        np.concatenate([s.units for s in sets]), like.joints, like.robot, like.rate_hz, index
+    )
+
+
+def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
+    """Split a human dataset into a train and a test part (module docstring).
+
+    Parameters
+    ----------
+    dataset
+        A :class:`~gesturedata.dataset.Dataset`.
+    spec
+        The split (default :class:`SplitSpec()`).
+
+    Raises
+    ------
+    MetricsError
+        A by-speaker split with fewer than 2 speakers, unknown test speakers, or a part with
+        fewer than :data:`MIN_UNITS` units (the message names the counts and what to change).
+    """
+    spec = spec or SplitSpec()
+    trajs: dict[str, JointTrajectory] = dataset.trajectories()
+    speaker_of = {
+        r["name"]: str(r.get("speaker", r["name"])) for r in dataset.manifest["recordings"]
+    }
+    speakers = sorted(set(speaker_of.values()))
+    method = spec.method
+    if method == "auto":
+        method = "by-speaker" if len(speakers) >= 3 else "by-time"
+    length = int(dataset.units.unit_length)
+    stride = int(dataset.manifest.get("stride", length))
+    train: dict[str, JointTrajectory] = {}
+    test: dict[str, JointTrajectory] = {}
+    held: list[str] = []
+    if method == "by-speaker":
+        if len(speakers) < 2:
+            raise MetricsError(
+                f"a by-speaker split needs at least 2 speakers; {dataset.path} has "
+                f"{len(speakers)} ({speakers}); use --split by-time (or [split] method = "
+                '"by-time") or add recordings of other speakers',
+                field="split.method",
+                value=len(speakers),
+            )
+        if spec.test_speakers:
+            unknown = sorted(set(spec.test_speakers) - set(speakers))
+            if unknown:
+                raise MetricsError(
+                    f"split.test_speakers {unknown} are not speakers of {dataset.path} "
+                    f"(speakers: {speakers})",
+                    field="split.test_speakers",
+                    value=unknown,
+                )
+            held = sorted(spec.test_speakers)
+        else:
+            k = min(len(speakers) - 1, max(1, round(spec.fraction * len(speakers))))
+            order = np.random.default_rng(spec.seed).permutation(len(speakers))
+            held = sorted(speakers[i] for i in order[:k])
+        if len(held) >= len(speakers):
+            raise MetricsError(
+                f"split.test_speakers holds every speaker ({held}); leave at least one for "
+                "training",
+                field="split.test_speakers",
+            )
+        for name, traj in trajs.items():
+            (test if speaker_of[name] in held else train)[name] = traj
+    else:
+        for name, traj in trajs.items():
+            tail = _tail_mask(traj.segment_ids(), spec.fraction)
+            train[name] = _subset(traj, ~tail)
+            test[name] = _subset(traj, tail)
+    units = dataset.units
+    train_units = _units(train, speaker_of, length, stride, units)
+    test_units = _units(test, speaker_of, length, stride, units)
+    desc: dict[str, Any] = {
+        "method": method,
+        "requested": spec.method,
+        "fraction": spec.fraction,
+        "seed": spec.seed,
+        "speakers": speakers,
+        "train_speakers": sorted({speaker_of[n] for n, t in train.items() if t.n_frames}),
+        "test_speakers": sorted({speaker_of[n] for n, t in test.items() if t.n_frames}),
+        "train_units": train_units.n_units,
+        "test_units": test_units.n_units,
+        "train_frames": int(sum(t.n_frames for t in train.values())),
+        "test_frames": int(sum(t.n_frames for t in test.values())),
+        "why": (
+            "whole speakers held out: scored on people the generators never saw"
+            if method == "by-speaker"
+            else f"last {spec.fraction:.0%} of every segment held out, contiguous: "
+            "neighbouring frames never fall on both sides"
+        ),
+    }
+    split = Split(
+        method,
+        {n: t for n, t in train.items() if t.n_frames},
+        {n: t for n, t in test.items() if t.n_frames},
+        {n: speaker_of[n] for n in train},
+        {n: speaker_of[n] for n in test},
+        train_units,
+        test_units,
+        desc,
+    )
+    check_split(split)
+    return split
+
+
+def check_split(split: Split, *, min_units: int = MIN_UNITS) -> None:
+    """Refuse a split that cannot give defensible numbers.
+
+    Raises
+    ------
+    MetricsError
+        When a by-speaker split has a speaker in both parts, or a part has fewer than
+        ``min_units`` units.
+    """
+    if split.method == "by-speaker":
+        both = sorted(set(split.train_speakers.values()) & set(split.test_speakers.values()))
+        if both:
+            raise MetricsError(
+                f"the by-speaker split leaves speaker(s) {both} in both the train and the test "
+                "part; each speaker's recordings must all go to one part (check the speaker "
+                "labels of the recordings)",
+                field="split",
+                value=both,
+            )
+    for part, units in (("train", split.train_units), ("test", split.test_units)):
+        if units.n_units < min_units:
+            raise MetricsError(
+                f"the {split.method} split leaves {units.n_units} units in the {part} part "
+                f"(train {split.train_units.n_units}, test {split.test_units.n_units}); at least "
+                f"{min_units} are needed: use longer recordings, "
+                + (
+                    "more speakers or --split by-time"
+                    if split.method == "by-speaker"
+                    else "or another split fraction (--split-fraction)"
+                ),
+                field="split",
+                value=units.n_units,
+            )
+
+
+def write_part(split: Split, part: str, out: Path, *, unit_length: int, stride: int) -> Path:
+    """Write one part of the split as a dataset folder (what the generators train on)."""
+    from gesturedata.dataset import DatasetRecording, write_dataset
+
+    trajs = split.train if part == "train" else split.test
+    speakers = split.train_speakers if part == "train" else split.test_speakers
+    recs = [
+        DatasetRecording(
+            name=n, speaker=speakers[n], trajectory=t, keypoints=None,
+            source={"format": "split", "part": part, "method": split.method},
+        )
+        for n, t in trajs.items()
+    ]  # fmt: skip
+    return write_dataset(
+        out,
+        recs,
+        unit_length=unit_length,
+        stride=stride,
+        params={"split": {**split.description, "part": part}},
+        force=True,
+    )

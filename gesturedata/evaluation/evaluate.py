@@ -339,7 +339,9 @@ def evaluate_systems(
                 k: float(np.mean([o.battery_boot[k] for o in lst], axis=0).std(ddof=1))
                 for k in DEGRADATIONS
             }
-            sanity[s] = judge_battery(vals, ses, floor["mean"])
+            sanity[s] = judge_battery(
+                vals, ses, floor["mean"], float(np.mean([o.battery["human_train"] for o in lst]))
+            )
     for s, err in space_errors.items():
         spaces_doc[s] = {"status": "failed", "error": err}
         if p.sanity:

@@ -1,9 +1,15 @@
 """The sanity battery: does a feature space see motion get worse?
 
-Each degradation turns the human test items (units or windows, (N, W, J) radians) into a worse
-copy; a feature space fit to rank systems must score every copy further from the human train part
-than the noise floor (two disjoint halves of the test part) by more than the copy's own standard
-error, and must score Gaussian noise monotonically worse as it grows.
+Each degradation turns half A of the human test items (units or windows, (N, W, J) radians) into
+a worse copy, scored against the other half B; a feature space fit to rank systems must score
+every copy further than the noise floor (A against B, undegraded) by more than the copy's own
+standard error, and must score Gaussian noise monotonically worse as it grows.
+
+Why against the other half and not against the train part: under a by-speaker split the train
+speakers differ from the test speaker, and noise that widens the test distribution moves it
+*towards* a wider train distribution — on the demo data every space's FGD against the train part
+fell with noise (posvel 263 → 254 → 222 → 160 → 98 for 0 → 0.2 rad), which says nothing about the
+space. Against half B only the degradation differs.
 """
 
 from __future__ import annotations
@@ -54,16 +60,18 @@ def degrade(items: F64, kind: str, *, lower: F64, upper: F64, rng: np.random.Gen
 
 
 def judge_battery(
-    values: Mapping[str, float], errors: Mapping[str, float], floor: float
+    values: Mapping[str, float], errors: Mapping[str, float], floor: float, human_train: float
 ) -> dict[str, Any]:
     """Pass or fail a space on the battery's values.
 
     Parameters
     ----------
     values, errors
-        Degradation → FGD against the human train part, and its bootstrap standard error.
+        Degradation → FGD against test half B, and its bootstrap standard error.
     floor
         FGD of two disjoint halves of the human test part.
+    human_train
+        FGD of the human train part (same size) against half B, for comparison.
 
     Returns
     -------
@@ -84,6 +92,8 @@ def judge_battery(
     return {
         **{k: float(values[k]) for k in DEGRADATIONS},
         "noise_floor": float(floor),
+        "human_train": float(human_train),
+        "worse_than_human_train": {k: bool(values[k] > human_train) for k in DEGRADATIONS},
         "standard_errors": {k: float(errors[k]) for k in DEGRADATIONS},
         "monotonic_in_noise": monotonic,
         "above_floor": above,

@@ -8,8 +8,8 @@ matched sample and the battery's degraded copies into it, and computes
   ``test_draws[b]`` and every system's matched sample with the indices ``system_draws[b]`` — the
   same indices for every system, so differences between systems are paired,
 - the noise floor (two disjoint halves of the test part) with its bootstrap,
-- with ``battery=True``, the sanity battery's FGDs (degraded test items against the train part)
-  and their bootstrap standard errors.
+- with ``battery=True``, the sanity battery's FGDs (degraded copies of test half A against test
+  half B) and their bootstrap standard errors, and the human train part against half B.
 
 Every random draw comes from the seeds in the task, so a task gives the same numbers in any
 process: the tasks can be mapped by any executor (``map_fn``) and give identical results.
@@ -33,6 +33,7 @@ __all__ = [
     "SpaceTaskResult",
     "bootstrap_draws",
     "fd_of_features",
+    "frechet_batch",
     "matched_sample",
     "run_space_task",
 ]
@@ -79,12 +80,28 @@ def _boot_stats(f: F64, draws: I64) -> tuple[F64, F64]:
     return mu + centre, 0.5 * (cov + cov.transpose(0, 2, 1))
 
 
+def frechet_batch(mu1: F64, s1: F64, mu2: F64, s2: F64) -> F64:
+    """Fréchet distances of B pairs of Gaussians at once: (B, d) means, (B, d, d) covariances.
+
+    The formula of :func:`~gesturedata.metrics.frechet_terms` (``|mu1 - mu2|² + Tr S1 + Tr S2
+    - 2 Σ sqrt(eig(S1^½ S2 S1^½))``), batched through numpy's stacked ``eigh``; eigenvalues
+    negative by round-off count as 0, a distance negative by round-off as 0.
+    """
+    w1, v1 = np.linalg.eigh(s1)
+    root = (v1 * np.sqrt(np.maximum(w1, 0.0))[:, None, :]) @ v1.transpose(0, 2, 1)
+    inner = root @ s2 @ root
+    w = np.linalg.eigvalsh(0.5 * (inner + inner.transpose(0, 2, 1)))
+    tr = np.sqrt(np.maximum(w, 0.0)).sum(axis=1)
+    diff = mu1 - mu2
+    value = (diff * diff).sum(axis=1) + np.trace(s1, axis1=1, axis2=2)
+    value = value + np.trace(s2, axis1=1, axis2=2) - 2.0 * tr
+    return np.maximum(value, 0.0)
+
+
 def _boot_fd(test_stats: tuple[F64, F64], f: F64, draws: I64) -> F64:
     mu_t, cov_t = test_stats
     mu, cov = _boot_stats(f, draws)
-    return np.array(
-        [frechet_terms(mu_t[b], cov_t[b], mu[b], cov[b]).value for b in range(draws.shape[0])]
-    )
+    return frechet_batch(mu_t, cov_t, mu, cov)
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,8 +190,13 @@ def _features(fitted: Any, x: F64, what: str, space: str) -> F64:
 def run_space_task(task: SpaceTask) -> SpaceTaskResult:
     """Run one task (module docstring). A failing or NaN-returning space gives a result with
     ``error`` set (reported, not raised), so one plug-in cannot sink the others."""
+    from threadpoolctl import threadpool_limits
+
     try:
-        return _run(task)
+        # small matrices (d <= ~50): one BLAS thread; several threads fighting over 2 shared
+        # cores made each eigh ~30x slower
+        with threadpool_limits(1):
+            return _run(task)
     except _SpaceFailedError as err:
         return SpaceTaskResult(task.space_name, task.fit_index, error=str(err))
     except Exception as err:  # a plug-in space may fail in any way: report it
@@ -207,18 +229,27 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
     battery: dict[str, float] = {}
     battery_boot: dict[str, F64] = {}
     if task.battery:
-        f_train = _features(fitted, task.train, "train", name)
-        train_stats = _stats(f_train)
+        # degraded copies of test half A against test half B: the same people and sample sizes
+        # as the noise floor (A against B), so the battery measures what the space sees, not
+        # the gap between train and test speakers (docs/metrics.md)
+        fb_stats = _stats(fb)
         nb = min(n_boot, 50)
         rng = np.random.default_rng(task.sanity_seed)
-        items3 = task.test.reshape(task.test.shape[0], *task.item_shape)
+        items_a = task.test[a].reshape(half, *task.item_shape)
+        bd = task.test_draws[:nb, :half] % half
+        train_pick = np.random.default_rng(task.sanity_seed).permutation(task.train.shape[0])
+        f_train = _features(fitted, task.train[train_pick[:half]], "train", name)
+        battery["human_train"] = frechet_terms(*_stats(f_train), *fb_stats).value
         for kind in DEGRADATIONS:
-            bad = degrade(items3, kind, lower=task.lower, upper=task.upper, rng=rng)
-            fd_ = _features(fitted, bad.reshape(task.test.shape), kind, name)
-            battery[kind] = frechet_terms(*_stats(fd_), *train_stats).value
-            mu, cov = _boot_stats(fd_, task.test_draws[:nb])
-            battery_boot[kind] = np.array(
-                [frechet_terms(mu[i], cov[i], *train_stats).value for i in range(nb)]
+            bad = degrade(items_a, kind, lower=task.lower, upper=task.upper, rng=rng)
+            f_bad = _features(fitted, bad.reshape(half, -1), kind, name)
+            battery[kind] = frechet_terms(*_stats(f_bad), *fb_stats).value
+            mu, cov = _boot_stats(f_bad, bd)
+            battery_boot[kind] = frechet_batch(
+                mu,
+                cov,
+                np.broadcast_to(fb_stats[0], mu.shape),
+                np.broadcast_to(fb_stats[1], cov.shape),
             )
     diagnostics: dict[str, Any] = {}
     if hasattr(fitted, "posteriors"):

@@ -29,12 +29,10 @@ F64 = NDArray[np.float64]
 
 
 def torch_available() -> bool:
-    """Whether torch can be imported."""
-    try:
-        import torch  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """Whether torch is installed (found without importing it: the import takes seconds)."""
+    import importlib.util
+
+    return importlib.util.find_spec("torch") is not None
 
 
 @dataclass(frozen=True)
@@ -75,8 +73,8 @@ class AutoencoderSpace:
     window: int = 12
     latent: int = 16
     hidden: int = 128
-    steps: int = 600
-    batch: int = 256
+    steps: int = 300
+    batch: int = 128
     lr: float = 2e-3
 
     def describe(self) -> dict[str, Any]:
@@ -127,17 +125,25 @@ class AutoencoderSpace:
                 nn.Linear(self.latent, self.hidden), nn.Tanh(), nn.Linear(self.hidden, d)
             )
             params = list(encoder.parameters()) + list(decoder.parameters())
-            opt = torch.optim.Adam(params, lr=self.lr)
+            # Adam written out (Kingma & Ba 2015, default betas): torch.optim imports
+            # torch._dynamo, which alone takes seconds
+            m1 = [torch.zeros_like(q) for q in params]
+            m2 = [torch.zeros_like(q) for q in params]
             loss_value = float("nan")
-            for _ in range(self.steps):
+            for step in range(self.steps):
                 idx = torch.randint(
                     0, data.shape[0], (min(self.batch, data.shape[0]),), generator=gen
                 )
                 x = data[idx]
                 loss = ((decoder(encoder(x)) - x) ** 2).mean()
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
+                grads = torch.autograd.grad(loss, params)
+                with torch.no_grad():
+                    for q, g, a, v in zip(params, grads, m1, m2, strict=True):
+                        a.mul_(0.9).add_(g, alpha=0.1)
+                        v.mul_(0.999).addcmul_(g, g, value=0.001)
+                        a_hat = a / (1 - 0.9 ** (step + 1))
+                        v_hat = v / (1 - 0.999 ** (step + 1))
+                        q.sub_(self.lr * a_hat / (v_hat.sqrt() + 1e-8))
                 loss_value = float(loss.detach())
             encoder.eval()
             with torch.no_grad():

@@ -233,8 +233,8 @@ class RawSpace:
         return _FittedRaw(int(reference.shape[1]))
 
 
-def posvel_features(X: F64, window: int, rate_hz: float) -> F64:
-    """Joint positions and velocities of windows.
+def posvel_features(X: F64, window: int, rate_hz: float) -> tuple[F64, F64]:
+    """Joint positions and motion statistics of windows.
 
     Parameters
     ----------
@@ -243,31 +243,46 @@ def posvel_features(X: F64, window: int, rate_hz: float) -> F64:
     window
         W.
     rate_hz
-        Frame rate, Hz (velocities in rad/s).
+        Frame rate, Hz.
 
     Returns
     -------
-    (N, W*J + (W-1)*J) positions then velocities, flattened.
+    positions
+        (N, W*J) the positions, rad.
+    motion
+        (N, 2*J): per joint the RMS velocity (rad/s) and RMS acceleration (rad/s²) over the
+        window.
     """
     n = X.shape[0]
     w = X.reshape(n, window, -1)
     vel = np.diff(w, axis=1) * rate_hz
-    return np.concatenate([w.reshape(n, -1), vel.reshape(n, -1)], axis=1)
+    acc = np.diff(w, n=2, axis=1) * rate_hz**2
+    motion = np.concatenate([np.sqrt((vel**2).mean(axis=1)), np.sqrt((acc**2).mean(axis=1))], 1)
+    return w.reshape(n, -1), motion
+
+
+def _zscore(x: F64) -> tuple[F64, F64]:
+    mean = x.mean(axis=0)
+    scale = x.std(axis=0)
+    return mean, np.where(scale > 1e-9, scale, 1.0)
 
 
 @dataclass(frozen=True)
 class _FittedPosVel:
     window: int
     rate_hz: float
-    mean: F64
-    scale: F64
+    pos_mean: F64
+    pos_scale: F64
     components: F64
+    mot_mean: F64
+    mot_scale: F64
     info: dict[str, Any]
 
     def transform(self, X: F64) -> F64:
-        z = (posvel_features(X, self.window, self.rate_hz) - self.mean) / self.scale
-        out: F64 = z @ self.components
-        return out
+        pos, mot = posvel_features(X, self.window, self.rate_hz)
+        p = ((pos - self.pos_mean) / self.pos_scale) @ self.components
+        m = (mot - self.mot_mean) / self.mot_scale
+        return np.concatenate([p, m], axis=1)
 
     def describe(self) -> dict[str, Any]:
         return dict(self.info)
@@ -276,13 +291,15 @@ class _FittedPosVel:
 @dataclass(frozen=True)
 class PosVelSpace:
     """Joint positions plus velocities over windows of the played motion (GENEA's raw and
-    velocity FGDs in one space), z-scored and projected on principal axes of the reference.
+    velocity FGDs in one space).
 
-    Each of the W*J positions and (W-1)*J velocities (rad/s) is standardised by its mean and
-    standard deviation on the reference windows (so radians and rad/s weigh alike), then projected
-    on the reference's first ``n_dims`` principal axes (an orthonormal map, keeping the Fréchet
-    distance of the retained directions; it also keeps the covariance estimable from a few
-    hundred windows).
+    Features of a window of W frames of J joints: its W*J positions, standardised per value on
+    the reference windows and projected on the reference's first ``n_dims`` principal axes (an
+    orthonormal map that keeps the covariance estimable from a few hundred windows), followed by
+    per joint the RMS velocity (rad/s) and RMS acceleration (rad/s²) over the window,
+    standardised on the reference. The motion statistics are what make the space see noise,
+    freezing and shuffled poses; positions alone (or their principal axes) barely move under
+    0.02 rad of noise (docs/metrics.md has the battery's numbers).
 
     Parameters
     ----------
@@ -292,12 +309,12 @@ class PosVelSpace:
     rate_hz
         Frame rate, Hz.
     n_dims
-        Principal axes kept.
+        Principal axes of the positions kept.
     """
 
     window: int = 12
     rate_hz: float = 15.0
-    n_dims: int = 24
+    n_dims: int = 16
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -305,8 +322,8 @@ class PosVelSpace:
             "window": self.window,
             "rate_hz": self.rate_hz,
             "n_dims": self.n_dims,
-            "standardised": "per feature, on the reference windows",
-            "feature_dim": self.n_dims,
+            "features": "reference-PCA of standardised positions + per-joint RMS velocity and "
+            "RMS acceleration (standardised on the reference)",
         }
 
     def fit(self, reference: F64, rng: np.random.Generator) -> FittedSpace:
@@ -318,20 +335,19 @@ class PosVelSpace:
                 field="reference",
                 value=len(reference),
             )
-        feats = posvel_features(reference, self.window, self.rate_hz)
-        mean = feats.mean(axis=0)
-        scale = feats.std(axis=0)
-        scale = np.where(scale > 1e-9, scale, 1.0)
-        z = (feats - mean) / scale
+        pos, mot = posvel_features(reference, self.window, self.rate_hz)
+        pm, ps = _zscore(pos)
+        mm, ms = _zscore(mot)
         with threadpool_limits(1):
-            _, sv, vt = np.linalg.svd(z, full_matrices=False)
+            _, sv, vt = np.linalg.svd((pos - pm) / ps, full_matrices=False)
         k = min(self.n_dims, vt.shape[0])
-        # fix the sign of each axis (largest loading positive) so fits are reproducible
         comp = vt[:k].T
+        # fix the sign of each axis (largest loading positive) so fits are reproducible
         signs = np.sign(comp[np.argmax(np.abs(comp), axis=0), np.arange(k)])
         comp = comp * np.where(signs == 0, 1.0, signs)
         var = sv**2
         info = self.describe() | {
+            "feature_dim": int(k + mot.shape[1]),
             "explained_variance": float(var[:k].sum() / var.sum()) if var.sum() > 0 else 0.0,
         }
-        return _FittedPosVel(self.window, self.rate_hz, mean, scale, comp, info)
+        return _FittedPosVel(self.window, self.rate_hz, pm, ps, comp, mm, ms, info)

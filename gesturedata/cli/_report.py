@@ -3,13 +3,37 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import click
 
 from gesturedata.cli._common import emit_json, json_option, quiet_option
 
-__all__ = ["command"]
+__all__ = ["bar_factory", "command"]
+
+
+def bar_factory(quiet: bool) -> Callable[[str, int], Callable[[int, int], None] | None]:
+    """Progress bars on stderr (tqdm), none when ``quiet`` or stderr is not a terminal."""
+
+    def make(desc: str, total: int) -> Callable[[int, int], None] | None:
+        if quiet or not sys.stderr.isatty():
+            return None
+        from tqdm import tqdm
+
+        bar = tqdm(desc=desc, total=total or None, file=sys.stderr, leave=False)
+
+        def update(done: int, total_now: int) -> None:
+            if total_now and bar.total != total_now:
+                bar.total = total_now
+            bar.n = done
+            bar.refresh()
+            if total_now and done >= total_now:
+                bar.close()
+
+        return update
+
+    return make
 
 
 @click.command("report")
@@ -42,7 +66,9 @@ def command(config_path: Path, output: Path, no_audits: bool, as_json: bool, qui
         if not quiet:
             click.echo(msg, err=True)
 
-    result = run_report(config, output, say=say, audits=not no_audits)
+    result = run_report(
+        config, output, say=say, audits=not no_audits, progress=bar_factory(quiet or as_json)
+    )
     doc = result.document
     if as_json:
         failed_names = [n for n, s in doc["systems"].items() if s.get("status") != "ok"]
@@ -52,7 +78,11 @@ def command(config_path: Path, output: Path, no_audits: bool, as_json: bool, qui
                 "markdown": str(result.markdown),
                 "metrics": str(result.metrics),
                 "timings_s": doc["timings_s"],
-                "fgd_sanity": doc["fgd_sanity"],
+                "sanity": {k: v.get("passed") for k, v in doc["sanity"].items()},
+                "protocol": {
+                    "split": doc["protocol"]["split"]["method"],
+                    "matched_n": doc["protocol"]["matched_n"],
+                },
                 "failed": failed_names,
             }
         )

@@ -8,7 +8,7 @@ distribution: it is flagged. The fraction of its units within 1e-6 rad of a trai
 (copies) is reported too.
 
 Pairwise: for systems A and B, the paired-bootstrap differences ``FGD_A[b] - FGD_B[b]`` (the same
-test and system draws for both) give an interval and a two-sided bootstrap p value
+test and system draws for both, shifted so their mean is the observed difference) give an interval and a two-sided bootstrap p value
 ``min(1, 2 * min(P(d <= 0), P(d >= 0)))``; Holm's step-down procedure over all pairs decides
 which differences are distinguishable from noise at ``alpha``.
 """
@@ -93,6 +93,7 @@ def pairwise_table(boot: Mapping[str, F64], point: Mapping[str, float], *,
     rows: list[dict[str, Any]] = []
     for a, b in itertools.combinations(list(boot), 2):
         d = np.asarray(boot[a]) - np.asarray(boot[b])
+        d = d - (d.mean() - (point[a] - point[b]))  # shift out the resampling bias
         p = float(min(1.0, 2.0 * min(np.mean(d <= 0), np.mean(d >= 0))))
         lo, hi = np.percentile(d, [2.5, 97.5])
         rows.append({"a": a, "b": b, "difference": float(point[a] - point[b]),
@@ -101,7 +102,11 @@ def pairwise_table(boot: Mapping[str, F64], point: Mapping[str, float], *,
     for r, rej in zip(rows, decisions, strict=True):
         r["distinguishable"] = rej
         r["decision"] = (
-            (f"{r['a']} closer to human" if r["difference"] < 0 else f"{r['b']} closer to human")
+            (
+                f"{r['a']} closer to the human test part"
+                if r["difference"] < 0
+                else f"{r['b']} closer to the human test part"
+            )
             if rej
             else "not distinguishable from noise"
         )

@@ -148,14 +148,23 @@ def _identity(items: Iterable[Any], _desc: str, _total: int) -> Iterable[Any]:
 
 
 def _summary(values: list[float], boot: F64) -> dict[str, Any]:
+    """Mean/std/values over fits and the bias-shifted percentile interval of the bootstrap.
+
+    Resampling with replacement repeats items, which inflates a Fréchet distance (fewer distinct
+    items): the bootstrap distribution sits above the point estimate. The interval is the
+    bootstrap's 2.5-97.5 % percentiles shifted by that bias (``mean(boot) - point``), floored
+    at 0.
+    """
     arr = np.asarray(values)
-    lo, hi = np.percentile(boot, [2.5, 97.5])
+    bias = float(boot.mean() - arr.mean())
+    lo, hi = np.maximum(np.percentile(boot, [2.5, 97.5]) - bias, 0.0)
     return {
         "mean": float(arr.mean()),
         "std": float(arr.std(ddof=1)) if arr.size > 1 else float("nan"),
         "values": [float(v) for v in values],
         "ci95": [float(lo), float(hi)],
         "se_bootstrap": float(boot.std(ddof=1)),
+        "bootstrap_bias": bias,
     }
 
 

@@ -16,7 +16,7 @@ from gesturedata.errors import ConfigError
 
 __all__ = ["ReportConfig", "load_config"]
 
-_KNOWN_SECTIONS = {"data", "reference", "generators", "fgd", "questionnaire"}
+_KNOWN_SECTIONS = {"data", "reference", "generators", "fgd", "questionnaire", "split", "playback"}
 
 
 @dataclass(frozen=True)
@@ -46,9 +46,16 @@ class ReportConfig:
     seed
         Seed of training and sampling.
     fgd
-        ``n_components``, ``covariance_type``, ``repeats``, ``seed``.
+        ``n_components``, ``covariance_type``, ``repeats`` (fit seeds per space), ``seed``,
+        ``spaces``, ``default_space``, ``bootstrap``, ``window`` (frames; 0: the default).
+    split
+        ``method`` (auto, by-speaker, by-time), ``fraction``, ``test_speakers``, ``seed``.
+    transition
+        Playback of unit-based systems (``[playback] transition``: ``minjerk`` or ``none``).
     questionnaire_files, questionnaire_systems, scale, alpha, correction
         Table 3 inputs.
+    questionnaire_simulated
+        ``[questionnaire] simulated = true`` declares the ratings simulated (the report says so).
     """
 
     source: Path | None
@@ -70,6 +77,9 @@ class ReportConfig:
     scale: str = "1-5"
     alpha: float = 0.05
     correction: str = "bonferroni"
+    split: dict[str, Any] = field(default_factory=dict)
+    transition: str = "minjerk"
+    questionnaire_simulated: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready view (paths as strings) for the report's provenance."""
@@ -95,6 +105,9 @@ class ReportConfig:
             "scale": self.scale,
             "alpha": self.alpha,
             "correction": self.correction,
+            "questionnaire_simulated": self.questionnaire_simulated,
+            "split": self.split,
+            "transition": self.transition,
         }
 
 
@@ -141,6 +154,8 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
     gens = _section(doc, "generators", problems)
     fgd = _section(doc, "fgd", problems)
     quest = _section(doc, "questionnaire", problems)
+    split_sec = _section(doc, "split", problems)
+    playback = _section(doc, "playback", problems)
 
     recordings: list[Path] = []
     for pattern in _str_list(data.get("recordings", []), "data.recordings", problems):
@@ -216,6 +231,47 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
         "repeats": _positive_int(fgd.get("repeats", 10), "fgd.repeats", problems),
         "seed": fgd.get("seed", 0),
     }
+    from gesturedata.evaluation.spaces import DEFAULT_SPACE, available_spaces
+
+    spaces = fgd.get("spaces", ["posvel", "gmm_posterior", "autoencoder"])
+    known_spaces = available_spaces()
+    for name in _str_list(spaces, "fgd.spaces", problems):
+        if name not in known_spaces:
+            problems.append(f"fgd.spaces: unknown feature space {name!r} (known: {known_spaces})")
+    fgd_cfg["spaces"] = list(spaces) if isinstance(spaces, list) else []
+    fgd_cfg["default_space"] = fgd.get("default_space", DEFAULT_SPACE)
+    if fgd_cfg["default_space"] not in fgd_cfg["spaces"]:
+        problems.append(
+            f"fgd.default_space {fgd_cfg['default_space']!r} is not in fgd.spaces "
+            f"{fgd_cfg['spaces']}"
+        )
+    fgd_cfg["bootstrap"] = _positive_int(fgd.get("bootstrap", 200), "fgd.bootstrap", problems)
+    window = fgd.get("window", 0)
+    if isinstance(window, bool) or not isinstance(window, int) or window < 0:
+        problems.append(f"fgd.window must be a whole number of frames >= 0, got {window!r}")
+        window = 0
+    fgd_cfg["window"] = window
+    split_cfg = {
+        "method": split_sec.get("method", "auto"),
+        "fraction": split_sec.get("fraction", 0.3),
+        "test_speakers": split_sec.get("test_speakers", []),
+        "seed": split_sec.get("seed", 0),
+    }
+    if split_cfg["method"] not in ("auto", "by-speaker", "by-time"):
+        problems.append(
+            f"split.method: {split_cfg['method']!r} is not one of auto, by-speaker, by-time"
+        )
+    frac = split_cfg["fraction"]
+    if isinstance(frac, bool) or not isinstance(frac, (int, float)) or not 0 < frac < 1:
+        problems.append(f"split.fraction must be between 0 and 1, got {frac!r}")
+    _str_list(split_cfg["test_speakers"], "split.test_speakers", problems)
+    transition = playback.get("transition", "minjerk")
+    if transition not in ("minjerk", "none"):
+        problems.append(f"playback.transition: {transition!r} is not minjerk or none")
+    simulated = quest.get("simulated", False)
+    if not isinstance(simulated, bool):
+        problems.append(f"questionnaire.simulated must be true or false, got {simulated!r}")
+        simulated = False
     if fgd_cfg["covariance_type"] not in ("full", "diag", "tied", "spherical"):
         problems.append(
             f"fgd.covariance_type: {fgd_cfg['covariance_type']!r} is not one of full, diag, "
@@ -267,6 +323,9 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
         scale=str(quest.get("scale", "1-5")),
         alpha=float(alpha),
         correction=str(correction),
+        split=split_cfg,
+        transition=str(transition),
+        questionnaire_simulated=bool(simulated),
     )
 
 

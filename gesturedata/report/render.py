@@ -14,6 +14,9 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "memorisation_rows",
+    "pairwise_rows",
+    "sanity_rows",
     "table1_rows",
     "table2_rows",
     "table3_rows",
@@ -42,19 +45,24 @@ def _ok_systems(doc: dict[str, Any]) -> list[str]:
 
 
 def table1_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
-    """Table 1 (seed 000): rows effector × measure, one column per system."""
+    """Table 1 (seed 000): rows effector × measure, one column per system; jerk within units and
+    at unit boundaries are separate rows."""
     systems = _ok_systems(doc)
     header = ["effector", "measure", *systems]
     rows: list[list[str]] = []
     for eff in _EFFECTORS:
         for key, label in (
             ("jerk", "mean jerk (m/s³)"),
+            ("jerk_within", "mean jerk within units (m/s³)"),
+            ("jerk_boundary", "mean jerk at unit boundaries (m/s³)"),
+            ("boundary_path_share", "share of path on steps between units"),
             ("path_length", "path length (m)"),
             ("path_length_per_min", "path length per minute (m/min)"),
         ):
             rows.append(
-                [eff, label, *(_fmt(doc["systems"][s]["effectors"][eff][key]) for s in systems)]
-            )
+                [eff, label,
+                 *(_fmt(doc["systems"][s]["effectors"][eff].get(key)) for s in systems)]
+            )  # fmt: skip
     for key, label in (("pitch_jerk", "pitch jerk (rad/s³)"), ("yaw_jerk", "yaw jerk (rad/s³)")):
         rows.append(["Head", label, *(_fmt(doc["systems"][s]["head"][key]) for s in systems)])
     rows.append(
@@ -63,22 +71,87 @@ def table1_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     return header, rows
 
 
-def table2_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
-    """Table 2 (seed 000): FGD E ± σ per system against the human data."""
-    header = ["system", "FGD mean", "FGD std", "E ± σ", "units", "repeats"]
+def _default_space(doc: dict[str, Any]) -> str:
+    return str(doc.get("protocol", {}).get("default_space", "posvel"))
+
+
+def table2_rows(doc: dict[str, Any], space: str | None = None) -> tuple[list[str], list[list[str]]]:
+    """Table 2: FGD of every system against the human test part in one feature space (default:
+    the protocol's default space), with the 95 % paired-bootstrap interval."""
+    space = space or _default_space(doc)
+    header = ["system", "FGD", "95% CI low", "95% CI high", "std over fits", "matched n",
+              "fits", "memorisation"]  # fmt: skip
     rows = []
     for name in _ok_systems(doc):
-        f = doc["systems"][name]["fgd"]
+        f = doc["systems"][name].get("fgd_spaces", {}).get(space)
+        if not f:
+            continue
+        mem = doc["systems"][name].get("memorisation", {})
         rows.append(
             [
                 name,
                 _fmt(f["mean"]),
+                _fmt(f["ci95"][0]),
+                _fmt(f["ci95"][1]),
                 _fmt(f["std"]),
-                f"{_fmt(f['mean'])} ± {_fmt(f['std'])}",
-                str(doc["systems"][name].get("n_units", "")),
+                str(f.get("matched_n", "")),
                 str(len(f["values"])),
+                "FLAGGED" if mem.get("flagged") else "—",
             ]
         )
+    return header, rows
+
+
+def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """The sanity battery: one column per feature space, one row per degradation."""
+    from gesturedata.evaluation.sanity import DEGRADATIONS
+
+    san = doc.get("sanity") or {}
+    spaces = list(san)
+    if not spaces:
+        return [], []
+    header = ["degradation", *spaces]
+    rows = [["noise floor (test half A vs half B)",
+             *(_fmt(san[s].get("noise_floor")) for s in spaces)]]  # fmt: skip
+    rows.append(["human train part vs half B", *(_fmt(san[s].get("human_train")) for s in spaces)])
+    for k in DEGRADATIONS:
+        cells = []
+        for s in spaces:
+            v = san[s].get(k)
+            se = san[s].get("standard_errors", {}).get(k)
+            cells.append("—" if v is None else f"{_fmt(v)} ± {_fmt(se, 3)}")
+        rows.append([k.replace("_", " "), *cells])
+    rows.append(
+        ["passed", *("yes" if san[s].get("passed") else "NO — not fit to rank systems"
+                     for s in spaces)]
+    )  # fmt: skip
+    return header, rows
+
+
+def pairwise_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """Pairwise paired-bootstrap differences in the default space, Holm-corrected."""
+    pw = doc.get("pairwise") or []
+    header = ["A", "B", "FGD(A) − FGD(B)", "95% CI", "bootstrap p", "decision (Holm)"]
+    rows = [
+        [r["a"], r["b"], _fmt(r["difference"]),
+         f"[{_fmt(r['ci95'][0])}, {_fmt(r['ci95'][1])}]", _fmt(r["p_bootstrap"]), r["decision"]]
+        for r in pw
+    ]  # fmt: skip
+    return header, rows
+
+
+def memorisation_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """The leakage check per system."""
+    header = ["system", "median NN to train (rad)", "median NN to test (rad)",
+              "human test→train (rad)", "copies", "flagged"]  # fmt: skip
+    rows = []
+    for name in _ok_systems(doc):
+        m = doc["systems"][name].get("memorisation") or {}
+        if "median_nn_to_train" not in m:
+            continue
+        rows.append([name, _fmt(m["median_nn_to_train"]), _fmt(m["median_nn_to_test"]),
+                     _fmt(m["median_nn_test_to_train"]), _fmt(m["copies"], 3),
+                     "FLAGGED" if m["flagged"] else "no"])  # fmt: skip
     return header, rows
 
 
@@ -125,7 +198,13 @@ def write_tables(doc: dict[str, Any], folder: Path) -> dict[str, str]:
     """Write ``table1.csv``, ``table2.csv`` and (with a questionnaire) ``table3.csv``."""
     folder.mkdir(parents=True, exist_ok=True)
     out = {}
-    for name, fn in (("table1", table1_rows), ("table2", table2_rows), ("table3", table3_rows)):
+    tables: list[tuple[str, Any]] = [("table1", table1_rows), ("table2", table2_rows)]
+    for sp in doc.get("spaces", {}):
+        if sp != _default_space(doc):
+            tables.append((f"table2_{sp}", lambda d, sp=sp: table2_rows(d, sp)))
+    tables += [("table3", table3_rows), ("sanity", sanity_rows), ("pairwise", pairwise_rows),
+               ("memorisation", memorisation_rows)]  # fmt: skip
+    for name, fn in tables:
         header, rows = fn(doc)
         if not header:
             continue
@@ -152,7 +231,7 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
         ["clipped frames (all joints)", str(sum(data["clipped_frames"].values()))],
         [
             "reference set",
-            f"{doc['reference'].get('kind')} — {doc['reference'].get('units')} units",
+            f"{doc['reference'].get('kind')} — {doc['reference'].get('frames')} frames",
         ],
     ]
     blocks.append(("table", "Data", (["what", "value"], summary)))
@@ -174,20 +253,85 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
             ("list", "Systems that failed",
              [f"{n}: {s.get('error', 'unknown error')}" for n, s in failed.items()])
         )  # fmt: skip
+    pr = doc["protocol"]
+    spl = pr["split"]
+    blocks.append(
+        ("text", "Protocol",
+         f"Split: {spl['method']} ({spl['why']}); train speakers "
+         f"{', '.join(spl['train_speakers'])}, "
+         f"test speakers {', '.join(spl['test_speakers'])}; {spl['train_units']} train units, "
+         f"{spl['test_units']} test units. Generators are trained on the train part only. Every "
+         f"system is scored against the human test part at matched_n = {pr['matched_n']} items "
+         f"(drawn without replacement). Unit-based systems are played with transition "
+         f"'{pr['transition']}' (gesturedata.generators.playback), within the robot's position "
+         f"and velocity limits. Feature spaces are fitted on the reference set only, with "
+         f"{len(pr['fit_seeds'])} fit seeds shared by all systems; 95 % intervals come from "
+         f"{pr['n_boot']} paired bootstrap draws over test items (the same draws for every "
+         "system).")
+    )  # fmt: skip
     blocks.append(("table", "Table 1 — motion measures (forward kinematics, torso frame)",
                    table1_rows(doc)))  # fmt: skip
-    fgdp = doc["parameters"]["fgd"]
-    blocks.append(("table", "Table 2 — Fréchet Gesture Distance against the human data",
-                   table2_rows(doc)))  # fmt: skip
-    blocks.append(
-        ("text", "",
-         f"Feature space: posteriors of a {fgdp['n_components']}-component "
-         f"{fgdp['covariance_type']}-covariance Gaussian mixture fitted on the reference set "
-         f"({fgdp['n_reference_units']} units), projected on the sum-to-zero subspace; window "
-         f"{doc['parameters']['unit_length']} poses at {_fmt(doc['parameters']['rate_hz'], 1)} Hz; "
-         f"{fgdp['repeats']} repeats from seed {fgdp['seed']}. Sanity order (must hold): "
-         f"{doc['fgd_sanity']['statement']}")
-    )  # fmt: skip
+    san = doc.get("sanity") or {}
+    for sp, info in doc.get("spaces", {}).items():
+        default = sp == pr["default_space"]
+        title = f"Table 2 — FGD against the human test part, space '{sp}'" + (
+            " (default)" if default else ""
+        )
+        if info.get("status") != "ok":
+            blocks.append(("text", title, f"Space failed: {info.get('error')}"))
+            continue
+        blocks.append(("table", title, table2_rows(doc, sp)))
+        nf = info["noise_floor"]
+        verdict = (
+            "passes the sanity battery"
+            if san.get(sp, {}).get("passed")
+            else ("FAILS the sanity battery: not fit to rank systems")
+        )
+        win = "" if info["window"] is None else f" of {info['window']} frames"
+        diag = info.get("diagnostics", {}).get("all")
+        extra = ""
+        if diag:
+            extra = (
+                f" GMM-posterior diagnostics (test part and all systems): mean max posterior "
+                f"{diag['mean_max_posterior']:.3f}, {diag['components_used']} of "
+                f"{diag['n_components']} components used, mean entropy "
+                f"{diag['mean_entropy']:.3g} nats. {diag['warning']}"
+            )
+        blocks.append(
+            ("text", "",
+             f"Noise floor (two disjoint halves of the test part): {_fmt(nf['mean'])} "
+             f"[{_fmt(nf['ci95'][0])}, {_fmt(nf['ci95'][1])}]. This space {verdict}. "
+             f"Features: {info['description'].get('kind')}, "
+             f"{info['items']}{win}; "
+             f"{info['n_reference_items']} reference items.{extra}")
+        )  # fmt: skip
+    if san:
+        blocks.append(("table", "Sanity battery — FGD of degraded test half A against half B",
+                       sanity_rows(doc)))  # fmt: skip
+    pw = pairwise_rows(doc)
+    if pw[1]:
+        n_dist = sum(1 for r in doc["pairwise"] if r["distinguishable"])
+        blocks.append(("table", f"Pairwise comparisons — space '{pr['default_space']}'", pw))
+        blocks.append(
+            (
+                "text",
+                "",
+                f"{n_dist} of {len(doc['pairwise'])} differences are "
+                f"distinguishable from noise (Holm, α = {doc['pairwise'][0]['alpha']}).",
+            )
+        )
+    mem = memorisation_rows(doc)
+    if mem[1]:
+        flagged = [r[0] for r in mem[1] if r[-1] == "FLAGGED"]
+        blocks.append(("table", "Memorisation check (nearest-neighbour distances of units)", mem))
+        blocks.append(
+            (
+                "text",
+                "",
+                "Flagged (closer to their training data than the human test "
+                f"part is): {', '.join(flagged) if flagged else 'none'}.",
+            )
+        )
     if doc.get("questionnaire"):
         q = doc["questionnaire"]
         blocks.append(("table", "Table 3 — questionnaire (Wilcoxon signed-rank)", table3_rows(doc)))

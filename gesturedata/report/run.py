@@ -1,9 +1,13 @@
-"""``gesturedata report``: recordings → dataset → generators → evaluation → report.
+"""``gesturedata report``: recordings → dataset → split → generators → evaluation → report.
 
-Stages (each timed, the times stated in the report): convert the recordings into the human
-dataset; convert the recorded robot; build the reference units; train and sample every generator
-(a failing generator is reported and the others go on); a uniform-random baseline; evaluate
-(Tables 1 and 2); questionnaire statistics (Table 3); figures; rerun audits; render.
+Stages (each timed, the times stated in the report; see :mod:`gesturedata.report.stages`):
+convert the recordings into the human dataset; split it (train / test,
+:mod:`gesturedata.evaluation.split`); convert the recorded robot; the reference set; the
+``human (units shuffled)`` control and the uniform-random baseline; train every generator on the
+train part and sample it (a failing generator is reported and the others go on); evaluate
+(:mod:`gesturedata.evaluation`: Tables 1 and 2, sanity battery, pairwise table, memorisation);
+questionnaire statistics (Table 3); figures; rerun audits; render (a :class:`ReportDocument`
+goes from the stages to the renderers).
 
 Everything is written into a temporary folder inside the output folder and moved into place at
 the end, so an interrupted run (Ctrl-C) leaves the previous report intact.
@@ -12,16 +16,14 @@ the end, so an interrupted run (Ctrl-C) leaves the previous report intact.
 from __future__ import annotations
 
 import contextlib
-import itertools
 import json
 import os
 import platform
 import shutil
 import tempfile
 import time
-import traceback
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any, Literal
@@ -31,9 +33,56 @@ import numpy as np
 from gesturedata.errors import GestureDataError
 from gesturedata.report.config import ReportConfig
 
-__all__ = ["ReportResult", "run_report"]
+__all__ = ["ReportDocument", "ReportResult", "run_report"]
+
+ProgressFactory = Callable[[str, int], Callable[[int, int], None] | None]
+"""``factory(description, total)`` → ``callback(done, total)`` (a progress bar) or None."""
 
 _OUTPUTS = ("report.md", "report.html", "metrics.json", "figures", "tables", "audit", "work")
+
+
+@dataclass
+class ReportDocument:
+    """The report's content, between ``run`` and ``render`` (``metrics.json`` is its
+    :meth:`to_dict`).
+
+    Attributes
+    ----------
+    config, data, reference
+        The configuration, the data summary (recordings, frames, units), the reference set.
+    protocol
+        The split, ``matched_n``, transition, fit seeds, bootstrap, noise floors.
+    systems
+        Name → Table 1 measures, ``fgd`` (default space), ``fgd_spaces``, ``memorisation``.
+    sanity, spaces, pairwise
+        The sanity battery per space, each space's description and diagnostics, the pairwise
+        table.
+    questionnaire
+        Table 3 or None.
+    parameters, figures, audits, timings_s, versions
+        Units and frame, figure and audit paths, stage times (s), package versions.
+    """
+
+    config: dict[str, Any]
+    data: dict[str, Any]
+    reference: dict[str, Any]
+    protocol: dict[str, Any]
+    systems: dict[str, dict[str, Any]]
+    sanity: dict[str, Any]
+    spaces: dict[str, Any]
+    pairwise: list[dict[str, Any]]
+    questionnaire: dict[str, Any] | None
+    parameters: dict[str, Any]
+    figures: dict[str, str]
+    audits: dict[str, str]
+    timings_s: dict[str, float]
+    versions: dict[str, str]
+    gesturedata_version: str = ""
+    tables: dict[str, str] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document (``metrics.json``)."""
+        return {"generated_by": "gesturedata report", **asdict(self)}
 
 
 @dataclass(frozen=True)
@@ -92,6 +141,7 @@ def run_report(
     *,
     say: Callable[[str], None] = lambda _msg: None,
     audits: bool = True,
+    progress: ProgressFactory | None = None,
 ) -> ReportResult:
     """Run every stage and write the report into ``out``.
 
@@ -105,6 +155,8 @@ def run_report(
         Called with a line of progress per stage (the CLI prints it on stderr).
     audits
         Write a rerun audit per system.
+    progress
+        Progress bars for GAN epochs and the evaluation (the CLI passes tqdm bars on a TTY).
     """
     from gesturedata import __version__
 
@@ -112,13 +164,14 @@ def run_report(
     out.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".report-partial-", dir=out))
     try:
-        doc = _run_stages(config, tmp, say=say, audits=audits)
-        doc["gesturedata_version"] = __version__
+        document = _run_stages(config, tmp, say=say, audits=audits, progress=progress)
+        document.gesturedata_version = __version__
         from gesturedata.report.render import write_html, write_markdown, write_tables
 
-        doc["tables"] = write_tables(doc, tmp / "tables")
+        document.tables = write_tables(document.to_dict(), tmp / "tables")
+        doc = _jsonable(document.to_dict())
         (tmp / "metrics.json").write_text(
-            json.dumps(_jsonable(doc), indent=2, sort_keys=False, allow_nan=False) + "\n",
+            json.dumps(doc, indent=2, sort_keys=False, allow_nan=False) + "\n",
             encoding="utf-8",
         )
         write_markdown(doc, tmp / "report.md")
@@ -145,252 +198,185 @@ def _swap_into_place(tmp: Path, out: Path) -> None:
 
 
 def _run_stages(
-    config: ReportConfig, tmp: Path, *, say: Callable[[str], None], audits: bool
-) -> dict[str, Any]:
-    from gesturedata.dataset.conversion import convert
+    config: ReportConfig,
+    tmp: Path,
+    *,
+    say: Callable[[str], None],
+    audits: bool,
+    progress: ProgressFactory | None,
+) -> ReportDocument:
     from gesturedata.dataset.folder import read_dataset
-    from gesturedata.report.evaluate import evaluate_systems, load_reference_units
+    from gesturedata.evaluation import (
+        Protocol,
+        SplitSpec,
+        continuous_system,
+        evaluate_systems,
+        load_reference_trajectories,
+        split_dataset,
+        system_from_dataset,
+        write_part,
+    )
+    from gesturedata.report import stages
 
     timer = _Timer(say)
     work = tmp / "work"
     ds_dir = work / "datasets"
 
-    def _convert(paths: list[Path], out: Path) -> Any:
-        return convert(
-            paths,
-            out,
-            robot=config.robot,
-            rate_hz=config.rate_hz,
-            unit_length=config.unit_length,
-            stride=config.stride,
-            fps=config.fps,
-            force=True,
-        )
-
     with timer.stage("convert recordings"):
-        summary = _convert(list(config.recordings), ds_dir / "human")
+        summary = stages.convert_dataset(config, list(config.recordings), ds_dir / "human")
         human = read_dataset(ds_dir / "human", check_sources=True)
-    datasets: dict[str, Any] = {"human": human}
-    kinds: dict[str, str] = {"human": "human motion, retargeted (direct)"}
-    systems: dict[str, dict[str, Any]] = {}
+    with timer.stage("split"):
+        sp = config.split
+        split = split_dataset(
+            human,
+            SplitSpec(
+                method=str(sp.get("method", "auto")),
+                fraction=float(sp.get("fraction", 0.3)),
+                test_speakers=tuple(sp.get("test_speakers", ())),
+                seed=int(sp.get("seed", 0)),
+            ),
+        )
+        train_path = write_part(
+            split, "train", ds_dir / "human_train", unit_length=config.unit_length,
+            stride=config.stride,
+        )  # fmt: skip
+    systems: dict[str, Any] = {
+        "human": continuous_system(
+            "human", f"human train part ({split.method}), as recorded", split.train,
+            split.train_units,
+        )
+    }  # fmt: skip
+    failed: dict[str, dict[str, Any]] = {}
+    robot_ds = None
     if config.robot_recording is not None:
         with timer.stage("convert robot recording"):
             try:
-                _convert([config.robot_recording], ds_dir / "robot")
-                datasets["robot"] = read_dataset(ds_dir / "robot")
-                kinds["robot"] = "recorded robot (/joint_states)"
+                stages.convert_dataset(config, [config.robot_recording], ds_dir / "robot")
+                robot_ds = read_dataset(ds_dir / "robot")
             except GestureDataError as err:
-                systems["robot"] = {"status": "failed", "error": str(err)}
+                failed["robot"] = {"status": "failed", "kind": "recorded robot", "error": str(err)}
 
     with timer.stage("reference set"):
         ref_spec: Any = (
             config.reference if isinstance(config.reference, str) else list(config.reference)
         )
-        reference, ref_desc = load_reference_units(
-            ref_spec,
-            rate_hz=human.units.rate_hz,
-            unit_length=human.units.unit_length,
-            joints=human.units.joints,
-            stride=1,
+        reference, ref_desc = load_reference_trajectories(
+            ref_spec, rate_hz=human.units.rate_hz, joints=human.units.joints,
             seed=int(config.fgd["seed"]),
+        )  # fmt: skip
+
+    controls = {}
+    with timer.stage("controls and baselines"):
+        controls = stages.control_rows(config, split, work)
+    if robot_ds is not None:
+        systems["robot"] = system_from_dataset(
+            "robot", "recorded robot (/joint_states)", robot_ds, transition=config.transition
         )
-
     loss_logs: dict[str, dict[str, list[float]]] = {}
+    received: dict[str, int] = {}
     for gen in config.generators:
-        try:
-            with timer.stage(f"train {gen}"):
-                model = _train(config, gen, human.path, work / "models" / gen)
-            with timer.stage(f"generate {gen}"):
-                _generate(config, model, ds_dir / gen)
-                datasets[gen] = read_dataset(ds_dir / gen)
-            kinds[gen] = f"generator '{gen}'"
-            log = _training_log(model)
-            if log:
-                loss_logs[gen] = log
-        except Exception as err:  # a plug-in may fail in any way: report it, go on with the others
-            (work / "logs").mkdir(parents=True, exist_ok=True)
-            (work / "logs" / f"{gen}.log").write_text(traceback.format_exc(), encoding="utf-8")
-            systems[gen] = {"status": "failed", "error": f"{type(err).__name__}: {err}"}
-            say(f"[report] generator {gen} failed: {err}")
-
-    with timer.stage("uniform random baseline"):
-        seconds = config.seconds
-        datasets["random"] = _random_baseline(config, human, ds_dir / "random", seconds)
-        kinds["random"] = "uniform random joint values within the limits (baseline)"
+        with timer.stage(f"train and generate {gen}"):
+            res = stages.train_and_generate(config, gen, train_path, work, progress=progress)
+        if res.error is not None:
+            failed[gen] = {"status": "failed", "kind": f"generator '{gen}'", "error": res.error}
+            say(f"[report] generator {gen} failed: {res.error}")
+            continue
+        systems[gen] = system_from_dataset(
+            gen, f"generator '{gen}'", res.dataset, transition=config.transition
+        )
+        received[gen] = res.received_units
+        if res.curves:
+            loss_logs[gen] = res.curves
+    systems[stages.SHUFFLED] = system_from_dataset(
+        stages.SHUFFLED, "human train units in random order, played like a generator's",
+        controls[stages.SHUFFLED], transition=config.transition,
+    )  # fmt: skip
+    systems["random"] = system_from_dataset(
+        "random", "uniform random joint values within the limits (baseline)",
+        controls["random"], transition=config.transition,
+    )  # fmt: skip
 
     with timer.stage("evaluate"):
-        ev = evaluate_systems(
-            human,
-            datasets,
-            reference,
-            n_components=int(config.fgd["n_components"]),
-            covariance_type=str(config.fgd["covariance_type"]),
-            repeats=int(config.fgd["repeats"]),
+        window = int(config.fgd.get("window", 0))
+        space_params: dict[str, dict[str, Any]] = {
+            "gmm_posterior": {
+                "n_components": int(config.fgd["n_components"]),
+                "covariance_type": str(config.fgd["covariance_type"]),
+            }
+        }
+        if window:
+            space_params.update({"posvel": {"window": window}, "autoencoder": {"window": window}})
+        protocol = Protocol(
+            transition=config.transition,
+            spaces=tuple(config.fgd["spaces"]),
+            default_space=str(config.fgd["default_space"]),
+            space_params=space_params,
+            fits=int(config.fgd["repeats"]),
+            n_boot=int(config.fgd["bootstrap"]),
             seed=int(config.fgd["seed"]),
-            reference_description=ref_desc,
         )
-        for name, res in ev.systems.items():
-            if res.get("status") == "failed":
-                systems[name] = {"kind": kinds[name], **res}
-            else:
-                systems[name] = {"status": "ok", "kind": kinds[name], **res}
-        if systems.get("human", {}).get("status") == "ok":
-            held = _held_out_half(config, human, reference)
-            systems["human"]["fgd"] = held
-            systems["human"]["n_units"] = held["parameters"]["n_generated"]
-    sanity = _sanity(systems)
+        bar = _bar_wrapper(progress)
+        ev = evaluate_systems(
+            split, systems, reference, protocol, reference_description=ref_desc, progress=bar
+        )
+    results = dict(ev.systems)
+    for gen, n in received.items():
+        results[gen]["trained_on_units"] = n
+    results.update(failed)
 
     questionnaire = None
     if config.questionnaire_files:
         with timer.stage("questionnaire statistics"):
             questionnaire = _questionnaire(config)
 
-    figures: dict[str, str] = {}
     with timer.stage("figures"):
-        figures = _figures(config, datasets, loss_logs, tmp)
+        figs = stages.figures(config, systems, loss_logs, tmp)
 
     audit_links: dict[str, str] = {}
     if audits:
         from gesturedata.audit import write_audit
 
+        folders = {"human": ds_dir / "human_train", "robot": ds_dir / "robot",
+                   stages.SHUFFLED: ds_dir / "human_shuffled", "random": ds_dir / "random",
+                   **{g: ds_dir / g for g in config.generators}}  # fmt: skip
         with timer.stage("audits"):
-            for name, ds in datasets.items():
-                rel = f"audit/{name}.rrd"
-                write_audit(ds.path, tmp / rel, robot=config.robot)
-                audit_links[name] = rel
+            for name in systems:
+                if (folders[name] / "manifest.json").exists():
+                    rel = f"audit/{folders[name].name}.rrd"
+                    write_audit(folders[name], tmp / rel, robot=config.robot)
+                    audit_links[name] = rel
 
-    order = ["human", "robot", *config.generators, "random"]
-    systems = {n: systems[n] for n in order if n in systems}
-    return {
-        "generated_by": "gesturedata report",
-        "config": config.to_dict(),
-        "data": _data_summary(summary, human),
-        "reference": ref_desc,
-        "systems": systems,
-        "fgd_sanity": sanity,
-        "questionnaire": questionnaire,
-        "parameters": ev.parameters,
-        "figures": figures,
-        "audits": audit_links,
-        "timings_s": timer.times,
-        "versions": _versions(),
-    }
-
-
-def _train(config: ReportConfig, gen: str, dataset: Path, model_dir: Path) -> Path:
-    from gesturedata.generators.train import train
-
-    return Path(
-        train(
-            dataset, gen, model_dir, seed=config.seed, params=config.generator_params.get(gen, {})
-        )
+    order = ["human", stages.SHUFFLED, "robot", *config.generators, "random"]
+    results = {n: results[n] for n in order if n in results}
+    return ReportDocument(
+        config=config.to_dict(),
+        data=_data_summary(summary, human),
+        reference=ref_desc,
+        protocol=ev.protocol,
+        systems=results,
+        sanity=ev.sanity,
+        spaces=ev.spaces,
+        pairwise=ev.pairwise,
+        questionnaire=questionnaire,
+        parameters=ev.parameters,
+        figures=figs,
+        audits=audit_links,
+        timings_s=timer.times,
+        versions=_versions(),
     )
 
 
-def _generate(config: ReportConfig, model: Path, out: Path) -> Path:
-    from gesturedata.generators.train import generate
+def _bar_wrapper(progress: ProgressFactory | None) -> Any:
+    """``progress(iterable, desc, total)`` for the evaluation, from a bar factory."""
 
-    return Path(generate(model, seconds=config.seconds, out=out, seed=config.seed))
+    def wrap(items: Any, desc: str, total: int) -> Any:
+        cb = progress(desc, total) if progress else None
+        for i, item in enumerate(items):
+            if cb is not None:
+                cb(i + 1, total)
+            yield item
 
-
-def _training_log(model: Path) -> dict[str, list[float]]:
-    """Loss curves from a model folder's ``model.json`` training log, when it has any."""
-    meta_path = model / "model.json"
-    if not meta_path.exists():
-        return {}
-    training = json.loads(meta_path.read_text(encoding="utf-8")).get("training", {}) or {}
-    log = training.get("curves", {}) if isinstance(training, dict) else {}
-    curves = {
-        k: [float(x) for x in v]
-        for k, v in log.items()
-        if isinstance(v, list) and len(v) > 1 and all(isinstance(x, (int, float)) for x in v)
-    }
-    return curves
-
-
-def _random_baseline(config: ReportConfig, human: Any, out: Path, seconds: float) -> Any:
-    """Uniform random joint values within the robot's limits, as units played one after another."""
-    from gesturedata.dataset import DatasetRecording, play_units, read_dataset, write_dataset
-    from gesturedata.robots import get_robot
-
-    units = human.units
-    robot = get_robot(units.robot)
-    lower, upper, _ = robot.limits(units.joints)
-    n = int(np.ceil(seconds * units.rate_hz / units.unit_length))
-    rng = np.random.default_rng(config.seed)
-    values = rng.uniform(lower, upper, size=(n, units.unit_length, len(units.joints)))
-    traj = play_units(
-        values.astype(np.float32), rate_hz=units.rate_hz, joints=units.joints, robot=units.robot
-    )
-    rec = DatasetRecording(
-        name="random",
-        speaker="random",
-        trajectory=traj,
-        keypoints=None,
-        source={"path": "", "sha256": "", "topic": None, "layout": None, "format": "generated",
-                "frames": traj.n_frames, "generator": "uniform random within limits",
-                "seed": config.seed},
-    )  # fmt: skip
-    write_dataset(
-        out,
-        [rec],
-        unit_length=units.unit_length,
-        stride=units.unit_length,
-        params={"baseline": "uniform random within joint limits", "seed": config.seed},
-        force=True,
-    )
-    return read_dataset(out)
-
-
-def _held_out_half(config: ReportConfig, human: Any, reference: Any) -> dict[str, Any]:
-    """FGD between two random halves of the human units (the floor any system is compared to)."""
-    from gesturedata.metrics.gesture_distance import GMMPosteriorSpace, fgd
-
-    x = human.units.flat().astype(np.float64)
-    rng = np.random.default_rng(int(config.fgd["seed"]))
-    perm = rng.permutation(x.shape[0])
-    half = x.shape[0] // 2
-    res = fgd(
-        x[perm[:half]],
-        x[perm[half:]],
-        reference=reference.flat().astype(np.float64),
-        space=GMMPosteriorSpace(
-            n_components=int(config.fgd["n_components"]),
-            covariance_type=str(config.fgd["covariance_type"]),
-        ),
-        repeats=int(config.fgd["repeats"]),
-        seed=int(config.fgd["seed"]),
-    )
-    return {
-        "mean": float(res.mean),
-        "std": float(res.std),
-        "values": [float(v) for v in res.values],
-        "parameters": {**dict(res.parameters), "compared": "random half vs the other half of the "
-                       "human units (split seeded by fgd.seed)"},
-    }  # fmt: skip
-
-
-def _sanity(systems: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """FGD(held-out half) < FGD(gmm) < FGD(uniform random), when those systems ran."""
-    vals = {
-        n: systems[n]["fgd"]["mean"]
-        for n in ("human", "gmm", "random")
-        if systems.get(n, {}).get("status") == "ok"
-    }
-    names = [n for n in ("human", "gmm", "random") if n in vals]
-    missing = [n for n in ("human", "gmm", "random") if n not in vals]
-    holds = not missing and all(vals[a] < vals[b] for a, b in itertools.pairwise(names))
-    labels = {"human": "held-out half of human", "gmm": "gmm", "random": "uniform random"}
-    statement = " < ".join(f"FGD({labels[n]}) = {vals[n]:.4g}" for n in names)
-    verdict = "holds" if holds else "DOES NOT HOLD"
-    if missing:
-        verdict = f"cannot be checked: {', '.join(missing)} did not run"
-    return {
-        "values": vals,
-        "holds": holds,
-        "missing": missing,
-        "statement": f"{statement}: {verdict}",
-    }
+    return wrap
 
 
 def _questionnaire(config: ReportConfig) -> dict[str, Any]:
@@ -410,43 +396,26 @@ def _questionnaire(config: ReportConfig) -> dict[str, Any]:
 
 
 def _questionnaire_note(config: ReportConfig) -> str:
-    """Say plainly when the ratings are the project's simulated example."""
-    simulated = [p.name for p in config.questionnaire_files if "example" in p.name]
+    """Say plainly when the ratings are declared simulated (``[questionnaire] simulated = true``,
+    or a ``# simulated`` first line in a CSV, which ``gesturedata demo`` writes)."""
+    simulated = [p.name for p in config.questionnaire_files if _declared_simulated(p)]
+    if config.questionnaire_simulated:
+        simulated = [p.name for p in config.questionnaire_files]
     if simulated:
         return (
-            f"{', '.join(simulated)}: SIMULATED ratings written by `gesturedata demo` to show the "
-            "table's shape; not data from people."
+            f"{', '.join(simulated)}: SIMULATED ratings (declared in the configuration or the "
+            "file) to show the table's shape; not data from people."
         )
     return ""
 
 
-def _figures(
-    config: ReportConfig, datasets: dict[str, Any], loss_logs: dict[str, dict[str, list[float]]],
-    tmp: Path,
-) -> dict[str, str]:  # fmt: skip
-    from gesturedata.report import figures as fig
-    from gesturedata.report.evaluate import concat_trajectories
-    from gesturedata.robots import get_robot
-
-    robot = get_robot(config.robot)
-    trajs = {n: concat_trajectories(list(ds.trajectories().values())) for n, ds in datasets.items()}
-    clouds, speeds = {}, {}
-    for name, tr in trajs.items():
-        pos = robot.forward_kinematics(tr.q, tr.joints)
-        clouds[name] = {"LElbow": pos["LElbow"], "RElbow": pos["RElbow"]}
-        seg = tr.segment_ids()
-        same = seg[1:] == seg[:-1]
-        dt = np.diff(tr.times)[same]
-        v = [np.linalg.norm(np.diff(pos[h], axis=0)[same], axis=1) / dt for h in ("LHand", "RHand")]
-        speeds[name] = np.concatenate(v)
-    out = {
-        "elbow_clouds": fig.elbow_clouds(clouds, tmp / "figures" / "elbow_clouds.png"),
-        "joint_curves": fig.joint_curves(trajs, tmp / "figures" / "joint_curves.png"),
-        "speed_histograms": fig.speed_histograms(speeds, tmp / "figures" / "speed_histograms.png"),
-    }
-    if loss_logs:
-        out["loss_curves"] = fig.loss_curves(loss_logs, tmp / "figures" / "loss_curves.png")
-    return {k: str(p.relative_to(tmp)) for k, p in out.items()}
+def _declared_simulated(path: Path) -> bool:
+    try:
+        with path.open(encoding="utf-8") as fh:
+            first = fh.readline().strip().lower()
+    except (OSError, UnicodeDecodeError):
+        return False
+    return first.startswith("#") and "simulated" in first
 
 
 def _data_summary(summary: Any, human: Any) -> dict[str, Any]:

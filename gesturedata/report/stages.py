@@ -1,0 +1,163 @@
+"""The report's stages between the recordings and the evaluation: datasets, the split, the
+generators (trained on the train part only), the control rows and baselines, and figures.
+
+Each stage is a function of the configuration and the previous stages' outputs; ``run.py`` times
+them and assembles the report document.
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesturedata.evaluation.motion import SystemMotion
+from gesturedata.evaluation.split import Split
+from gesturedata.report.config import ReportConfig
+
+__all__ = [
+    "GeneratorRun",
+    "control_rows",
+    "convert_dataset",
+    "figures",
+    "train_and_generate",
+]
+
+SHUFFLED = "human (units shuffled)"
+"""Name of the control row: human train units in random order, played like a generator's."""
+
+ProgressFactory = Callable[[str, int], Callable[[int, int], None] | None]
+
+
+@dataclass
+class GeneratorRun:
+    """What training and sampling one generator gave."""
+
+    name: str
+    dataset: Any = None
+    error: str | None = None
+    curves: dict[str, list[float]] = field(default_factory=dict)
+    received_units: int = 0
+
+
+def convert_dataset(config: ReportConfig, paths: list[Path], out: Path) -> Any:
+    """``convert`` with the report's dataset parameters."""
+    from gesturedata.dataset.conversion import convert
+
+    return convert(
+        paths, out, robot=config.robot, rate_hz=config.rate_hz, unit_length=config.unit_length,
+        stride=config.stride, fps=config.fps, force=True,
+    )  # fmt: skip
+
+
+def train_and_generate(
+    config: ReportConfig,
+    gen: str,
+    train_dataset: Path,
+    work: Path,
+    *,
+    progress: ProgressFactory | None = None,
+) -> GeneratorRun:
+    """Train generator ``gen`` on the train part of the split and sample ``config.seconds``.
+
+    A generator that fails in any way is reported (the traceback goes to ``work/logs``), not
+    raised, so the others go on.
+    """
+    from gesturedata.dataset import read_dataset
+    from gesturedata.generators.train import generate, train
+
+    try:
+        cb = progress(f"train {gen}", 0) if progress else None
+        model = Path(
+            train(
+                train_dataset, gen, work / "models" / gen, seed=config.seed,
+                params=config.generator_params.get(gen, {}), force=True, progress=cb,
+            )
+        )  # fmt: skip
+        out = work / "datasets" / gen
+        generate(model, seconds=config.seconds, out=out, seed=config.seed, force=True)
+        meta = json.loads((model / "model.json").read_text(encoding="utf-8"))
+        return GeneratorRun(
+            gen,
+            dataset=read_dataset(out),
+            curves=_curves(meta),
+            received_units=int(meta.get("dataset", {}).get("n_units", 0)),
+        )
+    except Exception as err:  # a plug-in may fail in any way: report it, go on with the others
+        (work / "logs").mkdir(parents=True, exist_ok=True)
+        (work / "logs" / f"{gen}.log").write_text(traceback.format_exc(), encoding="utf-8")
+        return GeneratorRun(gen, error=f"{type(err).__name__}: {err}")
+
+
+def _curves(meta: dict[str, Any]) -> dict[str, list[float]]:
+    training = meta.get("training", {}) or {}
+    log = training.get("curves", {}) if isinstance(training, dict) else {}
+    return {
+        k: [float(x) for x in v]
+        for k, v in log.items()
+        if isinstance(v, list) and len(v) > 1 and all(isinstance(x, (int, float)) for x in v)
+    }
+
+
+def control_rows(config: ReportConfig, split: Split, work: Path) -> dict[str, Any]:
+    """The ``human (units shuffled)`` control and the uniform-random baseline, written as
+    datasets exactly as ``generate`` writes a generator's samples (same playback, same limits).
+
+    The shuffled row holds every train unit once, in the order
+    ``default_rng(config.seed).permutation``; the random baseline ``ceil(seconds · rate / L)``
+    units uniform within the position limits, seeded by ``config.seed``.
+    """
+    from gesturedata.dataset import read_dataset
+    from gesturedata.evaluation.systems import random_units, shuffled_units, write_units_dataset
+
+    u = split.train_units
+    common = {"rate_hz": u.rate_hz, "joints": u.joints, "robot": u.robot}
+    n = int(np.ceil(config.seconds * u.rate_hz / u.unit_length - 1e-9))
+    out: dict[str, Any] = {}
+    for name, units, params in (
+        (SHUFFLED, shuffled_units(split, config.seed),
+         {"control": "human train units, shuffled", "seed": config.seed}),
+        ("random", random_units(u, n, config.seed),
+         {"baseline": "uniform random joint values within the limits", "seed": config.seed}),
+    ):  # fmt: skip
+        folder = work / "datasets" / ("human_shuffled" if name == SHUFFLED else name)
+        write_units_dataset(folder, units, name=name.split(" ")[0], params=params, **common)
+        out[name] = read_dataset(folder)
+    return out
+
+
+def figures(
+    config: ReportConfig,
+    systems: dict[str, SystemMotion],
+    loss_logs: dict[str, dict[str, list[float]]],
+    tmp: Path,
+) -> dict[str, str]:
+    """The report's figures (elbow clouds, joint curves, hand speeds, training losses)."""
+    from gesturedata.evaluation.reference import concat_trajectories
+    from gesturedata.report import figures as fig
+    from gesturedata.robots import get_robot
+
+    robot = get_robot(config.robot)
+    trajs = {n: concat_trajectories(list(s.trajectories)) for n, s in systems.items()}
+    clouds, speeds = {}, {}
+    for name, tr in trajs.items():
+        pos = robot.forward_kinematics(tr.q, tr.joints)
+        clouds[name] = {"LElbow": pos["LElbow"], "RElbow": pos["RElbow"]}
+        seg = tr.segment_ids()
+        same = seg[1:] == seg[:-1]
+        dt = np.diff(tr.times)[same]
+        v = [np.linalg.norm(np.diff(pos[h], axis=0)[same], axis=1) / dt for h in ("LHand", "RHand")]
+        speeds[name] = np.concatenate(v)
+    out = {
+        "elbow_clouds": fig.elbow_clouds(clouds, tmp / "figures" / "elbow_clouds.png"),
+        "joint_curves": fig.joint_curves(trajs, tmp / "figures" / "joint_curves.png"),
+        "speed_histograms": fig.speed_histograms(speeds, tmp / "figures" / "speed_histograms.png"),
+    }
+    if loss_logs:
+        out["loss_curves"] = fig.loss_curves(loss_logs, tmp / "figures" / "loss_curves.png")
+    return {k: str(p.relative_to(tmp)) for k, p in out.items()}

@@ -1,4 +1,5 @@
-"""``gesturedata evaluate``: Tables 1 and 2 of systems against real data."""
+"""``gesturedata evaluate``: systems against the held-out part of the real data (Tables 1, 2,
+the sanity battery, pairwise comparisons, memorisation)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_default, json_option, nan_to_none
+from gesturedata.cli._common import emit_json, json_default, json_option, nan_to_none, quiet_option
 from gesturedata.errors import GestureDataError
 
 __all__ = ["command"]
@@ -32,84 +33,205 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     required=True,
     help="Reference robot animations ('builtin', a folder of .qianim/.xar/.py, or a dataset).",
 )
-@click.option("--real", "real_path", required=True, type=click.Path(path_type=Path),
-              help="Dataset of real (human, retargeted) motion.")  # fmt: skip
-@click.option("--system", "system_specs", multiple=True, required=True,
-              help="NAME=DATASET of a system to evaluate (repeatable).")  # fmt: skip
-@click.option("-o", "--output", required=True, type=click.Path(path_type=Path),
-              help="metrics.json to write (tables go beside it as CSV).")  # fmt: skip
+@click.option(
+    "--real",
+    "real_path",
+    required=True,
+    type=click.Path(path_type=Path),
+    help="Dataset of real (human, retargeted) motion; split into train and test.",
+)
+@click.option(
+    "--system",
+    "system_specs",
+    multiple=True,
+    required=True,
+    help="NAME=DATASET of a system to evaluate (repeatable). Generators should have "
+    "been trained on the train part (--write-train-part).",
+)
+@click.option(
+    "-o",
+    "--output",
+    required=True,
+    type=click.Path(path_type=Path),
+    help="metrics.json to write (tables go beside it as CSV).",
+)
+@click.option(
+    "--split",
+    "split_method",
+    type=click.Choice(["auto", "by-speaker", "by-time"]),
+    default="auto",
+    show_default=True,
+    help="Held-out split: by-speaker (default with >= 3 speakers) or by-time.",
+)
+@click.option(
+    "--split-fraction",
+    type=click.FloatRange(0, 1, min_open=True, max_open=True),
+    default=0.3,
+    show_default=True,
+    help="Test fraction of the split.",
+)
+@click.option(
+    "--test-speaker",
+    "test_speakers",
+    multiple=True,
+    help="By-speaker: a speaker to hold out (repeatable; default: drawn by --seed).",
+)
+@click.option(
+    "--write-train-part",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Also write the train part as a dataset folder (to train generators on).",
+)
+@click.option(
+    "--transition",
+    type=click.Choice(["minjerk", "none"]),
+    default="minjerk",
+    show_default=True,
+    help="Playback between units of unit-based systems.",
+)
+@click.option(
+    "--space",
+    "spaces",
+    multiple=True,
+    help="Feature space (repeatable; default posvel, gmm_posterior, autoencoder).",
+)
+@click.option(
+    "--default-space",
+    default="posvel",
+    show_default=True,
+    help="Space of systems.NAME.fgd and the pairwise table.",
+)
+@click.option(
+    "--sanity/--no-sanity",
+    default=True,
+    show_default=True,
+    help="Run the sanity battery of every feature space.",
+)
 @click.option(
     "--seed",
     type=click.IntRange(min=0),
     default=0,
     show_default=True,
-    help="Seed of the FGD repeats.",
+    help="Seed of the fit seeds, bootstrap draws, matched samples and split.",
 )
-@click.option("--repeats", default=10, show_default=True, help="FGD repetitions.")
-@click.option("--n-components", default=16, show_default=True, help="Components of the GMM.")
+@click.option(
+    "--repeats",
+    type=click.IntRange(min=1),
+    default=3,
+    show_default=True,
+    help="Fit seeds per feature space (shared by all systems).",
+)
+@click.option(
+    "--bootstrap",
+    type=click.IntRange(min=10),
+    default=200,
+    show_default=True,
+    help="Paired bootstrap draws over test items.",
+)
+@click.option(
+    "--n-components",
+    type=click.IntRange(min=2),
+    default=16,
+    show_default=True,
+    help="Components of the GMM-posterior space.",
+)
 @click.option(
     "--covariance-type",
     type=click.Choice(["full", "diag", "tied", "spherical"]),
     default="full",
     show_default=True,
 )
-@click.option("--reference-stride", default=1, show_default=True,
-              help="Stride of the reference units (1: every window).")  # fmt: skip
 @json_option
+@quiet_option
 def command(
-    reference: str,
-    real_path: Path,
-    system_specs: tuple[str, ...],
-    output: Path,
-    seed: int,
-    repeats: int,
-    n_components: int,
-    covariance_type: str,
-    reference_stride: int,
-    as_json: bool,
-) -> None:
-    """Jerk, path length (Table 1) and FGD (Table 2) of each system against the real data."""
+    reference: str, real_path: Path, system_specs: tuple[str, ...], output: Path,
+    split_method: str, split_fraction: float, test_speakers: tuple[str, ...],
+    write_train_part: Path | None, transition: str, spaces: tuple[str, ...], default_space: str,
+    sanity: bool, seed: int, repeats: int, bootstrap: int, n_components: int,
+    covariance_type: str, as_json: bool, quiet: bool,
+) -> None:  # fmt: skip
+    """Score each system against the held-out human test part (Tables 1 and 2, the sanity
+    battery with --sanity, the pairwise table and the memorisation check)."""
     from gesturedata._files import atomic_file
+    from gesturedata.cli._common import progress
     from gesturedata.dataset import read_dataset
-    from gesturedata.report.evaluate import evaluate_systems, load_reference_units
-    from gesturedata.report.render import table1_rows, table2_rows
+    from gesturedata.evaluation import (
+        Protocol,
+        SplitSpec,
+        continuous_system,
+        evaluate_systems,
+        load_reference_trajectories,
+        split_dataset,
+        system_from_dataset,
+        write_part,
+    )
+    from gesturedata.report.render import (
+        memorisation_rows,
+        pairwise_rows,
+        sanity_rows,
+        table1_rows,
+        table2_rows,
+    )
 
     specs = _parse_systems(system_specs)
-    real = read_dataset(real_path)
-    systems = {name: read_dataset(p) for name, p in specs.items()}
-    ref_spec = reference
+    if "human" in specs:
+        raise click.BadParameter(
+            "'human' names the real data's train part; give the system another name",
+            param_hint="--system",
+        )
     if reference != "builtin" and not Path(reference).exists():
         raise GestureDataError(
             f"--reference {reference!r} does not exist; pass 'builtin', a folder of animations "
             "or a dataset folder",
             path=reference,
         )
-    ref_units, ref_desc = load_reference_units(
-        ref_spec,
-        rate_hz=real.units.rate_hz,
-        unit_length=real.units.unit_length,
-        joints=real.units.joints,
-        stride=reference_stride,
-        seed=seed,
+    real = read_dataset(real_path)
+    split = split_dataset(real, SplitSpec(split_method, split_fraction, tuple(test_speakers), seed))
+    if write_train_part is not None:
+        write_part(
+            split,
+            "train",
+            write_train_part,
+            unit_length=real.units.unit_length,
+            stride=int(real.manifest.get("stride", real.units.unit_length)),
+        )
+    systems = {"human": continuous_system("human", "human train part", split.train,
+                                          split.train_units)}  # fmt: skip
+    for name, p in specs.items():
+        systems[name] = system_from_dataset(name, name, read_dataset(p), transition=transition)
+    ref, ref_desc = load_reference_trajectories(
+        reference, rate_hz=real.units.rate_hz, joints=real.units.joints, seed=seed
     )
-    result = evaluate_systems(
-        real,
-        systems,
-        ref_units,
-        n_components=n_components,
-        covariance_type=covariance_type,
-        repeats=repeats,
+    chosen = tuple(spaces) or ("posvel", "gmm_posterior", "autoencoder")
+    protocol = Protocol(
+        transition=transition,
+        spaces=chosen,
+        default_space=default_space,
+        space_params={
+            "gmm_posterior": {"n_components": n_components, "covariance_type": covariance_type}
+        },
+        fits=repeats,
+        n_boot=bootstrap,
         seed=seed,
-        reference_description=ref_desc,
+        sanity=sanity,
+    )
+
+    def bar(items: object, desc: str, total: int) -> object:
+        return progress(items, desc=desc, total=total, quiet=quiet or as_json)  # type: ignore[arg-type]
+
+    result = evaluate_systems(
+        split, systems, ref, protocol, reference_description=ref_desc, progress=bar
     )
     doc = result.to_dict()
-    shaped = {"systems": {n: {"status": "ok", **s} for n, s in doc["systems"].items()}}
     with atomic_file(output) as tmp:
         text = json.dumps(nan_to_none(doc), indent=2, default=json_default, allow_nan=False)
         tmp.write_text(text + "\n", encoding="utf-8")
     tables = {}
-    for name, fn in (("table1", table1_rows), ("table2", table2_rows)):
-        header, rows = fn(shaped)
+    for name, fn in (("table1", table1_rows), ("table2", table2_rows), ("sanity", sanity_rows),
+                     ("pairwise", pairwise_rows), ("memorisation", memorisation_rows)):  # fmt: skip
+        header, rows = fn(doc)
+        if not header:
+            continue
         path = output.with_name(f"{output.stem}_{name}.csv")
         with atomic_file(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
@@ -117,12 +239,21 @@ def command(
             w.writerows(rows)
         tables[name] = (header, rows)
     if as_json:
-        emit_json(doc)
+        emit_json(nan_to_none(doc))
         return
-    for title, (header, rows) in (
-        ("Table 1 — motion measures (torso frame)", tables["table1"]),
-        ("Table 2 — FGD against the real data (E ± σ)", tables["table2"]),
-    ):
+    pr = doc["protocol"]
+    click.echo(
+        f"split {pr['split']['method']}: test speakers {pr['split']['test_speakers']}, "
+        f"{pr['split']['test_units']} test units; matched_n = {pr['matched_n']}; "
+        f"transition {pr['transition']}"
+    )
+    for title, key in (("Table 1 — motion measures (torso frame)", "table1"),
+                       (f"Table 2 — FGD against the human test part ({default_space})", "table2"),
+                       ("Sanity battery", "sanity"), ("Pairwise (Holm)", "pairwise"),
+                       ("Memorisation", "memorisation")):  # fmt: skip
+        if key not in tables:
+            continue
+        header, rows = tables[key]
         click.echo(title)
         widths = [max(len(str(x)) for x in col) for col in zip(header, *rows, strict=True)]
         for row in (header, *rows):
@@ -131,4 +262,4 @@ def command(
     for name, s in doc["systems"].items():
         if s.get("status") == "failed":
             click.echo(f"system {name} failed: {s['error']}", err=True)
-    click.echo(f"written: {output} and {output.stem}_table1.csv, {output.stem}_table2.csv")
+    click.echo(f"written: {output} and {', '.join(f'{output.stem}_{k}.csv' for k in tables)}")

@@ -8,9 +8,10 @@ distribution: it is flagged. The fraction of its units within 1e-6 rad of a trai
 (copies) is reported too.
 
 Pairwise: for systems A and B, the paired-bootstrap differences ``FGD_A[b] - FGD_B[b]`` (the same
-test and system draws for both, shifted so their mean is the observed difference) give an interval and a two-sided bootstrap p value
-``min(1, 2 * min(P(d <= 0), P(d >= 0)))``; Holm's step-down procedure over all pairs decides
-which differences are distinguishable from noise at ``alpha``.
+test and system draws for both, shifted so their mean is the observed difference) give an
+interval and a two-sided bootstrap p value ``min(1, 2 * min(P(d <= 0), P(d >= 0)))``; Holm's
+step-down procedure over all pairs decides which differences are distinguishable from
+noise at ``alpha``.
 """
 
 from __future__ import annotations

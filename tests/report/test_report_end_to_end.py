@@ -35,10 +35,12 @@ seed = 0
 epochs = 5
 [fgd]
 n_components = 8
-repeats = 3
+repeats = 2
+bootstrap = 100
 seed = 0
 [questionnaire]
 files = ["{qcsv}"]
+simulated = true
 systems = ["OpenPose_GAN", "OpenNI_GAN"]
 """
     path = tmp / "report.toml"
@@ -69,19 +71,40 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
         assert (report_dir / name).exists(), name
     doc = json.loads((report_dir / "metrics.json").read_text())
     ok = [n for n, s in doc["systems"].items() if s["status"] == "ok"]
-    assert {"human", "robot", "gmm", "gan", "random"} <= set(ok)
+    assert {"human", "human (units shuffled)", "robot", "gmm", "gan", "random"} <= set(ok)
+    protocol = doc["protocol"]
+    assert protocol["split"]["method"] == "by-time"  # two speakers
+    n = protocol["matched_n"]
     table2 = (report_dir / "tables" / "table2.csv").read_text().splitlines()
     assert len(table2) == 1 + len(ok)
     for line in table2[1:]:
-        name, mean = line.split(",")[:2]
+        name, mean, lo, hi = line.split(",")[:4]
+        f = doc["systems"][name]["fgd"]
+        assert f["space"] == protocol["default_space"] and f["matched_n"] == n
         # the table prints 4 decimals (3 significant digits below 1e-3)
-        want = doc["systems"][name]["fgd"]["mean"]
-        assert float(mean) == pytest.approx(want, rel=1e-3, abs=5e-5)
+        assert float(mean) == pytest.approx(f["mean"], rel=1e-3, abs=5e-5)
+        assert float(lo) == pytest.approx(f["ci95"][0], rel=1e-3, abs=5e-5)
+        assert float(hi) == pytest.approx(f["ci95"][1], rel=1e-3, abs=5e-5)
+        assert set(doc["systems"][name]["fgd_spaces"]) == set(doc["spaces"])
     table1 = (report_dir / "tables" / "table1.csv").read_text().splitlines()
     assert table1[0].split(",")[2:] == ok
+    assert "jerk within units" in table1[2] and "unit boundaries" in table1[3]
     for system in ok:
-        assert (report_dir / "audit" / f"{system}.rrd").exists()
-    assert doc["fgd_sanity"]["holds"], doc["fgd_sanity"]["statement"]
+        assert system in doc["audits"] and (report_dir / doc["audits"][system]).exists()
+    # the sanity battery: the default space passes; degradations that destroy motion score
+    # worse than the human train part; the GMM-posterior space's diagnostics are reported
+    sanity = doc["sanity"][protocol["default_space"]]
+    assert sanity["passed"], sanity["failed"]
+    for k in ("frozen_first_pose", "mean_pose", "uniform_random"):
+        assert sanity[k] > sanity["human_train"], k
+    diag = doc["spaces"]["gmm_posterior"]["diagnostics"]["all"]
+    assert {"mean_max_posterior", "components_used", "mean_entropy"} <= set(diag)
+    assert doc["pairwise"] and all("decision" in r for r in doc["pairwise"])
+    assert doc["systems"]["human (units shuffled)"]["memorisation"]["flagged"]
+    md = (report_dir / "report.md").read_text()
+    for text in ("matched_n", "human (units shuffled)", "Noise floor", "Sanity battery",
+                 "Pairwise", "Memorisation", "SIMULATED"):  # fmt: skip
+        assert text in md, text
     assert doc["figures"]["loss_curves"] == "figures/loss_curves.png"  # the GAN's curves
     assert (report_dir / "figures" / "loss_curves.png").exists()
     assert doc["timings_s"]
@@ -98,7 +121,7 @@ def test_same_inputs_and_seeds_give_the_same_numbers(report_dir: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     first = json.loads((report_dir / "metrics.json").read_text())
     second = json.loads((again / "metrics.json").read_text())
-    for key in ("systems", "data", "fgd_sanity", "questionnaire", "parameters"):
+    for key in ("systems", "data", "sanity", "pairwise", "protocol", "questionnaire", "parameters"):
         assert first[key] == second[key], key
 
 

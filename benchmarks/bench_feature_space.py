@@ -18,8 +18,9 @@ def _units(n: int) -> np.ndarray:
     from gesturedata.evaluation import load_reference_units
     from gesturedata.robots import UNIT_JOINTS
 
-    parts, seed = [], 0
-    while sum(len(p) for p in parts) < n:
+    parts: list[np.ndarray] = []
+    seed = 0
+    while sum(int(p.shape[0]) for p in parts) < n:
         ref, _ = load_reference_units(
             "builtin", rate_hz=15.0, unit_length=4, joints=UNIT_JOINTS, seed=seed
         )

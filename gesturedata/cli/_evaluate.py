@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -216,8 +218,8 @@ def command(
         sanity=sanity,
     )
 
-    def bar(items: object, desc: str, total: int) -> object:
-        return progress(items, desc=desc, total=total, quiet=quiet or as_json)  # type: ignore[arg-type]
+    def bar(items: Iterable[Any], desc: str, total: int) -> Iterable[Any]:
+        return progress(items, desc=desc, total=total, quiet=quiet or as_json)
 
     result = evaluate_systems(
         split, systems, ref, protocol, reference_description=ref_desc, progress=bar

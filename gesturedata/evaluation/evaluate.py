@@ -351,10 +351,10 @@ def evaluate_systems(
             sanity[s] = judge_battery(
                 vals, ses, floor["mean"], float(np.mean([o.battery["human_train"] for o in lst]))
             )
-    for s, err in space_errors.items():
-        spaces_doc[s] = {"status": "failed", "error": err}
+    for s, message in space_errors.items():
+        spaces_doc[s] = {"status": "failed", "error": message}
         if p.sanity:
-            sanity[s] = {"passed": False, "failed": [err], "status": "failed"}
+            sanity[s] = {"passed": False, "failed": [message], "status": "failed"}
     if p.default_space in space_errors:
         raise MetricsError(
             f"the default feature space failed: {space_errors[p.default_space]}",

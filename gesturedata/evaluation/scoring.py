@@ -95,7 +95,8 @@ def frechet_batch(mu1: F64, s1: F64, mu2: F64, s2: F64) -> F64:
     diff = mu1 - mu2
     value = (diff * diff).sum(axis=1) + np.trace(s1, axis1=1, axis2=2)
     value = value + np.trace(s2, axis1=1, axis2=2) - 2.0 * tr
-    return np.maximum(value, 0.0)
+    out: F64 = np.maximum(value, 0.0)
+    return out
 
 
 def _boot_fd(test_stats: tuple[F64, F64], f: F64, draws: I64) -> F64:

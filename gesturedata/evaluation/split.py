@@ -292,7 +292,7 @@ def write_part(split: Split, part: str, out: Path, *, unit_length: int, stride: 
         )
         for n, t in trajs.items()
     ]  # fmt: skip
-    return write_dataset(
+    written: Path = write_dataset(
         out,
         recs,
         unit_length=unit_length,
@@ -300,3 +300,4 @@ def write_part(split: Split, part: str, out: Path, *, unit_length: int, stride: 
         params={"split": {**split.description, "part": part}},
         force=True,
     )
+    return written

@@ -131,7 +131,8 @@ def write_units_dataset(
         name=name, speaker=name, trajectory=traj, keypoints=None,
         source={"path": "", "sha256": "", "format": "generated", "frames": traj.n_frames},
     )  # fmt: skip
-    return write_dataset(
+    written: Path = write_dataset(
         out, [rec], unit_length=arr.shape[1], stride=arr.shape[1],
         params={"rate_hz": rate_hz, "played_units": dict(params)}, force=True,
     )  # fmt: skip
+    return written

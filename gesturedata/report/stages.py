@@ -116,7 +116,7 @@ def control_rows(config: ReportConfig, split: Split, work: Path) -> dict[str, An
     from gesturedata.evaluation.systems import random_units, shuffled_units, write_units_dataset
 
     u = split.train_units
-    common = {"rate_hz": u.rate_hz, "joints": u.joints, "robot": u.robot}
+    rate, joints, robot = float(u.rate_hz), tuple(u.joints), str(u.robot)
     n = int(np.ceil(config.seconds * u.rate_hz / u.unit_length - 1e-9))
     out: dict[str, Any] = {}
     for name, units, params in (
@@ -126,7 +126,10 @@ def control_rows(config: ReportConfig, split: Split, work: Path) -> dict[str, An
          {"baseline": "uniform random joint values within the limits", "seed": config.seed}),
     ):  # fmt: skip
         folder = work / "datasets" / ("human_shuffled" if name == SHUFFLED else name)
-        write_units_dataset(folder, units, name=name.split(" ")[0], params=params, **common)
+        write_units_dataset(
+            folder, units, name=name.split(" ")[0], params=params, rate_hz=rate, joints=joints,
+            robot=robot,
+        )  # fmt: skip
         out[name] = read_dataset(folder)
     return out
 

@@ -192,7 +192,12 @@ def play_units(
     robot: str,
     start_s: float = 0.0,
 ) -> JointTrajectory:
-    """Play units back one after another as one continuous trajectory.
+    """Concatenate units one after another as one continuous trajectory (no limits, no
+    transitions).
+
+    The raw layout step only: systems are played for evaluation by
+    :func:`gesturedata.generators.playback.play_units_smoothly` (the one playback function, with
+    the robot's limits and a ``transition`` between units).
 
     Parameters
     ----------

@@ -144,9 +144,16 @@ def _check_fgd_inputs(
 
 def _resolve_space(space: FeatureSpace | str) -> FeatureSpace:
     if isinstance(space, str):
-        named: dict[str, FeatureSpace] = {"gmm": GMMPosteriorSpace(), "raw": RawSpace()}
+        named: dict[str, FeatureSpace] = {
+            "gmm": GMMPosteriorSpace(),
+            "gmm_posterior": GMMPosteriorSpace(),
+            "raw": RawSpace(),
+        }
         if space not in named:
-            raise MetricsError(f"space={space!r} is unknown: use 'gmm', 'raw' or a FeatureSpace")
+            raise MetricsError(
+                f"space={space!r} is unknown: use 'gmm_posterior' (alias 'gmm'), 'raw' or a "
+                "FeatureSpace"
+            )
         return named[space]
     if not isinstance(space, FeatureSpace):
         raise MetricsError(

@@ -396,26 +396,15 @@ def _questionnaire(config: ReportConfig) -> dict[str, Any]:
 
 
 def _questionnaire_note(config: ReportConfig) -> str:
-    """Say plainly when the ratings are declared simulated (``[questionnaire] simulated = true``,
-    or a ``# simulated`` first line in a CSV, which ``gesturedata demo`` writes)."""
-    simulated = [p.name for p in config.questionnaire_files if _declared_simulated(p)]
+    """Say plainly when the ratings are declared simulated (``[questionnaire] simulated = true``);
+    nothing is guessed from file names."""
     if config.questionnaire_simulated:
-        simulated = [p.name for p in config.questionnaire_files]
-    if simulated:
+        names = ", ".join(p.name for p in config.questionnaire_files)
         return (
-            f"{', '.join(simulated)}: SIMULATED ratings (declared in the configuration or the "
-            "file) to show the table's shape; not data from people."
+            f"{names}: SIMULATED ratings (declared in the configuration, [questionnaire] "
+            "simulated = true) to show the table's shape; not data from people."
         )
     return ""
-
-
-def _declared_simulated(path: Path) -> bool:
-    try:
-        with path.open(encoding="utf-8") as fh:
-            first = fh.readline().strip().lower()
-    except (OSError, UnicodeDecodeError):
-        return False
-    return first.startswith("#") and "simulated" in first
 
 
 def _data_summary(summary: Any, human: Any) -> dict[str, Any]:

@@ -100,3 +100,18 @@ def test_not_toml(tmp_path: Path) -> None:
 def test_missing_config_file(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="does not exist"):
         load_config(tmp_path / "nope.toml")
+
+
+def test_simulated_ratings_are_declared_not_guessed_from_the_file_name() -> None:
+    from dataclasses import replace
+
+    from gesturedata.report.config import ReportConfig
+    from gesturedata.report.run import _questionnaire_note
+
+    base = ReportConfig(
+        source=None, recordings=(), fps=None, robot="pepper", rate_hz=15.0, unit_length=4,
+        stride=4, robot_recording=None, reference="builtin", generators=(),
+        questionnaire_files=(Path("questionnaire_example.csv"),),
+    )  # fmt: skip
+    assert _questionnaire_note(base) == ""
+    assert "SIMULATED" in _questionnaire_note(replace(base, questionnaire_simulated=True))

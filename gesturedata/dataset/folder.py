@@ -56,7 +56,7 @@ from gesturedata.dataset._tables import (
 from gesturedata.dataset.reader import Dataset, read_dataset
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
-from gesturedata.types import UnitSet
+from gesturedata.types import JointTrajectory, UnitSet
 
 __all__ = [
     "DATASET_FORMAT",

@@ -1,4 +1,9 @@
-"""Feature spaces for the Fréchet Gesture Distance: GMM posteriors (sum-to-zero projection), raw.
+"""Feature spaces for the Fréchet Gesture Distance: GMM posteriors (sum-to-zero projection), raw,
+and windowed joint positions + velocities.
+
+Spaces that read units take (N, L*J) arrays; spaces with a ``window`` attribute (an int, frames)
+take windows of that many consecutive frames of the played motion, flattened to (N, W*J), which
+may span unit boundaries (so they see what playback does between units).
 
 A feature space is a recipe (:class:`FeatureSpace`: ``fit(reference, rng)``, ``describe()``) whose
 ``fit`` returns a fitted extractor (:class:`FittedSpace`: ``transform(X) -> (N, F)``,
@@ -17,11 +22,20 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from gesturedata.errors import MetricsError
 from gesturedata.metrics.gmm import GaussianMixture
 
-__all__ = ["FeatureSpace", "FittedSpace", "GMMPosteriorSpace", "RawSpace", "sum_to_zero_basis"]
+__all__ = [
+    "FeatureSpace",
+    "FittedSpace",
+    "GMMPosteriorSpace",
+    "PosVelSpace",
+    "RawSpace",
+    "posterior_diagnostics",
+    "sum_to_zero_basis",
+]
 
 F64 = NDArray[np.float64]
 
@@ -75,11 +89,58 @@ class _FittedPosteriors:
     info: dict[str, Any]
 
     def transform(self, X: F64) -> F64:
-        projected: F64 = self.model.predict_proba(X) @ self.basis
+        with threadpool_limits(1):
+            projected: F64 = self.model.predict_proba(X) @ self.basis
         return projected
+
+    def posteriors(self, X: F64) -> F64:
+        """(N, K) posterior component probabilities."""
+        with threadpool_limits(1):
+            post: F64 = self.model.predict_proba(X)
+        return post
 
     def describe(self) -> dict[str, Any]:
         return dict(self.info)
+
+
+def posterior_diagnostics(post: F64) -> dict[str, Any]:
+    """How informative GMM posteriors are as features.
+
+    Parameters
+    ----------
+    post
+        (N, K) posterior probabilities.
+
+    Returns
+    -------
+    dict
+        ``mean_max_posterior`` (1.0: every unit is assigned to one component with certainty, the
+        feature is a one-hot histogram), ``components_used`` (components that are the most
+        probable one for at least one unit), ``n_components``, ``mean_entropy`` (nats; 0 for
+        one-hot), ``degenerate`` (mean max posterior > 0.95 or fewer than half the components
+        used) and ``warning`` (a sentence, or "").
+    """
+    k = int(post.shape[1])
+    mmp = float(post.max(axis=1).mean())
+    used = int(np.unique(post.argmax(axis=1)).size)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ent = -np.where(post > 0, post * np.log(post), 0.0).sum(axis=1)
+    degenerate = mmp > 0.95 or used < k / 2
+    warning = (
+        f"the GMM-posterior space is degenerate on these data (mean max posterior {mmp:.3f}, "
+        f"{used} of {k} components used): its feature is close to a one-hot histogram and "
+        "cannot see motion within a component"
+        if degenerate
+        else ""
+    )
+    return {
+        "mean_max_posterior": mmp,
+        "components_used": used,
+        "n_components": k,
+        "mean_entropy": float(ent.mean()),
+        "degenerate": bool(degenerate),
+        "warning": warning,
+    }
 
 
 @dataclass(frozen=True)
@@ -125,7 +186,20 @@ class GMMPosteriorSpace:
                 value=len(reference),
             )
         seed = int(rng.integers(2**31 - 1))
-        model = GaussianMixture(
+        # one BLAS thread: the mixture's matrices are small (K x D x D, D = 56), and on a loaded
+        # 2-core machine OpenBLAS threads fighting over the cores made the fit 4x slower
+        with threadpool_limits(1):
+            model = self._fit_model(reference, seed)
+        info = self.describe() | {
+            "gmm_seed": seed,
+            "gmm_converged": bool(model.converged_),
+            "gmm_n_iter": int(model.n_iter_),
+            "gmm_lower_bound": float(model.lower_bound_),
+        }
+        return _FittedPosteriors(model, sum_to_zero_basis(self.n_components), info)
+
+    def _fit_model(self, reference: F64, seed: int) -> GaussianMixture:
+        return GaussianMixture(
             self.n_components,
             covariance_type=self.covariance_type,
             reg_covar=self.reg_covar,
@@ -135,13 +209,6 @@ class GMMPosteriorSpace:
             init_params=self.init_params,
             random_state=seed,
         ).fit(reference)
-        info = self.describe() | {
-            "gmm_seed": seed,
-            "gmm_converged": bool(model.converged_),
-            "gmm_n_iter": int(model.n_iter_),
-            "gmm_lower_bound": float(model.lower_bound_),
-        }
-        return _FittedPosteriors(model, sum_to_zero_basis(self.n_components), info)
 
 
 @dataclass(frozen=True)
@@ -164,3 +231,123 @@ class RawSpace:
 
     def fit(self, reference: F64, rng: np.random.Generator) -> FittedSpace:
         return _FittedRaw(int(reference.shape[1]))
+
+
+def posvel_features(X: F64, window: int, rate_hz: float) -> tuple[F64, F64]:
+    """Joint positions and motion statistics of windows.
+
+    Parameters
+    ----------
+    X
+        (N, W*J) windows of W frames, radians.
+    window
+        W.
+    rate_hz
+        Frame rate, Hz.
+
+    Returns
+    -------
+    positions
+        (N, W*J) the positions, rad.
+    motion
+        (N, 2*J): per joint the RMS velocity (rad/s) and RMS acceleration (rad/s²) over the
+        window.
+    """
+    n = X.shape[0]
+    w = X.reshape(n, window, -1)
+    vel = np.diff(w, axis=1) * rate_hz
+    acc = np.diff(w, n=2, axis=1) * rate_hz**2
+    motion = np.concatenate([np.sqrt((vel**2).mean(axis=1)), np.sqrt((acc**2).mean(axis=1))], 1)
+    return w.reshape(n, -1), motion
+
+
+def _zscore(x: F64) -> tuple[F64, F64]:
+    mean = x.mean(axis=0)
+    scale = x.std(axis=0)
+    return mean, np.where(scale > 1e-9, scale, 1.0)
+
+
+@dataclass(frozen=True)
+class _FittedPosVel:
+    window: int
+    rate_hz: float
+    pos_mean: F64
+    pos_scale: F64
+    components: F64
+    mot_mean: F64
+    mot_scale: F64
+    info: dict[str, Any]
+
+    def transform(self, X: F64) -> F64:
+        pos, mot = posvel_features(X, self.window, self.rate_hz)
+        p = ((pos - self.pos_mean) / self.pos_scale) @ self.components
+        m = (mot - self.mot_mean) / self.mot_scale
+        return np.concatenate([p, m], axis=1)
+
+    def describe(self) -> dict[str, Any]:
+        return dict(self.info)
+
+
+@dataclass(frozen=True)
+class PosVelSpace:
+    """Joint positions plus velocities over windows of the played motion (GENEA's raw and
+    velocity FGDs in one space).
+
+    Features of a window of W frames of J joints: its W*J positions, standardised per value on
+    the reference windows and projected on the reference's first ``n_dims`` principal axes (an
+    orthonormal map that keeps the covariance estimable from a few hundred windows), followed by
+    per joint the RMS velocity (rad/s) and RMS acceleration (rad/s²) over the window,
+    standardised on the reference. The motion statistics are what make the space see noise,
+    freezing and shuffled poses; positions alone (or their principal axes) barely move under
+    0.02 rad of noise (docs/metrics.md has the battery's numbers).
+
+    Parameters
+    ----------
+    window
+        Frames per window W (default 12: 0.8 s at 15 Hz, three 4-pose units, so most windows
+        span unit boundaries).
+    rate_hz
+        Frame rate, Hz.
+    n_dims
+        Principal axes of the positions kept.
+    """
+
+    window: int = 12
+    rate_hz: float = 15.0
+    n_dims: int = 16
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "kind": "posvel_windows",
+            "window": self.window,
+            "rate_hz": self.rate_hz,
+            "n_dims": self.n_dims,
+            "features": "reference-PCA of standardised positions + per-joint RMS velocity and "
+            "RMS acceleration (standardised on the reference)",
+        }
+
+    def fit(self, reference: F64, rng: np.random.Generator) -> FittedSpace:
+        if len(reference) < max(3, self.n_dims + 1):
+            raise MetricsError(
+                f"the reference set has {len(reference)} windows of {self.window} frames, too few "
+                f"for {self.n_dims} principal axes; use a larger reference set, a shorter window "
+                "or fewer dimensions",
+                field="reference",
+                value=len(reference),
+            )
+        pos, mot = posvel_features(reference, self.window, self.rate_hz)
+        pm, ps = _zscore(pos)
+        mm, ms = _zscore(mot)
+        with threadpool_limits(1):
+            _, sv, vt = np.linalg.svd((pos - pm) / ps, full_matrices=False)
+        k = min(self.n_dims, vt.shape[0])
+        comp = vt[:k].T
+        # fix the sign of each axis (largest loading positive) so fits are reproducible
+        signs = np.sign(comp[np.argmax(np.abs(comp), axis=0), np.arange(k)])
+        comp = comp * np.where(signs == 0, 1.0, signs)
+        var = sv**2
+        info = self.describe() | {
+            "feature_dim": int(k + mot.shape[1]),
+            "explained_variance": float(var[:k].sum() / var.sum()) if var.sum() > 0 else 0.0,
+        }
+        return _FittedPosVel(self.window, self.rate_hz, pm, ps, comp, mm, ms, info)

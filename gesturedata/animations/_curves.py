@@ -26,8 +26,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata._files import sha256_path
+from gesturedata._reader_limits import MAX_KEYFRAME
 from gesturedata.errors import IngestError
-from gesturedata.ingest._limits import MAX_KEYFRAME
 from gesturedata.types import JointTrajectory, Provenance
 
 __all__ = ["Curve", "auto_tangent", "fill_tangents", "sample_curve", "trajectory_from_curves"]

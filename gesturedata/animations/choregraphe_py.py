@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from gesturedata._reader_boundary import reader_boundary
 from gesturedata.animations._curves import Curve, trajectory_from_curves
 from gesturedata.errors import IngestError
-from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.types import JointTrajectory
 
 __all__ = ["read_choregraphe_py"]

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gesturedata._reader_boundary import reader_boundary
 from gesturedata.animations._curves import Curve, trajectory_from_curves
 from gesturedata.errors import IngestError
-from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.types import JointTrajectory
 
 __all__ = ["parse_curve", "read_qianim"]
@@ -154,7 +154,7 @@ def parse_xml(path: Path) -> ET.Element:
     """
     from xml.parsers import expat
 
-    from gesturedata.ingest._limits import check_regular
+    from gesturedata._reader_limits import check_regular
 
     check_regular(path, "robot animation")
     try:

@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+from gesturedata._reader_boundary import reader_boundary
 from gesturedata.animations.choregraphe_py import read_choregraphe_py
 from gesturedata.animations.qianim import read_qianim
 from gesturedata.animations.xar import read_xar
 from gesturedata.errors import GestureDataError, IngestError
-from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.trajectory import resample_trajectory
 from gesturedata.types import JointTrajectory
 

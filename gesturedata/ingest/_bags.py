@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from gesturedata._reader_limits import check_regular
 from gesturedata.errors import IngestError
 from gesturedata.ingest._common import (
     BATCH_BYTES,
@@ -27,7 +28,6 @@ from gesturedata.ingest._common import (
     TopicStats,
     normalize_type,
 )
-from gesturedata.ingest._limits import check_regular
 from gesturedata.ingest._ros1_salvage import SalvagedBag, SalvagedConnection, scan_bag
 from gesturedata.ingest._rosbag2 import (
     Sqlite3Storage,
@@ -36,6 +36,7 @@ from gesturedata.ingest._rosbag2 import (
     storage_files,
     yaml_counts,
 )
+from gesturedata.ingest.msgdefs import store_for
 
 __all__ = ["BagSource"]
 
@@ -151,7 +152,7 @@ class BagSource:
         for c in self._reader.connections:
             text = getattr(c.msgdef, "data", c.msgdef)
             if c.msgtype not in self._raw_stores:
-                self._raw_stores[c.msgtype] = _store_for(str(text or ""), c.msgtype, 1)
+                self._raw_stores[c.msgtype] = store_for(str(text or ""), c.msgtype, 1)
 
     def _error(self, err: BaseException) -> IngestError:
         if self.format == "ros1bag":
@@ -348,22 +349,4 @@ def _definition_error(err: BaseException) -> bool:
 def _embedded_store(conn: SalvagedConnection, msgtype: str) -> Any:
     """A typestore with ``conn``'s embedded definition, or the project's own when it has none
     (or it does not parse)."""
-    return _store_for(conn.msgdef, msgtype, 1)
-
-
-def _store_for(msgdef: str, msgtype: str, ros: int) -> Any:
-    """A typestore holding ``msgdef`` (a ROS message definition) as ``msgtype``, or the
-    project's own store when the text is empty or does not parse."""
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    from rosbags.typesys.base import TypesysError
-
-    from gesturedata.ingest.msgdefs import typestore
-
-    if msgdef:
-        store = get_typestore(Stores.EMPTY)
-        try:
-            store.register(get_types_from_msg(msgdef, msgtype))
-        except (TypesysError, ValueError, KeyError, IndexError, RecursionError):
-            return typestore(ros)
-        return store
-    return typestore(ros)
+    return store_for(conn.msgdef, msgtype, 1)

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
+from gesturedata._reader_limits import check_regular
 from gesturedata.errors import IngestError
-from gesturedata.ingest._limits import check_regular
 from gesturedata.ingest._mcap import MAGIC
 from gesturedata.ingest._mediapipe import trial_prefix
 from gesturedata.ingest._openpose_json import FRAME_FILE
+from gesturedata.ingest._rosbag2 import rosbag2_files
 
 __all__ = ["SUPPORTED_FORMATS", "detect", "rosbag2_files"]
 
@@ -26,16 +26,6 @@ _ROSBAG1 = b"#ROSBAG V2.0\n"
 
 def _supported() -> str:
     return "; ".join(f"{k}: {v}" for k, v in SUPPORTED_FORMATS.items())
-
-
-def _numkey(p: Path) -> tuple[str, int]:
-    m = re.search(r"(\d+)(?=\.[^.]+$)", p.name)
-    return (p.name[: m.start()] if m else p.name, int(m.group(1)) if m else -1)
-
-
-def rosbag2_files(folder: Path, suffix: str) -> list[Path]:
-    """Storage files of a rosbag2 folder in split order (``name_0``, ``name_1``, ...)."""
-    return sorted(folder.glob(f"*{suffix}"), key=_numkey)
 
 
 def _check_children(folder: Path) -> None:

@@ -7,8 +7,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from gesturedata._reader_boundary import reader_boundary
 from gesturedata.animations import read_animation
-from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.ingest._common import TopicStats, role_of
 from gesturedata.ingest._formats import detect
 from gesturedata.ingest._inspect_storage import storage_info

@@ -13,7 +13,7 @@ import zlib
 from collections.abc import Iterator
 from typing import Any, Protocol
 
-from gesturedata.ingest._limits import MAX_CHUNK_BYTES
+from gesturedata._reader_limits import MAX_CHUNK_BYTES
 
 __all__ = ["COMPRESSIONS", "DamageError", "Definitions", "decompress_chunk", "records"]
 

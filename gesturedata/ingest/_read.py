@@ -10,13 +10,13 @@ from typing import Any
 import numpy as np
 
 from gesturedata._files import sha256_path
+from gesturedata._reader_boundary import reader_boundary
+from gesturedata._reader_limits import bounded_capacity, path_bytes
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest import _pick
 from gesturedata.ingest._assemble import PeopleAccumulator, Stacked, choose_times, order_frames
-from gesturedata.ingest._boundary import reader_boundary
 from gesturedata.ingest._common import KEYPOINTS_SCHEMA, Source, TopicStats
 from gesturedata.ingest._generic import WrongPointCountError
-from gesturedata.ingest._limits import bounded_capacity, path_bytes
 from gesturedata.ingest._streams import camera_info_from_msg, decode_depth, infer_robot, joint_rows
 from gesturedata.ingest.msgdefs import OPENPOSE_HUMAN_LIST, SKELETON_2D
 from gesturedata.types import (

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gesturedata.ingest._limits import MAX_CHUNK_BYTES
+from gesturedata._reader_limits import MAX_CHUNK_BYTES
 
 __all__ = ["MAGIC", "SalvagedBag", "SalvagedConnection", "scan_bag"]
 

@@ -11,17 +11,29 @@ is read by :mod:`gesturedata.ingest._mcap`; rosbags is used for the message defi
 from __future__ import annotations
 
 import contextlib
+import re
 import sqlite3
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from gesturedata._reader_limits import check_regular
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest._common import TopicStats
-from gesturedata.ingest._limits import check_regular
+from gesturedata.ingest.msgdefs import store_for
 
-__all__ = ["Sqlite3Storage", "cross_check", "metadata"]
+__all__ = ["Sqlite3Storage", "cross_check", "metadata", "rosbag2_files"]
+
+
+def _numkey(p: Path) -> tuple[str, int]:
+    m = re.search(r"(\d+)(?=\.[^.]+$)", p.name)
+    return (p.name[: m.start()] if m else p.name, int(m.group(1)) if m else -1)
+
+
+def rosbag2_files(folder: Path, suffix: str) -> list[Path]:
+    """Storage files of a rosbag2 folder in split order (``name_0``, ``name_1``, ...)."""
+    return sorted(folder.glob(f"*{suffix}"), key=_numkey)
 
 
 def metadata(folder: Path) -> dict[str, Any]:
@@ -65,8 +77,6 @@ def yaml_counts(info: dict[str, Any]) -> dict[str, int]:
 
 def storage_files(folder: Path, info: dict[str, Any], suffix: str) -> list[Path]:
     """The storage files ``metadata.yaml`` lists (in its order), else those in the folder."""
-    from gesturedata.ingest._formats import rosbag2_files
-
     listed = [folder / Path(str(p)).name for p in info.get("relative_file_paths") or []]
     files = [p for p in listed if p.suffix == suffix] or rosbag2_files(folder, suffix)
     for f in files:
@@ -166,8 +176,6 @@ class Sqlite3Storage:
         IngestError
             No such topic, or a serialization format other than CDR.
         """
-        from gesturedata.ingest._bags import _store_for
-
         typ = fmt = text = ""
         for f in self.files:
             db = self._connect(f)
@@ -198,4 +206,4 @@ class Sqlite3Storage:
                 path=self.path,
                 field=topic,
             )
-        return typ, _store_for(text, typ, 2).deserialize_cdr
+        return typ, store_for(text, typ, 2).deserialize_cdr

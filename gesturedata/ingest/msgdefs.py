@@ -11,8 +11,9 @@ from functools import cache
 from typing import Any, Literal
 
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.base import TypesysError
 
-__all__ = ["MESSAGE_DEFINITIONS", "OPENPOSE_HUMAN_LIST", "SKELETON_2D", "typestore"]
+__all__ = ["MESSAGE_DEFINITIONS", "OPENPOSE_HUMAN_LIST", "SKELETON_2D", "store_for", "typestore"]
 
 OPENPOSE_HUMAN_LIST = "openpose_ros_msgs/msg/OpenPoseHumanList"
 SKELETON_2D = "hri_msgs/msg/Skeleton2D"
@@ -67,3 +68,16 @@ def typestore(ros: Literal[1, 2] = 2) -> Any:
         types.update(get_types_from_msg(text, name))
     store.register(types)
     return store
+
+
+def store_for(msgdef: str, msgtype: str, ros: int) -> Any:
+    """A typestore holding ``msgdef`` (a ROS message definition) as ``msgtype``, or the
+    project's own store when the text is empty or does not parse."""
+    if msgdef:
+        store = get_typestore(Stores.EMPTY)
+        try:
+            store.register(get_types_from_msg(msgdef, msgtype))
+        except (TypesysError, ValueError, KeyError, IndexError, RecursionError):
+            return typestore(ros)
+        return store
+    return typestore(ros)

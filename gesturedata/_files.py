@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import os
 import shutil
@@ -64,15 +65,36 @@ def atomic_dir(target: str | Path, *, force: bool = False) -> Iterator[Path]:
     try:
         yield tmp
         _publish_mode(tmp, folder=True)
-        if target.exists():
+        if target.exists() and force:
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
             os.replace(target, old / target.name)
             os.replace(tmp, target)
             shutil.rmtree(old, ignore_errors=True)
         else:
-            os.replace(tmp, target)
+            _rename_no_replace(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _rename_no_replace(tmp: Path, target: Path) -> None:
+    """Rename ``tmp`` to ``target`` unless ``target`` exists — also one that appeared while
+    ``tmp`` was being written (another writer finished first): that one is kept and this is a
+    :class:`GestureDataError`."""
+    appeared = GestureDataError(
+        f"{target} appeared while this one was being written (another process wrote it); "
+        "it is kept — pass --force to replace it, or pick another output folder",
+        path=target,
+    )
+    if os.path.lexists(target):
+        raise appeared
+    try:
+        # rename refuses to replace a non-empty folder (ENOTEMPTY/EEXIST), which closes the
+        # race between the check above and this rename for any folder with files in it
+        os.rename(tmp, target)
+    except OSError as err:
+        if err.errno in (errno.EEXIST, errno.ENOTEMPTY, errno.ENOTDIR, errno.EISDIR):
+            raise appeared from err
         raise
 
 

@@ -3,15 +3,36 @@
 from __future__ import annotations
 
 import sys
+from collections import Counter
 from pathlib import Path
+from typing import Any
 
 import click
 
 from gesturedata.cli._common import emit_json, json_option, quiet_option
+from gesturedata.errors import DatasetError
+
+
+def read_list(path: Path) -> list[Path]:
+    """The paths of a corpus list: one a line; blank lines and ``#`` comments ignored; a
+    relative path is relative to the list's folder."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise DatasetError(f"cannot read the list {path}: {err}", path=path) from err
+    out: list[Path] = []
+    for line in text.splitlines():
+        entry = line.split("#", 1)[0].strip() if not line.lstrip().startswith("#") else ""
+        if entry:
+            p = Path(entry).expanduser()
+            out.append(p if p.is_absolute() else path.parent / p)
+    if not out:
+        raise DatasetError(f"the list {path} names no paths (one path a line)", path=path)
+    return out
 
 
 @click.command("convert")
-@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.argument("paths", nargs=-1, required=False, type=click.Path(path_type=Path))
 @click.option(
     "--output",
     "-o",
@@ -19,6 +40,14 @@ from gesturedata.cli._common import emit_json, json_option, quiet_option
     required=True,
     type=click.Path(path_type=Path),
     help="Dataset folder to write.",
+)
+@click.option(
+    "--from-list",
+    "from_list",
+    type=click.Path(path_type=Path, dir_okay=False),
+    default=None,
+    help="A file naming the recordings, one path a line (# comments; relative to the file), "
+    "converted after PATHS.",
 )
 @click.option("--topic", default=None, help="Keypoint topic to read (default: found by type).")
 @click.option(
@@ -63,23 +92,41 @@ from gesturedata.cli._common import emit_json, json_option, quiet_option
     multiple=True,
     help="Speaker label per PATH, in order (default: the recording name).",
 )
-@click.option("--force", is_flag=True, help="Replace an existing dataset.")
+@click.option(
+    "--force", is_flag=True, help="Replace an existing dataset (also one written meanwhile)."
+)
 @click.option("--strict", is_flag=True, help="Stop at the first file that fails.")
 @click.option(
     "--jobs",
     "-j",
     type=click.IntRange(min=1),
     default=None,
-    help="Worker processes (default: one per file, at most the CPU count).",
+    help="Local worker processes (default: one per file, at most the CPU count); with "
+    "--executor ray, the CPUs of a new local Ray instance.",
+)
+@click.option(
+    "--executor",
+    type=click.Choice(["local", "ray"]),
+    default="local",
+    show_default=True,
+    help="Where the per-file tasks run: a local process pool, or Ray (extra gesturedata[ray]).",
+)
+@click.option(
+    "--ray-address",
+    default=None,
+    metavar="ADDRESS|auto",
+    help="Ray cluster to attach to (default: $GESTUREDATA_RAY_ADDRESS, else a new local Ray).",
 )
 @click.option(
     "--moving-only", is_flag=True, help="Keep only moving stretches (needs gesture segmentation)."
 )
+@click.option("--verbose", "-v", is_flag=True, help="Print every warning (and tracebacks).")
 @quiet_option
 @json_option
 def command(
     paths: tuple[Path, ...],
     out: Path,
+    from_list: Path | None,
     topic: str | None,
     robot: str,
     rate_hz: float,
@@ -91,33 +138,56 @@ def command(
     force: bool,
     strict: bool,
     jobs: int | None,
+    executor: str,
+    ray_address: str | None,
     moving_only: bool,
+    verbose: bool,
     quiet: bool,
     as_json: bool,
 ) -> None:
     """Convert recordings (MCAP, ROS 1 bags, rosbag2 folders, OpenPose JSON folders, MediaPipe
     CSV, robot /joint_states recordings, Choregraphe animations) into one dataset folder of units
-    of movement. Exit code 1 when any file failed (the others are converted)."""
+    of movement, one task per file (locally, or on Ray with --executor ray). Warnings are
+    summarised per file and in a table at the end (all of them in the manifest and with -v).
+    Exit code 1 when any file failed (the others are converted)."""
     from tqdm import tqdm
 
-    from gesturedata.dataset.conversion import convert
+    from gesturedata.dataset.conversion import FileReport, convert
+    from gesturedata.executors import get_executor
 
+    inputs = list(paths) + (read_list(from_list) if from_list is not None else [])
+    if not inputs:
+        raise click.UsageError("give recordings as PATHS or with --from-list FILE")
     bar = tqdm(
-        total=len(paths),
+        total=len(inputs),
         desc="convert",
         unit="file",
         file=sys.stderr,
         leave=False,
-        disable=quiet or not sys.stderr.isatty(),
+        disable=quiet or as_json or not sys.stderr.isatty(),
     )
 
     def tick(done: int, total: int, path: str) -> None:
         bar.set_postfix_str(Path(path).name, refresh=False)
         bar.update(1)
 
+    def report(rep: FileReport) -> None:
+        if as_json:
+            return
+        if rep.warnings:
+            counts = ", ".join(f"{n} {k}" for k, n in rep.warning_counts().items())
+            n = len(rep.warnings)
+            bar.write(f"{rep.path}: {n} warning{'s' * (n != 1)} ({counts})", file=sys.stderr)
+        if verbose:
+            for kind, message in rep.warnings:
+                bar.write(f"  {kind}: {message}", file=sys.stderr)
+
+    ex = None  # local: convert sizes its own pool from --jobs and the number of files
+    if executor != "local" or ray_address is not None:
+        ex = get_executor(executor, workers=jobs, address=ray_address)
     try:
         summary = convert(
-            list(paths),
+            inputs,
             out,
             topic=topic,
             robot=robot,
@@ -132,30 +202,55 @@ def command(
             moving_only=moving_only,
             speakers=list(speakers) if speakers else None,
             progress=tick,
+            executor=ex,
+            on_file=report,
+            cli_wording=True,
         )
     finally:
         bar.close()
+        if ex is not None:
+            ex.close()
     doc = summary.to_dict()
     if as_json:
         emit_json(doc)
     else:
-        click.echo(f"wrote {summary.out}")
-        click.echo(
-            f"  files {summary.files}, frames {summary.frames}, segments {summary.segments}, "
-            f"units {summary.units}"
-        )
-        click.echo(
-            f"  dropped frames {summary.dropped_frames} (pipeline), "
-            f"{summary.dropped_tail_frames} (segment tails shorter than a unit)"
-        )
-        clipped = {j: n for j, n in summary.clipped_frames.items() if n}
-        click.echo(
-            "  clipped frames: "
-            + (", ".join(f"{j} {n}" for j, n in clipped.items()) if clipped else "none")
-        )
+        _print_summary(summary)
     for path, reason in summary.skipped:
         click.echo(f"skipped: {path}: {reason}", err=True)
     for path, reason in summary.failures:
         click.echo(f"failed: {path}: {reason}", err=True)
+    if verbose:
+        for path, tb in summary.tracebacks:
+            click.echo(f"traceback of {path}:\n{tb}", err=True)
     if summary.failures:
         sys.exit(1)
+
+
+def _print_summary(summary: Any) -> None:
+    from gesturedata.dataset.conversion import warning_kind
+
+    click.echo(f"wrote {summary.out}")
+    click.echo(
+        f"  files {summary.files}, frames {summary.frames}, segments {summary.segments}, "
+        f"units {summary.units}"
+    )
+    click.echo(
+        f"  dropped frames {summary.dropped_frames} (pipeline), "
+        f"{summary.dropped_tail_frames} (segment tails shorter than a unit)"
+    )
+    clipped = {j: n for j, n in summary.clipped_frames.items() if n}
+    click.echo(
+        "  clipped frames: "
+        + (", ".join(f"{j} {n}" for j, n in clipped.items()) if clipped else "none")
+    )
+    if summary.warnings:
+        kinds = [(w["path"], warning_kind(w["kind"], w["message"])) for w in summary.warnings]
+        total = Counter(k for _, k in kinds)
+        files = Counter(k for _, k in set(kinds))
+        width = max(5, *(len(k) for k in total))
+        click.echo(
+            f"  warnings: {len(summary.warnings)} (all of them in manifest.json; -v prints them)"
+        )
+        click.echo(f"    {'kind':<{width}}  {'files':>5}  {'count':>5}")
+        for kind, n in total.most_common():
+            click.echo(f"    {kind:<{width}}  {files[kind]:>5}  {n:>5}")

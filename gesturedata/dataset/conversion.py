@@ -1,39 +1,89 @@
 """Recordings to a dataset folder: ingest, normalise, retarget, cut units, write.
 
-:func:`convert` runs :func:`gesturedata.pipeline.recording_to_trajectory` on each file (files in
-parallel, one process each), takes Choregraphe animations (``.qianim``, ``.xar``, ``.py``) and
-robot ``/joint_states`` recordings as they are (no retargeting), and writes every recording that
-converted into one dataset folder (:func:`gesturedata.dataset.folder.write_dataset`). A file that
-fails is reported with its reason; converting nothing is an error listing every file's reason.
+:func:`convert` runs one task per file on an executor (:mod:`gesturedata.executors`: a local
+process pool by default, or Ray): :func:`gesturedata.pipeline.recording_to_trajectory` for
+recordings, Choregraphe animations (``.qianim``, ``.xar``, ``.py``) and robot ``/joint_states``
+recordings taken as they are (no retargeting). Results come back in input order and are
+streamed into the dataset folder one recording at a time (:mod:`gesturedata.dataset._stream`),
+so this process holds one recording's arrays at a time and the bytes do not depend on the
+executor or on scheduling. A file that fails is reported with its reason; converting nothing is
+an error listing every file's reason. The folder appears atomically, and never replaces one that
+another process wrote meanwhile unless ``force``.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
-import multiprocessing
-import os
-import time
+from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gesturedata.dataset.folder import DatasetRecording, write_dataset
+from gesturedata.dataset._convert_one import (
+    ANIMATION_SUFFIXES,
+    ConvertOptions,
+    convert_one,
+    convert_task,
+    not_recordings,
+    pipeline_defaults,
+    recording_names,
+)
+from gesturedata.dataset._stream import DatasetStream, streaming_dataset
+from gesturedata.dataset.folder import DatasetRecording
 from gesturedata.dataset.units import unit_starts
-from gesturedata.errors import DatasetError, GestureDataError
-from gesturedata.types import JointTrajectory
+from gesturedata.errors import DatasetError
+from gesturedata.executors import Executor, LocalExecutor, Outcome, TaskError
 
-__all__ = ["ANIMATION_SUFFIXES", "ConvertSummary", "convert", "convert_one"]
-
-ANIMATION_SUFFIXES = (".qianim", ".xar", ".py")
-"""File suffixes read as Choregraphe animations (joint values, no retargeting)."""
-
-_MEDIAPIPE_TAILS = ("_body_world", "_hands_world", "_body", "_hands")
+__all__ = [
+    "ANIMATION_SUFFIXES",
+    "ConvertOptions",
+    "ConvertSummary",
+    "FileReport",
+    "convert",
+    "convert_one",
+    "convert_task",
+    "warning_kind",
+]
 
 Progress = Callable[[int, int, str], None]
-"""``progress(done, total, path)`` called after each file."""
+"""``progress(done, total, path)`` called after each file (in input order)."""
+
+
+@dataclass(frozen=True)
+class FileReport:
+    """One file's result, handed to ``on_file`` as soon as it is known (in input order).
+
+    Attributes
+    ----------
+    path
+        The file as given.
+    ok
+        True when it converted.
+    reason
+        Why it failed ("" when it converted).
+    warnings
+        ``(kind, message)`` of each warning its conversion emitted.
+    """
+
+    path: str
+    ok: bool
+    reason: str
+    warnings: tuple[tuple[str, str], ...]
+
+    def warning_counts(self) -> dict[str, int]:
+        """Warnings by kind (:func:`warning_kind`), most frequent first."""
+        return dict(Counter(warning_kind(k, m) for k, m in self.warnings).most_common())
+
+
+def warning_kind(category: str, message: str) -> str:
+    """A warning's kind for summaries: the stage a message names first (``"retarget: ..."`` ->
+    ``retarget``), else the warning class's name."""
+    head, sep, _ = message.partition(": ")
+    if sep and head.isidentifier() and head.islower():
+        return head
+    return category
 
 
 @dataclass(frozen=True)
@@ -68,7 +118,18 @@ class ConvertSummary:
     cpu_s
         CPU seconds the per-file conversions took, summed over the worker processes.
     jobs
-        Worker processes used (1: converted in this process).
+        Tasks that could run at once (local: worker processes, 1 = this process; ray: the
+        cluster's CPUs).
+    warnings
+        Every warning a file's conversion emitted: ``{"path", "kind", "message"}``, files in
+        input order (also in the manifest's ``warnings``).
+    executor
+        ``"local"`` or ``"ray"``.
+    wall_s
+        Per file (input order, converted or failed): wall seconds its task ran in its worker.
+    tracebacks
+        ``(path, traceback)`` for each file that failed with an internal error (a bug, not a
+        problem of the file).
     """
 
     out: Path | None
@@ -84,6 +145,10 @@ class ConvertSummary:
     skipped: tuple[tuple[str, str], ...] = ()
     cpu_s: float = 0.0
     jobs: int = 1
+    warnings: tuple[dict[str, str], ...] = ()
+    executor: str = "local"
+    wall_s: tuple[float, ...] = ()
+    tracebacks: tuple[tuple[str, str], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """The summary as a JSON-ready dict."""
@@ -101,195 +166,23 @@ class ConvertSummary:
             "recordings": list(self.recordings),
             "cpu_s": self.cpu_s,
             "jobs": self.jobs,
+            "executor": self.executor,
+            "warnings": list(self.warnings),
+            "task_wall_s": list(self.wall_s),
         }
 
 
-@dataclass(frozen=True)
-class _Options:
-    topic: str | None
-    robot: str
-    rate_hz: float
-    fps: float | None
-    mirror: bool
-    moving_only: bool
-
-
-def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
-    """Values for joints an animation does not move: the library's relaxed talking pose."""
-    from gesturedata.reference_library import REST_POSE_DEG
-
-    return {
-        j: (v if j.endswith("Hand") else float(np.deg2rad(v)))
-        for j, v in REST_POSE_DEG.items()
-        if j in joints
-    }
-
-
-def convert_one(path: str | Path, opts: _Options) -> tuple[JointTrajectory, Any, dict[str, Any]]:
-    """Convert one file to ``(trajectory at the dataset rate, keypoints or None, source info)``.
-
-    Raises
-    ------
-    GestureDataError
-        Whatever the reader, normaliser or retargeter raises for this file.
-    """
-    from gesturedata.robots import get_robot
-    from gesturedata.trajectory import resample_trajectory, select_joints
-
-    p = Path(path)
-    robot = get_robot(opts.robot)
-    joints = tuple(robot.unit_joints)
-    if p.is_file() and p.suffix.lower() in ANIMATION_SUFFIXES:
-        from gesturedata.animations import read_animation
-
-        anim = read_animation(p)
-        traj = resample_trajectory(anim, opts.rate_hz)
-        traj = select_joints(traj, joints, fill=_rest_pose(joints))
-        traj = replace(traj, robot=opts.robot)
-        keypoints = None
-        source = {
-            "topic": None,
-            "layout": None,
-            "format": p.suffix.lower().lstrip("."),
-            "frames": anim.n_frames,
-            "kind": "animation",
-            "dropped_frames": 0,
-        }
-    else:
-        from gesturedata.pipeline import recording_to_trajectory
-
-        res = recording_to_trajectory(
-            p,
-            topic=opts.topic,
-            fps=opts.fps,
-            robot=opts.robot,
-            rate_hz=opts.rate_hz,
-            mirror=opts.mirror,
+def _reason(err: TaskError, opts: ConvertOptions, path: Path, cli_wording: bool) -> str:
+    """A failed file's reason as the user reads it."""
+    if err.field == "fps" and opts.fps is None and err.kind == "IngestError":
+        how = "--fps, e.g. --fps 30" if cli_wording else "fps=..., e.g. fps=30"
+        return (
+            f"IngestError: {path} holds no timestamps (an OpenPose JSON folder); give its "
+            f"frame rate with {how}"
         )
-        traj = select_joints(res.trajectory, joints, fill=_rest_pose(joints))
-        keypoints = res.keypoints
-        raw, rec = res.raw, res.recording
-        read_frames = raw.n_frames if raw is not None else rec.joints.n_frames if rec.joints else 0
-        src = res.summary.get("source", {})
-        source = {
-            "topic": src.get("topic") or opts.topic,
-            "layout": raw.layout if raw is not None else None,
-            "format": rec.format,
-            "frames": int(read_frames),
-            "kind": "keypoints" if raw is not None else "joint_states",
-            "dropped_frames": int(res.summary.get("dropped_frames", 0)),
-        }
-        if src.get("sha256"):
-            # the reader's digest of what it read (for a MediaPipe trial: all of its files)
-            source["content_sha256"] = str(src["sha256"])
-    if opts.moving_only:
-        traj = _moving_only(traj)
-    # what read_dataset checks: the digest of the path as given (a MediaPipe trial may be named
-    # by its prefix, which is no file: then the digest of the trial's files)
-    from gesturedata.ingest._read import source_sha256
-
-    source["sha256"] = source_sha256(p)
-    source["path"] = str(p.resolve())
-    return traj, keypoints, source
-
-
-def _moving_only(traj: JointTrajectory) -> JointTrajectory:
-    try:
-        from gesturedata import recognition
-    except ImportError as err:
-        raise DatasetError(
-            "--moving-only needs gesturedata.recognition (gesture segmentation), which is not "
-            "available in this installation; convert without --moving-only",
-            field="moving_only",
-        ) from err
-    fn = getattr(recognition, "moving_segments", None)
-    if fn is None:
-        raise DatasetError(
-            "--moving-only needs gesturedata.recognition.moving_segments, which this version of "
-            "gesturedata.recognition does not provide; convert without --moving-only",
-            field="moving_only",
-        )
-    out: JointTrajectory = fn(traj)
-    return out
-
-
-def _pipeline_defaults() -> dict[str, Any]:
-    """The normalisation and retargeting parameters :func:`convert` leaves at their defaults,
-    read from the pipeline's signature so the manifest records what actually ran."""
-    import inspect
-
-    from gesturedata.pipeline import recording_to_trajectory
-
-    sig = inspect.signature(recording_to_trajectory)
-    keep = ("person", "method", "salvage", "confidence_threshold", "max_gap_s", "cutoff_hz")
-    return {k: sig.parameters[k].default for k in keep if k in sig.parameters}
-
-
-def _worker(path: str, opts: _Options) -> tuple[str, Any]:
-    """Process-pool entry: ``("ok", (trajectory, keypoints, source))`` or ``("error", reason)``
-    for a user error; the source info carries the CPU seconds the conversion took."""
-    cpu0 = time.process_time()
-    try:
-        traj, kp, source = convert_one(path, opts)
-    except GestureDataError as err:
-        return "error", f"{type(err).__name__}: {err}"
-    source["cpu_s"] = time.process_time() - cpu0
-    return "ok", (traj, kp, source)
-
-
-def _names(paths: Sequence[Path]) -> list[str]:
-    """Recording names: the file stem (a folder's name; a MediaPipe trial's prefix), made unique
-    with ``-2``, ``-3``..."""
-    out: list[str] = []
-    seen: dict[str, int] = {}
-    for p in paths:
-        base = p.name if p.is_dir() or p.suffix == "" else p.stem
-        if p.suffix.lower() == ".csv":
-            for tail in _MEDIAPIPE_TAILS:
-                if base.endswith(tail) and len(base) > len(tail):
-                    base = base[: -len(tail)]
-                    break
-        n = seen.get(base, 0) + 1
-        seen[base] = n
-        out.append(base if n == 1 else f"{base}-{n}")
-    return out
-
-
-_NEVER_SKIPPED = (*ANIMATION_SUFFIXES, ".mcap", ".bag", ".db3")
-
-
-def _not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
-    """Inputs that are no recording at all (their format is not one the readers know).
-
-    Existing paths only: a missing path, or a damaged file with a recording's suffix (``.mcap``,
-    ``.bag``, ``.db3``), is a failure, not a skip.
-    """
-    from gesturedata.errors import IngestError
-    from gesturedata.ingest._formats import detect
-
-    out: list[tuple[str, str]] = []
-    for f in files:
-        if not f.exists() or (f.is_file() and f.suffix.lower() in _NEVER_SKIPPED):
-            continue
-        try:
-            detect(f)
-        except IngestError:
-            kind = "folder" if f.is_dir() else f"{f.suffix or 'suffix-less'} file"
-            out.append((str(f), f"not a recording ({kind} of no supported format)"))
-    return out
-
-
-def _pool(jobs: int) -> cf.ProcessPoolExecutor:
-    """A process pool for the per-file conversions.
-
-    ``fork`` where the platform has it: workers start at once with everything already imported,
-    and a user's script is not re-imported (``spawn`` and ``forkserver`` re-run an unguarded
-    ``__main__``). The workers use numpy and scipy only, never polars, whose thread pool is the
-    usual reason to avoid ``fork``.
-    """
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    return cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+    if not err.user_error:
+        return f"{err} (an internal error of gesturedata, not of the file; -v shows the traceback)"
+    return str(err)
 
 
 def convert(
@@ -309,14 +202,18 @@ def convert(
     moving_only: bool = False,
     speakers: Sequence[str] | None = None,
     progress: Progress | None = None,
+    executor: Executor | None = None,
+    on_file: Callable[[FileReport], None] | None = None,
+    cli_wording: bool = False,
 ) -> ConvertSummary:
     """Convert recordings into one dataset folder of units of movement.
 
     Parameters
     ----------
     paths
-        Recordings (MCAP, ROS 1 bag, rosbag2 folder, OpenPose JSON folder, MediaPipe CSV), robot
-        ``/joint_states`` recordings, or Choregraphe animations.
+        Recordings (MCAP, ROS 1 bag, rosbag2 folder, OpenPose JSON folder, MediaPipe CSV, and
+        whatever else :func:`gesturedata.ingest.read` reads), robot ``/joint_states`` recordings,
+        or Choregraphe animations.
     out
         Dataset folder to write (atomically).
     topic, fps, mirror
@@ -329,17 +226,25 @@ def convert(
     unit_length, stride
         Unit length L and stride, frames.
     force
-        Replace an existing dataset.
+        Replace an existing dataset (also one another process wrote while this one converted).
     strict
         Stop at the first file that fails (raise) instead of converting the others.
     jobs
-        Worker processes (default ``min(files, cpu count)``; 1 converts in this process).
+        Local worker processes when no ``executor`` is given (default ``min(files, cpu
+        count)``; 1 converts in this process).
     moving_only
         Keep only moving stretches (needs :mod:`gesturedata.recognition`).
     speakers
         One speaker label per path (default: the recording name).
     progress
         Called as ``progress(done, total, path)`` after each file.
+    executor
+        Where the per-file tasks run (default: a :class:`~gesturedata.executors.LocalExecutor`
+        of ``jobs`` processes, closed at the end; a given executor is left open).
+    on_file
+        Called with each file's :class:`FileReport` (in input order).
+    cli_wording
+        Word hints for command-line users (``--fps``) rather than for API users (``fps=``).
 
     Returns
     -------
@@ -351,11 +256,13 @@ def convert(
     DatasetError
         When no file converts (the message lists each file's reason), or ``strict`` and one fails,
         or the output exists without ``force``.
+    GestureDataError
+        When the output appeared while converting (another process wrote it) without ``force``.
     """
     files = [Path(p) for p in paths]
     if not files:
         raise DatasetError("no input files given; pass recordings to convert", field="paths")
-    skipped = _not_recordings(files)
+    skipped = not_recordings(files)
     if skipped and len(skipped) == len(files):
         lines = "\n".join(f"  {p}: {r}" for p, r in skipped)
         raise DatasetError(f"no input is a recording:\n{lines}", path=Path(out))
@@ -370,69 +277,13 @@ def convert(
             field="speakers",
         )
     target = Path(out)
-    if target.exists() and not force:
-        raise DatasetError(f"{target} already exists; pass --force to replace it", path=target)
     if jobs is not None and jobs < 1:
         raise DatasetError(f"--jobs must be >= 1, got {jobs}", field="jobs", value=jobs)
-    opts = _Options(topic, robot, float(rate_hz), fps, mirror, moving_only)
-    n_jobs = min(len(files), jobs or os.cpu_count() or 1)
-    results: dict[int, tuple[str, Any]] = {}
-    failures: list[tuple[str, str]] = []
-
-    def record(i: int, outcome: tuple[str, Any]) -> None:
-        results[i] = outcome
-        if progress is not None:
-            progress(len(results), len(files), str(files[i]))
-        if outcome[0] == "error" and strict:
-            raise DatasetError(
-                f"{files[i]}: {outcome[1]} (--strict stops at the first failure)",
-                path=files[i],
-            )
-
-    if n_jobs == 1:
-        for i, f in enumerate(files):
-            record(i, _worker(str(f), opts))
-    else:
-        with _pool(n_jobs) as pool:
-            futures = {pool.submit(_worker, str(f), opts): i for i, f in enumerate(files)}
-            try:
-                for fut in cf.as_completed(futures):
-                    record(futures[fut], fut.result())
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
-    names = _names(files)
-    recs: list[DatasetRecording] = []
-    info: list[dict[str, Any]] = []
-    dropped = 0
-    cpu_s = 0.0
-    for i, f in enumerate(files):
-        status, value = results[i]
-        if status == "error":
-            failures.append((str(f), str(value)))
-            continue
-        traj, kp, source = value
-        dropped += int(source.pop("dropped_frames", 0))
-        cpu_s += float(source.pop("cpu_s", 0.0))
-        kind = source.pop("kind")
-        speaker = speakers[i] if speakers is not None else names[i]
-        recs.append(DatasetRecording(names[i], speaker, traj, kp, source))
-        starts, _ = unit_starts(traj.segment_ids(), length=unit_length, stride=stride)
-        info.append(
-            {
-                "name": names[i],
-                "speaker": speaker,
-                "path": str(f),
-                "kind": kind,
-                "frames": traj.n_frames,
-                "segments": int(np.unique(traj.segment_ids()).size),
-                "units": int(starts.size),
-                "duration_s": float(traj.times[-1] - traj.times[0]) if traj.n_frames else 0.0,
-            }
-        )
-    if not recs:
-        lines = "\n".join(f"  {p}: {r}" for p, r in [*failures, *skipped])
-        raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
+    opts = ConvertOptions(topic, robot, float(rate_hz), fps, mirror, moving_only)
+    own = executor is None
+    ex = LocalExecutor(min(len(files), jobs or LocalExecutor().workers)) if own else executor
+    assert ex is not None
+    names = recording_names(files)
     params = {
         "robot": robot,
         "rate_hz": float(rate_hz),
@@ -442,31 +293,100 @@ def convert(
         "fps": fps,
         "mirror": bool(mirror),
         "moving_only": bool(moving_only),
-        **_pipeline_defaults(),
+        **pipeline_defaults(),
         "inputs": [str(f) for f in files],
     }
-    write_dataset(target, recs, unit_length=unit_length, stride=stride, params=params, force=force)
-    joints = recs[0].trajectory.joints
-    clipped = dict.fromkeys(joints, 0)
-    for r in recs:
-        if r.trajectory.clipped is not None:
-            for j, name in enumerate(joints):
-                clipped[name] += int(r.trajectory.clipped[:, j].sum())
-    tail = 0
-    for r in recs:
-        tail += unit_starts(r.trajectory.segment_ids(), length=unit_length, stride=stride)[1]
+    failures: list[tuple[str, str]] = []
+    tracebacks: list[tuple[str, str]] = []
+    warns: list[dict[str, str]] = []
+    info: list[dict[str, Any]] = []
+    walls: list[float] = []
+    dropped = 0
+    cpu_s = 0.0
+    try:
+        with (
+            streaming_dataset(target, unit_length=unit_length, stride=stride, force=force) as ds,
+            ex.map_ordered(convert_task, [(str(f), opts) for f in files]) as stream,
+        ):
+            for out_ in stream:
+                i = out_.index
+                f = files[i]
+                cpu_s += out_.cpu_s
+                walls.append(out_.wall_s)
+                warns.extend(
+                    {"path": str(f), "kind": w.kind, "message": w.message} for w in out_.warnings
+                )
+                reason = "" if out_.error is None else _reason(out_.error, opts, f, cli_wording)
+                if out_.error is not None:
+                    failures.append((str(f), reason))
+                    if not out_.error.user_error and out_.error.traceback:
+                        tracebacks.append((str(f), out_.error.traceback))
+                else:
+                    speaker = speakers[i] if speakers is not None else names[i]
+                    dropped += _add(ds, out_, names[i], speaker, f, info)
+                if on_file is not None:
+                    pairs = tuple((w.kind, w.message) for w in out_.warnings)
+                    on_file(FileReport(str(f), out_.error is None, reason, pairs))
+                if progress is not None:
+                    progress(i + 1, len(files), str(f))
+                if out_.error is not None and strict:
+                    raise DatasetError(
+                        f"{f}: {reason} (--strict stops at the first failure)", path=f
+                    )
+            if not info:
+                lines = "\n".join(f"  {p}: {r}" for p, r in [*failures, *skipped])
+                raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
+            ds.finish(params, {"warnings": warns})
+            clipped = dict(ds.clipped)
+    finally:
+        if own:
+            ex.close()
     return ConvertSummary(
         out=target,
-        files=len(recs),
-        frames=sum(r.trajectory.n_frames for r in recs),
+        files=len(info),
+        frames=sum(d["frames"] for d in info),
         segments=sum(d["segments"] for d in info),
         units=sum(d["units"] for d in info),
         dropped_frames=dropped,
-        dropped_tail_frames=tail,
+        dropped_tail_frames=sum(r["dropped_tail_frames"] for r in ds.recordings),
         clipped_frames=clipped,
         failures=tuple(failures),
         recordings=tuple(info),
         skipped=tuple(skipped),
         cpu_s=cpu_s,
-        jobs=n_jobs,
+        jobs=ex.workers,
+        warnings=tuple(warns),
+        executor=ex.name,
+        wall_s=tuple(walls),
+        tracebacks=tuple(tracebacks),
     )
+
+
+def _add(
+    ds: DatasetStream,
+    out: Outcome[Any],
+    name: str,
+    speaker: str,
+    path: Path,
+    info: list[dict[str, Any]],
+) -> int:
+    """Stream one converted file into the dataset; returns the frames the pipeline dropped."""
+    assert out.value is not None
+    traj, kp, source = out.value
+    dropped = int(source.pop("dropped_frames", 0))
+    kind = source.pop("kind")
+    entry = ds.add(DatasetRecording(name, speaker, traj, kp, source))
+    starts, _ = unit_starts(traj.segment_ids(), length=ds.unit_length, stride=ds.stride)
+    info.append(
+        {
+            "name": name,
+            "speaker": speaker,
+            "path": str(path),
+            "kind": kind,
+            "frames": traj.n_frames,
+            "segments": int(np.unique(traj.segment_ids()).size),
+            "units": int(starts.size),
+            "duration_s": entry["duration_s"],
+        }
+    )
+    return dropped

@@ -1,0 +1,205 @@
+"""One recording to a dataset recording: the work of one :func:`~.conversion.convert` task.
+
+Everything here runs in a worker (a pool process, a Ray task) and must pickle: the options are a
+frozen dataclass and :func:`convert_task` a module-level function.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesturedata.errors import DatasetError
+from gesturedata.types import JointTrajectory
+
+__all__ = [
+    "ANIMATION_SUFFIXES",
+    "ConvertOptions",
+    "convert_one",
+    "convert_task",
+    "not_recordings",
+    "pipeline_defaults",
+    "recording_names",
+]
+
+ANIMATION_SUFFIXES = (".qianim", ".xar", ".py")
+"""File suffixes read as Choregraphe animations (joint values, no retargeting)."""
+
+_MEDIAPIPE_TAILS = ("_body_world", "_hands_world", "_body", "_hands")
+
+
+@dataclass(frozen=True)
+class ConvertOptions:
+    """What every file of one conversion shares (see :func:`~.conversion.convert`)."""
+
+    topic: str | None
+    robot: str
+    rate_hz: float
+    fps: float | None
+    mirror: bool
+    moving_only: bool
+
+
+def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
+    """Values for joints an animation does not move: the library's relaxed talking pose."""
+    from gesturedata.reference_library import REST_POSE_DEG
+
+    return {
+        j: (v if j.endswith("Hand") else float(np.deg2rad(v)))
+        for j, v in REST_POSE_DEG.items()
+        if j in joints
+    }
+
+
+def convert_one(
+    path: str | Path, opts: ConvertOptions
+) -> tuple[JointTrajectory, Any, dict[str, Any]]:
+    """Convert one file to ``(trajectory at the dataset rate, keypoints or None, source info)``.
+
+    Raises
+    ------
+    GestureDataError
+        Whatever the reader, normaliser or retargeter raises for this file.
+    """
+    from gesturedata.robots import get_robot
+    from gesturedata.trajectory import resample_trajectory, select_joints
+
+    p = Path(path)
+    robot = get_robot(opts.robot)
+    joints = tuple(robot.unit_joints)
+    if p.is_file() and p.suffix.lower() in ANIMATION_SUFFIXES:
+        from gesturedata.animations import read_animation
+
+        anim = read_animation(p)
+        traj = resample_trajectory(anim, opts.rate_hz)
+        traj = select_joints(traj, joints, fill=_rest_pose(joints))
+        traj = replace(traj, robot=opts.robot)
+        keypoints = None
+        source = {
+            "topic": None,
+            "layout": None,
+            "format": p.suffix.lower().lstrip("."),
+            "frames": anim.n_frames,
+            "kind": "animation",
+            "dropped_frames": 0,
+        }
+    else:
+        from gesturedata.pipeline import recording_to_trajectory
+
+        res = recording_to_trajectory(
+            p,
+            topic=opts.topic,
+            fps=opts.fps,
+            robot=opts.robot,
+            rate_hz=opts.rate_hz,
+            mirror=opts.mirror,
+        )
+        traj = select_joints(res.trajectory, joints, fill=_rest_pose(joints))
+        keypoints = res.keypoints
+        raw, rec = res.raw, res.recording
+        read_frames = raw.n_frames if raw is not None else rec.joints.n_frames if rec.joints else 0
+        src = res.summary.get("source", {})
+        source = {
+            "topic": src.get("topic") or opts.topic,
+            "layout": raw.layout if raw is not None else None,
+            "format": rec.format,
+            "frames": int(read_frames),
+            "kind": "keypoints" if raw is not None else "joint_states",
+            "dropped_frames": int(res.summary.get("dropped_frames", 0)),
+        }
+        if src.get("sha256"):
+            # the reader's digest of what it read (for a MediaPipe trial: all of its files)
+            source["content_sha256"] = str(src["sha256"])
+    if opts.moving_only:
+        traj = _moving_only(traj)
+    # what read_dataset checks: the digest of the path as given (a MediaPipe trial may be named
+    # by its prefix, which is no file: then the digest of the trial's files)
+    from gesturedata.ingest._read import source_sha256
+
+    source["sha256"] = source_sha256(p)
+    source["path"] = str(p.resolve())
+    return traj, keypoints, source
+
+
+def _moving_only(traj: JointTrajectory) -> JointTrajectory:
+    try:
+        from gesturedata import recognition
+    except ImportError as err:
+        raise DatasetError(
+            "--moving-only needs gesturedata.recognition (gesture segmentation), which is not "
+            "available in this installation; convert without --moving-only",
+            field="moving_only",
+        ) from err
+    fn = getattr(recognition, "moving_segments", None)
+    if fn is None:
+        raise DatasetError(
+            "--moving-only needs gesturedata.recognition.moving_segments, which this version of "
+            "gesturedata.recognition does not provide; convert without --moving-only",
+            field="moving_only",
+        )
+    out: JointTrajectory = fn(traj)
+    return out
+
+
+def pipeline_defaults() -> dict[str, Any]:
+    """The normalisation and retargeting parameters :func:`convert` leaves at their defaults,
+    read from the pipeline's signature so the manifest records what actually ran."""
+    import inspect
+
+    from gesturedata.pipeline import recording_to_trajectory
+
+    sig = inspect.signature(recording_to_trajectory)
+    keep = ("person", "method", "salvage", "confidence_threshold", "max_gap_s", "cutoff_hz")
+    return {k: sig.parameters[k].default for k in keep if k in sig.parameters}
+
+
+def convert_task(task: tuple[str, ConvertOptions]) -> tuple[JointTrajectory, Any, dict[str, Any]]:
+    """Executor task: convert one file, ``task = (path, options)``; see :func:`convert_one`."""
+    path, opts = task
+    return convert_one(path, opts)
+
+
+def recording_names(paths: Sequence[Path]) -> list[str]:
+    """Recording names: the file stem (a folder's name; a MediaPipe trial's prefix), made unique
+    with ``-2``, ``-3``..."""
+    out: list[str] = []
+    seen: dict[str, int] = {}
+    for p in paths:
+        base = p.name if p.is_dir() or p.suffix == "" else p.stem
+        if p.suffix.lower() == ".csv":
+            for tail in _MEDIAPIPE_TAILS:
+                if base.endswith(tail) and len(base) > len(tail):
+                    base = base[: -len(tail)]
+                    break
+        n = seen.get(base, 0) + 1
+        seen[base] = n
+        out.append(base if n == 1 else f"{base}-{n}")
+    return out
+
+
+_NEVER_SKIPPED = (*ANIMATION_SUFFIXES, ".mcap", ".bag", ".db3")
+
+
+def not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
+    """Inputs that are no recording at all (their format is not one the readers know).
+
+    Existing paths only: a missing path, or a damaged file with a recording's suffix (``.mcap``,
+    ``.bag``, ``.db3``), is a failure, not a skip.
+    """
+    from gesturedata.errors import IngestError
+    from gesturedata.ingest._formats import detect
+
+    out: list[tuple[str, str]] = []
+    for f in files:
+        if not f.exists() or (f.is_file() and f.suffix.lower() in _NEVER_SKIPPED):
+            continue
+        try:
+            detect(f)
+        except IngestError:
+            kind = "folder" if f.is_dir() else f"{f.suffix or 'suffix-less'} file"
+            out.append((str(f), f"not a recording ({kind} of no supported format)"))
+    return out

@@ -1,0 +1,218 @@
+"""Writing a dataset folder one recording at a time (the layout of :mod:`.folder`).
+
+:func:`streaming_dataset` opens the hidden temporary folder beside the target (as
+:func:`gesturedata._files.atomic_dir`); each :meth:`DatasetStream.add` cuts one recording's units
+and spills its frames and units to parquet files there, keeping only counts in memory;
+:meth:`DatasetStream.finish` writes ``manifest.json`` and concatenates the spilled parts into
+``frames.parquet`` and ``units.parquet`` (polars' streaming engine: memory bounded by a part, not
+by the dataset) before the folder is renamed into place. The bytes depend only on the
+recordings and their order.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+
+from gesturedata._files import atomic_dir
+from gesturedata.dataset import folder as _folder
+from gesturedata.dataset._tables import DATASET_FORMAT, frames_table, json_default, units_table
+from gesturedata.dataset.folder import DatasetRecording
+from gesturedata.dataset.units import cut_units
+from gesturedata.errors import DatasetError
+
+__all__ = ["DatasetStream", "streaming_dataset"]
+
+_PID_FILE = ".writer.pid"
+_SPILL = ".parts"
+
+
+class DatasetStream:
+    """The recordings of a dataset being written, added one at a time, in dataset order.
+
+    Parameters
+    ----------
+    tmp
+        The hidden folder that becomes the dataset.
+    unit_length, stride
+        Unit length L and stride, frames.
+    """
+
+    def __init__(self, tmp: Path, *, unit_length: int, stride: int) -> None:
+        self.tmp = tmp
+        self.unit_length = int(unit_length)
+        self.stride = int(stride)
+        self._spill = tmp / _SPILL
+        self._spill.mkdir()
+        self._frames: list[Path] = []
+        self._units: list[Path] = []
+        self._names: set[str] = set()
+        self.joints: tuple[str, ...] | None = None
+        self.robot: str | None = None
+        self.rates: set[float] = set()
+        self.sources: list[dict[str, Any]] = []
+        self.recordings: list[dict[str, Any]] = []
+        self.speakers: set[str] = set()
+        self.n_frames = 0
+        self.n_units = 0
+        self.clipped: dict[str, int] = {}
+
+    def add(self, rec: DatasetRecording) -> dict[str, Any]:
+        """Spill one recording; returns its manifest entry (frames, segments, units, ...).
+
+        Raises
+        ------
+        DatasetError
+            For a name already added, or another robot or joint set than the first recording's.
+        """
+        t = rec.trajectory
+        if rec.name in self._names:
+            raise DatasetError(
+                f"two recordings are named {rec.name!r}; give each recording a unique name",
+                field="name",
+                value=rec.name,
+            )
+        if self.joints is None:
+            self.joints, self.robot = t.joints, t.robot
+            self.clipped = dict.fromkeys(t.joints, 0)
+        elif t.joints != self.joints or t.robot != self.robot:
+            raise DatasetError(
+                f"recording {rec.name!r} has robot {t.robot!r} joints {list(t.joints)}, the first "
+                f"has {self.robot!r} {list(self.joints)}; a dataset holds one robot's joints",
+                field="joints",
+                value=rec.name,
+            )
+        self._names.add(rec.name)
+        units, dropped = cut_units(
+            t, length=self.unit_length, stride=self.stride, recording=rec.name, speaker=rec.speaker
+        )
+        k = len(self._frames)
+        frames_path = self._spill / f"frames-{k:07d}.parquet"
+        units_path = self._spill / f"units-{k:07d}.parquet"
+        frames_table(rec).write_parquet(frames_path)
+        ut = units_table(units)
+        first = self.n_units
+        ut = ut.with_columns(
+            pl.int_range(first, first + ut.height, dtype=pl.Int64).alias("unit_id")
+        )
+        ut.write_parquet(units_path)
+        self._frames.append(frames_path)
+        self._units.append(units_path)
+        if t.n_frames > 1:
+            self.rates.add(round(t.rate_hz(), 6))
+        if t.clipped is not None:
+            for j, name in enumerate(t.joints):
+                self.clipped[name] += int(t.clipped[:, j].sum())
+        entry = {
+            "name": rec.name,
+            "speaker": rec.speaker,
+            "frames": t.n_frames,
+            "segments": int(np.unique(t.segment_ids()).shape[0]) if t.n_frames else 0,
+            "units": units.n_units,
+            "dropped_tail_frames": dropped,
+            "start_ns": int(t.start_ns),
+            "duration_s": float(t.times[-1] - t.times[0]) if t.n_frames else 0.0,
+            "keypoint_layout": rec.keypoints.layout if rec.keypoints is not None else None,
+            "person": rec.keypoints.person if rec.keypoints is not None else None,
+            "steps": list(t.provenance.steps),
+        }
+        self.recordings.append(entry)
+        self.sources.append({"name": rec.name, "speaker": rec.speaker, **rec.source})
+        self.speakers.add(rec.speaker)
+        self.n_frames += t.n_frames
+        self.n_units += units.n_units
+        return entry
+
+    def finish(self, params: dict[str, Any], extra: dict[str, Any] | None = None) -> None:
+        """Write ``manifest.json``, ``frames.parquet`` and ``units.parquet`` from the parts.
+
+        ``params`` are the conversion parameters (``rate_hz`` among them sets the manifest's
+        rate); ``extra`` adds top-level manifest entries (e.g. the conversion's warnings).
+        """
+        from gesturedata import __version__
+
+        if not self.recordings:
+            raise DatasetError("no recordings to write into the dataset", field="recordings")
+        rate_hz = float(next(iter(self.rates))) if len(self.rates) == 1 else float("nan")
+        if "rate_hz" in params:
+            rate_hz = float(params["rate_hz"])
+        manifest = {
+            "format": DATASET_FORMAT,
+            "gesturedata_version": __version__,
+            "robot": self.robot,
+            "joints": list(self.joints or ()),
+            "rate_hz": rate_hz,
+            "unit_length": self.unit_length,
+            "stride": self.stride,
+            "counts": {
+                "recordings": len(self.recordings),
+                "speakers": len(self.speakers),
+                "frames": self.n_frames,
+                "segments": int(sum(r["segments"] for r in self.recordings)),
+                "units": self.n_units,
+                "dropped_tail_frames": int(sum(r["dropped_tail_frames"] for r in self.recordings)),
+                "clipped_frames": self.clipped,
+            },
+            "sources": self.sources,
+            "recordings": self.recordings,
+            "params": dict(params),
+            **(extra or {}),
+        }
+        (self.tmp / "manifest.json").write_text(
+            json.dumps(manifest, indent=2, sort_keys=False, default=json_default) + "\n"
+        )
+        _test_pause()
+        frames = pl.concat([pl.scan_parquet(p) for p in self._frames], how="diagonal_relaxed")
+        frames.sink_parquet(self.tmp / "frames.parquet")
+        _test_pause()
+        units = pl.concat([pl.scan_parquet(p) for p in self._units], how="vertical")
+        units.sink_parquet(self.tmp / "units.parquet")
+        _test_pause()
+        shutil.rmtree(self._spill)
+
+
+def _test_pause() -> None:
+    """The folder writer's test delay (``GESTUREDATA_TEST_WRITE_DELAY_S``), while it has one."""
+    pause = getattr(_folder, "_pause", None)
+    if pause is not None:
+        pause()
+
+
+@contextlib.contextmanager
+def streaming_dataset(
+    target: str | Path, *, unit_length: int, stride: int, force: bool = False
+) -> Iterator[DatasetStream]:
+    """Open a dataset folder for writing one recording at a time; renamed into place when the
+    block ends without error (after :meth:`DatasetStream.finish`), removed otherwise.
+
+    Raises
+    ------
+    DatasetError
+        When ``target`` exists without ``force`` (checked again at the final rename), or exists
+        and is not a dataset.
+    """
+    target = Path(target)
+    if target.exists() and not force:
+        raise DatasetError(f"{target} already exists; pass --force to replace it", path=target)
+    if target.exists() and not (target / "manifest.json").is_file():
+        raise DatasetError(
+            f"{target} exists and is not a gesturedata dataset; refusing to replace it even with "
+            "--force; pick another output folder",
+            path=target,
+        )
+    _folder._remove_stale_partials(target)
+    with atomic_dir(target, force=force) as tmp:
+        (tmp / _PID_FILE).write_text(str(os.getpid()))
+        stream = DatasetStream(tmp, unit_length=unit_length, stride=stride)
+        yield stream
+        if not (tmp / "manifest.json").is_file():
+            raise DatasetError("the dataset was not finished", path=target)
+        (tmp / _PID_FILE).unlink()

@@ -1,0 +1,269 @@
+"""The executor API: an ordered, streaming map of a picklable function over tasks.
+
+An :class:`Executor` runs ``fn(task)`` for every task of a sequence, somewhere (this process, a
+local process pool, a Ray cluster), and hands back one :class:`Outcome` per task **in input
+order**, as soon as that task and every task before it have finished. A task that raises is not
+an exception of the map: its outcome carries a :class:`TaskError` (type, message, traceback), so
+one bad input never stops the others. Warnings a task emits are captured in its outcome, never
+printed by the process that ran it.
+"""
+
+from __future__ import annotations
+
+import abc
+import time
+import traceback
+import warnings
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from types import TracebackType
+from typing import Any, Generic, TypeVar
+
+from gesturedata.errors import GestureDataError
+
+__all__ = [
+    "CapturedWarning",
+    "Executor",
+    "ExecutorError",
+    "Outcome",
+    "TaskError",
+    "TaskFailedError",
+    "TaskStream",
+]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+WORKER_DIED = "WorkerDied"
+""":attr:`TaskError.kind` of a task whose process died in every attempt (killed, crashed)."""
+
+
+class ExecutorError(GestureDataError):
+    """An executor cannot be used: its engine is not installed, or the cluster is unreachable."""
+
+
+@dataclass(frozen=True)
+class CapturedWarning:
+    """A warning a task emitted: the category's class name and the message."""
+
+    kind: str
+    message: str
+
+
+@dataclass(frozen=True)
+class TaskError:
+    """Why a task produced no value.
+
+    Attributes
+    ----------
+    kind
+        The exception's class name, or ``"WorkerDied"`` when the process running the task died
+        (in every one of ``attempts`` tries).
+    message
+        The exception's message.
+    user_error
+        True for a :class:`~gesturedata.errors.GestureDataError` (a problem with the task's
+        input, reported to the user as it is; anything else is a bug or a crash).
+    field
+        The error's ``field`` (a GestureDataError's parameter name), when it has one.
+    traceback
+        The formatted traceback from the process that ran the task ("" for a dead worker).
+    attempts
+        Times the task was started.
+    """
+
+    kind: str
+    message: str
+    user_error: bool = False
+    field: str | None = None
+    traceback: str = ""
+    attempts: int = 1
+
+    def __str__(self) -> str:
+        return f"{self.kind}: {self.message}"
+
+
+class TaskFailedError(GestureDataError):
+    """Raised by :meth:`Executor.map` (not :meth:`~Executor.map_ordered`) for a failed task."""
+
+    def __init__(self, index: int, error: TaskError) -> None:
+        super().__init__(f"task {index} failed: {error}", field="task", value=index)
+        self.index = index
+        self.error = error
+
+
+@dataclass(frozen=True)
+class Outcome(Generic[R]):
+    """One task's result.
+
+    Attributes
+    ----------
+    index
+        The task's position in the input sequence.
+    value
+        ``fn(task)``; None when the task failed.
+    error
+        Why the task failed; None when it succeeded.
+    warnings
+        Warnings the task emitted, in order.
+    cpu_s
+        CPU seconds of the process that ran the task, spent on it (s).
+    wall_s
+        Wall seconds the task ran, in the process that ran it (s).
+    """
+
+    index: int
+    value: R | None = None
+    error: TaskError | None = None
+    warnings: tuple[CapturedWarning, ...] = field(default=())
+    cpu_s: float = 0.0
+    wall_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        """True when the task returned a value."""
+        return self.error is None
+
+    def result(self) -> R:
+        """The value, or :class:`TaskFailedError` for a failed task."""
+        if self.error is not None:
+            raise TaskFailedError(self.index, self.error)
+        return self.value  # type: ignore[return-value]
+
+
+def run_task(fn: Callable[[Any], Any], index: int, task: Any) -> Outcome[Any]:
+    """Run ``fn(task)`` capturing its warnings, its time, and any exception as data.
+
+    This is what every executor runs in its worker; it is a plain module-level function, so it
+    pickles by reference.
+    """
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    error: TaskError | None = None
+    value: Any = None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            value = fn(task)
+        except Exception as err:
+            error = TaskError(
+                kind=type(err).__name__,
+                message=str(err),
+                user_error=isinstance(err, GestureDataError),
+                field=getattr(err, "field", None) if isinstance(err, GestureDataError) else None,
+                traceback="".join(traceback.format_exception(err)),
+            )
+    return Outcome(
+        index=index,
+        value=value,
+        error=error,
+        warnings=tuple(CapturedWarning(w.category.__name__, str(w.message)) for w in caught),
+        cpu_s=time.process_time() - cpu0,
+        wall_s=time.perf_counter() - wall0,
+    )
+
+
+class TaskStream(Iterator[Outcome[R]]):
+    """The outcomes of a map, in input order; :meth:`cancel` (or leaving a ``with`` block, or
+    an exception such as ``KeyboardInterrupt`` while waiting) stops every task not yet done."""
+
+    def __init__(self, gen: Iterator[Outcome[R]]) -> None:
+        self._gen = gen
+
+    def __iter__(self) -> TaskStream[R]:
+        return self
+
+    def __next__(self) -> Outcome[R]:
+        return next(self._gen)
+
+    def cancel(self) -> None:
+        """Cancel the tasks not yet finished (kill the processes running them)."""
+        close = getattr(self._gen, "close", None)
+        if close is not None:
+            close()
+
+    def __enter__(self) -> TaskStream[R]:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.cancel()
+
+
+class Executor(abc.ABC):
+    """Runs a picklable function over tasks, in parallel, with ordered streaming results.
+
+    Use as a context manager (``close`` releases the workers or the cluster connection)::
+
+        with get_executor("ray") as ex:
+            for out in ex.map_ordered(fn, tasks):
+                ...  # out.index == 0, 1, 2, ...; out.value or out.error
+
+    ``fn`` and the tasks must pickle (a module-level function, a picklable callable object);
+    with Ray, the module defining ``fn`` must be importable on every node.
+
+    An executor is also a plain map function, ``executor(fn, tasks) -> list`` (raising
+    :class:`TaskFailedError` for the first failed task), so code that takes an injectable
+    ``map_fn(fn, tasks)`` runs on any executor unchanged.
+    """
+
+    name: str = ""
+
+    @property
+    @abc.abstractmethod
+    def workers(self) -> int:
+        """Tasks that can run at once."""
+
+    @abc.abstractmethod
+    def map_ordered(
+        self, fn: Callable[[T], R], tasks: Iterable[T], *, window: int | None = None
+    ) -> TaskStream[R]:
+        """Run ``fn`` on every task; outcomes in input order as they become available.
+
+        Parameters
+        ----------
+        fn
+            Picklable function of one task.
+        tasks
+            The tasks (each picklable).
+        window
+            At most this many tasks submitted and not yet handed out (default: twice
+            :attr:`workers`); it bounds the finished results waiting for an earlier one.
+
+        Returns
+        -------
+        TaskStream
+            One :class:`Outcome` per task, in input order.
+        """
+
+    def map(self, fn: Callable[[T], R], tasks: Iterable[T]) -> Iterator[R]:
+        """``fn(task)`` for every task, in order; :class:`TaskFailedError` at the first failure
+        (the tasks not yet finished are cancelled)."""
+        with self.map_ordered(fn, tasks) as stream:
+            for out in stream:
+                yield out.result()
+
+    def __call__(self, fn: Callable[[T], R], tasks: Iterable[T]) -> list[R]:
+        return list(self.map(fn, tasks))
+
+    def close(self) -> None:  # noqa: B027 - most executors hold nothing between maps
+        """Release what the executor holds (worker processes, a cluster connection)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+def as_list(tasks: Iterable[T]) -> Sequence[T]:
+    """The tasks as a sequence (executors need to resubmit a task after a crash)."""
+    return tasks if isinstance(tasks, Sequence) else list(tasks)

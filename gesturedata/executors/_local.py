@@ -1,0 +1,211 @@
+"""The ``local`` executor: tasks in this process (one worker) or a local process pool.
+
+Workers are forked (``spawn`` where there is no ``fork``), ignore SIGINT (Ctrl-C is the
+driver's to handle: it kills them) and die with the driver: on Linux through
+``PR_SET_PDEATHSIG`` (the kernel sends SIGKILL when the driver dies, even by SIGKILL), elsewhere
+through a thread that watches the parent process id.
+
+A worker that dies (killed, out of memory, a crash in native code) breaks a
+:class:`concurrent.futures.ProcessPoolExecutor`; this executor then starts a new pool and
+resubmits every unfinished task. The tasks that were running when the pool broke are suspects:
+each is run again **alone**, so a task that kills its worker is identified and, after
+``max_retries`` more deaths, reported as a ``WorkerDied`` failure while the others complete —
+the same contract as Ray's task retries.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import ctypes
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, TypeVar
+
+from gesturedata.executors._base import (
+    WORKER_DIED,
+    Executor,
+    Outcome,
+    TaskError,
+    TaskStream,
+    as_list,
+    run_task,
+)
+
+__all__ = ["LocalExecutor"]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+_PR_SET_PDEATHSIG = 1
+_state: Any = None  # in a worker: the shared per-task state array of the current map
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Make this process exit when ``parent_pid`` exits."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    else:  # pragma: no cover - exercised on macOS/Windows only
+
+        def watch() -> None:
+            while os.getppid() == parent_pid:
+                time.sleep(1.0)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True).start()
+    if os.getppid() != parent_pid:  # the parent died before the line above took effect
+        os._exit(1)
+
+
+def _init_worker(parent_pid: int, state: Any) -> None:
+    global _state
+    _state = state
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(parent_pid)
+
+
+def _pool_task(fn: Callable[[Any], Any], index: int, task: Any) -> Outcome[Any]:
+    _state[index] = 1  # running: charged if the pool breaks now
+    out = run_task(fn, index, task)
+    _state[index] = 2
+    return out
+
+
+class LocalExecutor(Executor):
+    """Tasks on this machine: in this process (``workers=1``) or a process pool.
+
+    Parameters
+    ----------
+    workers
+        Processes (default: the CPU count); 1 runs every task in this process, in order.
+    max_retries
+        Times a task whose worker process died is run again before it is reported as failed.
+    """
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None, *, max_retries: int = 3) -> None:
+        self._workers = max(1, workers or os.cpu_count() or 1)
+        self.max_retries = max_retries
+        self.pool_starts = 0  # pools started over this executor's life (1 per map, +1 per crash)
+
+    @property
+    def workers(self) -> int:
+        return self._workers
+
+    def map_ordered(
+        self, fn: Callable[[T], R], tasks: Iterable[T], *, window: int | None = None
+    ) -> TaskStream[R]:
+        items = as_list(tasks)
+        if self._workers == 1 or len(items) <= 1:
+            return TaskStream(run_task(fn, i, t) for i, t in enumerate(items))
+        return TaskStream(self._pooled(fn, items, window or 2 * self._workers))
+
+    def _new_pool(self, state: Any) -> cf.ProcessPoolExecutor:
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        self.pool_starts += 1
+        return cf.ProcessPoolExecutor(
+            max_workers=self._workers,
+            mp_context=ctx,
+            initializer=_init_worker,
+            initargs=(os.getpid(), state),
+        )
+
+    def _pooled(
+        self, fn: Callable[[Any], Any], items: Sequence[Any], window: int
+    ) -> Iterator[Outcome[Any]]:
+        n = len(items)
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        state = ctx.Array("b", n, lock=False)  # 0 waiting, 1 running, 2 done
+        deaths = [0] * n
+        pending: deque[int] = deque(range(n))
+        done: dict[int, Outcome[Any]] = {}
+        in_flight: dict[cf.Future[Outcome[Any]], int] = {}
+        next_out = 0
+        pool = self._new_pool(state)
+        try:
+            while next_out < n:
+                while next_out in done:
+                    yield done.pop(next_out)
+                    next_out += 1
+                if next_out >= n:
+                    break
+                alone = len(in_flight) == 1 and deaths[next(iter(in_flight.values()))] > 0
+                while pending and not alone and pending[0] < next_out + window:
+                    i = pending[0]
+                    if deaths[i] > 0 and in_flight:
+                        break  # a suspect runs alone: wait for the others to finish
+                    pending.popleft()
+                    in_flight[pool.submit(_pool_task, fn, i, items[i])] = i
+                    if deaths[i] > 0:
+                        break
+                finished, _ = cf.wait(in_flight, return_when=cf.FIRST_COMPLETED)
+                broken = False
+                for fut in finished:
+                    i = in_flight.pop(fut)
+                    try:
+                        done[i] = fut.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        self._requeue(i, state, deaths, pending, done)
+                if broken:
+                    for fut, i in list(in_flight.items()):
+                        if fut.done() and fut.exception() is None:
+                            done[i] = fut.result()
+                        else:
+                            self._requeue(i, state, deaths, pending, done)
+                    in_flight.clear()
+                    pool.shutdown(wait=True)
+                    pool = self._new_pool(state)
+        finally:
+            for fut in in_flight:
+                fut.cancel()
+            _kill_workers(pool)
+            pool.shutdown(wait=True, cancel_futures=True)
+
+    def _requeue(
+        self,
+        i: int,
+        state: Any,
+        deaths: list[int],
+        pending: deque[int],
+        done: dict[int, Outcome[Any]],
+    ) -> None:
+        """Task ``i`` did not finish because the pool broke: run it again, or give up on it."""
+        if state[i] == 1:  # it was running: a suspect
+            deaths[i] += 1
+        state[i] = 0
+        if deaths[i] > self.max_retries:
+            done[i] = Outcome(
+                index=i,
+                error=TaskError(
+                    kind=WORKER_DIED,
+                    message=(
+                        f"the worker process running it died in each of {deaths[i]} attempts "
+                        "(killed, out of memory, or a crash in native code)"
+                    ),
+                    attempts=deaths[i],
+                ),
+            )
+            return
+        pending.append(i)
+        ordered = sorted(pending)
+        pending.clear()
+        pending.extend(ordered)
+
+
+def _kill_workers(pool: cf.ProcessPoolExecutor) -> None:
+    """Kill the pool's processes (a cancelled map must not leave tasks running)."""
+    procs = getattr(pool, "_processes", None) or {}
+    for proc in list(procs.values()):
+        if proc.is_alive():
+            proc.kill()

@@ -44,6 +44,7 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 _PR_SET_PDEATHSIG = 1
+_POLL_S = 0.2
 _state: Any = None  # in a worker: the shared per-task state array of the current map
 
 
@@ -148,7 +149,9 @@ class LocalExecutor(Executor):
                     in_flight[pool.submit(_pool_task, fn, i, items[i])] = i
                     if deaths[i] > 0:
                         break
-                finished, _ = cf.wait(in_flight, return_when=cf.FIRST_COMPLETED)
+                # short waits: a signal (Ctrl-C) may land on a pool thread, and the main thread
+                # raises KeyboardInterrupt only when it runs Python code again
+                finished, _ = cf.wait(in_flight, timeout=_POLL_S, return_when=cf.FIRST_COMPLETED)
                 broken = False
                 for fut in finished:
                     i = in_flight.pop(fut)

@@ -36,6 +36,7 @@ __all__ = ["ADDRESS_ENV", "RayExecutor", "import_ray"]
 ADDRESS_ENV = "GESTUREDATA_RAY_ADDRESS"
 """Environment variable naming the Ray cluster to attach to (as ``--ray-address``)."""
 
+_POLL_S = 0.2
 T = TypeVar("T")
 R = TypeVar("R")
 
@@ -127,6 +128,8 @@ class RayExecutor(Executor):
                     refs.append((nxt, self._remote.remote(fn_ref, nxt, items[nxt])))
                     nxt += 1
                 i, ref = refs[0]
+                while not ray.wait([ref], timeout=_POLL_S)[0]:
+                    pass  # short waits keep Ctrl-C prompt
                 try:
                     out: Outcome[Any] = ray.get(ref)
                 except ray.exceptions.RayError as err:

@@ -1,0 +1,174 @@
+"""The local executor: ordered outcomes, failures as data, retries after a worker dies, workers
+that die with the driver, cancellation by Ctrl-C, and two converts racing for one output."""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import pytest
+from hooks import AlwaysCrash, CrashOnce, WrappedExecutor
+
+from gesturedata.dataset.folder import read_dataset
+from gesturedata.executors import WORKER_DIED, LocalExecutor, TaskFailedError
+from gesturedata.reference_library import write_reference_library
+
+HOOKS = Path(__file__).with_name("hooks.py")
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _work(x: int) -> float:
+    """A task with a result, a failure and a warning, whose time varies with x."""
+    if x % 7 == 3:
+        raise ValueError(f"no {x}")
+    if x % 5 == 0:
+        warnings.warn(f"five divides {x}", UserWarning, stacklevel=1)
+    time.sleep(0.01 * (x % 4))
+    return math.sqrt(x) * 1.5
+
+
+def _expected(x: int) -> float | None:
+    return None if x % 7 == 3 else math.sqrt(x) * 1.5
+
+
+@pytest.fixture(scope="module")
+def animations(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    return write_reference_library(tmp_path_factory.mktemp("lib") / "anims", variants=1)[:4]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_outcomes_in_input_order_with_failures_and_warnings_as_data(workers):
+    with LocalExecutor(workers) as ex:
+        outs = list(ex.map_ordered(_work, range(20), window=3))
+    assert [o.index for o in outs] == list(range(20))
+    assert [o.value for o in outs] == [_expected(x) for x in range(20)]  # oracle: plain Python
+    failed = [o.index for o in outs if not o.ok]
+    assert failed == [x for x in range(20) if x % 7 == 3]
+    assert all(o.error.kind == "ValueError" and "no " in o.error.message for o in outs if not o.ok)
+    assert [o.index for o in outs if o.warnings] == [0, 5, 15]  # 10 fails before it warns
+    assert outs[5].warnings[0].kind == "UserWarning"
+    with pytest.raises(TaskFailedError, match="task 3 failed: ValueError: no 3"):
+        LocalExecutor(workers)(_work, range(5))
+    assert LocalExecutor(workers)(_work, [1, 2, 4]) == [_expected(x) for x in (1, 2, 4)]
+
+
+def test_a_task_whose_worker_dies_is_retried_and_one_that_always_kills_it_fails(tmp_path):
+    tasks = [f"t{i}" for i in range(8)]
+    ex = LocalExecutor(2)
+    crash = WrappedExecutor(ex, lambda fn: CrashOnce(fn, "t5", str(tmp_path / "m")))
+    assert [o.value for o in crash.map_ordered(str.upper, tasks)] == [t.upper() for t in tasks]
+    assert (tmp_path / "m").exists()  # it did die once
+    assert ex.pool_starts == 2  # the broken pool was replaced once
+    always = WrappedExecutor(LocalExecutor(2, max_retries=2), lambda fn: AlwaysCrash(fn, "t2"))
+    outs = list(always.map_ordered(str.upper, tasks))
+    assert [o.value for o in outs if o.ok] == [t.upper() for t in tasks if t != "t2"]
+    (dead,) = [o for o in outs if not o.ok]
+    assert dead.index == 2 and dead.error.kind == WORKER_DIED and dead.error.attempts == 3
+
+
+def _children(pid: int) -> set[int]:
+    try:
+        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    except OSError:
+        return set()
+    return {int(p) for p in text.split()}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def _start(out: Path, files: list[Path], pid_dir: Path, seconds: float = 30.0):
+    pid_dir.mkdir(exist_ok=True)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(HOOKS.parent)])}
+    cmd = [sys.executable, str(HOOKS), "convert", str(out), str(seconds), "2", str(pid_dir)]
+    return subprocess.Popen(
+        [*cmd, *map(str, files)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+
+
+def _wait_for_workers(proc: subprocess.Popen, pid_dir: Path, n: int) -> set[int]:
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        pids = {int(p.name) for p in pid_dir.iterdir()}
+        if len(pids) >= n:
+            return pids
+        assert proc.poll() is None, proc.stderr.read().decode()
+        time.sleep(0.05)
+    raise AssertionError("the workers never started")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_workers_die_with_a_killed_driver_and_no_dataset_is_left(animations, tmp_path):
+    out = tmp_path / "ds"
+    proc = _start(out, animations, tmp_path / "pids")
+    try:
+        workers = _wait_for_workers(proc, tmp_path / "pids", 2)
+        assert workers <= _children(proc.pid)  # they are its pool processes
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    deadline = time.monotonic() + 10
+    while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in workers), "pool workers outlived the killed driver"
+    assert not out.exists()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_cancels_the_tasks_and_leaves_no_partial_dataset(animations, tmp_path):
+    out = tmp_path / "ds"
+    proc = _start(out, animations, tmp_path / "pids")
+    try:
+        workers = _wait_for_workers(proc, tmp_path / "pids", 2)
+        t0 = time.monotonic()
+        os.kill(proc.pid, signal.SIGINT)
+        proc.wait(20)
+        stopped_s = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, proc.stderr.read().decode()
+    assert stopped_s < 15  # the 30 s tasks were cancelled, not waited for
+    assert not any(_alive(p) for p in workers)
+    assert not out.exists() and not list(tmp_path.glob(".ds.partial-*"))
+
+
+def test_of_two_concurrent_converts_to_one_output_one_fails_clearly(animations, tmp_path):
+    out = tmp_path / "ds"
+    a = _start(out, animations[:2], tmp_path / "pa", seconds=6.0)
+    b = _start(out, animations[2:], tmp_path / "pb", seconds=6.0)
+    results = [(p.wait(120), p.stdout.read().decode(), p.stderr.read().decode()) for p in (a, b)]
+    codes = sorted(r[0] for r in results)
+    assert codes == [0, 1], results
+    winner = next(i for i, r in enumerate(results) if r[0] == 0)
+    loser_err = results[1 - winner][2]
+    assert "appeared while this one was being written" in loser_err and "--force" in loser_err
+    names = read_dataset(out).recording_names()  # the winner's dataset, whole
+    assert names == [p.stem for p in (animations[:2], animations[2:])[winner]]
+    assert json.loads(results[winner][1])["files"] == 2
+    assert not list(tmp_path.glob(".ds.partial-*"))
+
+
+def test_with_force_the_later_one_replaces_it(animations, tmp_path):
+    from gesturedata.dataset.conversion import convert
+
+    out = tmp_path / "ds"
+    first = functools.partial(convert, animations[:1], out, jobs=1)
+    first()
+    convert(animations[1:2], out, jobs=1, force=True)
+    assert read_dataset(out).recording_names() == [animations[1].stem]

@@ -34,7 +34,7 @@ from gesturedata.dataset._stream import DatasetStream, streaming_dataset
 from gesturedata.dataset.folder import DatasetRecording
 from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import DatasetError
-from gesturedata.executors import Executor, LocalExecutor, Outcome, TaskError
+from gesturedata.executors import WORKER_DIED, Executor, LocalExecutor, Outcome, TaskError
 
 __all__ = [
     "ANIMATION_SUFFIXES",
@@ -180,6 +180,8 @@ def _reason(err: TaskError, opts: ConvertOptions, path: Path, cli_wording: bool)
             f"IngestError: {path} holds no timestamps (an OpenPose JSON folder); give its "
             f"frame rate with {how}"
         )
+    if err.kind == WORKER_DIED:
+        return str(err)
     if not err.user_error:
         return f"{err} (an internal error of gesturedata, not of the file; -v shows the traceback)"
     return str(err)

@@ -1,0 +1,112 @@
+"""The Ray executor on a local Ray instance started here (``ray.init(num_cpus=2)``): `convert`
+gives the local executor's bytes, a task whose process dies is retried, and failures are listed
+like local ones. Skipped only where Ray is not installed."""
+
+from __future__ import annotations
+
+import logging
+import os
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from hooks import AlwaysCrash, CrashOnce, WrappedExecutor
+
+from gesturedata.cli import _group
+from gesturedata.dataset.conversion import convert
+from gesturedata.executors import WORKER_DIED, LocalExecutor
+
+ray = pytest.importorskip(
+    "ray", reason="Ray is not installed (extra gesturedata[ray]); the Ray executor is untested"
+)
+from gesturedata.executors._ray import RayExecutor  # noqa: E402
+
+pytestmark = pytest.mark.ray
+HERE = Path(__file__).parent
+ROOT = HERE.parents[1]
+FILES = ("manifest.json", "frames.parquet", "units.parquet")
+
+
+@pytest.fixture(scope="module")
+def ray_instance():
+    """A 2-CPU local Ray instance; its workers import gesturedata and the test hooks from this
+    checkout (they inherit the driver's environment at ``ray.init``)."""
+    old = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT), str(HERE), *([old] if old else [])])
+    ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
+    try:
+        yield
+    finally:
+        ray.shutdown()
+        if old is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = old
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The demo recordings, 20 s long (the test's time goes to Ray, not to long recordings)."""
+    from gesturedata.demo import write_demo
+
+    out = tmp_path_factory.mktemp("demo20")
+    write_demo(out, duration_s=20.0)
+    return out
+
+
+@pytest.fixture(scope="module")
+def mediapipe(shared_data: Path) -> list[Path]:
+    return sorted((shared_data / "keypoints" / "mediapipe_flesh").glob("*_body_world.csv"))[:3]
+
+
+def _same(a: Path, b: Path) -> None:
+    for name in FILES:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+def test_convert_on_ray_equals_local_byte_for_byte(ray_instance, demo, mediapipe, tmp_path):
+    inputs = [*sorted(demo.iterdir()), *mediapipe[:2]]
+    local = convert(inputs, tmp_path / "local", fps=30.0, jobs=2)
+    # the CLI, as a user runs it (Ray already initialised here: the executor attaches to it)
+    args = ["convert", "--executor", "ray", *map(str, inputs), "--fps", "30", "-o"]
+    res = CliRunner().invoke(_group, [*args, str(tmp_path / "ray"), "--json"])
+    assert res.exit_code == 0, res.output
+    _same(tmp_path / "local", tmp_path / "ray")
+    assert local.files == 6 and not local.failures and len(local.skipped) == 3
+    assert '"executor": "ray"' in res.output
+
+
+def test_a_task_whose_worker_dies_is_retried_and_gives_the_same_dataset(
+    ray_instance, mediapipe, tmp_path
+):
+    convert(mediapipe, tmp_path / "local", jobs=1)
+    victim = mediapipe[1].name
+    marker = tmp_path / "crashed"
+    ex = WrappedExecutor(RayExecutor(), lambda fn: CrashOnce(fn, victim, str(marker)))
+    summary = convert(mediapipe, tmp_path / "ray", executor=ex)
+    assert marker.exists()  # the task's process did exit once, mid-run
+    assert not summary.failures and summary.files == 3
+    _same(tmp_path / "local", tmp_path / "ray")
+
+
+def test_failing_files_are_listed_as_failed_like_local(ray_instance, mediapipe, tmp_path):
+    broken = tmp_path / "broken.mcap"
+    broken.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 4)
+    inputs = [mediapipe[0], broken, mediapipe[2]]
+    local = convert(inputs, tmp_path / "local", jobs=2)
+    on_ray = convert(inputs, tmp_path / "ray", executor=RayExecutor())
+    assert on_ray.failures == local.failures and [p for p, _ in local.failures] == [str(broken)]
+    _same(tmp_path / "local", tmp_path / "ray")
+    # a file whose process dies in every attempt: reported, the others converted
+    victim = mediapipe[1].name
+    dying = WrappedExecutor(RayExecutor(max_retries=1), lambda fn: AlwaysCrash(fn, victim))
+    summary = convert(mediapipe, tmp_path / "dying", executor=dying)
+    crashed = [p for p, _ in summary.failures]
+    assert crashed == [str(mediapipe[1])] and summary.files == 2
+    assert all(WORKER_DIED in r and "2 attempts" in r for _, r in summary.failures)
+    local_dying = WrappedExecutor(
+        LocalExecutor(2, max_retries=1), lambda fn: AlwaysCrash(fn, victim)
+    )
+    same = convert(mediapipe, tmp_path / "dying_local", executor=local_dying)
+    assert [p for p, _ in same.failures] == crashed
+    _same(tmp_path / "dying", tmp_path / "dying_local")

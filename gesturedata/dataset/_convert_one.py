@@ -181,7 +181,7 @@ def recording_names(paths: Sequence[Path]) -> list[str]:
     return out
 
 
-_NEVER_SKIPPED = (*ANIMATION_SUFFIXES, ".mcap", ".bag", ".db3")
+_NEVER_SKIPPED = (*ANIMATION_SUFFIXES, ".mcap", ".bag", ".db3", ".bvh")
 
 
 def not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:

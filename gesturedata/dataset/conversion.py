@@ -13,6 +13,7 @@ another process wrote meanwhile unless ``force``.
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -130,6 +131,9 @@ class ConvertSummary:
     tracebacks
         ``(path, traceback)`` for each file that failed with an internal error (a bug, not a
         problem of the file).
+    write_s
+        Wall seconds this process spent writing the dataset (streaming each recording in, then
+        the final files): the serial part of a conversion, whatever the executor.
     """
 
     out: Path | None
@@ -149,6 +153,7 @@ class ConvertSummary:
     executor: str = "local"
     wall_s: tuple[float, ...] = ()
     tracebacks: tuple[tuple[str, str], ...] = ()
+    write_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """The summary as a JSON-ready dict."""
@@ -169,6 +174,7 @@ class ConvertSummary:
             "executor": self.executor,
             "warnings": list(self.warnings),
             "task_wall_s": list(self.wall_s),
+            "write_s": self.write_s,
         }
 
 
@@ -304,7 +310,7 @@ def convert(
     info: list[dict[str, Any]] = []
     walls: list[float] = []
     dropped = 0
-    cpu_s = 0.0
+    cpu_s = write_s = 0.0
     try:
         with (
             streaming_dataset(target, unit_length=unit_length, stride=stride, force=force) as ds,
@@ -325,7 +331,9 @@ def convert(
                         tracebacks.append((str(f), out_.error.traceback))
                 else:
                     speaker = speakers[i] if speakers is not None else names[i]
+                    t0 = time.perf_counter()
                     dropped += _add(ds, out_, names[i], speaker, f, info)
+                    write_s += time.perf_counter() - t0
                 if on_file is not None:
                     pairs = tuple((w.kind, w.message) for w in out_.warnings)
                     on_file(FileReport(str(f), out_.error is None, reason, pairs))
@@ -338,7 +346,9 @@ def convert(
             if not info:
                 lines = "\n".join(f"  {p}: {r}" for p, r in [*failures, *skipped])
                 raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
+            t0 = time.perf_counter()
             ds.finish(params, {"warnings": warns})
+            write_s += time.perf_counter() - t0
             clipped = dict(ds.clipped)
     finally:
         if own:
@@ -361,6 +371,7 @@ def convert(
         executor=ex.name,
         wall_s=tuple(walls),
         tracebacks=tuple(tracebacks),
+        write_s=write_s,
     )
 
 

@@ -10,7 +10,8 @@ Every executor offers the same small API (:class:`Executor`):
     warnings are captured in :attr:`Outcome.warnings`. ``stream.cancel()``, leaving a ``with``
     block, or an exception (Ctrl-C) while waiting stops the tasks not yet done.
 ``executor.map(fn, tasks)`` / ``executor(fn, tasks)``
-    The same as a plain ``map``: values in order, :class:`TaskFailedError` at the first failure. An
+    The same as a plain ``map``: values in order, the first failed task's exception raised
+    (:class:`TaskFailedError` for a dead worker). An
     executor is therefore an injectable ``map_fn(fn, tasks)`` for any stage whose work is a pure
     function of (task, seed) — put the seed in the task.
 

@@ -11,6 +11,8 @@ printed by the process that ran it.
 from __future__ import annotations
 
 import abc
+import dataclasses
+import pickle
 import time
 import traceback
 import warnings
@@ -70,6 +72,8 @@ class TaskError:
         The formatted traceback from the process that ran the task ("" for a dead worker).
     attempts
         Times the task was started.
+    exception
+        The exception itself, when it survives pickling (None for a dead worker).
     """
 
     kind: str
@@ -78,6 +82,7 @@ class TaskError:
     field: str | None = None
     traceback: str = ""
     attempts: int = 1
+    exception: BaseException | None = dataclasses.field(default=None, compare=False, repr=False)
 
     def __str__(self) -> str:
         return f"{self.kind}: {self.message}"
@@ -125,8 +130,12 @@ class Outcome(Generic[R]):
         return self.error is None
 
     def result(self) -> R:
-        """The value, or :class:`TaskFailedError` for a failed task."""
+        """The value; for a failed task, its exception raised again here (as the built-in
+        ``map`` would), or :class:`TaskFailedError` when there is none to raise (a dead worker,
+        an exception that does not pickle)."""
         if self.error is not None:
+            if self.error.exception is not None:
+                raise self.error.exception
             raise TaskFailedError(self.index, self.error)
         return self.value  # type: ignore[return-value]
 
@@ -151,6 +160,7 @@ def run_task(fn: Callable[[Any], Any], index: int, task: Any) -> Outcome[Any]:
                 user_error=isinstance(err, GestureDataError),
                 field=getattr(err, "field", None) if isinstance(err, GestureDataError) else None,
                 traceback="".join(traceback.format_exception(err)),
+                exception=_picklable(err),
             )
     return Outcome(
         index=index,
@@ -160,6 +170,15 @@ def run_task(fn: Callable[[Any], Any], index: int, task: Any) -> Outcome[Any]:
         cpu_s=time.process_time() - cpu0,
         wall_s=time.perf_counter() - wall0,
     )
+
+
+def _picklable(err: BaseException) -> BaseException | None:
+    """``err`` when it survives a pickle round trip (to travel back from a worker), else None."""
+    try:
+        pickle.loads(pickle.dumps(err))
+    except Exception:
+        return None
+    return err
 
 
 class TaskStream(Iterator[Outcome[R]]):
@@ -205,8 +224,8 @@ class Executor(abc.ABC):
     ``fn`` and the tasks must pickle (a module-level function, a picklable callable object);
     with Ray, the module defining ``fn`` must be importable on every node.
 
-    An executor is also a plain map function, ``executor(fn, tasks) -> list`` (raising
-    :class:`TaskFailedError` for the first failed task), so code that takes an injectable
+    An executor is also a plain map function, ``executor(fn, tasks) -> list`` (raising the
+    first failed task's exception), so code that takes an injectable
     ``map_fn(fn, tasks)`` runs on any executor unchanged.
     """
 
@@ -240,8 +259,9 @@ class Executor(abc.ABC):
         """
 
     def map(self, fn: Callable[[T], R], tasks: Iterable[T]) -> Iterator[R]:
-        """``fn(task)`` for every task, in order; :class:`TaskFailedError` at the first failure
-        (the tasks not yet finished are cancelled)."""
+        """``fn(task)`` for every task, in order, like the built-in ``map``: the first failed
+        task's exception is raised here (:class:`TaskFailedError` when it cannot be), and the
+        tasks not yet finished are cancelled."""
         with self.map_ordered(fn, tasks) as stream:
             for out in stream:
                 yield out.result()

@@ -55,7 +55,7 @@ def test_outcomes_in_input_order_with_failures_and_warnings_as_data(workers):
     assert all(o.error.kind == "ValueError" and "no " in o.error.message for o in outs if not o.ok)
     assert [o.index for o in outs if o.warnings] == [0, 5, 15]  # 10 fails before it warns
     assert outs[5].warnings[0].kind == "UserWarning"
-    with pytest.raises(TaskFailedError, match="task 3 failed: ValueError: no 3"):
+    with pytest.raises(ValueError, match="no 3"):  # as the built-in map would raise it
         LocalExecutor(workers)(_work, range(5))
     assert LocalExecutor(workers)(_work, [1, 2, 4]) == [_expected(x) for x in (1, 2, 4)]
 
@@ -72,6 +72,8 @@ def test_a_task_whose_worker_dies_is_retried_and_one_that_always_kills_it_fails(
     assert [o.value for o in outs if o.ok] == [t.upper() for t in tasks if t != "t2"]
     (dead,) = [o for o in outs if not o.ok]
     assert dead.index == 2 and dead.error.kind == WORKER_DIED and dead.error.attempts == 3
+    with pytest.raises(TaskFailedError, match="task 2 failed: WorkerDied"):
+        always(str.upper, tasks)
 
 
 def _children(pid: int) -> set[int]:

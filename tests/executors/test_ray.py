@@ -4,6 +4,7 @@ like local ones. Skipped only where Ray is not installed."""
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 from pathlib import Path
@@ -73,7 +74,7 @@ def test_convert_on_ray_equals_local_byte_for_byte(ray_instance, demo, mediapipe
     assert res.exit_code == 0, res.output
     _same(tmp_path / "local", tmp_path / "ray")
     assert local.files == 6 and not local.failures and len(local.skipped) == 3
-    assert '"executor": "ray"' in res.output
+    assert json.loads(res.stdout)["executor"] == "ray"  # stdout: the JSON document only
 
 
 def test_a_task_whose_worker_dies_is_retried_and_gives_the_same_dataset(
@@ -110,3 +111,21 @@ def test_failing_files_are_listed_as_failed_like_local(ray_instance, mediapipe, 
     same = convert(mediapipe, tmp_path / "dying_local", executor=local_dying)
     assert [p for p, _ in same.failures] == crashed
     _same(tmp_path / "dying", tmp_path / "dying_local")
+
+
+def _bootstrap_mean(task: tuple[int, int]) -> float:
+    """A pure function of (task, seed), as the evaluation's bootstrap draws are."""
+    import numpy as np
+
+    n, seed = task
+    x = np.random.default_rng(12345).normal(size=n)
+    return float(x[np.random.default_rng(seed).integers(0, n, n)].mean())
+
+
+def test_an_executor_is_a_drop_in_map_function(ray_instance):
+    tasks = [(500, seed) for seed in range(16)]
+    expected = list(map(_bootstrap_mean, tasks))  # oracle: the built-in map, in this process
+    assert RayExecutor()(_bootstrap_mean, tasks) == expected
+    assert LocalExecutor(2)(_bootstrap_mean, tasks) == expected
+    with pytest.raises(TypeError):  # a task's exception reaches the caller as map's would
+        RayExecutor()(_bootstrap_mean, [(5, 1), (5, "x")])

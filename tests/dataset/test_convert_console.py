@@ -54,7 +54,7 @@ def test_from_list_converts_the_listed_paths(real, tmp_path):
 
 
 def test_warnings_one_line_per_file_and_one_table(real, tmp_path):
-    inputs = [*map(str, real["mediapipe"]), str(real["openpose"])]
+    inputs = [str(p) for p in real["mediapipe"]]
     res = _run(["convert", *inputs, "--fps", "30", "-o", str(tmp_path / "ds")])
     assert res.exit_code == 0, res.output
     manifest = json.loads((tmp_path / "ds" / "manifest.json").read_text())

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from gesturedata.ingest._bvh import expand_bvh_folders
 from gesturedata.ingest._common import KEYPOINTS_SCHEMA
 from gesturedata.ingest._formats import SUPPORTED_FORMATS
 from gesturedata.ingest._inspect import InspectResult, TopicInfo
@@ -30,6 +31,7 @@ __all__ = [
     "SUPPORTED_FORMATS",
     "InspectResult",
     "TopicInfo",
+    "expand_bvh_folders",
     "inspect",
     "keypoints_json",
     "read",

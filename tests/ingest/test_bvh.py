@@ -213,9 +213,16 @@ def test_fk_matches_a_matrix_chain(bvh_dir: Path, name: str) -> None:
         "odd_blank_lines_tabs_2frames__bvhio_example.bvh",
     ],
 )
-def test_fk_matches_bvhio(bvh_dir: Path, name: str) -> None:
+def test_fk_matches_bvhio(bvh_dir: Path, name: str, tmp_path: Path) -> None:
     bvhio = pytest.importorskip("bvhio")
     path = bvh_dir / name
+    text = path.read_text()
+    head, _, tail = text.partition("Frame Time:")
+    rows = [ln for ln in tail.splitlines()[1:] if ln.strip()]
+    if len(rows) > 120:  # bvhio reads ~100 frames/s here: a prefix of the clip
+        path = tmp_path / name
+        head = re.sub(r"Frames:\s*\d+", "Frames: 120", head)
+        path.write_text(head + "Frame Time:" + tail.splitlines()[0] + "\n" + "\n".join(rows[:120]))
     bvh = parse_bvh(path)
     assert not additive_position_joints(bvh.hierarchy, bvh.motion)
     root = bvhio.readAsHierarchy(str(path))

@@ -62,7 +62,7 @@ SOLVER_DEFAULTS: dict[str, float] = {
     "max_iter": 60,  # Gauss–Newton steps
     "grid_step_deg": 30.0,  # ShoulderPitch grid of the third start
     "grid_cost": 0.02,  # ... tried where both branch starts cost more (about 8° of one segment)
-    "tie_cost": 1e-6,  # warm start kept if within this cost and nearer the previous frame
+    "tie_cost": 0.005,  # warm start kept if within this cost (about 4°) and nearer the previous frame
 }
 """Parameters of the limit-aware solver and their defaults (recorded in provenance)."""
 
@@ -258,7 +258,7 @@ def _warm_sweeps(
     max_iter: int,
     tie: float,
     info: SolveInfo,
-    sweeps: int = 2,
+    sweeps: int = 50,
     jump: float = 0.25,
 ) -> tuple[F64, F64, BoolArr]:
     """Start each constrained frame that jumps from the previous frame's solution (more than

@@ -81,7 +81,7 @@ def arm(
     if valid.any():
         if solver == "limit_aware":
             sp = {k: p[k] for k in SOLVER_DEFAULTS}
-            qla, info = solve_arm(u_t, f_t, model, side, None, sp)
+            qla, info = solve_arm(u_t, f_t, model, side, None, sp, times[valid])
             if method != "closed_form":
                 qv = _method(sv, ev, wv, side, model, method, times[valid], p)
                 # keep the method's own angles where they are inside the limits

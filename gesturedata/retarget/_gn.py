@@ -145,10 +145,21 @@ def _solve4(h: list[list[F64]], g: list[F64]) -> list[F64]:
 
 
 def gauss_newton(
-    pb: Problem, x0: F64, ut: fk.Vec, ft: fk.Vec, max_iter: int
+    pb: Problem,
+    x0: F64,
+    ut: fk.Vec,
+    ft: fk.Vec,
+    max_iter: int,
+    box: tuple[F64, F64] | None = None,
 ) -> tuple[F64, F64, BoolArr, int]:
-    """Projected damped Gauss–Newton from (N, 4) box starts ``x0``; returns x, cost, converged."""
-    x = np.clip(x0, pb.xlo, pb.xhi)
+    """Projected damped Gauss–Newton from (N, 4) box starts ``x0``; returns x, cost, converged.
+
+    ``box``: optional per-frame (N, 4) lower and upper bounds of ``x`` (inside the limits);
+    default the limits.
+    """
+    xlo = np.broadcast_to(pb.xlo, x0.shape) if box is None else box[0]
+    xhi = np.broadcast_to(pb.xhi, x0.shape) if box is None else box[1]
+    x = np.clip(x0, xlo, xhi)
     cost = pb.cost(x, ut, ft)
     n = x.shape[0]
     converged = np.zeros(n, dtype=bool)
@@ -158,14 +169,14 @@ def gauss_newton(
         if act.size == 0:
             break
         steps += 1
-        xa = x[act]
+        xa, lo_a, hi_a = x[act], xlo[act], xhi[act]
         uta: fk.Vec = (ut[0][act], ut[1][act], ut[2][act])
         fta: fk.Vec = (ft[0][act], ft[1][act], ft[2][act])
         hess, grad = pb.normal_equations(xa, uta, fta)
         free = [
             ~(
-                ((xa[:, k] <= pb.xlo[k] + 1e-12) & (grad[k] > 0))
-                | ((xa[:, k] >= pb.xhi[k] - 1e-12) & (grad[k] < 0))
+                ((xa[:, k] <= lo_a[:, k] + 1e-12) & (grad[k] > 0))
+                | ((xa[:, k] >= hi_a[:, k] - 1e-12) & (grad[k] < 0))
             )
             for k in range(4)
         ]
@@ -178,7 +189,7 @@ def gauss_newton(
         best_x, best_c = xa.copy(), cost[act].copy()
         todo = np.arange(act.size)
         for a in (1.0, 0.5, 0.2, 0.05):
-            xt = np.clip(xa[todo] + a * step[todo], pb.xlo, pb.xhi)
+            xt = np.clip(xa[todo] + a * step[todo], lo_a[todo], hi_a[todo])
             ct = pb.cost(xt, take(uta, todo), take(fta, todo))
             better = ct < best_c[todo]
             best_x[todo[better]] = xt[better]

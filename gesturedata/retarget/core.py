@@ -126,6 +126,12 @@ def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str, solve
             field="forearm_weight",
             value=0,
         )
+    if not (isinstance(p["reach_sweeps"], int) and p["reach_sweeps"] >= 0):
+        raise RetargetError(
+            f"reach_sweeps must be an integer >= 0, got {p['reach_sweeps']!r}",
+            field="reach_sweeps",
+            value=p["reach_sweeps"],
+        )
     if not (isinstance(p["max_iter"], int) and p["max_iter"] >= 1):
         raise RetargetError(
             f"max_iter must be an integer >= 1, got {p['max_iter']!r}",

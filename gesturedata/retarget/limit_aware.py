@@ -26,9 +26,13 @@ How:
    shoulder clipped and the elbow solved again for the clipped shoulder, and the best of a coarse
    ShoulderPitch grid (ShoulderRoll and elbow fitted for each value), so the global minimum is
    found where the closed-form branch is the wrong one (arm raised sideways, forearm up).
-3. **Warm start.** Up to two sweeps start each constrained frame that jumps (more than 0.25 rad
-   summed over the joints) from the previous frame's solution; it replaces the frame's
-   solution when it is lower, or within ``tie_cost`` and nearer the previous frame (continuity).
+3. **Warm start.** Sweeps (vectorised; repeated on the frames after a changed one, at most 50)
+   start each constrained frame that jumps (more than 0.25 rad summed over the joints) from the
+   previous frame's solution; it replaces the frame's solution when it is lower, or within
+   ``tie_cost`` (0.005, about 4° on one segment) and nearer the previous frame (hysteresis).
+   Opt-in (``reach_sweeps`` > 0 and frame times given): a frame whose solution still moves faster
+   than the velocity limits allow is solved again inside the box the robot can reach from the
+   previous frame, for up to ``reach_sweeps`` sweeps.
 4. **Fallback.** A frame still iterating after ``max_iter`` steps counts as not converged; if its
    cost is not below the clipped closed form's, the clipped closed form is used. Never NaN.
 
@@ -62,7 +66,8 @@ SOLVER_DEFAULTS: dict[str, float] = {
     "max_iter": 60,  # Gauss–Newton steps
     "grid_step_deg": 30.0,  # ShoulderPitch grid of the third start
     "grid_cost": 0.02,  # ... tried where both branch starts cost more (about 8° of one segment)
-    "tie_cost": 0.005,  # warm start kept if within this cost (about 4°) and nearer the previous frame
+    "reach_sweeps": 0,  # > 0: re-solve frames that move too fast within reach (sweeps, opt-in)
+    "tie_cost": 0.005,  # warm start kept if within this cost (about 4°) and nearer
 }
 """Parameters of the limit-aware solver and their defaults (recorded in provenance)."""
 
@@ -143,6 +148,7 @@ def solve_arm(
     side: str,
     fallback_q: F64 | None = None,
     params: dict[str, Any] | None = None,
+    times: F64 | None = None,
 ) -> tuple[F64, SolveInfo]:
     """In-limit arm joints minimising the weighted direction error (module docstring), per frame.
 
@@ -159,6 +165,9 @@ def solve_arm(
         with its exact elbow, each joint clipped (coupled limit included).
     params
         Overrides of :data:`SOLVER_DEFAULTS`.
+    times
+        (T,) seconds of the frames: with them, a constrained frame whose solution moves faster
+        than the velocity limits allow from the previous frame's is solved again within reach.
 
     Returns
     -------
@@ -210,9 +219,43 @@ def solve_arm(
         xc, cc, convc, it2 = gauss_newton(pb, x0, uc, fc, int(p["max_iter"]))
         info.iterations += it + it2
         out[idx] = pb.to_q(xc)
+        reach = None
+        n_reach = int(p["reach_sweeps"])
+        if n_reach and times is not None and times.shape[0] == out.shape[0] > 1:
+            names = [f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw")]
+            vmax = robot.limits(names)[2]
+            dt = np.diff(np.asarray(times, dtype=np.float64), prepend=-np.inf)
+            reach = np.minimum(vmax[None, :] * dt[:, None], 4 * np.pi)
         xc, cc, convc = _warm_sweeps(
-            pb, out, idx, xc, cc, convc, uc, fc, int(p["max_iter"]), float(p["tie_cost"]), info
+            pb,
+            out,
+            idx,
+            xc,
+            cc,
+            convc,
+            uc,
+            fc,
+            int(p["max_iter"]),
+            float(p["tie_cost"]),
+            info,
+            None,
         )
+        if reach is not None:
+            xc, cc, convc = _warm_sweeps(
+                pb,
+                out,
+                idx,
+                xc,
+                cc,
+                convc,
+                uc,
+                fc,
+                int(p["max_iter"]),
+                float(p["tie_cost"]),
+                info,
+                reach,
+                sweeps=n_reach,
+            )
         # fallback: a start that did not converge and is no better than the clipped closed form
         fb = _clipped_closed_form(cands, idx, pb) if fallback_q is None else fallback_q[idx]
         fb_cost = pb.cost(pb.to_x(fb), uc, fc)
@@ -258,25 +301,51 @@ def _warm_sweeps(
     max_iter: int,
     tie: float,
     info: SolveInfo,
+    reach: F64 | None,
     sweeps: int = 50,
     jump: float = 0.25,
 ) -> tuple[F64, F64, BoolArr]:
-    """Start each constrained frame that jumps from the previous frame's solution (more than
-    ``jump`` rad summed over the four joints) from that solution; keep the result if lower, or
-    if within ``tie`` and nearer the previous frame."""
+    """Continuity of the constrained frames, in sweeps (each vectorised over frames).
+
+    Without ``reach``: a frame that jumps more than ``jump`` rad (summed) from the previous
+    frame's solution starts again from that solution; the result is kept if lower, or within
+    ``tie`` and nearer. With ``reach`` ((T, 3) largest ShoulderPitch, ShoulderRoll, ElbowYaw
+    change from frame t−1 to t, rad: velocity limit × Δt), a frame whose solution moves further
+    is solved again inside that box around the previous frame's solution (the best pose the
+    robot can reach in time, not a rate-limited copy of an unreachable one). Sweeps repeat on the
+    frames after a changed one, at most ``sweeps`` times.
+    """
     moved = np.ones(out.shape[0], dtype=bool)  # frames whose solution changed last sweep
     for _ in range(sweeps):
         prev = np.maximum(idx - 1, 0)
-        d_old = np.abs(_wrap(out[idx] - out[prev])).sum(axis=1)
-        sub = np.flatnonzero((idx > 0) & (d_old > jump) & moved[prev])
+        step = np.abs(_wrap(out[idx] - out[prev]))
+        if reach is None:
+            far = step.sum(axis=1) > jump
+        else:
+            far = np.any(step[:, :3] > reach[idx, :3] * (1 + 1e-9), axis=1)
+        sub = np.flatnonzero((idx > 0) & far & moved[prev])
         if sub.size == 0:
             break
         prev_q = out[idx[sub] - 1]
-        x, c, conv, it = gauss_newton(pb, pb.to_x(prev_q), take(uc, sub), take(fc, sub), max_iter)
+        box = None
+        if reach is not None:
+            lo = np.tile(pb.xlo, (sub.size, 1))
+            hi = np.tile(pb.xhi, (sub.size, 1))
+            r = reach[idx[sub], :3]
+            lo[:, :3] = np.maximum(lo[:, :3], prev_q[:, :3] - r)
+            hi[:, :3] = np.minimum(hi[:, :3], prev_q[:, :3] + r)
+            box = (lo, hi)
+        x, c, conv, it = gauss_newton(
+            pb, pb.to_x(prev_q), take(uc, sub), take(fc, sub), max_iter, box
+        )
         info.iterations += it
         q_new = pb.to_q(x)
-        d_new = np.abs(_wrap(q_new - prev_q)).sum(axis=1)
-        keep = (c < cc[sub] - tie) | ((c <= cc[sub] + tie) & (d_new < d_old[sub] - 1e-9))
+        if reach is None:
+            d_new = np.abs(_wrap(q_new - prev_q)).sum(axis=1)
+            d_old = step[sub].sum(axis=1)
+            keep = (c < cc[sub] - tie) | ((c <= cc[sub] + tie) & (d_new < d_old - 1e-9))
+        else:
+            keep = np.ones(sub.size, dtype=bool)
         if not keep.any():
             break
         t = sub[keep]

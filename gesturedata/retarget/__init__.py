@@ -3,11 +3,15 @@
 :func:`retarget` maps the arms with a closed-form inverse of the robot's arm chain
 (:mod:`~gesturedata.retarget.arms`; the seed 003 pan-tilt inverse as ``method="pantilt"``), the
 head and hands as seed 000 section 3.2 does (:mod:`~gesturedata.retarget.head`,
-:mod:`~gesturedata.retarget.hands`), fills missing frames without NaN, then clips to the position
-limits (coupled ones included) and the velocity limits, counting clipped frames per joint.
+:mod:`~gesturedata.retarget.hands`), fills missing frames without NaN, then keeps the arms in the
+position limits (coupled ones included) with the limit-aware solver
+(:mod:`~gesturedata.retarget.limit_aware`, the in-limit pose of least shape error; or
+``solver="closed_form"``: each joint clipped on its own) and applies the velocity limits,
+counting clipped frames per joint and measuring the shape error per arm
+(:mod:`~gesturedata.retarget.shape`).
 
 Public names: ``retarget``, ``arm_angles``, ``DEFAULTS``, ``KNOWN_METHODS``, ``KNOWN_HEADS``,
-``SUPPORTED_LAYOUTS``.
+``KNOWN_SOLVERS``, ``SUPPORTED_LAYOUTS``.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from gesturedata.retarget.core import (
     DEFAULTS,
     KNOWN_HEADS,
     KNOWN_METHODS,
+    KNOWN_SOLVERS,
     SUPPORTED_LAYOUTS,
     retarget,
 )
@@ -25,6 +30,7 @@ __all__ = [
     "DEFAULTS",
     "KNOWN_HEADS",
     "KNOWN_METHODS",
+    "KNOWN_SOLVERS",
     "SUPPORTED_LAYOUTS",
     "arm_angles",
     "retarget",

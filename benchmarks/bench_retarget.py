@@ -85,6 +85,12 @@ def main() -> bool:
         t2 = time.perf_counter()
         best_rt, best_fk = min(best_rt, t1 - t0), min(best_fk, t2 - t1)
     total = best_rt + best_fk
+    best_cf = np.inf  # same-run baseline: the closed-form solver (each joint clipped alone)
+    for _ in range(3):
+        t0 = time.perf_counter()
+        retarget(seq, solver="closed_form")
+        best_cf = min(best_cf, time.perf_counter() - t0)
+    counts = traj.provenance.steps[-1]["solver_counts"]
     if not (np.isfinite(traj.q).all() and np.isfinite(fk["LHand"]).all()):
         print("   non-finite joint values or FK positions")
         return False
@@ -98,6 +104,12 @@ def main() -> bool:
     print(
         f"   baseline (float64 copy of the keypoints): {baseline:.4f} s; "
         f"ratio {total / baseline:.0f}×"
+    )
+    print(
+        f"   retarget limit-aware {best_rt:.3f} s vs closed form {best_cf:.3f} s "
+        f"(ratio {best_rt / best_cf:.2f}); constrained frames "
+        f"{ {k: v['constrained_frames'] for k, v in counts.items()} }, "
+        f"{sum(v['constrained_s'] for v in counts.values()):.3f} s in them"
     )
     print(f"   clipped joint-frames: {clipped}; load average {os.getloadavg()[0]:.1f}")
     return total < TARGET_S

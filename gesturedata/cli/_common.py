@@ -168,3 +168,35 @@ def progress(
 
     disable = quiet or not sys.stderr.isatty()
     yield from tqdm(items, desc=desc, total=total, disable=disable, file=sys.stderr, leave=False)
+
+
+def executor_options(fn: F) -> F:
+    """``--executor local|ray`` and ``--ray-address``: where a stage's tasks run (parameters
+    ``executor`` and ``ray_address``); see :mod:`gesturedata.executors`."""
+    fn = click.option(
+        "--ray-address",
+        default=None,
+        metavar="ADDRESS|auto",
+        help="Ray cluster to attach to (default: $GESTUREDATA_RAY_ADDRESS, else a new local Ray).",
+    )(fn)
+    fn = click.option(
+        "--executor",
+        type=click.Choice(["local", "ray"]),
+        default="local",
+        show_default=True,
+        help="Where the tasks run: this process, or Ray Core tasks (extra gesturedata[ray]); "
+        "the numbers are the same.",
+    )(fn)
+    return fn
+
+
+def map_function(executor: str, ray_address: str | None) -> tuple[Callable[..., Any], Any]:
+    """``(map_fn, executor or None)`` for ``--executor``/``--ray-address``: the built-in
+    :func:`map` for ``local`` without an address, else the executor's ordered map (the caller
+    closes the executor)."""
+    if executor == "local" and ray_address is None:
+        return map, None
+    from gesturedata.executors import get_executor
+
+    ex = get_executor(executor, address=ray_address)
+    return ex.map, ex

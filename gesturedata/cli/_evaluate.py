@@ -13,9 +13,11 @@ import click
 
 from gesturedata.cli._common import (
     emit_json,
+    executor_options,
     force_option,
     json_default,
     json_option,
+    map_function,
     nan_to_none,
     quiet_option,
     refuse_existing,
@@ -151,6 +153,7 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     default="full",
     show_default=True,
 )
+@executor_options
 @force_option
 @json_option
 @quiet_option
@@ -159,7 +162,8 @@ def command(
     split_method: str, split_fraction: float, test_speakers: tuple[str, ...],
     write_train_part: Path | None, transition: str, spaces: tuple[str, ...], default_space: str,
     sanity: bool, seed: int, repeats: int, bootstrap: int, n_components: int,
-    covariance_type: str, force: bool, as_json: bool, quiet: bool,
+    covariance_type: str, executor: str, ray_address: str | None, force: bool, as_json: bool,
+    quiet: bool,
 ) -> None:  # fmt: skip
     """Score each system against the held-out human test part (Tables 1 and 2, the sanity
     battery with --sanity, the pairwise table and the memorisation check)."""
@@ -240,9 +244,20 @@ def command(
     def bar(items: Iterable[Any], desc: str, total: int) -> Iterable[Any]:
         return progress(items, desc=desc, total=total, quiet=quiet or as_json)
 
-    result = evaluate_systems(
-        split, systems, ref, protocol, reference_description=ref_desc, progress=bar
-    )
+    map_fn, ex = map_function(executor, ray_address)
+    try:
+        result = evaluate_systems(
+            split,
+            systems,
+            ref,
+            protocol,
+            reference_description=ref_desc,
+            progress=bar,
+            map_fn=map_fn,
+        )
+    finally:
+        if ex is not None:
+            ex.close()
     doc = result.to_dict()
     with atomic_file(output) as tmp:
         text = json.dumps(nan_to_none(doc), indent=2, default=json_default, allow_nan=False)

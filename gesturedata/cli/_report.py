@@ -8,7 +8,13 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option, quiet_option
+from gesturedata.cli._common import (
+    emit_json,
+    executor_options,
+    json_option,
+    map_function,
+    quiet_option,
+)
 
 __all__ = ["bar_factory", "command"]
 
@@ -54,9 +60,18 @@ def bar_factory(quiet: bool) -> Callable[[str, int], Callable[[int, int], None] 
     help="Output folder.",
 )
 @click.option("--no-audits", is_flag=True, help="Skip the rerun audits.")
+@executor_options
 @json_option
 @quiet_option
-def command(config_path: Path, output: Path, no_audits: bool, as_json: bool, quiet: bool) -> None:
+def command(
+    config_path: Path,
+    output: Path,
+    no_audits: bool,
+    executor: str,
+    ray_address: str | None,
+    as_json: bool,
+    quiet: bool,
+) -> None:
     """Recordings → dataset → generators → evaluation → report.html."""
     from gesturedata.report import load_config, run_report
 
@@ -66,9 +81,19 @@ def command(config_path: Path, output: Path, no_audits: bool, as_json: bool, qui
         if not quiet:
             click.echo(msg, err=True)
 
-    result = run_report(
-        config, output, say=say, audits=not no_audits, progress=bar_factory(quiet or as_json)
-    )
+    map_fn, ex = map_function(executor, ray_address)
+    try:
+        result = run_report(
+            config,
+            output,
+            say=say,
+            audits=not no_audits,
+            progress=bar_factory(quiet or as_json),
+            map_fn=map_fn,
+        )
+    finally:
+        if ex is not None:
+            ex.close()
     doc = result.document
     if as_json:
         failed_names = [n for n, s in doc["systems"].items() if s.get("status") != "ok"]

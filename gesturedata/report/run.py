@@ -22,7 +22,7 @@ import platform
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import asdict, dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -142,6 +142,7 @@ def run_report(
     say: Callable[[str], None] = lambda _msg: None,
     audits: bool = True,
     progress: ProgressFactory | None = None,
+    map_fn: Callable[..., Iterable[Any]] = map,
 ) -> ReportResult:
     """Run every stage and write the report into ``out``.
 
@@ -157,6 +158,10 @@ def run_report(
         Write a rerun audit per system.
     progress
         Progress bars for GAN epochs and the evaluation (the CLI passes tqdm bars on a TTY).
+    map_fn
+        ``map_fn(fn, tasks)`` for the evaluation's tasks (per-system measures, feature-space
+        fits and bootstrap draws): the built-in :func:`map`, or an executor's ordered map
+        (``--executor ray``); the numbers do not depend on it.
     """
     from gesturedata import __version__
 
@@ -164,7 +169,9 @@ def run_report(
     out.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".report-partial-", dir=out))
     try:
-        document = _run_stages(config, tmp, say=say, audits=audits, progress=progress)
+        document = _run_stages(
+            config, tmp, say=say, audits=audits, progress=progress, map_fn=map_fn
+        )
         document.gesturedata_version = __version__
         from gesturedata.report.render import write_html, write_markdown, write_tables
 
@@ -204,6 +211,7 @@ def _run_stages(
     say: Callable[[str], None],
     audits: bool,
     progress: ProgressFactory | None,
+    map_fn: Callable[..., Iterable[Any]] = map,
 ) -> ReportDocument:
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.evaluation import (
@@ -317,7 +325,13 @@ def _run_stages(
         )
         bar = _bar_wrapper(progress)
         ev = evaluate_systems(
-            split, systems, reference, protocol, reference_description=ref_desc, progress=bar
+            split,
+            systems,
+            reference,
+            protocol,
+            reference_description=ref_desc,
+            progress=bar,
+            map_fn=map_fn,
         )
     results = dict(ev.systems)
     for gen, n in received.items():

@@ -1,26 +1,27 @@
-"""Fused EM iteration of a ``full``-covariance Gaussian mixture over cache-sized row blocks.
-
-One pass over the samples per EM iteration: for every block of ``m`` samples the E-step at the
-current parameters (log densities, log-sum-exp, responsibilities) and the M-step sums that the
-next parameters need are computed while the block is in cache, so no (N, K) or (N, K, D) array
-is built and nothing of size N is allocated per iteration.
+"""Blocked, threaded EM kernels of a ``full``-covariance Gaussian mixture.
 
 The samples are held centred with a column of ones appended, ``X1 = [X, 1]`` (N, D + 1), built
-once per fit. Per block:
+once per fit, with the responsibilities (N, K): nothing else of size N is allocated per
+iteration, and no (N, K, D) array is ever built. Rows are processed in blocks of ``_BLOCK``
+while they are in cache:
 
-- the whitened residuals of all K components are one matrix product, ``Y = X1_b @ S`` with ``S``
-  (D + 1, K*D) stacking ``[[U_1 ... U_K], [-mu_1 U_1 ... -mu_K U_K]]``; the squared Mahalanobis
-  distances are the sums of squares of each component's D columns of ``Y`` (the quadratic form as
-  one product on whitened data, as scikit-learn computes it one component at a time);
-- every sufficient statistic of the M-step is one more product, ``X1_b^T @ (r ⊗ X1_b)`` of shape
-  (D + 1, K*(D + 1)), whose K (D + 1) x (D + 1) blocks are ``[[sum r x x^T, sum r x],
-  [sum r x^T, sum r]]``: second moments, first moments and masses together.
+- E-step: the whitened residuals of all K components are one matrix product per block,
+  ``Y = X1_b @ S`` with ``S`` (D + 1, K*D) stacking ``[[U_1 ... U_K], [-mu_1 U_1 ... -mu_K U_K]]``;
+  the squared Mahalanobis distances are the sums of squares of each component's D columns of ``Y``
+  (the quadratic form as one product on whitened data, as scikit-learn computes it one component
+  at a time), then log-sum-exp and the responsibilities, written in place. Responsibilities below
+  ``exp(_LOG_TINY)`` of a row's largest are stored as 0: subnormal numbers make every later
+  product slow, and they change no sum by a representable amount.
+- M-step: a component whose responsibilities are sparse sums ``r x x^T`` over its active rows
+  (one symmetric rank-k update); the others take ``X1_b^T @ (r ⊗ X1_b)`` per block, one product
+  of shape (D + 1, K'*(D + 1)) whose K' blocks hold ``[[sum r x x^T, sum r x], [.., sum r]]``.
 
 Threads: the rows are cut into chunks of ``_CHUNK`` samples (a fixed size, so the sums do not
 depend on the thread count); ``n_threads`` Python threads take chunks, each calling BLAS single
 threaded (the caller limits BLAS with ``threadpoolctl``) on its own buffers. Many small BLAS calls
-that each fork and join a BLAS thread team are slow on a loaded machine; one team member per
-chunk is not. The per-chunk sums are added in chunk order.
+that each wake a BLAS thread team are slow on a loaded machine; one team member per chunk is not.
+The per-chunk sums are added in chunk order. The caller centres the samples first (see
+:mod:`gesturedata.metrics._gmm_numerics`), so second moments about the origin lose no precision.
 """
 
 from __future__ import annotations
@@ -34,7 +35,9 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["FullEM", "parameters_from_moments"]
+from gesturedata.metrics._gmm_numerics import _SPARSE_RESP
+
+__all__ = ["FullEM"]
 
 F64 = NDArray[np.float64]
 
@@ -43,6 +46,8 @@ _BLOCK: Final = 256
 stay within ~2 MB (fastest of 128-2048 on a Skylake-X core)."""
 _CHUNK: Final = 16 * _BLOCK
 """Samples per unit of work of a thread (and per partial sum)."""
+_LOG_TINY: Final = -690.0
+"""Responsibilities below ``exp(-690)`` (~1e-300) of a row's largest are set to 0."""
 
 
 def _per_thread_blas_limit() -> Callable[[], None] | None:
@@ -68,7 +73,6 @@ class _Buffers:
 
     def __init__(self, m: int, k: int, d: int) -> None:
         self.y = np.empty((m, k * d))
-        self.log_prob = np.empty((m, k))
         self.weighted = np.empty((m, k, d + 1))
         self.part = np.empty((d + 1, k * (d + 1)))
 
@@ -103,6 +107,10 @@ class FullEM:
             else None
         )
         self._local = threading.local()
+        self.resp = np.empty((n, self.n_components))
+        """Responsibilities (N, K) of the last E-step."""
+        self.resp = np.empty((n, self.n_components))
+        """Responsibilities (N, K) of the last E-step."""
 
     @property
     def centred(self) -> F64:
@@ -128,47 +136,43 @@ class FullEM:
             self._local.buf = buf
         return buf
 
-    def _map(self, work: Callable[[tuple[int, int]], tuple[float, F64]]) -> tuple[float, F64]:
-        results: Iterator[tuple[float, F64]] = (
+    def _map(
+        self, work: Callable[[tuple[int, int]], tuple[float, F64 | None]]
+    ) -> tuple[float, F64]:
+        results: Iterator[tuple[float, F64 | None]] = (
             map(work, self._chunks) if self._pool is None else self._pool.map(work, self._chunks)
         )
-        total, moments = 0.0, None
-        for part_total, part in results:  # chunk order: independent of the thread count
+        total, moments = 0.0, np.zeros(0)
+        for i, (part_total, part) in enumerate(results):  # chunk order: thread-count independent
             total += part_total
-            moments = part if moments is None else moments.__iadd__(part)
-        assert moments is not None
-        k, d = self.n_components, self.n_features
-        return total, moments.reshape(d + 1, k, d + 1).transpose(1, 0, 2)
-
-    def _accumulate(self, buf: _Buffers, resp: F64, xb: F64, out: F64 | None) -> F64:
-        m, k = resp.shape
-        w = buf.weighted[:m]
-        np.multiply(resp[:, :, None], xb[:, None, :], out=w)
-        if out is None:
-            out = xb.T @ w.reshape(m, k * (self.n_features + 1))
-            return out
-        np.matmul(xb.T, w.reshape(m, -1), out=buf.part)
-        out += buf.part
-        return out
+            if part is not None:
+                moments = part if i == 0 else moments.__iadd__(part)
+        return total, moments
 
     def moments(self, resp: F64) -> F64:
-        """M-step sums (K, D + 1, D + 1) from responsibilities ``resp`` (N, K); see the module."""
+        """M-step sums (K', D + 1, D + 1) from responsibilities ``resp`` (N, K'), K' <= K."""
+        d, kk = self.n_features, resp.shape[1]
 
-        def work(span: tuple[int, int]) -> tuple[float, F64]:
+        def work(span: tuple[int, int]) -> tuple[float, F64 | None]:
             buf = self._buffers()
-            out = None
+            out = np.empty((d + 1, kk * (d + 1)))
+            part = buf.part.reshape(-1)[: out.size].reshape(out.shape)
             for start in range(span[0], span[1], _BLOCK):
                 stop = min(start + _BLOCK, span[1])
-                out = self._accumulate(buf, resp[start:stop], self.x1[start:stop], out)
-            assert out is not None
+                m = stop - start
+                xb = self.x1[start:stop]
+                w = buf.weighted.reshape(-1)[: m * kk * (d + 1)].reshape(m, kk, d + 1)
+                np.multiply(resp[start:stop, :, None], xb[:, None, :], out=w)
+                np.matmul(xb.T, w.reshape(m, -1), out=out if start == span[0] else part)
+                if start != span[0]:
+                    out += part
             return 0.0, out
 
-        return self._map(work)[1]
+        _, moments = self._map(work)
+        return moments.reshape(d + 1, kk, d + 1).transpose(1, 0, 2)
 
-    def e_step_moments(
-        self, weights: F64, means: F64, prec_chol: F64, log_det: F64
-    ) -> tuple[float, F64]:
-        """E-step at the given parameters fused with the M-step sums of its responsibilities.
+    def e_step(self, weights: F64, means: F64, prec_chol: F64, log_det: F64, resp: F64) -> float:
+        """E-step at the given parameters: responsibilities into ``resp`` (N, K), in place.
 
         Parameters
         ----------
@@ -176,13 +180,13 @@ class FullEM:
         means : (K, D), in the centred frame
         prec_chol : (K, D, D), upper factors ``U_k`` of the precisions
         log_det : (K,), ``log det U_k``
+        resp : (N, K), overwritten; responsibilities below ``exp(_LOG_TINY)`` of a row's largest
+            are stored as exactly 0 (subnormal numbers would slow every later product).
 
         Returns
         -------
-        total_log_likelihood : float
+        float
             ``sum_n log p(x_n)`` (nats) at the given parameters.
-        moments : ndarray (K, D + 1, D + 1)
-            ``[[sum r x x^T, sum r x], [sum r x^T, sum r]]`` of every component.
         """
         k, d = self.n_components, self.n_features
         stacked = np.empty((d + 1, k * d))
@@ -190,45 +194,56 @@ class FullEM:
         stacked[d] = -np.matmul(means[:, None, :], prec_chol).reshape(k * d)
         const = np.log(weights) + log_det - 0.5 * d * math.log(2.0 * math.pi)
 
-        def work(span: tuple[int, int]) -> tuple[float, F64]:
+        def work(span: tuple[int, int]) -> tuple[float, F64 | None]:
             buf = self._buffers()
-            total, out = 0.0, None
+            total = 0.0
             for start in range(span[0], span[1], _BLOCK):
                 stop = min(start + _BLOCK, span[1])
                 m = stop - start
-                xb = self.x1[start:stop]
                 y = buf.y[:m]
-                np.matmul(xb, stacked, out=y)
+                np.matmul(self.x1[start:stop], stacked, out=y)
                 y3 = y.reshape(m, k, d)
-                log_prob = buf.log_prob[:m]
+                log_prob = resp[start:stop]
                 np.einsum("nkd,nkd->nk", y3, y3, out=log_prob)
                 log_prob *= -0.5
                 log_prob += const
                 top = log_prob.max(axis=1, keepdims=True)
                 log_prob -= top
+                np.copyto(log_prob, -np.inf, where=log_prob < _LOG_TINY)
                 np.exp(log_prob, out=log_prob)
                 norm = log_prob.sum(axis=1, keepdims=True)
                 log_prob /= norm
                 total += float(np.log(norm).sum() + top.sum())
-                out = self._accumulate(buf, log_prob, xb, out)
-            assert out is not None
-            return total, out
+            return total, None
 
-        return self._map(work)
+        return self._map(work)[0]
 
+    def m_step(self, resp: F64, reg_covar: float) -> tuple[F64, F64, F64]:
+        """``nk`` (K,), means (K, D), covariances (K, D, D) from responsibilities (N, K).
 
-def parameters_from_moments(moments: F64, reg_covar: float) -> tuple[F64, F64, F64]:
-    """``nk`` (K,), means (K, D) and covariances (K, D, D) from :class:`FullEM` moments.
-
-    ``nk`` has ``10 * eps`` added (as scikit-learn); covariances are ``sum r x x^T / nk - mu mu^T``
-    symmetrised, with ``reg_covar`` on the diagonal.
-    """
-    d = moments.shape[1] - 1
-    nk = moments[:, d, d] + 10.0 * np.finfo(np.float64).eps
-    means = moments[:, d, :d] / nk[:, None]
-    second = moments[:, :d, :d]
-    cov = second + second.transpose(0, 2, 1)
-    cov *= 0.5 / nk[:, None, None]
-    cov -= means[:, :, None] * means[:, None, :]
-    cov[:, np.arange(d), np.arange(d)] += reg_covar
-    return nk, means, cov
+        As :func:`gesturedata.metrics._gmm_numerics.estimate_parameters`: a component whose
+        responsibilities are sparse (see ``_SPARSE_RESP`` there) sums over its active rows only;
+        the others take the blocked moments of all rows, in threads.
+        """
+        X = self.centred
+        n, d = X.shape
+        nk = resp.sum(axis=0) + 10.0 * np.finfo(np.float64).eps
+        means = (resp.T @ X) / nk[:, None]
+        cov = np.empty((self.n_components, d, d))
+        active = resp > _SPARSE_RESP
+        dense: list[int] = []
+        for j in range(self.n_components):
+            rows = np.flatnonzero(active[:, j])
+            kept = resp[rows, j]
+            if rows.size > n // 2 or nk[j] - kept.sum() > _SPARSE_RESP * nk[j]:
+                dense.append(j)
+                continue
+            b = X[rows] * np.sqrt(kept)[:, None]
+            cov[j] = b.T @ b  # numpy routes A.T @ A to a symmetric rank-k update
+        if dense:
+            second = self.moments(np.ascontiguousarray(resp[:, dense]))[:, :d, :d]
+            cov[dense] = 0.5 * (second + second.transpose(0, 2, 1))
+        cov /= nk[:, None, None]
+        cov -= means[:, :, None] * means[:, None, :]
+        cov[:, np.arange(d), np.arange(d)] += reg_covar
+        return nk, means, cov

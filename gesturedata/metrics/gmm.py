@@ -30,7 +30,7 @@ from threadpoolctl import threadpool_info, threadpool_limits
 from gesturedata._files import atomic_dir
 from gesturedata.errors import ConvergenceWarning, MetricsError, ModelError
 from gesturedata.metrics import _gmm_numerics as nx
-from gesturedata.metrics._gmm_full import FullEM, parameters_from_moments
+from gesturedata.metrics._gmm_full import FullEM
 from gesturedata.metrics._gmm_init import INIT_METHODS, initial_responsibilities
 from gesturedata.metrics._gmm_io import load_model_files, save_model_files
 
@@ -185,9 +185,8 @@ class GaussianMixture:
         n = X.shape[0]
         if weights_init is None or means_init is None or precisions_init is None:
             resp = initial_responsibilities(X, self.n_components, self.init_params, rng)
-            if em is not None and self.init_params == "random":
-                # dense responsibilities: the blocked moments; hard ones: per-component rows
-                nk, means, cov = parameters_from_moments(em.moments(resp), self.reg_covar)
+            if em is not None:
+                nk, means, cov = em.m_step(resp, self.reg_covar)
             else:
                 nk, means, cov = nx.estimate_parameters(
                     X, resp, self.reg_covar, self.covariance_type
@@ -236,10 +235,10 @@ class GaussianMixture:
             self._m_step(X, log_resp)
             return float(log_norm.mean())
         log_det = nx.log_det_cholesky(self.precisions_cholesky_, "full", X.shape[1])
-        total, moments = em.e_step_moments(
-            self.weights_, self.means_, self.precisions_cholesky_, np.asarray(log_det)
+        total = em.e_step(
+            self.weights_, self.means_, self.precisions_cholesky_, np.asarray(log_det), em.resp
         )
-        nk, self.means_, self.covariances_ = parameters_from_moments(moments, self.reg_covar)
+        nk, self.means_, self.covariances_ = em.m_step(em.resp, self.reg_covar)
         self.weights_ = nk / nk.sum()
         self.precisions_cholesky_ = nx.precisions_cholesky_from_covariances(
             self.covariances_, "full", self.reg_covar, self._data_scale

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -129,3 +130,40 @@ def test_an_executor_is_a_drop_in_map_function(ray_instance):
     assert LocalExecutor(2)(_bootstrap_mean, tasks) == expected
     with pytest.raises(TypeError):  # a task's exception reaches the caller as map's would
         RayExecutor()(_bootstrap_mean, [(5, 1), (5, "x")])
+
+
+def _numbers(doc: object, path: str = "") -> dict[str, float]:
+    """Every number of a ``metrics.json`` document by its key path (the run's provenance and
+    timings included: they must agree too, except wall times)."""
+    out: dict[str, float] = {}
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            out |= _numbers(v, f"{path}/{k}")
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            out |= _numbers(v, f"{path}/{i}")
+    elif isinstance(doc, int | float) and not isinstance(doc, bool):
+        out[path] = float(doc)
+    return out
+
+
+def test_evaluate_on_ray_gives_the_local_numbers(ray_instance, tmp_path):
+    """`evaluate --executor ray` maps the per-system measures, the feature-space fits and the
+    bootstrap draws as Ray tasks: every number of metrics.json equals the in-process run's."""
+    sys.path.insert(0, str(ROOT / "tests" / "generators"))
+    from generator_helpers import make_dataset
+
+    human = make_dataset(tmp_path / "human", recordings=2, frames_per_recording=600)
+    other = make_dataset(tmp_path / "other", recordings=2, frames_per_recording=600, first_seed=7)
+    ref = make_dataset(tmp_path / "ref", recordings=2, frames_per_recording=600, first_seed=20)
+    common = ["evaluate", "--reference", str(ref), "--real", str(human), "--system",
+              f"other={other}", "--repeats", "2", "--bootstrap", "20", "--json", "-q"]  # fmt: skip
+    docs = {}
+    for ex in ("local", "ray"):
+        out = tmp_path / f"{ex}.json"
+        res = CliRunner().invoke(_group, [*common, "--executor", ex, "-o", str(out)])
+        assert res.exit_code == 0, res.output
+        docs[ex] = json.loads(out.read_text())
+    local, on_ray = _numbers(docs["local"]), _numbers(docs["ray"])
+    assert local.keys() == on_ray.keys() and len(local) > 50
+    assert {k: v for k, v in on_ray.items() if v != local[k]} == {}

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -123,9 +124,10 @@ def _decode_uniform(
     """Batch decoder for the common case: one layout and space, every present person with all
     K points of the same dimension D and K confidences (frames may hold any number of people,
     none included). Python touches each message and each person once (list comprehensions);
-    the points become one array in a single ``numpy.asarray`` over the batch, which also checks
-    the shape. None when the batch is not of that kind: the general decoder then validates it
-    message by message and says what is wrong."""
+    shapes and number types are checked by C-level ``map``/``set`` passes and the points become
+    one array by a single ``numpy.fromiter`` over the batch. None when the batch is not of
+    that kind: the general decoder then validates it message by message and says what is
+    wrong."""
     if not docs or not all(type(d) is dict for d in docs):
         return None
     try:
@@ -140,17 +142,31 @@ def _decode_uniform(
         people_lists = [d["people"] for d in docs]
         counts = np.fromiter(map(len, people_lists), np.int64, count=len(docs))
         persons = [p for pl in people_lists for p in pl]
-        if not persons:
+        if not persons or set(map(type, persons)) != {dict}:
             return None
-        pts = np.asarray([p["points"] for p in persons], dtype=np.float64)
-        conf = np.asarray([p["confidence"] for p in persons], dtype=np.float64)
+        pts_lists = [p["points"] for p in persons]
+        conf_lists = [p["confidence"] for p in persons]
+        # shapes and types checked with C-level map()/set() passes, then one fromiter each
+        if set(map(type, pts_lists)) != {list} or set(map(len, pts_lists)) != {k}:
+            return None
+        if set(map(type, conf_lists)) != {list} or set(map(len, conf_lists)) != {k}:
+            return None
+        points = list(chain.from_iterable(pts_lists))
+        dims = set(map(len, points)) if set(map(type, points)) == {list} else set()
+        if len(dims) != 1 or not dims <= {2, 3}:
+            return None
+        d = dims.pop()
+        numbers = set(map(type, chain.from_iterable(points)))
+        numbers |= set(map(type, chain.from_iterable(conf_lists)))
+        if not numbers <= {float, int}:
+            return None
+        m = len(persons)
+        pts = np.fromiter(chain.from_iterable(points), np.float64, count=m * k * d)
+        pts = pts.reshape(m, k, d)
+        conf = np.fromiter(chain.from_iterable(conf_lists), np.float64, count=m * k)
+        conf = conf.reshape(m, k)
     except (KeyError, TypeError, ValueError, OverflowError):
         return None
-    if pts.ndim != 3 or pts.shape[1] != k or pts.shape[2] not in (2, 3):
-        return None
-    if conf.shape != pts.shape[:2] or not all(type(p) is dict for p in persons):
-        return None
-    d = int(pts.shape[2])
     p_max = int(counts.max())
     values = np.full((len(docs), p_max, k, d + 1), np.nan)
     rows = np.repeat(np.arange(len(docs)), counts)

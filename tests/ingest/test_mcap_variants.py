@@ -260,3 +260,38 @@ def test_footer_ends_the_linear_scan(tmp_path: Path, payloads: dict) -> None:
     path.write_bytes(data[:end] + data[foot:])
     assert _check_inspect(path, payloads) == "scan"
     _check_read(path, payloads)
+
+
+def test_json_batches_with_varying_people_are_exact() -> None:
+    """The batch decoder on frames of 1, 0, 2 and 1 people (and a null point, which sends that
+    batch through the message-by-message checks): the arrays the messages were made from."""
+    import orjson
+
+    from gesturedata.ingest._jsonkp import decode_keypoints_json
+
+    rng = np.random.default_rng(3)
+    counts = [1, 0, 2, 1]
+    pts = rng.uniform(0, 9, (4, 2, 25, 3))
+    conf = rng.uniform(0.1, 1, (4, 2, 25))
+    docs = [
+        orjson.loads(
+            keypoints_json(
+                pts[i, :n], conf[i, :n], stamp_ns=i + 1, layout="BODY_25", space="metric"
+            )
+        )
+        for i, n in enumerate(counts)
+    ]
+    for with_null in (False, True):
+        if with_null:
+            docs[3]["people"][0]["points"][7] = None
+        values, stamps, people, meta = decode_keypoints_json(docs)
+        assert values.shape == (4, 2, 25, 4) and meta["d"] == 3
+        np.testing.assert_array_equal(people, counts)
+        np.testing.assert_array_equal(stamps, [1, 2, 3, 4])
+        for i, n in enumerate(counts):
+            want_p, want_c = pts[i, :n].copy(), conf[i, :n].copy()
+            if with_null and i == 3:
+                want_p[0, 7], want_c[0, 7] = 0.0, 0.0
+            np.testing.assert_array_equal(values[i, :n, :, :3], want_p)
+            np.testing.assert_array_equal(values[i, :n, :, 3], want_c)
+            assert np.isnan(values[i, n:]).all()

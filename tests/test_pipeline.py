@@ -237,7 +237,8 @@ def test_demo_joint_states_and_bag_through_the_cli(
     np.testing.assert_allclose(np.diff(traj.times), 1 / 15.0, atol=1e-6)
     # a person index that does not exist in the ROS 1 bag: exit 1 with the tracks listed
     with pytest.raises(SystemExit) as exc:
-        main(["retarget", str(demo_recordings / "speaker_b.bag"), "-o", str(out), "--person", "7"])
+        bag = str(demo_recordings / "speaker_b.bag")
+        main(["retarget", bag, "-o", str(tmp_path / "b.parquet"), "--person", "7"])
     assert exc.value.code == 1
     err = capsys.readouterr().err
     assert "person 7 is out of range" in err and "seen in" in err

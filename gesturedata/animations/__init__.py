@@ -1,4 +1,4 @@
-"""Robot animations as joint trajectories: the FGD's independent reference sets (seed 000).
+"""Robot animations as joint trajectories: the FGD's independent reference sets (Zabala et al.).
 
 Readers for Choregraphe / QiSDK ``.qianim`` XML, Choregraphe ``.xar`` behaviour timelines and
 Choregraphe Python exports (``names``/``times``/``keys`` lists, parsed with :mod:`ast`, never
@@ -15,7 +15,7 @@ read_qianim, read_xar, read_choregraphe_py
 
 References
 ----------
-Zabala et al. (seed 000), section 4.1: a GMM fitted on Choregraphe animations as the FGD's feature
+Zabala et al. (2022), section 4.1: a GMM fitted on Choregraphe animations as the FGD's feature
 extractor.
 """
 

@@ -2,7 +2,7 @@
 
 Each verb lives in its own module ``gesturedata.cli._<verb>`` exposing a click command named
 ``command``; this group loads a verb's module only when it runs (fast ``--help``, and one stage's
-heavy imports never slow another). Conventions (DESIGN.md): ``--json`` prints one JSON document on
+heavy imports never slow another). Conventions (docs/cli.md): ``--json`` prints one JSON document on
 stdout and nothing else there, an error included (``{"error", "kind", "path"}``); exit codes are 0
 success, 1 a :class:`GestureDataError` (bad input, printed without a traceback), 2 wrong usage;
 a verb that writes refuses an existing output unless ``--force``; rates and counts are

@@ -1,4 +1,4 @@
-"""``gesturedata recognize``: fit, predict and evaluate gesture recognition (seed 003's LAN)."""
+"""``gesturedata recognize``: fit, predict and evaluate gesture recognition (Yan et al.'s LAN)."""
 
 from __future__ import annotations
 
@@ -104,7 +104,7 @@ def _apply(options: list[Any]) -> Callable[[F], F]:
 
 @click.group("recognize")
 def command() -> None:
-    """Gesture segmentation and recognition with localist attractor networks (seed 003)."""
+    """Gesture segmentation and recognition with localist attractor networks (Yan et al.)."""
 
 
 @command.command("fit")
@@ -218,8 +218,8 @@ def evaluate_cmd(
     as_json: bool,
 ) -> None:
     """Train on some users and test on held-out users: accuracy, confusion table and per-user
-    table (seed 003 Tables 3–4) for the LAN and the baselines. DATA: labels CSVs with a user
-    column; or --demo."""
+    table (Yan et al. (2012) Tables 3–4) for the LAN and the baselines. DATA: labels CSVs with a
+    user column; or --demo."""
     from gesturedata.recognition.evaluate import evaluate, format_tables
 
     if demo == bool(data):

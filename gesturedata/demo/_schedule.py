@@ -3,9 +3,9 @@
 A talk is a sequence of gesture *phrases* (a few seconds in which one or both hands are raised into
 the gesture space in front of the torso) separated by rests (hands down). Inside a phrase the raised
 hands make *beats*: short down-up strokes of 0.5-1 s at the speaker's tempo, the rhythmic gesture
-that accompanies speech (seed 000, section 2: beats are the most frequent gesture while talking).
-Everything here is a pure function of the schedule and the query times, so any frame rate can be
-sampled from the same motion.
+that accompanies speech (Zabala et al., section 2: beats are the most frequent gesture while
+talking). Everything here is a pure function of the schedule and the query times, so any frame rate
+can be sampled from the same motion.
 """
 
 from __future__ import annotations

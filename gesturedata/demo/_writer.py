@@ -45,7 +45,7 @@ DEMO_FILES: tuple[str, ...] = (
 )
 """Names of the demo recordings inside the output folder (fixed: other stages rely on them)."""
 QUESTIONNAIRE_NAME = "questionnaire_example.csv"
-"""SIMULATED Likert ratings shaped like seed 000's study, for the report's Table 3 example."""
+"""SIMULATED Likert ratings shaped like Zabala et al.'s study, for the report's Table 3 example."""
 COMMANDS_LABELS = "commands/labels.csv"
 """Labels of the seed-003 command recordings (``commands/``) for ``gesturedata recognize``."""
 MANIFEST_NAME = "demo_manifest.json"

@@ -1,4 +1,4 @@
-"""Demo recordings of seed 003's seven gestural commands, by several synthetic users.
+"""Demo recordings of Yan et al.'s seven gestural commands, by several synthetic users.
 
 ``write_commands(out_dir)`` writes, deterministically, into ``out_dir/commands/``:
 
@@ -10,7 +10,8 @@
   arm leaves the initial position to the moment it is back;
 - ``commands_manifest.json``: seed, rate, users with their parameters, file hashes.
 
-The commands (seed 003 section IV, Fig. 10), all with the right arm from and back to the initial
+The commands (Yan et al. (2012) section IV, Fig. 10), all with the right arm from and back to the
+initial
 position (a) — upper arm down, forearm forward:
 
 - ``right``: to the right (b), hold briefly, return; ``left``: across the body to the left, hold,
@@ -30,7 +31,7 @@ Random streams come from :func:`gesturedata.demo._seeds.stream_rng` (seed record
 
 References
 ----------
-Seed 003 (Yan et al. 2012), section IV and Fig. 10 (the gestural commands), Table 4 (users).
+Yan et al. (2012), section IV and Fig. 10 (the gestural commands), Table 4 (users).
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ F64 = npt.NDArray[np.float64]
 __all__ = ["COMMANDS", "COMMANDS_HZ", "DEMO_USERS", "LABELS_NAME", "UserStyle", "write_commands"]
 
 COMMANDS: tuple[str, ...] = ("left", "right", "forward", "backward", "stop", "slow", "fast")
-"""The seven commands of seed 003 section IV."""
+"""The seven commands of Yan et al. (2012) section IV."""
 COMMANDS_HZ = 30.0
 """Frame rate of the command recordings, Hz (a Kinect's)."""
 LABELS_NAME = "labels.csv"
@@ -360,7 +361,7 @@ def write_commands(
         w.writerows(label_rows)
     manifest = out / "commands_manifest.json"
     doc = {
-        "generator": "gesturedata demo (commands, seed 003)",
+        "generator": "gesturedata demo (commands, Yan et al. (2012))",
         "seed": int(seed),
         "rate_hz": COMMANDS_HZ,
         "repetitions": int(repetitions),

@@ -39,7 +39,7 @@ PEPPER_LIMITS: dict[str, tuple[float, float]] = {
     "RElbowYaw": (-2.0857, 2.0857), "RElbowRoll": (0.0087, 1.5621),
     "RWristYaw": (-1.8239, 1.8239), "RHand": (0.02, 0.98),
 }  # fmt: skip
-"""(lower, upper) per joint: radians, hands 0..1 (Pepper URDF; see docs RETARGETING.md)."""
+"""(lower, upper) per joint: radians, hands 0..1 (Pepper URDF; see docs/retarget.md)."""
 
 # left-arm values (the right arm mirrors the roll and yaw signs): rest, gesture pose, the pose's
 # per-phrase spread, the change at the bottom of a stroke

@@ -1,7 +1,7 @@
 """The reference set the feature spaces are fitted on, and joining trajectories.
 
 The reference set is independent robot animations (the project's designed library, Choregraphe
-files, or a dataset folder); it plays the role of Inception's training set in FID (seed 000,
+files, or a dataset folder); it plays the role of Inception's training set in FID (Zabala et al.,
 section 4.1). It is read once per process and cached by its description.
 
 References

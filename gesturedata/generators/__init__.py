@@ -7,7 +7,8 @@ and writes them as a dataset folder that ``evaluate`` reads like any other.
 
 Generators are found through the entry-point group ``gesturedata.generators``
 (:func:`available_generators`, :func:`load_generator`); the built-in ``gmm`` (numpy Gaussian
-mixture) and ``gan`` (seed 000's GAN, needs torch) are registered there like any third-party one.
+mixture) and ``gan`` (Zabala et al.'s GAN, needs torch) are registered there like any third-party
+one.
 
 Public names: ``Generator``, ``GeneratorBase``, ``GeneratorInfo``, ``available_generators``,
 ``load_generator``, ``coerce_params``, ``parse_assignments``, ``units_to_trajectory``, ``train``,

@@ -1,4 +1,4 @@
-"""Seed 000's GAN: a generator from 100-dimensional uniform noise to one unit of movement.
+"""Zabala et al.'s GAN: a generator from 100-dimensional uniform noise to one unit of movement.
 
 The generator G maps noise z ~ U[-1, 1]^100 to one unit (L poses × J joints, flattened: 4 × 14 = 56
 values for Pepper); the discriminator D judges 56-value units as real (from the dataset) or fake.
@@ -17,7 +17,7 @@ torch is imported inside the methods only: listing or loading this module does n
 References
 ----------
 Zabala U., Rodriguez I., Martínez-Otzeta J. M., Lazkano E. "Modeling and evaluating beat gestures
-for social robots", section 3.3 and Fig. 6 (seed 000).
+for social robots", section 3.3 and Fig. 6.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ def _networks(torch: Any, noise_dim: int, width: int, out_dim: int) -> tuple[Any
 
 
 class GANGenerator(GeneratorBase):
-    """Generative adversarial network over flattened units (seed 000, section 3.3).
+    """Generative adversarial network over flattened units (Zabala et al., section 3.3).
 
     Parameters
     ----------

@@ -6,7 +6,7 @@ drawn from it. The seed notes that, as generators, GMMs rank second after GANs.
 
 References
 ----------
-Zabala U. et al. "Modeling and evaluating beat gestures for social robots", section 5 (seed 000),
+Zabala U. et al. "Modeling and evaluating beat gestures for social robots", section 5,
 citing the authors' earlier comparison of generative models.
 """
 

@@ -1,4 +1,4 @@
-"""Human motion imitated through key postures (seed 001) as a generator for the report.
+"""Human motion imitated through key postures (De Silva et al.) as a generator for the report.
 
 ``fit`` plays the training units back as continuous motion, recording by recording and segment by
 segment (units carry their recording, segment and start time), picks each stretch's key postures
@@ -10,7 +10,7 @@ so the report compares the key-posture imitation with direct retargeting on the 
 References
 ----------
 De Silva P. R. S. et al. "The extraction of symbolic postures to transfer social cues into robot"
-(seed 001).
+(De Silva et al.).
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def continuous_stretches(units: UnitSet) -> list[tuple[str, npt.NDArray[np.float
 
 
 class KeyPoseGenerator(GeneratorBase):
-    """Key-posture imitation of the training recordings (seed 001).
+    """Key-posture imitation of the training recordings (De Silva et al.).
 
     Parameters
     ----------

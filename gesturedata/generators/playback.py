@@ -26,7 +26,7 @@ the seed.
 
 References
 ----------
-Zabala U. et al. "Modeling and evaluating beat gestures for social robots", section 4 (seed 000).
+Zabala U. et al. "Modeling and evaluating beat gestures for social robots", section 4.
 Flash T., Hogan N. "The coordination of arm movements", J. Neurosci. 5(7), 1985 (minimum jerk).
 """
 

@@ -1,4 +1,4 @@
-"""Text-driven rule-based gestures (seed 002) as a generator for the report.
+"""Text-driven rule-based gestures (Ng-Thow-Hing et al.) as a generator for the report.
 
 ``fit`` learns nothing from the motion: it keeps the training data's joints, robot, frame rate and
 unit length. ``sample`` speaks the project's own text corpus (:data:`CORPUS`, several paragraphs
@@ -7,7 +7,7 @@ paragraph on, as long as ``n`` units need, and cuts the motion into units.
 
 References
 ----------
-Ng-Thow-Hing V. et al. "Synchronized gesture and speech production for humanoid robots" (seed 002).
+Ng-Thow-Hing V. et al. "Synchronized gesture and speech production for humanoid robots".
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ CORPUS: tuple[str, ...] = (
 
 
 class RulesGenerator(GeneratorBase):
-    """Rule-based gestures from text (seed 002).
+    """Rule-based gestures from text (Ng-Thow-Hing et al.).
 
     Parameters
     ----------

@@ -5,8 +5,9 @@ Steps: parse (:mod:`._bvh_parse`), forward kinematics (:mod:`._bvh_fk`), rig map
 the rest pose's stature, the up axis from the rest pose's hips → head direction, and the facing
 direction from the shoulders and hips over the motion. Points are given in metres in a virtual
 camera's optical frame (x right, y down, z forward) 3 m in front of the person, looking at them
-(their median facing direction), so the body frame of RETARGETING.md and its sanity checks follow
-without flags. A converter's T-pose first frame is detected and dropped unless kept.
+(their median facing direction), so the body frame of docs/normalize.md (`to_body_frame`) and its
+sanity checks follow without flags. A converter's T-pose first frame is detected and dropped unless
+kept.
 """
 
 from __future__ import annotations

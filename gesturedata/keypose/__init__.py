@@ -1,4 +1,4 @@
-"""Key-posture imitation (seed 001): a few key postures stand for the whole motion.
+"""Key-posture imitation (De Silva et al.): a few key postures stand for the whole motion.
 
 The dissimilarity of consecutive postures over all joints (eq. 1) selects candidate postures,
 Q-learning over the candidates (eq. 2) picks the optimal key postures, and a natural cubic spline

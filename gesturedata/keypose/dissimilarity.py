@@ -1,4 +1,4 @@
-"""Posture dissimilarity (seed 001, eq. 1) and the candidate key postures it selects.
+"""Posture dissimilarity (De Silva et al., eq. 1) and the candidate key postures it selects.
 
 Reading of eq. 1
 ----------------
@@ -30,7 +30,7 @@ Of consecutive candidates only the earliest is kept, as the seed does.
 References
 ----------
 De Silva P. R. S. et al. "The extraction of symbolic postures to transfer social cues into robot",
-section 3, eq. 1 (seed 001).
+section 3, eq. 1 (De Silva et al.).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ then regenerate every joint separately with a natural cubic spline through the k
 References
 ----------
 De Silva P. R. S. et al. "The extraction of symbolic postures to transfer social cues into robot",
-sections 3–4, eqs. 1–5 (seed 001).
+sections 3–4, eqs. 1–5 (De Silva et al.).
 """
 
 from __future__ import annotations

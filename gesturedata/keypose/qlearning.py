@@ -1,4 +1,4 @@
-"""Q-learning over candidate postures that picks the optimal key postures (seed 001, eq. 2).
+"""Q-learning over candidate postures that picks the optimal key postures (De Silva et al., eq. 2).
 
 States are postures in time order (the candidates of :mod:`.dissimilarity`, plus the first and last
 frame); an action moves from state ``s_i`` to a later state ``s_k`` (the seed's action policy:
@@ -21,7 +21,7 @@ the first state to the goal, with ties and exploratory moves drawn from the seed
 References
 ----------
 De Silva P. R. S. et al. "The extraction of symbolic postures to transfer social cues into robot",
-section 4, eq. 2 and Fig. 3 (seed 001).
+section 4, eq. 2 and Fig. 3 (De Silva et al.).
 """
 
 from __future__ import annotations

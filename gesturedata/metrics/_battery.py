@@ -1,9 +1,9 @@
-"""Seed 000 Table 1 on a robot joint trajectory: forward kinematics, then the motion measures
-per gap-free segment, combined over segments.
+"""Zabala et al. (2022) Table 1 on a robot joint trajectory: forward kinematics, then the motion
+measures per gap-free segment, combined over segments.
 
 References
 ----------
-Zabala et al. (seed 000), section 4.1, Table 1.
+Zabala et al. (2022), section 4.1, Table 1.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ __all__ = ["EFFECTORS", "MotionBattery", "motion_battery"]
 F64 = npt.NDArray[np.float64]
 
 EFFECTORS: tuple[str, ...] = ("LHand", "RHand", "LElbow", "RElbow")
-"""Points of seed 000 Table 1, as named by the robots' forward kinematics."""
+"""Points of Zabala et al. (2022) Table 1, as named by the robots' forward kinematics."""
 
 
 class _Kinematics(Protocol):
@@ -37,7 +37,7 @@ class _Kinematics(Protocol):
 
 @dataclass(frozen=True)
 class MotionBattery:
-    """Seed 000 Table 1 measures of one trajectory.
+    """Zabala et al. (2022) Table 1 measures of one trajectory.
 
     Attributes
     ----------
@@ -114,7 +114,7 @@ def _hand_point(model: object) -> str:
 def motion_battery(
     traj: JointTrajectory, *, robot: str | _Kinematics | None = None
 ) -> MotionBattery:
-    """Jerk and path length of hands and elbows and head angular jerk (seed 000 Table 1).
+    """Jerk and path length of hands and elbows and head angular jerk (Zabala et al., Table 1).
 
     Each measure is computed per segment (differences never span a gap between segments) and the
     segments are combined: means weighted by the number of difference terms each contributes
@@ -136,7 +136,7 @@ def motion_battery(
 
     References
     ----------
-    Seed 000, section 4.1, Table 1.
+    Zabala et al. (2022), section 4.1, Table 1.
     """
 
     bounds = _segment_bounds(traj)

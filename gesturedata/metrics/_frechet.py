@@ -13,7 +13,7 @@ zero and counted; a clearly negative one means an input was not a covariance, wh
 References
 ----------
 M. Heusel et al., "GANs trained by a two time-scale update rule converge to a local Nash
-equilibrium", NeurIPS 2017 (FID). Seed 000, section 4.1 (FGD).
+equilibrium", NeurIPS 2017 (FID). Zabala et al. (2022), section 4.1 (FGD).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ A feature space is a recipe (:class:`FeatureSpace`: ``fit(reference, rng)``, ``d
 
 References
 ----------
-Seed 000: Zabala et al., "Modeling and evaluating beat gestures for social robots", section 4.1
+Zabala et al. (2022), "Modeling and evaluating beat gestures for social robots", section 4.1
 (GMM posteriors as the features of the FGD, the GMM fitted on Choregraphe animations).
 """
 

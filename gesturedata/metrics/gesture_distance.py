@@ -1,21 +1,21 @@
 """Fréchet Gesture Distance: feature spaces fitted on a reference set, and FGD with repeats.
 
-Seed 000 (section 4.1) builds the FGD like FID, with a Gaussian mixture fitted on an independent
-reference set (robot animations) in the role of Inception: the feature of a unit is its vector of
-posterior component probabilities. Those sum to one, so their covariance is singular (rank K - 1);
-:class:`GMMPosteriorSpace` projects them onto an orthonormal basis of the sum-to-zero subspace
-(K x (K - 1)), which leaves the Fréchet distance unchanged (it is invariant under orthonormal maps)
-and removes the singular direction. Dropping a component instead is not an orthonormal map of the
-posteriors' affine hull and changes the value. :class:`RawSpace` uses the units themselves (GENEA
-reports both). Any object with ``fit(reference, rng)`` returning something with
-``transform(X)`` and ``describe()`` plugs in (see :class:`FeatureSpace`).
+Zabala et al. (2022) (section 4.1) builds the FGD like FID, with a Gaussian mixture fitted on an
+independent reference set (robot animations) in the role of Inception: the feature of a unit is its
+vector of posterior component probabilities. Those sum to one, so their covariance is singular (rank
+K - 1); :class:`GMMPosteriorSpace` projects them onto an orthonormal basis of the sum-to-zero
+subspace (K x (K - 1)), which leaves the Fréchet distance unchanged (it is invariant under
+orthonormal maps) and removes the singular direction. Dropping a component instead is not an
+orthonormal map of the posteriors' affine hull and changes the value. :class:`RawSpace` uses the
+units themselves (GENEA reports both). Any object with ``fit(reference, rng)`` returning something
+with ``transform(X)`` and ``describe()`` plugs in (see :class:`FeatureSpace`).
 
 Inputs are units flattened to (N, L*J) (joint angles in radians, L poses of J joints), or (N, L, J)
 arrays, which are flattened here.
 
 References
 ----------
-Seed 000: Zabala et al., "Modeling and evaluating beat gestures for social robots", section 4.1 and
+Zabala et al. (2022), "Modeling and evaluating beat gestures for social robots", section 4.1 and
 Table 2.
 """
 
@@ -220,7 +220,7 @@ def fgd(
 
     References
     ----------
-    Seed 000, section 4.1 and Table 2 (E ± σ of the FGD).
+    Zabala et al. (2022), section 4.1 and Table 2 (E ± σ of the FGD).
     """
     r, g, ref, unit_length = _check_fgd_inputs(real, generated, reference, repeats, sample_size)
     recipe = _resolve_space(space)

@@ -3,14 +3,14 @@
 The estimator has the shape scikit-learn users know (``sklearn.mixture.GaussianMixture``) and the
 same numerics (see :mod:`gesturedata.metrics._gmm_numerics`), so that from identical initial
 parameters both reach the same fit. It is the feature extractor of the Fréchet Gesture Distance
-(seed 000, section 4.1) and the generative model of the GMM gesture generator.
+(Zabala et al., section 4.1) and the generative model of the GMM gesture generator.
 
 Saved models are a folder with ``params.json`` (hyper-parameters, fit diagnostics, format version)
 and ``arrays.npz`` (weights, means, covariances, precision factors; read without pickle).
 
 References
 ----------
-Seed 000: Zabala et al., "Modeling and evaluating beat gestures for social robots", section 4.1
+Zabala et al. (2022), "Modeling and evaluating beat gestures for social robots", section 4.1
 (GMM posteriors as features for the FGD). A. P. Dempster, N. M. Laird, D. B. Rubin, "Maximum
 likelihood from incomplete data via the EM algorithm", JRSS B 39 (1977).
 """

@@ -11,7 +11,7 @@ first, as ``motion_battery`` does.
 
 References
 ----------
-Zabala et al. (seed 000), section 4.1, eq. 8 (norm of jerk; the text writes ``accel`` but names
+Zabala et al. (2022), section 4.1, eq. 8 (norm of jerk; the text writes ``accel`` but names
 the measure jerk — the third derivative is used here, as in the GENEA numerical evaluation) and
 eq. 9 (path length), Table 1.
 """
@@ -98,7 +98,7 @@ def mean_jerk(x: npt.ArrayLike, fps: float) -> float:
 
     References
     ----------
-    Seed 000, eq. 8.
+    Zabala et al. (2022), eq. 8.
     """
     fps = _check_fps(fps)
     arr = _check_positions(x, 4, "mean jerk")
@@ -160,7 +160,7 @@ def path_length(x: npt.ArrayLike) -> float:
 
     References
     ----------
-    Seed 000, eq. 9.
+    Zabala et al. (2022), eq. 9.
     """
     arr = _check_positions(x, 1, "path length")
     if arr.shape[0] < 2:

@@ -8,7 +8,7 @@ them in this order:
 2. :func:`mask_low_confidence` — points below a confidence threshold become missing;
 3. :func:`lift_to_3d` — 2D pixels + aligned depth + intrinsics → metres (camera optical frame),
    skipped for 3D input;
-4. :func:`to_body_frame` — origin neck, X forward, Y the person's left, Z up (RETARGETING.md);
+4. :func:`to_body_frame` — origin neck, X forward, Y the person's left, Z up (docs/normalize.md);
 5. :func:`fill_gaps` — interpolate gaps up to ``max_gap_s``; longer gaps of the arms or torso
    split the recording into segments;
 6. :func:`lowpass` — zero-phase Butterworth at the native rate (also the anti-alias filter);

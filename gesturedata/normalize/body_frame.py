@@ -1,4 +1,4 @@
-"""Expressing keypoints in the body frame of the person (RETARGETING.md, "Body frame")."""
+"""Expressing keypoints in the body frame of the person (docs/normalize.md, `to_body_frame`)."""
 
 from __future__ import annotations
 

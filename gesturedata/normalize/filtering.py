@@ -17,13 +17,13 @@ __all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
 F64 = npt.NDArray[np.float64]
 
 DEFAULT_CUTOFF_HZ = 4.0
-"""Default low-pass cutoff, Hz. Seed 000 low-pass filters its 3D OpenPose skeleton "to stabilize
-them and avoid trembling" without giving a cutoff; its training data amount to about 15 poses/s
-(2,018 units of 4 poses from ~9 min), so the output Nyquist frequency is 7.5 Hz. Beat-gesture
-strokes last a few hundred milliseconds (content mostly below ~3 Hz) while physiological tremor
-and detector jitter sit above ~5 Hz; 4 Hz keeps the strokes and, with the default 4th-order
-filter run forwards and backwards, attenuates 7.5 Hz by about 44 dB, so the filter is also the
-anti-alias filter of the resampling that follows."""
+"""Default low-pass cutoff, Hz. Zabala et al. (2022) low-pass filters its 3D OpenPose skeleton "to
+stabilize them and avoid trembling" without giving a cutoff; its training data amount to about 15
+poses/s (2,018 units of 4 poses from ~9 min), so the output Nyquist frequency is 7.5 Hz.
+Beat-gesture strokes last a few hundred milliseconds (content mostly below ~3 Hz) while
+physiological tremor and detector jitter sit above ~5 Hz; 4 Hz keeps the strokes and, with the
+default 4th-order filter run forwards and backwards, attenuates 7.5 Hz by about 44 dB, so the filter
+is also the anti-alias filter of the resampling that follows."""
 
 
 def default_cutoff_hz(rate_hz: float) -> float:
@@ -61,7 +61,7 @@ def lowpass(
 
     References
     ----------
-    Zabala et al., "Modeling and evaluating beat gestures for social robots" (seed 000), sec. 3.1:
+    Zabala et al., "Modeling and evaluating beat gestures for social robots", sec. 3.1:
     extracted keypoints are low-pass filtered to avoid trembling.
     """
     _check_rate(cutoff_hz, "cutoff_hz")
@@ -150,7 +150,7 @@ def resample(seq: KeypointSequence, rate_hz: float = DEFAULT_RATE_HZ) -> Keypoin
     seq
         Keypoints (T, K, D) with strictly increasing real timestamps (s) and ``segments``.
     rate_hz
-        Output frame rate, Hz. Default 15 Hz: seed 000's 2,018 units of 4 poses from about nine
+        Output frame rate, Hz. Default 15 Hz: Zabala et al.'s 2,018 units of 4 poses from about nine
         minutes of speech are ~15 poses per second.
     """
     _check_rate(rate_hz, "rate_hz")

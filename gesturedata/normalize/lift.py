@@ -172,7 +172,7 @@ def lift_to_3d(
 
     References
     ----------
-    Zabala et al. (seed 000), sec. 3.1: OpenPose 2D keypoints combined with RealSense D435 depth
+    Zabala et al. (2022), sec. 3.1: OpenPose 2D keypoints combined with RealSense D435 depth
     into a 3D skeleton.
     """
     _check(seq, depth, camera, window_px)

@@ -1,7 +1,7 @@
 """Recognition: gesture segmentation and few-shot recognition with localist attractor networks.
 
-The stage of seed 003: a velocity segmenter with thresholds relative to each recording's rest level
-finds where gestures start and stop (:mod:`~gesturedata.recognition.segment`,
+The stage of Yan et al. (2012): a velocity segmenter with thresholds relative to each recording's
+rest level finds where gestures start and stop (:mod:`~gesturedata.recognition.segment`,
 :mod:`~gesturedata.recognition.motion`; whole keypoint recordings by wrist speed:
 :mod:`~gesturedata.recognition.recording`), each segment of the arm joints (the pan-tilt inverse
 kinematics, :mod:`gesturedata.retarget.pantilt`) becomes the first ``M`` FFT coefficients per

@@ -1,12 +1,12 @@
 """Baselines on the same FFT features: nearest centroid and k-nearest neighbours (Euclidean).
 
-Both are the prototype classifiers seed 003's introduction sets the LAN against: nearest centroid
+Both are the prototype classifiers Yan et al.'s introduction sets the LAN against: nearest centroid
 uses the same class centres as the LAN's attractors (Remark 3) but no dynamics; k-NN keeps every
 demonstration.
 
 References
 ----------
-Seed 003 (Yan et al. 2012), section I (prototype-based classifiers: KNN, LVQ, SOM, ART).
+Yan et al. (2012), section I (prototype-based classifiers: KNN, LVQ, SOM, ART).
 """
 
 from __future__ import annotations

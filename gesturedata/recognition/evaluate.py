@@ -1,4 +1,4 @@
-"""Fit, predict and evaluate: the recognition pipeline end to end, with seed 003's tables.
+"""Fit, predict and evaluate: the recognition pipeline end to end, with Yan et al.'s tables.
 
 :func:`fit` builds a model from labelled demonstrations; :func:`predict` segments a recording and
 labels every segment (LAN, with distances to every attractor and iterations, and the baselines);
@@ -307,7 +307,8 @@ def evaluate(
 
 
 def format_tables(result: dict[str, Any]) -> str:
-    """Plain-text tables of an :func:`evaluate` result, laid out as seed 003 Tables 3 and 4."""
+    """Plain-text tables of an :func:`evaluate` result, laid out as Yan et al. (2012) Tables 3 and
+    4."""
     labels = result["labels"]
     lines = [
         f"train users: {', '.join(result['train_users'])} ({result['n_train']} demonstrations); "

@@ -1,4 +1,4 @@
-"""FFT features of a gesture segment (seed 003, section III.D).
+"""FFT features of a gesture segment (Yan et al., section III.D).
 
 For each joint, the first ``M`` coefficients of the discrete Fourier transform of the segment's
 values (real and imaginary parts), concatenated joint after joint:
@@ -13,7 +13,7 @@ independent coefficients (``c_k`` and ``c_{N−k}`` are conjugate for real signa
 
 References
 ----------
-Seed 003 (Yan et al. 2012), section III.D ("the coefficients of the first M lower frequencies";
+Yan et al. (2012), section III.D ("the coefficients of the first M lower frequencies";
 M = 10 in section IV, Fig. 12).
 """
 
@@ -33,7 +33,7 @@ __all__ = ["DEFAULT_M", "fft_features", "min_frames", "segment_features"]
 F64 = npt.NDArray[np.float64]
 
 DEFAULT_M = 10
-"""Frequencies per joint (seed 003 uses 10)."""
+"""Frequencies per joint (Yan et al. (2012) uses 10)."""
 
 
 def min_frames(m: int) -> int:

@@ -1,4 +1,5 @@
-"""Localist attractor network (LAN, seed 003 section II, eqs. 1–4, the procedure of Fig. 4).
+"""Localist attractor network (LAN, Yan et al. (2012) section II, eqs. 1–4, the procedure of Fig.
+4).
 
 State ``y ∈ R^n``, attractors ``w_i`` with widths ``σ_i`` and pulls ``π_i``, observation ``e``:
 
@@ -27,7 +28,7 @@ attractor is rejected.
 
 References
 ----------
-Seed 003 (Yan et al. 2012), section II (eqs. 1–5, Remarks 1–2, Figs. 2–4) and section III.E
+Yan et al. (2012), section II (eqs. 1–5, Remarks 1–2, Figs. 2–4) and section III.E
 (Remark 3, steps 1–7), after Zemel & Mozer, "Localist attractor networks", Neural Computation 2001.
 """
 
@@ -87,7 +88,7 @@ class LanResult:
         (B, n) final state.
     trace
         (B, max_iter + 1, m) ``|y(t) − w_i|`` for ``t = 0 …``, the last value repeated after
-        convergence (seed 003 Tables 1–2 list these rows).
+        convergence (Yan et al. (2012) Tables 1–2 list these rows).
     """
 
     index: I64
@@ -174,7 +175,7 @@ def run_lan(
     tol: float = 1e-10,
     at_tol: float = 0.01,
 ) -> LanResult:
-    """Iterate the LAN from each observation until its state settles (seed 003 Fig. 4).
+    """Iterate the LAN from each observation until its state settles (Yan et al. (2012) Fig. 4).
 
     Parameters
     ----------

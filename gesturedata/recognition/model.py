@@ -6,7 +6,7 @@ segmentation, features and LAN, and where the demonstrations came from) and ``ar
 
 References
 ----------
-Seed 003 (Yan et al. 2012), section III.E, Remark 3 (attractors at the class centres, widths from
+Yan et al. (2012), section III.E, Remark 3 (attractors at the class centres, widths from
 the attractor basins) and steps 1–7.
 """
 

@@ -1,4 +1,4 @@
-"""Velocity-threshold gesture segmentation (seed 003, section III.E).
+"""Velocity-threshold gesture segmentation (Yan et al., section III.E).
 
 A gesture starts when any joint's speed exceeds a threshold and ends when every joint stays below
 it for at least ``min_rest_s``. By default the thresholds are relative to the recording's own rest
@@ -17,7 +17,7 @@ chosen on data; ``docs/recognition.md`` gives the measurements behind them.
 
 References
 ----------
-Seed 003 (Yan et al. 2012), section III.E: "the gesture motion is considered to start if any joint
+Yan et al. (2012), section III.E: "the gesture motion is considered to start if any joint
 velocity exceeds a certain threshold, and is considered to end if it goes below the threshold for
 a duration of time".
 """
@@ -71,7 +71,8 @@ I32 = npt.NDArray[np.int32]
 ARM_JOINTS: tuple[str, ...] = tuple(
     f"{s}{j}" for s in "LR" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
 )
-"""The 4-DOF arm joints of seed 003 (Fig. 7), in Pepper/NAO naming: the default for speeds."""
+"""The 4-DOF arm joints of Yan et al. (2012) (Fig. 7), in Pepper/NAO naming: the default for
+speeds."""
 
 DEFAULT_JOINT_PARAMS = DEFAULT_PARAMS.with_(
     hold_distance=0.3, max_rest_level=0.13, min_rest_level=0.01

@@ -1,7 +1,8 @@
 """The report stage: run the whole pipeline on a configuration and write a report.
 
 ``run_report(load_config("reports/report.toml"), "reports/")`` converts the recordings, trains and
-samples every generator, evaluates every system (seed 000's Tables 1 and 2), runs the questionnaire
+samples every generator, evaluates every system (Zabala et al.'s Tables 1 and 2), runs the
+questionnaire
 statistics (Table 3), draws the figures, writes a rerun audit per system, and renders
 ``report.md``, a self-contained ``report.html``, ``tables/*.csv`` and ``metrics.json``.
 """

@@ -1,6 +1,7 @@
 """The report's figures (matplotlib, Agg backend), each written as a PNG.
 
-- elbow path clouds per system (seed 000, Fig. 8): the elbows' positions over the generated motion,
+- elbow path clouds per system (Zabala et al., Fig. 8): the elbows' positions over the generated
+motion,
   seen from the front (y lateral, z up) in the torso frame;
 - joint curves of a sample per system;
 - hand speed histograms per system;

@@ -45,8 +45,8 @@ def _ok_systems(doc: dict[str, Any]) -> list[str]:
 
 
 def table1_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
-    """Table 1 (seed 000): rows effector × measure, one column per system; jerk within units and
-    at unit boundaries are separate rows."""
+    """Table 1 (Zabala et al.): rows effector × measure, one column per system; jerk within units
+    and at unit boundaries are separate rows."""
     systems = _ok_systems(doc)
     header = ["effector", "measure", *systems]
     rows: list[list[str]] = []
@@ -156,7 +156,7 @@ def memorisation_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
 
 
 def table3_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
-    """Table 3 (seed 000): questionnaire means ± SD, Wilcoxon p, adjusted p, decision."""
+    """Table 3 (Zabala et al.): questionnaire means ± SD, Wilcoxon p, adjusted p, decision."""
     q = doc.get("questionnaire")
     if not q:
         return [], []

@@ -1,8 +1,9 @@
 """Retarget: one speaker's body-frame keypoints → a joint trajectory of Pepper or NAO.
 
 :func:`retarget` maps the arms with a closed-form inverse of the robot's arm chain
-(:mod:`~gesturedata.retarget.arms`; the seed 003 pan-tilt inverse as ``method="pantilt"``), the
-head and hands as seed 000 section 3.2 does (:mod:`~gesturedata.retarget.head`,
+(:mod:`~gesturedata.retarget.arms`; the Yan et al. (2012) pan-tilt inverse as
+``method="pantilt"``), the
+head and hands as Zabala et al. (2022) section 3.2 does (:mod:`~gesturedata.retarget.head`,
 :mod:`~gesturedata.retarget.hands`), fills missing frames without NaN, then keeps the arms in the
 position limits (coupled ones included) with the limit-aware solver
 (:mod:`~gesturedata.retarget.limit_aware`, the in-limit pose of least shape error; or

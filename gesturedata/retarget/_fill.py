@@ -37,7 +37,7 @@ def range_conv(
     *,
     percentiles: tuple[float, float] = (5.0, 95.0),
 ) -> F64:
-    """Seed 000's ``rangeConv``: map a per-speaker range of a measure onto a robot joint range.
+    """Zabala et al.'s ``rangeConv``: map a per-speaker range of a measure onto a robot joint range.
 
     The source range is the robust ``percentiles`` (default 5th and 95th) of the finite values of
     this sequence (one speaker): it maps linearly onto ``robot_range`` and the result is clipped
@@ -52,7 +52,7 @@ def range_conv(
 
     References
     ----------
-    Zabala et al., seed 000, section 3.2, eqs. 1, 2, 6 and 7.
+    Zabala et al. (2022), section 3.2, eqs. 1, 2, 6 and 7.
     """
     lo_out, hi_out = robot_range
     finite = np.isfinite(value)

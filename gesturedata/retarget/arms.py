@@ -7,8 +7,8 @@ Each arm of Pepper and NAO is ``R_y(SP) · R_z(SR) · [offset d, fixed pitch τ]
 
 - ``sin(SR + δ) = u_y · |d| / r`` with ``r = |(d_x, d_y)|``, ``δ = atan2(d_y, d_x)`` (Pepper
   ±4.73°, NAO ±8.13°; L +, R −), and ``SP = atan2(−u_z, u_x) − atan2(−d_z, r·cos(SR + δ))``.
-  This keeps the small vertical offset ``d_z`` that RETARGETING.md drops, so the inverse is exact
-  for both robots.
+  This keeps the small vertical offset ``d_z`` that the textbook two-link inverse drops, so the
+  inverse is exact for both robots.
 - ``f' = (R_y(SP) R_z(SR) R_y(τ))ᵀ f = (cos ER, sin ER cos EY, sin ER sin EY)``; left:
   ``ER = −acos f'_x, EY = atan2(−f'_z, −f'_y)``; right: ``ER = acos f'_x, EY = atan2(f'_z, f'_y)``.
 
@@ -20,8 +20,9 @@ previous defined value is held. ShoulderPitch and ElbowYaw are unwrapped over ti
 
 References
 ----------
-RETARGETING.md, "Arms: closed-form inverse that respects Pepper's geometry" (derived there and
-checked against the URDF); seed 000, section 3.2.1 (angles between upper-body link vectors).
+docs/retarget.md, "Retargeting" (the closed-form inverse that respects Pepper's geometry; derived
+there and checked against the URDF); Zabala et al. (2022), section 3.2.1 (angles between upper-body
+link vectors).
 """
 
 from __future__ import annotations

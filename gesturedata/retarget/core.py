@@ -293,10 +293,10 @@ def retarget(
         negate the lateral axis. Off: the robot's right arm follows the person's right arm.
     method
         Arm inverse: ``"closed_form"`` (:func:`gesturedata.retarget.arms.arm_angles`) or
-        ``"pantilt"`` (seed 003, :mod:`gesturedata.retarget.pantilt`).
+        ``"pantilt"`` (Yan et al., :mod:`gesturedata.retarget.pantilt`).
     head
-        ``"3d"`` (default: nose relative to the ears, no calibration) or ``"seed"`` (seed 000
-        eqs. 1–2 with per-speaker range conversion); see :mod:`gesturedata.retarget.head`.
+        ``"3d"`` (default: nose relative to the ears, no calibration) or ``"seed"`` (Zabala et al.
+        (2022) eqs. 1–2 with per-speaker range conversion); see :mod:`gesturedata.retarget.head`.
     solver
         ``"limit_aware"`` (default: per frame the in-limit arm pose of least weighted upper-arm
         and forearm direction error, :mod:`gesturedata.retarget.limit_aware`) or

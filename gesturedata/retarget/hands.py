@@ -1,4 +1,5 @@
-"""WristYaw, hand opening and palm/back side from body-frame hand points (seed 000 eqs. 3–7).
+"""WristYaw, hand opening and palm/back side from body-frame hand points (Zabala et al. (2022) eqs.
+3–7).
 
 The seed works in the image of a camera facing the speaker. In the body frame (X forward, Y to
 the person's left, Z up) that image plane is the frontal plane seen from the front, with
@@ -20,7 +21,7 @@ coordinates ``(a, b) = (Y, Z)`` (a to the viewer's right, b up).
 
 References
 ----------
-Zabala et al., seed 000, section 3.2.3, eqs. 3–7; RETARGETING.md, "Head and hands".
+Zabala et al. (2022), section 3.2.3, eqs. 3–7; docs/retarget.md, "Head" and "Hands".
 """
 
 from __future__ import annotations

@@ -9,15 +9,15 @@ when one looks straight ahead) or a given angle. A frame with one ear only count
 previous value is held) when other frames show both ears, since a single ear sits several cm to
 the side of the midpoint; only a speaker never seen with both ears uses the one ear there is.
 
-``"seed"`` (seed 000 eqs. 1–2, calibrated per speaker): ``NN = Nose − Neck``; HeadPitch is
-``rangeConv(|NN|)`` onto ``pitch_range`` inverted (a shorter nose–neck distance means looking
+``"seed"`` (Zabala et al. (2022) eqs. 1–2, calibrated per speaker): ``NN = Nose − Neck``; HeadPitch
+is ``rangeConv(|NN|)`` onto ``pitch_range`` inverted (a shorter nose–neck distance means looking
 down); HeadYaw is ``rangeConv(asin(n_y))`` with ``n = NN / |NN|`` onto ``yaw_range``. The seed
 writes ``−asin(NN_x)`` with image x; in the body frame the lateral axis is Y (to the person's
 left), so ``asin(n_y)`` gives HeadYaw > 0 for a turn to the left as the robot convention wants.
 
 References
 ----------
-Zabala et al., seed 000, section 3.2.2, eqs. 1 and 2; RETARGETING.md, "Head and hands".
+Zabala et al. (2022), section 3.2.2, eqs. 1 and 2; docs/retarget.md, "Head" and "Hands".
 """
 
 from __future__ import annotations
@@ -75,7 +75,8 @@ def head_angles_seed(
     pitch_range: tuple[float, float],
     percentiles: tuple[float, float] = (5.0, 95.0),
 ) -> tuple[F64, F64, BoolArr]:
-    """HeadYaw and HeadPitch (T,) rad by seed 000 eqs. 1–2 with per-speaker range conversion.
+    """HeadYaw and HeadPitch (T,) rad by Zabala et al. (2022) eqs. 1–2 with per-speaker range
+    conversion.
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
-"""Singularity-robust modular pan-tilt inverse kinematics of a 4-DOF arm (seed 003, eqs. 6–12).
+"""Singularity-robust modular pan-tilt inverse kinematics of a 4-DOF arm (Yan et al., eqs. 6–12).
 
-Each arm is two 2-DOF pan-tilt modules (seed 003 Fig. 8). A module with its base frame
+Each arm is two 2-DOF pan-tilt modules (Yan et al. (2012) Fig. 8). A module with its base frame
 ``(Ox, Oy, Oz)`` (pan about ``Oz``) reaches a point ``(x, y, z)`` with
 
 - ``pan = atan2(y, x)``, ``tilt = atan2(−z, x_r)``, ``x_r = x cos(pan) + y sin(pan)`` (eqs. 7–8);
@@ -43,7 +43,7 @@ on the previous step (desired directions, finite differences) is computed vector
 
 References
 ----------
-Seed 003 (Yan et al., "Gesture recognition based on localist attractor networks with application
+Yan et al. (2012) ("Gesture recognition based on localist attractor networks with application
 to robot control", IEEE CIM 2012), section III.C, eqs. 6–12, Figs. 7–8, after its ref. [34].
 """
 
@@ -73,7 +73,7 @@ PANTILT_DEFAULTS: dict[str, float] = {
 
 
 def epsilon(r2: F64 | float, *, eps0: float, b1: float, b2: float) -> F64:
-    """The regularisation ε of seed 003 eqs. 11–12.
+    """The regularisation ε of Yan et al. (2012) eqs. 11–12.
 
     Parameters
     ----------
@@ -98,7 +98,7 @@ def epsilon(r2: F64 | float, *, eps0: float, b1: float, b2: float) -> F64:
 
 
 def pan_tilt(points: F64) -> tuple[F64, F64]:
-    """Exact pan and tilt angles (seed 003 eqs. 7–8) of points in a module's base frame.
+    """Exact pan and tilt angles (Yan et al. (2012) eqs. 7–8) of points in a module's base frame.
 
     Parameters
     ----------
@@ -117,7 +117,8 @@ def pan_tilt(points: F64) -> tuple[F64, F64]:
 
 
 def pan_tilt_rates(points: F64, velocities: F64, eps: F64 | float = 0.0) -> tuple[F64, F64]:
-    """Pan and tilt rates (seed 003 eqs. 9–10 without feedback) for points moving at velocities.
+    """Pan and tilt rates (Yan et al. (2012) eqs. 9–10 without feedback) for points moving at
+    velocities.
 
     Parameters
     ----------

@@ -22,7 +22,7 @@ UNIT_JOINTS: tuple[str, ...] = (
     "LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll", "LWristYaw", "LHand",
     "RShoulderPitch", "RShoulderRoll", "RElbowYaw", "RElbowRoll", "RWristYaw", "RHand",
 )  # fmt: skip
-"""The 14 joints of a pose in a unit of movement (seed 000), in this order."""
+"""The 14 joints of a pose in a unit of movement (Zabala et al.), in this order."""
 
 HAND_ACTUATORS = frozenset({"LHand", "RHand"})
 """Joints whose value is an opening 0 … 1, not an angle: they do not rotate their child frame."""

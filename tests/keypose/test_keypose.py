@@ -1,4 +1,4 @@
-"""Key-posture imitation (seed 001): known keys found, spikes ignored, generator and CLI."""
+"""Key-posture imitation (De Silva et al.): known keys found, spikes ignored, generator and CLI."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Bonferroni and Holm corrections (R's p.adjust) and seed 000 Table 3's decisions.
+"""Bonferroni and Holm corrections (R's p.adjust) and Zabala et al. (2022) Table 3's decisions.
 
 The R values are real output of R 4.2.2 (``print(p.adjust(...), digits = 15)``), pasted with the
 command that printed them. R is not a dependency; it was installed once to take them.
@@ -13,7 +13,7 @@ from gesturedata.errors import StatsError
 from gesturedata.metrics import adjust_p_values
 from gesturedata.metrics.stats import decisions_from_p_values
 
-# seed 000, Table 3 (Wilcoxon p-values, OpenPose GAN vs OpenNI GAN)
+# Zabala et al. (2022), Table 3 (Wilcoxon p-values, OpenPose GAN vs OpenNI GAN)
 TABLE3 = {
     "naturalness": 0.013,
     "fluency": 0.0007,

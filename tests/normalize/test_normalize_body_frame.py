@@ -25,7 +25,8 @@ def test_known_pose_facing_the_camera() -> None:
     out = to_body_frame(make_seq(camera_from_body(body), T))
     assert out.frame_id == "body" and out.space == "metric"
     np.testing.assert_allclose(out.points, body, atol=1e-5)
-    # conventions of RETARGETING.md: the left shoulder on +Y, the nose in front (+X), head up
+    # body-frame conventions (docs/normalize.md): the left shoulder on +Y, the nose in front (+X),
+    # head up
     assert out.points[0, _idx("LShoulder"), 1] > 0.1
     assert out.points[0, _idx("Nose"), 0] > 0.05
     assert out.points[0, _idx("Nose"), 2] > 0.1

@@ -1,4 +1,5 @@
-"""Seed 003 pan-tilt inverse: exact angles, bounded rates at the singularity, the arm contract."""
+"""Yan et al. (2012) pan-tilt inverse: exact angles, bounded rates at the singularity, the arm
+contract."""
 
 from __future__ import annotations
 

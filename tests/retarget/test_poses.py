@@ -1,4 +1,4 @@
-"""Known human poses → expected robot joint values and the sign conventions of RETARGETING.md."""
+"""Known human poses → expected robot joint values and the sign conventions of docs/retarget.md."""
 
 from __future__ import annotations
 

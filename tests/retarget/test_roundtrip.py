@@ -32,7 +32,7 @@ def _check(robot: str, errors: dict[str, np.ndarray]) -> None:
 
 
 def _body_frame(points: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The body frame of RETARGETING.md built from (camera-frame) points, per frame."""
+    """The body frame of docs/normalize.md built from (camera-frame) points, per frame."""
     neck, hip = points["Neck"], points["MidHip"]
     z = neck - hip
     z /= np.linalg.norm(z, axis=1, keepdims=True)

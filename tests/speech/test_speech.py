@@ -1,4 +1,5 @@
-"""Text-driven gestures (seed 002): text, TextGrid, TCB splines, selection, synchronisation."""
+"""Text-driven gestures (Ng-Thow-Hing et al.): text, TextGrid, TCB splines, selection,
+synchronisation."""
 
 from __future__ import annotations
 

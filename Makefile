@@ -15,6 +15,8 @@ $(STAMP): pyproject.toml
 	@# the GAN generator: torch's CPU build (kept on disk on the project's machines); a failure
 	@# here only makes the `gan` generator unavailable, the rest works without it
 	-$(BIN)/python -m pip install --quiet -e '.[gan]'
+	@# the Ray executor (`--executor ray`); its tests skip with a reason without it
+	-$(BIN)/python -m pip install --quiet -e '.[ray]'
 	@touch $(STAMP)
 
 install: $(STAMP)

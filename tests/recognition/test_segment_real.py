@@ -142,16 +142,9 @@ def test_flesh_trials_match_the_labels_above_the_floors(shared_data: Path) -> No
 
 
 def test_cmu_bvh_clips_match_the_labels_above_the_floors(shared_data: Path) -> None:
-    from gesturedata.ingest import SUPPORTED_FORMATS
-
-    if "bvh" not in SUPPORTED_FORMATS:
-        pytest.skip(
-            "gesturedata.ingest.read does not accept .bvh yet: the BVH reader (issue 14) is "
-            "missing from this tree; this test runs once it is merged"
-        )
     labels = _labels("cmu_bvh.csv")
     (f1, acc), fixed = _evaluate(shared_data / "bvh", labels)
-    # measured with the issue-14 reader: F1 1.0, frame accuracy 0.96; these clips move nearly
+    # measured: F1 1.0, frame accuracy 0.96; these clips move nearly
     # all the time, so the fixed thresholds do as well here: not worse is what is asked
     assert f1 >= 0.9 and acc >= 0.9
     for name, (bf1, bacc) in fixed.items():

@@ -169,21 +169,11 @@ class DatasetStream:
         (self.tmp / "manifest.json").write_text(
             json.dumps(manifest, indent=2, sort_keys=False, default=json_default) + "\n"
         )
-        _test_pause()
         frames = pl.concat([pl.scan_parquet(p) for p in self._frames], how="diagonal_relaxed")
         frames.sink_parquet(self.tmp / "frames.parquet")
-        _test_pause()
         units = pl.concat([pl.scan_parquet(p) for p in self._units], how="vertical")
         units.sink_parquet(self.tmp / "units.parquet")
-        _test_pause()
         shutil.rmtree(self._spill)
-
-
-def _test_pause() -> None:
-    """The folder writer's test delay (``GESTUREDATA_TEST_WRITE_DELAY_S``), while it has one."""
-    pause = getattr(_folder, "_pause", None)
-    if pause is not None:
-        pause()
 
 
 @contextlib.contextmanager

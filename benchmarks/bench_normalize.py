@@ -106,7 +106,8 @@ def main() -> bool:
             t0 = time.perf_counter()
             seq = normalize(rec)
             t1 = time.perf_counter()
-            traj = retarget(seq, robot="pepper")
+            timings: dict[str, float] = {}
+            traj = retarget(seq, robot="pepper", timings=timings)
             t2 = time.perf_counter()
             fk = robot.forward_kinematics(traj.q, traj.joints)
             t3 = time.perf_counter()
@@ -116,7 +117,7 @@ def main() -> bool:
     # same-run baseline of the retarget stage: the closed-form solver (each joint clipped alone)
     step = traj.provenance.steps[-1]
     constrained = {k: v["constrained_frames"] for k, v in step["solver_counts"].items()}
-    t_cons = sum(v["constrained_s"] for v in step["solver_counts"].values())
+    t_cons = sum(timings.values())
     t_cf = np.inf
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

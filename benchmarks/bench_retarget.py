@@ -79,7 +79,8 @@ def main() -> bool:
     best_rt, best_fk = np.inf, np.inf
     for _ in range(3):  # best of three: the machine is shared
         t0 = time.perf_counter()
-        traj = retarget(seq)
+        timings: dict[str, float] = {}
+        traj = retarget(seq, timings=timings)
         t1 = time.perf_counter()
         fk = model.forward_kinematics(traj.q, traj.joints)
         t2 = time.perf_counter()
@@ -109,7 +110,7 @@ def main() -> bool:
         f"   retarget limit-aware {best_rt:.3f} s vs closed form {best_cf:.3f} s "
         f"(ratio {best_rt / best_cf:.2f}); constrained frames "
         f"{ {k: v['constrained_frames'] for k, v in counts.items()} }, "
-        f"{sum(v['constrained_s'] for v in counts.values()):.3f} s in them"
+        f"{sum(timings.values()):.3f} s in them"
     )
     print(f"   clipped joint-frames: {clipped}; load average {os.getloadavg()[0]:.1f}")
     return total < TARGET_S

@@ -25,7 +25,7 @@ import polars as pl
 from gesturedata._files import atomic_dir
 from gesturedata.dataset import folder as _folder
 from gesturedata.dataset._tables import DATASET_FORMAT, frames_table, json_default, units_table
-from gesturedata.dataset.folder import DatasetRecording
+from gesturedata.dataset.folder import DatasetRecording, shape_error_of
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
 
@@ -122,6 +122,7 @@ class DatasetStream:
             "duration_s": float(t.times[-1] - t.times[0]) if t.n_frames else 0.0,
             "keypoint_layout": rec.keypoints.layout if rec.keypoints is not None else None,
             "person": rec.keypoints.person if rec.keypoints is not None else None,
+            "shape_error": shape_error_of(t),
             "steps": list(t.provenance.steps),
         }
         self.recordings.append(entry)

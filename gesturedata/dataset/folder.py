@@ -63,6 +63,7 @@ __all__ = [
     "Dataset",
     "DatasetRecording",
     "read_dataset",
+    "shape_error_of",
     "unit_columns",
     "write_dataset",
 ]
@@ -148,8 +149,9 @@ def _dataset_rate(recordings: Sequence[DatasetRecording], params: dict[str, Any]
     return rate_hz
 
 
-def _shape_error(t: JointTrajectory) -> Any:
-    """Per-arm shape error of the retargeting (issue 12; None for joint-state recordings)."""
+def shape_error_of(t: JointTrajectory) -> Any:
+    """Per-arm shape error of the retargeting (the last ``retarget`` provenance step's; None for
+    joint-state recordings and animations)."""
     steps = [s for s in t.provenance.steps if s.get("step") == "retarget"]
     return steps[-1].get("shape_error") if steps else None
 
@@ -229,7 +231,7 @@ def write_dataset(
                 "duration_s": float(t.times[-1] - t.times[0]) if t.n_frames else 0.0,
                 "keypoint_layout": rec.keypoints.layout if rec.keypoints is not None else None,
                 "person": rec.keypoints.person if rec.keypoints is not None else None,
-                "shape_error": _shape_error(t),
+                "shape_error": shape_error_of(t),
                 "steps": list(t.provenance.steps),
             }
         )

@@ -275,6 +275,7 @@ def retarget(
     method: str = "closed_form",
     head: str = "3d",
     solver: str = "limit_aware",
+    timings: dict[str, float] | None = None,
     **params: Any,
 ) -> JointTrajectory:
     """Map one speaker's body-frame keypoints onto a robot's 14 unit joints.
@@ -301,6 +302,10 @@ def retarget(
         ``"limit_aware"`` (default: per frame the in-limit arm pose of least weighted upper-arm
         and forearm direction error, :mod:`gesturedata.retarget.limit_aware`) or
         ``"closed_form"`` (each joint clipped on its own, the behaviour before issue 12).
+    timings
+        A dict to receive the seconds the limit-aware solver spent in the constrained frames,
+        per arm (``"L"``, ``"R"``); wall times are kept out of the provenance so that the same
+        input always gives the same bytes.
     **params
         Overrides of :data:`DEFAULTS`.
 
@@ -311,7 +316,7 @@ def retarget(
         limits (coupled ones included) and velocity limits, ``clipped`` set where a limit changed
         a value, segments carried over, and a ``"retarget"`` provenance step with every parameter,
         ``clipped_frames`` per joint, ``solver_counts`` (constrained, not converged and fallback
-        frames, seconds in the constrained frames, per arm) and ``shape_error`` per arm
+        frames, per arm) and ``shape_error`` per arm
         (:func:`gesturedata.retarget.shape.summary`).
 
     Notes
@@ -381,8 +386,9 @@ def retarget(
                 "constrained_frames": int(r.info.constrained.sum()),
                 "not_converged_frames": r.info.not_converged,
                 "fallback_frames": r.info.fallback,
-                "constrained_s": round(r.info.constrained_s, 4),
             }
+            if timings is not None:
+                timings[side] = float(r.info.constrained_s)
         v = r.valid
         q_v, pos_v = q[v][:, cols], q_pos[v][:, cols]
         e_pos = shape.arm_errors_deg(pos_v, r.u_t, r.f_t, model, side)

@@ -152,7 +152,8 @@ def test_kill_during_write_keeps_the_previous_dataset(animations, tmp_path, slow
         deadline = time.monotonic() + 60
         partial = []
         while time.monotonic() < deadline:
-            partial = [p for p in tmp_path.glob(".ds.partial-*") if (p / "manifest.json").exists()]
+            # the streaming writer's partial folder, with a recording being written into it
+            partial = [p for p in tmp_path.glob(".ds.partial-*") if any(p.rglob("*.parquet*"))]
             if partial:
                 break
             assert proc.poll() is None, proc.stderr.read().decode()

@@ -135,13 +135,33 @@ def test_matched_sizes_memorisation_and_executor_independence(world: dict[str, A
     assert {(r["a"], r["b"]) for r in res.pairwise} == {
         (a, b) for i, a in enumerate(res.systems) for b in list(res.systems)[i + 1 :]
     }
-    # any executor's ordered map gives identical numbers (seeds are fixed per task)
+    # any executor's ordered map gives the same numbers (seeds are fixed per task). Threads of
+    # one process share its BLAS thread limit, which the Gaussian-mixture fit sets while it
+    # runs, and OpenBLAS sums in another order with another thread count: the last bits may
+    # differ here (1e-12 relative). Separate processes (Ray, the local pool) give identical
+    # numbers: tests/executors/test_ray.py::test_evaluate_on_ray_gives_the_local_numbers.
     with ThreadPoolExecutor(2) as pool:
         again = evaluate_systems(
             world["split"], world["systems"], world["ref"], _protocol(), map_fn=pool.map
         )
-    assert again.systems["copy"]["fgd_spaces"] == res.systems["copy"]["fgd_spaces"]
-    assert again.pairwise == res.pairwise
+    _close(again.systems["copy"]["fgd_spaces"], res.systems["copy"]["fgd_spaces"])
+    _close(again.pairwise, res.pairwise)
+
+
+def _close(a: Any, b: Any) -> None:
+    """``a == b`` with numbers compared to 1e-12 relative (nested dicts, lists, scalars)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys()
+        for k in a:
+            _close(a[k], b[k])
+    elif isinstance(a, list | tuple):
+        assert isinstance(b, list | tuple) and len(a) == len(b)
+        for x, y in zip(a, b, strict=True):
+            _close(x, y)
+    elif isinstance(a, float) and not isinstance(a, bool):
+        assert b == pytest.approx(a, rel=1e-12, abs=1e-15)
+    else:
+        assert a == b
 
 
 def test_fgd_of_a_set_against_itself_is_zero_and_batch_matches_sqrtm() -> None:

@@ -97,7 +97,8 @@ def _directions(q: F64, g: ArmGeometry) -> tuple[Vec, Vec, tuple[F64, ...]]:
     cer, ser = np.cos(q[:, 3]), np.sin(q[:, 3])
     ct, st = np.cos(g.tau), np.sin(g.tau)
     dx, dy, dz = (float(c) for c in g.dhat)
-    u = _apply_a(csp, ssp, csr, ssr, (csr * 0 + dx, csr * 0 + dy, csr * 0 + dz))
+    ux = csr * dx - ssr * dy
+    u = (csp * ux + ssp * dz, ssr * dx + csr * dy, csp * dz - ssp * ux)
     b, c = cey * ser, sey * ser
     f = _apply_a(csp, ssp, csr, ssr, (ct * cer + st * c, b, ct * c - st * cer))
     return u, f, (csp, ssp, csr, ssr, cey, sey)

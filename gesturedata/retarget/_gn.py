@@ -39,6 +39,12 @@ class Problem:
         self.hu, self.hf = lu / (lu + lf), lf / (lu + lf)
 
         coupled = [c for c in robot.coupled if c.joint == self.er_name]
+        spec = robot.spec(self.er_name)
+        self._er_lim = (float(spec.lower), float(spec.upper))
+        self._er_tabs = [
+            tuple(np.asarray(a, dtype=np.float64) for a in (c.breakpoints, c.lower, c.upper))
+            for c in coupled
+        ]
         self.bp = np.asarray(coupled[0].breakpoints) if coupled else np.zeros(0)
         if coupled:
             lo_b, hi_b = robot.coupled_bounds(self.er_name, self.bp)
@@ -47,7 +53,14 @@ class Problem:
 
     # ------------------------------------------------------------------ parametrisation
     def er_bounds(self, ey: F64) -> tuple[F64, F64]:
-        return self.robot.coupled_bounds(self.er_name, ey)
+        """(N,) coupled ElbowRoll range at ElbowYaw ``ey`` (rad); the same values as
+        :meth:`RobotModel.coupled_bounds`, without its per-call allocations."""
+        lo: F64 = np.full(ey.shape, self._er_lim[0])
+        hi: F64 = np.full(ey.shape, self._er_lim[1])
+        for bp, tlo, thi in self._er_tabs:
+            np.maximum(lo, np.interp(ey, bp, tlo), out=lo)
+            np.minimum(hi, np.interp(ey, bp, thi), out=hi)
+        return lo, hi
 
     def er_slopes(self, ey: F64) -> tuple[F64, F64]:
         """d lo / d EY and d hi / d EY of the coupled ElbowRoll range (0 outside it)."""
@@ -86,7 +99,9 @@ class Problem:
 
     def normal_equations(self, x: F64, ut: fk.Vec, ft: fk.Vec) -> tuple[list[list[F64]], list[F64]]:
         """Gauss–Newton matrix ``JᵀJ`` (4×4 lists of (N,)) and gradient ``Jᵀr`` in ``x``."""
-        q = self.to_q(x)
+        lo, hi = self.er_bounds(x[:, 2])
+        q = x.copy()
+        q[:, 3] = lo + x[:, 3] * (hi - lo)
         u, f, du, df = fk.jacobian(q, self.g)
         n = x.shape[0]
         zero = np.zeros(n)
@@ -105,7 +120,6 @@ class Problem:
             for k in range(4):
                 cols[k] += [self.wh * (self.hu * du4[k][i] + self.hf * df[k][i]) for i in range(3)]
         # chain rule through ElbowRoll = lo(EY) + s (hi(EY) - lo(EY))
-        lo, hi = self.er_bounds(x[:, 2])
         dlo, dhi = self.er_slopes(x[:, 2])
         d_ey = dlo + x[:, 3] * (dhi - dlo)
         cols[2] = [a + b * d_ey for a, b in zip(cols[2], cols[3], strict=True)]
@@ -151,16 +165,18 @@ def gauss_newton(
     ft: fk.Vec,
     max_iter: int,
     box: tuple[F64, F64] | None = None,
+    cost0: F64 | None = None,
 ) -> tuple[F64, F64, BoolArr, int]:
     """Projected damped Gauss–Newton from (N, 4) box starts ``x0``; returns x, cost, converged.
 
     ``box``: optional per-frame (N, 4) lower and upper bounds of ``x`` (inside the limits);
-    default the limits.
+    default the limits. ``cost0``: the (N,) cost of ``x0`` where the caller has it already
+    (``x0`` must then be inside the box).
     """
     xlo = np.broadcast_to(pb.xlo, x0.shape) if box is None else box[0]
     xhi = np.broadcast_to(pb.xhi, x0.shape) if box is None else box[1]
     x = np.clip(x0, xlo, xhi)
-    cost = pb.cost(x, ut, ft)
+    cost = pb.cost(x, ut, ft) if cost0 is None else cost0.copy()
     n = x.shape[0]
     converged = np.zeros(n, dtype=bool)
     act = np.arange(n)

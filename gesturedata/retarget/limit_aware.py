@@ -85,20 +85,26 @@ class SolveInfo:
 
 def _elbow_exact(sp: F64, sr: F64, f: fk.Vec, pb: Problem, left: bool) -> tuple[F64, F64]:
     """ElbowYaw, ElbowRoll (unclipped) that reproduce ``f`` exactly for the given shoulder."""
-    fp = fk.rot_y(-pb.g.tau, fk.rot_z(-sr, fk.rot_y(-sp, f)))
+    fp = _after_shoulder(sp, sr, f, pb)
     er = np.arccos(np.clip(fp[0], -1.0, 1.0))
     if left:
         return np.arctan2(-fp[2], -fp[1]), -er
     return np.arctan2(fp[2], fp[1]), er
 
 
+def _after_shoulder(sp: F64, sr: F64, f: fk.Vec, pb: Problem) -> fk.Vec:
+    """``f`` in the frame after the shoulder joints and the fixed pitch ``τ``."""
+    return fk.rot_y(-pb.g.tau, fk.rot_z(-sr, fk.rot_y(-sp, f)))
+
+
 def _project(sp: F64, sr: F64, f: fk.Vec, pb: Problem, left: bool) -> F64:
     """(N, 4) box start: clipped shoulder, the elbow solved again for it, clipped (EY, then ER)."""
     sp = np.clip(_wrap(sp), pb.lo[0], pb.hi[0])
     sr = np.clip(sr, pb.lo[1], pb.hi[1])
-    ey, _ = _elbow_exact(sp, sr, f, pb, left)
+    fp = _after_shoulder(sp, sr, f, pb)
+    ey = np.arctan2(-fp[2], -fp[1]) if left else np.arctan2(fp[2], fp[1])
     ey = np.clip(ey, pb.lo[2], pb.hi[2])
-    fe = fk.rot_x(-ey, fk.rot_y(-pb.g.tau, fk.rot_z(-sr, fk.rot_y(-sp, f))))
+    fe = fk.rot_x(-ey, fp)
     er = np.arctan2(fe[1], fe[0])
     lo, hi = pb.er_bounds(ey)
     return pb.to_x(np.stack([sp, sr, ey, np.clip(er, lo, hi)], axis=1))
@@ -126,8 +132,9 @@ def _feasible(q: F64, pb: Problem) -> BoolArr:
     return out
 
 
-def _grid_start(u: fk.Vec, f: fk.Vec, pb: Problem, left: bool, step_deg: float) -> F64:
-    """Best (N, 4) box start over a ShoulderPitch grid, ShoulderRoll and elbow fitted to each."""
+def _grid_start(u: fk.Vec, f: fk.Vec, pb: Problem, left: bool, step_deg: float) -> tuple[F64, F64]:
+    """Best (N, 4) box start over a ShoulderPitch grid, ShoulderRoll and elbow fitted to each,
+    and its (N,) cost."""
     n = u[0].shape[0]
     best_x, best_c = np.zeros((n, 4)), np.full(n, np.inf)
     for sp0 in np.arange(pb.lo[0], pb.hi[0] + 1e-9, np.radians(step_deg)):
@@ -138,7 +145,7 @@ def _grid_start(u: fk.Vec, f: fk.Vec, pb: Problem, left: bool, step_deg: float) 
         c = pb.cost(x, u, f)
         better = c < best_c
         best_x[better], best_c[better] = x[better], c[better]
-    return best_x
+    return best_x, best_c
 
 
 def solve_arm(
@@ -198,11 +205,11 @@ def solve_arm(
         uc, fc = take(u, idx), take(f, idx)
         starts = [_project(q[idx, 0], q[idx, 1], fc, pb, left) for q in cands]
         # the ShoulderPitch grid only where both branch starts are poor (> grid_cost)
-        c0 = np.minimum(*(pb.cost(x, uc, fc) for x in starts))
-        grid = np.flatnonzero(c0 > float(p["grid_cost"]))
-        gs = np.minimum(starts[0], starts[0])
+        sc = [pb.cost(x, uc, fc) for x in starts]
+        grid = np.flatnonzero(np.minimum(*sc) > float(p["grid_cost"]))
+        gs, gc = starts[0].copy(), sc[0].copy()
         if grid.size:
-            gs[grid] = _grid_start(
+            gs[grid], gc[grid] = _grid_start(
                 take(uc, grid),
                 take(fc, grid),
                 pb,
@@ -211,13 +218,14 @@ def solve_arm(
             )
         starts.append(gs)
         m = idx.size
-        # the start of least cost per frame, then Gauss–Newton to convergence
-        costs = np.stack([pb.cost(x, uc, fc) for x in starts])
+        # the start of least cost per frame (costs computed once), then Gauss–Newton
+        costs = np.stack([*sc, gc])
         k = np.argmin(costs, axis=0)
         x0 = np.stack(starts)[k, np.arange(m)]
-        it = 0
-        xc, cc, convc, it2 = gauss_newton(pb, x0, uc, fc, int(p["max_iter"]))
-        info.iterations += it + it2
+        xc, cc, convc, it2 = gauss_newton(
+            pb, x0, uc, fc, int(p["max_iter"]), cost0=costs[k, np.arange(m)]
+        )
+        info.iterations += it2
         out[idx] = pb.to_q(xc)
         reach = None
         n_reach = int(p["reach_sweeps"])

@@ -124,7 +124,11 @@ class Problem:
         d_ey = dlo + x[:, 3] * (dhi - dlo)
         cols[2] = [a + b * d_ey for a, b in zip(cols[2], cols[3], strict=True)]
         cols[3] = [b * (hi - lo) for b in cols[3]]
-        hess = [[_dot(cols[k], cols[m]) for m in range(4)] for k in range(4)]
+        # symmetric: the upper triangle is the lower one (the products commute exactly)
+        hess: list[list[F64]] = [[zero] * 4 for _ in range(4)]
+        for k in range(4):
+            for m in range(k + 1):
+                hess[k][m] = hess[m][k] = _dot(cols[k], cols[m])
         grad = [_dot(cols[k], res) for k in range(4)]
         return hess, grad
 
@@ -197,7 +201,11 @@ def gauss_newton(
             for k in range(4)
         ]
         fr = [m.astype(np.float64) for m in free]
-        h = [[hess[k][m] * fr[k] * fr[m] for m in range(4)] for k in range(4)]
+        # _solve4 reads the lower triangle only
+        h = [
+            [hess[k][m] * fr[k] * fr[m] if m <= k else hess[k][m] for m in range(4)]
+            for k in range(4)
+        ]
         for k in range(4):
             h[k][k] = h[k][k] * 1.001 + 1e-9 + (1.0 - fr[k])
         dx = _solve4(h, [-grad[k] * fr[k] for k in range(4)])

@@ -13,8 +13,10 @@ Schema name ``gesturedata/Keypoints`` (encoding ``jsonschema``). One message per
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from itertools import chain
 from typing import Any
 
@@ -23,7 +25,13 @@ import numpy.typing as npt
 
 from gesturedata.layouts import n_points
 
-__all__ = ["KEYPOINTS_JSONSCHEMA", "JsonKeypointError", "decode_keypoints_json", "keypoints_json"]
+__all__ = [
+    "KEYPOINTS_JSONSCHEMA",
+    "JsonKeypointError",
+    "decode_keypoints_batch",
+    "decode_keypoints_json",
+    "keypoints_json",
+]
 
 KEYPOINTS_JSONSCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -124,10 +132,12 @@ def _decode_uniform(
     """Batch decoder for the common case: one layout and space, every present person with all
     K points of the same dimension D and K confidences (frames may hold any number of people,
     none included). Python touches each message and each person once (list comprehensions);
-    shapes and number types are checked by C-level ``map``/``set`` passes and the points become
-    one array by a single ``numpy.fromiter`` over the batch. None when the batch is not of
-    that kind: the general decoder then validates it message by message and says what is
-    wrong."""
+    the points and the confidences of the whole batch become one array each by a single
+    ``numpy.array`` over the nested lists, whose inferred dtype and shape are the checks: a
+    null point, a string, a ragged list or an int past 64 bits gives another dtype or shape
+    (or raises). Numbers become float64 exactly as the general decoder's ``numpy.asarray``
+    makes them. None when the batch is not of that kind: the general decoder then validates
+    it message by message and says what is wrong."""
     if not docs or not all(type(d) is dict for d in docs):
         return None
     try:
@@ -140,39 +150,39 @@ def _decode_uniform(
         k = n_points(layout)
         stamps = np.fromiter((d["stamp_ns"] for d in docs), np.int64, count=len(docs))
         people_lists = [d["people"] for d in docs]
+        if set(map(type, people_lists)) != {list}:
+            return None
         counts = np.fromiter(map(len, people_lists), np.int64, count=len(docs))
-        persons = [p for pl in people_lists for p in pl]
+        persons = list(chain.from_iterable(people_lists))
         if not persons or set(map(type, persons)) != {dict}:
             return None
         pts_lists = [p["points"] for p in persons]
         conf_lists = [p["confidence"] for p in persons]
-        # shapes and types checked with C-level map()/set() passes, then one fromiter each
-        if set(map(type, pts_lists)) != {list} or set(map(len, pts_lists)) != {k}:
+        if set(map(type, pts_lists)) != {list} or set(map(type, conf_lists)) != {list}:
             return None
-        if set(map(type, conf_lists)) != {list} or set(map(len, conf_lists)) != {k}:
-            return None
-        points = list(chain.from_iterable(pts_lists))
-        dims = set(map(len, points)) if set(map(type, points)) == {list} else set()
-        if len(dims) != 1 or not dims <= {2, 3}:
-            return None
-        d = dims.pop()
-        numbers = set(map(type, chain.from_iterable(points)))
-        numbers |= set(map(type, chain.from_iterable(conf_lists)))
-        if not numbers <= {float, int}:
-            return None
-        m = len(persons)
-        pts = np.fromiter(chain.from_iterable(points), np.float64, count=m * k * d)
-        pts = pts.reshape(m, k, d)
-        conf = np.fromiter(chain.from_iterable(conf_lists), np.float64, count=m * k)
-        conf = conf.reshape(m, k)
+        pts = np.array(pts_lists)
+        conf = np.array(conf_lists)
     except (KeyError, TypeError, ValueError, OverflowError):
         return None
+    m = len(persons)
+    if pts.dtype.kind not in "if" or conf.dtype.kind not in "if":
+        return None  # null points (object), strings, bools only, ints past 64 bits
+    if pts.ndim != 3 or pts.shape[:2] != (m, k) or pts.shape[2] not in (2, 3):
+        return None
+    if conf.shape != (m, k):
+        return None
+    d = int(pts.shape[2])
     p_max = int(counts.max())
     values = np.full((len(docs), p_max, k, d + 1), np.nan)
-    rows = np.repeat(np.arange(len(docs)), counts)
-    slots = np.arange(len(persons)) - np.repeat(np.cumsum(counts) - counts, counts)
-    values[rows, slots, :, :d] = pts
-    values[rows, slots, :, d] = conf
+    if p_max == 1:  # the common case: at most one person per frame
+        rows = np.flatnonzero(counts)
+        values[rows, 0, :, :d] = pts
+        values[rows, 0, :, d] = conf
+    else:
+        rows = np.repeat(np.arange(len(docs)), counts)
+        slots = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
+        values[rows, slots, :, :d] = pts
+        values[rows, slots, :, d] = conf
     meta = {
         "layout": layout,
         "space": space,
@@ -182,6 +192,36 @@ def _decode_uniform(
         "d": d,
     }
     return values, stamps, counts, meta
+
+
+@contextlib.contextmanager
+def _gc_paused() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector (restored afterwards, also on an error).
+
+    Parsing a batch makes millions of lists and floats; each few hundred container allocations
+    trigger a collection that walks the young objects, which on a 30 Hz hour of messages costs
+    more than the parsing itself. Parsed JSON holds no reference cycles, so reference counting
+    frees all of it: nothing is left for the collector to find.
+    """
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def decode_keypoints_batch(
+    data: Sequence[bytes], parse: Callable[[bytes], Any], offset: int = 0
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], dict[str, Any]]:
+    """Parse a batch of raw JSON keypoint messages with ``parse`` (the channel's checked
+    decoder, one message at a time so a damaged one is named as before) and decode them with
+    :func:`decode_keypoints_json`, the garbage collector paused meanwhile (see
+    :func:`_gc_paused`). Returns and raises as :func:`decode_keypoints_json`; ``parse``'s own
+    errors pass through."""
+    with _gc_paused():
+        return decode_keypoints_json([parse(b) for b in data], offset)
 
 
 def decode_keypoints_json(

@@ -164,7 +164,7 @@ def _read_people(
     source: Source, topics: list[TopicStats], salvage: bool
 ) -> tuple[PeopleSequence, dict[str, int]]:
     from gesturedata.ingest._fastdecode import decode_openpose, decode_skeleton2d
-    from gesturedata.ingest._jsonkp import JsonKeypointError, decode_keypoints_json
+    from gesturedata.ingest._jsonkp import JsonKeypointError, decode_keypoints_batch
 
     msgtype = topics[0].msgtype
     empty = 0
@@ -207,9 +207,7 @@ def _read_people(
                 elif msgtype == SKELETON_2D:
                     values, stamps, people = decode_skeleton2d(data, st.encoding, decode)
                 else:
-                    values, stamps, people, meta1 = decode_keypoints_json(
-                        [decode(b) for b in data], seen
-                    )
+                    values, stamps, people, meta1 = decode_keypoints_batch(data, decode, seen)
                     if acc is None:
                         meta, k = meta1, meta1["k"]
                     elif (meta1["layout"], meta1["space"], meta1["d"]) != (

@@ -295,3 +295,67 @@ def test_json_batches_with_varying_people_are_exact() -> None:
             np.testing.assert_array_equal(values[i, :n, :, :3], want_p)
             np.testing.assert_array_equal(values[i, :n, :, 3], want_c)
             assert np.isnan(values[i, n:]).all()
+
+
+def test_json_batch_fast_path_matches_the_message_by_message_decoder() -> None:
+    """The one-array batch path against the general decoder, message by message (each message
+    alone plus one with a null point, which the batch path refuses): ints among the floats, a
+    frame with nobody, one person at most (its own assembly branch), 2-D points."""
+    import gc
+
+    import orjson
+
+    from gesturedata.ingest._jsonkp import _decode_uniform, decode_keypoints_batch
+
+    rng = np.random.default_rng(11)
+    n = 6
+    pts = np.round(rng.uniform(0, 600, (n, 1, 25, 2)), 2)
+    pts[2, 0, :5] = np.round(pts[2, 0, :5])  # written as JSON ints below
+    conf = rng.uniform(0.1, 1, (n, 1, 25))
+    raw = []
+    for i in range(n):
+        who = slice(0, 0) if i == 4 else slice(0, 1)
+        msg = keypoints_json(pts[i, who], conf[i, who], stamp_ns=i, layout="BODY_25", space="pixel")
+        raw.append(msg.replace(b".0,", b",").replace(b".0]", b"]"))
+    assert b"[" + str(int(pts[2, 0, 0, 0])).encode() + b"," in raw[2]  # an int really is there
+    docs = [orjson.loads(b) for b in raw]
+    fast = _decode_uniform(docs)
+    assert fast is not None  # the batch path took it
+    values, stamps, people, meta = decode_keypoints_batch(raw, orjson.loads)
+    np.testing.assert_array_equal(values, fast[0])
+    np.testing.assert_array_equal(people, [1, 1, 1, 1, 0, 1])
+    np.testing.assert_array_equal(stamps, np.arange(n))
+    null = orjson.loads(raw[0])
+    null["people"][0]["points"][3] = None
+    for i, doc in enumerate(docs):
+        if i == 4:
+            continue
+        # oracle: the general decoder on this message next to one it must check point by point
+        alone = decode_keypoints_json_general([doc, null])
+        np.testing.assert_array_equal(values[i, 0], alone)
+        assert isinstance(values[i, 0, 0, 0], np.floating)
+    assert np.isnan(values[4]).all() and meta["d"] == 2
+    # a bool among the numbers: the batch path makes of it what the general path does (1, 0)
+    docs[1]["people"][0]["points"][0] = [True, False]
+    got = _decode_uniform([docs[1]])
+    assert got is not None
+    np.testing.assert_array_equal(got[0][0, 0], decode_keypoints_json_general([docs[1], null]))
+    assert got[0][0, 0, 0, :2].tolist() == [1.0, 0.0]
+    # a string among the numbers: refused by the batch path (the general path says what it is)
+    docs[1]["people"][0]["points"][0] = ["1", 2.0]
+    assert _decode_uniform([docs[1]]) is None
+    # the collector runs again after a batch that raises
+    assert gc.isenabled()
+    with pytest.raises(orjson.JSONDecodeError):
+        decode_keypoints_batch([raw[0], b"{"], orjson.loads)
+    assert gc.isenabled()
+
+
+def decode_keypoints_json_general(docs: list[object]) -> np.ndarray:
+    """Person 0 of message 0 as the general (message-by-message) decoder gives it; the second
+    message carries a null point, so the batch path cannot take the pair."""
+    from gesturedata.ingest._jsonkp import _decode_uniform, decode_keypoints_json
+
+    assert _decode_uniform(docs) is None
+    values = decode_keypoints_json(docs)[0]
+    return np.asarray(values[0, 0])

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextvars import ContextVar
 from pathlib import Path
 from typing import Any
 
@@ -90,11 +92,17 @@ def read(
     if fmt == "mediapipe_csv":
         return read_mediapipe(p)
     source = open_source(p, fmt, salvage=salvage)
+    # the input's sha256 (provenance) is computed in a thread while the messages are decoded:
+    # hashlib and file reads release the GIL, so on a second core it costs no wall time
+    pool = ThreadPoolExecutor(1, thread_name_prefix="gesturedata-sha256")
+    token = _HASHING.set((source.path, pool.submit(source_sha256, source.path)))
     try:
         return _read_container(
             source, str(path), topic, salvage, depth_topic, camera_info_topic, joint_states_topic
         )
     finally:
+        _HASHING.reset(token)
+        pool.shutdown(wait=False, cancel_futures=True)
         close = getattr(source, "close", None)
         if close is not None:
             close()
@@ -343,7 +351,17 @@ def source_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-_sha = source_sha256
+_HASHING: ContextVar[tuple[Path, Future[str]] | None] = ContextVar("_HASHING", default=None)
+"""The container being read and its sha256 being computed in a thread (set by :func:`read`)."""
+
+
+def _sha(path: Path) -> str:
+    """:func:`source_sha256` of ``path``: the one :func:`read` started in a thread when it is
+    for this path, else computed now."""
+    started = _HASHING.get()
+    if started is not None and started[0] == path:
+        return started[1].result()
+    return source_sha256(path)
 
 
 def _read_depth(source: Source, topic: str) -> DepthStream:

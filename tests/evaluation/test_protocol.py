@@ -138,7 +138,7 @@ def test_matched_sizes_memorisation_and_executor_independence(world: dict[str, A
     # any executor's ordered map gives the same numbers (seeds are fixed per task). Threads of
     # one process share its BLAS thread limit, which the Gaussian-mixture fit sets while it
     # runs, and OpenBLAS sums in another order with another thread count: the last bits may
-    # differ here (1e-12 relative). Separate processes (Ray, the local pool) give identical
+    # differ here (~1e-12 relative; compared to 1e-9). Separate processes (Ray, the local pool) give identical
     # numbers: tests/executors/test_ray.py::test_evaluate_on_ray_gives_the_local_numbers.
     with ThreadPoolExecutor(2) as pool:
         again = evaluate_systems(
@@ -149,7 +149,7 @@ def test_matched_sizes_memorisation_and_executor_independence(world: dict[str, A
 
 
 def _close(a: Any, b: Any) -> None:
-    """``a == b`` with numbers compared to 1e-12 relative (nested dicts, lists, scalars)."""
+    """``a == b`` with numbers compared to 1e-9 relative (nested dicts, lists, scalars)."""
     if isinstance(a, dict):
         assert isinstance(b, dict) and a.keys() == b.keys()
         for k in a:
@@ -159,7 +159,7 @@ def _close(a: Any, b: Any) -> None:
         for x, y in zip(a, b, strict=True):
             _close(x, y)
     elif isinstance(a, float) and not isinstance(a, bool):
-        assert b == pytest.approx(a, rel=1e-12, abs=1e-15)
+        assert b == pytest.approx(a, rel=1e-9, abs=1e-12)
     else:
         assert a == b
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 import io
 import itertools
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -207,17 +206,14 @@ def test_every_variant_inspects_exactly(tmp_path: Path, payloads: dict) -> None:
 @pytest.mark.parametrize("v", COVERING, ids=_vid)
 def test_covering_variants_read_exact_points(tmp_path: Path, payloads: dict, v: dict) -> None:
     """Every pair of factor levels (all 2-way combinations of the matrix) read point by point;
-    the full product is read in :func:`test_full_product_reads` (slow)."""
+    the full product is read in :func:`test_full_product_reads`."""
     path = tmp_path / "v.mcap"
     path.write_bytes(write_variant(v, payloads))
     _check_read(path, payloads)
 
 
-@pytest.mark.skipif(
-    not os.environ.get("GESTUREDATA_FULL_MATRIX"),
-    reason="reading all 1,120 variants takes ~1 min; set GESTUREDATA_FULL_MATRIX=1 to run it",
-)
 def test_full_product_reads(tmp_path: Path, payloads: dict) -> None:
+    """Every one of the 1,120 variants read point by point (about a minute)."""
     path = tmp_path / "v.mcap"
     for v in VARIANTS:
         path.write_bytes(write_variant(v, payloads))

@@ -138,8 +138,9 @@ def test_matched_sizes_memorisation_and_executor_independence(world: dict[str, A
     # any executor's ordered map gives the same numbers (seeds are fixed per task). Threads of
     # one process share its BLAS thread limit, which the Gaussian-mixture fit sets while it
     # runs, and OpenBLAS sums in another order with another thread count: the last bits may
-    # differ here (~1e-12 relative; compared to 1e-9). Separate processes (Ray, the local pool) give identical
-    # numbers: tests/executors/test_ray.py::test_evaluate_on_ray_gives_the_local_numbers.
+    # differ here (~1e-12 relative; compared to 1e-9). Separate processes (Ray, the local
+    # pool) give identical numbers: see
+    # tests/executors/test_ray.py::test_evaluate_on_ray_gives_the_local_numbers.
     with ThreadPoolExecutor(2) as pool:
         again = evaluate_systems(
             world["split"], world["systems"], world["ref"], _protocol(), map_fn=pool.map

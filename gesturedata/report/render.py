@@ -345,7 +345,7 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
              f"Source: {', '.join(q.get('files', []))}. {q.get('note', '')}")
         )  # fmt: skip
     for key, title in (
-        ("elbow_clouds", "Elbows' motion paths (seed Fig. 8)"),
+        ("elbow_clouds", "Elbows' motion paths (Zabala et al., Fig. 8)"),
         ("joint_curves", "Joint curves"),
         ("speed_histograms", "Hand speed histograms"),
         ("loss_curves", "Training losses"),

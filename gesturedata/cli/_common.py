@@ -184,8 +184,8 @@ def executor_options(fn: F) -> F:
         type=click.Choice(["local", "ray"]),
         default="local",
         show_default=True,
-        help="Where the tasks run: this process, or Ray Core tasks (extra gesturedata[ray]); "
-        "the numbers are the same.",
+        help="Where the tasks run: on this machine (convert: a process pool), or as Ray Core "
+        "tasks (extra gesturedata[ray]); the results are the same.",
     )(fn)
     return fn
 

@@ -10,7 +10,14 @@ from typing import Any
 import click
 
 from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
-from gesturedata.cli._common import emit_json, json_option, quiet_option, rate_option, robot_option
+from gesturedata.cli._common import (
+    emit_json,
+    executor_options,
+    json_option,
+    quiet_option,
+    rate_option,
+    robot_option,
+)
 from gesturedata.errors import DatasetError
 
 
@@ -92,19 +99,7 @@ def read_list(path: Path) -> list[Path]:
     help="Local worker processes (default: one per file, at most the CPU count); with "
     "--executor ray, the CPUs of a new local Ray instance.",
 )
-@click.option(
-    "--executor",
-    type=click.Choice(["local", "ray"]),
-    default="local",
-    show_default=True,
-    help="Where the per-file tasks run: a local process pool, or Ray (extra gesturedata[ray]).",
-)
-@click.option(
-    "--ray-address",
-    default=None,
-    metavar="ADDRESS|auto",
-    help="Ray cluster to attach to (default: $GESTUREDATA_RAY_ADDRESS, else a new local Ray).",
-)
+@executor_options
 @click.option(
     "--moving-only", is_flag=True, help="Keep only moving stretches (needs gesture segmentation)."
 )

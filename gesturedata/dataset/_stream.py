@@ -19,13 +19,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import polars as pl
 
 from gesturedata._files import atomic_dir
 from gesturedata.dataset import folder as _folder
 from gesturedata.dataset._tables import DATASET_FORMAT, frames_table, json_default, units_table
-from gesturedata.dataset.folder import DatasetRecording, shape_error_of
+from gesturedata.dataset.folder import DatasetRecording, recording_entry
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
 
@@ -111,20 +110,7 @@ class DatasetStream:
         if t.clipped is not None:
             for j, name in enumerate(t.joints):
                 self.clipped[name] += int(t.clipped[:, j].sum())
-        entry = {
-            "name": rec.name,
-            "speaker": rec.speaker,
-            "frames": t.n_frames,
-            "segments": int(np.unique(t.segment_ids()).shape[0]) if t.n_frames else 0,
-            "units": units.n_units,
-            "dropped_tail_frames": dropped,
-            "start_ns": int(t.start_ns),
-            "duration_s": float(t.times[-1] - t.times[0]) if t.n_frames else 0.0,
-            "keypoint_layout": rec.keypoints.layout if rec.keypoints is not None else None,
-            "person": rec.keypoints.person if rec.keypoints is not None else None,
-            "shape_error": shape_error_of(t),
-            "steps": list(t.provenance.steps),
-        }
+        entry = recording_entry(rec, units, dropped)
         self.recordings.append(entry)
         self.sources.append({"name": rec.name, "speaker": rec.speaker, **rec.source})
         self.speakers.add(rec.speaker)

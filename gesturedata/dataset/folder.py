@@ -63,6 +63,7 @@ __all__ = [
     "Dataset",
     "DatasetRecording",
     "read_dataset",
+    "recording_entry",
     "shape_error_of",
     "unit_columns",
     "write_dataset",
@@ -156,6 +157,26 @@ def shape_error_of(t: JointTrajectory) -> Any:
     return steps[-1].get("shape_error") if steps else None
 
 
+def recording_entry(rec: DatasetRecording, units: UnitSet, dropped: int) -> dict[str, Any]:
+    """The manifest's entry of one recording (both dataset writers use it): counts, timing,
+    keypoint source, retargeting shape error and provenance steps."""
+    t = rec.trajectory
+    return {
+        "name": rec.name,
+        "speaker": rec.speaker,
+        "frames": t.n_frames,
+        "segments": int(np.unique(t.segment_ids()).shape[0]) if t.n_frames else 0,
+        "units": units.n_units,
+        "dropped_tail_frames": dropped,
+        "start_ns": int(t.start_ns),
+        "duration_s": float(t.times[-1] - t.times[0]) if t.n_frames else 0.0,
+        "keypoint_layout": rec.keypoints.layout if rec.keypoints is not None else None,
+        "person": rec.keypoints.person if rec.keypoints is not None else None,
+        "shape_error": shape_error_of(t),
+        "steps": list(t.provenance.steps),
+    }
+
+
 def write_dataset(
     out: str | Path,
     recordings: Sequence[DatasetRecording],
@@ -219,22 +240,7 @@ def write_dataset(
         if t.clipped is not None:
             for j, name in enumerate(joints):
                 clipped_total[name] += int(t.clipped[:, j].sum())
-        per_rec.append(
-            {
-                "name": rec.name,
-                "speaker": rec.speaker,
-                "frames": t.n_frames,
-                "segments": int(np.unique(t.segment_ids()).shape[0]) if t.n_frames else 0,
-                "units": units.n_units,
-                "dropped_tail_frames": dropped,
-                "start_ns": int(t.start_ns),
-                "duration_s": float(t.times[-1] - t.times[0]) if t.n_frames else 0.0,
-                "keypoint_layout": rec.keypoints.layout if rec.keypoints is not None else None,
-                "person": rec.keypoints.person if rec.keypoints is not None else None,
-                "shape_error": shape_error_of(t),
-                "steps": list(t.provenance.steps),
-            }
-        )
+        per_rec.append(recording_entry(rec, units, dropped))
     units_frame = pl.concat([units_table(u) for u in unit_sets], how="vertical")
     units_frame = units_frame.with_columns(
         pl.int_range(0, units_frame.height, dtype=pl.Int64).alias("unit_id")

@@ -1,7 +1,7 @@
 """BVH text → hierarchy and motion arrays (no kinematics here; see ``_bvh_fk``).
 
-The hierarchy is read token by token (it is small); the motion block is parsed in one call of
-numpy's C text reader over the whole block. Every error is an :class:`IngestError` naming the file
+The hierarchy is read token by token (it is small); the motion block by a C++ CSV reader over the
+whole block (:mod:`._bvh_motion`). Every error is an :class:`IngestError` naming the file
 and the line.
 
 Channel semantics (Biovision, as Blender and bvhio read them): a joint's local transform is a
@@ -15,7 +15,6 @@ joint and before or after the rotations; non-root ones that hold offsets *from* 
 from __future__ import annotations
 
 import re
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +23,7 @@ import numpy.typing as npt
 
 from gesturedata.errors import IngestError
 from gesturedata.ingest._bvh_hierarchy import CHANNEL_NAMES, BvhHierarchy, parse_hierarchy
+from gesturedata.ingest._bvh_motion import read_motion
 
 __all__ = ["CHANNEL_NAMES", "BvhFile", "BvhHierarchy", "parse_bvh", "parse_hierarchy"]
 
@@ -74,65 +74,6 @@ def _header_value(path: Path, line: int, text: str, key: str) -> str:
             field=f"line {line}",
         )
     return m.group(2)
-
-
-def _bad_row(path: Path, text: list[str], first_line: int, n_values: int) -> IngestError | None:
-    """The first data line with another number of values or a non-number (slow; errors only)."""
-    for i, ln in enumerate(text):
-        toks = ln.split()
-        if not toks:
-            continue
-        line = first_line + i
-        for tok in toks:
-            try:
-                v = float(tok)
-            except ValueError:
-                return IngestError(
-                    f"{path}, line {line}: motion value {tok[:30]!r} is not a number",
-                    path=path,
-                    field=f"line {line}",
-                    value=tok[:30],
-                )
-            if not np.isfinite(v):
-                return IngestError(
-                    f"{path}, line {line}: motion value {tok!r} is not finite",
-                    path=path,
-                    field=f"line {line}",
-                    value=tok,
-                )
-        if len(toks) != n_values:
-            return IngestError(
-                f"{path}, line {line}: a motion row has {len(toks)} values, the hierarchy's "
-                f"channels need {n_values} per frame (truncated or damaged row?)",
-                path=path,
-                field=f"line {line}",
-                value=len(toks),
-            )
-    return None
-
-
-def _motion(path: Path, raw: bytes, start: int, first_line: int, n_values: int) -> F64:
-    """(rows, n_values) of the data block starting at byte ``start`` (file line ``first_line``)."""
-    import io
-
-    block = memoryview(raw)[start:]
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            values = np.loadtxt(
-                io.BytesIO(block), dtype=np.float64, ndmin=2, comments=None, encoding="latin-1"
-            )
-        ok = values.size == 0 or (values.shape[1] == n_values and bool(np.isfinite(values).all()))
-    except (ValueError, UserWarning):
-        ok = False
-        values = np.empty((0, n_values))
-    if ok:
-        return values
-    text = bytes(block).decode("latin-1").splitlines()
-    err = _bad_row(path, text, first_line, n_values)
-    if err is not None:
-        raise err
-    raise IngestError(f"{path}: the MOTION data cannot be read", path=path)  # pragma: no cover
 
 
 def parse_bvh(path: str | Path) -> BvhFile:
@@ -205,7 +146,7 @@ def parse_bvh(path: str | Path) -> BvhFile:
             value=t_val,
         )
     n_frames = int(f_val)
-    motion = _motion(p, raw, min(pos, len(raw)), line, hier.n_channels)
+    motion = read_motion(p, memoryview(raw)[min(pos, len(raw)) :], line, hier.n_channels)
     if motion.shape[0] != n_frames:
         first_data = line
         data_lines = [

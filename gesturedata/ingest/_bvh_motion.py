@@ -1,0 +1,175 @@
+"""The MOTION data block of a BVH file → a (T, C) float64 array, with line-numbered errors.
+
+Two readers give the same values bit for bit (both round every decimal correctly):
+
+- the fast path, pyarrow's multithreaded C++ CSV reader (~3x numpy's ``loadtxt`` per value),
+  takes blocks in the layout nearly every exporter writes: values separated by one space, LF or
+  CRLF line ends, optionally one trailing space on every line, blank lines anywhere;
+- anything else (tabs, runs of spaces, ragged rows, non-numbers, non-finite values) goes to
+  numpy's ``loadtxt``, and when that fails too, a line-by-line scan names the first bad line.
+
+pyarrow's thread pool is safe in forked workers (:mod:`gesturedata.executors` forks): Arrow
+restarts it in the child.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from gesturedata.errors import IngestError
+
+__all__ = ["read_motion"]
+
+F64 = npt.NDArray[np.float64]
+
+_BLOCK_BYTES = 1 << 20
+"""pyarrow's unit of parallel work (bytes of text)."""
+
+_FIRST_ROW = re.compile(rb"[^\r\n][^\n]*")
+
+
+def read_motion(path: Path, block: memoryview, first_line: int, n_values: int) -> F64:
+    """(rows, n_values) values of a MOTION data block (the text after ``Frame Time:``).
+
+    Parameters
+    ----------
+    path
+        The file, for messages.
+    block
+        The data block's bytes.
+    first_line
+        The file's line number of the block's first line, for messages.
+    n_values
+        Values per row (the hierarchy's channels).
+
+    Returns
+    -------
+    numpy.ndarray
+        (rows, n_values) float64, degrees for rotations and file units for positions; blank lines
+        are no rows. The array may be Fortran-ordered.
+
+    Raises
+    ------
+    IngestError
+        A row with another number of values, a non-number or a non-finite value, naming the line.
+    """
+    fast = _read_regular(block, n_values)
+    if fast is not None:
+        return fast
+    values = _read_any_spacing(block, n_values)
+    if values is not None:
+        return values
+    text = bytes(block).decode("latin-1").splitlines()
+    err = _bad_row(path, text, first_line, n_values)
+    if err is not None:
+        raise err
+    raise IngestError(f"{path}: the MOTION data cannot be read", path=path)  # pragma: no cover
+
+
+def _read_regular(block: memoryview, n_values: int) -> F64 | None:
+    """The block's values by pyarrow if it is laid out regularly, else None."""
+    first = _FIRST_ROW.search(block)
+    if first is None:
+        return None
+    trailing = first.group().rstrip(b"\r").endswith(b" ")
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    # a trailing space on every line is one more, empty, column: typed null, so that a value
+    # there fails (null_values=[""] would let an empty value elsewhere through as a null,
+    # which the null count below catches)
+    names = [str(k) for k in range(n_values + trailing)]
+    types = {k: pa.float64() for k in names[:n_values]}
+    if trailing:
+        types[names[-1]] = pa.null()
+    try:
+        table = pcsv.read_csv(
+            pa.py_buffer(block),
+            read_options=pcsv.ReadOptions(
+                column_names=names, block_size=_BLOCK_BYTES, use_threads=True
+            ),
+            parse_options=pcsv.ParseOptions(
+                delimiter=" ", quote_char=False, double_quote=False, escape_char=False
+            ),
+            convert_options=pcsv.ConvertOptions(
+                column_types=types,
+                null_values=[""] if trailing else [],
+                strings_can_be_null=False,
+                quoted_strings_can_be_null=False,
+            ),
+        )
+    except pa.ArrowInvalid:
+        return None
+    # channel-major, so that each column is one contiguous copy; returned transposed
+    out = np.empty((n_values, table.num_rows), np.float64)
+    for k in range(n_values):
+        column = table.column(k)
+        if column.null_count:
+            return None
+        row = 0
+        for chunk in column.chunks:
+            part = chunk.to_numpy(zero_copy_only=True)
+            out[k, row : row + part.shape[0]] = part
+            row += part.shape[0]
+    if not np.isfinite(out).all():
+        return None
+    values: F64 = out.T
+    return values
+
+
+def _read_any_spacing(block: memoryview, n_values: int) -> F64 | None:
+    """The block's values by numpy's ``loadtxt`` (any whitespace), or None if it fails."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            values: F64 = np.loadtxt(
+                io.BytesIO(block), dtype=np.float64, ndmin=2, comments=None, encoding="latin-1"
+            )
+    except (ValueError, UserWarning):
+        return None
+    if values.size == 0:
+        return np.empty((0, n_values))
+    if values.shape[1] != n_values or not np.isfinite(values).all():
+        return None
+    return values
+
+
+def _bad_row(path: Path, text: list[str], first_line: int, n_values: int) -> IngestError | None:
+    """The first data line with another number of values or a non-number (slow; errors only)."""
+    for i, ln in enumerate(text):
+        toks = ln.split()
+        if not toks:
+            continue
+        line = first_line + i
+        for tok in toks:
+            try:
+                v = float(tok)
+            except ValueError:
+                return IngestError(
+                    f"{path}, line {line}: motion value {tok[:30]!r} is not a number",
+                    path=path,
+                    field=f"line {line}",
+                    value=tok[:30],
+                )
+            if not np.isfinite(v):
+                return IngestError(
+                    f"{path}, line {line}: motion value {tok!r} is not finite",
+                    path=path,
+                    field=f"line {line}",
+                    value=tok,
+                )
+        if len(toks) != n_values:
+            return IngestError(
+                f"{path}, line {line}: a motion row has {len(toks)} values, the hierarchy's "
+                f"channels need {n_values} per frame (truncated or damaged row?)",
+                path=path,
+                field=f"line {line}",
+                value=len(toks),
+            )
+    return None

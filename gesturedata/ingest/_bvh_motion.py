@@ -106,19 +106,18 @@ def _read_regular(block: memoryview, n_values: int) -> F64 | None:
         )
     except pa.ArrowInvalid:
         return None
+    if table.num_rows == 0:  # pragma: no cover (a first row was found)
+        return None
     # channel-major, so that each column is one contiguous copy; returned transposed
     out = np.empty((n_values, table.num_rows), np.float64)
     for k in range(n_values):
         column = table.column(k)
         if column.null_count:
             return None
-        row = 0
-        for chunk in column.chunks:
-            part = chunk.to_numpy(zero_copy_only=True)
-            out[k, row : row + part.shape[0]] = part
-            row += part.shape[0]
-    if not np.isfinite(out).all():
-        return None
+        parts = [chunk.to_numpy(zero_copy_only=True) for chunk in column.chunks]
+        np.concatenate(parts, out=out[k])
+        if not np.isfinite(out[k]).all():  # while the row is in cache
+            return None
     values: F64 = out.T
     return values
 

@@ -1,12 +1,14 @@
 """Forward kinematics of a BVH skeleton, vectorised over frames (a loop over joints only).
 
-Each joint's local rotation is built from its rotation channels (intrinsic, in channel order,
-degrees) as a batch of quaternions for all frames at once; global rotations and positions are
-composed parent before child. Plain numpy: scipy's ``Rotation.from_euler`` and ``*`` cost ~10x
-more per frame here.
+Each joint's rotation channels (intrinsic, in channel order, degrees) right-multiply its parent's
+global rotation matrix one elementary rotation at a time (each changes two columns), for a block
+of frames at once; positions are composed parent before child. Plain numpy with reused buffers:
+scipy's ``Rotation`` and batched 3x3 ``matmul`` cost several times more per frame here.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -41,84 +43,44 @@ def additive_position_joints(hier: BvhHierarchy, motion: F64) -> frozenset[int]:
     return frozenset(out)
 
 
-Quat = tuple[F64, F64, F64, F64]
-"""A batch of unit quaternions as four (T,) component arrays (w, x, y, z)."""
+@dataclass(frozen=True)
+class _Joint:
+    """What forward kinematics does for one joint (or End Site), planned once per skeleton."""
+
+    parent: int
+    """Index into the point list; -1 for a root."""
+    turns: tuple[tuple[int, int, int], ...]
+    """Elementary rotations in channel order: (column i, column j, row of the angle tables),
+    the two matrix columns a rotation about the third axis mixes."""
+    offset: F64
+    """(3,) OFFSET, file units."""
+    moves: tuple[tuple[int, int, bool], ...]
+    """Position channels: (axis, motion column, added to the OFFSET rather than replacing it)."""
 
 
-def _mul_axis(q: Quat | None, axis: int, c: F64, s: F64) -> Quat:
-    """``q ⊗ (c, s·e_axis)``: compose with an elementary rotation (half-angle cos / sin)."""
-    if q is None:
-        zero = np.zeros_like(c)
-        parts = [zero, zero, zero]
-        parts[axis] = s
-        return (c, parts[0], parts[1], parts[2])
-    w, x, y, z = q
-    if axis == 0:
-        return (w * c - x * s, w * s + x * c, y * c + z * s, z * c - y * s)
-    if axis == 1:
-        return (w * c - y * s, x * c - z * s, w * s + y * c, x * s + z * c)
-    return (w * c - z * s, x * c + y * s, y * c - x * s, w * s + z * c)
+_MIXED = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
+"""Axis → the columns (i, j) that a rotation about it mixes: R[i, i] = R[j, j] = c, R[j, i] = s."""
 
 
-def _mul(a: Quat, b: Quat) -> Quat:
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    )
-
-
-def _rotate(q: Quat, v: F64) -> F64:
-    """(3, T) ``q`` applied to ``v`` ((3, 1) or (3, T)): v + w·t + u × t with t = 2 u × v."""
-    w, x, y, z = q
-    vx, vy, vz = v[0], v[1], v[2]
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    out = np.empty((3, w.shape[0]))
-    out[0] = vx + w * tx + (y * tz - z * ty)
-    out[1] = vy + w * ty + (z * tx - x * tz)
-    out[2] = vz + w * tz + (x * ty - y * tx)
-    return out
-
-
-def _matrix(q: Quat) -> F64:
-    w, x, y, z = q
-    m = np.empty((w.shape[0], 3, 3))
-    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    m[:, 0, 1] = 2 * (x * y - w * z)
-    m[:, 0, 2] = 2 * (x * z + w * y)
-    m[:, 1, 0] = 2 * (x * y + w * z)
-    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    m[:, 1, 2] = 2 * (y * z - w * x)
-    m[:, 2, 0] = 2 * (x * z - w * y)
-    m[:, 2, 1] = 2 * (y * z + w * x)
-    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return m
-
-
-def _local(
-    hier: BvhHierarchy, j: int, channels: F64, cos: F64, sin: F64, additive: bool
-) -> tuple[Quat | None, F64 | None]:
-    """Joint ``j``'s local rotation (None = identity; intrinsic, in channel order) and (3, T)
-    translation (None = its OFFSET), from (C, T) channel values and their half-angle cos / sin."""
-    chans = hier.channels[j]
-    first = int(hier.first_channel[j])
-    rot: Quat | None = None
-    trans = None
-    for i, c in enumerate(chans):
-        k = first + i
-        if c.endswith("rotation"):
-            rot = _mul_axis(rot, _AXIS[c[0]], cos[k], sin[k])
-        else:
-            if trans is None:
-                trans = np.repeat(hier.offsets[j][:, None], channels.shape[1], axis=1)
+def _plan(hier: BvhHierarchy, add: frozenset[int]) -> tuple[list[_Joint], list[int]]:
+    """The joints' and End Sites' steps, and the motion columns of the rotation channels."""
+    rot_columns: list[int] = []
+    joints = []
+    for j, chans in enumerate(hier.channels):
+        first = int(hier.first_channel[j])
+        turns, moves = [], []
+        for i, c in enumerate(chans):
             axis = _AXIS[c[0]]
-            trans[axis] = trans[axis] + channels[k] if additive else channels[k]
-    return rot, trans
+            if c.endswith("rotation"):
+                turns.append((*_MIXED[axis], len(rot_columns)))
+                rot_columns.append(first + i)
+            else:
+                moves.append((axis, first + i, j in add))
+        parent = int(hier.parents[j])
+        joints.append(_Joint(parent, tuple(turns), hier.offsets[j], tuple(moves)))
+    for e, p in enumerate(hier.end_parents):
+        joints.append(_Joint(int(p), (), hier.end_offsets[e], ()))
+    return joints, rot_columns
 
 
 def forward_kinematics(
@@ -130,8 +92,10 @@ def forward_kinematics(
 ) -> tuple[F64, dict[int, F64]]:
     """World positions of every joint and End Site, and global rotations of chosen joints.
 
-    Rotations are composed as quaternions in numpy, for all frames at once (a loop over joints
-    only); the elementary rotations of each channel are applied in channel order.
+    Rotation matrices are composed in numpy for blocks of frames at once (a loop over joints
+    only): each channel's elementary rotation right-multiplies the running global matrix in
+    channel order, which changes two of its columns; a joint's position is its parent's plus the
+    parent's global rotation applied to its translation.
 
     Parameters
     ----------
@@ -153,54 +117,111 @@ def forward_kinematics(
         ``{joint: (T, 3, 3)}`` global rotation matrices (world ← joint) of ``rotations_of``.
     """
     n_t = motion.shape[0]
-    n_j = len(hier.names)
-    n_e = int(hier.end_parents.shape[0])
     add = additive_position_joints(hier, motion) if additive is None else additive
-    out = np.empty((n_t, n_j + n_e, 3), np.float64)
+    joints, rot_columns = _plan(hier, add)
+    out = np.empty((n_t, len(joints), 3), np.float64)
     rots = {j: np.empty((n_t, 3, 3)) for j in rotations_of}
-    # blocks of frames keep the temporaries in cache (one pass over the joints per block)
+    work = _Work(len(joints), len(rot_columns), min(n_t, _BLOCK))
+    columns = np.asarray(rot_columns, np.intp)
     for a in range(0, n_t, _BLOCK):
         b = min(n_t, a + _BLOCK)
-        sub = {j: r[a:b] for j, r in rots.items()}
-        _fk_block(hier, np.ascontiguousarray(motion[a:b].T), add, out[a:b], sub)
+        _fk_block(
+            joints, motion[a:b], columns, work, out[a:b], {j: r[a:b] for j, r in rots.items()}
+        )
     return out, rots
 
 
 _BLOCK = 8192
+"""Frames per block: one block's temporaries stay in cache."""
+
+
+class _Work:
+    """Buffers reused by every block of frames (last axis: frames)."""
+
+    def __init__(self, n_points: int, n_rot: int, n: int) -> None:
+        self.cos = np.empty((n_rot, n))
+        self.sin = np.empty((n_rot, n))
+        self.glob = np.empty((n_points, 3, 3, n))  # [joint, column, row]: world <- joint
+        self.pos = np.empty((n_points, 3, n))
+        self.tmp = np.empty((2, 3, n))
+        self.trans = np.empty((3, n))
+        self.eye = np.zeros((3, 3, n))
+        for k in range(3):
+            self.eye[k, k] = 1.0
 
 
 def _fk_block(
-    hier: BvhHierarchy, channels: F64, add: frozenset[int], out: F64, rots: dict[int, F64]
+    joints: list[_Joint],
+    motion: F64,
+    rot_columns: npt.NDArray[np.intp],
+    work: _Work,
+    out: F64,
+    rots: dict[int, F64],
 ) -> None:
-    """Forward kinematics of one block of frames; ``channels`` is (C, T) (channel-major)."""
-    n_j = len(hier.names)
-    n_e = int(hier.end_parents.shape[0])
-    n_t = channels.shape[1]
-    half = np.radians(channels) * 0.5
-    cos, sin = np.cos(half), np.sin(half)
-    pos = np.empty((n_j + n_e, 3, n_t))  # point-major, transposed into ``out`` at the end
-    glob: list[Quat | None] = [None] * n_j  # None = identity
-    want = set(rots)
-    for j in range(n_j):
-        rot, trans = _local(hier, j, channels, cos, sin, j in add)
-        p = int(hier.parents[j])
-        t = hier.offsets[j][:, None] if trans is None else trans
-        if p < 0:
-            pos[j] = t
-            glob[j] = rot
+    """Forward kinematics of one block of frames; ``motion`` is (n, C)."""
+    n = motion.shape[0]
+    channels = np.ascontiguousarray(motion.T)  # (C, n)
+    cos, sin = work.cos[:, :n], work.sin[:, :n]
+    np.take(channels, rot_columns, axis=0, out=sin)
+    np.radians(sin, out=sin)
+    np.cos(sin, out=cos)
+    np.sin(sin, out=sin)
+    t1, t2 = work.tmp[0, :, :n], work.tmp[1, :, :n]
+    pos = work.pos[:, :, :n]
+    glob: list[F64 | None] = []  # None: identity
+    for k, jt in enumerate(joints):
+        parent_rot = glob[jt.parent] if jt.parent >= 0 else None
+        trans = _translation(jt, channels, work.trans[:, :n])
+        here = pos[k]
+        if jt.parent < 0:
+            here[:] = jt.offset[:, None] if trans is None else trans
         else:
-            pr = glob[p]
-            pos[j] = pos[p] + (t if pr is None else _rotate(pr, t))
-            glob[j] = rot if pr is None else (pr if rot is None else _mul(pr, rot))
-        if j in want:
-            g = glob[j]
-            rots[j][:] = np.eye(3) if g is None else _matrix(g)
-    for e in range(n_e):
-        p = int(hier.end_parents[e])
-        pr = glob[p]
-        off = hier.end_offsets[e][:, None]
-        pos[n_j + e] = pos[p] + (off if pr is None else _rotate(pr, off))
+            here[:] = pos[jt.parent]
+            _add_rotated(here, parent_rot, jt.offset if trans is None else trans, t1)
+        if not jt.turns:
+            glob.append(parent_rot)
+            continue
+        g = work.glob[k, :, :, :n]
+        g[:] = work.eye[:, :, :n] if parent_rot is None else parent_rot
+        for i, j, r in jt.turns:  # g <- g @ R: columns i, j mix, by c = cos, s = sin
+            gi, gj = g[i], g[j]
+            np.multiply(gj, sin[r], out=t1)
+            np.multiply(gi, sin[r], out=t2)
+            gi *= cos[r]
+            gi += t1
+            gj *= cos[r]
+            gj -= t2
+        glob.append(g)
+    for joint, dest in rots.items():
+        rot = glob[joint]
+        dest[:] = np.eye(3) if rot is None else rot.transpose(2, 1, 0)
     out[:] = pos.transpose(2, 0, 1)
+
+
+def _translation(jt: _Joint, channels: F64, buf: F64) -> F64 | None:
+    """(3, n) translation of a joint with position channels (in ``buf``); None: its OFFSET."""
+    if not jt.moves:
+        return None
+    buf[:] = jt.offset[:, None]
+    for axis, col, added in jt.moves:
+        if added:
+            buf[axis] += channels[col]
+        else:
+            buf[axis] = channels[col]
+    return buf
+
+
+def _add_rotated(here: F64, rot: F64 | None, v: F64, tmp: F64) -> None:
+    """``here += rot @ v`` for (3, n) ``here``, (3, 3, n) column-major ``rot`` (None: identity)
+    and a (3,) or (3, n) ``v``."""
+    if rot is None:
+        here += v if v.ndim == 2 else v[:, None]
+        return
+    for axis in range(3):
+        if v.ndim == 1 and v[axis] == 0.0:
+            continue
+        np.multiply(rot[axis], v[axis], out=tmp)
+        here += tmp
 
 
 def rest_positions(hier: BvhHierarchy) -> F64:

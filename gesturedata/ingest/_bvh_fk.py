@@ -119,15 +119,16 @@ def forward_kinematics(
     n_t = motion.shape[0]
     add = additive_position_joints(hier, motion) if additive is None else additive
     joints, rot_columns = _plan(hier, add)
-    out = np.empty((n_t, len(joints), 3), np.float64)
+    # point-major, so that each block writes whole rows; returned as a (T, J + E, 3) view
+    pos = np.empty((len(joints), 3, n_t), np.float64)
     rots = {j: np.empty((n_t, 3, 3)) for j in rotations_of}
     work = _Work(len(joints), len(rot_columns), min(n_t, _BLOCK))
     columns = np.asarray(rot_columns, np.intp)
     for a in range(0, n_t, _BLOCK):
         b = min(n_t, a + _BLOCK)
-        _fk_block(
-            joints, motion[a:b], columns, work, out[a:b], {j: r[a:b] for j, r in rots.items()}
-        )
+        sub = {j: r[a:b] for j, r in rots.items()}
+        _fk_block(joints, motion[a:b], columns, work, pos[:, :, a:b], sub)
+    out: F64 = pos.transpose(2, 0, 1)
     return out, rots
 
 
@@ -142,7 +143,6 @@ class _Work:
         self.cos = np.empty((n_rot, n))
         self.sin = np.empty((n_rot, n))
         self.glob = np.empty((n_points, 3, 3, n))  # [joint, column, row]: world <- joint
-        self.pos = np.empty((n_points, 3, n))
         self.tmp = np.empty((2, 3, n))
         self.trans = np.empty((3, n))
         self.eye = np.zeros((3, 3, n))
@@ -155,10 +155,11 @@ def _fk_block(
     motion: F64,
     rot_columns: npt.NDArray[np.intp],
     work: _Work,
-    out: F64,
+    pos: F64,
     rots: dict[int, F64],
 ) -> None:
-    """Forward kinematics of one block of frames; ``motion`` is (n, C)."""
+    """Forward kinematics of one block of n frames: (n, C) ``motion`` → (J + E, 3, n) ``pos``
+    and the (n, 3, 3) ``rots``."""
     n = motion.shape[0]
     channels = np.ascontiguousarray(motion.T)  # (C, n)
     cos, sin = work.cos[:, :n], work.sin[:, :n]
@@ -166,36 +167,28 @@ def _fk_block(
     np.radians(sin, out=sin)
     np.cos(sin, out=cos)
     np.sin(sin, out=sin)
-    t1, t2 = work.tmp[0, :, :n], work.tmp[1, :, :n]
-    pos = work.pos[:, :, :n]
+    tmp, tmp2 = work.tmp[0, :, :n], work.tmp[1, :, :n]
     glob: list[F64 | None] = []  # None: identity
     for k, jt in enumerate(joints):
         parent_rot = glob[jt.parent] if jt.parent >= 0 else None
         trans = _translation(jt, channels, work.trans[:, :n])
-        here = pos[k]
+        v = jt.offset if trans is None else trans
         if jt.parent < 0:
-            here[:] = jt.offset[:, None] if trans is None else trans
+            pos[k] = v[:, None] if v.ndim == 1 else v
         else:
-            here[:] = pos[jt.parent]
-            _add_rotated(here, parent_rot, jt.offset if trans is None else trans, t1)
+            _place(pos[k], pos[jt.parent], parent_rot, v, tmp)
         if not jt.turns:
             glob.append(parent_rot)
             continue
         g = work.glob[k, :, :, :n]
-        g[:] = work.eye[:, :, :n] if parent_rot is None else parent_rot
-        for i, j, r in jt.turns:  # g <- g @ R: columns i, j mix, by c = cos, s = sin
-            gi, gj = g[i], g[j]
-            np.multiply(gj, sin[r], out=t1)
-            np.multiply(gi, sin[r], out=t2)
-            gi *= cos[r]
-            gi += t1
-            gj *= cos[r]
-            gj -= t2
+        src = work.eye[:, :, :n] if parent_rot is None else parent_rot
+        for i, j, r in jt.turns:
+            _turn(g, src, i, j, cos[r], sin[r], tmp, tmp2)
+            src = g
         glob.append(g)
     for joint, dest in rots.items():
         rot = glob[joint]
         dest[:] = np.eye(3) if rot is None else rot.transpose(2, 1, 0)
-    out[:] = pos.transpose(2, 0, 1)
 
 
 def _translation(jt: _Joint, channels: F64, buf: F64) -> F64 | None:
@@ -211,16 +204,42 @@ def _translation(jt: _Joint, channels: F64, buf: F64) -> F64 | None:
     return buf
 
 
-def _add_rotated(here: F64, rot: F64 | None, v: F64, tmp: F64) -> None:
-    """``here += rot @ v`` for (3, n) ``here``, (3, 3, n) column-major ``rot`` (None: identity)
-    and a (3,) or (3, n) ``v``."""
-    if rot is None:
-        here += v if v.ndim == 2 else v[:, None]
+def _turn(g: F64, src: F64, i: int, j: int, c: F64, s: F64, tmp: F64, tmp2: F64) -> None:
+    """``g = src @ R`` for (3, 3, n) column-major ``g`` and ``src`` (the same array or not) and
+    R the elementary rotation that mixes columns i and j: ``R[i, i] = R[j, j] = c``,
+    ``R[j, i] = s = -R[i, j]`` ((n,) cos / sin)."""
+    gi, gj = g[i], g[j]
+    if src is g:
+        np.multiply(gi, s, out=tmp2)  # the old column i, before it is overwritten
+        gi *= c
+        np.multiply(gj, s, out=tmp)
+        gi += tmp
+        gj *= c
+        gj -= tmp2
         return
-    for axis in range(3):
-        if v.ndim == 1 and v[axis] == 0.0:
-            continue
-        np.multiply(rot[axis], v[axis], out=tmp)
+    np.multiply(src[j], s, out=tmp)
+    np.multiply(src[i], c, out=gi)
+    gi += tmp
+    np.multiply(src[i], s, out=tmp)
+    np.multiply(src[j], c, out=gj)
+    gj -= tmp
+    g[3 - i - j] = src[3 - i - j]
+
+
+def _place(here: F64, base: F64, rot: F64 | None, v: F64, tmp: F64) -> None:
+    """``here = base + rot @ v`` for (3, n) ``here`` and ``base``, (3, 3, n) column-major ``rot``
+    (None: identity) and a (3,) or (3, n) ``v``."""
+    if rot is None:
+        np.add(base, v[:, None] if v.ndim == 1 else v, out=here)
+        return
+    axes = [a for a in range(3) if v.ndim == 2 or v[a] != 0.0]
+    if not axes:
+        here[:] = base
+        return
+    np.multiply(rot[axes[0]], v[axes[0]], out=here)
+    here += base
+    for a in axes[1:]:
+        np.multiply(rot[a], v[a], out=tmp)
         here += tmp
 
 

@@ -148,6 +148,8 @@ def _bad_row(path: Path, text: list[str], first_line: int, n_values: int) -> Ing
         line = first_line + i
         for tok in toks:
             try:
+                if "_" in tok:  # float() takes "1_0", loadtxt does not
+                    raise ValueError(tok)
                 v = float(tok)
             except ValueError:
                 return IngestError(

@@ -3,7 +3,9 @@
 The file (432,000 frames) is built in the temp dir from the hierarchy and motion rows of the real
 CMU 13_26 file in ``../shared/data/bvh`` (its 3029 rows repeated), and reused by later runs.
 
-Targets (issue 14), measured in this run on this machine:
+The parse's CSV reader runs on two threads, so its CPU time can exceed its wall time; on a busy
+machine (load average near the core count) judge by CPU time. Targets (issue 14), measured in this
+run on this machine:
   parse + FK of the hour (world positions of every joint and End Site) < 10 s;
   >= 5x faster per frame than bvhio (``readAsHierarchy`` + ``loadPose`` and ``PositionWorld``
   of every joint per frame). bvhio is far too slow for the hour, so it runs on a prefix of
@@ -12,6 +14,7 @@ Targets (issue 14), measured in this run on this machine:
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -61,9 +64,10 @@ def _ours(path: Path) -> tuple[float, int, int]:
     t1, c1 = time.perf_counter(), time.process_time()
     forward_kinematics(bvh.hierarchy, bvh.motion)
     t2, c2 = time.perf_counter(), time.process_time()
+    load = ", ".join(f"{v:.2f}" for v in os.getloadavg())
     print(
         f"   {bvh.n_frames} frames: parse {t1 - t0:.2f} s wall ({c1 - c0:.2f} s CPU), "
-        f"FK {t2 - t1:.2f} s wall ({c2 - c1:.2f} s CPU)"
+        f"FK {t2 - t1:.2f} s wall ({c2 - c1:.2f} s CPU); load average {load}"
     )
     return t2 - t0, bvh.n_frames, len(bvh.hierarchy.names)
 

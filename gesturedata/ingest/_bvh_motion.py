@@ -18,6 +18,7 @@ import io
 import re
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -34,19 +35,25 @@ _BLOCK_BYTES = 1 << 20
 _FIRST_ROW = re.compile(rb"[^\r\n][^\n]*")
 
 
-def read_motion(path: Path, block: memoryview, first_line: int, n_values: int) -> F64:
+def read_motion(
+    path: Path, raw: bytes, start: int, first_line: int, n_values: int, rows: int
+) -> F64:
     """(rows, n_values) values of a MOTION data block (the text after ``Frame Time:``).
 
     Parameters
     ----------
     path
         The file, for messages.
-    block
-        The data block's bytes.
+    raw
+        The file's bytes.
+    start
+        Where the data block starts in ``raw``.
     first_line
         The file's line number of the block's first line, for messages.
     n_values
         Values per row (the hierarchy's channels).
+    rows
+        The ``Frames:`` count: the rows expected (more rows are read by the slower fallback).
 
     Returns
     -------
@@ -59,9 +66,10 @@ def read_motion(path: Path, block: memoryview, first_line: int, n_values: int) -
     IngestError
         A row with another number of values, a non-number or a non-finite value, naming the line.
     """
-    fast = _read_regular(block, n_values)
+    fast = _read_regular(raw, start, n_values, rows)
     if fast is not None:
         return fast
+    block = memoryview(raw)[start:]
     values = _read_any_spacing(block, n_values)
     if values is not None:
         return values
@@ -72,25 +80,66 @@ def read_motion(path: Path, block: memoryview, first_line: int, n_values: int) -
     raise IngestError(f"{path}: the MOTION data cannot be read", path=path)  # pragma: no cover
 
 
-def _read_regular(block: memoryview, n_values: int) -> F64 | None:
-    """The block's values by pyarrow if it is laid out regularly, else None."""
-    first = _FIRST_ROW.search(block)
-    if first is None:
+def _read_regular(raw: bytes, start: int, n_values: int, rows: int) -> F64 | None:
+    """The values of the block from ``raw[start]`` by pyarrow if it is laid out regularly and
+    has at most ``rows`` rows (the ``Frames:`` count), else None.
+
+    The block is read in pieces of whole lines into one preallocated array, so that Arrow reuses
+    one piece's memory rather than holding a table as large as the result (fresh memory costs
+    page faults of the order of the parse itself here)."""
+    first = _FIRST_ROW.search(raw, start)
+    if first is None or n_values == 0:
         return None
+    # a trailing space on every line is one more, empty, column
     trailing = first.group().rstrip(b"\r").endswith(b" ")
+    # a row takes at least 2 bytes per value: no huge array for a corrupt Frames count
+    rows = min(rows, (len(raw) - start + 1) // (2 * n_values))
+    out = np.empty((n_values, rows), np.float64)  # channel-major: one copy per column and piece
+    view = memoryview(raw)
+    done = 0
+    while start < len(raw):
+        stop = raw.find(b"\n", start + _PIECE_BYTES) if len(raw) > start + _PIECE_BYTES else -1
+        stop = len(raw) if stop < 0 else stop + 1
+        table = _arrow_table(view[start:stop], n_values, trailing)
+        start = stop
+        if table is None or done + table.num_rows > rows:
+            return None
+        if table.num_rows == 0:  # only blank lines
+            continue
+        for k in range(n_values):
+            column = table.column(k)
+            if column.null_count:
+                return None
+            dest = out[k, done : done + table.num_rows]
+            parts = [chunk.to_numpy(zero_copy_only=True) for chunk in column.chunks]
+            np.concatenate(parts, out=dest)
+            if not np.isfinite(dest).all():  # while the piece is in cache
+                return None
+        done += table.num_rows
+    values: F64 = out[:, :done].T
+    return values
+
+
+_PIECE_BYTES = 32 << 20
+"""Bytes of text per pyarrow call."""
+
+
+def _arrow_table(text: memoryview, n_values: int, trailing: bool) -> Any:
+    """pyarrow's table of float64 columns of single-space separated ``text``, or None where
+    pyarrow finds another layout or a non-number."""
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
-    # a trailing space on every line is one more, empty, column: typed null, so that a value
-    # there fails (null_values=[""] would let an empty value elsewhere through as a null,
-    # which the null count below catches)
+    # with trailing spaces, the extra column is typed null so that a value there fails;
+    # null_values=[""] then lets an empty value elsewhere through as a null (the caller's null
+    # count catches it)
     names = [str(k) for k in range(n_values + trailing)]
     types = {k: pa.float64() for k in names[:n_values]}
     if trailing:
         types[names[-1]] = pa.null()
     try:
-        table = pcsv.read_csv(
-            pa.py_buffer(block),
+        return pcsv.read_csv(
+            pa.py_buffer(text),
             read_options=pcsv.ReadOptions(
                 column_names=names, block_size=_BLOCK_BYTES, use_threads=True
             ),
@@ -106,20 +155,6 @@ def _read_regular(block: memoryview, n_values: int) -> F64 | None:
         )
     except pa.ArrowInvalid:
         return None
-    if table.num_rows == 0:  # pragma: no cover (a first row was found)
-        return None
-    # channel-major, so that each column is one contiguous copy; returned transposed
-    out = np.empty((n_values, table.num_rows), np.float64)
-    for k in range(n_values):
-        column = table.column(k)
-        if column.null_count:
-            return None
-        parts = [chunk.to_numpy(zero_copy_only=True) for chunk in column.chunks]
-        np.concatenate(parts, out=out[k])
-        if not np.isfinite(out[k]).all():  # while the row is in cache
-            return None
-    values: F64 = out.T
-    return values
 
 
 def _read_any_spacing(block: memoryview, n_values: int) -> F64 | None:

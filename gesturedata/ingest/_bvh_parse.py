@@ -146,7 +146,7 @@ def parse_bvh(path: str | Path) -> BvhFile:
             value=t_val,
         )
     n_frames = int(f_val)
-    motion = read_motion(p, memoryview(raw)[min(pos, len(raw)) :], line, hier.n_channels)
+    motion = read_motion(p, raw, min(pos, len(raw)), line, hier.n_channels, n_frames)
     if motion.shape[0] != n_frames:
         first_data = line
         data_lines = [

@@ -14,15 +14,17 @@ import pytest
 from conftest import SHARED_DATA
 
 from gesturedata.errors import IngestError
+from gesturedata.ingest import _bvh_motion
 from gesturedata.ingest._bvh_motion import _read_any_spacing, _read_regular, read_motion
 from gesturedata.ingest._bvh_parse import parse_bvh
 
 
-def _block(path: Path) -> memoryview:
+def _block(path: Path) -> tuple[bytes, int]:
+    """The file's bytes and where its data block starts."""
     raw = path.read_bytes()
     m = re.search(rb"Frame Time[^\n]*\n", raw)
     assert m is not None
-    return memoryview(raw)[m.end() :]
+    return raw, m.end()
 
 
 def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
@@ -32,10 +34,11 @@ def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
 @pytest.mark.parametrize("name", sorted(p.name for p in (SHARED_DATA / "bvh").glob("*.bvh")))
 def test_fast_path_equals_loadtxt_on_every_shared_file(shared_data: Path, name: str) -> None:
     path = shared_data / "bvh" / name
-    n = parse_bvh(path).hierarchy.n_channels
-    block = _block(path)
-    slow = _read_any_spacing(block, n)
-    fast = _read_regular(block, n)
+    bvh = parse_bvh(path)
+    n = bvh.hierarchy.n_channels
+    raw, start = _block(path)
+    slow = _read_any_spacing(memoryview(raw)[start:], n)
+    fast = _read_regular(raw, start, n, bvh.n_frames)
     assert slow is not None
     if name.startswith("odd_blank_lines_tabs"):  # tabs and runs of spaces: the fallback's
         assert fast is None
@@ -75,9 +78,9 @@ def test_random_spellings_read_bit_identically(newline: str, trailing: str) -> N
     toks = toks[: len(toks) // n * n]
     rows = [" ".join(toks[i : i + n]) + trailing for i in range(0, len(toks), n)]
     text = newline + newline.join(rows[:5]) + newline * 3 + newline.join(rows[5:])  # blank lines
-    block = memoryview(text.encode())
-    fast = _read_regular(block, n)
-    slow = _read_any_spacing(block, n)
+    raw = text.encode()
+    fast = _read_regular(raw, 0, n, len(rows))
+    slow = _read_any_spacing(memoryview(raw), n)
     assert fast is not None and slow is not None and _same_bits(fast, slow)
     want = np.array([float(t) for t in toks]).reshape(-1, n)
     assert _same_bits(fast, want)  # Python's correctly rounded float() too
@@ -95,10 +98,26 @@ def test_random_spellings_read_bit_identically(newline: str, trailing: str) -> N
     ],
 )
 def test_irregular_layouts_fall_back_to_the_same_values(text: str) -> None:
-    block = memoryview(text.encode())
-    assert _read_regular(block, 3) is None
-    got = read_motion(Path("x.bvh"), block, 1, 3)
+    raw = text.encode()
+    assert _read_regular(raw, 0, 3, 2) is None
+    got = read_motion(Path("x.bvh"), raw, 0, 1, 3, 2)
     np.testing.assert_array_equal(got, [[1, 2, 3], [4, 5, 6]])
+
+
+def test_pieces_and_the_row_count(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Small pieces (one of only blank lines) give the one-piece values; fewer rows than the
+    count are read, more go to the fallback."""
+    rng = np.random.default_rng(5)
+    rows = [" ".join(f"{v:.5f}" for v in r) for r in rng.normal(0, 50, (300, 6))]
+    raw = ("\n".join(rows[:150]) + "\n" * 400 + "\n".join(rows[150:]) + "\n").encode()
+    whole = _read_regular(raw, 0, 6, 300)
+    monkeypatch.setattr(_bvh_motion, "_PIECE_BYTES", 97)
+    pieces = _read_regular(raw, 0, 6, 300)
+    assert whole is not None and pieces is not None and _same_bits(whole, pieces)
+    fewer = _read_regular(raw, 0, 6, 400)
+    assert fewer is not None and _same_bits(fewer, whole)
+    assert _read_regular(raw, 0, 6, 299) is None
+    assert read_motion(Path("x.bvh"), raw, 0, 1, 6, 299).shape == (300, 6)
 
 
 _HEAD = (

@@ -132,7 +132,7 @@ def forward_kinematics(
     return out, rots
 
 
-_BLOCK = 8192
+_BLOCK = 16384
 """Frames per block: one block's temporaries stay in cache."""
 
 
@@ -164,9 +164,13 @@ def _fk_block(
     channels = np.ascontiguousarray(motion.T)  # (C, n)
     cos, sin = work.cos[:, :n], work.sin[:, :n]
     np.take(channels, rot_columns, axis=0, out=sin)
-    np.radians(sin, out=sin)
-    np.cos(sin, out=cos)
-    np.sin(sin, out=sin)
+    # channels that stay zero in the block (unanimated joints: a fifth of the CMU rig's) are
+    # identity rotations: no trigonometry and no matrix work for them
+    turning: list[bool] = sin.any(axis=1).tolist()
+    for r in np.flatnonzero(turning).tolist():
+        np.radians(sin[r], out=sin[r])
+        np.cos(sin[r], out=cos[r])
+        np.sin(sin[r], out=sin[r])
     tmp, tmp2 = work.tmp[0, :, :n], work.tmp[1, :, :n]
     glob: list[F64 | None] = []  # None: identity
     for k, jt in enumerate(joints):
@@ -177,12 +181,13 @@ def _fk_block(
             pos[k] = v[:, None] if v.ndim == 1 else v
         else:
             _place(pos[k], pos[jt.parent], parent_rot, v, tmp)
-        if not jt.turns:
+        turns = [t for t in jt.turns if turning[t[2]]]
+        if not turns:
             glob.append(parent_rot)
             continue
         g = work.glob[k, :, :, :n]
         src = work.eye[:, :, :n] if parent_rot is None else parent_rot
-        for i, j, r in jt.turns:
+        for i, j, r in turns:
             _turn(g, src, i, j, cos[r], sin[r], tmp, tmp2)
             src = g
         glob.append(g)

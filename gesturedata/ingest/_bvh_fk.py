@@ -166,7 +166,7 @@ def _fk_block(
     np.take(channels, rot_columns, axis=0, out=sin)
     # channels that stay zero in the block (unanimated joints: a fifth of the CMU rig's) are
     # identity rotations: no trigonometry and no matrix work for them
-    turning: list[bool] = sin.any(axis=1).tolist()
+    turning: list[bool] = np.asarray(sin.any(axis=1), bool).tolist()
     for r in np.flatnonzero(turning).tolist():
         np.radians(sin[r], out=sin[r])
         np.cos(sin[r], out=cos[r])

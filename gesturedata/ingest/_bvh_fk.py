@@ -122,7 +122,7 @@ def forward_kinematics(
     # point-major, so that each block writes whole rows; returned as a (T, J + E, 3) view
     pos = np.empty((len(joints), 3, n_t), np.float64)
     rots = {j: np.empty((n_t, 3, 3)) for j in rotations_of}
-    work = _Work(len(joints), len(rot_columns), min(n_t, _BLOCK))
+    work = _Work(len(hier.names), len(rot_columns), min(n_t, _BLOCK))
     columns = np.asarray(rot_columns, np.intp)
     for a in range(0, n_t, _BLOCK):
         b = min(n_t, a + _BLOCK)
@@ -139,10 +139,10 @@ _BLOCK = 16384
 class _Work:
     """Buffers reused by every block of frames (last axis: frames)."""
 
-    def __init__(self, n_points: int, n_rot: int, n: int) -> None:
+    def __init__(self, n_joints: int, n_rot: int, n: int) -> None:
         self.cos = np.empty((n_rot, n))
         self.sin = np.empty((n_rot, n))
-        self.glob = np.empty((n_points, 3, 3, n))  # [joint, column, row]: world <- joint
+        self.glob = np.empty((n_joints, 3, 3, n))  # [joint, column, row]: world <- joint
         self.tmp = np.empty((2, 3, n))
         self.trans = np.empty((3, n))
         self.eye = np.zeros((3, 3, n))

@@ -2,11 +2,13 @@
 
 Two readers give the same values bit for bit (both round every decimal correctly):
 
-- the fast path, pyarrow's multithreaded C++ CSV reader (~3x numpy's ``loadtxt`` per value),
-  takes blocks in the layout nearly every exporter writes: values separated by one space, LF or
-  CRLF line ends, optionally one trailing space on every line, blank lines anywhere;
-- anything else (tabs, runs of spaces, ragged rows, non-numbers, non-finite values) goes to
-  numpy's ``loadtxt``, and when that fails too, a line-by-line scan names the first bad line.
+- the fast path, pyarrow's multithreaded C++ CSV reader (~2x numpy's ``loadtxt`` per value on
+  one core, ~3x on two), takes blocks of 4 MiB and more in the layout nearly every exporter
+  writes: values separated by one space, LF or CRLF line ends, optionally one trailing space on
+  every line, blank lines anywhere;
+- anything else (tabs, runs of spaces, ragged rows, non-numbers, non-finite values, small blocks)
+  goes to numpy's ``loadtxt``, and when that fails too, a line-by-line scan names the first bad
+  line.
 
 pyarrow's thread pool is safe in forked workers (:mod:`gesturedata.executors` forks): Arrow
 restarts it in the child.
@@ -28,6 +30,10 @@ from gesturedata.errors import IngestError
 __all__ = ["read_motion"]
 
 F64 = npt.NDArray[np.float64]
+
+_FAST_MIN_BYTES = 4 << 20
+"""Smaller blocks go straight to ``loadtxt`` (under 0.1 s), sparing the import of pyarrow.csv
+(~0.3 s once per process)."""
 
 _BLOCK_BYTES = 1 << 20
 """pyarrow's unit of parallel work (bytes of text)."""
@@ -66,9 +72,10 @@ def read_motion(
     IngestError
         A row with another number of values, a non-number or a non-finite value, naming the line.
     """
-    fast = _read_regular(raw, start, n_values, rows)
-    if fast is not None:
-        return fast
+    if len(raw) - start >= _FAST_MIN_BYTES:
+        fast = _read_regular(raw, start, n_values, rows)
+        if fast is not None:
+            return fast
     block = memoryview(raw)[start:]
     values = _read_any_spacing(block, n_values)
     if values is not None:

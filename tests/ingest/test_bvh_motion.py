@@ -148,8 +148,15 @@ _ROW = "0 1 2 3 4 5 6 7 8"
     ],
 )
 def test_bad_values_keep_their_line_in_every_layout(
-    tmp_path: Path, newline: str, trailing: str, bad: str, pattern: str
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    newline: str,
+    trailing: str,
+    bad: str,
+    pattern: str,
 ) -> None:
+    monkeypatch.setattr(_bvh_motion, "_FAST_MIN_BYTES", 0)  # the fast path tried first
+
     def write(name: str, rows: list[str]) -> Path:
         text = _HEAD.replace("\n", newline) + newline.join(r + trailing for r in rows) + newline
         path = tmp_path / name
@@ -158,20 +165,25 @@ def test_bad_values_keep_their_line_in_every_layout(
 
     with pytest.raises(IngestError, match=pattern):
         parse_bvh(write("bad.bvh", [_ROW, bad, _ROW]))
-    assert parse_bvh(write("good.bvh", [_ROW] * 3)).motion.shape == (3, 9)
+    good = parse_bvh(write("good.bvh", [_ROW] * 3)).motion
+    assert good.shape == (3, 9) and good.flags.f_contiguous  # read by the fast path
 
 
 def _parse_in_child(path: Path) -> np.ndarray:
     return parse_bvh(path).motion
 
 
-def test_reads_in_a_forked_worker_after_the_parent_did(tmp_path: Path) -> None:
+def test_reads_in_a_forked_worker_after_the_parent_did(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Arrow's thread pool has run in the parent; a forked child's read must not hang."""
+    monkeypatch.setattr(_bvh_motion, "_FAST_MIN_BYTES", 0)
     rng = np.random.default_rng(3)
     rows = "\n".join(" ".join(f"{v:.4f}" for v in r) for r in rng.normal(0, 90, (40_000, 9)))
     path = tmp_path / "big.bvh"  # ~2.6 MB: several blocks, so several threads
     path.write_text(_HEAD.replace("Frames: 3", "Frames: 40000") + rows + "\n")
     want = parse_bvh(path).motion
+    assert want.flags.f_contiguous  # pyarrow's result (loadtxt's is C-ordered)
     ctx = multiprocessing.get_context("fork")
     with cf.ProcessPoolExecutor(1, mp_context=ctx) as pool:
         got = pool.submit(_parse_in_child, path).result(timeout=120)

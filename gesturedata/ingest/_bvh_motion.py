@@ -17,28 +17,21 @@ restarts it in the child.
 from __future__ import annotations
 
 import io
-import re
 import warnings
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import IngestError
+from gesturedata.ingest import _arrow_text
 
 __all__ = ["read_motion"]
 
 F64 = npt.NDArray[np.float64]
 
-_FAST_MIN_BYTES = 4 << 20
-"""Smaller blocks go straight to ``loadtxt`` (under 0.1 s), sparing the import of pyarrow.csv
-(~0.3 s once per process)."""
-
-_BLOCK_BYTES = 1 << 20
-"""pyarrow's unit of parallel work (bytes of text)."""
-
-_FIRST_ROW = re.compile(rb"[^\r\n][^\n]*")
+_FAST_MIN_BYTES = _arrow_text.MIN_BYTES
+"""Smaller blocks go straight to ``loadtxt``."""
 
 
 def read_motion(
@@ -88,80 +81,8 @@ def read_motion(
 
 
 def _read_regular(raw: bytes, start: int, n_values: int, rows: int) -> F64 | None:
-    """The values of the block from ``raw[start]`` by pyarrow if it is laid out regularly and
-    has at most ``rows`` rows (the ``Frames:`` count), else None.
-
-    The block is read in pieces of whole lines into one preallocated array, so that Arrow reuses
-    one piece's memory rather than holding a table as large as the result (fresh memory costs
-    page faults of the order of the parse itself here)."""
-    first = _FIRST_ROW.search(raw, start)
-    if first is None or n_values == 0:
-        return None
-    # a trailing space on every line is one more, empty, column
-    trailing = first.group().rstrip(b"\r").endswith(b" ")
-    # a row takes at least 2 bytes per value: no huge array for a corrupt Frames count
-    rows = min(rows, (len(raw) - start + 1) // (2 * n_values))
-    out = np.empty((n_values, rows), np.float64)  # channel-major: one copy per column and piece
-    view = memoryview(raw)
-    done = 0
-    while start < len(raw):
-        stop = raw.find(b"\n", start + _PIECE_BYTES) if len(raw) > start + _PIECE_BYTES else -1
-        stop = len(raw) if stop < 0 else stop + 1
-        table = _arrow_table(view[start:stop], n_values, trailing)
-        start = stop
-        if table is None or done + table.num_rows > rows:
-            return None
-        if table.num_rows == 0:  # only blank lines
-            continue
-        for k in range(n_values):
-            column = table.column(k)
-            if column.null_count:
-                return None
-            dest = out[k, done : done + table.num_rows]
-            parts = [chunk.to_numpy(zero_copy_only=True) for chunk in column.chunks]
-            np.concatenate(parts, out=dest)
-            if not np.isfinite(dest).all():  # while the piece is in cache
-                return None
-        done += table.num_rows
-    values: F64 = out[:, :done].T
-    return values
-
-
-_PIECE_BYTES = 32 << 20
-"""Bytes of text per pyarrow call."""
-
-
-def _arrow_table(text: memoryview, n_values: int, trailing: bool) -> Any:
-    """pyarrow's table of float64 columns of single-space separated ``text``, or None where
-    pyarrow finds another layout or a non-number."""
-    import pyarrow as pa
-    import pyarrow.csv as pcsv
-
-    # with trailing spaces, the extra column is typed null so that a value there fails;
-    # null_values=[""] then lets an empty value elsewhere through as a null (the caller's null
-    # count catches it)
-    names = [str(k) for k in range(n_values + trailing)]
-    types = {k: pa.float64() for k in names[:n_values]}
-    if trailing:
-        types[names[-1]] = pa.null()
-    try:
-        return pcsv.read_csv(
-            pa.py_buffer(text),
-            read_options=pcsv.ReadOptions(
-                column_names=names, block_size=_BLOCK_BYTES, use_threads=True
-            ),
-            parse_options=pcsv.ParseOptions(
-                delimiter=" ", quote_char=False, double_quote=False, escape_char=False
-            ),
-            convert_options=pcsv.ConvertOptions(
-                column_types=types,
-                null_values=[""] if trailing else [],
-                strings_can_be_null=False,
-                quoted_strings_can_be_null=False,
-            ),
-        )
-    except pa.ArrowInvalid:
-        return None
+    """The block's values by pyarrow (single spaces), or None (see :mod:`._arrow_text`)."""
+    return _arrow_text.read_regular(raw, start, n_values, rows, delimiter=" ")
 
 
 def _read_any_spacing(block: memoryview, n_values: int) -> F64 | None:

@@ -11,6 +11,7 @@ the body's wrists, nearest wins) or none; rows are matched to body rows by their
 
 from __future__ import annotations
 
+import io
 import warnings
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import GestureDataWarning, IngestError
+from gesturedata.ingest import _arrow_text
 from gesturedata.ingest._assemble import PeopleAccumulator, Stacked
 
 __all__ = ["SUFFIXES", "read_mediapipe_trial", "trial_prefix"]
@@ -28,6 +30,9 @@ _HAND_FIELDS = 21 * 3
 _L_WRIST, _R_WRIST = 15, 16
 
 F64 = npt.NDArray[np.float64]
+
+_FAST_MIN_BYTES = _arrow_text.MIN_BYTES
+"""Smaller files go straight to ``loadtxt``."""
 
 
 def trial_prefix(path: Path) -> Path | None:
@@ -64,15 +69,28 @@ def _read_numeric_csv(path: Path, n_fields: int) -> F64 | None:
     """Fast path: the whole CSV as (rows, n_fields) float64 (columns by position, the header
     skipped: it repeats a name; blank lines skipped, as the line-by-line reader does). None when
     the file is not that regular — an empty or non-numeric field, a row of another length — so the
-    line-by-line reader says what is wrong. numpy's C parser, not polars: this runs in forked
-    conversion workers."""
+    line-by-line reader says what is wrong. pyarrow's C++ reader for large files (the same values
+    bit for bit, see :mod:`._arrow_text`), else numpy's; neither breaks in forked workers."""
     try:
-        with path.open("rb") as fh:
-            if not fh.read(4).startswith(b"time"):
-                return None
-        values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
-    except (OSError, ValueError):
+        raw = path.read_bytes()
+    except OSError:
         return None
+    if not raw.startswith(b"time"):
+        return None
+    values: F64 | None = None
+    if len(raw) >= _FAST_MIN_BYTES:
+        start = raw.find(b"\n") + 1
+        if start > 0:
+            values = _arrow_text.read_regular(
+                raw, start, n_fields, raw.count(b"\n") + 1, delimiter=","
+            )
+    if values is None:
+        try:
+            values = np.loadtxt(
+                io.BytesIO(raw), delimiter=",", skiprows=1, ndmin=2, dtype=np.float64
+            )
+        except ValueError:
+            return None
     if values.shape[0] == 0 or values.shape[1] != n_fields or not np.isfinite(values[:, 0]).all():
         return None
     out: F64 = np.ascontiguousarray(values)

@@ -14,7 +14,7 @@ import pytest
 from conftest import SHARED_DATA
 
 from gesturedata.errors import IngestError
-from gesturedata.ingest import _bvh_motion
+from gesturedata.ingest import _arrow_text, _bvh_motion
 from gesturedata.ingest._bvh_motion import _read_any_spacing, _read_regular, read_motion
 from gesturedata.ingest._bvh_parse import parse_bvh
 
@@ -111,7 +111,7 @@ def test_pieces_and_the_row_count(monkeypatch: pytest.MonkeyPatch) -> None:
     rows = [" ".join(f"{v:.5f}" for v in r) for r in rng.normal(0, 50, (300, 6))]
     raw = ("\n".join(rows[:150]) + "\n" * 400 + "\n".join(rows[150:]) + "\n").encode()
     whole = _read_regular(raw, 0, 6, 300)
-    monkeypatch.setattr(_bvh_motion, "_PIECE_BYTES", 97)
+    monkeypatch.setattr(_arrow_text, "PIECE_BYTES", 97)
     pieces = _read_regular(raw, 0, 6, 300)
     assert whole is not None and pieces is not None and _same_bits(whole, pieces)
     fewer = _read_regular(raw, 0, 6, 400)

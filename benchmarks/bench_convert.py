@@ -142,9 +142,16 @@ def _cli_convert(paths: list[Path], out: Path, jobs: int) -> tuple[float, dict[s
 
 
 def main() -> bool:
+    t0 = time.perf_counter()
+    import gesturedata.pipeline  # noqa: F401 - scipy.signal and the readers, once per process
     from gesturedata.dataset import convert
     from gesturedata.ingest import read
 
+    print(
+        f"   imports (once per process; in the CLI runs below, not in the in-process hours): "
+        f"{time.perf_counter() - t0:.2f} s; load average {os.getloadavg()[0]:.2f} on "
+        f"{os.cpu_count()} CPUs"
+    )
     ok = True
     with tempfile.TemporaryDirectory() as tmp_str:
         tmp = Path(tmp_str)

@@ -41,22 +41,28 @@ def missing_runs(
         the one after it in the same segment (-1 where the run touches the segment's edge).
     """
     t = missing.shape[0]
-    if t == 0 or not missing.any():
-        e = np.zeros(0, dtype=np.intp)
+    e = np.zeros(0, dtype=np.intp)
+    if t == 0:
         return e, e, e, e, e
+    # the missing entries in (column, frame) order, as flat indices into the (C, T) transpose:
+    # one pass over the mask, then work on the (few) missing entries only
+    flat = np.flatnonzero(np.ascontiguousarray(missing.T))
+    if flat.size == 0:
+        return e, e, e, e, e
+    col_all, frame = np.divmod(flat, t)
     seg_start = np.r_[True, segments[1:] != segments[:-1]]
-    seg_end = np.r_[segments[1:] != segments[:-1], True]
-    m = np.ascontiguousarray(missing.T)  # (C, T): runs along contiguous memory
-    before = np.zeros_like(m)
-    before[:, 1:] = m[:, :-1]
-    after = np.zeros_like(m)
-    after[:, :-1] = m[:, 1:]
-    starts = m & (~before | seg_start[None])
-    stops = m & (~after | seg_end[None])
-    col, start = np.nonzero(starts)
-    col2, last = np.nonzero(stops)  # same order: runs do not interleave within a column
-    del col2
+    # a run starts where the previous entry is not the previous frame of the same column, or
+    # at a segment's first frame (frame 0 of a column is one)
+    first = np.empty(flat.size, dtype=bool)
+    first[0] = True
+    np.not_equal(flat[1:], flat[:-1] + 1, out=first[1:])
+    first |= seg_start[frame]
+    at = np.flatnonzero(first)
+    col = col_all[at]
+    start = frame[at]
+    last = frame[np.r_[at[1:] - 1, flat.size - 1]]
     stop = last + 1
+    seg_end = np.r_[segments[1:] != segments[:-1], True]
     prev = np.where(seg_start[start], -1, start - 1)
     nxt = np.where(seg_end[last], -1, stop)
     return col, start, stop, prev, nxt
@@ -69,6 +75,62 @@ def _expand(start: IntArr, stop: IntArr) -> tuple[IntArr, IntArr]:
     offsets = np.cumsum(lengths) - lengths
     frames = np.arange(int(lengths.sum())) - offsets[run] + start[run]
     return frames, run
+
+
+def fill_values(
+    x: Arr,
+    times: F64,
+    segments: npt.NDArray[np.int32],
+    missing: BoolArr,
+    *,
+    max_span_s: float = np.inf,
+    hold_edges: bool = False,
+) -> tuple[IntArr, IntArr, Arr]:
+    """The values :func:`interp_missing` writes, without writing them.
+
+    Parameters
+    ----------
+    x
+        (T, C, D) values, NaN where missing. Not modified.
+    times
+        (T,) seconds.
+    segments
+        (T,) segment ids.
+    missing
+        (T, C) missing mask of ``x`` (:func:`point_missing`).
+    max_span_s, hold_edges
+        As for :func:`interp_missing`.
+
+    Returns
+    -------
+    frames, cols, values
+        (M,) frame and column of each filled point (each pair once) and its (M, D) values,
+        dtype of ``x``.
+    """
+    col, start, stop, prev, nxt = missing_runs(missing, segments)
+    inner = (prev >= 0) & (nxt >= 0)
+    span = np.where(inner, times[nxt] - times[prev], np.inf)
+    inner &= span <= max_span_s + 1e-9
+    sel = np.flatnonzero(inner)
+    frames, run = _expand(start[sel], stop[sel])
+    r = sel[run]
+    c = col[r]
+    w = ((times[frames] - times[prev[r]]) / span[r]).astype(x.dtype)[:, None]
+    xp = x[prev[r], c]
+    values: Arr = xp + (x[nxt[r], c] - xp) * w
+    if not hold_edges:
+        return frames, c, values
+    parts: list[tuple[IntArr, IntArr, Arr]] = [(frames, c, values)]
+    for cond, src in (((prev < 0) & (nxt >= 0), nxt), ((nxt < 0) & (prev >= 0), prev)):
+        sel = np.flatnonzero(cond)
+        frames, run = _expand(start[sel], stop[sel])
+        r = sel[run]
+        parts.append((frames, col[r], x[src[r], col[r]]))
+    return (
+        np.concatenate([p[0] for p in parts]),
+        np.concatenate([p[1] for p in parts]),
+        np.concatenate([p[2] for p in parts]),
+    )
 
 
 def interp_missing(
@@ -109,35 +171,21 @@ def interp_missing(
     """
     if missing is None:
         missing = point_missing(x)
-    col, start, stop, prev, nxt = missing_runs(missing, segments)
+    frames, cols, values = fill_values(
+        x, times, segments, missing, max_span_s=max_span_s, hold_edges=hold_edges
+    )
     out = x if inplace else x.copy()
     filled = np.zeros(missing.shape, dtype=bool)
-    if col.size == 0:
-        return out, filled
-    inner = (prev >= 0) & (nxt >= 0)
-    span = np.where(inner, times[nxt] - times[prev], np.inf)
-    inner &= span <= max_span_s + 1e-9
-    sel = np.flatnonzero(inner)
-    frames, run = _expand(start[sel], stop[sel])
-    r = sel[run]
-    c = col[r]
-    w = ((times[frames] - times[prev[r]]) / span[r]).astype(x.dtype)[:, None]
-    xp = x[prev[r], c]
-    out[frames, c] = xp + (x[nxt[r], c] - xp) * w
-    filled[frames, c] = True
-    if hold_edges:
-        for cond, src in (((prev < 0) & (nxt >= 0), nxt), ((nxt < 0) & (prev >= 0), prev)):
-            sel = np.flatnonzero(cond)
-            frames, run = _expand(start[sel], stop[sel])
-            r = sel[run]
-            out[frames, col[r]] = x[src[r], col[r]]
-            filled[frames, col[r]] = True
+    out[frames, cols] = values
+    filled[frames, cols] = True
     return out, filled
 
 
 def point_missing(x: Arr) -> BoolArr:
     """(…, D) points → (…) bool, True where any coordinate is NaN (fast for small D)."""
-    acc = x[..., 0].copy()
-    for d in range(1, x.shape[-1]):
+    if x.shape[-1] == 1:
+        return np.isnan(x[..., 0])
+    acc = x[..., 0] + x[..., 1]  # the first sum allocates; no separate copy of x[..., 0]
+    for d in range(2, x.shape[-1]):
         acc += x[..., d]
     return np.isnan(acc)

@@ -9,7 +9,7 @@ import numpy as np
 
 from gesturedata import layouts
 from gesturedata.errors import DroppedFramesWarning, NormalizeError
-from gesturedata.normalize._arrays import interp_missing, point_missing
+from gesturedata.normalize._arrays import fill_values, point_missing
 from gesturedata.types import KeypointSequence
 
 __all__ = ["CORE_POINTS", "core_indices", "fill_gaps", "mask_low_confidence"]
@@ -69,13 +69,15 @@ def mask_low_confidence(seq: KeypointSequence, threshold: float = 0.3) -> Keypoi
             value=threshold,
         )
     low = ~(seq.confidence >= threshold)  # NaN confidence counts as low
-    newly = low & ~point_missing(seq.points)
-    points = np.where(low[..., None], np.float32(np.nan), seq.points)
+    # one copy, NaN written where low; only the low points are checked for being missing already
+    newly = int(low.sum()) - int(point_missing(seq.points[low]).sum())
+    points = seq.points.copy()
+    points[low] = np.nan
     return replace(
         seq,
         points=points,
         provenance=seq.provenance.with_step(
-            "mask_low_confidence", threshold=float(threshold), masked_points=int(newly.sum())
+            "mask_low_confidence", threshold=float(threshold), masked_points=newly
         ),
     )
 
@@ -122,9 +124,17 @@ def fill_gaps(
             value=max_gap_s,
         )
     seg_in = seq.segment_ids()
-    filled, was_filled = interp_missing(seq.points, seq.times, seg_in, max_span_s=max_gap_s)
+    frames, cols, values = fill_values(
+        seq.points, seq.times, seg_in, point_missing(seq.points), max_span_s=max_gap_s
+    )
     ci = core_indices(seq.layout, core)
-    keep = ~np.isnan(filled[:, ci, 0].sum(axis=1))
+    # the first coordinate of the core points after filling decides which frames are kept
+    core0 = seq.points[:, ci, 0]  # a copy (fancy index)
+    pos = np.full(seq.points.shape[1], -1, dtype=np.intp)
+    pos[ci] = np.arange(len(ci))
+    in_core = pos[cols] >= 0
+    core0[frames[in_core], pos[cols[in_core]]] = values[in_core, 0]
+    keep = ~np.isnan(core0.sum(axis=1))
     n_keep = int(keep.sum())
     src = seq.provenance.file or "the keypoint sequence"
     if n_keep == 0:
@@ -156,16 +166,21 @@ def fill_gaps(
             stacklevel=2,
         )
     conf = seq.confidence if n_keep == seq.n_frames else seq.confidence[kept_idx]
+    # one copy of the kept frames, the filled values of kept frames written into it
+    points = seq.points.copy() if n_keep == seq.n_frames else seq.points[kept_idx]
+    row = np.cumsum(keep, dtype=np.intp) - 1  # frame -> its row among the kept ones
+    kept = keep[frames]
+    points[row[frames[kept]], cols[kept]] = values[kept]
     return replace(
         seq,
         times=times,
-        points=filled if n_keep == seq.n_frames else filled[kept_idx],
+        points=points,
         confidence=conf,
         segments=segments,
         provenance=seq.provenance.with_step(
             "fill_gaps",
             max_gap_s=float(max_gap_s),
-            filled_points=int(was_filled[kept_idx].sum()),
+            filled_points=int(kept.sum()),
             dropped_frames=int(dropped),
             segments=int(segments[-1]) + 1,
         ),

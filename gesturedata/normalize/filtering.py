@@ -9,7 +9,7 @@ import numpy.typing as npt
 from scipy import signal
 
 from gesturedata.errors import NormalizeError
-from gesturedata.normalize._arrays import interp_missing, point_missing, segment_bounds
+from gesturedata.normalize._arrays import fill_values, point_missing, segment_bounds
 from gesturedata.types import DEFAULT_RATE_HZ, KeypointSequence
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
@@ -36,6 +36,28 @@ def _check_rate(rate_hz: float, name: str) -> None:
         raise NormalizeError(
             f"{name} must be a positive number of Hz, got {rate_hz!r}", field=name, value=rate_hz
         )
+
+
+def _filtfilt(sos: F64, zi: F64, x: npt.NDArray[np.floating], pad: int) -> F64:
+    """``scipy.signal.sosfiltfilt(sos, x, axis=0, padlen=pad)`` (odd padding), bit for bit.
+
+    The same steps as scipy's, with the initial-state factors ``zi`` (``sosfilt_zi(sos)``, shape
+    (n_sections, 2)) computed once by the caller and the columns of ``x`` (n, C) (any float
+    dtype, time along axis 0) extended in float64 without first transposing them (``sosfilt``
+    makes its time-contiguous copy anyway). tests/normalize checks the equality.
+    """
+    n = x.shape[0]
+    ext = np.empty((n + 2 * pad, x.shape[1]), dtype=np.float64)
+    mid = ext[pad : pad + n]
+    mid[...] = x
+    if pad:
+        ext[:pad] = 2 * mid[0] - mid[pad:0:-1]
+        ext[pad + n :] = 2 * mid[-1] - mid[-2 : -(pad + 2) : -1]
+    z = zi[:, :, None]  # (n_sections, 2, 1): broadcast over the columns
+    y, _ = signal.sosfilt(sos, ext, axis=0, zi=z * ext[:1])
+    y, _ = signal.sosfilt(sos, y[::-1], axis=0, zi=z * y[-1:])
+    out: F64 = y[::-1][pad : pad + n] if pad else y[::-1]
+    return out
 
 
 def lowpass(
@@ -84,42 +106,31 @@ def lowpass(
         )
     t, k, d = seq.points.shape
     missing = point_missing(seq.points)
-    bridged = seq.points
-    gap_pts = np.flatnonzero(missing.any(axis=0))
-    if gap_pts.size:
-        # bridge holes (and hold at segment ends) only for the points that have any
-        sub, _ = interp_missing(
-            seq.points[:, gap_pts],
-            seq.times,
-            seg,
-            hold_edges=True,
-            missing=missing[:, gap_pts],
-            inplace=True,  # the fancy-indexed selection is already a copy
-        )
-        bridged = seq.points.copy()
-        bridged[:, gap_pts] = sub
-    flat = bridged.reshape(t, k * d)
-    pts = flat.copy() if bridged is seq.points else flat
+    # bridge holes (and hold at segment ends) in one copy, only for filtering
+    frames, cols, values = fill_values(seq.points, seq.times, seg, missing, hold_edges=True)
+    bridged = seq.points.copy()
+    bridged[frames, cols] = values
+    pts = bridged.reshape(t, k * d)
     unfiltered = 0
     if np.isfinite(fs):
         sos = signal.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+        zi = signal.sosfilt_zi(sos)
         default_pad = 3 * (2 * len(sos) + 1)
         for lo, hi in segment_bounds(seg):
             n = hi - lo
             if n < 4:
                 unfiltered += 1
                 continue
-            cols = np.flatnonzero(~np.isnan(flat[lo]))
-            if cols.size == 0:
+            keep = np.flatnonzero(~np.isnan(pts[lo]))
+            if keep.size == 0:
                 continue
-            # (C, n) float64 with time contiguous: sosfiltfilt runs fastest along the last axis
-            src = flat[lo:hi] if cols.size == flat.shape[1] else flat[lo:hi, cols]
-            block = np.ascontiguousarray(src.T, dtype=np.float64)
-            filt = signal.sosfiltfilt(sos, block, axis=-1, padlen=min(default_pad, n - 1)).T
-            if cols.size == flat.shape[1]:
+            every = keep.size == pts.shape[1]
+            block = pts[lo:hi] if every else pts[lo:hi, keep]
+            filt = _filtfilt(sos, zi, block, min(default_pad, n - 1))
+            if every:
                 pts[lo:hi] = filt
             else:
-                pts[lo:hi, cols] = filt
+                pts[lo:hi, keep] = filt
     else:
         unfiltered = len(segment_bounds(seg))
     points = pts.reshape(t, k, d)

@@ -105,3 +105,29 @@ def test_no_frame_with_core_points_is_an_error() -> None:
         fill_gaps(replace(seq, points=pts))
     with pytest.raises(NormalizeError, match="max_gap_s"):
         fill_gaps(seq, max_gap_s=-1)
+
+
+def test_missing_runs_match_a_frame_by_frame_scan() -> None:
+    from gesturedata.normalize._arrays import missing_runs
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        t, c = int(rng.integers(1, 40)), int(rng.integers(1, 5))
+        missing = rng.random((t, c)) < rng.random()
+        seg = np.cumsum(rng.random(t) < 0.2).astype(np.int32)
+        want = []
+        for j in range(c):  # runs in column order, then time: what the vectorised code returns
+            i = 0
+            while i < t:
+                if not missing[i, j]:
+                    i += 1
+                    continue
+                k = i
+                while k + 1 < t and missing[k + 1, j] and seg[k + 1] == seg[i]:
+                    k += 1
+                prev = i - 1 if i > 0 and seg[i - 1] == seg[i] else -1
+                nxt = k + 1 if k + 1 < t and seg[k + 1] == seg[k] else -1
+                want.append((j, i, k + 1, prev, nxt))
+                i = k + 1
+        got = list(zip(*(a.tolist() for a in missing_runs(missing, seg)), strict=True))
+        assert got == want

@@ -126,3 +126,18 @@ def test_resample_onto_uniform_grid_per_segment() -> None:
     }
     with pytest.raises(NormalizeError, match="rate_hz"):
         resample(seq, rate_hz=0.0)
+
+
+@pytest.mark.parametrize("order", [1, 3, 4])
+@pytest.mark.parametrize("n", [4, 10, 200])
+def test_filtfilt_is_scipy_sosfiltfilt_bit_for_bit(order: int, n: int) -> None:
+    from gesturedata.normalize.filtering import _filtfilt
+
+    rng = np.random.default_rng(n + order)
+    x = rng.normal(size=(n, 7)).astype(np.float32)  # float32 points, filtered in float64
+    sos = signal.butter(order, 4.0, fs=FS, output="sos")
+    pad = min(3 * (2 * len(sos) + 1), n - 1)
+    ref = signal.sosfiltfilt(sos, x.T.astype(np.float64), axis=-1, padlen=pad).T
+    got = _filtfilt(sos, signal.sosfilt_zi(sos), x, pad)
+    assert got.dtype == np.float64
+    np.testing.assert_array_equal(got, ref)

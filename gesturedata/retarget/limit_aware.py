@@ -234,36 +234,12 @@ def solve_arm(
             vmax = robot.limits(names)[2]
             dt = np.diff(np.asarray(times, dtype=np.float64), prepend=-np.inf)
             reach = np.minimum(vmax[None, :] * dt[:, None], 4 * np.pi)
-        xc, cc, convc = _warm_sweeps(
-            pb,
-            out,
-            idx,
-            xc,
-            cc,
-            convc,
-            uc,
-            fc,
-            int(p["max_iter"]),
-            float(p["tie_cost"]),
-            info,
-            None,
-        )
+        fr = _Frames(idx, xc, cc, convc, uc, fc)
+        tie = float(p["tie_cost"])
+        _warm_sweeps(pb, out, fr, int(p["max_iter"]), tie, info)
         if reach is not None:
-            xc, cc, convc = _warm_sweeps(
-                pb,
-                out,
-                idx,
-                xc,
-                cc,
-                convc,
-                uc,
-                fc,
-                int(p["max_iter"]),
-                float(p["tie_cost"]),
-                info,
-                reach,
-                sweeps=n_reach,
-            )
+            _warm_sweeps(pb, out, fr, int(p["max_iter"]), tie, info, reach, sweeps=n_reach)
+        xc, cc, convc = fr.x, fr.cost, fr.conv
         # fallback: a start that did not converge and is no better than the clipped closed form
         fb = _clipped_closed_form(cands, idx, pb) if fallback_q is None else fallback_q[idx]
         fb_cost = pb.cost(pb.to_x(fb), uc, fc)
@@ -297,32 +273,43 @@ def _clipped_closed_form(cands: list[F64], idx: npt.NDArray[np.intp], pb: Proble
     return q
 
 
+@dataclass
+class _Frames:
+    """The constrained frames during the sweeps: their indices ``idx`` (M,) into the output,
+    box coordinates ``x`` (M, 4), costs, converged flags and the person's directions."""
+
+    idx: npt.NDArray[np.intp]
+    x: F64
+    cost: F64
+    conv: BoolArr
+    u: fk.Vec
+    f: fk.Vec
+
+
 def _warm_sweeps(
     pb: Problem,
     out: F64,
-    idx: npt.NDArray[np.intp],
-    xc: F64,
-    cc: F64,
-    convc: BoolArr,
-    uc: fk.Vec,
-    fc: fk.Vec,
+    fr: _Frames,
     max_iter: int,
     tie: float,
     info: SolveInfo,
-    reach: F64 | None,
+    reach: F64 | None = None,
     sweeps: int = 50,
     jump: float = 0.25,
-) -> tuple[F64, F64, BoolArr]:
-    """Continuity of the constrained frames, in sweeps (each vectorised over frames).
+) -> None:
+    """Continuity of the constrained frames, in sweeps (each vectorised over frames); updates
+    ``out`` (T, 4) and ``fr`` in place.
 
     Without ``reach``: a frame that jumps more than ``jump`` rad (summed) from the previous
     frame's solution starts again from that solution; the result is kept if lower, or within
-    ``tie`` and nearer. With ``reach`` ((T, 3) largest ShoulderPitch, ShoulderRoll, ElbowYaw
-    change from frame t−1 to t, rad: velocity limit × Δt), a frame whose solution moves further
-    is solved again inside that box around the previous frame's solution (the best pose the
-    robot can reach in time, not a rate-limited copy of an unreachable one). Sweeps repeat on the
-    frames after a changed one, at most ``sweeps`` times.
+    ``tie`` and nearer (a start that finds the frame's own solution again stops there, see
+    :func:`~gesturedata.retarget._gn.gauss_newton`'s ``known``). With ``reach`` ((T, 3) largest
+    ShoulderPitch, ShoulderRoll, ElbowYaw change from frame t−1 to t, rad: velocity limit × Δt),
+    a frame whose solution moves further is solved again inside that box around the previous
+    frame's solution (the best pose the robot can reach in time, not a rate-limited copy of an
+    unreachable one). Sweeps repeat on the frames after a changed one, at most ``sweeps`` times.
     """
+    idx = fr.idx
     moved = np.ones(out.shape[0], dtype=bool)  # frames whose solution changed last sweep
     for _ in range(sweeps):
         prev = np.maximum(idx - 1, 0)
@@ -336,6 +323,7 @@ def _warm_sweeps(
             break
         prev_q = out[idx[sub] - 1]
         box = None
+        known = None
         if reach is not None:
             lo = np.tile(pb.xlo, (sub.size, 1))
             hi = np.tile(pb.xhi, (sub.size, 1))
@@ -343,22 +331,23 @@ def _warm_sweeps(
             lo[:, :3] = np.maximum(lo[:, :3], prev_q[:, :3] - r)
             hi[:, :3] = np.minimum(hi[:, :3], prev_q[:, :3] + r)
             box = (lo, hi)
+        else:
+            known = (fr.x[sub], fr.cost[sub])
         x, c, conv, it = gauss_newton(
-            pb, pb.to_x(prev_q), take(uc, sub), take(fc, sub), max_iter, box
+            pb, pb.to_x(prev_q), take(fr.u, sub), take(fr.f, sub), max_iter, box, known=known
         )
         info.iterations += it
         q_new = pb.to_q(x)
         if reach is None:
             d_new = np.abs(_wrap(q_new - prev_q)).sum(axis=1)
             d_old = step[sub].sum(axis=1)
-            keep = (c < cc[sub] - tie) | ((c <= cc[sub] + tie) & (d_new < d_old - 1e-9))
+            keep = (c < fr.cost[sub] - tie) | ((c <= fr.cost[sub] + tie) & (d_new < d_old - 1e-9))
         else:
             keep = np.ones(sub.size, dtype=bool)
         if not keep.any():
             break
         t = sub[keep]
-        xc[t], cc[t], convc[t] = x[keep], c[keep], conv[keep]
+        fr.x[t], fr.cost[t], fr.conv[t] = x[keep], c[keep], conv[keep]
         out[idx[t]] = q_new[keep]
         moved[:] = False
         moved[idx[t]] = True
-    return xc, cc, convc

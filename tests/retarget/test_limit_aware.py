@@ -166,3 +166,45 @@ def test_in_limit_round_trip_is_exact_including_large_shoulder_roll(robot: str) 
         step = traj.provenance.steps[-1]
         assert step["shape_error"][side]["upper_arm_deg"]["p95"] < 0.01
         assert step["solver_counts"][side]["constrained_frames"] == 0
+
+
+@pytest.mark.parametrize("hand_weight", [0.0, 0.5])
+@pytest.mark.parametrize("side", ["L", "R"])
+def test_normal_equations_match_finite_differences(side: str, hand_weight: float) -> None:
+    """The solver's analytic ``JᵀJ`` and ``Jᵀr`` (shoulder frame, ElbowRoll range chain rule)
+    against central differences of the body-frame residuals of the model's directions."""
+    from gesturedata.retarget._gn import Problem
+    from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
+
+    model = get_robot("pepper")
+    pb = Problem(model, side, {**SOLVER_DEFAULTS, "hand_weight": hand_weight})
+    rng = np.random.default_rng(4)
+    n = 200
+    x = rng.uniform(pb.xlo + 0.05, pb.xhi - 0.05, (n, 4))
+    ut = rng.normal(size=(n, 3))
+    ft = rng.normal(size=(n, 3))
+    ut /= np.linalg.norm(ut, axis=1, keepdims=True)
+    ft /= np.linalg.norm(ft, axis=1, keepdims=True)
+
+    def residual(xx: np.ndarray) -> np.ndarray:
+        u, f = _armfk.directions(pb.to_q(xx), pb.g)
+        du, df = np.stack(u, 1) - ut, np.stack(f, 1) - ft
+        return np.concatenate([pb.wu * du, pb.wf * df, pb.wh * (pb.hu * du + pb.hf * df)], 1)
+
+    h = 1e-6
+    jac = np.stack(
+        [
+            (residual(x + h * np.eye(4)[k]) - residual(x - h * np.eye(4)[k])) / (2 * h)
+            for k in range(4)
+        ],
+        axis=2,
+    )  # (N, 9, 4)
+    r = residual(x)
+    hess, grad = pb.normal_equations(
+        tuple(np.ascontiguousarray(x.T)), _armfk.as_vec(ut), _armfk.as_vec(ft)
+    )
+    np.testing.assert_allclose(np.stack(grad, 1), np.einsum("nik,ni->nk", jac, r), atol=1e-7)
+    got = np.stack([np.stack(row, 1) for row in hess], 1)
+    np.testing.assert_allclose(got, np.einsum("nik,nim->nkm", jac, jac), atol=1e-7)
+    cost = pb.cost(x, _armfk.as_vec(ut), _armfk.as_vec(ft))
+    np.testing.assert_allclose(cost, np.sum(r**2, axis=1), rtol=1e-12, atol=1e-15)

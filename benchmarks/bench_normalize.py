@@ -7,11 +7,13 @@ gaps and a few long ones, go through :func:`gesturedata.normalize.normalize`,
 machine. The baseline measured in the same run is one pass of ``scipy.signal.sosfiltfilt`` over
 the same array (the cheapest thing the normaliser must do), so the printed ratio says how many
 such passes the whole pipeline costs. Each figure is the best of ``REPEATS`` runs (the machines
-are shared: the best run is the one least disturbed by other work).
+are shared: the best run is the one least disturbed by other work); the CPU time of the process
+and the load average are printed too, since on a busy machine the wall time is not ours alone.
 """
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 
@@ -100,19 +102,23 @@ def main() -> bool:
 
     robot = get_robot("pepper")
     best = (np.inf, 0.0, 0.0, 0.0)
+    best_cpu = (np.inf, 0.0, 0.0, 0.0)
+    load = os.getloadavg()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for _ in range(REPEATS):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             seq = normalize(rec)
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.process_time()
             timings: dict[str, float] = {}
             traj = retarget(seq, robot="pepper", timings=timings)
-            t2 = time.perf_counter()
+            t2, c2 = time.perf_counter(), time.process_time()
             fk = robot.forward_kinematics(traj.q, traj.joints)
-            t3 = time.perf_counter()
+            t3, c3 = time.perf_counter(), time.process_time()
             if t3 - t0 < best[0]:
                 best = (t3 - t0, t1 - t0, t2 - t1, t3 - t2)
+            if c3 - c0 < best_cpu[0]:
+                best_cpu = (c3 - c0, c1 - c0, c2 - c1, c3 - c2)
     total, t_norm, t_ret, t_fk = best
     # same-run baseline of the retarget stage: the closed-form solver (each joint clipped alone)
     step = traj.provenance.steps[-1]
@@ -145,6 +151,12 @@ def main() -> bool:
     print(
         f"   normalise {t_norm:.2f} s, retarget {t_ret:.2f} s, FK {t_fk:.2f} s: "
         f"{total:.2f} s for {FRAMES} frames ({FRAMES / total:,.0f} frames/s; target < {TARGET_S} s)"
+    )
+    print(
+        f"   CPU time (process_time, best run): normalise {best_cpu[1]:.2f} s, retarget "
+        f"{best_cpu[2]:.2f} s, FK {best_cpu[3]:.2f} s: {best_cpu[0]:.2f} s; load average "
+        f"{load[0]:.2f} before, {os.getloadavg()[0]:.2f} after (2 cores: above ~1 the wall "
+        "times include waiting for the CPU)"
     )
     print(
         f"   {seq.n_frames} output frames at 15 Hz, {int(seq.segment_ids()[-1]) + 1} segments; "

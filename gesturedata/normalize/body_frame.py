@@ -77,11 +77,24 @@ def _rotate_into(pts: npt.NDArray[np.float32], origin: F64, axes: F64) -> npt.ND
     return np.asarray(out, dtype=np.float32)
 
 
-def _point(pts: npt.NDArray[np.float32], layout: str, name: str) -> F64 | None:
-    try:
-        return pts[:, layouts.index(layout, name), :].astype(np.float64)
-    except KeyError:
-        return None
+_TORSO = ("LShoulder", "RShoulder", "LHip", "RHip", "MidHip", "Neck")
+
+
+def _torso(pts: npt.NDArray[np.float32], layout: str) -> dict[str, F64 | None]:
+    """(T, 3) float64 coordinates of the torso points the layout has (None for the others),
+    gathered from the (T, K, 3) points in one pass."""
+    names, idx = [], []
+    for name in _TORSO:
+        try:
+            idx.append(layouts.index(layout, name))
+            names.append(name)
+        except KeyError:
+            continue
+    got = np.take(pts, idx, axis=1).astype(np.float64)
+    out: dict[str, F64 | None] = dict.fromkeys(_TORSO)
+    for i, name in enumerate(names):
+        out[name] = got[:, i]
+    return out
 
 
 def _mid(a: F64 | None, b: F64 | None) -> F64 | None:
@@ -145,9 +158,10 @@ def to_body_frame(
             value=seq.space,
         )
     pts = seq.points  # float32 (T, K, 3); torso vectors below in float64
-    ls, rs = _point(pts, seq.layout, "LShoulder"), _point(pts, seq.layout, "RShoulder")
-    hip_mid = _mid(_point(pts, seq.layout, "LHip"), _point(pts, seq.layout, "RHip"))
-    mid_hip = _point(pts, seq.layout, "MidHip")
+    torso = _torso(pts, seq.layout)
+    ls, rs = torso["LShoulder"], torso["RShoulder"]
+    hip_mid = _mid(torso["LHip"], torso["RHip"])
+    mid_hip = torso["MidHip"]
     hip = mid_hip if hip_mid is None else _fallback(mid_hip, hip_mid)
     if ls is None or rs is None or hip is None:
         raise NormalizeError(
@@ -157,7 +171,7 @@ def to_body_frame(
             value=seq.layout,
         )
     shoulder_mid = 0.5 * (ls + rs)
-    neck = _point(pts, seq.layout, "Neck")
+    neck = torso["Neck"]
     origin = shoulder_mid if neck is None else _fallback(neck, shoulder_mid)
     up = origin - hip
     lateral = ls - rs

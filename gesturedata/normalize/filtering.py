@@ -42,21 +42,22 @@ def _filtfilt(sos: F64, zi: F64, x: npt.NDArray[np.floating], pad: int) -> F64:
     """``scipy.signal.sosfiltfilt(sos, x, axis=0, padlen=pad)`` (odd padding), bit for bit.
 
     The same steps as scipy's, with the initial-state factors ``zi`` (``sosfilt_zi(sos)``, shape
-    (n_sections, 2)) computed once by the caller and the columns of ``x`` (n, C) (any float
-    dtype, time along axis 0) extended in float64 without first transposing them (``sosfilt``
-    makes its time-contiguous copy anyway). tests/normalize checks the equality.
+    (n_sections, 2)) computed once by the caller, and the columns of ``x`` (n, C) (any float
+    dtype, time along axis 0) transposed to time-contiguous float64 rows once, while the padded
+    copy is made (``sosfilt`` then copies without transposing). Returns an (n, C) view.
+    tests/normalize checks the equality.
     """
     n = x.shape[0]
-    ext = np.empty((n + 2 * pad, x.shape[1]), dtype=np.float64)
-    mid = ext[pad : pad + n]
-    mid[...] = x
+    ext = np.empty((x.shape[1], n + 2 * pad), dtype=np.float64)
+    mid = ext[:, pad : pad + n]
+    mid[...] = x.T
     if pad:
-        ext[:pad] = 2 * mid[0] - mid[pad:0:-1]
-        ext[pad + n :] = 2 * mid[-1] - mid[-2 : -(pad + 2) : -1]
-    z = zi[:, :, None]  # (n_sections, 2, 1): broadcast over the columns
-    y, _ = signal.sosfilt(sos, ext, axis=0, zi=z * ext[:1])
-    y, _ = signal.sosfilt(sos, y[::-1], axis=0, zi=z * y[-1:])
-    out: F64 = y[::-1][pad : pad + n] if pad else y[::-1]
+        ext[:, :pad] = 2 * mid[:, :1] - mid[:, pad:0:-1]
+        ext[:, pad + n :] = 2 * mid[:, -1:] - mid[:, -2 : -(pad + 2) : -1]
+    z = zi[:, None, :]  # (n_sections, 1, 2): broadcast over the columns
+    y, _ = signal.sosfilt(sos, ext, axis=-1, zi=z * ext[None, :, :1])
+    y, _ = signal.sosfilt(sos, y[:, ::-1], axis=-1, zi=z * y[None, :, -1:])
+    out: F64 = y[:, ::-1][:, pad : pad + n].T
     return out
 
 
@@ -106,33 +107,37 @@ def lowpass(
         )
     t, k, d = seq.points.shape
     missing = point_missing(seq.points)
-    # bridge holes (and hold at segment ends) in one copy, only for filtering
+    # holes bridged (and held at segment ends) only for filtering, segment by segment below
     frames, cols, values = fill_values(seq.points, seq.times, seg, missing, hold_edges=True)
-    bridged = seq.points.copy()
-    bridged[frames, cols] = values
-    pts = bridged.reshape(t, k * d)
+    by_frame = np.argsort(frames, kind="stable")
+    frames, cols, values = frames[by_frame], cols[by_frame], values[by_frame]
+    src = seq.points.reshape(t, k * d)
+    pts = np.empty_like(src)  # every row is written below
     unfiltered = 0
+    sos = None
     if np.isfinite(fs):
         sos = signal.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
         zi = signal.sosfilt_zi(sos)
         default_pad = 3 * (2 * len(sos) + 1)
-        for lo, hi in segment_bounds(seg):
-            n = hi - lo
-            if n < 4:
-                unfiltered += 1
-                continue
-            keep = np.flatnonzero(~np.isnan(pts[lo]))
-            if keep.size == 0:
-                continue
-            every = keep.size == pts.shape[1]
-            block = pts[lo:hi] if every else pts[lo:hi, keep]
-            filt = _filtfilt(sos, zi, block, min(default_pad, n - 1))
-            if every:
-                pts[lo:hi] = filt
-            else:
-                pts[lo:hi, keep] = filt
-    else:
-        unfiltered = len(segment_bounds(seg))
+    for lo, hi in segment_bounds(seg):
+        n = hi - lo
+        block = src[lo:hi]
+        first, last = np.searchsorted(frames, [lo, hi])
+        if last > first:  # a copy of the segment with its holes bridged
+            block = block.copy()
+            block.reshape(n, k, d)[frames[first:last] - lo, cols[first:last]] = values[first:last]
+        keep = np.flatnonzero(~np.isnan(block[0]))
+        if sos is None or n < 4 or keep.size == 0:
+            unfiltered += int(sos is None or n < 4)
+            pts[lo:hi] = block
+            continue
+        every = keep.size == block.shape[1]
+        filt = _filtfilt(sos, zi, block if every else block[:, keep], min(default_pad, n - 1))
+        if every:
+            pts[lo:hi] = filt
+        else:
+            pts[lo:hi] = block
+            pts[lo:hi, keep] = filt
     points = pts.reshape(t, k, d)
     points[missing] = np.nan
     return replace(

@@ -116,8 +116,10 @@ def fill_values(
     r = sel[run]
     c = col[r]
     w = ((times[frames] - times[prev[r]]) / span[r]).astype(x.dtype)[:, None]
-    xp = x[prev[r], c]
-    values: Arr = xp + (x[nxt[r], c] - xp) * w
+    n_col = x.shape[1]
+    rows = x.reshape(-1, x.shape[2])  # (T·C, D): one flat index per point gathers fastest
+    xp = np.take(rows, prev[r] * n_col + c, axis=0)
+    values: Arr = xp + (np.take(rows, nxt[r] * n_col + c, axis=0) - xp) * w
     if not hold_edges:
         return frames, c, values
     parts: list[tuple[IntArr, IntArr, Arr]] = [(frames, c, values)]
@@ -125,7 +127,7 @@ def fill_values(
         sel = np.flatnonzero(cond)
         frames, run = _expand(start[sel], stop[sel])
         r = sel[run]
-        parts.append((frames, col[r], x[src[r], col[r]]))
+        parts.append((frames, col[r], np.take(rows, src[r] * n_col + col[r], axis=0)))
     return (
         np.concatenate([p[0] for p in parts]),
         np.concatenate([p[1] for p in parts]),

@@ -170,7 +170,8 @@ def fill_gaps(
     points = seq.points.copy() if n_keep == seq.n_frames else seq.points[kept_idx]
     row = np.cumsum(keep, dtype=np.intp) - 1  # frame -> its row among the kept ones
     kept = keep[frames]
-    points[row[frames[kept]], cols[kept]] = values[kept]
+    n_pts = points.shape[1]
+    points.reshape(-1, points.shape[2])[row[frames[kept]] * n_pts + cols[kept]] = values[kept]
     return replace(
         seq,
         times=times,

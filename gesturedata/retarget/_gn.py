@@ -131,6 +131,73 @@ class Problem:
         """Gauss–Newton matrix ``JᵀJ`` (4×4 nested lists of (N,), symmetric) and gradient
         ``Jᵀr`` in the box coordinates ``x`` (rows)."""
         loc = self._local(x, ut, ft)
+        h, g = self._gram(loc) if not self.wh else self._columns(loc)
+        # chain rule through ElbowRoll = lo(EY) + s (hi(EY) − lo(EY)): the EY column gains
+        # d · (ER column), the s column is e · (ER column)
+        dlo, dhi = self.range.slopes(x[2])
+        d = dlo + x[3] * (dhi - dlo)
+        e = loc.hi - loc.lo
+        h22 = h[2][2] + d * (2.0 * h[3][2] + d * h[3][3])
+        h[3][2] = e * (h[3][2] + d * h[3][3])
+        h[3][3] = e * e * h[3][3]
+        h[2][2] = h22
+        for k in range(2):
+            h[2][k] = h[2][k] + d * h[3][k]
+            h[3][k] = e * h[3][k]
+        g[2] = g[2] + d * g[3]
+        g[3] = e * g[3]
+        full = [[h[k][m] if m <= k else h[m][k] for m in range(4)] for k in range(4)]
+        return full, (g[0], g[1], g[2], g[3])
+
+    def _axes(self, loc: _Local) -> list[V3]:
+        """The joint axes ``ω_k`` in the shoulder frame."""
+        ct, st = self.ct, self.st
+        return [
+            (loc.ssr, loc.csr, 0.0),
+            (0.0, 0.0, 1.0),
+            (ct, 0.0, -st),
+            (st * loc.cey, -loc.sey, ct * loc.cey),
+        ]
+
+    def _gram(self, loc: _Local) -> tuple[list[list[F64]], list[F64]]:
+        """Lower triangle of ``JᵀJ`` and ``Jᵀr`` in the joints, without the hand term, from the
+        identities ``(ω_k × v)·(ω_m × v) = ω_k·ω_m − (ω_k·v)(ω_m·v)`` for a unit ``v`` and
+        ``(ω_k × v)·(v − v*) = ω_k·(v × (v − v*))``; the ElbowRoll axis is normal to the
+        forearm, the ElbowYaw and ElbowRoll axes to each other."""
+        dx, dy, dz = self.dhat
+        (fx, fy, fz), w = loc.fl, self._axes(loc)
+        wu2, wf2 = self.wu**2, self.wf**2
+        # ω_k · d̂ (shoulder joints) and ω_k · f'
+        a0 = loc.ssr * dx + loc.csr * dy
+        b0 = loc.ssr * fx + loc.csr * fy
+        b1 = fz
+        b2 = self.ct * fx - self.st * fz
+        g02 = loc.ssr * self.ct  # ω_0 · ω_2; ω_0 · ω_1 = ω_2 · ω_3 = 0
+        g03 = loc.ssr * w[3][0] + loc.csr * w[3][1]
+        h00 = wu2 * (1.0 - a0 * a0) + wf2 * (1.0 - b0 * b0)
+        h10 = -(wu2 * (a0 * dz) + wf2 * (b0 * b1))
+        h11 = wu2 * (1.0 - dz * dz) + wf2 * (1.0 - b1 * b1)
+        h20 = wf2 * (g02 - b0 * b2)
+        h21 = wf2 * (-self.st - b1 * b2)
+        h22 = wf2 * (1.0 - b2 * b2)
+        h30 = wf2 * g03
+        h31 = wf2 * w[3][2]
+        zero = np.zeros_like(h00)
+        h = [[h00], [h10, h11], [h20, h21, h22], [h30, h31, zero, zero + wf2]]
+        eu, ef = loc.eu, loc.ef
+        cu = (dy * eu[2] - dz * eu[1], dz * eu[0] - dx * eu[2], dx * eu[1] - dy * eu[0])
+        cf = (fy * ef[2] - fz * ef[1], fz * ef[0] - fx * ef[2], fx * ef[1] - fy * ef[0])
+        g = [
+            wu2 * _dot(w[0], cu) + wf2 * _dot(w[0], cf),
+            wu2 * cu[2] + wf2 * cf[2],
+            wf2 * (self.ct * cf[0] - self.st * cf[2]),
+            wf2 * _dot(w[3], cf),
+        ]
+        return h, g
+
+    def _columns(self, loc: _Local) -> tuple[list[list[F64]], list[F64]]:
+        """Lower triangle of ``JᵀJ`` and ``Jᵀr`` in the joints from the Jacobian's columns
+        ``ω_k × d̂`` and ``ω_k × f'`` (any weights, the hand term included)."""
         dx, dy, dz = self.dhat
         ct, st = self.ct, self.st
         csr, ssr, (fx, fy, fz) = loc.csr, loc.ssr, loc.fl
@@ -159,22 +226,7 @@ class Problem:
                 g[k] = g[k] + wh2 * _dot(cols[k], eh)
                 for m in range(k + 1):
                     h[k][m] = h[k][m] + wh2 * _dot(cols[k], cols[m])
-        # chain rule through ElbowRoll = lo(EY) + s (hi(EY) − lo(EY)): the EY column gains
-        # d · (ER column), the s column is e · (ER column)
-        dlo, dhi = self.range.slopes(x[2])
-        d = dlo + x[3] * (dhi - dlo)
-        e = loc.hi - loc.lo
-        h22 = h[2][2] + d * (2.0 * h[3][2] + d * h[3][3])
-        h[3][2] = e * (h[3][2] + d * h[3][3])
-        h[3][3] = e * e * h[3][3]
-        h[2][2] = h22
-        for k in range(2):
-            h[2][k] = h[2][k] + d * h[3][k]
-            h[3][k] = e * h[3][k]
-        g[2] = g[2] + d * g[3]
-        g[3] = e * g[3]
-        full = [[h[k][m] if m <= k else h[m][k] for m in range(4)] for k in range(4)]
-        return full, (g[0], g[1], g[2], g[3])
+        return h, g
 
 
 def _dot(a: V3, b: V3) -> F64:

@@ -183,7 +183,7 @@ class Problem:
         h30 = wf2 * g03
         h31 = wf2 * w[3][2]
         zero = np.zeros_like(h00)
-        h = [[h00], [h10, h11], [h20, h21, h22], [h30, h31, zero, zero + wf2]]
+        h: list[list[F64]] = [[h00], [h10, h11], [h20, h21, h22], [h30, h31, zero, zero + wf2]]
         eu, ef = loc.eu, loc.ef
         cu = (dy * eu[2] - dz * eu[1], dz * eu[0] - dx * eu[2], dx * eu[1] - dy * eu[0])
         cf = (fy * ef[2] - fz * ef[1], fz * ef[0] - fx * ef[2], fx * ef[1] - fy * ef[0])

@@ -181,7 +181,7 @@ class Problem:
         h21 = wf2 * (-self.st - b1 * b2)
         h22 = wf2 * (1.0 - b2 * b2)
         h30 = wf2 * g03
-        h31 = wf2 * w[3][2]
+        h31 = wf2 * (self.ct * loc.cey)  # ω_1 · ω_3
         zero = np.zeros_like(h00)
         h: list[list[F64]] = [[h00], [h10, h11], [h20, h21, h22], [h30, h31, zero, zero + wf2]]
         eu, ef = loc.eu, loc.ef

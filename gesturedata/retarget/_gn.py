@@ -340,8 +340,12 @@ def gauss_newton(
             h[k].append(hess[k][k] * fr[k] * 1.001 + 1e-9 + (1.0 - fr[k]))
         step = _solve4(h, [-grad[k] * fr[k] for k in range(4)])
         best_x, best_c = xa.copy(), cost_a.copy()
-        todo: npt.NDArray[np.intp] | None = None  # None: every active frame
+        # a step below the convergence tolerance is not tried: the frame has converged
+        tiny = _max_abs_diff(np.stack(step), np.zeros((4, 1))) < 1e-6
+        todo: npt.NDArray[np.intp] | None = np.flatnonzero(~tiny) if tiny.any() else None
         for a in (1.0, 0.5, 0.2, 0.05):
+            if todo is not None and todo.size == 0:
+                break
             if todo is None:
                 xt = np.stack([np.clip(xrow[k] + a * step[k], lo_a[k], hi_a[k]) for k in range(4)])
                 ct = pb.cost_rows((xt[0], xt[1], xt[2], xt[3]), uta, fta)
@@ -361,8 +365,6 @@ def gauss_newton(
                 best_x[:, todo[better]] = xt[:, better]
                 best_c[todo[better]] = ct[better]
                 todo = todo[~better]
-            if todo.size == 0:
-                break
         moved = _max_abs_diff(best_x, xa)
         gain = cost_a - best_c
         done = (moved < 1e-6) | (gain <= 1e-12 + 1e-8 * best_c)

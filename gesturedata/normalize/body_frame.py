@@ -73,7 +73,8 @@ def _rotate_into(pts: npt.NDArray[np.float32], origin: F64, axes: F64) -> npt.ND
     a32 = axes.astype(np.float32)
     shift = np.einsum("tij,tj->ti", axes, origin).astype(np.float32)
     out = np.matmul(pts, a32.transpose(0, 2, 1))
-    out -= shift[:, None, :]
+    for d in range(out.shape[2]):  # one coordinate at a time: long inner loops over the points
+        out[:, :, d] -= shift[:, d, None]
     return np.asarray(out, dtype=np.float32)
 
 

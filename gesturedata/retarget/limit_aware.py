@@ -127,8 +127,9 @@ def _branches(u: fk.Vec, pb: Problem) -> list[tuple[F64, F64]]:
 def _feasible(q: F64, pb: Problem) -> BoolArr:
     lo, hi = pb.er_bounds(q[:, 2])
     eps = 1e-12
-    box = np.all((q[:, :3] >= pb.lo[:3] - eps) & (q[:, :3] <= pb.hi[:3] + eps), axis=1)
-    out: BoolArr = box & (q[:, 3] >= lo - eps) & (q[:, 3] <= hi + eps)
+    out: BoolArr = (q[:, 3] >= lo - eps) & (q[:, 3] <= hi + eps)
+    for k in range(3):
+        out &= (q[:, k] >= pb.lo[k] - eps) & (q[:, k] <= pb.hi[k] + eps)
     return out
 
 
@@ -262,10 +263,11 @@ def _clipped_closed_form(cands: list[F64], idx: npt.NDArray[np.intp], pb: Proble
     """The clipped closed form on frames ``idx``: the branch whose shoulder is nearer its limits
     (distance outside them, 0 inside; ties: the first), each joint clipped, ElbowRoll to its
     coupled range at the clipped ElbowYaw."""
-    viol = [
-        np.sum(np.maximum(pb.lo[:2] - c[idx, :2], 0) + np.maximum(c[idx, :2] - pb.hi[:2], 0), 1)
-        for c in cands
-    ]
+    viol = []
+    for c in cands:
+        sh = c[idx, :2]
+        d = np.abs(sh - np.clip(sh, pb.lo[:2], pb.hi[:2]))  # distance outside the limits
+        viol.append(d[:, 0] + d[:, 1])
     q = np.where((viol[1] < viol[0])[:, None], cands[1][idx], cands[0][idx])
     q[:, :3] = np.clip(q[:, :3], pb.lo[:3], pb.hi[:3])
     lo, hi = pb.er_bounds(q[:, 2])
@@ -310,15 +312,17 @@ def _warm_sweeps(
     unreachable one). Sweeps repeat on the frames after a changed one, at most ``sweeps`` times.
     """
     idx = fr.idx
+    prev = np.maximum(idx - 1, 0)
     moved = np.ones(out.shape[0], dtype=bool)  # frames whose solution changed last sweep
     for _ in range(sweeps):
-        prev = np.maximum(idx - 1, 0)
-        step = np.abs(_wrap(out[idx] - out[prev]))
+        cand = np.flatnonzero((idx > 0) & moved[prev])  # after a changed frame
+        step = np.abs(_wrap(out[idx[cand]] - out[prev[cand]]))
         if reach is None:
             far = step.sum(axis=1) > jump
         else:
-            far = np.any(step[:, :3] > reach[idx, :3] * (1 + 1e-9), axis=1)
-        sub = np.flatnonzero((idx > 0) & far & moved[prev])
+            far = np.any(step[:, :3] > reach[idx[cand], :3] * (1 + 1e-9), axis=1)
+        sub = cand[far]
+        step = step[far]
         if sub.size == 0:
             break
         prev_q = out[idx[sub] - 1]
@@ -340,7 +344,7 @@ def _warm_sweeps(
         q_new = pb.to_q(x)
         if reach is None:
             d_new = np.abs(_wrap(q_new - prev_q)).sum(axis=1)
-            d_old = step[sub].sum(axis=1)
+            d_old = step.sum(axis=1)
             keep = (c < fr.cost[sub] - tie) | ((c <= fr.cost[sub] + tie) & (d_new < d_old - 1e-9))
         else:
             keep = np.ones(sub.size, dtype=bool)

@@ -72,7 +72,7 @@ def mask_low_confidence(seq: KeypointSequence, threshold: float = 0.3) -> Keypoi
     # one copy, NaN written where low; only the low points are checked for being missing already
     newly = int(low.sum()) - int(point_missing(seq.points[low]).sum())
     points = seq.points.copy()
-    points[low] = np.nan
+    points.reshape(-1, points.shape[2])[np.flatnonzero(low)] = np.nan  # flat rows: fastest
     return replace(
         seq,
         points=points,

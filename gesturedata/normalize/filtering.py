@@ -139,7 +139,7 @@ def lowpass(
             pts[lo:hi] = block
             pts[lo:hi, keep] = filt
     points = pts.reshape(t, k, d)
-    points[missing] = np.nan
+    pts.reshape(t * k, d)[np.flatnonzero(missing)] = np.nan  # flat rows: fastest
     return replace(
         seq,
         points=points,

@@ -276,8 +276,9 @@ def _rows(x: F64) -> Rows:
     return t[0], t[1], t[2], t[3]
 
 
-def _take_rows(r: Rows, idx: npt.NDArray[np.intp]) -> Rows:
-    return r[0][idx], r[1][idx], r[2][idx], r[3][idx]
+def _take(v: F64 | float, idx: npt.NDArray[np.intp]) -> F64 | float:
+    """The frames ``idx`` of per-frame values; a constant stays a constant."""
+    return v if isinstance(v, float) else v[idx]
 
 
 def gauss_newton(
@@ -299,13 +300,11 @@ def gauss_newton(
     that solution again and stops there (returned as the known point and cost, converged).
     """
     n = x0.shape[0]
-    xlo: Rows
-    xhi: Rows
-    if box is None:
-        xlo = (np.full(n, pb.xlo[0]), np.full(n, pb.xlo[1]), np.full(n, pb.xlo[2]), np.full(n, 0.0))
-        xhi = (np.full(n, pb.xhi[0]), np.full(n, pb.xhi[1]), np.full(n, pb.xhi[2]), np.full(n, 1.0))
-    else:
-        xlo, xhi = _rows(box[0]), _rows(box[1])
+    # bounds per joint: a constant (the limits) or (N,) per-frame values (a box)
+    xlo: list[F64 | float] = [float(v) for v in pb.xlo]
+    xhi: list[F64 | float] = [float(v) for v in pb.xhi]
+    if box is not None:
+        xlo, xhi = list(_rows(box[0])), list(_rows(box[1]))
     x = np.clip(x0, box[0], box[1]) if box is not None else np.clip(x0, pb.xlo, pb.xhi)
     xr = np.ascontiguousarray(x.T)  # (4, N), updated in place
     cost = pb.cost_rows((xr[0], xr[1], xr[2], xr[3]), ut, ft) if cost0 is None else cost0.copy()
@@ -320,8 +319,8 @@ def gauss_newton(
         whole = act.size == n
         xa = xr if whole else xr[:, act]
         xrow: Rows = (xa[0], xa[1], xa[2], xa[3])
-        lo_a = xlo if whole else _take_rows(xlo, act)
-        hi_a = xhi if whole else _take_rows(xhi, act)
+        lo_a = xlo if whole else [_take(v, act) for v in xlo]
+        hi_a = xhi if whole else [_take(v, act) for v in xhi]
         uta = ut if whole else (ut[0][act], ut[1][act], ut[2][act])
         fta = ft if whole else (ft[0][act], ft[1][act], ft[2][act])
         cost_a = cost if whole else cost[act]
@@ -339,32 +338,7 @@ def gauss_newton(
         for k in range(4):
             h[k].append(hess[k][k] * fr[k] * 1.001 + 1e-9 + (1.0 - fr[k]))
         step = _solve4(h, [-grad[k] * fr[k] for k in range(4)])
-        best_x, best_c = xa.copy(), cost_a.copy()
-        # a step below the convergence tolerance is not tried: the frame has converged
-        tiny = _max_abs_diff(np.stack(step), np.zeros((4, 1))) < 1e-6
-        todo: npt.NDArray[np.intp] | None = np.flatnonzero(~tiny) if tiny.any() else None
-        for a in (1.0, 0.5, 0.2, 0.05):
-            if todo is not None and todo.size == 0:
-                break
-            if todo is None:
-                xt = np.stack([np.clip(xrow[k] + a * step[k], lo_a[k], hi_a[k]) for k in range(4)])
-                ct = pb.cost_rows((xt[0], xt[1], xt[2], xt[3]), uta, fta)
-                better = ct < best_c
-                np.copyto(best_x, xt, where=better)
-                np.copyto(best_c, ct, where=better)
-                todo = np.flatnonzero(~better)
-            else:
-                xt = np.stack(
-                    [
-                        np.clip(xrow[k][todo] + a * step[k][todo], lo_a[k][todo], hi_a[k][todo])
-                        for k in range(4)
-                    ]
-                )
-                ct = pb.cost_rows((xt[0], xt[1], xt[2], xt[3]), take(uta, todo), take(fta, todo))
-                better = ct < best_c[todo]
-                best_x[:, todo[better]] = xt[:, better]
-                best_c[todo[better]] = ct[better]
-                todo = todo[~better]
+        best_x, best_c = _line_search(pb, xa, step, lo_a, hi_a, uta, fta, cost_a)
         moved = _max_abs_diff(best_x, xa)
         gain = cost_a - best_c
         done = (moved < 1e-6) | (gain <= 1e-12 + 1e-8 * best_c)
@@ -383,6 +357,50 @@ def gauss_newton(
         converged[act[done]] = True
         act = act[~done]
     return np.ascontiguousarray(xr.T), cost, converged, steps
+
+
+def _line_search(
+    pb: Problem,
+    xa: F64,
+    step: list[F64],
+    lo: list[F64 | float],
+    hi: list[F64 | float],
+    ut: fk.Vec,
+    ft: fk.Vec,
+    cost: F64,
+) -> tuple[F64, F64]:
+    """Backtracking along the projected step from the (4, N) points ``xa`` of (N,) ``cost``:
+    each frame takes the first of the step fractions 1, 0.5, 0.2, 0.05 that lowers its cost
+    (clipped to its bounds), or stays. Returns the (4, N) points and their costs."""
+    xrow = (xa[0], xa[1], xa[2], xa[3])
+    best_x, best_c = xa.copy(), cost.copy()
+    # a step below the convergence tolerance is not tried: the frame has converged
+    size = np.maximum(np.maximum(np.abs(step[0]), np.abs(step[1])), np.abs(step[2]))
+    tiny = np.maximum(size, np.abs(step[3])) < 1e-6
+    todo: npt.NDArray[np.intp] | None = np.flatnonzero(~tiny) if tiny.any() else None
+    for a in (1.0, 0.5, 0.2, 0.05):
+        if todo is None:  # every frame, without gathering
+            xt = np.stack([np.clip(xrow[k] + a * step[k], lo[k], hi[k]) for k in range(4)])
+            ct = pb.cost_rows((xt[0], xt[1], xt[2], xt[3]), ut, ft)
+            better = ct < best_c
+            np.copyto(best_x, xt, where=better)
+            np.copyto(best_c, ct, where=better)
+            todo = np.flatnonzero(~better)
+        elif todo.size:
+            xt = np.stack(
+                [
+                    np.clip(
+                        xrow[k][todo] + a * step[k][todo], _take(lo[k], todo), _take(hi[k], todo)
+                    )
+                    for k in range(4)
+                ]
+            )
+            ct = pb.cost_rows((xt[0], xt[1], xt[2], xt[3]), take(ut, todo), take(ft, todo))
+            better = ct < best_c[todo]
+            best_x[:, todo[better]] = xt[:, better]
+            best_c[todo[better]] = ct[better]
+            todo = todo[~better]
+    return best_x, best_c
 
 
 def _max_abs_diff(a: F64, b: F64) -> F64:

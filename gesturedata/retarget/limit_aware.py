@@ -30,14 +30,18 @@ How:
    start each constrained frame that jumps (more than 0.25 rad summed over the joints) from the
    previous frame's solution; it replaces the frame's solution when it is lower, or within
    ``tie_cost`` (0.005, about 4° on one segment) and nearer the previous frame (hysteresis).
-   Opt-in (``reach_sweeps`` > 0 and frame times given): a frame whose solution still moves faster
-   than the velocity limits allow is solved again inside the box the robot can reach from the
+   A warm start that comes back to the frame's own solution (within
+   :data:`~gesturedata.retarget._gn.REJOIN`) stops there and changes nothing. Opt-in
+   (``reach_sweeps`` > 0 and frame times given): a frame whose solution still moves faster than
+   the velocity limits allow is solved again inside the box the robot can reach from the
    previous frame, for up to ``reach_sweeps`` sweeps.
 4. **Fallback.** A frame still iterating after ``max_iter`` steps counts as not converged; if its
    cost is not below the clipped closed form's, the clipped closed form is used. Never NaN.
 
-Cost: about 40 vector operations per Gauss–Newton step on the constrained frames only, plus one
-4×4 solve per frame and step; timings are returned in :class:`SolveInfo`.
+Cost: a few hundred vector operations per Gauss–Newton step on the frames still iterating
+(normal equations from dot-product identities in the shoulder frame, one 4×4 Cholesky solve and a
+backtracking line search per frame; :mod:`gesturedata.retarget._gn`); converged frames drop
+out. Timings are returned in :class:`SolveInfo`.
 """
 
 from __future__ import annotations

@@ -44,12 +44,16 @@ def missing_runs(
     e = np.zeros(0, dtype=np.intp)
     if t == 0:
         return e, e, e, e, e
-    # the missing entries in (column, frame) order, as flat indices into the (C, T) transpose:
-    # one pass over the mask, then work on the (few) missing entries only
-    flat = np.flatnonzero(np.ascontiguousarray(missing.T))
-    if flat.size == 0:
+    # the missing entries in (column, frame) order: one pass over the mask, then work on the
+    # (few) missing entries only; a stable sort by column (radix sort for int16 keys) puts them
+    # in that order without transposing the whole mask
+    frame, col_all = np.divmod(np.flatnonzero(missing), missing.shape[1])
+    if frame.size == 0:
         return e, e, e, e, e
-    col_all, frame = np.divmod(flat, t)
+    key = col_all.astype(np.int16) if missing.shape[1] < 2**15 else col_all
+    order = np.argsort(key, kind="stable")
+    col_all, frame = col_all[order], frame[order]
+    flat = col_all * t + frame  # index into the (C, T) transpose
     seg_start = np.r_[True, segments[1:] != segments[:-1]]
     # a run starts where the previous entry is not the previous frame of the same column, or
     # at a segment's first frame (frame 0 of a column is one)

@@ -20,11 +20,19 @@ limbs relative to the torso, which is what the joint angles see.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from gesturedata.errors import NormalizeError
-from gesturedata.normalize.body_frame import CONVENTIONS, Convention, convention_for, to_body_frame
-from gesturedata.normalize.clean import CORE_POINTS, fill_gaps, mask_low_confidence
+from gesturedata.normalize.body_frame import (
+    CONVENTIONS,
+    Convention,
+    convention_for,
+    masked_body_frame,
+    to_body_frame,
+)
+from gesturedata.normalize.clean import CORE_POINTS, fill_gaps, low_confidence, mask_low_confidence
 from gesturedata.normalize.filtering import (
     DEFAULT_CUTOFF_HZ,
     default_cutoff_hz,
@@ -115,6 +123,11 @@ def normalize(
             field="keypoints",
         )
     seq = pick_speaker(rec.people, person=person)
+    if body_frame and seq.points.shape[2] == 3 and seq.space == "metric":
+        # masking and the body frame in one pass over the points (the same result)
+        low, provenance = low_confidence(seq, confidence_threshold)
+        seq = masked_body_frame(replace(seq, provenance=provenance), low, convention=convention)
+        return _clean(seq, max_gap_s, core, cutoff_hz, rate_hz)
     seq = mask_low_confidence(seq, confidence_threshold)
     if seq.points.shape[2] == 2:
         if rec.depth is None or rec.camera_info is None:
@@ -141,6 +154,17 @@ def normalize(
         )
     if body_frame:
         seq = to_body_frame(seq, convention=convention)
+    return _clean(seq, max_gap_s, core, cutoff_hz, rate_hz)
+
+
+def _clean(
+    seq: KeypointSequence,
+    max_gap_s: float,
+    core: tuple[str, ...] | None,
+    cutoff_hz: float | None,
+    rate_hz: float,
+) -> KeypointSequence:
+    """The steps after the body frame: fill gaps, low-pass, resample."""
     seq = fill_gaps(seq, max_gap_s, core=core)
     if cutoff_hz is None:
         cutoff_hz = default_cutoff_hz(rate_hz)

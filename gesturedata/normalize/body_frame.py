@@ -16,6 +16,7 @@ from gesturedata.types import KeypointSequence
 __all__ = ["CONVENTIONS", "Convention", "convention_for", "to_body_frame"]
 
 F64 = npt.NDArray[np.float64]
+BoolArr = npt.NDArray[np.bool_]
 
 Convention = Literal["camera_optical", "openpose_pixels", "mediapipe_world"]
 
@@ -81,9 +82,11 @@ def _rotate_into(pts: npt.NDArray[np.float32], origin: F64, axes: F64) -> npt.ND
 _TORSO = ("LShoulder", "RShoulder", "LHip", "RHip", "MidHip", "Neck")
 
 
-def _torso(pts: npt.NDArray[np.float32], layout: str) -> dict[str, F64 | None]:
+def _torso(
+    pts: npt.NDArray[np.float32], layout: str, low: BoolArr | None = None
+) -> dict[str, F64 | None]:
     """(T, 3) float64 coordinates of the torso points the layout has (None for the others),
-    gathered from the (T, K, 3) points in one pass."""
+    gathered from the (T, K, 3) points in one pass; NaN where ``low`` (T, K) is True."""
     names, idx = [], []
     for name in _TORSO:
         try:
@@ -92,6 +95,8 @@ def _torso(pts: npt.NDArray[np.float32], layout: str) -> dict[str, F64 | None]:
         except KeyError:
             continue
     got = np.take(pts, idx, axis=1).astype(np.float64)
+    if low is not None:
+        got[np.take(low, idx, axis=1)] = np.nan
     out: dict[str, F64 | None] = dict.fromkeys(_TORSO)
     for i, name in enumerate(names):
         out[name] = got[:, i]
@@ -140,8 +145,26 @@ def to_body_frame(
         Points not metric 3D, the layout lacking shoulders or hips, an unknown convention, or no
         frame at all with a usable torso (the message counts which points were missing).
     """
+    return masked_body_frame(seq, None, convention=convention, stacklevel=3)
+
+
+def masked_body_frame(
+    seq: KeypointSequence,
+    low: BoolArr | None,
+    *,
+    convention: Convention | None = None,
+    stacklevel: int = 2,
+) -> KeypointSequence:
+    """:func:`to_body_frame` of ``seq`` with the (T, K) points ``low`` taken as missing (NaN in
+    the result), without a masked copy of the input first: the same result as
+    :func:`~gesturedata.normalize.mask_low_confidence`, then :func:`to_body_frame` (what
+    :func:`~gesturedata.normalize.normalize` does). ``stacklevel`` of the warnings."""
     if seq.frame_id == "body":
-        return seq
+        if low is None:
+            return seq
+        points = seq.points.copy()
+        points.reshape(-1, points.shape[2])[np.flatnonzero(low)] = np.nan
+        return replace(seq, points=points)
     conv = convention or convention_for(seq)
     if conv not in CONVENTIONS:
         raise NormalizeError(
@@ -159,7 +182,7 @@ def to_body_frame(
             value=seq.space,
         )
     pts = seq.points  # float32 (T, K, 3); torso vectors below in float64
-    torso = _torso(pts, seq.layout)
+    torso = _torso(pts, seq.layout, low)
     ls, rs = torso["LShoulder"], torso["RShoulder"]
     hip_mid = _mid(torso["LHip"], torso["RHip"])
     mid_hip = torso["MidHip"]
@@ -200,6 +223,8 @@ def to_body_frame(
     axes = np.stack([x, y, z], axis=1)  # (T, 3 body axes, 3 source coords)
     axes[bad] = np.nan
     body = _rotate_into(pts, origin, axes)
+    if low is not None:  # masked points: NaN, as if they had been NaN in the input
+        body.reshape(-1, body.shape[2])[np.flatnonzero(low)] = np.nan
     # sanity checks in the camera frame: chest towards the camera, head up
     r = np.asarray(CONVENTIONS[conv].to_rep103)
     x_cam = x[~bad] @ r.T
@@ -211,14 +236,14 @@ def to_body_frame(
             f"{src}: {int(missing.sum())} frames without torso points and "
             f"{int(degenerate.sum())} degenerate frames have no body frame (masked)",
             DroppedFramesWarning,
-            stacklevel=2,
+            stacklevel=stacklevel,
         )
     if facing_away > n_ok // 2:
         warnings.warn(
             f"{src}: in {facing_away} of {n_ok} frames the person's chest points away from the "
             "camera: seen from behind, or a mirrored image with left and right swapped",
             GestureDataWarning,
-            stacklevel=2,
+            stacklevel=stacklevel,
         )
     conf = seq.confidence.copy()
     conf[bad] = 0.0

@@ -6,11 +6,14 @@ import warnings
 from dataclasses import replace
 
 import numpy as np
+import numpy.typing as npt
 
 from gesturedata import layouts
 from gesturedata.errors import DroppedFramesWarning, NormalizeError
 from gesturedata.normalize._arrays import fill_values, point_missing
-from gesturedata.types import KeypointSequence
+from gesturedata.types import KeypointSequence, Provenance
+
+BoolArr = npt.NDArray[np.bool_]
 
 __all__ = ["CORE_POINTS", "core_indices", "fill_gaps", "mask_low_confidence"]
 
@@ -62,23 +65,26 @@ def mask_low_confidence(seq: KeypointSequence, threshold: float = 0.3) -> Keypoi
         Copy with masked points NaN (confidence kept); the step records ``threshold`` and
         ``masked_points`` (points newly masked).
     """
+    low, provenance = low_confidence(seq, threshold)
+    points = seq.points.copy()
+    points.reshape(-1, points.shape[2])[np.flatnonzero(low)] = np.nan  # flat rows: fastest
+    return replace(seq, points=points, provenance=provenance)
+
+
+def low_confidence(seq: KeypointSequence, threshold: float) -> tuple[BoolArr, Provenance]:
+    """The (T, K) points :func:`mask_low_confidence` masks and its provenance, without copying
+    the points (:func:`~gesturedata.normalize.normalize` masks them in the body-frame step)."""
     if not (np.isfinite(threshold) and 0.0 <= threshold <= 1.0):
         raise NormalizeError(
             f"confidence threshold must lie in [0, 1], got {threshold!r}",
             field="confidence_threshold",
             value=threshold,
         )
-    low = ~(seq.confidence >= threshold)  # NaN confidence counts as low
-    # one copy, NaN written where low; only the low points are checked for being missing already
+    low: BoolArr = ~(seq.confidence >= threshold)  # NaN confidence counts as low
+    # only the low points are checked for being missing already
     newly = int(low.sum()) - int(point_missing(seq.points[low]).sum())
-    points = seq.points.copy()
-    points.reshape(-1, points.shape[2])[np.flatnonzero(low)] = np.nan  # flat rows: fastest
-    return replace(
-        seq,
-        points=points,
-        provenance=seq.provenance.with_step(
-            "mask_low_confidence", threshold=float(threshold), masked_points=newly
-        ),
+    return low, seq.provenance.with_step(
+        "mask_low_confidence", threshold=float(threshold), masked_points=newly
     )
 
 

@@ -130,3 +130,43 @@ def test_mirrored_image_warns() -> None:
     mirrored = camera_from_body(body) * np.array([-1.0, 1.0, 1.0])  # left-right flipped image
     with pytest.warns(GestureDataWarning, match="points away from the camera"):
         to_body_frame(make_seq(mirrored, T))
+
+
+def test_normalize_masks_inside_the_body_frame_step_with_the_same_result() -> None:
+    """normalize() masks low-confidence points while expressing them in the body frame (one pass);
+    the result, provenance and warnings are those of the steps run one after the other."""
+    from dataclasses import replace
+
+    from normalize_synth import make_people
+
+    from gesturedata.normalize import (
+        fill_gaps,
+        lowpass,
+        mask_low_confidence,
+        normalize,
+        pick_speaker,
+        resample,
+    )
+    from gesturedata.types import Recording
+
+    rng = np.random.default_rng(8)
+    t = np.arange(600) / 30.0
+    cam = camera_from_body(body_motion(t))
+    people = make_people(cam[:, None], t, space="metric")
+    conf = people.confidence.copy()
+    conf[rng.random(conf.shape) < 0.05] = 0.1  # masked points, torso ones included
+    conf[100:110, 0, layouts.index(LAYOUT, "Neck")] = np.nan
+    people = replace(people, confidence=conf)
+    rec = Recording(path="synthetic", format="synthetic", people=people)
+    with warnings.catch_warnings(record=True) as got:
+        warnings.simplefilter("always")
+        out = normalize(rec)
+    with warnings.catch_warnings(record=True) as want:
+        warnings.simplefilter("always")
+        seq = to_body_frame(mask_low_confidence(pick_speaker(people), 0.3))
+        ref = resample(lowpass(fill_gaps(seq, 0.2), 4.0), 15.0)
+    assert out.points.tobytes() == ref.points.tobytes()
+    assert out.confidence.tobytes() == ref.confidence.tobytes()
+    assert np.array_equal(out.times, ref.times) and np.array_equal(out.segments, ref.segments)
+    assert out.provenance == ref.provenance
+    assert [str(w.message) for w in got] == [str(w.message) for w in want]

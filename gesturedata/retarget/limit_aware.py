@@ -30,14 +30,18 @@ How:
    start each constrained frame that jumps (more than 0.25 rad summed over the joints) from the
    previous frame's solution; it replaces the frame's solution when it is lower, or within
    ``tie_cost`` (0.005, about 4° on one segment) and nearer the previous frame (hysteresis).
-   Opt-in (``reach_sweeps`` > 0 and frame times given): a frame whose solution still moves faster
-   than the velocity limits allow is solved again inside the box the robot can reach from the
+   A warm start that comes back to the frame's own solution (within
+   :data:`~gesturedata.retarget._gn.REJOIN`) stops there and changes nothing. Opt-in
+   (``reach_sweeps`` > 0 and frame times given): a frame whose solution still moves faster than
+   the velocity limits allow is solved again inside the box the robot can reach from the
    previous frame, for up to ``reach_sweeps`` sweeps.
 4. **Fallback.** A frame still iterating after ``max_iter`` steps counts as not converged; if its
    cost is not below the clipped closed form's, the clipped closed form is used. Never NaN.
 
-Cost: about 40 vector operations per Gauss–Newton step on the constrained frames only, plus one
-4×4 solve per frame and step; timings are returned in :class:`SolveInfo`.
+Cost: a few hundred vector operations per Gauss–Newton step on the frames still iterating
+(normal equations from dot-product identities in the shoulder frame, one 4×4 Cholesky solve and a
+backtracking line search per frame; :mod:`gesturedata.retarget._gn`); converged frames drop
+out. Timings are returned in :class:`SolveInfo`.
 """
 
 from __future__ import annotations
@@ -127,8 +131,9 @@ def _branches(u: fk.Vec, pb: Problem) -> list[tuple[F64, F64]]:
 def _feasible(q: F64, pb: Problem) -> BoolArr:
     lo, hi = pb.er_bounds(q[:, 2])
     eps = 1e-12
-    box = np.all((q[:, :3] >= pb.lo[:3] - eps) & (q[:, :3] <= pb.hi[:3] + eps), axis=1)
-    out: BoolArr = box & (q[:, 3] >= lo - eps) & (q[:, 3] <= hi + eps)
+    out: BoolArr = (q[:, 3] >= lo - eps) & (q[:, 3] <= hi + eps)
+    for k in range(3):
+        out &= (q[:, k] >= pb.lo[k] - eps) & (q[:, k] <= pb.hi[k] + eps)
     return out
 
 
@@ -234,36 +239,12 @@ def solve_arm(
             vmax = robot.limits(names)[2]
             dt = np.diff(np.asarray(times, dtype=np.float64), prepend=-np.inf)
             reach = np.minimum(vmax[None, :] * dt[:, None], 4 * np.pi)
-        xc, cc, convc = _warm_sweeps(
-            pb,
-            out,
-            idx,
-            xc,
-            cc,
-            convc,
-            uc,
-            fc,
-            int(p["max_iter"]),
-            float(p["tie_cost"]),
-            info,
-            None,
-        )
+        fr = _Frames(idx, xc, cc, convc, uc, fc)
+        tie = float(p["tie_cost"])
+        _warm_sweeps(pb, out, fr, int(p["max_iter"]), tie, info)
         if reach is not None:
-            xc, cc, convc = _warm_sweeps(
-                pb,
-                out,
-                idx,
-                xc,
-                cc,
-                convc,
-                uc,
-                fc,
-                int(p["max_iter"]),
-                float(p["tie_cost"]),
-                info,
-                reach,
-                sweeps=n_reach,
-            )
+            _warm_sweeps(pb, out, fr, int(p["max_iter"]), tie, info, reach, sweeps=n_reach)
+        xc, cc, convc = fr.x, fr.cost, fr.conv
         # fallback: a start that did not converge and is no better than the clipped closed form
         fb = _clipped_closed_form(cands, idx, pb) if fallback_q is None else fallback_q[idx]
         fb_cost = pb.cost(pb.to_x(fb), uc, fc)
@@ -286,10 +267,11 @@ def _clipped_closed_form(cands: list[F64], idx: npt.NDArray[np.intp], pb: Proble
     """The clipped closed form on frames ``idx``: the branch whose shoulder is nearer its limits
     (distance outside them, 0 inside; ties: the first), each joint clipped, ElbowRoll to its
     coupled range at the clipped ElbowYaw."""
-    viol = [
-        np.sum(np.maximum(pb.lo[:2] - c[idx, :2], 0) + np.maximum(c[idx, :2] - pb.hi[:2], 0), 1)
-        for c in cands
-    ]
+    viol = []
+    for c in cands:
+        sh = c[idx, :2]
+        d = np.abs(sh - np.clip(sh, pb.lo[:2], pb.hi[:2]))  # distance outside the limits
+        viol.append(d[:, 0] + d[:, 1])
     q = np.where((viol[1] < viol[0])[:, None], cands[1][idx], cands[0][idx])
     q[:, :3] = np.clip(q[:, :3], pb.lo[:3], pb.hi[:3])
     lo, hi = pb.er_bounds(q[:, 2])
@@ -297,45 +279,59 @@ def _clipped_closed_form(cands: list[F64], idx: npt.NDArray[np.intp], pb: Proble
     return q
 
 
+@dataclass
+class _Frames:
+    """The constrained frames during the sweeps: their indices ``idx`` (M,) into the output,
+    box coordinates ``x`` (M, 4), costs, converged flags and the person's directions."""
+
+    idx: npt.NDArray[np.intp]
+    x: F64
+    cost: F64
+    conv: BoolArr
+    u: fk.Vec
+    f: fk.Vec
+
+
 def _warm_sweeps(
     pb: Problem,
     out: F64,
-    idx: npt.NDArray[np.intp],
-    xc: F64,
-    cc: F64,
-    convc: BoolArr,
-    uc: fk.Vec,
-    fc: fk.Vec,
+    fr: _Frames,
     max_iter: int,
     tie: float,
     info: SolveInfo,
-    reach: F64 | None,
+    reach: F64 | None = None,
     sweeps: int = 50,
     jump: float = 0.25,
-) -> tuple[F64, F64, BoolArr]:
-    """Continuity of the constrained frames, in sweeps (each vectorised over frames).
+) -> None:
+    """Continuity of the constrained frames, in sweeps (each vectorised over frames); updates
+    ``out`` (T, 4) and ``fr`` in place.
 
     Without ``reach``: a frame that jumps more than ``jump`` rad (summed) from the previous
     frame's solution starts again from that solution; the result is kept if lower, or within
-    ``tie`` and nearer. With ``reach`` ((T, 3) largest ShoulderPitch, ShoulderRoll, ElbowYaw
-    change from frame t−1 to t, rad: velocity limit × Δt), a frame whose solution moves further
-    is solved again inside that box around the previous frame's solution (the best pose the
-    robot can reach in time, not a rate-limited copy of an unreachable one). Sweeps repeat on the
-    frames after a changed one, at most ``sweeps`` times.
+    ``tie`` and nearer (a start that finds the frame's own solution again stops there, see
+    :func:`~gesturedata.retarget._gn.gauss_newton`'s ``known``). With ``reach`` ((T, 3) largest
+    ShoulderPitch, ShoulderRoll, ElbowYaw change from frame t−1 to t, rad: velocity limit × Δt),
+    a frame whose solution moves further is solved again inside that box around the previous
+    frame's solution (the best pose the robot can reach in time, not a rate-limited copy of an
+    unreachable one). Sweeps repeat on the frames after a changed one, at most ``sweeps`` times.
     """
+    idx = fr.idx
+    prev = np.maximum(idx - 1, 0)
     moved = np.ones(out.shape[0], dtype=bool)  # frames whose solution changed last sweep
     for _ in range(sweeps):
-        prev = np.maximum(idx - 1, 0)
-        step = np.abs(_wrap(out[idx] - out[prev]))
+        cand = np.flatnonzero((idx > 0) & moved[prev])  # after a changed frame
+        step = np.abs(_wrap(out[idx[cand]] - out[prev[cand]]))
         if reach is None:
             far = step.sum(axis=1) > jump
         else:
-            far = np.any(step[:, :3] > reach[idx, :3] * (1 + 1e-9), axis=1)
-        sub = np.flatnonzero((idx > 0) & far & moved[prev])
+            far = np.any(step[:, :3] > reach[idx[cand], :3] * (1 + 1e-9), axis=1)
+        sub = cand[far]
+        step = step[far]
         if sub.size == 0:
             break
         prev_q = out[idx[sub] - 1]
         box = None
+        known = None
         if reach is not None:
             lo = np.tile(pb.xlo, (sub.size, 1))
             hi = np.tile(pb.xhi, (sub.size, 1))
@@ -343,22 +339,23 @@ def _warm_sweeps(
             lo[:, :3] = np.maximum(lo[:, :3], prev_q[:, :3] - r)
             hi[:, :3] = np.minimum(hi[:, :3], prev_q[:, :3] + r)
             box = (lo, hi)
+        else:
+            known = (fr.x[sub], fr.cost[sub])
         x, c, conv, it = gauss_newton(
-            pb, pb.to_x(prev_q), take(uc, sub), take(fc, sub), max_iter, box
+            pb, pb.to_x(prev_q), take(fr.u, sub), take(fr.f, sub), max_iter, box, known=known
         )
         info.iterations += it
         q_new = pb.to_q(x)
         if reach is None:
             d_new = np.abs(_wrap(q_new - prev_q)).sum(axis=1)
-            d_old = step[sub].sum(axis=1)
-            keep = (c < cc[sub] - tie) | ((c <= cc[sub] + tie) & (d_new < d_old - 1e-9))
+            d_old = step.sum(axis=1)
+            keep = (c < fr.cost[sub] - tie) | ((c <= fr.cost[sub] + tie) & (d_new < d_old - 1e-9))
         else:
             keep = np.ones(sub.size, dtype=bool)
         if not keep.any():
             break
         t = sub[keep]
-        xc[t], cc[t], convc[t] = x[keep], c[keep], conv[keep]
+        fr.x[t], fr.cost[t], fr.conv[t] = x[keep], c[keep], conv[keep]
         out[idx[t]] = q_new[keep]
         moved[:] = False
         moved[idx[t]] = True
-    return xc, cc, convc

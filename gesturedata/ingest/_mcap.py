@@ -12,7 +12,9 @@ from __future__ import annotations
 import contextlib
 import mmap
 import struct
+from bisect import bisect_left
 from collections.abc import Iterator
+from itertools import accumulate
 from pathlib import Path
 from typing import Any, cast
 
@@ -36,6 +38,7 @@ from gesturedata.ingest._mcap_records import (
     OP_SCHEMA,
     DamageError,
     decompress_chunk,
+    message_lists,
     records,
 )
 
@@ -324,26 +327,29 @@ class _McapFile:
         if not ids:
             return
         batch = RawBatch()
-        for _, log_ns, data in self._messages(ids):
-            batch.log_ns.append(log_ns)
-            batch.data.append(data)
-            batch.nbytes += len(data)
-            if batch.nbytes >= BATCH_BYTES:
-                yield batch
-                batch = RawBatch()
+        if self._summary is None:
+            for _, log_ns, data in self._linear(ids):
+                batch.log_ns.append(log_ns)
+                batch.data.append(data)
+                batch.nbytes += len(data)
+                if batch.nbytes >= BATCH_BYTES:
+                    yield batch
+                    batch = RawBatch()
+        else:
+            for times, datas in self._chunk_messages(ids):
+                full, batch = _fill(batch, times, datas)
+                yield from full
         if batch.data:
             yield batch
 
-    def _messages(self, ids: set[int]) -> Iterator[tuple[int, int, bytes]]:
-        if self._summary is None:
-            yield from self._linear(ids)
-            return
+    def _chunk_messages(self, ids: set[int]) -> Iterator[tuple[list[int], list[bytes]]]:
+        """Per indexed chunk (summary order) that may hold ``ids``: its messages of ``ids``."""
         for ci in self._summary.chunk_indexes:
             if ci.message_index_offsets and not ids.intersection(ci.message_index_offsets):
                 continue
             try:
                 data, base = self._chunk_records(ci.chunk_start_offset)
-                found = list(records(data, ids, base))
+                found = message_lists(data, ids, base)
             except DamageError as dmg:
                 if not self.salvage:
                     raise self._error(dmg) from None
@@ -354,7 +360,7 @@ class _McapFile:
                 key = ci.chunk_start_offset
                 self._lost_msgs[key] = self._lost_msgs.get(key, 0) + lost
                 continue
-            yield from found
+            yield found
 
     def _chunk_records(self, start: int) -> tuple[Any, int]:
         buf = self._buf
@@ -402,6 +408,31 @@ class _McapFile:
             schema = self.schemas.get(sid)
             return _decoder_for(self.path, topic, enc, schema)
         return None
+
+
+def _fill(
+    batch: RawBatch, times: list[int], datas: list[bytes]
+) -> tuple[list[RawBatch], RawBatch]:
+    """Append messages to ``batch``: the batches that their payloads filled to
+    :data:`BATCH_BYTES` (each cut after the message that crosses the mark, as a
+    message-by-message loop would) and the batch still open. The cut points are found by
+    bisection over the cumulative sizes, not message by message."""
+    full: list[RawBatch] = []
+    sizes = list(accumulate(map(len, datas)))
+    start, n = 0, len(datas)
+    while start < n:
+        before = sizes[start - 1] if start else 0
+        j = bisect_left(sizes, before + BATCH_BYTES - batch.nbytes, lo=start)
+        stop = min(j + 1, n)
+        batch.log_ns.extend(times[start:stop])
+        batch.data.extend(datas[start:stop])
+        batch.nbytes += sizes[stop - 1] - before
+        if j >= n:
+            break
+        full.append(batch)
+        batch = RawBatch()
+        start = stop
+    return full, batch
 
 
 def _encoding(enc: str) -> str:

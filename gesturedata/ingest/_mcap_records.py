@@ -8,6 +8,7 @@ at most that many bytes.
 
 from __future__ import annotations
 
+import contextlib
 import struct
 import zlib
 from collections.abc import Iterator
@@ -15,7 +16,14 @@ from typing import Any, Protocol
 
 from gesturedata._reader_limits import MAX_CHUNK_BYTES
 
-__all__ = ["COMPRESSIONS", "DamageError", "Definitions", "decompress_chunk", "records"]
+__all__ = [
+    "COMPRESSIONS",
+    "DamageError",
+    "Definitions",
+    "decompress_chunk",
+    "message_lists",
+    "records",
+]
 
 COMPRESSIONS = ("", "zstd", "lz4")
 """Chunk compressions the ``mcap`` library supports (and so does this reader)."""
@@ -57,8 +65,22 @@ def _str(buf: Any, pos: int, end: int) -> tuple[str, int]:
 
 
 def _zstd(raw: Any, limit: int) -> bytes:
+    """Decompress a zstd chunk body to at most ``limit`` bytes.
+
+    A single frame whose header states exactly the chunk's size (``limit - 1``, what every MCAP
+    writer makes) is decompressed in one call into a buffer of that size (twice as fast as the
+    stream); anything else (several frames, no or another stated size, a frame that does not
+    decompress as its header says) is read through the bounded stream, whose errors and limits
+    are the reader's reference behaviour.
+    """
     import zstandard
 
+    with contextlib.suppress(zstandard.ZstdError):
+        # one-shot decompress allocates what the header states: only trusted once it is checked
+        if zstandard.frame_content_size(raw) == limit - 1:
+            out: bytes = zstandard.ZstdDecompressor().decompress(raw, allow_extra_data=False)
+            if len(out) == limit - 1:
+                return out
     parts: list[bytes] = []
     got = 0
     with zstandard.ZstdDecompressor().stream_reader(bytes(raw), read_across_frames=True) as rd:
@@ -167,3 +189,35 @@ def records(
             enc, p = _str(buf, p, end)
             defs.channels[cid] = (topic, sid, enc)
         pos = end
+
+
+def message_lists(buf: Any, ids: set[int], base: int) -> tuple[list[int], list[bytes]]:
+    """Log times (ns) and payloads of the message records of channels ``ids`` in ``buf``, in
+    record order: what :func:`records` yields for them, as two lists (one tight loop, no
+    generator or tuple per record; the read's hot path).
+
+    Raises
+    ------
+    DamageError
+        As :func:`records`: a record header cut short, a record past the end of ``buf``, a
+        message record shorter than its fixed fields (offsets relative to ``base``).
+    """
+    times: list[int] = []
+    datas: list[bytes] = []
+    add_time, add_data = times.append, datas.append
+    unpack_u64, unpack_u16 = _U64.unpack_from, _U16.unpack_from
+    pos, size = 0, len(buf)
+    while pos < size:
+        if pos + 9 > size:
+            raise DamageError(base + pos, "a record header is cut short")
+        end = pos + 9 + unpack_u64(buf, pos + 1)[0]
+        if end > size:
+            raise DamageError(base + pos, f"a record (opcode 0x{buf[pos]:02x}) runs past its chunk")
+        if buf[pos] == OP_MESSAGE:
+            if end < pos + 31:
+                raise DamageError(base + pos, "message record too short")
+            if unpack_u16(buf, pos + 9)[0] in ids:
+                add_time(unpack_u64(buf, pos + 15)[0])
+                add_data(buf[pos + 31 : end])
+        pos = end
+    return times, datas

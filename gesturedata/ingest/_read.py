@@ -172,7 +172,8 @@ def _read_people(
     source: Source, topics: list[TopicStats], salvage: bool
 ) -> tuple[PeopleSequence, dict[str, int]]:
     from gesturedata.ingest._fastdecode import decode_openpose, decode_skeleton2d
-    from gesturedata.ingest._jsonkp import JsonKeypointError, decode_keypoints_batch
+    from gesturedata.ingest._jsonkp import JsonKeypointError
+    from gesturedata.ingest._jsonkp_fast import SkeletonDecoder
 
     msgtype = topics[0].msgtype
     empty = 0
@@ -185,6 +186,7 @@ def _read_people(
     for st in topics:
         acc: PeopleAccumulator | None = None
         decode = source.decoder(st.name)
+        json_batch = SkeletonDecoder(decode)
         seen = 0
         for batch in source.batches(st.name):
             data = batch.data
@@ -215,7 +217,7 @@ def _read_people(
                 elif msgtype == SKELETON_2D:
                     values, stamps, people = decode_skeleton2d(data, st.encoding, decode)
                 else:
-                    values, stamps, people, meta1 = decode_keypoints_batch(data, decode, seen)
+                    values, stamps, people, meta1 = json_batch.decode(data, seen)
                     if acc is None:
                         meta, k = meta1, meta1["k"]
                     elif (meta1["layout"], meta1["space"], meta1["d"]) != (

@@ -1,0 +1,293 @@
+"""Fast path of the JSON keypoint channel: simdjson, vouched for by one message per skeleton.
+
+A message's *skeleton* is its bytes without the characters numbers are made of
+(``0-9 . - + e E``). Two valid JSON messages with the same skeleton have the same structure:
+the same objects with the same keys in the same order (up to those characters inside strings),
+the same arrays with the same lengths, the same strings and literals in the same places; only
+the numbers (and digits or ``e`` inside strings) differ. So the first message of each skeleton
+(its *representative*) is checked with the general decoder (:mod:`gesturedata.ingest._jsonkp`,
+whose checks and error messages are the reference), and only when that decoder accepts it, its
+keys are the schema's own (no duplicate, no escape that could spell another key), its people
+have all their points and confidences, and the simdjson decoding below gives the general
+decoder's numbers bit for bit, are later messages of that skeleton decoded by simdjson alone:
+parsed by a strict RFC 8259 parser, their stamp an int in [0, 2^63), their layout and space
+the batch's, their people as many as the representative's, every point and confidence a
+number (``as_buffer`` refuses null, bools and strings). The only structure the skeleton does
+not fix is ``[]`` against ``[x]``, which these checks and the buffer lengths rule out.
+
+Every message the fast path cannot vouch for (another skeleton, a null point, a missing
+confidence, several layouts, a parse error) is decoded by the general decoder together with
+the batch's first message, and the two parts are merged; a batch whose merge could differ from
+the general decoder's result (points of another dimension, an error anywhere) is decoded whole
+by the general decoder, which gives today's values and raises today's errors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import simdjson
+
+from gesturedata.ingest._jsonkp import _gc_paused, decode_keypoints_batch, decode_keypoints_json
+
+__all__ = ["SkeletonDecoder"]
+
+NUMBER_BYTES = b"0123456789.-+eE"
+"""Bytes a JSON number is made of; outside strings JSON has no other use for them."""
+
+MAX_SKELETONS = 4096
+"""Distinct skeletons remembered per channel; later new ones go to the general decoder."""
+
+_TOP_KEYS = frozenset({"stamp_ns", "layout", "space", "frame_id", "image_size", "people"})
+_PERSON_KEYS = frozenset({"points", "confidence"})
+_STAMP_END = 1 << 63
+_SIMDJSON_ERRORS = (ValueError, RuntimeError, TypeError, KeyError, IndexError)
+"""What pysimdjson raises on a document it refuses or a field of another type."""
+
+Decoded = tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], dict[str, Any]
+]
+"""As :func:`gesturedata.ingest._jsonkp.decode_keypoints_json` returns."""
+
+
+@dataclass(frozen=True)
+class _Shape:
+    """What a vouched skeleton fixes: layout, space, people P, points K and their dimension D
+    (0 when P = 0)."""
+
+    layout: str
+    space: str
+    people: int
+    k: int
+    d: int
+
+
+@dataclass
+class _Fast:
+    """The messages of a batch decoded by simdjson: row indices, stamps (ns), people counts,
+    and per person its (K*D,) points and (K,) confidences as raw float64 buffers."""
+
+    rows: list[int]
+    stamps: list[int]
+    people: list[int]
+    points: list[Any]
+    confidence: list[Any]
+    d: set[int]
+
+
+class SkeletonDecoder:
+    """Decoder of one JSON keypoint channel's batches (see the module docstring).
+
+    Parameters
+    ----------
+    parse
+        The channel's checked JSON decoder (payload -> object; raises the reader's error on a
+        message that is not JSON), used for every message the fast path does not decode.
+
+    Notes
+    -----
+    Not thread-safe (one simdjson parser); one instance per channel read. Starts no thread.
+    """
+
+    def __init__(self, parse: Callable[[bytes], Any]) -> None:
+        self._parse = parse
+        self._shapes: dict[bytes, _Shape | None] = {}
+        self._parser = simdjson.Parser()
+        self.fast_messages = 0
+        """Messages decoded by the fast path so far (for tests and benchmarks)."""
+
+    def decode(self, data: Sequence[bytes], offset: int = 0) -> Decoded:
+        """Decode a batch of raw messages; returns and raises as
+        :func:`~gesturedata.ingest._jsonkp.decode_keypoints_batch` (``offset``: index of the
+        batch's first message in the channel, for error messages)."""
+        with _gc_paused():
+            out = self._decode(data) if data else None
+        return out if out is not None else decode_keypoints_batch(data, self._parse, offset)
+
+    # -- batch ------------------------------------------------------------------------------------
+    def _decode(self, data: Sequence[bytes]) -> Decoded | None:
+        """The merged result, or None when the general decoder must decode the whole batch."""
+        try:
+            doc0 = self._parse(data[0])
+        except Exception:  # the general decoder raises it again, as today
+            return None
+        if type(doc0) is not dict:
+            return None
+        layout, space = doc0.get("layout"), doc0.get("space")
+        fast = _Fast([], [], [], [], [], set())
+        slow = [0]
+        for i in range(1, len(data)):
+            payload = data[i]
+            shape = self._shape_of(payload, layout, space)
+            if shape is None or not self._extract(payload, shape, fast):
+                slow.append(i)
+                continue
+            fast.rows.append(i)
+        if len(fast.d) > 1:
+            return None
+        try:
+            docs = [doc0] + [self._parse(data[i]) for i in slow[1:]]
+            part = decode_keypoints_json(docs, 0)
+        except Exception:  # the general decoder raises it again, with its index
+            return None
+        merged = _merge(len(data), slow, docs, part, fast)
+        if merged is not None:
+            self.fast_messages += len(fast.rows)
+        return merged
+
+    # -- skeletons --------------------------------------------------------------------------------
+    def _shape_of(self, payload: bytes, layout: object, space: object) -> _Shape | None:
+        """The vouched shape of ``payload``'s skeleton for this batch's layout and space, or
+        None (not vouchable, or vouched for another layout or space)."""
+        skeleton = payload.translate(None, NUMBER_BYTES)
+        try:
+            shape = self._shapes[skeleton]
+        except KeyError:
+            if len(self._shapes) >= MAX_SKELETONS:
+                return None
+            shape = self._shapes[skeleton] = self._vouch(payload, skeleton)
+        if shape is None or shape.layout != layout or shape.space != space:
+            return None
+        return shape
+
+    def _vouch(self, payload: bytes, skeleton: bytes) -> _Shape | None:
+        """The shape of a new skeleton from its representative ``payload``, or None when the
+        fast path may not decode messages of this skeleton."""
+        if b"\\" in skeleton or b"null" in skeleton:
+            return None  # an escape can spell any key; a null point needs the general decoder
+        try:
+            doc = self._parse(payload)
+            values, stamps, people, meta = decode_keypoints_json([doc], 0)
+        except Exception:  # not vouched: the general decoder decides about it
+            return None
+        if not (_keys_ok(self._parser, payload) and type(meta["layout"]) is str):
+            return None
+        n_people = int(people[0])
+        d = int(meta["d"]) if n_people else 0
+        shape = _Shape(meta["layout"], meta["space"], n_people, int(meta["k"]), d)
+        trial = _Fast([0], [], [], [], [], set())
+        if not self._extract(payload, shape, trial) or trial.stamps[0] != int(stamps[0]):
+            return None
+        if n_people:  # the same float64 bits as the general decoder's
+            mine = np.full(values.shape, np.nan)
+            _fill_fast(mine, trial, shape.k, d)
+            if not np.array_equal(mine.view(np.uint64), values.view(np.uint64)):
+                return None
+        return shape
+
+    def _extract(self, payload: bytes, shape: _Shape, out: _Fast) -> bool:
+        """Decode ``payload`` of a vouched skeleton into ``out``; False (``out`` unchanged)
+        when any per-message check fails."""
+        try:
+            doc: Any = self._parser.parse(payload)
+            stamp = doc["stamp_ns"]
+            ok = (
+                type(stamp) is int
+                and 0 <= stamp < _STAMP_END
+                and doc["layout"] == shape.layout
+                and doc["space"] == shape.space
+            )
+            people = doc["people"]
+            ok = ok and len(people) == shape.people
+            found: list[Any] = []
+            for j in range(shape.people if ok else 0):
+                person = people[j]
+                found.append(person["points"].as_buffer(of_type="d"))
+                found.append(person["confidence"].as_buffer(of_type="d"))
+                del person
+            del people, doc  # the parser is reused: no proxy of this document may outlive it
+        except _SIMDJSON_ERRORS:
+            self._parser = simdjson.Parser()  # proxies may still hold the old one
+            return False
+        if not ok:
+            return False
+        k, d = shape.k, shape.d
+        for j in range(0, len(found), 2):
+            if memoryview(found[j]).nbytes != 8 * k * d or memoryview(found[j + 1]).nbytes != 8 * k:
+                return False
+        out.stamps.append(stamp)
+        out.people.append(shape.people)
+        out.points.extend(found[0::2])
+        out.confidence.extend(found[1::2])
+        if shape.people:
+            out.d.add(d)
+        return True
+
+
+def _keys_ok(parser: Any, payload: bytes) -> bool:
+    """The message's keys are the schema's, each once (simdjson lists duplicates, which the
+    general decoder's parser would silently merge), and every person has exactly points and
+    confidence."""
+    try:
+        doc = parser.parse(payload)
+        keys = list(doc.keys())
+        ok = len(set(keys)) == len(keys) and _TOP_KEYS.issuperset(keys)
+        people = doc["people"]
+        for j in range(len(people) if ok else 0):
+            person = people[j]
+            pkeys = list(person.keys())
+            ok = ok and len(pkeys) == 2 and _PERSON_KEYS.issuperset(pkeys)
+            del person
+        del people, doc
+    except _SIMDJSON_ERRORS:
+        return False
+    return ok
+
+
+def _fill_fast(values: npt.NDArray[np.float64], fast: _Fast, k: int, d: int) -> None:
+    """Write the fast messages' points and confidences into ``values`` (N, P, K, D+1) at
+    their rows, person slots in order (one join and one reshape per batch, no per-point
+    Python work)."""
+    if not fast.points:
+        return
+    counts = np.asarray(fast.people, np.int64)
+    m = int(counts.sum())
+    pts = np.frombuffer(b"".join(fast.points), np.float64).reshape(m, k, d)
+    conf = np.frombuffer(b"".join(fast.confidence), np.float64).reshape(m, k)
+    rows = np.repeat(np.asarray(fast.rows, np.intp), counts)
+    slots = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
+    values[rows, slots, :, :d] = pts
+    values[rows, slots, :, d] = conf
+
+
+def _has_points(docs: Sequence[Any]) -> bool:
+    """Whether decoded-valid messages hold any point that is not null."""
+    return any(p is not None for doc in docs for person in doc["people"] for p in person["points"])
+
+
+def _merge(
+    n: int, slow: list[int], docs: Sequence[Any], part: Decoded, fast: _Fast
+) -> Decoded | None:
+    """One batch result from the general decoder's part (``slow`` rows, parsed ``docs``) and
+    the fast part, as the general decoder gives for the whole batch; None when they may differ
+    (points of two dimensions)."""
+    values_s, stamps_s, people_s, meta = part
+    k, d = int(meta["k"]), int(meta["d"])
+    if fast.d:
+        (d_fast,) = fast.d
+        if d_fast != d:
+            if _has_points(docs):
+                return None  # two dimensions in one batch: the general decoder's error
+            # only null points and empty slots there: every coordinate column is alike
+            values_s = np.concatenate(
+                [np.repeat(values_s[..., :1], d_fast, axis=-1), values_s[..., d:]], axis=-1
+            )
+            d = d_fast
+    p_max = max(values_s.shape[1], max(fast.people, default=0))
+    values = np.full((n, p_max, k, d + 1), np.nan)
+    rows_s = np.asarray(slow, np.intp)
+    values[rows_s, : values_s.shape[1]] = values_s
+    _fill_fast(values, fast, k, d)
+    stamps = np.empty(n, np.int64)
+    people = np.empty(n, np.int64)
+    stamps[rows_s], people[rows_s] = stamps_s, people_s
+    if fast.rows:
+        rows_f = np.asarray(fast.rows, np.intp)
+        stamps[rows_f] = np.asarray(fast.stamps, np.int64)
+        people[rows_f] = np.asarray(fast.people, np.int64)
+    meta["d"] = d
+    return values, stamps, people, meta

@@ -2,10 +2,15 @@
 project's ``gesturedata/Keypoints`` JSON MCAP channel (issue 16; ``python -m benchmarks json``).
 
 Baselines measured in the same run: iterating the raw messages with mcap's reader, and
-``orjson.loads`` of every payload alone (the parse that any JSON reader pays). Target: read()
-< 3 s (absolute, so only meaningful on a quiet machine: the ratios are the comparable figures).
-The recording (:func:`benchmarks.bench_convert.write_recording`) is written once into the temp
-dir and reused by later runs.
+``orjson.loads`` of every payload alone (the parse a JSON reader built on it pays). Then the
+read's own parts, each timed alone on the previous part's output: the scan (the chunks'
+message records, :class:`~gesturedata.ingest._mcap.McapSource`), the decode
+(:class:`~gesturedata.ingest._jsonkp_fast.SkeletonDecoder`) and the assembly
+(:class:`~gesturedata.ingest._assemble.PeopleAccumulator`); then ``read()`` itself and
+``convert`` of the hour end to end (one job). Targets: read() < 3 s and convert < 10 s wall,
+absolute, so only meaningful on a quiet machine: every figure carries CPU time and the load
+average, and the ratios to the baselines are the comparable figures. The recording
+(:func:`benchmarks.bench_convert.write_recording`) is written once into the temp dir and reused.
 """
 
 from __future__ import annotations
@@ -14,10 +19,21 @@ import gc
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
-from benchmarks.bench_convert import HOUR_S, RATE_HZ, TARGET_JSON_READ_S, write_recording
+import numpy as np
+
+from benchmarks._timing import raw_mcap_payloads, timed
+from benchmarks.bench_convert import (
+    HOUR_S,
+    RATE_HZ,
+    TARGET_HOUR_S,
+    TARGET_JSON_READ_S,
+    write_recording,
+)
 
 N_MSGS = round(HOUR_S * RATE_HZ)
+TOPIC = "/humans/keypoints"
 
 
 def _recording() -> Path:
@@ -31,11 +47,57 @@ def _recording() -> Path:
     return path
 
 
-def main() -> bool:
-    """Run the benchmark; print figures and ratios; False when the target is missed."""
+def _parse_all(payloads: list[bytes]) -> None:
     import orjson
-    from mcap.reader import make_reader
 
+    was = gc.isenabled()
+    gc.disable()  # parse alone, as the general decoder does it (see _jsonkp._gc_paused)
+    try:
+        for b in payloads:
+            orjson.loads(b)
+    finally:
+        if was:
+            gc.enable()
+
+
+def _parts(path: Path) -> tuple[Any, Any, Any, int]:
+    """Scan, decode and assembly of ``read()``, each timed alone; and the messages the fast
+    path decoded."""
+    from gesturedata.ingest._assemble import PeopleAccumulator
+    from gesturedata.ingest._jsonkp_fast import SkeletonDecoder
+    from gesturedata.ingest._mcap import McapSource
+
+    source = McapSource([path], path)
+    try:
+        scan = timed(lambda: list(source.batches(TOPIC)))
+        decoder = SkeletonDecoder(source.decoder(TOPIC))
+        seen = [0]
+
+        def decode_all() -> list[Any]:
+            out = []
+            for b in scan.value:
+                out.append(decoder.decode(b.data, seen[0]))
+                seen[0] += len(b.data)
+            return out
+
+        decode = timed(decode_all)
+
+        def assemble() -> object:
+            k, d = decode.value[0][3]["k"], decode.value[0][3]["d"]
+            acc = PeopleAccumulator(k, d, capacity=N_MSGS)
+            for b, (values, stamps, people, _) in zip(scan.value, decode.value, strict=True):
+                acc.add(values, people, stamps, np.asarray(b.log_ns, np.int64))
+            return acc.finish()
+
+        assembly = timed(assemble)
+    finally:
+        source.close()
+    return scan, decode, assembly, decoder.fast_messages
+
+
+def main() -> bool:
+    """Run the benchmark; print figures and ratios; False when a target is missed."""
+    from gesturedata.dataset import convert
     from gesturedata.ingest import read
 
     t = time.perf_counter()
@@ -44,38 +106,41 @@ def main() -> bool:
         f"json_hour: recording {path} ({path.stat().st_size / 1e6:.0f} MB, {N_MSGS} messages), "
         f"ready in {time.perf_counter() - t:.1f} s"
     )
-    with path.open("rb") as fh:
-        t = time.perf_counter()
-        payloads = [m.data for _, _, m in make_reader(fh).iter_messages()]
-        raw_s = time.perf_counter() - t
-    t = time.perf_counter()
-    was = gc.isenabled()
-    gc.disable()  # parse alone, as read() does it (see gesturedata.ingest._jsonkp._gc_paused)
-    try:
-        for b in payloads:
-            orjson.loads(b)
-    finally:
-        if was:
-            gc.enable()
-    parse_s = time.perf_counter() - t
-    mb = sum(map(len, payloads)) / 1e6
-    del payloads
-    t = time.perf_counter()
-    rec = read(path)
-    read_s = time.perf_counter() - t
-    ok_count = rec.people is not None and rec.people.n_frames == N_MSGS
-    ok = ok_count and read_s < TARGET_JSON_READ_S
+    raw = raw_mcap_payloads(path)
+    parse = timed(lambda: _parse_all(raw.value))
+    mb = sum(map(len, raw.value)) / 1e6
+    raw.value.clear()  # the payloads are not needed any more (230 MB)
     print(
-        f"json_hour: raw mcap iteration {raw_s:.2f} s; orjson.loads of the {mb:.0f} MB of "
-        f"payloads {parse_s:.2f} s; read() {read_s:.2f} s "
-        f"({'' if ok_count else 'WRONG frame count, '}target < {TARGET_JSON_READ_S:.0f} s: "
-        f"{'ok' if ok else 'MISSED'})"
+        f"json_hour: baselines: raw mcap iteration {raw.show()}; orjson.loads of the {mb:.0f} MB "
+        f"of payloads {parse.show()}"
     )
+    scan, decode, assembly, n_fast = _parts(path)
     print(
-        f"json_hour: read/raw = {read_s / raw_s:.2f}x; read/(raw + parse) = "
-        f"{read_s / (raw_s + parse_s):.2f}x (1.0: read costs what scanning plus parsing alone do)"
+        f"json_hour: read's parts alone: scan {scan.show()}, decode {decode.show()} "
+        f"({n_fast} of {N_MSGS} messages by the fast path), assembly {assembly.show()}"
     )
-    return ok
+    rec = timed(lambda: read(path))
+    people = rec.value.people
+    ok_count = people is not None and people.n_frames == N_MSGS
+    ok_read = ok_count and rec.wall_s < TARGET_JSON_READ_S
+    print(
+        f"json_hour: read() {rec.show()} ({'' if ok_count else 'WRONG frame count, '}target "
+        f"< {TARGET_JSON_READ_S:.0f} s: {'ok' if ok_read else 'MISSED'}); read/raw = "
+        f"{rec.wall_s / raw.wall_s:.2f}x, read/orjson = {rec.wall_s / parse.wall_s:.2f}x, "
+        f"read/(raw + orjson) = {rec.wall_s / (raw.wall_s + parse.wall_s):.2f}x (cpu: "
+        f"{rec.cpu_s / raw.cpu_s:.2f}x, {rec.cpu_s / parse.cpu_s:.2f}x, "
+        f"{rec.cpu_s / (raw.cpu_s + parse.cpu_s):.2f}x)"
+    )
+    del rec
+    with tempfile.TemporaryDirectory() as tmp:
+        conv = timed(lambda: convert([path], Path(tmp) / "ds", jobs=1))
+    ok_conv = conv.wall_s < TARGET_HOUR_S
+    print(
+        f"json_hour: convert of the hour end to end (jobs=1) {conv.show()}, {conv.value.frames} "
+        f"frames, {conv.value.units} units (target < {TARGET_HOUR_S:.0f} s: "
+        f"{'ok' if ok_conv else 'MISSED'})"
+    )
+    return ok_read and ok_conv
 
 
 if __name__ == "__main__":

@@ -82,23 +82,33 @@ class PeopleAccumulator:
         stamps, log_ns
             (N,) header stamps and log times, ns since the Unix epoch.
         """
-        n, p = values.shape[0], values.shape[1]
+        n, p, d = values.shape[0], values.shape[1], self.d
         self._reserve(self.n + n, p)
-        used = np.arange(p)[None, :] < people[:, None]  # (N, P) filled slots
-        xyz = values[..., : self.d]
-        conf = values[..., self.d]
-        bad_xyz = ~np.isfinite(xyz).all(axis=-1) & used[..., None]
-        bad_conf = ~np.isfinite(conf) & used[..., None]
-        self.nonfinite += int(np.count_nonzero(bad_xyz | bad_conf))
-        missing = bad_xyz | bad_conf | ~used[..., None]
-        if self.zero_missing:
-            missing |= (xyz == 0).all(axis=-1) & (conf == 0)
+        # per point: every coordinate and the confidence finite; all of them exactly zero. The
+        # channels one by one (a reduction over a last axis of 3 or 4 is slow in numpy)
+        conf = values[..., d]
+        finite = np.isfinite(conf)
+        zero = conf == 0 if self.zero_missing else None
+        for c in range(d):
+            finite &= np.isfinite(values[..., c])
+            if zero is not None:
+                zero &= values[..., c] == 0
+        used = (np.arange(p)[None, :] < people[:, None])[..., None]  # (N, P, 1) filled slots
+        present = finite & used
+        self.nonfinite += int(np.count_nonzero(used)) * values.shape[2] - int(
+            np.count_nonzero(present)
+        )
+        if zero is not None:
+            present &= ~zero
         sl = slice(self.n, self.n + n)
+        missing = ~present
         out_pts = self._pts[sl, :p]
-        out_pts[...] = xyz
+        for c in range(d):  # channel by channel: a strided float64 -> float32 copy is slower
+            out_pts[..., c] = values[..., c]
         out_pts[missing] = np.nan
-        out_conf = self._conf[sl, :p]
-        out_conf[...] = np.clip(np.where(missing, 0.0, conf), 0.0, 1.0)
+        conf = np.clip(conf, 0.0, 1.0)
+        conf[missing] = 0.0
+        self._conf[sl, :p] = conf
         self._stamps[sl] = stamps
         self._log[sl] = log_ns
         self.n += n

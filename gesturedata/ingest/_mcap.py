@@ -13,10 +13,12 @@ import contextlib
 import mmap
 import struct
 from bisect import bisect_left
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 from itertools import accumulate
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, TypeVar, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -45,6 +47,8 @@ from gesturedata.ingest._mcap_records import (
 __all__ = ["MAGIC", "McapSource"]
 
 MAGIC = b"\x89MCAP0\r\n"
+T = TypeVar("T")
+R = TypeVar("R")
 _U32 = struct.Struct("<I")
 _U64 = struct.Struct("<Q")
 
@@ -343,12 +347,16 @@ class _McapFile:
             yield batch
 
     def _chunk_messages(self, ids: set[int]) -> Iterator[tuple[list[int], list[bytes]]]:
-        """Per indexed chunk (summary order) that may hold ``ids``: its messages of ``ids``."""
-        for ci in self._summary.chunk_indexes:
-            if ci.message_index_offsets and not ids.intersection(ci.message_index_offsets):
-                continue
+        """Per indexed chunk (summary order) that may hold ``ids``: its messages of ``ids``.
+        The next chunk is read and decompressed in a thread meanwhile (see :func:`_ahead`)."""
+        wanted = [
+            ci
+            for ci in self._summary.chunk_indexes
+            if not ci.message_index_offsets or ids.intersection(ci.message_index_offsets)
+        ]
+        for ci, chunk in _ahead(wanted, lambda ci: self._chunk_records(ci.chunk_start_offset)):
             try:
-                data, base = self._chunk_records(ci.chunk_start_offset)
+                data, base = chunk()
                 found = message_lists(data, ids, base)
             except DamageError as dmg:
                 if not self.salvage:
@@ -410,9 +418,27 @@ class _McapFile:
         return None
 
 
-def _fill(
-    batch: RawBatch, times: list[int], datas: list[bytes]
-) -> tuple[list[RawBatch], RawBatch]:
+def _ahead(items: list[T], load: Callable[[T], R]) -> Iterator[tuple[T, Callable[[], R]]]:
+    """``(item, get)`` for each item in order, ``get()`` returning ``load(item)`` or raising
+    what it raised; while the caller works on one item, the next one is loaded in a worker
+    thread (zstd and lz4 decompression, CRC and file reads release the GIL, so on a second core
+    reading chunks costs no wall time). At most one item is loaded ahead; the thread lives only
+    while the iteration does (it is joined when the iteration ends, also early), so nothing of
+    it survives into a forked worker. A single item is loaded in the calling thread."""
+    if len(items) < 2:
+        for item in items:
+            yield item, partial(load, item)
+        return
+    with ThreadPoolExecutor(1, thread_name_prefix="gesturedata-mcap-chunks") as pool:
+        pending = pool.submit(load, items[0])
+        for i, item in enumerate(items):
+            current = pending
+            if i + 1 < len(items):
+                pending = pool.submit(load, items[i + 1])
+            yield item, current.result
+
+
+def _fill(batch: RawBatch, times: list[int], datas: list[bytes]) -> tuple[list[RawBatch], RawBatch]:
     """Append messages to ``batch``: the batches that their payloads filled to
     :data:`BATCH_BYTES` (each cut after the message that crosses the mark, as a
     message-by-message loop would) and the batch still open. The cut points are found by

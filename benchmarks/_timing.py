@@ -1,0 +1,59 @@
+"""Timing helpers shared by the benchmarks: wall and CPU time of one call with the load average,
+and the raw-message baseline (iterating an MCAP file with the ``mcap`` library's own reader).
+
+The machines are shared: every figure carries the 1-minute load average at its end, and CPU time
+(``time.process_time``, all threads of this process) next to the wall time, so that a run on a
+busy machine can still be judged.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Generic, TypeVar
+
+__all__ = ["Timed", "raw_mcap_payloads", "timed"]
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Timed(Generic[T]):
+    """One timed call: its result, wall and CPU seconds, and the load average afterwards."""
+
+    value: T
+    wall_s: float
+    cpu_s: float
+    load: float
+
+    def show(self) -> str:
+        """``1.23 s (cpu 1.20 s, load 0.4)``."""
+        return f"{self.wall_s:.2f} s (cpu {self.cpu_s:.2f} s, load {self.load:.1f})"
+
+
+def timed(fn: Callable[[], T]) -> Timed[T]:
+    """Call ``fn()`` once and time it."""
+    t, c = time.perf_counter(), time.process_time()
+    value = fn()
+    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    return Timed(value, wall, cpu, os.getloadavg()[0])
+
+
+def raw_mcap_payloads(path: Path, *, keep: bool = True) -> Timed[list[bytes]]:
+    """Iterate every message of ``path`` with ``mcap.reader.make_reader(...).iter_messages()``
+    (log-time order, the library's default): the baseline a reader is compared with. The
+    payloads are kept when ``keep`` (else an empty list)."""
+    from mcap.reader import make_reader
+
+    def scan() -> list[bytes]:
+        out: list[bytes] = []
+        with path.open("rb") as fh:
+            for _, _, msg in make_reader(fh).iter_messages():
+                if keep:
+                    out.append(msg.data)
+        return out
+
+    return timed(scan)

@@ -173,7 +173,7 @@ class SkeletonDecoder:
         if not self._extract(payload, shape, trial) or trial.stamps[0] != int(stamps[0]):
             return None
         if n_people:  # the same float64 bits as the general decoder's
-            mine = np.full(values.shape, np.nan)
+            mine = _channel_major(values.shape[0], values.shape[1], values.shape[2], d)
             _fill_fast(mine, trial, shape.k, d)
             if not np.array_equal(mine.view(np.uint64), values.view(np.uint64)):
                 return None
@@ -238,10 +238,17 @@ def _keys_ok(parser: Any, payload: bytes) -> bool:
     return ok
 
 
+def _channel_major(n: int, p: int, k: int, d: int) -> npt.NDArray[np.float64]:
+    """An (N, P, K, D+1) float64 array of NaN stored channel by channel (each coordinate and
+    the confidence contiguous), which makes the per-channel copies here and in
+    :meth:`~gesturedata.ingest._assemble.PeopleAccumulator.add` contiguous."""
+    return np.full((d + 1, n, p, k), np.nan).transpose(1, 2, 3, 0)
+
+
 def _fill_fast(values: npt.NDArray[np.float64], fast: _Fast, k: int, d: int) -> None:
     """Write the fast messages' points and confidences into ``values`` (N, P, K, D+1) at
-    their rows, person slots in order (one join and one reshape per batch, no per-point
-    Python work)."""
+    their rows, person slots in order: one join and one reshape per batch, then one copy per
+    channel (no per-point Python work)."""
     if not fast.points:
         return
     counts = np.asarray(fast.people, np.int64)
@@ -249,9 +256,13 @@ def _fill_fast(values: npt.NDArray[np.float64], fast: _Fast, k: int, d: int) -> 
     pts = np.frombuffer(b"".join(fast.points), np.float64).reshape(m, k, d)
     conf = np.frombuffer(b"".join(fast.confidence), np.float64).reshape(m, k)
     rows = np.repeat(np.asarray(fast.rows, np.intp), counts)
-    slots = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
-    values[rows, slots, :, :d] = pts
-    values[rows, slots, :, d] = conf
+    slots: Any = 0  # one person a message (the common case): slot 0, a faster index
+    if counts.max() > 1:
+        slots = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
+    by_channel = values.transpose(3, 0, 1, 2)  # (D+1, N, P, K), contiguous per channel
+    for c in range(d):
+        by_channel[c, rows, slots] = pts[:, :, c]
+    by_channel[d, rows, slots] = conf
 
 
 def _has_points(docs: Sequence[Any]) -> bool:
@@ -278,7 +289,7 @@ def _merge(
             )
             d = d_fast
     p_max = max(values_s.shape[1], max(fast.people, default=0))
-    values = np.full((n, p_max, k, d + 1), np.nan)
+    values = _channel_major(n, p_max, k, d)
     rows_s = np.asarray(slow, np.intp)
     values[rows_s, : values_s.shape[1]] = values_s
     _fill_fast(values, fast, k, d)

@@ -45,8 +45,10 @@ MAX_SKELETONS = 4096
 _TOP_KEYS = frozenset({"stamp_ns", "layout", "space", "frame_id", "image_size", "people"})
 _PERSON_KEYS = frozenset({"points", "confidence"})
 _STAMP_END = 1 << 63
-_SIMDJSON_ERRORS = (ValueError, RuntimeError, TypeError, KeyError, IndexError)
-"""What pysimdjson raises on a document it refuses or a field of another type."""
+_UNSEEN: Any = object()
+_SIMDJSON_ERRORS = (ValueError, RuntimeError, TypeError, KeyError, IndexError, AttributeError)
+"""What pysimdjson raises on a document it refuses or a field of another type (AttributeError:
+a pysimdjson whose buffers lack ``size``, whose messages then all take the general decoder)."""
 
 Decoded = tuple[
     npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], dict[str, Any]
@@ -120,13 +122,21 @@ class SkeletonDecoder:
         layout, space = doc0.get("layout"), doc0.get("space")
         fast = _Fast([], [], [], [], [], set())
         slow = [0]
+        shapes, extract = self._shapes, self._extract
         for i in range(1, len(data)):
             payload = data[i]
-            shape = self._shape_of(payload, layout, space)
-            if shape is None or not self._extract(payload, shape, fast):
+            shape = shapes.get(payload.translate(None, NUMBER_BYTES), _UNSEEN)
+            if shape is _UNSEEN:
+                shape = self._new_skeleton(payload)
+            if (
+                shape is not None
+                and shape.layout == layout
+                and shape.space == space
+                and extract(payload, shape, fast)
+            ):
+                fast.rows.append(i)
+            else:
                 slow.append(i)
-                continue
-            fast.rows.append(i)
         if len(fast.d) > 1:
             return None
         try:
@@ -140,18 +150,12 @@ class SkeletonDecoder:
         return merged
 
     # -- skeletons --------------------------------------------------------------------------------
-    def _shape_of(self, payload: bytes, layout: object, space: object) -> _Shape | None:
-        """The vouched shape of ``payload``'s skeleton for this batch's layout and space, or
-        None (not vouchable, or vouched for another layout or space)."""
-        skeleton = payload.translate(None, NUMBER_BYTES)
-        try:
-            shape = self._shapes[skeleton]
-        except KeyError:
-            if len(self._shapes) >= MAX_SKELETONS:
-                return None
-            shape = self._shapes[skeleton] = self._vouch(payload, skeleton)
-        if shape is None or shape.layout != layout or shape.space != space:
+    def _new_skeleton(self, payload: bytes) -> _Shape | None:
+        """Vouch for (or refuse) the skeleton of ``payload``, first seen, and remember it."""
+        if len(self._shapes) >= MAX_SKELETONS:
             return None
+        skeleton = payload.translate(None, NUMBER_BYTES)
+        shape = self._shapes[skeleton] = self._vouch(payload, skeleton)
         return shape
 
     def _vouch(self, payload: bytes, skeleton: bytes) -> _Shape | None:
@@ -181,39 +185,36 @@ class SkeletonDecoder:
 
     def _extract(self, payload: bytes, shape: _Shape, out: _Fast) -> bool:
         """Decode ``payload`` of a vouched skeleton into ``out``; False (``out`` unchanged)
-        when any per-message check fails."""
+        when any per-message check fails. The document's proxies are locals: they are gone
+        when this returns, before the parser parses the next message."""
+        n, k, d = shape.people, shape.k, shape.d
         try:
             doc: Any = self._parser.parse(payload)
             stamp = doc["stamp_ns"]
-            ok = (
-                type(stamp) is int
-                and 0 <= stamp < _STAMP_END
-                and doc["layout"] == shape.layout
-                and doc["space"] == shape.space
-            )
-            people = doc["people"]
-            ok = ok and len(people) == shape.people
-            found: list[Any] = []
-            for j in range(shape.people if ok else 0):
-                person = people[j]
-                found.append(person["points"].as_buffer(of_type="d"))
-                found.append(person["confidence"].as_buffer(of_type="d"))
-                del person
-            del people, doc  # the parser is reused: no proxy of this document may outlive it
-        except _SIMDJSON_ERRORS:
-            self._parser = simdjson.Parser()  # proxies may still hold the old one
-            return False
-        if not ok:
-            return False
-        k, d = shape.k, shape.d
-        for j in range(0, len(found), 2):
-            if memoryview(found[j]).nbytes != 8 * k * d or memoryview(found[j + 1]).nbytes != 8 * k:
+            if type(stamp) is not int or not 0 <= stamp < _STAMP_END:
                 return False
+            if doc["layout"] != shape.layout or doc["space"] != shape.space:
+                return False
+            people = doc["people"]
+            if len(people) != n:
+                return False
+            found = []
+            for j in range(n):
+                person = people[j]
+                pts = person["points"].as_buffer(of_type="d")
+                conf = person["confidence"].as_buffer(of_type="d")
+                if pts.size != 8 * k * d or conf.size != 8 * k:  # bytes
+                    return False
+                found.append((pts, conf))
+        except _SIMDJSON_ERRORS:
+            self._parser = simdjson.Parser()  # the traceback may keep proxies of the old one
+            return False
         out.stamps.append(stamp)
-        out.people.append(shape.people)
-        out.points.extend(found[0::2])
-        out.confidence.extend(found[1::2])
-        if shape.people:
+        out.people.append(n)
+        for pts, conf in found:
+            out.points.append(pts)
+            out.confidence.append(conf)
+        if n:
             out.d.add(d)
         return True
 

@@ -70,17 +70,24 @@ def _zstd(raw: Any, limit: int) -> bytes:
     A single frame whose header states exactly the chunk's size (``limit - 1``, what every MCAP
     writer makes) is decompressed in one call into a buffer of that size (twice as fast as the
     stream); anything else (several frames, no or another stated size, a frame that does not
-    decompress as its header says) is read through the bounded stream, whose errors and limits
-    are the reader's reference behaviour.
+    decompress as its header says) is read by :func:`_zstd_stream`, whose errors and limits are
+    the reader's reference behaviour.
     """
     import zstandard
 
     with contextlib.suppress(zstandard.ZstdError):
-        # one-shot decompress allocates what the header states: only trusted once it is checked
+        # one-shot decompression allocates what the header states: only trusted once checked
         if zstandard.frame_content_size(raw) == limit - 1:
             out: bytes = zstandard.ZstdDecompressor().decompress(raw, allow_extra_data=False)
             if len(out) == limit - 1:
                 return out
+    return _zstd_stream(raw, limit)
+
+
+def _zstd_stream(raw: Any, limit: int) -> bytes:
+    """Decompress zstd frames through a stream, stopping after ``limit`` bytes of output."""
+    import zstandard
+
     parts: list[bytes] = []
     got = 0
     with zstandard.ZstdDecompressor().stream_reader(bytes(raw), read_across_frames=True) as rd:

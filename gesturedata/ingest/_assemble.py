@@ -113,6 +113,49 @@ class PeopleAccumulator:
         self._log[sl] = log_ns
         self.n += n
 
+    def add_dense(
+        self, points: npt.NDArray[np.float64], confidence: npt.NDArray[np.float64],
+        has: npt.NDArray[np.bool_], stamps: I64, log_ns: I64,
+    ) -> None:  # fmt: skip
+        """Append a batch of messages with at most one person each, given apart: the same as
+        :meth:`add` with those values in slot 0 of a (N, 1, K, D+1) array and ``people = has``.
+
+        Parameters
+        ----------
+        points, confidence
+            (M, K, D) coordinates and (M, K) confidences float64 of the M messages that have
+            a person, in order.
+        has
+            (N,) whether each message has its person.
+        stamps, log_ns
+            (N,) header stamps and log times, ns since the Unix epoch.
+        """
+        n, d = has.size, self.d
+        self._reserve(self.n + n, 1)
+        finite = np.isfinite(confidence)
+        if not np.isfinite(points).all():
+            for c in range(d):
+                finite &= np.isfinite(points[..., c])
+        self.nonfinite += finite.size - int(np.count_nonzero(finite))
+        present = finite
+        if self.zero_missing:
+            zero = np.flatnonzero(confidence == 0)  # few: the coordinates checked there only
+            flat = points.reshape(-1, d)
+            zero = zero[(flat[zero] == 0).all(axis=1)]
+            present.reshape(-1)[zero] = False
+        missing = ~present
+        rows = np.flatnonzero(has) + self.n
+        pts = points.astype(np.float32)
+        pts[missing] = np.nan
+        self._pts[rows, 0] = pts
+        conf = np.clip(confidence, 0.0, 1.0)
+        conf[missing] = 0.0
+        self._conf[rows, 0] = conf
+        sl = slice(self.n, self.n + n)
+        self._stamps[sl] = stamps
+        self._log[sl] = log_ns
+        self.n += n
+
     def finish(self) -> Stacked:
         """The collected arrays, trimmed to the messages added."""
         n = self.n

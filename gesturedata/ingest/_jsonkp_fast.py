@@ -29,10 +29,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 import simdjson
 
 from gesturedata.ingest._jsonkp import _gc_paused, decode_keypoints_batch, decode_keypoints_json
+from gesturedata.ingest._jsonkp_parts import Decoded, Fast, Parts, channel_major, fill_fast, merge
 
 __all__ = ["SkeletonDecoder"]
 
@@ -50,11 +50,6 @@ _SIMDJSON_ERRORS = (ValueError, RuntimeError, TypeError, KeyError, IndexError, A
 """What pysimdjson raises on a document it refuses or a field of another type (AttributeError:
 a pysimdjson whose buffers lack ``size``, whose messages then all take the general decoder)."""
 
-Decoded = tuple[
-    npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], dict[str, Any]
-]
-"""As :func:`gesturedata.ingest._jsonkp.decode_keypoints_json` returns."""
-
 
 @dataclass(frozen=True)
 class _Shape:
@@ -66,19 +61,6 @@ class _Shape:
     people: int
     k: int
     d: int
-
-
-@dataclass
-class _Fast:
-    """The messages of a batch decoded by simdjson: row indices, stamps (ns), people counts,
-    and per person its (K*D,) points and (K,) confidences as raw float64 buffers."""
-
-    rows: list[int]
-    stamps: list[int]
-    people: list[int]
-    points: list[Any]
-    confidence: list[Any]
-    d: set[int]
 
 
 class SkeletonDecoder:
@@ -106,12 +88,23 @@ class SkeletonDecoder:
         """Decode a batch of raw messages; returns and raises as
         :func:`~gesturedata.ingest._jsonkp.decode_keypoints_batch` (``offset``: index of the
         batch's first message in the channel, for error messages)."""
+        return self.decode_parts(data, offset).full()
+
+    def decode_parts(self, data: Sequence[bytes], offset: int = 0) -> Parts:
+        """As :meth:`decode`, the batch kept in its general and its fast part (which
+        :meth:`Parts.add_to` appends to an accumulator without assembling the whole)."""
         with _gc_paused():
             out = self._decode(data) if data else None
-        return out if out is not None else decode_keypoints_batch(data, self._parse, offset)
+        if out is not None:
+            return out
+        values, stamps, people, meta = decode_keypoints_batch(data, self._parse, offset)
+        k, d = int(meta["k"]), int(meta["d"])
+        none = np.empty((0, k, d))
+        return Parts(values, np.zeros(len(data), bool), none, none[..., 0], stamps, people,
+                     values.shape[1], meta)  # fmt: skip
 
     # -- batch ------------------------------------------------------------------------------------
-    def _decode(self, data: Sequence[bytes]) -> Decoded | None:
+    def _decode(self, data: Sequence[bytes]) -> Parts | None:
         """The merged result, or None when the general decoder must decode the whole batch."""
         try:
             doc0 = self._parse(data[0])
@@ -120,7 +113,7 @@ class SkeletonDecoder:
         if type(doc0) is not dict:
             return None
         layout, space = doc0.get("layout"), doc0.get("space")
-        fast = _Fast([], [], [], [], [], set())
+        fast = Fast([], [], [], [], [], set())
         slow = [0]
         shapes, extract = self._shapes, self._extract
         for i in range(1, len(data)):
@@ -144,7 +137,7 @@ class SkeletonDecoder:
             part = decode_keypoints_json(docs, 0)
         except Exception:  # the general decoder raises it again, with its index
             return None
-        merged = _merge(len(data), slow, docs, part, fast)
+        merged = merge(len(data), slow, docs, part, fast)
         if merged is not None:
             self.fast_messages += len(fast.rows)
         return merged
@@ -173,17 +166,17 @@ class SkeletonDecoder:
         n_people = int(people[0])
         d = int(meta["d"]) if n_people else 0
         shape = _Shape(meta["layout"], meta["space"], n_people, int(meta["k"]), d)
-        trial = _Fast([0], [], [], [], [], set())
+        trial = Fast([0], [], [], [], [], set())
         if not self._extract(payload, shape, trial) or trial.stamps[0] != int(stamps[0]):
             return None
         if n_people:  # the same float64 bits as the general decoder's
-            mine = _channel_major(values.shape[0], values.shape[1], values.shape[2], d)
-            _fill_fast(mine, trial, shape.k, d)
+            mine = channel_major(values.shape[0], values.shape[1], values.shape[2], d)
+            fill_fast(mine, trial, shape.k, d)
             if not np.array_equal(mine.view(np.uint64), values.view(np.uint64)):
                 return None
         return shape
 
-    def _extract(self, payload: bytes, shape: _Shape, out: _Fast) -> bool:
+    def _extract(self, payload: bytes, shape: _Shape, out: Fast) -> bool:
         """Decode ``payload`` of a vouched skeleton into ``out``; False (``out`` unchanged)
         when any per-message check fails. The document's proxies are locals: they are gone
         when this returns, before the parser parses the next message."""
@@ -237,69 +230,3 @@ def _keys_ok(parser: Any, payload: bytes) -> bool:
     except _SIMDJSON_ERRORS:
         return False
     return ok
-
-
-def _channel_major(n: int, p: int, k: int, d: int) -> npt.NDArray[np.float64]:
-    """An (N, P, K, D+1) float64 array of NaN stored channel by channel (each coordinate and
-    the confidence contiguous), which makes the per-channel copies here and in
-    :meth:`~gesturedata.ingest._assemble.PeopleAccumulator.add` contiguous."""
-    return np.full((d + 1, n, p, k), np.nan).transpose(1, 2, 3, 0)
-
-
-def _fill_fast(values: npt.NDArray[np.float64], fast: _Fast, k: int, d: int) -> None:
-    """Write the fast messages' points and confidences into ``values`` (N, P, K, D+1) at
-    their rows, person slots in order: one join and one reshape per batch, then one copy per
-    channel (no per-point Python work)."""
-    if not fast.points:
-        return
-    counts = np.asarray(fast.people, np.int64)
-    m = int(counts.sum())
-    pts = np.frombuffer(b"".join(fast.points), np.float64).reshape(m, k, d)
-    conf = np.frombuffer(b"".join(fast.confidence), np.float64).reshape(m, k)
-    rows = np.repeat(np.asarray(fast.rows, np.intp), counts)
-    slots: Any = 0  # one person a message (the common case): slot 0, a faster index
-    if counts.max() > 1:
-        slots = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
-    by_channel = values.transpose(3, 0, 1, 2)  # (D+1, N, P, K), contiguous per channel
-    for c in range(d):
-        by_channel[c, rows, slots] = pts[:, :, c]
-    by_channel[d, rows, slots] = conf
-
-
-def _has_points(docs: Sequence[Any]) -> bool:
-    """Whether decoded-valid messages hold any point that is not null."""
-    return any(p is not None for doc in docs for person in doc["people"] for p in person["points"])
-
-
-def _merge(
-    n: int, slow: list[int], docs: Sequence[Any], part: Decoded, fast: _Fast
-) -> Decoded | None:
-    """One batch result from the general decoder's part (``slow`` rows, parsed ``docs``) and
-    the fast part, as the general decoder gives for the whole batch; None when they may differ
-    (points of two dimensions)."""
-    values_s, stamps_s, people_s, meta = part
-    k, d = int(meta["k"]), int(meta["d"])
-    if fast.d:
-        (d_fast,) = fast.d
-        if d_fast != d:
-            if _has_points(docs):
-                return None  # two dimensions in one batch: the general decoder's error
-            # only null points and empty slots there: every coordinate column is alike
-            values_s = np.concatenate(
-                [np.repeat(values_s[..., :1], d_fast, axis=-1), values_s[..., d:]], axis=-1
-            )
-            d = d_fast
-    p_max = max(values_s.shape[1], max(fast.people, default=0))
-    values = _channel_major(n, p_max, k, d)
-    rows_s = np.asarray(slow, np.intp)
-    values[rows_s, : values_s.shape[1]] = values_s
-    _fill_fast(values, fast, k, d)
-    stamps = np.empty(n, np.int64)
-    people = np.empty(n, np.int64)
-    stamps[rows_s], people[rows_s] = stamps_s, people_s
-    if fast.rows:
-        rows_f = np.asarray(fast.rows, np.intp)
-        stamps[rows_f] = np.asarray(fast.stamps, np.int64)
-        people[rows_f] = np.asarray(fast.people, np.int64)
-    meta["d"] = d
-    return values, stamps, people, meta

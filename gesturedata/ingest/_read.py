@@ -174,6 +174,7 @@ def _read_people(
     from gesturedata.ingest._fastdecode import decode_openpose, decode_skeleton2d
     from gesturedata.ingest._jsonkp import JsonKeypointError
     from gesturedata.ingest._jsonkp_fast import SkeletonDecoder
+    from gesturedata.ingest._jsonkp_parts import Parts
 
     msgtype = topics[0].msgtype
     empty = 0
@@ -211,13 +212,15 @@ def _read_people(
                 keep = [i for i, b in enumerate(data) if len(b) > 0]
                 empty += len(data) - len(keep)
                 data, log_ns = [data[i] for i in keep], log_ns[keep]
+            json_parts: Parts | None = None
             try:
                 if msgtype == OPENPOSE_HUMAN_LIST:
                     values, stamps, people = decode_openpose(data, st.encoding, decode)
                 elif msgtype == SKELETON_2D:
                     values, stamps, people = decode_skeleton2d(data, st.encoding, decode)
                 else:
-                    values, stamps, people, meta1 = json_batch.decode(data, seen)
+                    json_parts = json_batch.decode_parts(data, seen)
+                    meta1 = json_parts.meta
                     if acc is None:
                         meta, k = meta1, meta1["k"]
                     elif (meta1["layout"], meta1["space"], meta1["d"]) != (
@@ -243,7 +246,10 @@ def _read_people(
                 # the count comes from the file (index or Statistics): never more slots than
                 # its bytes can hold at the smallest message record
                 acc = PeopleAccumulator(k, d, capacity=bounded_capacity(st.count, _nbytes, 64))
-            acc.add(values, people, stamps, log_ns)
+            if json_parts is not None:
+                json_parts.add_to(acc, log_ns)
+            else:
+                acc.add(values, people, stamps, log_ns)
             seen += len(data)
         if acc is None or acc.n == 0:
             raise IngestError(

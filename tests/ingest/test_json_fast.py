@@ -22,6 +22,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gesturedata.ingest import KEYPOINTS_JSONSCHEMA, keypoints_json, read
+from gesturedata.ingest._assemble import PeopleAccumulator
 from gesturedata.ingest._jsonkp import decode_keypoints_batch
 from gesturedata.ingest._jsonkp_fast import NUMBER_BYTES, SkeletonDecoder
 from gesturedata.ingest._mcap import _decoder_for
@@ -61,8 +62,31 @@ def assert_same(batches: Sequence[Sequence[bytes]]) -> int:
         assert got == want
         if want[0] == "error":
             break
+        _assert_same_accumulated(data, dec, parse, seen)
         seen += len(data)
     return dec.fast_messages
+
+
+def _assert_same_accumulated(
+    data: Sequence[bytes], dec: SkeletonDecoder, parse: Callable[[bytes], object], seen: int
+) -> None:
+    """The batch's parts appended to an accumulator (dense rows apart) as the general
+    decoder's whole batch is: the same float32 points, confidences and counts."""
+    values, stamps, people, meta = decode_keypoints_batch(data, parse, seen)
+    log_ns = np.arange(len(data), dtype=np.int64)
+    fast = dec.fast_messages
+    out = []
+    for add in (
+        lambda acc: acc.add(values, people, stamps, log_ns),
+        lambda acc: dec.decode_parts(data, seen).add_to(acc, log_ns),
+    ):
+        acc = PeopleAccumulator(int(meta["k"]), int(meta["d"]), capacity=3)
+        add(acc)
+        got = acc.finish()
+        out.append((got.points.tobytes(), got.points.shape, got.confidence.tobytes(),
+                    got.stamps.tobytes(), got.nonfinite))  # fmt: skip
+    assert out[0] == out[1]
+    dec.fast_messages = fast  # decoded twice here: counted once
 
 
 # -- messages -------------------------------------------------------------------------------------
@@ -210,14 +234,27 @@ def test_random_batches_reach_the_fast_path() -> None:
 
 # -- the rules, one by one ------------------------------------------------------------------------
 def _clean(
-    i: int, *, people: int = 1, d: int = 3, layout: str = "COCO_18", nulls: int = 0
+    i: int,
+    *,
+    people: int = 1,
+    d: int = 3,
+    layout: str = "COCO_18",
+    nulls: int = 0,
+    odd: bool = False,
 ) -> bytes:
-    """Message ``i`` as the project's writer makes it (``nulls`` null points in person 0)."""
+    """Message ``i`` as the project's writer makes it (``nulls`` null points in person 0;
+    ``odd``: values the accumulator treats apart: a point at 0 with confidence 0 (missing),
+    confidences past 1, below 0 and -0, a coordinate past float32's range)."""
     rng = np.random.default_rng(i)
     k = K.get(layout, 18)
     pts = np.round(rng.uniform(-2, 2, (people, k, d)), 4)
     pts[:1, :nulls] = np.nan
     conf = np.round(rng.uniform(0, 1, (people, k)), 3)
+    if odd and people:
+        pts[0, 1], conf[0, 1] = 0.0, 0.0
+        conf[0, 2:5] = [1.5, -0.25, -0.0]
+        pts[0, 5, 0] = 1e39 * (1 if i % 2 else -1)
+        pts[0, 6, 1] = 5e-324
     return keypoints_json(pts, conf, stamp_ns=1000 + i, layout=layout, space="metric")
 
 
@@ -281,6 +318,8 @@ CASES: dict[str, Callable[[int], bytes]] = {
         _clean(i, people=0), b'"people": []', b'"people": [[1]]'
     ),
     "two people": lambda i: _clean(i, people=2),
+    "odd values": lambda i: _clean(i, odd=True),
+    "odd values, two people": lambda i: _clean(i, people=2, odd=True),
     "2-D": lambda i: _clean(i, d=2),
     "no confidence": lambda i: _clean(i).split(b', "confidence"')[0] + b"}]}",
     "truncated": lambda i: _clean(i)[:-3],
@@ -394,7 +433,9 @@ def _read_both(path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Any, Any]:
             seq.frame_id,
             seq.image_size,
             rec.counts,
-            [str(w.message) for w in caught],
+            # the reader's own warnings; numpy's RuntimeWarning for a coordinate past
+            # float32's range is issued once per cast, and the fast path casts in other runs
+            [str(w.message) for w in caught if not issubclass(w.category, RuntimeWarning)],
         )
 
     fast = summary()
@@ -417,7 +458,9 @@ def test_read_is_the_same_with_the_fast_path(
     msgs = []
     for i in range(300):
         people = rng.choice([0, 1, 1, 1, 2])
-        msg = _clean(i, people=people, layout="HAND_21", nulls=2 if i % 37 == 5 else 0)
+        msg = _clean(
+            i, people=people, layout="HAND_21", nulls=2 if i % 37 == 5 else 0, odd=i % 3 == 0
+        )
         if i % 50 == 7:  # a repeated stamp, then one out of order
             msg = _swap(msg, b'"stamp_ns": ', b'"stamp_ns": 1' + b"0" * 3 + b', "x": ')
         msgs.append(msg)

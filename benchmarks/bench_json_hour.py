@@ -76,17 +76,17 @@ def _parts(path: Path) -> tuple[Any, Any, Any, int]:
         def decode_all() -> list[Any]:
             out = []
             for b in scan.value:
-                out.append(decoder.decode(b.data, seen[0]))
+                out.append(decoder.decode_parts(b.data, seen[0]))
                 seen[0] += len(b.data)
             return out
 
         decode = timed(decode_all)
 
         def assemble() -> object:
-            k, d = decode.value[0][3]["k"], decode.value[0][3]["d"]
-            acc = PeopleAccumulator(k, d, capacity=N_MSGS)
-            for b, (values, stamps, people, _) in zip(scan.value, decode.value, strict=True):
-                acc.add(values, people, stamps, np.asarray(b.log_ns, np.int64))
+            meta = decode.value[0].meta
+            acc = PeopleAccumulator(meta["k"], meta["d"], capacity=N_MSGS)
+            for b, parts in zip(scan.value, decode.value, strict=True):
+                parts.add_to(acc, np.asarray(b.log_ns, np.int64))
             return acc.finish()
 
         assembly = timed(assemble)

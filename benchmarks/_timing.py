@@ -42,18 +42,20 @@ def timed(fn: Callable[[], T]) -> Timed[T]:
     return Timed(value, wall, cpu, os.getloadavg()[0])
 
 
-def raw_mcap_payloads(path: Path, *, keep: bool = True) -> Timed[list[bytes]]:
+def raw_mcap_payloads(path: Path, *, keep: bool = True) -> Timed[tuple[int, list[bytes]]]:
     """Iterate every message of ``path`` with ``mcap.reader.make_reader(...).iter_messages()``
     (log-time order, the library's default): the baseline a reader is compared with. The
-    payloads are kept when ``keep`` (else an empty list)."""
+    value is the message count and, when ``keep``, the payloads (else an empty list)."""
     from mcap.reader import make_reader
 
-    def scan() -> list[bytes]:
+    def scan() -> tuple[int, list[bytes]]:
         out: list[bytes] = []
+        n = 0
         with path.open("rb") as fh:
             for _, _, msg in make_reader(fh).iter_messages():
+                n += 1
                 if keep:
                     out.append(msg.data)
-        return out
+        return n, out
 
     return timed(scan)

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks._timing import raw_mcap_payloads
+
 RATE_HZ = 30.0
 SECONDS = 3600
 N_MSGS = int(RATE_HZ * SECONDS)
@@ -88,13 +90,9 @@ def main() -> bool:
         f"ready in {time.perf_counter() - t:.1f} s"
     )
 
+    raw = raw_mcap_payloads(path, keep=False)
+    raw_s, n = raw.wall_s, raw.value[0]
     with path.open("rb") as fh:
-        t = time.perf_counter()
-        n = 0
-        for _ in make_reader(fh).iter_messages():
-            n += 1
-        raw_s = time.perf_counter() - t
-        fh.seek(0)
         summary = make_reader(fh).get_summary()
     chunk_bytes = max(c.uncompressed_size for c in summary.chunk_indexes) if summary else 0
 
@@ -131,7 +129,7 @@ def main() -> bool:
     r_read = read_s / raw_s
     r_dec = dec_s / read_s
     print(
-        f"ingest: raw mcap iteration {raw_s:.2f} s ({n} msgs); read() {read_s:.2f} s; "
+        f"ingest: raw mcap iteration {raw.show()} ({n} msgs); read() {read_s:.2f} s; "
         f"mcap_ros2 decode {dec_s:.1f} s (from {len(sample)} msgs)"
     )
     print(

@@ -107,9 +107,10 @@ def main() -> bool:
         f"ready in {time.perf_counter() - t:.1f} s"
     )
     raw = raw_mcap_payloads(path)
-    parse = timed(lambda: _parse_all(raw.value))
-    mb = sum(map(len, raw.value)) / 1e6
-    raw.value.clear()  # the payloads are not needed any more (230 MB)
+    payloads = raw.value[1]
+    parse = timed(lambda: _parse_all(payloads))
+    mb = sum(map(len, payloads)) / 1e6
+    payloads.clear()  # not needed any more (230 MB)
     print(
         f"json_hour: baselines: raw mcap iteration {raw.show()}; orjson.loads of the {mb:.0f} MB "
         f"of payloads {parse.show()}"

@@ -12,13 +12,9 @@ from __future__ import annotations
 import contextlib
 import mmap
 import struct
-from bisect import bisect_left
-from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
-from functools import partial
-from itertools import accumulate
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, TypeVar, cast
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -31,6 +27,7 @@ from gesturedata.ingest._common import (
     TopicStats,
     normalize_type,
 )
+from gesturedata.ingest._mcap_batches import ahead, fill
 from gesturedata.ingest._mcap_records import (
     OP_CHANNEL,
     OP_CHUNK,
@@ -47,8 +44,7 @@ from gesturedata.ingest._mcap_records import (
 __all__ = ["MAGIC", "McapSource"]
 
 MAGIC = b"\x89MCAP0\r\n"
-T = TypeVar("T")
-R = TypeVar("R")
+
 _U32 = struct.Struct("<I")
 _U64 = struct.Struct("<Q")
 
@@ -341,20 +337,21 @@ class _McapFile:
                     batch = RawBatch()
         else:
             for times, datas in self._chunk_messages(ids):
-                full, batch = _fill(batch, times, datas)
+                full, batch = fill(batch, times, datas, BATCH_BYTES)
                 yield from full
         if batch.data:
             yield batch
 
     def _chunk_messages(self, ids: set[int]) -> Iterator[tuple[list[int], list[bytes]]]:
         """Per indexed chunk (summary order) that may hold ``ids``: its messages of ``ids``.
-        The next chunk is read and decompressed in a thread meanwhile (see :func:`_ahead`)."""
+        The next chunk is read and decompressed in a thread meanwhile (see
+        :func:`~gesturedata.ingest._mcap_batches.ahead`)."""
         wanted = [
             ci
             for ci in self._summary.chunk_indexes
             if not ci.message_index_offsets or ids.intersection(ci.message_index_offsets)
         ]
-        for ci, chunk in _ahead(wanted, lambda ci: self._chunk_records(ci.chunk_start_offset)):
+        for ci, chunk in ahead(wanted, lambda ci: self._chunk_records(ci.chunk_start_offset)):
             try:
                 data, base = chunk()
                 found = message_lists(data, ids, base)
@@ -416,49 +413,6 @@ class _McapFile:
             schema = self.schemas.get(sid)
             return _decoder_for(self.path, topic, enc, schema)
         return None
-
-
-def _ahead(items: list[T], load: Callable[[T], R]) -> Iterator[tuple[T, Callable[[], R]]]:
-    """``(item, get)`` for each item in order, ``get()`` returning ``load(item)`` or raising
-    what it raised; while the caller works on one item, the next one is loaded in a worker
-    thread (zstd and lz4 decompression, CRC and file reads release the GIL, so on a second core
-    reading chunks costs no wall time). At most one item is loaded ahead; the thread lives only
-    while the iteration does (it is joined when the iteration ends, also early), so nothing of
-    it survives into a forked worker. A single item is loaded in the calling thread."""
-    if len(items) < 2:
-        for item in items:
-            yield item, partial(load, item)
-        return
-    with ThreadPoolExecutor(1, thread_name_prefix="gesturedata-mcap-chunks") as pool:
-        pending = pool.submit(load, items[0])
-        for i, item in enumerate(items):
-            current = pending
-            if i + 1 < len(items):
-                pending = pool.submit(load, items[i + 1])
-            yield item, current.result
-
-
-def _fill(batch: RawBatch, times: list[int], datas: list[bytes]) -> tuple[list[RawBatch], RawBatch]:
-    """Append messages to ``batch``: the batches that their payloads filled to
-    :data:`BATCH_BYTES` (each cut after the message that crosses the mark, as a
-    message-by-message loop would) and the batch still open. The cut points are found by
-    bisection over the cumulative sizes, not message by message."""
-    full: list[RawBatch] = []
-    sizes = list(accumulate(map(len, datas)))
-    start, n = 0, len(datas)
-    while start < n:
-        before = sizes[start - 1] if start else 0
-        j = bisect_left(sizes, before + BATCH_BYTES - batch.nbytes, lo=start)
-        stop = min(j + 1, n)
-        batch.log_ns.extend(times[start:stop])
-        batch.data.extend(datas[start:stop])
-        batch.nbytes += sizes[stop - 1] - before
-        if j >= n:
-            break
-        full.append(batch)
-        batch = RawBatch()
-        start = stop
-    return full, batch
 
 
 def _encoding(enc: str) -> str:

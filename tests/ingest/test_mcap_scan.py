@@ -73,7 +73,7 @@ def _scan_reference(path: Path, monkeypatch: pytest.MonkeyPatch, **kw: Any) -> d
     with monkeypatch.context() as m:
         m.setattr(records_module, "_zstd", records_module._zstd_stream)
         m.setattr(mcap_module, "message_lists", _lists)
-        m.setattr(mcap_module, "_ahead", _sequential)
+        m.setattr(mcap_module, "ahead", _sequential)
         ref = _scan(path, **kw)
     if "error" in ref:
         return ref

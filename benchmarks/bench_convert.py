@@ -179,7 +179,7 @@ def main() -> bool:
             f"   one hour at 30 Hz, MCAP of gesturedata/Keypoints JSON messages: {wall:.2f} s "
             f"wall, {HOUR_S / wall:.0f} recorded s per wall s, {summary.frames} frames, "
             f"{summary.units} units ({'within' if wall < TARGET_HOUR_S else 'over'} the "
-            f"{TARGET_HOUR_S:.0f} s target: JSON parsing of 108,000 messages is the bound)"
+            f"{TARGET_HOUR_S:.0f} s target; bench_json_hour splits the read)"
         )
 
         t0 = time.perf_counter()

@@ -482,3 +482,38 @@ def test_read_is_the_same_on_the_shared_mcap_files(
     for path in files:
         fast, general = _read_both(path, monkeypatch)
         assert fast == general
+
+
+def test_add_dense_is_add_of_one_person_rows() -> None:
+    """PeopleAccumulator.add_dense against add() on the same rows as (N, 1, K, D+1) values,
+    with what JSON cannot carry too (NaN, infinities), zero points, clipped confidences, rows
+    without their person, several calls and a growing capacity."""
+    rng = np.random.default_rng(4)
+    k, d = 7, 3
+    accs = [PeopleAccumulator(k, d, capacity=2), PeopleAccumulator(k, d, capacity=2)]
+    for _ in range(5):
+        n = int(rng.integers(1, 9))
+        has = rng.random(n) < 0.7
+        m = int(has.sum())
+        pts = rng.normal(size=(m, k, d))
+        conf = rng.uniform(-0.5, 1.5, (m, k))
+        pts[rng.random((m, k, d)) < 0.05] = np.nan
+        pts[rng.random((m, k, d)) < 0.05] = np.inf
+        conf[rng.random((m, k)) < 0.05] = -np.inf
+        zero = rng.random((m, k)) < 0.2
+        pts[zero], conf[zero] = 0.0, 0.0
+        conf[rng.random((m, k)) < 0.1] = 0.0
+        values = np.full((n, 1, k, d + 1), np.nan)
+        values[has, 0, :, :d], values[has, 0, :, d] = pts, conf
+        stamps = rng.integers(0, 1000, n)
+        accs[0].add(values, has.astype(np.int64), stamps, stamps + 1)
+        accs[1].add_dense(pts, conf, has, stamps, stamps + 1)
+    a, b = (acc.finish() for acc in accs)
+    assert a.points.tobytes() == b.points.tobytes() and a.points.shape == b.points.shape
+    assert a.confidence.tobytes() == b.confidence.tobytes()
+    assert (a.nonfinite, a.stamps.tolist(), a.log_ns.tolist()) == (
+        b.nonfinite,
+        b.stamps.tolist(),
+        b.log_ns.tolist(),
+    )
+    assert a.nonfinite > 0

@@ -191,6 +191,19 @@ class SkeletonDecoder:
             people = doc["people"]
             if len(people) != n:
                 return False
+            if n <= 1:  # the common cases, without the per-person list below
+                if n:
+                    person = people[0]
+                    pts = person["points"].as_buffer(of_type="d")
+                    conf = person["confidence"].as_buffer(of_type="d")
+                    if pts.size != 8 * k * d or conf.size != 8 * k:  # bytes
+                        return False
+                    out.points.append(pts)
+                    out.confidence.append(conf)
+                    out.d.add(d)
+                out.stamps.append(stamp)
+                out.people.append(n)
+                return True
             found = []
             for j in range(n):
                 person = people[j]

@@ -82,23 +82,76 @@ class PeopleAccumulator:
         stamps, log_ns
             (N,) header stamps and log times, ns since the Unix epoch.
         """
-        n, p = values.shape[0], values.shape[1]
+        n, p, d = values.shape[0], values.shape[1], self.d
         self._reserve(self.n + n, p)
-        used = np.arange(p)[None, :] < people[:, None]  # (N, P) filled slots
-        xyz = values[..., : self.d]
-        conf = values[..., self.d]
-        bad_xyz = ~np.isfinite(xyz).all(axis=-1) & used[..., None]
-        bad_conf = ~np.isfinite(conf) & used[..., None]
-        self.nonfinite += int(np.count_nonzero(bad_xyz | bad_conf))
-        missing = bad_xyz | bad_conf | ~used[..., None]
-        if self.zero_missing:
-            missing |= (xyz == 0).all(axis=-1) & (conf == 0)
+        # per point: every coordinate and the confidence finite; all of them exactly zero. The
+        # channels one by one (a reduction over a last axis of 3 or 4 is slow in numpy)
+        conf = values[..., d]
+        finite = np.isfinite(conf)
+        zero = conf == 0 if self.zero_missing else None
+        for c in range(d):
+            finite &= np.isfinite(values[..., c])
+            if zero is not None:
+                zero &= values[..., c] == 0
+        used = (np.arange(p)[None, :] < people[:, None])[..., None]  # (N, P, 1) filled slots
+        present = finite & used
+        self.nonfinite += int(np.count_nonzero(used)) * values.shape[2] - int(
+            np.count_nonzero(present)
+        )
+        if zero is not None:
+            present &= ~zero
         sl = slice(self.n, self.n + n)
+        missing = ~present
         out_pts = self._pts[sl, :p]
-        out_pts[...] = xyz
+        for c in range(d):  # channel by channel: a strided float64 -> float32 copy is slower
+            out_pts[..., c] = values[..., c]
         out_pts[missing] = np.nan
-        out_conf = self._conf[sl, :p]
-        out_conf[...] = np.clip(np.where(missing, 0.0, conf), 0.0, 1.0)
+        conf = np.clip(conf, 0.0, 1.0)
+        conf[missing] = 0.0
+        self._conf[sl, :p] = conf
+        self._stamps[sl] = stamps
+        self._log[sl] = log_ns
+        self.n += n
+
+    def add_dense(
+        self, points: npt.NDArray[np.float64], confidence: npt.NDArray[np.float64],
+        has: npt.NDArray[np.bool_], stamps: I64, log_ns: I64,
+    ) -> None:  # fmt: skip
+        """Append a batch of messages with at most one person each, given apart: the same as
+        :meth:`add` with those values in slot 0 of a (N, 1, K, D+1) array and ``people = has``.
+
+        Parameters
+        ----------
+        points, confidence
+            (M, K, D) coordinates and (M, K) confidences float64 of the M messages that have
+            a person, in order.
+        has
+            (N,) whether each message has its person.
+        stamps, log_ns
+            (N,) header stamps and log times, ns since the Unix epoch.
+        """
+        n, d = has.size, self.d
+        self._reserve(self.n + n, 1)
+        finite = np.isfinite(confidence)
+        if not np.isfinite(points).all():
+            for c in range(d):
+                finite &= np.isfinite(points[..., c])
+        self.nonfinite += finite.size - int(np.count_nonzero(finite))
+        present = finite
+        if self.zero_missing:
+            zero = np.flatnonzero(confidence == 0)  # few: the coordinates checked there only
+            flat = points.reshape(-1, d)
+            zero = zero[(flat[zero] == 0).all(axis=1)]
+            present.reshape(-1)[zero] = False
+        missing = ~present
+        rows = np.flatnonzero(has) + self.n
+        pts = points.astype(np.float32)
+        pts[missing] = np.nan
+        self._pts[rows, 0] = pts
+        conf = np.clip(confidence, 0.0, 1.0)
+        conf[missing] = 0.0
+        self._conf[rows, 0] = conf
+        sl = slice(self.n, self.n + n)
         self._stamps[sl] = stamps
         self._log[sl] = log_ns
         self.n += n

@@ -27,6 +27,7 @@ from gesturedata.ingest._common import (
     TopicStats,
     normalize_type,
 )
+from gesturedata.ingest._mcap_batches import ahead, fill
 from gesturedata.ingest._mcap_records import (
     OP_CHANNEL,
     OP_CHUNK,
@@ -36,12 +37,14 @@ from gesturedata.ingest._mcap_records import (
     OP_SCHEMA,
     DamageError,
     decompress_chunk,
+    message_lists,
     records,
 )
 
 __all__ = ["MAGIC", "McapSource"]
 
 MAGIC = b"\x89MCAP0\r\n"
+
 _U32 = struct.Struct("<I")
 _U64 = struct.Struct("<Q")
 
@@ -324,26 +327,34 @@ class _McapFile:
         if not ids:
             return
         batch = RawBatch()
-        for _, log_ns, data in self._messages(ids):
-            batch.log_ns.append(log_ns)
-            batch.data.append(data)
-            batch.nbytes += len(data)
-            if batch.nbytes >= BATCH_BYTES:
-                yield batch
-                batch = RawBatch()
+        if self._summary is None:
+            for _, log_ns, data in self._linear(ids):
+                batch.log_ns.append(log_ns)
+                batch.data.append(data)
+                batch.nbytes += len(data)
+                if batch.nbytes >= BATCH_BYTES:
+                    yield batch
+                    batch = RawBatch()
+        else:
+            for times, datas in self._chunk_messages(ids):
+                full, batch = fill(batch, times, datas, BATCH_BYTES)
+                yield from full
         if batch.data:
             yield batch
 
-    def _messages(self, ids: set[int]) -> Iterator[tuple[int, int, bytes]]:
-        if self._summary is None:
-            yield from self._linear(ids)
-            return
-        for ci in self._summary.chunk_indexes:
-            if ci.message_index_offsets and not ids.intersection(ci.message_index_offsets):
-                continue
+    def _chunk_messages(self, ids: set[int]) -> Iterator[tuple[list[int], list[bytes]]]:
+        """Per indexed chunk (summary order) that may hold ``ids``: its messages of ``ids``.
+        The next chunk is read and decompressed in a thread meanwhile (see
+        :func:`~gesturedata.ingest._mcap_batches.ahead`)."""
+        wanted = [
+            ci
+            for ci in self._summary.chunk_indexes
+            if not ci.message_index_offsets or ids.intersection(ci.message_index_offsets)
+        ]
+        for ci, chunk in ahead(wanted, lambda ci: self._chunk_records(ci.chunk_start_offset)):
             try:
-                data, base = self._chunk_records(ci.chunk_start_offset)
-                found = list(records(data, ids, base))
+                data, base = chunk()
+                found = message_lists(data, ids, base)
             except DamageError as dmg:
                 if not self.salvage:
                     raise self._error(dmg) from None
@@ -354,7 +365,7 @@ class _McapFile:
                 key = ci.chunk_start_offset
                 self._lost_msgs[key] = self._lost_msgs.get(key, 0) + lost
                 continue
-            yield from found
+            yield found
 
     def _chunk_records(self, start: int) -> tuple[Any, int]:
         buf = self._buf

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
 from scipy import signal
 
+from gesturedata._threads import stage_threads
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize._arrays import fill_values, point_missing, segment_bounds
 from gesturedata.types import DEFAULT_RATE_HZ, KeypointSequence
@@ -15,6 +17,9 @@ from gesturedata.types import DEFAULT_RATE_HZ, KeypointSequence
 __all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
 
 F64 = npt.NDArray[np.float64]
+
+_THREADED_VALUES = 1 << 20
+"""Recordings with fewer values (frames x points x coordinates) are filtered in one thread."""
 
 DEFAULT_CUTOFF_HZ = 4.0
 """Default low-pass cutoff, Hz. Zabala et al. (2022) low-pass filters its 3D OpenPose skeleton "to
@@ -113,13 +118,15 @@ def lowpass(
     frames, cols, values = frames[by_frame], cols[by_frame], values[by_frame]
     src = seq.points.reshape(t, k * d)
     pts = np.empty_like(src)  # every row is written below
-    unfiltered = 0
     sos = None
     if np.isfinite(fs):
         sos = signal.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
         zi = signal.sosfilt_zi(sos)
         default_pad = 3 * (2 * len(sos) + 1)
-    for lo, hi in segment_bounds(seg):
+
+    def one(bounds: tuple[int, int]) -> int:
+        """Filter the rows of one segment into ``pts``; 1 when it is left unfiltered."""
+        lo, hi = bounds
         n = hi - lo
         block = src[lo:hi]
         first, last = np.searchsorted(frames, [lo, hi])
@@ -128,9 +135,8 @@ def lowpass(
             block.reshape(n, k, d)[frames[first:last] - lo, cols[first:last]] = values[first:last]
         keep = np.flatnonzero(~np.isnan(block[0]))
         if sos is None or n < 4 or keep.size == 0:
-            unfiltered += int(sos is None or n < 4)
             pts[lo:hi] = block
-            continue
+            return int(sos is None or n < 4)
         every = keep.size == block.shape[1]
         filt = _filtfilt(sos, zi, block if every else block[:, keep], min(default_pad, n - 1))
         if every:
@@ -138,6 +144,17 @@ def lowpass(
         else:
             pts[lo:hi] = block
             pts[lo:hi, keep] = filt
+        return 0
+
+    # segments write disjoint rows, each the same values whichever thread filters it; sosfilt
+    # releases the GIL, so a second core halves the filter's wall time on long recordings
+    bounds = list(segment_bounds(seg))
+    threads = stage_threads() if src.size >= _THREADED_VALUES and len(bounds) > 1 else 1
+    if threads > 1:
+        with ThreadPoolExecutor(threads) as pool:
+            unfiltered = sum(pool.map(one, bounds))
+    else:
+        unfiltered = sum(map(one, bounds))
     points = pts.reshape(t, k, d)
     pts.reshape(t * k, d)[np.flatnonzero(missing)] = np.nan  # flat rows: fastest
     return replace(

@@ -141,3 +141,39 @@ def test_filtfilt_is_scipy_sosfiltfilt_bit_for_bit(order: int, n: int) -> None:
     got = _filtfilt(sos, signal.sosfilt_zi(sos), x, pad)
     assert got.dtype == np.float64
     np.testing.assert_array_equal(got, ref)
+
+
+def test_lowpass_in_threads_equals_one_thread_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Segments filtered by two threads give the one-thread result exactly (holes, a point
+    missing in a whole segment, a too-short segment included)."""
+    from gesturedata.normalize import filtering
+
+    rng = np.random.default_rng(12)
+    n = 3000
+    t = np.arange(n) / FS
+    seq = _seq_from_columns(rng.normal(0, 1, n), t)
+    pts = seq.points + rng.normal(0, 0.01, seq.points.shape).astype(np.float32)
+    pts[400:420, 3] = np.nan
+    pts[1000:1500, 7] = np.nan
+    seg = np.searchsorted([500, 1000, 1500, 1502, 2200], np.arange(n), side="right")
+    seq = replace(seq, points=pts, segments=seg.astype(np.int32))
+    monkeypatch.setattr(filtering, "_THREADED_VALUES", 0)
+    monkeypatch.setattr(filtering, "stage_threads", lambda: 1)
+    one = lowpass(seq, cutoff_hz=4.0)
+    monkeypatch.setattr(filtering, "stage_threads", lambda: 2)
+    two = lowpass(seq, cutoff_hz=4.0)
+    assert one.provenance == two.provenance
+    assert one.provenance.steps[-1]["unfiltered_segments"] == 1
+    np.testing.assert_array_equal(one.points.view(np.uint32), two.points.view(np.uint32))
+
+
+def test_stage_threads_is_one_in_a_pool_worker() -> None:
+    import concurrent.futures as cf
+    import multiprocessing
+
+    from gesturedata._threads import stage_threads
+
+    assert stage_threads() >= 1
+    ctx = multiprocessing.get_context("fork")
+    with cf.ProcessPoolExecutor(1, mp_context=ctx) as pool:
+        assert pool.submit(stage_threads).result() == 1

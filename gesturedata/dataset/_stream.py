@@ -177,14 +177,7 @@ def streaming_dataset(
         and is not a dataset.
     """
     target = Path(target)
-    if target.exists() and not force:
-        raise DatasetError(f"{target} already exists; pass --force to replace it", path=target)
-    if target.exists() and not (target / "manifest.json").is_file():
-        raise DatasetError(
-            f"{target} exists and is not a gesturedata dataset; refusing to replace it even with "
-            "--force; pick another output folder",
-            path=target,
-        )
+    _folder.check_target(target, force)
     _folder._remove_stale_partials(target)
     with atomic_dir(target, force=force) as tmp:
         (tmp / _PID_FILE).write_text(str(os.getpid()))

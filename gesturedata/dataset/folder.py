@@ -62,6 +62,7 @@ __all__ = [
     "DATASET_FORMAT",
     "Dataset",
     "DatasetRecording",
+    "check_target",
     "read_dataset",
     "recording_entry",
     "shape_error_of",
@@ -94,6 +95,25 @@ def _check_recordings(recordings: Sequence[DatasetRecording]) -> tuple[tuple[str
                 value=rec.name,
             )
     return first.joints, first.robot
+
+
+def check_target(target: Path, force: bool) -> None:
+    """Refuse to write a dataset into ``target`` when it exists without ``force``, or exists and
+    is not a dataset (no ``manifest.json``: never replaced, even with ``force``).
+
+    Raises
+    ------
+    DatasetError
+        Naming the folder and what to do.
+    """
+    if target.exists() and not force:
+        raise DatasetError(f"{target} already exists; pass --force to replace it", path=target)
+    if target.exists() and not (target / "manifest.json").is_file():
+        raise DatasetError(
+            f"{target} exists and is not a gesturedata dataset; refusing to replace it even with "
+            "--force; pick another output folder",
+            path=target,
+        )
 
 
 def _remove_stale_partials(target: Path) -> None:
@@ -215,14 +235,7 @@ def write_dataset(
 
     target = Path(out)
     joints, robot = _check_recordings(recordings)
-    if target.exists() and not force:
-        raise DatasetError(f"{target} already exists; pass --force to replace it", path=target)
-    if target.exists() and not (target / "manifest.json").is_file():
-        raise DatasetError(
-            f"{target} exists and is not a gesturedata dataset; refusing to replace it even with "
-            "--force; pick another output folder",
-            path=target,
-        )
+    check_target(target, force)
     rate_hz = _dataset_rate(recordings, params)
     unit_sets: list[UnitSet] = []
     per_rec: list[dict[str, Any]] = []

@@ -123,7 +123,7 @@ def main() -> bool:
     # same-run baseline of the retarget stage: the closed-form solver (each joint clipped alone)
     step = traj.provenance.steps[-1]
     constrained = {k: v["constrained_frames"] for k, v in step["solver_counts"].items()}
-    t_cons = sum(timings.values())
+    t_cons = ", ".join(f"{side} {s:.3f} s" for side, s in timings.items())
     t_cf = np.inf
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -165,7 +165,8 @@ def main() -> bool:
     print(f"   tracking two person slots over the hour: {t_track:.2f} s ({n_tracks} tracks)")
     print(
         f"   retarget with the limit-aware solver {t_ret:.2f} s vs closed form {t_cf:.2f} s "
-        f"(ratio {t_ret / t_cf:.2f}); constrained frames {constrained}, {t_cons:.3f} s in them"
+        f"(ratio {t_ret / t_cf:.2f}); constrained frames {constrained}, in them {t_cons} "
+        "(per arm; the arms run on two threads)"
     )
     return bool(ok)
 

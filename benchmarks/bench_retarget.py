@@ -110,7 +110,7 @@ def main() -> bool:
         f"   retarget limit-aware {best_rt:.3f} s vs closed form {best_cf:.3f} s "
         f"(ratio {best_rt / best_cf:.2f}); constrained frames "
         f"{ {k: v['constrained_frames'] for k, v in counts.items()} }, "
-        f"{sum(timings.values()):.3f} s in them"
+        f"in them {', '.join(f'{k} {v:.3f} s' for k, v in timings.items())} (per arm)"
     )
     print(f"   clipped joint-frames: {clipped}; load average {os.getloadavg()[0]:.1f}")
     return total < TARGET_S

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -10,6 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata import layouts
+from gesturedata._threads import stage_threads
 from gesturedata.errors import DroppedFramesWarning, GestureDataWarning, NormalizeError
 from gesturedata.types import KeypointSequence
 
@@ -65,18 +67,41 @@ def convention_for(seq: KeypointSequence) -> Convention:
     return "camera_optical"
 
 
-def _rotate_into(pts: npt.NDArray[np.float32], origin: F64, axes: F64) -> npt.NDArray[np.float32]:
-    """``axes[t] @ (pts[t, k] - origin[t])`` for all frames and points, in float32.
+_THREADED_VALUES = 1 << 20
+"""Recordings with more values (frames x points x coordinates) are rotated on two threads."""
+
+
+def _rotate_into(
+    pts: npt.NDArray[np.float32], origin: F64, axes: F64, low: BoolArr | None
+) -> npt.NDArray[np.float32]:
+    """``axes[t] @ (pts[t, k] - origin[t])`` for all frames and points, in float32; NaN where
+    the (T, K) ``low`` is True.
 
     Computed as ``pts @ axesᵀ − axes @ origin`` (one batched product and a broadcast
-    subtraction, no (T, K, 3) temporary for the differences).
+    subtraction, no (T, K, 3) temporary for the differences). Long recordings are done in two
+    halves of frames on two threads (numpy's products release the GIL; each frame's values are
+    the same either way).
     """
-    a32 = axes.astype(np.float32)
-    shift = np.einsum("tij,tj->ti", axes, origin).astype(np.float32)
-    out = np.matmul(pts, a32.transpose(0, 2, 1))
-    for d in range(out.shape[2]):  # one coordinate at a time: long inner loops over the points
-        out[:, :, d] -= shift[:, d, None]
-    return np.asarray(out, dtype=np.float32)
+    out = np.empty(pts.shape, dtype=np.float32)
+
+    def rows(lo: int, hi: int) -> None:
+        a = axes[lo:hi]
+        shift = np.einsum("tij,tj->ti", a, origin[lo:hi]).astype(np.float32)
+        part = out[lo:hi]
+        np.matmul(pts[lo:hi], a.astype(np.float32).transpose(0, 2, 1), out=part)
+        for d in range(part.shape[2]):  # one coordinate at a time: long inner loops
+            part[:, :, d] -= shift[:, d, None]
+        if low is not None:  # masked points: NaN, as if they had been NaN in the input
+            part.reshape(-1, part.shape[2])[np.flatnonzero(low[lo:hi])] = np.nan
+
+    t = pts.shape[0]
+    if pts.size >= _THREADED_VALUES and stage_threads() > 1:
+        half = t // 2
+        with ThreadPoolExecutor(2) as pool:
+            list(pool.map(rows, (0, half), (half, t)))
+    else:
+        rows(0, t)
+    return out
 
 
 _TORSO = ("LShoulder", "RShoulder", "LHip", "RHip", "MidHip", "Neck")
@@ -222,9 +247,7 @@ def masked_body_frame(
     x = np.cross(y, z)
     axes = np.stack([x, y, z], axis=1)  # (T, 3 body axes, 3 source coords)
     axes[bad] = np.nan
-    body = _rotate_into(pts, origin, axes)
-    if low is not None:  # masked points: NaN, as if they had been NaN in the input
-        body.reshape(-1, body.shape[2])[np.flatnonzero(low)] = np.nan
+    body = _rotate_into(pts, origin, axes, low)
     # sanity checks in the camera frame: chest towards the camera, head up
     r = np.asarray(CONVENTIONS[conv].to_rep103)
     x_cam = x[~bad] @ r.T

@@ -34,23 +34,31 @@ KNOWN_SOLVERS: tuple[str, ...] = ("limit_aware", "closed_form")
 @dataclass
 class ArmResult:
     """One arm: (T, 4) joints (rad, held where invalid), (T,) valid mask, the person's (N, 3) unit
-    directions over the valid frames, and the solver's counts (None for the closed form)."""
+    directions over the valid frames, the solver's counts (None for the closed form) and the
+    warning about missing frames (None when there are none), given back to be raised by the
+    caller (arms may be solved on threads; warnings are raised in a fixed order)."""
 
     q: F64
     valid: BoolArr
     u_t: F64
     f_t: F64
     info: SolveInfo | None
+    warning: str | None
 
 
-def warn_missing(what: str, n_missing: int, n: int, fallback: str) -> None:
-    """One GestureDataWarning with the count of missing frames (nothing when there are none)."""
-    if n_missing:
-        warnings.warn(
-            f"retarget: {what} missing or degenerate in {n_missing} of {n} frames; {fallback}",
-            GestureDataWarning,
-            stacklevel=4,
-        )
+def missing_message(what: str, n_missing: int, n: int, fallback: str) -> str | None:
+    """The text of the warning about ``n_missing`` of ``n`` frames (None when there are none)."""
+    if not n_missing:
+        return None
+    return f"retarget: {what} missing or degenerate in {n_missing} of {n} frames; {fallback}"
+
+
+def warn_all(messages: list[str | None], stacklevel: int) -> None:
+    """One GestureDataWarning per message, in order (None: nothing); ``stacklevel`` counts from
+    the caller of this function."""
+    for message in messages:
+        if message is not None:
+            warnings.warn(message, GestureDataWarning, stacklevel=stacklevel + 1)
 
 
 def arm(
@@ -101,8 +109,10 @@ def arm(
         out[valid] = qv
         out = hold_last(out, valid, neutral)
     fallback = "held the last valid angles" if valid.any() else "used the neutral arm pose"
-    warn_missing(f"{side} arm points (Shoulder, Elbow, Wrist)", int((~valid).sum()), n, fallback)
-    return ArmResult(out, valid, u_t, f_t, info)
+    what = f"{side} arm points (Shoulder, Elbow, Wrist)"
+    return ArmResult(
+        out, valid, u_t, f_t, info, missing_message(what, int((~valid).sum()), n, fallback)
+    )
 
 
 def _method(

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import warnings
-from typing import Any
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from gesturedata import layouts
-from gesturedata.errors import GestureDataWarning, RetargetError
+from gesturedata._threads import stage_threads
+from gesturedata.errors import RetargetError
 from gesturedata.retarget import _armstage, hands, head, shape
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
@@ -206,16 +207,9 @@ class _Points:
         return 0.5 * (self[a] + self[b])
 
 
-def _warn_missing(what: str, n_missing: int, n: int, fallback: str) -> None:
-    if n_missing:
-        warnings.warn(
-            f"retarget: {what} missing or degenerate in {n_missing} of {n} frames; {fallback}",
-            GestureDataWarning,
-            stacklevel=3,
-        )
-
-
-def _head(pts: _Points, model: RobotModel, mode: str, p: dict[str, Any]) -> F64:
+def _head(
+    pts: _Points, model: RobotModel, mode: str, p: dict[str, Any]
+) -> tuple[F64, list[str | None]]:
     if mode == "3d":
         yaw, pitch, valid = head.head_angles_3d(
             pts["Nose"], pts["LEar"], pts["REar"], neutral_pitch=p["head_neutral_pitch"]
@@ -229,21 +223,25 @@ def _head(pts: _Points, model: RobotModel, mode: str, p: dict[str, Any]) -> F64:
     neutral = np.array([model.neutral["HeadYaw"], model.neutral["HeadPitch"]])
     n = yaw.shape[0]
     fallback = "held the last valid head angles" if valid.any() else "head kept straight"
-    _warn_missing("head points (Nose, ears)", int((~valid).sum()), n, fallback)
-    return hold_last(np.stack([yaw, pitch], 1), valid, neutral)
+    message = _armstage.missing_message(
+        "head points (Nose, ears)", int((~valid).sum()), n, fallback
+    )
+    return hold_last(np.stack([yaw, pitch], 1), valid, neutral), [message]
 
 
-def _hands(pts: _Points, model: RobotModel, layout: str, p: dict[str, Any]) -> tuple[F64, str]:
+def _hands(
+    pts: _Points, model: RobotModel, layout: str, p: dict[str, Any]
+) -> tuple[F64, str, list[str | None]]:
     n = pts["Nose"].shape[0]
     neutral = np.array([[model.neutral[f"{s}{j}"] for j in ("WristYaw", "Hand")] for s in "LR"])
     if not layout.endswith("+HANDS"):
-        return np.tile(neutral.ravel(), (n, 1)), "neutral (layout has no hand points)"
+        return np.tile(neutral.ravel(), (n, 1)), "neutral (layout has no hand points)", []
     hips = pts["MidHip"] if pts.has("MidHip") else pts.mid("LHip", "RHip")
     neck = pts["Neck"] if pts.has("Neck") else pts.mid("LShoulder", "RShoulder")
     lengths = norm_rows(hips - neck)
     lengths = lengths[np.isfinite(lengths)]
     torso = float(np.median(lengths)) if lengths.size else float(p["torso_length_m"])
-    cols = []
+    cols, messages = [], []
     sides: tuple[hands.Side, hands.Side] = ("L", "R")
     for k, side in enumerate(sides):
         hp = f"{side}Hand."
@@ -259,12 +257,57 @@ def _hands(pts: _Points, model: RobotModel, layout: str, p: dict[str, Any]) -> t
             (opening, ov, "Hand", neutral[k, 1]),
         ):
             fallback = "held the last valid value" if ok.any() else f"neutral {default}"
-            _warn_missing(f"{side} hand points for {side}{what}", int((~ok).sum()), n, fallback)
+            what_pts = f"{side} hand points for {side}{what}"
+            messages.append(_armstage.missing_message(what_pts, int((~ok).sum()), n, fallback))
             cols.append(hold_last(vals, ok, default))
-    return np.stack(cols, 1), "seed"
+    return np.stack(cols, 1), "seed", messages
 
 
 _ARM = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
+
+_THREADED_FRAMES = 4_000
+"""Longer sequences solve the two arms on threads of their own (numpy's array operations release
+the GIL: on two cores the arms take about the time of one); shorter ones solve them in turn."""
+
+
+def _solve_parts(
+    pts: _Points,
+    model: RobotModel,
+    layout: str,
+    method: str,
+    head_mode: str,
+    solver: str,
+    times: F64,
+    p: dict[str, Any],
+) -> tuple[
+    dict[Literal["L", "R"], _armstage.ArmResult],
+    tuple[F64, list[str | None]],
+    tuple[F64, str, list[str | None]],
+]:
+    """Both arms, the head and the hands; the arms on two threads for long sequences, while
+    this thread does the head and the hands. The results are the same either way."""
+
+    def arm(side: Literal["L", "R"]) -> _armstage.ArmResult:
+        return _armstage.arm(
+            pts[f"{side}Shoulder"], pts[f"{side}Elbow"], pts[f"{side}Wrist"],
+            side, model, method, solver, times, p,
+        )  # fmt: skip
+
+    sides: tuple[Literal["L"], Literal["R"]] = ("L", "R")
+    for name in ("Shoulder", "Elbow", "Wrist"):  # converted here, not raced for on the threads
+        for side in sides:
+            pts[f"{side}{name}"]
+    if times.shape[0] >= _THREADED_FRAMES and stage_threads() > 1:
+        with ThreadPoolExecutor(2) as pool:
+            jobs = {side: pool.submit(arm, side) for side in sides}
+            head_q = _head(pts, model, head_mode, p)
+            hands_q = _hands(pts, model, layout, p)
+            res = {side: job.result() for side, job in jobs.items()}
+    else:
+        head_q = _head(pts, model, head_mode, p)
+        res = {side: arm(side) for side in sides}
+        hands_q = _hands(pts, model, layout, p)
+    return res, head_q, hands_q
 
 
 def retarget(
@@ -345,22 +388,11 @@ def retarget(
                 field=name,
             )
     times = np.asarray(seq.times, dtype=np.float64)
-    head_q = _head(pts, model, head, p)
-    res = {
-        side: _armstage.arm(
-            pts[f"{side}Shoulder"],
-            pts[f"{side}Elbow"],
-            pts[f"{side}Wrist"],
-            side,
-            model,
-            method,
-            solver,
-            times,
-            p,
-        )
-        for side in ("L", "R")
-    }
-    hands_q, hands_mode = _hands(pts, model, seq.layout, p)
+    res, (head_q, head_w), (hands_q, hands_mode, hands_w) = _solve_parts(
+        pts, model, seq.layout, method, head, solver, times, p
+    )
+    # the warnings about missing points, in a fixed order whichever thread found them
+    _armstage.warn_all([*head_w, res["L"].warning, res["R"].warning, *hands_w], stacklevel=2)
     q = np.concatenate(
         [head_q, res["L"].q, hands_q[:, 0:2], res["R"].q, hands_q[:, 2:4]], axis=1
     )  # HeadYaw, HeadPitch, L arm, LWristYaw, LHand, R arm, RWristYaw, RHand

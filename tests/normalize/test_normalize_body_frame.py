@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -170,3 +171,36 @@ def test_normalize_masks_inside_the_body_frame_step_with_the_same_result() -> No
     assert np.array_equal(out.times, ref.times) and np.array_equal(out.segments, ref.segments)
     assert out.provenance == ref.provenance
     assert [str(w.message) for w in got] == [str(w.message) for w in want]
+
+
+def test_two_threads_give_the_one_thread_result_bit_for_bit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Long recordings are rotated in two halves on two threads: the same bits, masked points and
+    torso-less frames included, as one thread."""
+    from gesturedata.normalize import body_frame
+
+    t = np.arange(901) / 30.0  # odd: the halves differ in length
+    rng = np.random.default_rng(3)
+    cam = camera_from_body(body_motion(t)) + rng.normal(0, 0.003, (t.size, 67, 3))
+    seq = make_seq(cam, t)
+    cam32 = seq.points.copy()
+    cam32[100:110, _idx("LHip")] = np.nan  # frames without a hip midpoint fall back to MidHip
+    cam32[200:205, _idx("MidHip")] = np.nan
+    cam32[200:205, _idx("LHip")] = np.nan  # no hip at all: frames without a body frame
+    seq = dataclasses.replace(seq, points=cam32)
+    low = rng.random((t.size, 67)) < 0.05
+    monkeypatch.setattr(body_frame, "_THREADED_VALUES", 0)
+    results = []
+    for threads in (1, 2):
+        monkeypatch.setattr(body_frame, "stage_threads", lambda threads=threads: threads)
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            out = body_frame.masked_body_frame(seq, low)
+        results.append((out, [str(w.message) for w in record]))
+    (one, w1), (two, w2) = results
+    assert w1 == w2 and any("frames without torso points" in m for m in w1)
+    assert one.provenance == two.provenance
+    np.testing.assert_array_equal(one.points.view(np.uint32), two.points.view(np.uint32))
+    assert one.provenance.steps[-1]["missing_torso_frames"] >= 5
+    assert np.isnan(one.points[low]).all() and np.isnan(one.points[200:205]).all()

@@ -252,3 +252,33 @@ def test_losing_one_ear_does_not_turn_the_head() -> None:
     yaw, _, valid = head_angles_3d(nose, lear, rear)
     assert valid.tolist() == [True, True, False, True]
     assert np.allclose(yaw[valid], 0.0)
+
+
+def test_arms_on_two_threads_give_the_one_thread_result(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Long sequences solve the two arms on threads: the same joints, provenance and warnings,
+    in the same order, as solving them in turn."""
+    from gesturedata.retarget import core
+
+    _, seq = _seq(n=600, layout="BODY_25+HANDS", seed=5)
+    bad = _with_points(seq, "LElbow", slice(40, 50))
+    bad = _with_points(bad, "RWrist", slice(300, 303))
+    bad = _with_points(bad, "Nose", slice(10, 12))
+    monkeypatch.setattr(core, "_THREADED_FRAMES", 0)
+    results = []
+    for threads in (1, 2):
+        monkeypatch.setattr(core, "stage_threads", lambda threads=threads: threads)
+        with pytest.warns(GestureDataWarning) as record:
+            traj = retarget(bad)
+        results.append((traj, [str(w.message) for w in record], [w.filename for w in record]))
+    (one, m1, f1), (two, m2, f2) = results
+    assert m1 == m2
+    # head, left arm, right arm, then the hands (these synthetic points have no fingers)
+    assert [m.split(" missing")[0] for m in m1[:3]] == [
+        "retarget: head points (Nose, ears)",
+        "retarget: L arm points (Shoulder, Elbow, Wrist)",
+        "retarget: R arm points (Shoulder, Elbow, Wrist)",
+    ]
+    assert len(m1) == 7 and all("hand points" in m for m in m1[3:])
+    assert set(f1) == set(f2) == {__file__}  # the warnings point at the caller of retarget
+    np.testing.assert_array_equal(one.q, two.q)
+    assert one.provenance == two.provenance

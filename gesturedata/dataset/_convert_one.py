@@ -6,7 +6,9 @@ frozen dataclass and :func:`convert_task` a module-level function.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -57,6 +59,24 @@ def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
     }
 
 
+@contextlib.contextmanager
+def _trial_file_digest(p: Path) -> Iterator[Future[str] | None]:
+    """The :func:`source_sha256` of a MediaPipe trial file ``p``, computed in a thread while the
+    block converts it (hashlib releases the GIL): the trial's reader hashes the whole trial, not
+    ``p``. None for other inputs, whose reader's digest is of ``p`` itself."""
+    from gesturedata.ingest._mediapipe import trial_prefix
+    from gesturedata.ingest._read import source_sha256
+
+    if not (p.is_file() and trial_prefix(p) is not None):
+        yield None
+        return
+    pool = ThreadPoolExecutor(1, thread_name_prefix="gesturedata-sha256")
+    try:
+        yield pool.submit(source_sha256, p)
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
 def convert_one(
     path: str | Path, opts: ConvertOptions
 ) -> tuple[JointTrajectory, Any, dict[str, Any]]:
@@ -71,6 +91,7 @@ def convert_one(
     from gesturedata.trajectory import resample_trajectory, select_joints
 
     p = Path(path)
+    digest: str | None = None  # the sha256 of ``p``, when known before the end
     robot = get_robot(opts.robot)
     joints = tuple(robot.unit_joints)
     if p.is_file() and p.suffix.lower() in ANIMATION_SUFFIXES:
@@ -92,15 +113,20 @@ def convert_one(
     else:
         from gesturedata.pipeline import recording_to_trajectory
 
-        res = recording_to_trajectory(
-            p,
-            topic=opts.topic,
-            fps=opts.fps,
-            robot=opts.robot,
-            rate_hz=opts.rate_hz,
-            mirror=opts.mirror,
-            read_options=dict(opts.read_options),
-        )
+        with _trial_file_digest(p) as trial_digest:
+            res = recording_to_trajectory(
+                p,
+                topic=opts.topic,
+                fps=opts.fps,
+                robot=opts.robot,
+                rate_hz=opts.rate_hz,
+                mirror=opts.mirror,
+                read_options=dict(opts.read_options),
+            )
+            digest = trial_digest.result() if trial_digest is not None else None
+        prov = (res.keypoints if res.keypoints is not None else res.trajectory).provenance
+        if digest is None and prov.sha256 and prov.file == str(p):
+            digest = prov.sha256  # the reader hashed this very path: not twice
         traj = select_joints(res.trajectory, joints, fill=_rest_pose(joints))
         keypoints = res.keypoints
         raw, rec = res.raw, res.recording
@@ -123,7 +149,7 @@ def convert_one(
     # by its prefix, which is no file: then the digest of the trial's files)
     from gesturedata.ingest._read import source_sha256
 
-    source["sha256"] = source_sha256(p)
+    source["sha256"] = digest if digest is not None else source_sha256(p)
     source["path"] = str(p.resolve())
     return traj, keypoints, source
 

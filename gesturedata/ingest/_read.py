@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -92,17 +93,13 @@ def read(
     if fmt == "mediapipe_csv":
         return read_mediapipe(p)
     source = open_source(p, fmt, salvage=salvage)
-    # the input's sha256 (provenance) is computed in a thread while the messages are decoded:
-    # hashlib and file reads release the GIL, so on a second core it costs no wall time
-    pool = ThreadPoolExecutor(1, thread_name_prefix="gesturedata-sha256")
-    token = _HASHING.set((source.path, pool.submit(source_sha256, source.path)))
     try:
-        return _read_container(
-            source, str(path), topic, salvage, depth_topic, camera_info_topic, joint_states_topic
-        )
+        with _hashing(source.path):
+            return _read_container(
+                source, str(path), topic, salvage, depth_topic, camera_info_topic,
+                joint_states_topic,
+            )  # fmt: skip
     finally:
-        _HASHING.reset(token)
-        pool.shutdown(wait=False, cancel_futures=True)
         close = getattr(source, "close", None)
         if close is not None:
             close()
@@ -111,13 +108,16 @@ def read(
 @reader_boundary
 def read_mediapipe(path: Path, *, world: bool = True) -> Recording:
     """A MediaPipe CSV trial as a Recording (see :func:`gesturedata.ingest.read_mediapipe`)."""
-    from gesturedata.ingest._mediapipe import read_mediapipe_trial
+    from gesturedata.ingest._mediapipe import read_mediapipe_trial, trial_prefix
 
-    stacked, space, prefix = read_mediapipe_trial(path, world=world)
-    frame = "mediapipe_world" if space == "metric" else ""
-    people, counts = _people(
-        stacked, path, None, "MEDIAPIPE_33+HANDS", space, frame, "column", "rows", sha_of=prefix
-    )
+    named = trial_prefix(path)
+    with _hashing(named) if named is not None else contextlib.nullcontext():
+        stacked, space, prefix = read_mediapipe_trial(path, world=world)
+        frame = "mediapipe_world" if space == "metric" else ""
+        people, counts = _people(
+            stacked, path, None, "MEDIAPIPE_33+HANDS", space, frame, "column", "rows",
+            sha_of=prefix,
+        )  # fmt: skip
     return Recording(str(path), "mediapipe_csv", people=people, counts=counts)
 
 
@@ -360,7 +360,22 @@ def source_sha256(path: Path) -> str:
 
 
 _HASHING: ContextVar[tuple[Path, Future[str]] | None] = ContextVar("_HASHING", default=None)
-"""The container being read and its sha256 being computed in a thread (set by :func:`read`)."""
+"""The recording being read and its sha256 being computed in a thread (set by :func:`_hashing`)."""
+
+
+@contextlib.contextmanager
+def _hashing(path: Path) -> Iterator[None]:
+    """Compute the :func:`source_sha256` of ``path`` (provenance) in a thread while the block
+    reads it; :func:`_sha` of that path inside the block waits for it. hashlib and file reads
+    release the GIL, so on a second core the digest costs no wall time. A digest not asked for
+    (the block raised early) is cancelled or left to finish on its own."""
+    pool = ThreadPoolExecutor(1, thread_name_prefix="gesturedata-sha256")
+    token = _HASHING.set((path, pool.submit(source_sha256, path)))
+    try:
+        yield
+    finally:
+        _HASHING.reset(token)
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _sha(path: Path) -> str:

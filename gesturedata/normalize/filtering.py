@@ -36,6 +36,18 @@ def default_cutoff_hz(rate_hz: float) -> float:
     return float(min(DEFAULT_CUTOFF_HZ, 0.4 * rate_hz))
 
 
+_TASK_VALUES = 1 << 21
+"""With several threads, a segment of more values than this is filtered in groups of points of
+about this many values each (a whole hour in one segment would otherwise use one thread)."""
+
+
+def _points_per_task(n: int, k: int, d: int, threads: int) -> int:
+    """Points per filtering task of a segment of ``n`` frames of ``k`` points of ``d`` values."""
+    if threads <= 1 or n * k * d <= _TASK_VALUES:
+        return k
+    return max(1, -(-k // -(-(n * k * d) // _TASK_VALUES)))
+
+
 def _check_rate(rate_hz: float, name: str) -> None:
     if not (np.isfinite(rate_hz) and rate_hz > 0):
         raise NormalizeError(
@@ -124,37 +136,49 @@ def lowpass(
         zi = signal.sosfilt_zi(sos)
         default_pad = 3 * (2 * len(sos) + 1)
 
-    def one(bounds: tuple[int, int]) -> int:
-        """Filter the rows of one segment into ``pts``; 1 when it is left unfiltered."""
-        lo, hi = bounds
-        n = hi - lo
-        block = src[lo:hi]
+    def one(task: tuple[int, int, int, int]) -> int:
+        """Filter the rows ``lo:hi`` of one segment, points ``k0:k1``, into ``pts``; 1 when the
+        segment is left unfiltered (counted by its first task)."""
+        lo, hi, k0, k1 = task
+        n, c0, c1 = hi - lo, k0 * d, k1 * d
+        block = src[lo:hi, c0:c1]
         first, last = np.searchsorted(frames, [lo, hi])
-        if last > first:  # a copy of the segment with its holes bridged
-            block = block.copy()
-            block.reshape(n, k, d)[frames[first:last] - lo, cols[first:last]] = values[first:last]
+        if last > first:  # a copy of the block with its holes bridged
+            fr, co, va = frames[first:last], cols[first:last], values[first:last]
+            mine = (co >= k0) & (co < k1)
+            if mine.any():
+                block = block.copy()
+                block.reshape(n, k1 - k0, d)[fr[mine] - lo, co[mine] - k0] = va[mine]
+        unfiltered = int((sos is None or n < 4) and k0 == 0)
         keep = np.flatnonzero(~np.isnan(block[0]))
         if sos is None or n < 4 or keep.size == 0:
-            pts[lo:hi] = block
-            return int(sos is None or n < 4)
+            pts[lo:hi, c0:c1] = block
+            return unfiltered
         every = keep.size == block.shape[1]
         filt = _filtfilt(sos, zi, block if every else block[:, keep], min(default_pad, n - 1))
         if every:
-            pts[lo:hi] = filt
+            pts[lo:hi, c0:c1] = filt
         else:
-            pts[lo:hi] = block
-            pts[lo:hi, keep] = filt
+            pts[lo:hi, c0:c1] = block
+            pts[lo:hi, c0 + keep] = filt
         return 0
 
-    # segments write disjoint rows, each the same values whichever thread filters it; sosfilt
+    # segments, and long segments' groups of points, write disjoint parts of ``pts``, each the
+    # same values whichever thread filters it (each column is filtered on its own); sosfilt
     # releases the GIL, so a second core halves the filter's wall time on long recordings
     bounds = list(segment_bounds(seg))
-    threads = stage_threads() if src.size >= _THREADED_VALUES and len(bounds) > 1 else 1
-    if threads > 1:
+    threads = stage_threads() if src.size >= _THREADED_VALUES else 1
+    tasks = [
+        (lo, hi, k0, min(k0 + step, k))
+        for lo, hi in bounds
+        for step in [_points_per_task(hi - lo, k, d, threads)]
+        for k0 in range(0, k, step)
+    ]
+    if threads > 1 and len(tasks) > 1:
         with ThreadPoolExecutor(threads) as pool:
-            unfiltered = sum(pool.map(one, bounds))
+            unfiltered = sum(pool.map(one, tasks))
     else:
-        unfiltered = sum(map(one, bounds))
+        unfiltered = sum(map(one, tasks))
     points = pts.reshape(t, k, d)
     pts.reshape(t * k, d)[np.flatnonzero(missing)] = np.nan  # flat rows: fastest
     return replace(

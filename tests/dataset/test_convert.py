@@ -183,3 +183,32 @@ def test_moving_only_keeps_moving_stretches(animations, tmp_path):
     assert ds.manifest["params"]["moving_only"] is True
     steps = [s["step"] for s in ds.manifest["recordings"][0]["steps"]]
     assert "moving_segments" in steps
+
+
+def test_recorded_digests_are_of_the_inputs_as_given(demo_recordings, shared_data, tmp_path):
+    """Each source's ``sha256`` is the digest of the path given (the reader's digest is reused
+    where it is of that path, a MediaPipe trial file is hashed on its own) and a trial's
+    ``content_sha256`` covers all of its files: checked against hashlib directly."""
+    import hashlib
+
+    def file_sha(p: Path) -> str:
+        return hashlib.sha256(p.read_bytes()).hexdigest()
+
+    trial = sorted((shared_data / "keypoints" / "mediapipe_flesh").glob("*_body_world.csv"))[0]
+    prefix = str(trial)[: -len("_body_world.csv")]
+    inputs = [
+        demo_recordings / "speaker_a.mcap",
+        demo_recordings / "speaker_b.bag",
+        trial,
+    ]
+    summary = convert(inputs, tmp_path / "ds", jobs=1)
+    assert not summary.failures
+    sources = {Path(s["path"]).name: s for s in read_dataset(tmp_path / "ds").manifest["sources"]}
+    for p in inputs:
+        assert sources[p.name]["sha256"] == file_sha(p), p
+    suffixes = ("_body_world.csv", "_hands_world.csv", "_body.csv", "_hands.csv")  # its order
+    h = hashlib.sha256()
+    for suffix in suffixes:
+        if Path(prefix + suffix).is_file():
+            h.update(file_sha(Path(prefix + suffix)).encode())
+    assert sources[trial.name]["content_sha256"] == h.hexdigest() != file_sha(trial)

@@ -167,6 +167,42 @@ def test_lowpass_in_threads_equals_one_thread_bit_for_bit(monkeypatch: pytest.Mo
     np.testing.assert_array_equal(one.points.view(np.uint32), two.points.view(np.uint32))
 
 
+def test_one_long_segment_in_groups_of_points_equals_one_thread(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A segment of more than ``_TASK_VALUES`` values is filtered in groups of points on two
+    threads: the same bits as one thread (holes in one group, a point missing throughout in
+    another, a short second segment)."""
+    from gesturedata.normalize import filtering
+
+    rng = np.random.default_rng(5)
+    n = 2000
+    t = np.arange(n) / FS
+    seq = _seq_from_columns(rng.normal(0, 1, n), t)
+    pts = seq.points + rng.normal(0, 0.01, seq.points.shape).astype(np.float32)
+    pts[300:310, 2] = np.nan
+    pts[:1990, 9] = np.nan  # missing in the whole first segment
+    seg = (np.arange(n) >= 1990).astype(np.int32)
+    seq = replace(seq, points=pts, segments=seg)
+    monkeypatch.setattr(filtering, "_THREADED_VALUES", 0)
+    monkeypatch.setattr(filtering, "_TASK_VALUES", 3 * 2000 * 4)  # about four points a task
+    assert filtering._points_per_task(1990, seq.points.shape[1], 3, 2) < seq.points.shape[1]
+    monkeypatch.setattr(filtering, "stage_threads", lambda: 1)
+    one = lowpass(seq, cutoff_hz=4.0)
+    monkeypatch.setattr(filtering, "stage_threads", lambda: 2)
+    two = lowpass(seq, cutoff_hz=4.0)
+    assert one.provenance == two.provenance
+    np.testing.assert_array_equal(one.points.view(np.uint32), two.points.view(np.uint32))
+    ref = signal.sosfiltfilt(
+        signal.butter(4, 4.0, fs=FS, output="sos"),
+        seq.points[:1990, 0].astype(np.float64),
+        axis=0,
+        padlen=15,
+    )
+    np.testing.assert_array_equal(two.points[:1990, 0], ref.astype(np.float32))
+    assert np.isnan(two.points[:1990, 9]).all()
+
+
 def test_stage_threads_is_one_in_a_pool_worker() -> None:
     import concurrent.futures as cf
     import multiprocessing

@@ -115,10 +115,22 @@ class McapSource:
             cross_check(self.path, out, self._stated)
         return out
 
-    def batches(self, topic: str) -> Iterator[RawBatch]:
-        """Raw messages of ``topic`` in batches of about :data:`BATCH_BYTES`, file order."""
+    def batches(self, topic: str, part: tuple[int, int] | None = None) -> Iterator[RawBatch]:
+        """Raw messages of ``topic`` in batches of about :data:`BATCH_BYTES`, file order.
+        ``part=(i, n)``: only the ``i``-th of ``n`` runs of consecutive indexed chunks (one file
+        with a summary only, see :meth:`indexed_chunks`)."""
+        if part is not None:
+            yield from self._files[0].batches(topic, part)
+            return
         for f in self._files:
             yield from f.batches(topic)
+
+    def indexed_chunks(self, topic: str) -> int:
+        """Indexed chunks that may hold ``topic`` when this is one file with a summary (which
+        ``batches(topic, part)`` splits), else 0."""
+        if len(self._files) != 1 or self._files[0]._summary is None:
+            return 0
+        return len(self._files[0].wanted_chunks(self._files[0]._channel_ids(topic)))
 
     def decoder(self, topic: str) -> GenericDecoder:
         """Generic decoder for ``topic``: mcap_ros2 from the embedded schema, or JSON."""
@@ -322,12 +334,14 @@ class _McapFile:
     def _channel_ids(self, topic: str) -> set[int]:
         return {cid for cid, (t, _, _) in self.channels.items() if t == topic}
 
-    def batches(self, topic: str) -> Iterator[RawBatch]:
+    def batches(self, topic: str, part: tuple[int, int] | None = None) -> Iterator[RawBatch]:
         ids = self._channel_ids(topic)
         if not ids:
             return
         batch = RawBatch()
         if self._summary is None:
+            if part is not None:
+                raise ValueError("only an indexed MCAP file is read in parts")
             for _, log_ns, data in self._linear(ids):
                 batch.log_ns.append(log_ns)
                 batch.data.append(data)
@@ -336,21 +350,31 @@ class _McapFile:
                     yield batch
                     batch = RawBatch()
         else:
-            for times, datas in self._chunk_messages(ids):
+            for times, datas in self._chunk_messages(ids, part):
                 full, batch = fill(batch, times, datas, BATCH_BYTES)
                 yield from full
         if batch.data:
             yield batch
 
-    def _chunk_messages(self, ids: set[int]) -> Iterator[tuple[list[int], list[bytes]]]:
-        """Per indexed chunk (summary order) that may hold ``ids``: its messages of ``ids``.
-        The next chunk is read and decompressed in a thread meanwhile (see
-        :func:`~gesturedata.ingest._mcap_batches.ahead`)."""
-        wanted = [
+    def wanted_chunks(self, ids: set[int]) -> list[Any]:
+        """The chunk indexes (summary order) of chunks that may hold ``ids``."""
+        return [
             ci
             for ci in self._summary.chunk_indexes
             if not ci.message_index_offsets or ids.intersection(ci.message_index_offsets)
         ]
+
+    def _chunk_messages(
+        self, ids: set[int], part: tuple[int, int] | None = None
+    ) -> Iterator[tuple[list[int], list[bytes]]]:
+        """Per indexed chunk (summary order) that may hold ``ids``: its messages of ``ids``
+        (``part=(i, n)``: of the ``i``-th of ``n`` runs of those chunks only). The next chunk is
+        read and decompressed in a thread meanwhile (see
+        :func:`~gesturedata.ingest._mcap_batches.ahead`)."""
+        wanted = self.wanted_chunks(ids)
+        if part is not None:
+            i, n = part
+            wanted = wanted[i * len(wanted) // n : (i + 1) * len(wanted) // n]
         for ci, chunk in ahead(wanted, lambda ci: self._chunk_records(ci.chunk_start_offset)):
             try:
                 data, base = chunk()

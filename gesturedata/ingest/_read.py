@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import warnings
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -16,7 +17,7 @@ from gesturedata._files import sha256_path
 from gesturedata._reader_boundary import reader_boundary
 from gesturedata._reader_limits import bounded_capacity, path_bytes
 from gesturedata.errors import DroppedFramesWarning, IngestError
-from gesturedata.ingest import _pick
+from gesturedata.ingest import _pick, _split_read
 from gesturedata.ingest._assemble import PeopleAccumulator, Stacked, choose_times, order_frames
 from gesturedata.ingest._common import KEYPOINTS_SCHEMA, Source, TopicStats
 from gesturedata.ingest._generic import WrongPointCountError
@@ -94,7 +95,8 @@ def read(
         return read_mediapipe(p)
     source = open_source(p, fmt, salvage=salvage)
     try:
-        with _hashing(source.path):
+        # the digest starts once the reader knows whether it forks (see _read_container)
+        with _hashing(source.path, deferred=True):
             return _read_container(
                 source, str(path), topic, salvage, depth_topic, camera_info_topic,
                 joint_states_topic,
@@ -137,6 +139,8 @@ def _read_container(
         raise _pick.no_keypoints_error(source.path, stats)
     counts: dict[str, int] = {}
     people = None
+    if not (kp and _split_read.may_split(source, kp, salvage)):
+        start_hashing()  # else once the two-process read has forked
     if kp:
         people, counts = _read_people(source, kp, salvage)
     depth_t = _pick.aux_topic(source.path, stats, depth_topic, "depth")
@@ -171,11 +175,6 @@ def _messages(source: Source, topic: str) -> Iterator[Any]:
 def _read_people(
     source: Source, topics: list[TopicStats], salvage: bool
 ) -> tuple[PeopleSequence, dict[str, int]]:
-    from gesturedata.ingest._fastdecode import decode_openpose, decode_skeleton2d
-    from gesturedata.ingest._jsonkp import JsonKeypointError
-    from gesturedata.ingest._jsonkp_fast import SkeletonDecoder
-    from gesturedata.ingest._jsonkp_parts import Parts
-
     msgtype = topics[0].msgtype
     empty = 0
     meta: dict[str, Any] = {"layout": "BODY_25+HANDS", "space": "pixel", "frame_id": ""}
@@ -183,82 +182,24 @@ def _read_people(
         meta = {"layout": "COCO_18", "space": "normalized", "frame_id": ""}
     k = 67 if msgtype == OPENPOSE_HUMAN_LIST else 18
     parts: list[Stacked] = []
-    _nbytes = path_bytes(source.path)
     for st in topics:
-        acc: PeopleAccumulator | None = None
-        decode = source.decoder(st.name)
-        json_batch = SkeletonDecoder(decode)
-        seen = 0
-        for batch in source.batches(st.name):
-            data = batch.data
-            try:
-                log_ns = np.asarray(batch.log_ns, np.int64)
-            except OverflowError:
-                raise IngestError(
-                    f"{source.path}: a message on {st.name} has a log time past 2^63 ns (year "
-                    "2262); the recording is damaged",
-                    path=source.path,
-                    field=st.name,
-                ) from None
-            if any(len(b) == 0 for b in data):
-                if not salvage:
-                    i = seen + next(i for i, b in enumerate(data) if len(b) == 0)
-                    raise IngestError(
-                        f"{source.path}: message {i} on {st.name} is empty (0 bytes); the "
-                        "recording is damaged. Pass salvage=True (--salvage) to skip such messages",
-                        path=source.path,
-                        field=st.name,
-                    )
-                keep = [i for i, b in enumerate(data) if len(b) > 0]
-                empty += len(data) - len(keep)
-                data, log_ns = [data[i] for i in keep], log_ns[keep]
-            json_parts: Parts | None = None
-            try:
-                if msgtype == OPENPOSE_HUMAN_LIST:
-                    values, stamps, people = decode_openpose(data, st.encoding, decode)
-                elif msgtype == SKELETON_2D:
-                    values, stamps, people = decode_skeleton2d(data, st.encoding, decode)
-                else:
-                    json_parts = json_batch.decode_parts(data, seen)
-                    meta1 = json_parts.meta
-                    if acc is None:
-                        meta, k = meta1, meta1["k"]
-                    elif (meta1["layout"], meta1["space"], meta1["d"]) != (
-                        meta["layout"],
-                        meta["space"],
-                        meta["d"],
-                    ):
-                        raise JsonKeypointError(
-                            f"from message {seen} on, layout {meta1['layout']} / space "
-                            f"{meta1['space']} / {meta1['d']}-D points, earlier "
-                            f"{meta['layout']} / {meta['space']} / {meta['d']}-D; one channel "
-                            "must keep one layout"
-                        )
-            except (WrongPointCountError, JsonKeypointError) as err:
-                raise IngestError(
-                    f"{source.path}: {st.name} ({msgtype}): {err}; this reader needs the layout's "
-                    "full point count (BODY_25 + 2 x 21 hand points for OpenPose)",
-                    path=source.path,
-                    field=st.name,
-                ) from err
-            if acc is None:
-                d = meta.get("d", 2) if msgtype == KEYPOINTS_SCHEMA else 2
-                # the count comes from the file (index or Statistics): never more slots than
-                # its bytes can hold at the smallest message record
-                acc = PeopleAccumulator(k, d, capacity=bounded_capacity(st.count, _nbytes, 64))
-            if json_parts is not None:
-                json_parts.add_to(acc, log_ns)
-            else:
-                acc.add(values, people, stamps, log_ns)
-            seen += len(data)
-        if acc is None or acc.n == 0:
+        got = None
+        if _split_read.may_split(source, topics, salvage):
+            read_part = functools.partial(_read_topic, source, st, salvage, meta, k)
+            got = _split_read.read_in_two(source, st, read_part, start_hashing)
+        start_hashing()
+        if got is None:  # one process (or the two-process read found something to report)
+            got = _read_topic(source, st, salvage, meta, k, None)
+        stacked_st, meta, k, empty_st = got
+        empty += empty_st
+        if stacked_st is None:
             raise IngestError(
                 f"{source.path}: keypoint topic {st.name} has no messages; record again or pick "
                 "another topic",
                 path=source.path,
                 field=st.name,
             )
-        parts.append(acc.finish())
+        parts.append(stacked_st)
     stacked = parts[0] if len(parts) == 1 else _merge_slots(parts)
     name = topics[0].name if len(topics) == 1 else _pick.group_name(topics)
     seq, counts = _people(
@@ -278,6 +219,101 @@ def _read_people(
     if empty:
         counts["empty_messages"] = empty
     return seq, counts
+
+
+def _read_topic(
+    source: Source,
+    st: TopicStats,
+    salvage: bool,
+    meta: dict[str, Any],
+    k: int,
+    part: tuple[int, int] | None,
+) -> tuple[Stacked | None, dict[str, Any], int, int]:
+    """One keypoint topic's messages (``part``: see :meth:`McapSource.batches`) decoded into
+    arrays: (the stacked arrays or None without messages, the channel's meta and point count,
+    the empty messages skipped). ``meta`` and ``k`` are the defaults of the message type."""
+    from gesturedata.ingest._fastdecode import decode_openpose, decode_skeleton2d
+    from gesturedata.ingest._jsonkp import JsonKeypointError
+    from gesturedata.ingest._jsonkp_fast import SkeletonDecoder
+    from gesturedata.ingest._jsonkp_parts import Parts
+    from gesturedata.ingest._mcap import McapSource
+
+    msgtype, empty = st.msgtype, 0
+    if part is None:
+        batches = source.batches(st.name)
+    else:
+        assert isinstance(source, McapSource)
+        batches = source.batches(st.name, part)
+    _nbytes = path_bytes(source.path)
+    acc: PeopleAccumulator | None = None
+    decode = source.decoder(st.name)
+    json_batch = SkeletonDecoder(decode)
+    seen = 0
+    for batch in batches:
+        data = batch.data
+        try:
+            log_ns = np.asarray(batch.log_ns, np.int64)
+        except OverflowError:
+            raise IngestError(
+                f"{source.path}: a message on {st.name} has a log time past 2^63 ns (year "
+                "2262); the recording is damaged",
+                path=source.path,
+                field=st.name,
+            ) from None
+        if any(len(b) == 0 for b in data):
+            if not salvage:
+                i = seen + next(i for i, b in enumerate(data) if len(b) == 0)
+                raise IngestError(
+                    f"{source.path}: message {i} on {st.name} is empty (0 bytes); the "
+                    "recording is damaged. Pass salvage=True (--salvage) to skip such messages",
+                    path=source.path,
+                    field=st.name,
+                )
+            keep = [i for i, b in enumerate(data) if len(b) > 0]
+            empty += len(data) - len(keep)
+            data, log_ns = [data[i] for i in keep], log_ns[keep]
+        json_parts: Parts | None = None
+        try:
+            if msgtype == OPENPOSE_HUMAN_LIST:
+                values, stamps, people = decode_openpose(data, st.encoding, decode)
+            elif msgtype == SKELETON_2D:
+                values, stamps, people = decode_skeleton2d(data, st.encoding, decode)
+            else:
+                json_parts = json_batch.decode_parts(data, seen)
+                meta1 = json_parts.meta
+                if acc is None:
+                    meta, k = meta1, meta1["k"]
+                elif (meta1["layout"], meta1["space"], meta1["d"]) != (
+                    meta["layout"],
+                    meta["space"],
+                    meta["d"],
+                ):
+                    raise JsonKeypointError(
+                        f"from message {seen} on, layout {meta1['layout']} / space "
+                        f"{meta1['space']} / {meta1['d']}-D points, earlier "
+                        f"{meta['layout']} / {meta['space']} / {meta['d']}-D; one channel "
+                        "must keep one layout"
+                    )
+        except (WrongPointCountError, JsonKeypointError) as err:
+            raise IngestError(
+                f"{source.path}: {st.name} ({msgtype}): {err}; this reader needs the layout's "
+                "full point count (BODY_25 + 2 x 21 hand points for OpenPose)",
+                path=source.path,
+                field=st.name,
+            ) from err
+        if acc is None:
+            d = meta.get("d", 2) if msgtype == KEYPOINTS_SCHEMA else 2
+            # the count comes from the file (index or Statistics): never more slots than
+            # its bytes can hold at the smallest message record
+            acc = PeopleAccumulator(k, d, capacity=bounded_capacity(st.count, _nbytes, 64))
+        if json_parts is not None:
+            json_parts.add_to(acc, log_ns)
+        else:
+            acc.add(values, people, stamps, log_ns)
+        seen += len(data)
+    if acc is None or acc.n == 0:
+        return None, meta, k, empty
+    return acc.finish(), meta, k, empty
 
 
 def _merge_slots(parts: list[Stacked]) -> Stacked:
@@ -359,31 +395,63 @@ def source_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-_HASHING: ContextVar[tuple[Path, Future[str]] | None] = ContextVar("_HASHING", default=None)
+_HASHING: ContextVar[_Digest | None] = ContextVar("_HASHING", default=None)
 """The recording being read and its sha256 being computed in a thread (set by :func:`_hashing`)."""
 
 
+class _Digest:
+    """The :func:`source_sha256` of one path, computed in a thread once started."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.pool = ThreadPoolExecutor(1, thread_name_prefix="gesturedata-sha256")
+        self.future: Future[str] | None = None
+
+    def start(self) -> None:
+        if self.future is None:
+            self.future = self.pool.submit(source_sha256, self.path)
+
+    def result(self) -> str:
+        self.start()
+        assert self.future is not None
+        return self.future.result()
+
+
 @contextlib.contextmanager
-def _hashing(path: Path) -> Iterator[None]:
+def _hashing(path: Path, *, deferred: bool = False) -> Iterator[None]:
     """Compute the :func:`source_sha256` of ``path`` (provenance) in a thread while the block
     reads it; :func:`_sha` of that path inside the block waits for it. hashlib and file reads
-    release the GIL, so on a second core the digest costs no wall time. A digest not asked for
-    (the block raised early) is cancelled or left to finish on its own."""
-    pool = ThreadPoolExecutor(1, thread_name_prefix="gesturedata-sha256")
-    token = _HASHING.set((path, pool.submit(source_sha256, path)))
+    release the GIL, so on a second core the digest costs no wall time. ``deferred``: the thread
+    starts at :func:`start_hashing` (or when the digest is asked for), so that a two-process
+    read can fork first (:mod:`gesturedata.ingest._split_read`). A digest not asked for (the
+    block raised early) is cancelled or left to finish on its own."""
+    digest = _Digest(path)
+    if not deferred:
+        digest.start()
+    token = _HASHING.set(digest)
     try:
         yield
     finally:
         _HASHING.reset(token)
-        pool.shutdown(wait=False, cancel_futures=True)
+        # a finished digest's thread is joined (no thread outlives the read: a later one may
+        # fork); one still running after an early error is left to finish on its own
+        done = digest.future is None or digest.future.done()
+        digest.pool.shutdown(wait=done, cancel_futures=True)
+
+
+def start_hashing() -> None:
+    """Start the digest of a deferred :func:`_hashing` block (nothing when there is none)."""
+    digest = _HASHING.get()
+    if digest is not None:
+        digest.start()
 
 
 def _sha(path: Path) -> str:
     """:func:`source_sha256` of ``path``: the one :func:`read` started in a thread when it is
     for this path, else computed now."""
     started = _HASHING.get()
-    if started is not None and started[0] == path:
-        return started[1].result()
+    if started is not None and started.path == path:
+        return started.result()
     return source_sha256(path)
 
 

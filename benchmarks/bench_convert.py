@@ -200,7 +200,7 @@ def main() -> bool:
             f"{max(wall - read_s, 0.0):.2f} s"
         )
 
-        # fresh processes for both, so each pays its own imports (the pool's in its forkserver)
+        # fresh processes for both, so each pays its own imports (the pool forks from the CLI)
         serial, _ = _cli_convert(shorts, tmp / "ds_serial", 1)
         parallel, doc = _cli_convert(shorts, tmp / "ds_parallel", 2)
         cpu = float(doc["cpu_s"])  # type: ignore[arg-type]

@@ -95,6 +95,18 @@ def _parts(path: Path) -> tuple[Any, Any, Any, int]:
     return scan, decode, assembly, decoder.fast_messages
 
 
+def _one_process_read(path: Path, read: Any) -> Any:
+    """``read(path)`` with the two-process read switched off (the same-run baseline)."""
+    from gesturedata.ingest import _split_read
+
+    may_split = _split_read.may_split
+    _split_read.may_split = lambda *a: False  # type: ignore[assignment]
+    try:
+        return read(path)
+    finally:
+        _split_read.may_split = may_split
+
+
 def main() -> bool:
     """Run the benchmark; print figures and ratios; False when a target is missed."""
     from gesturedata.dataset import convert
@@ -121,6 +133,7 @@ def main() -> bool:
         f"({n_fast} of {N_MSGS} messages by the fast path), assembly {assembly.show()}"
     )
     rec = timed(lambda: read(path))
+    rec_wall = rec.wall_s
     people = rec.value.people
     ok_count = people is not None and people.n_frames == N_MSGS
     ok_read = ok_count and rec.wall_s < TARGET_JSON_READ_S
@@ -133,6 +146,13 @@ def main() -> bool:
         f"{rec.cpu_s / (raw.cpu_s + parse.cpu_s):.2f}x)"
     )
     del rec
+    one = timed(lambda: _one_process_read(path, read))
+    print(
+        f"json_hour: read() decodes in two processes (gesturedata.ingest._split_read; the "
+        f"child's CPU time is not in the figure above); in one process it takes {one.show()}: "
+        f"two / one = {rec_wall / one.wall_s:.2f}"
+    )
+    del one
     with tempfile.TemporaryDirectory() as tmp:
         conv = timed(lambda: convert([path], Path(tmp) / "ds", jobs=1))
     ok_conv = conv.wall_s < TARGET_HOUR_S

@@ -34,6 +34,7 @@ __all__ = [
     "method_option",
     "nan_to_none",
     "progress",
+    "progress_bar",
     "quiet_option",
     "rate_option",
     "refuse_existing",
@@ -160,14 +161,26 @@ def nan_to_none(obj: Any) -> Any:
     return obj
 
 
+def progress_bar(**kwargs: Any) -> Any:
+    """A tqdm progress bar on stderr that leaves no line behind, with ``kwargs`` as for tqdm.
+
+    Without tqdm's monitor thread (``monitor_interval = 0``): the bars here are refreshed by
+    their updates, and a thread left running would keep a long MCAP channel from being read in
+    two processes (:mod:`gesturedata.ingest._split_read` forks only with no other thread)."""
+    from tqdm import tqdm
+
+    class _Bar(tqdm):  # type: ignore[misc]  # tqdm ships no types
+        monitor_interval = 0
+
+    return _Bar(**{"file": sys.stderr, "leave": False, **kwargs})
+
+
 def progress(
     items: Iterable[T], *, desc: str, total: int | None = None, quiet: bool = False
 ) -> Iterator[T]:
     """Iterate with a progress bar on stderr, silent when stderr is not a terminal or ``quiet``."""
-    from tqdm import tqdm
-
     disable = quiet or not sys.stderr.isatty()
-    yield from tqdm(items, desc=desc, total=total, disable=disable, file=sys.stderr, leave=False)
+    yield from progress_bar(iterable=items, desc=desc, total=total, disable=disable)
 
 
 def executor_options(fn: F) -> F:

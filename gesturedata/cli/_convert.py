@@ -14,6 +14,7 @@ from gesturedata.cli._common import (
     emit_json,
     executor_options,
     json_option,
+    progress_bar,
     quiet_option,
     rate_option,
     robot_option,
@@ -138,20 +139,16 @@ def command(
     into one dataset folder of units of movement, one task per file (locally, or on Ray with
     --executor ray). Warnings are summarised per file and in a table at the end (all of them in
     the manifest and with -v). Exit code 1 when any file failed (the others are converted)."""
-    from tqdm import tqdm
-
     from gesturedata.dataset.conversion import FileReport, convert
     from gesturedata.executors import get_executor
 
     inputs = list(paths) + (read_list(from_list) if from_list is not None else [])
     if not inputs:
         raise click.UsageError("give recordings as PATHS or with --from-list FILE")
-    bar = tqdm(
+    bar = progress_bar(
         total=len(inputs),
         desc="convert",
         unit="file",
-        file=sys.stderr,
-        leave=False,
         disable=quiet or as_json or not sys.stderr.isatty(),
     )
 

@@ -13,6 +13,7 @@ from gesturedata.cli._common import (
     executor_options,
     json_option,
     map_function,
+    progress_bar,
     quiet_option,
 )
 
@@ -25,9 +26,7 @@ def bar_factory(quiet: bool) -> Callable[[str, int], Callable[[int, int], None] 
     def make(desc: str, total: int) -> Callable[[int, int], None] | None:
         if quiet or not sys.stderr.isatty():
             return None
-        from tqdm import tqdm
-
-        bar = tqdm(desc=desc, total=total or None, file=sys.stderr, leave=False)
+        bar = progress_bar(desc=desc, total=total or None)
 
         def update(done: int, total_now: int) -> None:
             if total_now and bar.total != total_now:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -11,6 +12,7 @@ from gesturedata.cli._common import (
     emit_json,
     force_option,
     json_option,
+    progress_bar,
     quiet_option,
     refuse_existing,
 )
@@ -58,25 +60,21 @@ def command(
 ) -> None:
     """Train generator NAME on DATASET and write the model folder (model.json, the generator's
     files, loss.png for generators that log per-epoch curves)."""
-    from tqdm import tqdm
-
     from gesturedata.generators.base import parse_assignments
     from gesturedata.generators.train import read_model, train
 
     refuse_existing(out, force)
     params = parse_assignments(assignments)
-    bar: tqdm[None] | None = None
+    bar: Any = None
 
     def on_progress(done: int, total: int) -> None:
         nonlocal bar
         if bar is None:
-            bar = tqdm(
+            bar = progress_bar(
                 total=total,
                 desc=f"train {generator}",
                 unit="epoch",
-                file=sys.stderr,
                 disable=quiet or not sys.stderr.isatty(),
-                leave=False,
             )
         bar.update(done - bar.n)
 

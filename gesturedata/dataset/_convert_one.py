@@ -71,10 +71,11 @@ def _trial_file_digest(p: Path) -> Iterator[Future[str] | None]:
         yield None
         return
     pool = ThreadPoolExecutor(1, thread_name_prefix="gesturedata-sha256")
+    future = pool.submit(source_sha256, p)
     try:
-        yield pool.submit(source_sha256, p)
-    finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        yield future
+    finally:  # a finished digest's thread is joined; one still running after an error is not
+        pool.shutdown(wait=future.done(), cancel_futures=True)
 
 
 def convert_one(

@@ -158,3 +158,20 @@ def test_json_errors_are_one_document_with_the_usual_exit_codes(
     assert code == 2 and doc["kind"] == "MissingParameter" and doc["path"] is None
     code, out, err = _run(capsys, "inspect", str(bad))  # without --json: nothing on stdout
     assert code == 1 and out == "" and "error:" in err
+
+
+def test_progress_bars_start_no_thread(tmp_path: Path) -> None:
+    """An enabled bar draws and starts no monitor thread (tqdm's default starts one, which
+    would keep a long MCAP channel from being read in two processes)."""
+    import threading
+
+    from gesturedata.cli._common import progress_bar
+
+    before = {t.ident for t in threading.enumerate()}
+    with (tmp_path / "bar.txt").open("w") as out:
+        bar = progress_bar(total=3, desc="convert", file=out, disable=False, mininterval=0)
+        for _ in range(3):
+            bar.update(1)
+        bar.close()
+    assert "convert" in (tmp_path / "bar.txt").read_text()
+    assert {t.ident for t in threading.enumerate()} <= before

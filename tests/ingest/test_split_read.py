@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import random
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -22,8 +23,15 @@ from gesturedata.ingest import _split_read
 @pytest.fixture
 def splits(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Small files split (any message count, two chunks); returns a list that grows by one
-    for every two-process read that joined its halves."""
+    for every two-process read that joined its halves. Threads an earlier test left finishing
+    (a digest after an early error) are waited for: the read forks only with none running."""
     import gesturedata.ingest._mcap as mcap_module
+
+    for thread in threading.enumerate():
+        if thread is not threading.current_thread():
+            thread.join(timeout=10.0)
+    others = [t.name for t in threading.enumerate() if t is not threading.current_thread()]
+    assert not others, f"threads still running before the test: {others}"
 
     monkeypatch.setattr(mcap_module, "BATCH_BYTES", 4096)
     monkeypatch.setattr(_split_read, "MIN_MESSAGES", 1)

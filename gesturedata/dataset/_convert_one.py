@@ -187,10 +187,31 @@ def pipeline_defaults() -> dict[str, Any]:
     return {k: sig.parameters[k].default for k in keep if k in sig.parameters}
 
 
-def convert_task(task: tuple[str, ConvertOptions]) -> tuple[JointTrajectory, Any, dict[str, Any]]:
-    """Executor task: convert one file, ``task = (path, options)``; see :func:`convert_one`."""
-    path, opts = task
-    return convert_one(path, opts)
+def convert_task(
+    task: tuple[str, ConvertOptions, str, str],
+) -> tuple[JointTrajectory, Any, dict[str, Any], bytes]:
+    """Executor task: convert one file, ``task = (path, options, recording name, speaker)``.
+
+    Returns :func:`convert_one`'s ``(trajectory, keypoints, source)`` and the recording's frames
+    table encoded as parquet (:func:`~gesturedata.dataset._tables.frames_part`), keypoints
+    included: built here, in the worker, so the dataset writer (one process for all workers)
+    only stores it. The keypoints returned are the sequence without its frames (layout, person,
+    provenance), so their arrays are not sent back a second time."""
+    from gesturedata.dataset._tables import DatasetRecording, frames_part
+
+    path, opts, name, speaker = task
+    traj, keypoints, source = convert_one(path, opts)
+    part = frames_part(DatasetRecording(name, speaker, traj, keypoints))
+    if keypoints is not None:
+        segments = None if keypoints.segments is None else keypoints.segments[:0]
+        keypoints = replace(
+            keypoints,
+            times=keypoints.times[:0].copy(),
+            points=keypoints.points[:0].copy(),
+            confidence=keypoints.confidence[:0].copy(),
+            segments=segments if segments is None else segments.copy(),
+        )
+    return traj, keypoints, source, part
 
 
 def recording_names(paths: Sequence[Path]) -> list[str]:

@@ -64,8 +64,10 @@ class DatasetStream:
         self.n_units = 0
         self.clipped: dict[str, int] = {}
 
-    def add(self, rec: DatasetRecording) -> dict[str, Any]:
+    def add(self, rec: DatasetRecording, frames_part: bytes | None = None) -> dict[str, Any]:
         """Spill one recording; returns its manifest entry (frames, segments, units, ...).
+        ``frames_part``: the recording's frames table already encoded
+        (:func:`~gesturedata.dataset._tables.frames_part` of ``rec``), written as it is.
 
         Raises
         ------
@@ -96,7 +98,10 @@ class DatasetStream:
         k = len(self._frames)
         frames_path = self._spill / f"frames-{k:07d}.parquet"
         units_path = self._spill / f"units-{k:07d}.parquet"
-        frames_table(rec).write_parquet(frames_path)
+        if frames_part is None:
+            frames_table(rec).write_parquet(frames_path)
+        else:
+            frames_path.write_bytes(frames_part)
         ut = units_table(units)
         first = self.n_units
         ut = ut.with_columns(

@@ -23,6 +23,8 @@ __all__ = [
     "DATASET_FORMAT",
     "FILES",
     "DatasetRecording",
+    "frames_columns",
+    "frames_part",
     "frames_table",
     "json_default",
     "keypoints_on_frames",
@@ -62,30 +64,64 @@ def unit_columns(length: int, joints: Sequence[str]) -> list[str]:
     return [f"p{i}_{j}" for i in range(length) for j in joints]
 
 
-def frames_table(rec: DatasetRecording) -> pl.DataFrame:
+def frames_columns(rec: DatasetRecording) -> dict[str, np.ndarray[Any, Any]]:
+    """The numeric columns of ``rec``'s rows of ``frames.parquet``, in order, after
+    ``recording`` and ``speaker``: ``frame``, ``segment`` (int32), ``time_s`` (float64, s), one
+    float64 column a joint (rad), ``clip.{joint}`` (bool), and for keypoints
+    ``kp.{point}.{x,y,z}`` and ``kp.{point}.c`` (float32; body frame, m)."""
     t = rec.trajectory
     n = t.n_frames
-    cols: dict[str, pl.Series] = {
-        "recording": pl.Series([rec.name] * n, dtype=pl.String),
-        "speaker": pl.Series([rec.speaker] * n, dtype=pl.String),
-        "frame": pl.Series(np.arange(n, dtype=np.int32)),
-        "segment": pl.Series(t.segment_ids().astype(np.int32)),
-        "time_s": pl.Series(t.times.astype(np.float64)),
+    cols: dict[str, np.ndarray[Any, Any]] = {
+        "frame": np.arange(n, dtype=np.int32),
+        "segment": t.segment_ids().astype(np.int32),
+        "time_s": t.times.astype(np.float64),
     }
     for j, name in enumerate(t.joints):
-        cols[name] = pl.Series(t.q[:, j].astype(np.float64))
+        cols[name] = t.q[:, j].astype(np.float64)
     clipped = t.clipped if t.clipped is not None else np.zeros((n, len(t.joints)), dtype=bool)
     for j, name in enumerate(t.joints):
-        cols[f"clip.{name}"] = pl.Series(clipped[:, j].astype(bool))
+        cols[f"clip.{name}"] = clipped[:, j].astype(bool)
     kp = rec.keypoints
     if kp is not None and kp.n_frames > 0:
         pts, conf = keypoints_on_frames(kp, t.times)
         axes = "xyz"[: pts.shape[2]]
         for k, point in enumerate(layout_points(kp.layout)):
             for a, axis in enumerate(axes):
-                cols[f"kp.{point}.{axis}"] = pl.Series(pts[:, k, a], dtype=pl.Float32)
-            cols[f"kp.{point}.c"] = pl.Series(conf[:, k], dtype=pl.Float32)
+                cols[f"kp.{point}.{axis}"] = pts[:, k, a]
+            cols[f"kp.{point}.c"] = conf[:, k]
+    return cols
+
+
+def frames_table(rec: DatasetRecording) -> pl.DataFrame:
+    """``rec``'s rows of ``frames.parquet`` (columns as :func:`frames_columns`)."""
+    n = rec.trajectory.n_frames
+    cols: dict[str, pl.Series] = {
+        "recording": pl.Series([rec.name] * n, dtype=pl.String),
+        "speaker": pl.Series([rec.speaker] * n, dtype=pl.String),
+    }
+    cols.update((name, pl.Series(v)) for name, v in frames_columns(rec).items())
     return pl.DataFrame(cols)
+
+
+def frames_part(rec: DatasetRecording) -> bytes:
+    """:func:`frames_table` of ``rec`` as one parquet file in memory (lz4): what an executor's
+    worker sends the dataset writer (:meth:`~gesturedata.dataset._stream.DatasetStream.add`),
+    which stores it as a part, so the table is built and compressed where the recording was
+    converted, not in the one process that writes the dataset. Encoded by pyarrow, whose thread
+    pool survives a fork (polars' does not: a forked worker that writes with polars after its
+    parent did waits forever); the writer reads it back with polars as the same table."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    n = rec.trajectory.n_frames
+    names = ["recording", "speaker"]
+    arrays = [pa.array([rec.name] * n, pa.string()), pa.array([rec.speaker] * n, pa.string())]
+    for name, v in frames_columns(rec).items():
+        names.append(name)
+        arrays.append(pa.array(v))
+    buf = pa.BufferOutputStream()
+    pq.write_table(pa.Table.from_arrays(arrays, names=names), buf, compression="lz4")
+    return bytes(buf.getvalue())
 
 
 def keypoints_on_frames(

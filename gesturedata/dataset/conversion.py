@@ -318,6 +318,10 @@ def convert(
         **pipeline_defaults(),
         "inputs": [str(f) for f in files],
     }
+    tasks = [
+        (str(f), opts, names[i], speakers[i] if speakers is not None else names[i])
+        for i, f in enumerate(files)
+    ]
     failures: list[tuple[str, str]] = []
     tracebacks: list[tuple[str, str]] = []
     warns: list[dict[str, str]] = []
@@ -328,7 +332,7 @@ def convert(
     try:
         with (
             streaming_dataset(target, unit_length=unit_length, stride=stride, force=force) as ds,
-            ex.map_ordered(convert_task, [(str(f), opts) for f in files]) as stream,
+            ex.map_ordered(convert_task, tasks) as stream,
         ):
             for out_ in stream:
                 i = out_.index
@@ -344,9 +348,8 @@ def convert(
                     if not out_.error.user_error and out_.error.traceback:
                         tracebacks.append((str(f), out_.error.traceback))
                 else:
-                    speaker = speakers[i] if speakers is not None else names[i]
                     t0 = time.perf_counter()
-                    dropped += _add(ds, out_, names[i], speaker, f, info)
+                    dropped += _add(ds, out_, names[i], tasks[i][3], f, info)
                     write_s += time.perf_counter() - t0
                 if on_file is not None:
                     pairs = tuple((w.kind, w.message) for w in out_.warnings)
@@ -399,10 +402,10 @@ def _add(
 ) -> int:
     """Stream one converted file into the dataset; returns the frames the pipeline dropped."""
     assert out.value is not None
-    traj, kp, source = out.value
+    traj, kp, source, frames_part = out.value
     dropped = int(source.pop("dropped_frames", 0))
     kind = source.pop("kind")
-    entry = ds.add(DatasetRecording(name, speaker, traj, kp, source))
+    entry = ds.add(DatasetRecording(name, speaker, traj, kp, source), frames_part)
     starts, _ = unit_starts(traj.segment_ids(), length=ds.unit_length, stride=ds.stride)
     info.append(
         {

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import cv2
 import numpy as np
 import numpy.typing as npt
 
@@ -16,7 +15,9 @@ __all__ = ["lift_to_3d", "pixels_to_rays"]
 F64 = npt.NDArray[np.float64]
 
 _CHUNK_FRAMES = 1024  # keypoint frames gathered at once (bounds the window buffer's memory)
-_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
+_UNDISTORT_ITERATIONS = (50, 1e-12)
+"""cv2.undistortPoints stops after this many iterations or below this change (both criteria).
+OpenCV is imported only where distortion is undone (its import costs ~0.1 s per process)."""
 
 
 def _check(seq: KeypointSequence, depth: DepthStream, camera: CameraInfo, window_px: int) -> None:
@@ -91,6 +92,9 @@ def pixels_to_rays(uv: F64, camera: CameraInfo) -> F64:
         yn = (uv[:, 1] - k[1, 2]) / k[1, 1]
         xn = (uv[:, 0] - k[0, 2] - k[0, 1] * yn) / k[0, 0]
         return np.stack([xn, yn], axis=1)
+    import cv2
+
+    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, *_UNDISTORT_ITERATIONS)
     src = np.ascontiguousarray(uv.reshape(-1, 1, 2))
     model = camera.distortion_model
     try:
@@ -101,9 +105,9 @@ def pixels_to_rays(uv: F64, camera: CameraInfo) -> F64:
                     field="D",
                     value=d.tolist(),
                 )
-            out = cv2.fisheye.undistortPoints(src, k, d[:4], criteria=_UNDISTORT_CRITERIA)
+            out = cv2.fisheye.undistortPoints(src, k, d[:4], criteria=criteria)
         elif model in ("plumb_bob", "rational_polynomial", ""):
-            out = cv2.undistortPoints(src, k, d, criteria=_UNDISTORT_CRITERIA)
+            out = cv2.undistortPoints(src, k, d, criteria=criteria)
         else:
             raise NormalizeError(
                 f"distortion model {model!r} is not supported; use plumb_bob, "

@@ -4,8 +4,11 @@
    BODY_25+HANDS points in the camera optical frame from the demo speaker's motion, with
    jitter, low-confidence hands and missed frames) into a dataset: target under 10 s wall.
 2. Ten 6-minute recordings converted by the CLI in a fresh process with ``--jobs 1`` and with
-   ``--jobs 2`` (files in parallel): both cores are used when the speed-up, or the workers' CPU
-   seconds over the wall time, is above 1.5.
+   ``--jobs 2`` (files in parallel), three pairs alternating, the median pair reported: both
+   cores are used when the speed-up, or the workers' CPU seconds over the wall time, is above
+   1.5. Each run pays the imports (~2 s, most of it ``scipy.signal``), which no ``--jobs``
+   shortens, and ``--jobs 1`` already runs GIL-free stages on two threads: the speed-up's
+   ceiling on two cores is well under 2.
 
 Throughput is printed as recorded seconds per wall second. The recordings are written first (not
 timed) into a temporary folder.
@@ -30,6 +33,7 @@ START_NS = 1_700_000_000_000_000_000
 TARGET_HOUR_S = 10.0
 TARGET_JSON_READ_S = 3.0  # one hour of the JSON keypoint channel read (issue 16)
 TARGET_SPEEDUP = 1.5
+REPEATS = 3  # CLI pairs (jobs=1, jobs=2); the median pair is reported
 
 
 def write_recording(path: Path, *, duration_s: float, seed: int) -> Path:
@@ -200,25 +204,34 @@ def main() -> bool:
             f"{max(wall - read_s, 0.0):.2f} s"
         )
 
-        # fresh processes for both, so each pays its own imports (the pool forks from the CLI)
-        serial, _ = _cli_convert(shorts, tmp / "ds_serial", 1)
-        parallel, doc = _cli_convert(shorts, tmp / "ds_parallel", 2)
-        cpu = float(doc["cpu_s"])  # type: ignore[arg-type]
-        speedup = serial / parallel
-        busy = cpu / parallel
+        # fresh processes for both, so each pays its own imports (the pool forks from the CLI);
+        # pairs run REPEATS times, alternating, and the median pair decides (a shared machine)
+        pairs = []
+        for r in range(REPEATS):
+            serial, _ = _cli_convert(shorts, tmp / f"ds_serial{r}", 1)
+            parallel, doc = _cli_convert(shorts, tmp / f"ds_parallel{r}", 2)
+            cpu = float(doc["cpu_s"])  # type: ignore[arg-type]
+            pairs.append((serial / parallel, cpu / parallel, serial, parallel))
+        speedup, busy, serial, parallel = sorted(pairs)[len(pairs) // 2]
         hit = speedup > TARGET_SPEEDUP or busy > TARGET_SPEEDUP
         ok &= hit
-        same = (tmp / "ds_serial" / "units.parquet").read_bytes() == (
-            tmp / "ds_parallel" / "units.parquet"
-        ).read_bytes()
+        same = all(
+            (tmp / f"ds_serial{r}" / name).read_bytes()
+            == (tmp / f"ds_parallel{r}" / name).read_bytes()
+            == (tmp / "ds_serial0" / name).read_bytes()
+            for r in range(REPEATS)
+            for name in ("units.parquet", "frames.parquet")
+        )
         ok &= same
         recorded = 10 * SHORT_S
+        shown = ", ".join(f"{a:.2f}/{b:.2f} s" for _, _, a, b in pairs)
         print(
-            f"   10 x {SHORT_S:.0f} s (CLI, fresh process): jobs=1 {serial:.2f} s, jobs=2 "
-            f"{parallel:.2f} s, speed-up {speedup:.2f}; worker CPU / wall {busy:.2f} (target "
-            f"> {TARGET_SPEEDUP} for either: {'ok' if hit else 'MISSED'}); "
-            f"{recorded / parallel:.0f} recorded s per wall s; identical units.parquet: {same}; "
-            f"cores {os.cpu_count()}"
+            f"   10 x {SHORT_S:.0f} s (CLI, fresh process; jobs=1/jobs=2 {shown}): median pair "
+            f"jobs=1 {serial:.2f} s, jobs=2 {parallel:.2f} s, speed-up {speedup:.2f}; worker "
+            f"CPU / wall {busy:.2f} (target > {TARGET_SPEEDUP} for either: "
+            f"{'ok' if hit else 'MISSED'}); {recorded / parallel:.0f} recorded s per wall s; "
+            f"identical datasets: {same}; cores {os.cpu_count()}; load average "
+            f"{os.getloadavg()[0]:.2f}"
         )
     return ok
 

@@ -207,8 +207,18 @@ class LocalExecutor(Executor):
 
 
 def _kill_workers(pool: cf.ProcessPoolExecutor) -> None:
-    """Kill the pool's processes (a cancelled map must not leave tasks running)."""
-    procs = getattr(pool, "_processes", None) or {}
-    for proc in list(procs.values()):
+    """Kill the pool's processes (a cancelled map must not leave tasks running).
+
+    A worker killed while it sends a result leaves part of a message in the result pipe, and
+    the pool's manager thread would wait for the rest forever (so would ``shutdown``, which
+    joins it): once the killed workers are gone, this process's copy of the pipe's write end
+    is closed too, so the manager thread's read ends (end of file) and the pool shuts down."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
         if proc.is_alive():
             proc.kill()
+    for proc in procs:
+        proc.join()
+    writer = getattr(getattr(pool, "_result_queue", None), "_writer", None)
+    if writer is not None:
+        writer.close()

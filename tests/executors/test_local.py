@@ -174,3 +174,46 @@ def test_with_force_the_later_one_replaces_it(animations, tmp_path):
     first()
     convert(animations[1:2], out, jobs=1, force=True)
     assert read_dataset(out).recording_names() == [animations[1].stem]
+
+
+_SEND_THEN_FAIL = """
+import os, sys, time
+from gesturedata.executors import LocalExecutor
+BIG = b"y" * 300_000_000
+FLAG = sys.argv[1]
+def task(i):
+    if i == 0:
+        return b"x"
+    open(FLAG, "w").close()
+    return BIG  # pickled and sent for a few tenths of a second
+ex = LocalExecutor(2)
+try:
+    with ex.map_ordered(task, [0, 1]) as stream:
+        for out in stream:
+            while not os.path.exists(FLAG):
+                time.sleep(0.005)
+            time.sleep(float(sys.argv[2]))
+            raise RuntimeError("the driver fails while task 1's result is being sent")
+except RuntimeError:
+    pass
+ex.close()
+print("closed")
+"""
+
+
+def test_a_map_that_fails_while_a_worker_sends_its_result_still_shuts_down(tmp_path):
+    """The driver raises while a worker is in the middle of sending a large result: the worker
+    is killed, and the pool must shut down instead of waiting forever for the rest of the
+    message (a sweep of moments, so that some of them fall inside the send)."""
+    for k, delay in enumerate((0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8)):
+        flag = tmp_path / f"sending{k}"
+        try:
+            res = subprocess.run(
+                [sys.executable, "-c", _SEND_THEN_FAIL, str(flag), str(delay)],
+                capture_output=True,
+                text=True,
+                timeout=30,
+            )
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"the pool did not shut down (the driver failed {delay} s into the send)")
+        assert res.returncode == 0 and res.stdout.strip() == "closed", res.stderr[-2000:]

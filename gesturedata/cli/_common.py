@@ -8,6 +8,7 @@ inverse-kinematics default (:data:`DEFAULT_METHOD`); ``--json`` prints one docum
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -167,12 +168,17 @@ def progress_bar(**kwargs: Any) -> Any:
     Without tqdm's monitor thread (``monitor_interval = 0``): the bars here are refreshed by
     their updates, and a thread left running would keep a long MCAP channel from being read in
     two processes (:mod:`gesturedata.ingest._split_read` forks only with no other thread)."""
+    return _bar_class()(**{"file": sys.stderr, "leave": False, **kwargs})
+
+
+@functools.cache
+def _bar_class() -> Any:
     from tqdm import tqdm
 
     class _Bar(tqdm):  # type: ignore[misc]  # tqdm ships no types
         monitor_interval = 0
 
-    return _Bar(**{"file": sys.stderr, "leave": False, **kwargs})
+    return _Bar
 
 
 def progress(

@@ -203,13 +203,13 @@ def convert_task(
     traj, keypoints, source = convert_one(path, opts)
     part = frames_part(DatasetRecording(name, speaker, traj, keypoints))
     if keypoints is not None:
-        segments = None if keypoints.segments is None else keypoints.segments[:0]
+        segments = keypoints.segments
         keypoints = replace(
             keypoints,
             times=keypoints.times[:0].copy(),
             points=keypoints.points[:0].copy(),
             confidence=keypoints.confidence[:0].copy(),
-            segments=segments if segments is None else segments.copy(),
+            segments=None if segments is None else segments[:0].copy(),
         )
     return traj, keypoints, source, part
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -143,26 +144,36 @@ def test_filtfilt_is_scipy_sosfiltfilt_bit_for_bit(order: int, n: int) -> None:
     np.testing.assert_array_equal(got, ref)
 
 
-def test_lowpass_in_threads_equals_one_thread_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Segments filtered by two threads give the one-thread result exactly (holes, a point
-    missing in a whole segment, a too-short segment included)."""
+def _noisy_seq(seed: int, n: int) -> tuple[Any, np.ndarray]:
+    """A random sequence of ``n`` frames at FS and a noisy copy of its points to punch holes in."""
+    rng = np.random.default_rng(seed)
+    seq = _seq_from_columns(rng.normal(0, 1, n), np.arange(n) / FS)
+    return seq, seq.points + rng.normal(0, 0.01, seq.points.shape).astype(np.float32)
+
+
+def _one_and_two_threads(seq: Any, monkeypatch: pytest.MonkeyPatch) -> tuple[Any, Any]:
+    """``lowpass(seq)`` on one thread and on two (any length threaded); same provenance."""
     from gesturedata.normalize import filtering
 
-    rng = np.random.default_rng(12)
-    n = 3000
-    t = np.arange(n) / FS
-    seq = _seq_from_columns(rng.normal(0, 1, n), t)
-    pts = seq.points + rng.normal(0, 0.01, seq.points.shape).astype(np.float32)
-    pts[400:420, 3] = np.nan
-    pts[1000:1500, 7] = np.nan
-    seg = np.searchsorted([500, 1000, 1500, 1502, 2200], np.arange(n), side="right")
-    seq = replace(seq, points=pts, segments=seg.astype(np.int32))
     monkeypatch.setattr(filtering, "_THREADED_VALUES", 0)
     monkeypatch.setattr(filtering, "stage_threads", lambda: 1)
     one = lowpass(seq, cutoff_hz=4.0)
     monkeypatch.setattr(filtering, "stage_threads", lambda: 2)
     two = lowpass(seq, cutoff_hz=4.0)
     assert one.provenance == two.provenance
+    return one, two
+
+
+def test_lowpass_in_threads_equals_one_thread_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Segments filtered by two threads give the one-thread result exactly (holes, a point
+    missing in a whole segment, a too-short segment included)."""
+    n = 3000
+    seq, pts = _noisy_seq(12, n)
+    pts[400:420, 3] = np.nan
+    pts[1000:1500, 7] = np.nan
+    seg = np.searchsorted([500, 1000, 1500, 1502, 2200], np.arange(n), side="right")
+    seq = replace(seq, points=pts, segments=seg.astype(np.int32))
+    one, two = _one_and_two_threads(seq, monkeypatch)
     assert one.provenance.steps[-1]["unfiltered_segments"] == 1
     np.testing.assert_array_equal(one.points.view(np.uint32), two.points.view(np.uint32))
 
@@ -175,23 +186,15 @@ def test_one_long_segment_in_groups_of_points_equals_one_thread(
     another, a short second segment)."""
     from gesturedata.normalize import filtering
 
-    rng = np.random.default_rng(5)
     n = 2000
-    t = np.arange(n) / FS
-    seq = _seq_from_columns(rng.normal(0, 1, n), t)
-    pts = seq.points + rng.normal(0, 0.01, seq.points.shape).astype(np.float32)
+    seq, pts = _noisy_seq(5, n)
     pts[300:310, 2] = np.nan
     pts[:1990, 9] = np.nan  # missing in the whole first segment
     seg = (np.arange(n) >= 1990).astype(np.int32)
     seq = replace(seq, points=pts, segments=seg)
-    monkeypatch.setattr(filtering, "_THREADED_VALUES", 0)
     monkeypatch.setattr(filtering, "_TASK_VALUES", 3 * 2000 * 4)  # about four points a task
     assert filtering._points_per_task(1990, seq.points.shape[1], 3, 2) < seq.points.shape[1]
-    monkeypatch.setattr(filtering, "stage_threads", lambda: 1)
-    one = lowpass(seq, cutoff_hz=4.0)
-    monkeypatch.setattr(filtering, "stage_threads", lambda: 2)
-    two = lowpass(seq, cutoff_hz=4.0)
-    assert one.provenance == two.provenance
+    one, two = _one_and_two_threads(seq, monkeypatch)
     np.testing.assert_array_equal(one.points.view(np.uint32), two.points.view(np.uint32))
     ref = signal.sosfiltfilt(
         signal.butter(4, 4.0, fs=FS, output="sos"),

@@ -12,8 +12,6 @@ movement, dataset folders, exports), :mod:`gesturedata.generators` (plug-in gene
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
 from gesturedata.errors import GestureDataError
 from gesturedata.types import (
     CameraInfo,
@@ -26,10 +24,20 @@ from gesturedata.types import (
     UnitSet,
 )
 
-try:
-    __version__ = version("gesturedata")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
+
+def __getattr__(name: str) -> str:
+    """``__version__``, looked up on first use (``importlib.metadata`` costs ~40 ms to import)."""
+    if name != "__version__":
+        raise AttributeError(f"module 'gesturedata' has no attribute {name!r}")
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        found = version("gesturedata")
+    except PackageNotFoundError:  # running from a source tree that is not installed
+        found = "0.0.0+unknown"
+    globals()["__version__"] = found
+    return found
+
 
 __all__ = [
     "CameraInfo",

@@ -1,4 +1,4 @@
-"""How many threads a stage may use for work that releases the GIL (scipy's IIR filters)."""
+"""How many threads a stage may use for work that releases the GIL (BLAS products, numpy loops)."""
 
 from __future__ import annotations
 

@@ -12,8 +12,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
-import yaml
-
 from gesturedata.ingest._mediapipe import SUFFIXES, trial_prefix
 
 __all__ = ["StorageInfo", "storage_info"]
@@ -130,6 +128,8 @@ def _chunks(path: Path, walk: str) -> dict[str, int]:
 
 def _rosbag2_yaml(folder: Path) -> tuple[str, str, str]:
     """``(storage_identifier, compression_format, compression_mode)`` from metadata.yaml."""
+    import yaml  # only for rosbag2 folders: ~50 ms of every command's start-up otherwise
+
     try:
         doc = yaml.safe_load((folder / "metadata.yaml").read_text(encoding="utf-8"))
         info = doc["rosbag2_bagfile_information"]

@@ -6,7 +6,6 @@ from itertools import permutations
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import linear_sum_assignment
 
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
@@ -52,6 +51,8 @@ def frame_links(torso: F64, present: npt.NDArray[np.bool_], gate: float) -> I64:
             total = cost[:, np.arange(p), perms].sum(axis=-1)  # (n, P!)
             best = perms[np.argmin(total, axis=1)]  # (n, P)
         else:
+            from scipy.optimize import linear_sum_assignment  # ~0.5 s to import: when needed
+
             best = np.empty((hi - lo, p), dtype=np.int64)
             for i in range(hi - lo):  # many slots: rare, one small assignment per frame
                 _, best[i] = linear_sum_assignment(cost[i])
@@ -133,6 +134,8 @@ def merge_tracklets(
             cost = torso_distance(start_pos[group][:, None], pred[None])  # (G, C)
             cost = np.where(np.isfinite(cost), cost, np.inf)
             finite = np.where(np.isfinite(cost), cost, 1e12)
+            from scipy.optimize import linear_sum_assignment  # ~0.5 s to import: when needed
+
             rows, cols = linear_sum_assignment(finite)
             for r, c in zip(rows, cols, strict=True):
                 if cost[r, c] < gate:

@@ -7,11 +7,12 @@ from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
-from scipy import signal
+from threadpoolctl import threadpool_limits
 
 from gesturedata._threads import stage_threads
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize._arrays import fill_values, point_missing, segment_bounds
+from gesturedata.normalize._iir import BlockIIR, butter_lowpass_sos, step_state
 from gesturedata.types import DEFAULT_RATE_HZ, KeypointSequence
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
@@ -55,26 +56,30 @@ def _check_rate(rate_hz: float, name: str) -> None:
         )
 
 
-def _filtfilt(sos: F64, zi: F64, x: npt.NDArray[np.floating], pad: int) -> F64:
-    """``scipy.signal.sosfiltfilt(sos, x, axis=0, padlen=pad)`` (odd padding), bit for bit.
+def _filtfilt(iir: BlockIIR, zi: F64, x: npt.NDArray[np.floating], pad: int) -> F64:
+    """``scipy.signal.sosfiltfilt(sos, x, axis=0, padlen=pad)`` (odd padding), to rounding.
 
-    The same steps as scipy's, with the initial-state factors ``zi`` (``sosfilt_zi(sos)``, shape
-    (n_sections, 2)) computed once by the caller, and the columns of ``x`` (n, C) (any float
-    dtype, time along axis 0) transposed to time-contiguous float64 rows once, while the padded
-    copy is made (``sosfilt`` then copies without transposing). Returns an (n, C) view.
-    tests/normalize checks the equality.
+    The same steps as scipy's: the columns of ``x`` (n, C) (any float dtype, time along axis 0)
+    extended at both ends by ``pad`` samples of odd reflection, filtered forwards from the
+    initial states ``zi`` (``step_state(sos)``, (n_sections, 2)) times the first sample, then
+    backwards from ``zi`` times the last output. ``iir`` holds the sections' block matrices;
+    the signal is copied once into a float64 buffer of the filter's padded length. Returns an
+    (n, C) view. tests/normalize compares it with scipy.
     """
     n = x.shape[0]
-    ext = np.empty((x.shape[1], n + 2 * pad), dtype=np.float64)
-    mid = ext[:, pad : pad + n]
-    mid[...] = x.T
+    total = n + 2 * pad
+    ext = np.empty((iir.padded_length(total), x.shape[1]), dtype=np.float64)
+    mid = ext[pad : pad + n]
+    mid[...] = x
     if pad:
-        ext[:, :pad] = 2 * mid[:, :1] - mid[:, pad:0:-1]
-        ext[:, pad + n :] = 2 * mid[:, -1:] - mid[:, -2 : -(pad + 2) : -1]
-    z = zi[:, None, :]  # (n_sections, 1, 2): broadcast over the columns
-    y, _ = signal.sosfilt(sos, ext, axis=-1, zi=z * ext[None, :, :1])
-    y, _ = signal.sosfilt(sos, y[:, ::-1], axis=-1, zi=z * y[None, :, -1:])
-    out: F64 = y[:, ::-1][:, pad : pad + n].T
+        ext[:pad] = 2 * mid[:1] - mid[pad:0:-1]
+        ext[pad + n : total] = 2 * mid[-1:] - mid[-2 : -(pad + 2) : -1]
+    ext[total:] = 0.0
+    z = zi.reshape(-1, 1)
+    y = iir.run(ext, z * ext[:1])
+    ext[:total] = y[total - 1 :: -1]  # backwards: the output reversed, in the same buffer
+    y = iir.run(ext, z * ext[:1])
+    out: F64 = y[total - 1 - pad : pad - 1 if pad else None : -1]
     return out
 
 
@@ -83,12 +88,14 @@ def lowpass(
 ) -> KeypointSequence:
     """Zero-phase Butterworth low-pass filter along time, segment by segment.
 
-    The filter (``scipy.signal.butter`` as second-order sections) runs forwards and backwards
-    (``sosfiltfilt``): no delay, magnitude response squared. The sampling rate is the median
-    frame rate of the timestamps. Missing values inside a segment are bridged by interpolation
-    (held at the segment's ends) only for filtering and are NaN again afterwards; a point missing
-    in a whole segment stays NaN. Segments shorter than the default padding use a shorter pad;
-    segments of fewer than 4 frames are left as they are (counted in ``unfiltered_segments``).
+    The filter (a Butterworth design as second-order sections, ``scipy.signal.butter``'s, built
+    and run by :mod:`gesturedata.normalize._iir` in numpy) runs forwards and backwards as
+    ``scipy.signal.sosfiltfilt`` does: no delay, magnitude response squared. The sampling rate
+    is the median frame rate of the timestamps. Missing values inside a segment are bridged by
+    interpolation (held at the segment's ends) only for filtering and are NaN again afterwards;
+    a point missing in a whole segment stays NaN. Segments shorter than the default padding use
+    a shorter pad; segments of fewer than 4 frames are left as they are (counted in
+    ``unfiltered_segments``).
 
     Parameters
     ----------
@@ -132,8 +139,9 @@ def lowpass(
     pts = np.empty_like(src)  # every row is written below
     sos = None
     if np.isfinite(fs):
-        sos = signal.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
-        zi = signal.sosfilt_zi(sos)
+        sos = butter_lowpass_sos(order, cutoff_hz, fs)
+        zi = step_state(sos)
+        iir = BlockIIR.from_sos(sos)
         default_pad = 3 * (2 * len(sos) + 1)
 
     def one(task: tuple[int, int, int, int]) -> int:
@@ -155,7 +163,7 @@ def lowpass(
             pts[lo:hi, c0:c1] = block
             return unfiltered
         every = keep.size == block.shape[1]
-        filt = _filtfilt(sos, zi, block if every else block[:, keep], min(default_pad, n - 1))
+        filt = _filtfilt(iir, zi, block if every else block[:, keep], min(default_pad, n - 1))
         if every:
             pts[lo:hi, c0:c1] = filt
         else:
@@ -164,8 +172,9 @@ def lowpass(
         return 0
 
     # segments, and long segments' groups of points, write disjoint parts of ``pts``, each the
-    # same values whichever thread filters it (each column is filtered on its own); sosfilt
-    # releases the GIL, so a second core halves the filter's wall time on long recordings
+    # same values whichever thread filters it (each column is filtered on its own); the BLAS
+    # products release the GIL (one BLAS thread each), so a second core halves the filter's wall
+    # time on long recordings
     bounds = list(segment_bounds(seg))
     threads = stage_threads() if src.size >= _THREADED_VALUES else 1
     tasks = [
@@ -174,11 +183,12 @@ def lowpass(
         for step in [_points_per_task(hi - lo, k, d, threads)]
         for k0 in range(0, k, step)
     ]
-    if threads > 1 and len(tasks) > 1:
-        with ThreadPoolExecutor(threads) as pool:
-            unfiltered = sum(pool.map(one, tasks))
-    else:
-        unfiltered = sum(map(one, tasks))
+    with threadpool_limits(1, user_api="blas"):  # the tasks are this stage's threads
+        if threads > 1 and len(tasks) > 1:
+            with ThreadPoolExecutor(threads) as pool:
+                unfiltered = sum(pool.map(one, tasks))
+        else:
+            unfiltered = sum(map(one, tasks))
     points = pts.reshape(t, k, d)
     pts.reshape(t * k, d)[np.flatnonzero(missing)] = np.nan  # flat rows: fastest
     return replace(

@@ -130,18 +130,22 @@ def test_resample_onto_uniform_grid_per_segment() -> None:
 
 
 @pytest.mark.parametrize("order", [1, 3, 4])
-@pytest.mark.parametrize("n", [4, 10, 200])
-def test_filtfilt_is_scipy_sosfiltfilt_bit_for_bit(order: int, n: int) -> None:
+@pytest.mark.parametrize("n", [4, 10, 200, 5000])
+def test_filtfilt_matches_scipy_sosfiltfilt(order: int, n: int) -> None:
+    """The block filter run forwards and backwards is scipy's ``sosfiltfilt`` (scipy's own
+    design), to float64 rounding: within 1e-13 of the signal's range."""
+    from gesturedata.normalize._iir import BlockIIR, butter_lowpass_sos, step_state
     from gesturedata.normalize.filtering import _filtfilt
 
     rng = np.random.default_rng(n + order)
     x = rng.normal(size=(n, 7)).astype(np.float32)  # float32 points, filtered in float64
-    sos = signal.butter(order, 4.0, fs=FS, output="sos")
+    sos = butter_lowpass_sos(order, 4.0, FS)
     pad = min(3 * (2 * len(sos) + 1), n - 1)
-    ref = signal.sosfiltfilt(sos, x.T.astype(np.float64), axis=-1, padlen=pad).T
-    got = _filtfilt(sos, signal.sosfilt_zi(sos), x, pad)
-    assert got.dtype == np.float64
-    np.testing.assert_array_equal(got, ref)
+    ref_sos = signal.butter(order, 4.0, fs=FS, output="sos")
+    ref = signal.sosfiltfilt(ref_sos, x.T.astype(np.float64), axis=-1, padlen=pad).T
+    got = _filtfilt(BlockIIR.from_sos(sos), step_state(sos), x, pad)
+    assert got.dtype == np.float64 and got.shape == x.shape
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * np.abs(x).max())
 
 
 def _noisy_seq(seed: int, n: int) -> tuple[Any, np.ndarray]:
@@ -202,7 +206,8 @@ def test_one_long_segment_in_groups_of_points_equals_one_thread(
         axis=0,
         padlen=15,
     )
-    np.testing.assert_array_equal(two.points[:1990, 0], ref.astype(np.float32))
+    # scipy's filter to float64 rounding: float32 values equal or one float32 step apart
+    np.testing.assert_allclose(two.points[:1990, 0], ref, rtol=2**-23, atol=0)
     assert np.isnan(two.points[:1990, 9]).all()
 
 

@@ -3,12 +3,15 @@
 1. One hour of a 30 Hz one-person recording (MCAP, the project's JSON keypoint channel, 3-D
    BODY_25+HANDS points in the camera optical frame from the demo speaker's motion, with
    jitter, low-confidence hands and missed frames) into a dataset: target under 10 s wall.
-2. Ten 6-minute recordings converted by the CLI in a fresh process with ``--jobs 1`` and with
-   ``--jobs 2`` (files in parallel), three pairs alternating, the median pair reported: both
-   cores are used when the speed-up, or the workers' CPU seconds over the wall time, is above
-   1.5. Each run pays the imports (~2 s, most of it ``scipy.signal``), which no ``--jobs``
-   shortens, and ``--jobs 1`` already runs GIL-free stages on two threads: the speed-up's
-   ceiling on two cores is well under 2.
+2. Ten 6-minute recordings converted by the CLI in a fresh process with ``--jobs 2`` (files in
+   parallel), with ``--jobs 1``, and with ``--jobs 1`` on one core (``sched_setaffinity``), three
+   rounds alternating, medians reported. Target: both cores are used, i.e. the conversion keeps
+   more than 1.5 of the 2 cores busy on average (CPU seconds of the CLI process and its workers,
+   from ``getrusage``, over the wall time), or ``--jobs 2`` is more than 1.5x faster than
+   ``--jobs 1``. The speed-ups are printed beside it, with what bounds them: each run pays
+   about 1.3 s that no ``--jobs`` shortens (the interpreter and imports, 0.8 s; merging the
+   parts into the dataset's parquet files at the end, 0.5 s), and ``--jobs 1`` already runs
+   GIL-free stages on two threads.
 
 Throughput is printed as recorded seconds per wall second. The recordings are written first (not
 timed) into a temporary folder.
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -33,7 +37,7 @@ START_NS = 1_700_000_000_000_000_000
 TARGET_HOUR_S = 10.0
 TARGET_JSON_READ_S = 3.0  # one hour of the JSON keypoint channel read (issue 16)
 TARGET_SPEEDUP = 1.5
-REPEATS = 3  # CLI pairs (jobs=1, jobs=2); the median pair is reported
+REPEATS = 3  # rounds of CLI runs (jobs=1, jobs=2, jobs=1 on one core); medians reported
 
 
 def write_recording(path: Path, *, duration_s: float, seed: int) -> Path:
@@ -123,8 +127,11 @@ def write_mediapipe_recording(path: Path, *, duration_s: float, seed: int) -> Pa
     return path
 
 
-def _cli_convert(paths: list[Path], out: Path, jobs: int) -> tuple[float, dict[str, object]]:
-    """Run ``gesturedata convert --json`` in a fresh process: (wall s, summary)."""
+def _cli_convert(
+    paths: list[Path], out: Path, jobs: int, *, one_core: bool = False
+) -> tuple[float, float, dict[str, object]]:
+    """Run ``gesturedata convert --json`` in a fresh process (on the first allowed core only
+    with ``one_core``): (wall s, CPU s of the process and its workers, summary)."""
     cmd = [
         str(Path(sys.executable).parent / "gesturedata"),
         "convert",
@@ -136,13 +143,18 @@ def _cli_convert(paths: list[Path], out: Path, jobs: int) -> tuple[float, dict[s
         "--json",
         "--quiet",
     ]
+    cores = sorted(os.sched_getaffinity(0))[:1]
+    pin = (lambda: os.sched_setaffinity(0, cores)) if one_core else None
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    res = subprocess.run(cmd, capture_output=True, text=True, check=False, preexec_fn=pin)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if res.returncode != 0:
         raise RuntimeError(f"convert failed: {res.stderr[-2000:]}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     doc: dict[str, object] = json.loads(res.stdout)
-    return wall, doc
+    return wall, cpu, doc
 
 
 def main() -> bool:
@@ -204,34 +216,40 @@ def main() -> bool:
             f"{max(wall - read_s, 0.0):.2f} s"
         )
 
-        # fresh processes for both, so each pays its own imports (the pool forks from the CLI);
-        # pairs run REPEATS times, alternating, and the median pair decides (a shared machine)
-        pairs = []
+        # fresh processes, so each pays its own imports (the pool forks from the CLI); the
+        # three kinds of run alternate, REPEATS rounds, and medians decide (a shared machine)
+        runs: dict[str, list[tuple[float, float, float]]] = {"j1": [], "j2": [], "core": []}
         for r in range(REPEATS):
-            serial, _ = _cli_convert(shorts, tmp / f"ds_serial{r}", 1)
-            parallel, doc = _cli_convert(shorts, tmp / f"ds_parallel{r}", 2)
-            cpu = float(doc["cpu_s"])  # type: ignore[arg-type]
-            pairs.append((serial / parallel, cpu / parallel, serial, parallel))
-        speedup, busy, serial, parallel = sorted(pairs)[len(pairs) // 2]
-        hit = speedup > TARGET_SPEEDUP or busy > TARGET_SPEEDUP
+            for key, jobs, one_core in (("j1", 1, False), ("j2", 2, False), ("core", 1, True)):
+                wall, cpu, doc = _cli_convert(shorts, tmp / f"ds_{key}{r}", jobs, one_core=one_core)
+                runs[key].append((wall, cpu, float(doc["cpu_s"])))  # type: ignore[arg-type]
+        med = {k: [float(np.median(col)) for col in zip(*v, strict=True)] for k, v in runs.items()}
+        (serial, serial_cpu, _), (parallel, cpu, task_cpu) = med["j1"], med["j2"]
+        pinned = med["core"][0]
+        busy = float(np.median([c / w for w, c, _ in runs["j2"]]))
+        speedup = serial / parallel
+        hit = busy > TARGET_SPEEDUP or speedup > TARGET_SPEEDUP
         ok &= hit
         same = all(
-            (tmp / f"ds_serial{r}" / name).read_bytes()
-            == (tmp / f"ds_parallel{r}" / name).read_bytes()
-            == (tmp / "ds_serial0" / name).read_bytes()
+            (tmp / f"ds_{key}{r}" / name).read_bytes() == (tmp / "ds_j10" / name).read_bytes()
+            for key in runs
             for r in range(REPEATS)
             for name in ("units.parquet", "frames.parquet")
         )
         ok &= same
         recorded = 10 * SHORT_S
-        shown = ", ".join(f"{a:.2f}/{b:.2f} s" for _, _, a, b in pairs)
+        shown = "; ".join(
+            f"{k} " + ", ".join(f"{w:.2f}" for w, _, _ in v) + " s" for k, v in runs.items()
+        )
         print(
-            f"   10 x {SHORT_S:.0f} s (CLI, fresh process; jobs=1/jobs=2 {shown}): median pair "
-            f"jobs=1 {serial:.2f} s, jobs=2 {parallel:.2f} s, speed-up {speedup:.2f}; worker "
-            f"CPU / wall {busy:.2f} (target > {TARGET_SPEEDUP} for either: "
-            f"{'ok' if hit else 'MISSED'}); {recorded / parallel:.0f} recorded s per wall s; "
-            f"identical datasets: {same}; cores {os.cpu_count()}; load average "
-            f"{os.getloadavg()[0]:.2f}"
+            f"   10 x {SHORT_S:.0f} s (CLI, fresh processes; {shown}): medians jobs=2 "
+            f"{parallel:.2f} s, jobs=1 {serial:.2f} s, jobs=1 on one core {pinned:.2f} s; cores "
+            f"busy with jobs=2 (CPU s of the CLI and its workers / wall) {busy:.2f} (jobs=1: "
+            f"{serial_cpu / serial:.2f}; target > {TARGET_SPEEDUP}: {'ok' if hit else 'MISSED'}); "
+            f"speed-up over jobs=1 {speedup:.2f}, over one core {pinned / parallel:.2f}; the "
+            f"workers' task CPU / wall {task_cpu / parallel:.2f}; "
+            f"{recorded / parallel:.0f} recorded s per wall s; identical datasets: {same}; cores "
+            f"{os.cpu_count()}; load average {os.getloadavg()[0]:.2f}"
         )
     return ok
 

@@ -45,6 +45,7 @@ R = TypeVar("R")
 
 _PR_SET_PDEATHSIG = 1
 _POLL_S = 0.2
+_STUCK_S = 2.0  # a dead worker that its pool has not noticed after this long: see _StuckWatch
 _state: Any = None  # in a worker: the shared per-task state array of the current map
 
 
@@ -126,13 +127,14 @@ class LocalExecutor(Executor):
         n = len(items)
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        state = ctx.Array("b", n, lock=False)  # 0 waiting, 1 running, 2 done
+        state = ctx.Array("b", n, lock=False)  # 0 waiting, 1 running, 2 run (result being sent)
         deaths = [0] * n
         pending: deque[int] = deque(range(n))
         done: dict[int, Outcome[Any]] = {}
         in_flight: dict[cf.Future[Outcome[Any]], int] = {}
         next_out = 0
         pool = self._new_pool(state)
+        stuck = _StuckWatch()
         try:
             while next_out < n:
                 while next_out in done:
@@ -152,6 +154,8 @@ class LocalExecutor(Executor):
                 # short waits: a signal (Ctrl-C) may land on a pool thread, and the main thread
                 # raises KeyboardInterrupt only when it runs Python code again
                 finished, _ = cf.wait(in_flight, timeout=_POLL_S, return_when=cf.FIRST_COMPLETED)
+                if not finished and stuck.expired(pool):
+                    _kill_workers(pool)  # the pool then breaks, and the loop below restarts it
                 broken = False
                 for fut in finished:
                     i = in_flight.pop(fut)
@@ -169,6 +173,7 @@ class LocalExecutor(Executor):
                     in_flight.clear()
                     pool.shutdown(wait=True)
                     pool = self._new_pool(state)
+                    stuck = _StuckWatch()
         finally:
             for fut in in_flight:
                 fut.cancel()
@@ -184,7 +189,10 @@ class LocalExecutor(Executor):
         done: dict[int, Outcome[Any]],
     ) -> None:
         """Task ``i`` did not finish because the pool broke: run it again, or give up on it."""
-        if state[i] == 1:  # it was running: a suspect
+        # it was running, or it had run and its result never arrived (its worker died while
+        # sending it, perhaps of the result's size): a suspect either way, or a task that kills
+        # its worker as it sends would be retried forever
+        if state[i] in (1, 2):
             deaths[i] += 1
         state[i] = 0
         if deaths[i] > self.max_retries:
@@ -204,6 +212,29 @@ class LocalExecutor(Executor):
         ordered = sorted(pending)
         pending.clear()
         pending.extend(ordered)
+
+
+class _StuckWatch:
+    """Whether a pool with a dead worker has failed to notice it for :data:`_STUCK_S`.
+
+    A pool notices a worker's death at once and breaks, except when the worker died while it
+    sent a result: the pool's manager thread then waits for the rest of the message, which the
+    live workers' copies of the pipe keep from ever ending, and the map would hang. After
+    :data:`_STUCK_S` with a dead worker and an unbroken pool, the map kills the workers (see
+    :func:`_kill_workers`): the pool breaks, and the tasks are retried as after any death."""
+
+    def __init__(self) -> None:
+        self._since: float | None = None
+
+    def expired(self, pool: cf.ProcessPoolExecutor) -> bool:
+        procs = (getattr(pool, "_processes", None) or {}).values()
+        if not any(p.exitcode is not None for p in procs):
+            self._since = None
+            return False
+        now = time.monotonic()
+        if self._since is None:
+            self._since = now
+        return now - self._since > _STUCK_S
 
 
 def _kill_workers(pool: cf.ProcessPoolExecutor) -> None:

@@ -217,3 +217,49 @@ def test_a_map_that_fails_while_a_worker_sends_its_result_still_shuts_down(tmp_p
         except subprocess.TimeoutExpired:
             pytest.fail(f"the pool did not shut down (the driver failed {delay} s into the send)")
         assert res.returncode == 0 and res.stdout.strip() == "closed", res.stderr[-2000:]
+
+
+_DIE_WHILE_SENDING = """
+import os, signal, sys, time
+from gesturedata.executors import LocalExecutor
+BIG = b"y" * 300_000_000
+def task(i):
+    if i == 1:
+        me = os.getpid()
+        if os.fork() == 0:  # the killer: another process, so no lock of this one delays it
+            time.sleep(float(sys.argv[1]))
+            os.kill(me, signal.SIGKILL)
+            os._exit(0)
+        return BIG  # pickled and sent for a few tenths of a second
+    time.sleep(0.3)
+    return i
+ex = LocalExecutor(2, max_retries=1)  # tasks running beside it are suspects: one retry
+with ex.map_ordered(task, [0, 1, 2]) as stream:
+    for out in stream:
+        print(out.index, out.error.kind if out.error else out.value)
+ex.close()
+print("closed")
+"""
+
+
+def test_a_worker_that_dies_as_it_sends_its_result_is_charged_and_the_map_ends(tmp_path):
+    """A worker killed while it pickles or sends a result (a sweep of moments): the task is
+    charged with the death (it had run, so it was not charged before, and it was retried
+    forever), and a death in the middle of the message, which the pool never notices (its
+    manager thread waits for the rest), is caught by the map's watchdog: the map ends with
+    the task failed as WorkerDied and the others done."""
+    for delay in (0.05, 0.2, 0.4, 0.6, 0.8):
+        try:
+            res = subprocess.run(
+                [sys.executable, "-c", _DIE_WHILE_SENDING, str(delay)],
+                capture_output=True,
+                text=True,
+                timeout=60,
+            )
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"the map did not end (the worker was killed {delay} s into the task)")
+        assert res.returncode == 0, res.stderr[-2000:]
+        assert res.stdout.split("\n")[:4] == ["0 0", f"1 {WORKER_DIED}", "2 2", "closed"], (
+            delay,
+            res.stdout,
+        )

@@ -5,8 +5,14 @@ from __future__ import annotations
 import multiprocessing
 import os
 import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
 
-__all__ = ["MAX_THREADS", "stage_threads"]
+__all__ = ["MAX_THREADS", "map_in_threads", "stage_threads"]
+
+T = TypeVar("T")
+R = TypeVar("R")
 
 MAX_THREADS = 2
 """At most this many: the per-segment work is short, and more threads buy little here."""
@@ -28,3 +34,15 @@ def stage_threads() -> int:
     except AttributeError:  # pragma: no cover - not Linux
         cores = os.cpu_count() or 1
     return max(1, min(MAX_THREADS, cores))
+
+
+def map_in_threads(fn: Callable[[T], R], tasks: Sequence[T], threads: int) -> list[R]:
+    """``[fn(t) for t in tasks]``, on up to ``threads`` threads when there are several tasks.
+
+    The threads are started and joined here (see :func:`stage_threads`); results are in task
+    order. Give it work that releases the GIL and writes disjoint outputs.
+    """
+    if threads > 1 and len(tasks) > 1:
+        with ThreadPoolExecutor(min(threads, len(tasks))) as pool:
+            return list(pool.map(fn, tasks))
+    return [fn(t) for t in tasks]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import warnings
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -11,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata import layouts
-from gesturedata._threads import stage_threads
+from gesturedata._threads import map_in_threads, stage_threads
 from gesturedata.errors import DroppedFramesWarning, GestureDataWarning, NormalizeError
 from gesturedata.types import KeypointSequence
 
@@ -95,12 +94,9 @@ def _rotate_into(
             part.reshape(-1, part.shape[2])[np.flatnonzero(low[lo:hi])] = np.nan
 
     t = pts.shape[0]
-    if pts.size >= _THREADED_VALUES and stage_threads() > 1:
-        half = t // 2
-        with ThreadPoolExecutor(2) as pool:
-            list(pool.map(rows, (0, half), (half, t)))
-    else:
-        rows(0, t)
+    threads = stage_threads() if pts.size >= _THREADED_VALUES else 1
+    spans = [(0, t // 2), (t // 2, t)] if threads > 1 else [(0, t)]
+    map_in_threads(lambda span: rows(*span), spans, threads)
     return out
 
 

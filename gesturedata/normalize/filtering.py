@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
 from threadpoolctl import threadpool_limits
 
-from gesturedata._threads import stage_threads
+from gesturedata._threads import map_in_threads, stage_threads
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize._arrays import fill_values, point_missing, segment_bounds
 from gesturedata.normalize._iir import BlockIIR, butter_lowpass_sos, step_state
@@ -184,11 +183,7 @@ def lowpass(
         for k0 in range(0, k, step)
     ]
     with threadpool_limits(1, user_api="blas"):  # the tasks are this stage's threads
-        if threads > 1 and len(tasks) > 1:
-            with ThreadPoolExecutor(threads) as pool:
-                unfiltered = sum(pool.map(one, tasks))
-        else:
-            unfiltered = sum(map(one, tasks))
+        unfiltered = sum(map_in_threads(one, tasks, threads))
     points = pts.reshape(t, k, d)
     pts.reshape(t * k, d)[np.flatnonzero(missing)] = np.nan  # flat rows: fastest
     return replace(

@@ -221,3 +221,24 @@ def test_stage_threads_is_one_in_a_pool_worker() -> None:
     ctx = multiprocessing.get_context("fork")
     with cf.ProcessPoolExecutor(1, mp_context=ctx) as pool:
         assert pool.submit(stage_threads).result() == 1
+
+
+def test_map_in_threads_runs_tasks_at_once_and_keeps_their_order() -> None:
+    """Two threads: both tasks must be inside ``fn`` together to pass the barrier; one thread
+    or one task: no thread at all. Results come back in task order."""
+    import threading
+
+    from gesturedata._threads import map_in_threads
+
+    barrier = threading.Barrier(2, timeout=10)
+
+    def meet(x: int) -> tuple[int, int]:
+        barrier.wait()
+        return x * 10, threading.get_ident()
+
+    out = map_in_threads(meet, [1, 2], 2)
+    assert [v for v, _ in out] == [10, 20]
+    assert all(ident != threading.get_ident() for _, ident in out)
+    here = threading.get_ident()
+    assert map_in_threads(lambda x: (x, threading.get_ident()), [3, 4], 1) == [(3, here), (4, here)]
+    assert map_in_threads(lambda x: (x, threading.get_ident()), [5], 2) == [(5, here)]

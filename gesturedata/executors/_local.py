@@ -49,6 +49,12 @@ _STUCK_S = 2.0  # a dead worker that its pool has not noticed after this long: s
 _state: Any = None  # in a worker: the shared per-task state array of the current map
 
 
+def _context() -> Any:
+    """The pool's multiprocessing context: ``fork`` where there is one, else ``spawn``."""
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+
+
 def _die_with_parent(parent_pid: int) -> None:
     """Make this process exit when ``parent_pid`` exits."""
     if sys.platform.startswith("linux"):
@@ -111,12 +117,10 @@ class LocalExecutor(Executor):
         return TaskStream(self._pooled(fn, items, window or 2 * self._workers))
 
     def _new_pool(self, state: Any) -> cf.ProcessPoolExecutor:
-        methods = multiprocessing.get_all_start_methods()
-        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
         self.pool_starts += 1
         return cf.ProcessPoolExecutor(
             max_workers=self._workers,
-            mp_context=ctx,
+            mp_context=_context(),
             initializer=_init_worker,
             initargs=(os.getpid(), state),
         )
@@ -125,9 +129,8 @@ class LocalExecutor(Executor):
         self, fn: Callable[[Any], Any], items: Sequence[Any], window: int
     ) -> Iterator[Outcome[Any]]:
         n = len(items)
-        methods = multiprocessing.get_all_start_methods()
-        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        state = ctx.Array("b", n, lock=False)  # 0 waiting, 1 running, 2 run (result being sent)
+        # per task: 0 waiting, 1 running, 2 run (its result being sent)
+        state = _context().Array("b", n, lock=False)
         deaths = [0] * n
         pending: deque[int] = deque(range(n))
         done: dict[int, Outcome[Any]] = {}

@@ -111,8 +111,6 @@ class FullEM:
         self._local = threading.local()
         self.resp = np.empty((n, self.n_components))
         """Responsibilities (N, K) of the last E-step."""
-        self.resp = np.empty((n, self.n_components))
-        """Responsibilities (N, K) of the last E-step."""
 
     @property
     def centred(self) -> F64:

@@ -136,8 +136,6 @@ class BlockIIR:
 
     Attributes
     ----------
-    states
-        P, the number of states (2 per section).
     impulse
         (BLOCK, BLOCK): ``impulse[k, j]`` is the impulse response at lag ``k - j`` (0 above the
         diagonal).
@@ -152,7 +150,6 @@ class BlockIIR:
         (GROUP + 1, P, P): ``A^(BLOCK j)``, the state carried over ``j`` blocks.
     """
 
-    states: int
     impulse: F64
     observe: F64
     gather: F64
@@ -185,7 +182,12 @@ class BlockIIR:
         mats = [impulse, observe, gather, within, np.stack(step)]
         for mat in mats:  # A^k decays: keep subnormal numbers (slow in BLAS) out of the products
             mat[np.abs(mat) < _NEGLIGIBLE] = 0.0
-        return cls(p, *mats)
+        return cls(*mats)
+
+    @property
+    def states(self) -> int:
+        """P, the number of states (2 per section)."""
+        return int(self.observe.shape[1])
 
     @staticmethod
     def padded_length(n: int) -> int:

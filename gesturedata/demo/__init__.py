@@ -7,8 +7,9 @@
   ``/camera/color/camera_info`` (1 Hz); with duplicate and out-of-order stamps;
 - ``speaker_b.bag``: ROS 1 bag of a second speaker, depth as raw ``sensor_msgs/Image`` 16UC1 on
   ``/camera/aligned_depth_to_color/image_raw``;
-- ``speaker_c_openpose/``: OpenPose ``--write_json`` folder (2-D pixels and 3-D metres) of a third
-  speaker at 30 fps;
+- ``speaker_c_openpose/`` and ``speaker_d_openpose/``: OpenPose ``--write_json`` folders (2-D
+  pixels and 3-D metres) of a third and a fourth speaker at 30 fps (two speakers per capture
+  pipeline, so that a held-out speaker is never the only one of their pipeline);
 - ``robot_joint_states.mcap``: a Pepper's ``/joint_states`` (17 joints, 50 Hz);
 - ``demo_manifest.json``: seed, hashes, counts and where every fault falls.
 

@@ -146,7 +146,7 @@ def _stroke_shape(s: F64) -> F64:
     # a skewed bump on [0, 1): fast down-stroke (peak near s = 0.35), slower recovery; zero slope at
     # both ends, so strokes chain smoothly
     inside = (s >= 0.0) & (s < 1.0)
-    w = s + 0.6 * np.sin(np.pi * s) / np.pi
+    w = s + 0.8 * np.sin(np.pi * s) / np.pi
     return np.where(inside, np.sin(np.pi * w) ** 2, 0.0)
 
 

@@ -41,6 +41,7 @@ DEMO_FILES: tuple[str, ...] = (
     "speaker_a.mcap",
     "speaker_b.bag",
     "speaker_c_openpose",
+    "speaker_d_openpose",
     "robot_joint_states.mcap",
 )
 """Names of the demo recordings inside the output folder (fixed: other stages rely on them)."""
@@ -61,7 +62,11 @@ _SPEAKER_FILES = {
     "speaker_a": "speaker_a.mcap",
     "speaker_b": "speaker_b.bag",
     "speaker_c": "speaker_c_openpose",
+    "speaker_d": "speaker_d_openpose",
 }
+#: Speakers recorded as OpenPose JSON folders (the others as ROS recordings with depth): two per
+#: capture pipeline, so that no held-out speaker is the only one of their pipeline.
+_OPENPOSE_SPEAKERS = ("speaker_c", "speaker_d")
 _N_DEPTH_DROPPED = 2
 
 
@@ -95,7 +100,7 @@ def demo_observations(name: str, *, seed: int = 0, duration_s: float = 120.0) ->
     Parameters
     ----------
     name
-        ``"speaker_a"``, ``"speaker_b"`` or ``"speaker_c"``.
+        ``"speaker_a"`` … ``"speaker_d"``.
     seed, duration_s
         As given to :func:`write_demo`.
 
@@ -123,7 +128,7 @@ def true_keypoints(
     Parameters
     ----------
     name
-        ``"speaker_a"``, ``"speaker_b"`` or ``"speaker_c"``.
+        ``"speaker_a"`` … ``"speaker_d"``.
     seed, duration_s
         As given to :func:`write_demo`.
     rate_hz
@@ -167,7 +172,7 @@ def _speaker_file(out: Path, name: str, seed: int, duration_s: float) -> dict[st
             "swapped_frames": np.flatnonzero(obs.swapped).tolist(),
         },
     }
-    if name == "speaker_c":
+    if name in _OPENPOSE_SPEAKERS:
         info["format"] = "openpose_json"
         info["files"] = write_openpose_json(target, name, obs, stream_rng(seed, name, "noise3d"))
         return info

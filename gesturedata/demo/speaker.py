@@ -64,7 +64,7 @@ class SpeakerProfile:
 
 
 DEMO_SPEAKERS: dict[str, SpeakerProfile] = {
-    "speaker_a": SpeakerProfile("speaker_a", Proportions(1.75), 2.0, 0.0, 4.0, 0.80, 0.5, 0.3),
+    "speaker_a": SpeakerProfile("speaker_a", Proportions(1.75), 2.0, 0.0, 4.0, 0.80, 0.35, 0.55),
     "speaker_b": SpeakerProfile(
         "speaker_b",
         Proportions(1.62, shoulder_scale=0.92, arm_scale=1.04, hand_scale=0.95, hip_scale=1.1),
@@ -72,8 +72,8 @@ DEMO_SPEAKERS: dict[str, SpeakerProfile] = {
         -0.12,
         -6.0,
         0.65,
-        0.35,
-        0.25,
+        0.3,
+        0.6,
     ),
     "speaker_c": SpeakerProfile(
         "speaker_c",
@@ -82,11 +82,22 @@ DEMO_SPEAKERS: dict[str, SpeakerProfile] = {
         0.10,
         0.0,
         0.95,
+        0.4,
+        0.5,
+    ),
+    "speaker_d": SpeakerProfile(
+        "speaker_d",
+        Proportions(1.68, shoulder_scale=0.97, arm_scale=1.02, hand_scale=0.98, hip_scale=1.04),
+        2.1,
+        -0.05,
+        3.0,
+        0.72,
+        0.3,
         0.6,
-        0.25,
     ),
 }
-"""The three demo speakers (different proportions, position, tempo and handedness)."""
+"""The four demo speakers (different proportions, position, tempo and handedness; like most
+people, each gestures more with the right hand than with the left)."""
 
 # rest pose (arms hanging, hands relaxed) and the centre of the gesture space, degrees / closure
 _REST = {
@@ -117,7 +128,7 @@ _SPREAD = {
     "close": 0.2,
 }
 # change of each channel at the bottom of a beat stroke (hand flicks down and opens a little)
-_STROKE = {"sh_flex": -5.0, "elbow": -16.0, "wrist_flex": 16.0, "pron": 6.0, "close": -0.12}
+_STROKE = {"sh_flex": -10.0, "elbow": -30.0, "wrist_flex": 16.0, "pron": 6.0, "close": -0.12}
 _DRIFT = {"sh_flex": 5.0, "sh_abd": 3.0, "sh_rot": 8.0, "elbow": 7.0, "pron": 15.0}
 
 
@@ -333,7 +344,7 @@ def demo_speaker(name: str, *, seed: int = 0, duration_s: float = 120.0) -> Spea
     Parameters
     ----------
     name
-        ``"speaker_a"``, ``"speaker_b"`` or ``"speaker_c"``.
+        ``"speaker_a"`` … ``"speaker_d"``.
     seed
         The ``write_demo`` seed.
     duration_s

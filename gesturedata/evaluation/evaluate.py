@@ -26,15 +26,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesturedata.errors import GestureDataError, MetricsError
-from gesturedata.evaluation.compare import memorisation, nearest_distances, pairwise_table
+from gesturedata.evaluation.compare import (
+    holdout_units,
+    mean_pairwise_distance,
+    memorisation,
+    nearest_distances,
+    pairwise_table,
+)
 from gesturedata.evaluation.motion import SystemMotion, run_motion_task
 from gesturedata.evaluation.sanity import DEGRADATIONS, judge_battery
 from gesturedata.evaluation.scoring import (
     SpaceTask,
     SpaceTaskResult,
-    bootstrap_draws,
     matched_sample,
     run_space_task,
+    time_blocks,
 )
 from gesturedata.evaluation.spaces import DEFAULT_SPACE, make_space, space_window
 from gesturedata.evaluation.split import Split
@@ -47,6 +53,7 @@ R = TypeVar("R")
 MapFn = Callable[[Callable[[T], R], Iterable[T]], Iterable[R]]
 ProgressFn = Callable[[Iterable[Any], str, int], Iterable[Any]]
 F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
 
 #: Fewest items per system and per half of the test part a feature space needs.
 MIN_MATCHED = 10
@@ -69,13 +76,16 @@ class Protocol:
     fits
         Fit seeds of every space (shared by all systems).
     n_boot
-        Paired bootstrap draws.
+        Paired bootstrap draws asked for; raised where needed so that the smallest p value,
+        2 / (B + 1), can pass Holm's first threshold (:func:`bootstrap_size`).
     seed
         Seed of the fit seeds, draws, matched samples and degradations.
     sanity
         Run the sanity battery.
     alpha
         Family-wise level of the pairwise table.
+    block_s
+        Length of the block bootstrap's stretches, s.
     """
 
     transition: str = "minjerk"
@@ -87,6 +97,7 @@ class Protocol:
     seed: int = 0
     sanity: bool = True
     alpha: float = 0.05
+    block_s: float = 6.0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able view."""
@@ -100,13 +111,18 @@ class Protocol:
             "seed": self.seed,
             "sanity": self.sanity,
             "alpha": self.alpha,
+            "block_s": self.block_s,
         }
 
 
 @dataclass(frozen=True)
 class EvaluationResult:
     """Everything the evaluation found (the ``systems``, ``protocol``, ``sanity``, ``spaces``,
-    ``pairwise`` and ``parameters`` sections of ``metrics.json``)."""
+    ``pairwise`` and ``parameters`` sections of ``metrics.json``).
+
+    ``pairwise`` is the default space's pairwise table, empty when that space fails the sanity
+    battery (a space that fails never ranks); ``pairwise_spaces`` has the table of every space
+    that passes."""
 
     systems: dict[str, dict[str, Any]]
     protocol: dict[str, Any]
@@ -114,6 +130,7 @@ class EvaluationResult:
     spaces: dict[str, Any]
     pairwise: list[dict[str, Any]]
     parameters: dict[str, Any]
+    pairwise_spaces: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready view."""
@@ -123,6 +140,7 @@ class EvaluationResult:
             "sanity": self.sanity,
             "spaces": self.spaces,
             "pairwise": self.pairwise,
+            "pairwise_spaces": self.pairwise_spaces,
             "parameters": self.parameters,
         }
 
@@ -130,17 +148,45 @@ class EvaluationResult:
 def windows_of(trajs: Sequence[JointTrajectory], window: int, stride: int) -> F64:
     """(N, window*J) windows of ``window`` consecutive frames inside segments, every ``stride``
     frames."""
+    return windows_and_blocks(trajs, window, stride, block_frames=1)[0]
+
+
+def windows_and_blocks(
+    trajs: Sequence[JointTrajectory], window: int, stride: int, *, block_frames: int
+) -> tuple[F64, I64]:
+    """Windows (:func:`windows_of`) and the block each falls in, in time order.
+
+    A block is a stretch of ``block_frames`` frames of one segment of one trajectory (by the
+    window's first frame); the block bootstrap resamples blocks whole.
+
+    Returns
+    -------
+    windows
+        (N, window*J) rad.
+    blocks
+        (N,) int64 block ids, non-decreasing.
+    """
     from gesturedata.dataset.units import unit_starts
 
-    parts = []
+    parts, blocks, offset = [], [], 0
     for t in trajs:
-        starts, _ = unit_starts(t.segment_ids(), length=window, stride=stride)
+        seg = t.segment_ids()
+        starts, _ = unit_starts(seg, length=window, stride=stride)
         if starts.size:
             idx = starts[:, None] + np.arange(window)[None, :]
             parts.append(t.q[idx].reshape(starts.size, -1))
+            seg_first = np.r_[0, np.flatnonzero(np.diff(seg) != 0) + 1]
+            which = np.searchsorted(seg_first, starts, side="right") - 1
+            local = (starts - seg_first[which]) // max(1, block_frames)
+            key = which.astype(np.int64) * (int(local.max()) + 1) + local
+            _, ids = np.unique(key, return_inverse=True)
+            blocks.append(ids.astype(np.int64) + offset)
+            offset += int(ids.max()) + 1
     if not parts:
-        return np.zeros((0, window * (trajs[0].q.shape[1] if trajs else 0)))
-    return np.ascontiguousarray(np.concatenate(parts).astype(np.float64))
+        width = window * (trajs[0].q.shape[1] if trajs else 0)
+        return np.zeros((0, width)), np.zeros(0, dtype=np.int64)
+    out = np.ascontiguousarray(np.concatenate(parts).astype(np.float64))
+    return out, np.concatenate(blocks)
 
 
 def _identity(items: Iterable[Any], _desc: str, _total: int) -> Iterable[Any]:
@@ -236,9 +282,13 @@ def evaluate_systems(
             f"the default feature space cannot be used: {space_errors[p.default_space]}",
             field="fgd.default_space",
         )
+    block_frames = max(1, int(round(p.block_s * rate)))
+    block_units = max(1, block_frames // length)
     items: dict[str, dict[str, F64]] = {}
+    blocks: dict[str, dict[str, I64]] = {}
     ref_items: dict[str, F64] = {}
     test_items: dict[str, F64] = {}
+    test_blocks: dict[str, I64] = {}
     train_items: dict[str, F64] = {}
     for s, recipe in recipes.items():
         w = space_window(recipe)
@@ -249,13 +299,21 @@ def evaluate_systems(
                 [cut_units(t, length=length, stride=1)[0].flat() for t in reference]
             ).astype(np.float64)
             test_items[s] = test_u.flat().astype(np.float64)
+            test_blocks[s] = time_blocks(test_items[s].shape[0], block_units)
             train_items[s] = split.train_units.flat().astype(np.float64)
             items[s] = {n: systems[n].units.reshape(systems[n].units.shape[0], -1) for n in ok}
+            blocks[s] = {n: time_blocks(items[s][n].shape[0], block_units) for n in ok}
         else:
             ref_items[s] = windows_of(reference, w, 1)
-            test_items[s] = windows_of(list(split.test.values()), w, length)
+            test_items[s], test_blocks[s] = windows_and_blocks(
+                list(split.test.values()), w, length, block_frames=block_frames
+            )
             train_items[s] = windows_of(list(split.train.values()), w, length)
-            items[s] = {n: windows_of(systems[n].trajectories, w, length) for n in ok}
+            items[s], blocks[s] = {}, {}
+            for n in ok:
+                items[s][n], blocks[s][n] = windows_and_blocks(
+                    systems[n].trajectories, w, length, block_frames=block_frames
+                )
     counts = {s: {n: int(x.shape[0]) for n, x in d.items()} for s, d in items.items()}
     halves_n = {s: test_items[s].shape[0] // 2 for s in recipes}
     candidates = [v for s in recipes for v in counts[s].values()] + list(halves_n.values())
@@ -268,37 +326,37 @@ def evaluate_systems(
             field="matched_n",
             value=matched_n,
         )
+    n_boot = bootstrap_size(p.n_boot, len(ok), p.alpha)
 
     # tasks
     lower, upper, _ = get_robot(robot).limits(joints)
     fit_seeds = np.random.default_rng(p.seed).integers(0, 2**31 - 1, size=p.fits).tolist()
     tasks: list[SpaceTask] = []
     for s, recipe in recipes.items():
-        n_test = test_items[s].shape[0]
         w = space_window(recipe) or length
-        halves = np.random.default_rng(p.seed + 3).permutation(n_test)[: 2 * (n_test // 2)]
-        matched = {
-            n: x[matched_sample(p.seed + 4, x.shape[0], matched_n)] for n, x in items[s].items()
-        }
+        picks = {n: matched_sample(p.seed + 4, x.shape[0], matched_n) for n, x in items[s].items()}
         for f, fit_seed in enumerate(fit_seeds):
             tasks.append(
                 SpaceTask(
-                    s,
-                    recipe,
-                    f,
-                    int(fit_seed),
-                    ref_items[s],
-                    test_items[s],
-                    train_items[s],
-                    matched,
-                    bootstrap_draws(p.seed + 1, n_test, p.n_boot),
-                    bootstrap_draws(p.seed + 2, matched_n, p.n_boot),
-                    halves.reshape(2, -1),
-                    p.sanity,
-                    (w, len(joints)),
-                    lower,
-                    upper,
-                    p.seed + 5,
+                    space_name=s,
+                    recipe=recipe,
+                    fit_index=f,
+                    fit_seed=int(fit_seed),
+                    reference=ref_items[s],
+                    test=test_items[s],
+                    train=train_items[s],
+                    systems={n: x[picks[n]] for n, x in items[s].items()},
+                    test_blocks=test_blocks[s],
+                    system_blocks={n: b[picks[n]] for n, b in blocks[s].items()},
+                    n_boot=n_boot,
+                    boot_seed=p.seed + 1,
+                    battery=p.sanity,
+                    item_shape=(w, len(joints)),
+                    lower=lower,
+                    upper=upper,
+                    sanity_seed=p.seed + 5,
+                    rate_hz=rate,
+                    joints=tuple(joints),
                 )
             )
     outs: list[SpaceTaskResult] = list(
@@ -317,7 +375,6 @@ def evaluate_systems(
     point_boot: dict[str, dict[str, F64]] = {}
     for s, lst in by_space.items():
         if s in space_errors:
-            spaces_doc[s] = {"status": "failed", "error": space_errors[s]}
             continue
         lst = sorted(lst, key=lambda o: o.fit_index)
         floor_boot = np.mean([o.floor_boot for o in lst], axis=0)
@@ -329,6 +386,7 @@ def evaluate_systems(
                          o.description.items() if k.startswith(("gmm_", "ae_"))}} for o in lst],
             "noise_floor": floor,
             "n_test_items": int(test_items[s].shape[0]),
+            "n_test_blocks": int(np.unique(test_blocks[s]).size),
             "n_reference_items": int(ref_items[s].shape[0]),
             "window": space_window(recipes[s]),
             "items": "units" if space_window(recipes[s]) is None else "windows",
@@ -349,8 +407,9 @@ def evaluate_systems(
                 for k in DEGRADATIONS
             }
             sanity[s] = judge_battery(
-                vals, ses, floor["mean"], float(np.mean([o.battery["human_train"] for o in lst]))
-            )
+                vals, ses, floor["mean"], floor["ci95"],
+                float(np.mean([o.battery["human_train"] for o in lst])),
+            )  # fmt: skip
     for s, message in space_errors.items():
         spaces_doc[s] = {"status": "failed", "error": message}
         if p.sanity:
@@ -364,22 +423,34 @@ def evaluate_systems(
         results[n]["fgd"] = dict(results[n]["fgd_spaces"][p.default_space])
         results[n]["fgd"]["space"] = p.default_space
 
-    # leakage
+    # diversity: average pairwise distance of each system's windows (default space's items)
+    d_items = items[p.default_space]
+    picks_d = {n: matched_sample(p.seed + 4, x.shape[0], matched_n) for n, x in d_items.items()}
+    for n in ok:
+        results[n]["diversity"] = mean_pairwise_distance(d_items[n][picks_d[n]])
+    test_diversity = mean_pairwise_distance(
+        test_items[p.default_space][matched_sample(p.seed + 4, halves_n[p.default_space] * 2,
+                                                   matched_n)]
+    )  # fmt: skip
+
+    # leakage, calibrated on new motion of the train speakers
     train_flat = split.train_units.flat().astype(np.float64)
-    test_flat = test_u.flat().astype(np.float64)
-    t2t = nearest_distances(test_flat, train_flat)
+    early, late = holdout_units(split, length)
+    calibration = nearest_distances(late, early) if early.size and late.size else np.zeros(0)
     for n in ok:
         if systems[n].played or n != "human":
             u = systems[n].units.reshape(systems[n].units.shape[0], -1)
-            results[n]["memorisation"] = memorisation(u, train_flat, test_flat, t2t)
+            results[n]["memorisation"] = memorisation(u, train_flat, calibration)
         else:
             results[n]["memorisation"] = {"flagged": False, "statement": "is the train part"}
 
-    pairwise = pairwise_table(
-        point_boot[p.default_space],
-        {n: results[n]["fgd"]["mean"] for n in point_boot[p.default_space]},
-        alpha=p.alpha,
-    )
+    ranked = {s: {n: results[n]["fgd_spaces"][s]["mean"] for n in point_boot[s]}
+              for s in point_boot}  # fmt: skip
+    pairwise = {
+        s: pairwise_table(point_boot[s], ranked[s], alpha=p.alpha)
+        for s in point_boot
+        if not p.sanity or sanity.get(s, {}).get("passed")
+    }
     protocol_doc = {
         "split": split.description,
         "matched_n": matched_n,
@@ -388,22 +459,38 @@ def evaluate_systems(
         "scored_against": "human test part (all its items); each system: matched_n items drawn "
         "without replacement",
         "fit_seeds": [int(x) for x in fit_seeds],
-        "n_boot": p.n_boot,
-        "bootstrap": "paired over test items: draw b resamples the test part and every system's "
-        "matched sample with the same indices for every system",
+        "n_boot": n_boot,
+        "n_boot_requested": p.n_boot,
+        "bootstrap": f"paired block bootstrap: stretches of {p.block_s:g} s of the test part and "
+        "of every system's matched sample are resampled whole (the test part's draws shared by "
+        "every system); p = 2 min(k + 1) / (B + 1)",
         "noise_floor": {s: d["noise_floor"] for s, d in spaces_doc.items() if d["status"] == "ok"},
-        **p.to_dict(),
+        "test_diversity": test_diversity,
+        "ranking_spaces": sorted(pairwise),
+        **{k: v for k, v in p.to_dict().items() if k != "n_boot"},
     }
     parameters = {
         "units": {"jerk": "m/s^3", "path_length": "m", "head_jerk": "rad/s^3",
-                  "fgd": "squared feature units"},
+                  "fgd": "squared feature units", "diversity": "rad"},
         "frame": "torso",
         "rate_hz": rate,
         "unit_length": length,
         "joints": list(joints),
         "reference": dict(reference_description or {}),
     }  # fmt: skip
-    return EvaluationResult(results, protocol_doc, sanity, spaces_doc, pairwise, parameters)
+    return EvaluationResult(
+        results, protocol_doc, sanity, spaces_doc, pairwise.get(p.default_space, []), parameters,
+        pairwise,
+    )  # fmt: skip
+
+
+def bootstrap_size(requested: int, n_systems: int, alpha: float) -> int:
+    """Bootstrap draws B: at least ``requested``, and enough that Holm's first threshold over
+    every pair of ``n_systems`` can be reached by the smallest two-sided bootstrap p value,
+    2 / (B + 1) <= alpha / m (with a margin of 1.5, rounded up to hundreds)."""
+    m = max(1, n_systems * (n_systems - 1) // 2)
+    need = int(np.ceil(1.5 * 2.0 * m / alpha / 100.0)) * 100
+    return int(max(requested, need))
 
 
 def _safe_motion(system: SystemMotion) -> dict[str, Any]:

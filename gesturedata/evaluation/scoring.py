@@ -4,10 +4,13 @@ A task fits the space on the reference with its fit seed, maps the human test pa
 matched sample and the battery's degraded copies into it, and computes
 
 - the point FGD of every system (its ``matched_n`` items against the whole test part),
-- ``n_boot`` paired bootstrap FGDs: draw ``b`` resamples the test part with the indices
-  ``test_draws[b]`` and every system's matched sample with the indices ``system_draws[b]`` — the
-  same indices for every system, so differences between systems are paired,
-- the noise floor (two disjoint halves of the test part) with its bootstrap,
+- ``n_boot`` paired block-bootstrap FGDs: draw ``b`` resamples the test part's contiguous
+  stretches (blocks, :func:`block_counts`) with one stream shared by every system, and every
+  system's matched sample by blocks with a second stream, the same for every system; resampling
+  whole stretches keeps the dependence between overlapping windows, so two stretches of one
+  person are not called different (an item-wise bootstrap called them so 29 % of the time);
+- the noise floor (the first half of the test part in time against the second) with its block
+  bootstrap,
 - with ``battery=True``, the sanity battery's FGDs (degraded copies of test half A against test
   half B) and their bootstrap standard errors, and the human train part against half B.
 
@@ -31,11 +34,13 @@ from gesturedata.metrics._frechet import frechet_terms
 __all__ = [
     "SpaceTask",
     "SpaceTaskResult",
+    "block_counts",
     "bootstrap_draws",
     "fd_of_features",
     "frechet_batch",
     "matched_sample",
     "run_space_task",
+    "time_blocks",
 ]
 
 F64 = NDArray[np.float64]
@@ -45,6 +50,39 @@ I64 = NDArray[np.int64]
 def bootstrap_draws(seed: int, n: int, n_boot: int) -> I64:
     """(n_boot, n) indices drawn with replacement from ``range(n)`` by ``default_rng(seed)``."""
     return np.random.default_rng(seed).integers(0, n, size=(n_boot, n), dtype=np.int64)
+
+
+def time_blocks(n_items: int, block: int) -> I64:
+    """(n_items,) block ids of items in time order: ``block`` consecutive items per block
+    (the last block takes the remainder; at least 1 item per block)."""
+    return (np.arange(n_items, dtype=np.int64) // max(1, int(block))).astype(np.int64)
+
+
+def block_counts(blocks: I64, n_boot: int, seed: int) -> F64:
+    """(n_boot, n) how often each item is drawn in a block bootstrap.
+
+    Draw ``b`` picks as many blocks as there are, with replacement (``default_rng(seed)``), and
+    takes every item of each picked block: contiguous stretches are resampled whole, so the
+    bootstrap keeps the dependence between neighbouring items (overlapping windows, one gesture
+    over several windows) that an item-wise bootstrap would treat as independent evidence.
+    Blocks of one item each give the ordinary bootstrap.
+
+    Parameters
+    ----------
+    blocks
+        (n,) block id of every item (any integers; items of one id form one block).
+    n_boot
+        Draws.
+    seed
+        Seed of the draws.
+    """
+    _, inverse = np.unique(blocks, return_inverse=True)
+    k = int(inverse.max()) + 1 if inverse.size else 0
+    picks = np.random.default_rng(seed).integers(0, max(k, 1), size=(n_boot, k))
+    rows = np.repeat(np.arange(n_boot), k)
+    per_block = np.bincount(rows * k + picks.ravel(), minlength=n_boot * k).reshape(n_boot, k)
+    out: F64 = per_block[:, inverse].astype(np.float64)
+    return out
 
 
 def matched_sample(seed: int, n_items: int, matched_n: int) -> I64:
@@ -64,20 +102,27 @@ def fd_of_features(a: F64, b: F64) -> float:
     return frechet_terms(ma, sa, mb, sb).value
 
 
-def _boot_stats(f: F64, draws: I64) -> tuple[F64, F64]:
-    """Means (B, d) and covariances (B, d, d) of ``f[draws[b]]`` for every b, via counts."""
+def _boot_stats(f: F64, counts: F64) -> tuple[F64, F64]:
+    """Means (B, d) and covariances (B, d, d) of the resamples given by ``counts`` (B, n): how
+    often each of the n rows of ``f`` is drawn in each resample."""
     n, d = f.shape
+    m = counts.sum(axis=1)  # (B,)
+    centre = f.mean(axis=0)
+    fc = f - centre  # centred first: the moments below then lose no precision to the mean
+    mu = counts @ fc / m[:, None]
+    outer = (fc[:, :, None] * fc[:, None, :]).reshape(n, d * d)
+    s2 = (counts @ outer).reshape(-1, d, d)
+    cov = (s2 - m[:, None, None] * mu[:, :, None] * mu[:, None, :]) / (m - 1.0)[:, None, None]
+    return mu + centre, 0.5 * (cov + cov.transpose(0, 2, 1))
+
+
+def index_counts(draws: I64, n: int) -> F64:
+    """(B, n) counts of the index draws (B, m) (each row a resample of ``range(n)``)."""
     n_boot, m = draws.shape
     rows = np.repeat(np.arange(n_boot), m)
     counts = np.bincount(rows * n + draws.ravel(), minlength=n_boot * n).reshape(n_boot, n)
-    counts = counts.astype(np.float64)
-    centre = f.mean(axis=0)
-    fc = f - centre  # centred first: the moments below then lose no precision to the mean
-    mu = counts @ fc / m
-    outer = (fc[:, :, None] * fc[:, None, :]).reshape(n, d * d)
-    s2 = (counts @ outer).reshape(n_boot, d, d)
-    cov = (s2 - m * mu[:, :, None] * mu[:, None, :]) / (m - 1)
-    return mu + centre, 0.5 * (cov + cov.transpose(0, 2, 1))
+    out: F64 = counts.astype(np.float64)
+    return out
 
 
 def frechet_batch(mu1: F64, s1: F64, mu2: F64, s2: F64) -> F64:
@@ -99,9 +144,9 @@ def frechet_batch(mu1: F64, s1: F64, mu2: F64, s2: F64) -> F64:
     return out
 
 
-def _boot_fd(test_stats: tuple[F64, F64], f: F64, draws: I64) -> F64:
+def _boot_fd(test_stats: tuple[F64, F64], f: F64, counts: F64) -> F64:
     mu_t, cov_t = test_stats
-    mu, cov = _boot_stats(f, draws)
+    mu, cov = _boot_stats(f, counts)
     return frechet_batch(mu_t, cov_t, mu, cov)
 
 
@@ -116,13 +161,15 @@ class SpaceTask:
     fit_index, fit_seed
         Which fit and its seed (shared by every system).
     reference, test, train
-        Reference items, human test items, human train items, (N, W*J) radians.
+        Reference items, human test items (in time order), human train items, (N, W*J) rad.
     systems
-        Name → the system's matched sample (matched_n, W*J).
-    test_draws, system_draws
-        (B, n_test) and (B, matched_n) bootstrap indices, the same for every system.
-    halves
-        (2, n_test // 2) disjoint halves of the test part (the noise floor).
+        Name → the system's matched sample (matched_n, W*J), in time order.
+    test_blocks, system_blocks
+        Block id of every test item, and of every item of each system's matched sample
+        (contiguous stretches resampled whole by the block bootstrap, :func:`block_counts`).
+    n_boot, boot_seed
+        Bootstrap draws and their seed: the test part's draws come from ``boot_seed``, every
+        system's from ``boot_seed + 1`` (the same stream for every system: paired).
     battery
         Run the sanity battery.
     item_shape
@@ -131,6 +178,8 @@ class SpaceTask:
         (J,) joint limits (noise clipping, uniform random).
     sanity_seed
         Seed of the degradations.
+    rate_hz, joints
+        Frame rate (Hz) and joint names of the items (the sine and mirror degradations).
     """
 
     space_name: str
@@ -141,14 +190,17 @@ class SpaceTask:
     test: F64
     train: F64
     systems: Mapping[str, F64]
-    test_draws: I64
-    system_draws: I64
-    halves: I64
+    test_blocks: I64
+    system_blocks: Mapping[str, I64]
+    n_boot: int
+    boot_seed: int
     battery: bool
     item_shape: tuple[int, int]
     lower: F64
     upper: F64
     sanity_seed: int
+    rate_hz: float = 15.0
+    joints: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,8 +263,8 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
     fitted = task.recipe.fit(task.reference, np.random.default_rng(task.fit_seed))
     name = task.space_name
     f_test = _features(fitted, task.test, "test", name)
-    n_boot = task.test_draws.shape[0]
-    test_boot = _boot_stats(f_test, task.test_draws)
+    n_boot = int(task.n_boot)
+    test_boot = _boot_stats(f_test, block_counts(task.test_blocks, n_boot, task.boot_seed))
     point: dict[str, float] = {}
     boot: dict[str, F64] = {}
     feats: dict[str, F64] = {}
@@ -220,32 +272,40 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
         f = _features(fitted, items, sys_name, name)
         feats[sys_name] = f
         point[sys_name] = fd_of_features(f_test, f)
-        boot[sys_name] = _boot_fd(test_boot, f, task.system_draws)
-    a, b = task.halves
-    fa, fb = f_test[a], f_test[b]
+        counts = block_counts(task.system_blocks[sys_name], n_boot, task.boot_seed + 1)
+        boot[sys_name] = _boot_fd(test_boot, f, counts)
+    # the noise floor: the first half of the test part (in time) against the second half
+    half = f_test.shape[0] // 2
+    fa, fb = f_test[:half], f_test[half : 2 * half]
+    blocks_a, blocks_b = task.test_blocks[:half], task.test_blocks[half : 2 * half]
     floor = fd_of_features(fa, fb)
-    half = a.shape[0]
-    hd = task.test_draws[:, :half] % half
-    floor_boot = _boot_fd(_boot_stats(fa, hd), fb, task.test_draws[:, half : 2 * half] % half)
+    floor_boot = _boot_fd(
+        _boot_stats(fa, block_counts(blocks_a, n_boot, task.boot_seed + 2)),
+        fb,
+        block_counts(blocks_b, n_boot, task.boot_seed + 3),
+    )
     battery: dict[str, float] = {}
     battery_boot: dict[str, F64] = {}
     if task.battery:
-        # degraded copies of test half A against test half B: the same people and sample sizes
+        # degraded copies of test half A against test half B: the same person and sample sizes
         # as the noise floor (A against B), so the battery measures what the space sees, not
         # the gap between train and test speakers (docs/metrics.md)
         fb_stats = _stats(fb)
-        nb = min(n_boot, 50)
+        nb = min(n_boot, 200)
         rng = np.random.default_rng(task.sanity_seed)
-        items_a = task.test[a].reshape(half, *task.item_shape)
-        bd = task.test_draws[:nb, :half] % half
+        items_a = task.test[:half].reshape(half, *task.item_shape)
+        counts_a = block_counts(blocks_a, nb, task.boot_seed + 4)
         train_pick = np.random.default_rng(task.sanity_seed).permutation(task.train.shape[0])
-        f_train = _features(fitted, task.train[train_pick[:half]], "train", name)
+        f_train = _features(fitted, task.train[np.sort(train_pick[:half])], "train", name)
         battery["human_train"] = frechet_terms(*_stats(f_train), *fb_stats).value
         for kind in DEGRADATIONS:
-            bad = degrade(items_a, kind, lower=task.lower, upper=task.upper, rng=rng)
+            bad = degrade(
+                items_a, kind, lower=task.lower, upper=task.upper, rng=rng,
+                rate_hz=task.rate_hz, joints=task.joints,
+            )  # fmt: skip
             f_bad = _features(fitted, bad.reshape(half, -1), kind, name)
             battery[kind] = frechet_terms(*_stats(f_bad), *fb_stats).value
-            mu, cov = _boot_stats(f_bad, bd)
+            mu, cov = _boot_stats(f_bad, counts_a)
             battery_boot[kind] = frechet_batch(
                 mu,
                 cov,

@@ -41,6 +41,11 @@ DEFAULT_SPACE: Final = "posvel"
 #: Default window of the windowed spaces, frames: three 4-pose units at 15 Hz (0.8 s).
 DEFAULT_WINDOW_UNITS: Final = 3
 
+#: Window of the ``kinematic`` space, s, and its time step, s (set in seconds, not frames, so
+#: that 15 and 30 Hz of the same motion give the same features).
+DEFAULT_WINDOW_S: Final = 0.8
+DEFAULT_STEP_S: Final = 1.0 / 15.0
+
 SpaceFactory = Callable[..., Any]
 
 
@@ -55,6 +60,14 @@ def _posvel(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
 
     params.setdefault("window", DEFAULT_WINDOW_UNITS * unit_length)
     return PosVelSpace(rate_hz=float(rate_hz), **params)
+
+
+def _kinematic(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
+    from gesturedata.metrics._spaces import KinematicSpace
+
+    params.setdefault("window_s", DEFAULT_WINDOW_S)
+    params.setdefault("step_s", DEFAULT_STEP_S)
+    return KinematicSpace(rate_hz=float(rate_hz), **params)
 
 
 def _autoencoder(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
@@ -73,6 +86,7 @@ def _autoencoder(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
 _BUILTIN: dict[str, SpaceFactory] = {
     "gmm_posterior": _gmm,
     "posvel": _posvel,
+    "kinematic": _kinematic,
     "autoencoder": _autoencoder,
 }
 _REGISTERED: dict[str, SpaceFactory] = {}

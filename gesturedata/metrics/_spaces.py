@@ -31,6 +31,7 @@ __all__ = [
     "FeatureSpace",
     "FittedSpace",
     "GMMPosteriorSpace",
+    "KinematicSpace",
     "PosVelSpace",
     "RawSpace",
     "posterior_diagnostics",
@@ -351,3 +352,181 @@ class PosVelSpace:
             "explained_variance": float(var[:k].sum() / var.sum()) if var.sum() > 0 else 0.0,
         }
         return _FittedPosVel(self.window, self.rate_hz, pm, ps, comp, mm, ms, info)
+
+
+def kinematic_features(
+    X: F64, window: int, lag: int, rate_hz: float, v_floor: float, a_floor: float
+) -> tuple[F64, F64, F64]:
+    """Posture, log-scaled motion statistics and velocity skewness of windows.
+
+    Every derivative is a difference over ``lag`` frames (a fixed time step of ``lag / rate_hz``
+    seconds whatever the frame rate), so noise and motion weigh the same at 15 and 30 Hz.
+
+    Parameters
+    ----------
+    X
+        (N, W*J) windows of W frames, rad.
+    window
+        W.
+    lag
+        Frames per time step (>= 1).
+    rate_hz
+        Frame rate, Hz.
+    v_floor, a_floor
+        Added to the RMS velocity (rad/s) and acceleration (rad/s²) before the logarithm: motion
+        well below them counts as none.
+
+    Returns
+    -------
+    posture
+        (N, ceil(W / lag) * J) the window's poses every ``lag`` frames, rad.
+    motion
+        (N, 2*J) per joint log(RMS velocity + v_floor) and log(RMS acceleration + a_floor).
+    skew
+        (N, J) per joint mean(v³) / (mean(v²) + v_floor²)^1.5: the sign of a fast stroke
+        followed by a slow return, which time reversal flips.
+    """
+    n = X.shape[0]
+    w = X.reshape(n, window, -1)
+    dt = lag / float(rate_hz)
+    vel = (w[:, lag:] - w[:, :-lag]) / dt
+    acc = (w[:, 2 * lag :] - 2.0 * w[:, lag:-lag] + w[:, : -2 * lag]) / dt**2
+    v2 = (vel**2).mean(axis=1)
+    motion = np.concatenate(
+        [np.log(np.sqrt(v2) + v_floor), np.log(np.sqrt((acc**2).mean(axis=1)) + a_floor)], axis=1
+    )
+    skew = (vel**3).mean(axis=1) / (v2 + v_floor**2) ** 1.5
+    return w[:, ::lag].reshape(n, -1), motion, skew
+
+
+@dataclass(frozen=True)
+class _FittedKinematic:
+    window: int
+    lag: int
+    rate_hz: float
+    v_floor: float
+    a_floor: float
+    pos_mean: F64
+    pos_scale: F64
+    components: F64
+    mot_mean: F64
+    mot_scale: F64
+    skew_scale: float
+    info: dict[str, Any]
+
+    def transform(self, X: F64) -> F64:
+        pos, mot, skew = kinematic_features(
+            X, self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor
+        )
+        p = ((pos - self.pos_mean) / self.pos_scale) @ self.components
+        m = (mot - self.mot_mean) / self.mot_scale
+        return np.concatenate([p, m, skew / self.skew_scale], axis=1)
+
+    def describe(self) -> dict[str, Any]:
+        return dict(self.info)
+
+
+@dataclass(frozen=True)
+class KinematicSpace:
+    """Posture, log-scaled motion and stroke asymmetry over windows set in seconds (the default
+    space).
+
+    Features of a window of ``window_s`` seconds (docs/metrics.md has why each is there):
+
+    - posture: the poses every ``step_s`` seconds, standardised on the reference windows and
+      projected on the reference's first ``n_dims`` principal axes;
+    - motion: per joint log(RMS velocity + ``v_floor``) and log(RMS acceleration + ``a_floor``),
+      derivatives over ``step_s`` (so the space reads 15 and 30 Hz of the same motion alike),
+      standardised on the reference. On a log scale a still robot is far from a person who moves
+      less than another (RMS acceleration 7 against 21 rad/s² is a step of 1.1; 0.05 against 7
+      is 5);
+    - stroke asymmetry: per joint the velocity skewness (fast strokes, slow returns), which time
+      reversal flips and RMS statistics cannot see.
+
+    Parameters
+    ----------
+    window_s
+        Window length, s (0.8 s: three 4-pose units at 15 Hz).
+    rate_hz
+        Frame rate of the items, Hz.
+    step_s
+        Time step of the poses and derivatives, s (rounded to whole frames, at least 1).
+    n_dims
+        Principal axes of the posture kept.
+    v_floor, a_floor
+        Motion below these counts as none: rad/s and rad/s².
+    """
+
+    window_s: float = 0.8
+    rate_hz: float = 15.0
+    step_s: float = 1.0 / 15.0
+    n_dims: int = 0
+    v_floor: float = 0.02
+    a_floor: float = 0.2
+
+    @property
+    def window(self) -> int:
+        """Frames per window."""
+        return max(3, int(round(self.window_s * self.rate_hz)))
+
+    @property
+    def lag(self) -> int:
+        """Frames per time step."""
+        return max(1, int(round(self.step_s * self.rate_hz)))
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "kind": "kinematic_windows",
+            "window_s": self.window_s,
+            "window": self.window,
+            "rate_hz": self.rate_hz,
+            "step_s": self.step_s,
+            "lag_frames": self.lag,
+            "n_dims": self.n_dims,
+            "v_floor_rad_s": self.v_floor,
+            "a_floor_rad_s2": self.a_floor,
+            "features": "reference-PCA of standardised poses every step_s + per-joint "
+            "log(RMS velocity + v_floor) and log(RMS acceleration + a_floor) (standardised on "
+            "the reference) + per-joint velocity skewness",
+        }
+
+    def fit(self, reference: F64, rng: np.random.Generator) -> FittedSpace:
+        if self.window <= 2 * self.lag:
+            raise MetricsError(
+                f"a window of {self.window} frames is too short for time steps of {self.lag} "
+                f"frames (window_s {self.window_s}, step_s {self.step_s:.4g} at "
+                f"{self.rate_hz:g} Hz); use a longer window or a shorter step",
+                field="window_s",
+                value=self.window_s,
+            )
+        if len(reference) < max(3, self.n_dims + 1):
+            raise MetricsError(
+                f"the reference set has {len(reference)} windows of {self.window} frames, too few "
+                f"for {self.n_dims} principal axes and the motion statistics; use a larger "
+                "reference set or a shorter window",
+                field="reference",
+                value=len(reference),
+            )
+        pos, mot, skew = kinematic_features(
+            reference, self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor
+        )
+        pm, ps = _zscore(pos)
+        mm, ms = _zscore(mot)
+        with threadpool_limits(1):
+            _, sv, vt = np.linalg.svd((pos - pm) / ps, full_matrices=False)
+        k = min(self.n_dims, vt.shape[0])
+        comp = vt[:k].T
+        signs = np.sign(comp[np.argmax(np.abs(comp), axis=0), np.arange(k)])
+        comp = comp * np.where(signs == 0, 1.0, signs)
+        var = sv**2
+        # one scale for every joint's skewness (a per-joint scale would blow up a joint whose
+        # reference motion is symmetric)
+        skew_scale = float(max(np.sqrt((skew**2).mean()), 0.1))
+        info = self.describe() | {
+            "feature_dim": int(k + mot.shape[1] + skew.shape[1]),
+            "explained_variance": float(var[:k].sum() / var.sum()) if var.sum() > 0 else 0.0,
+        }
+        return _FittedKinematic(
+            self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor, pm, ps, comp, mm,
+            ms, skew_scale, info,
+        )  # fmt: skip

@@ -1,15 +1,18 @@
 """Evaluation protocol: held-out split, one playback, feature spaces, sanity battery, uncertainty.
 
 Used by ``gesturedata evaluate`` and ``gesturedata report``. The human data are split
-(:func:`split_dataset`: by speaker or by time); generators train on the train part; every system
-— generators, baselines, the ``human (units shuffled)`` control and the human train part as the
-real-data row — is scored against the human test part at one matched sample size
-(:func:`evaluate_systems`). See docs/metrics.md for why each choice was made.
+(:func:`make_folds`: one fold per speaker, or one split by speaker or by time); in every fold the
+generators train on the train part and every system — generators, baselines, the
+``human (units shuffled)`` control and the human train part as the real-data row — is scored
+against the human test part at one matched sample size (:func:`evaluate_systems`); the folds are
+pooled with the speaker as the unit (:func:`pool_folds`). See docs/metrics.md for why each choice
+was made.
 """
 
 from __future__ import annotations
 
 from gesturedata.evaluation.evaluate import EvaluationResult, Protocol, evaluate_systems
+from gesturedata.evaluation.folds import kendall_tau_b, pool_folds
 from gesturedata.evaluation.motion import SystemMotion, run_motion_task
 from gesturedata.evaluation.reference import (
     concat_trajectories,
@@ -17,7 +20,7 @@ from gesturedata.evaluation.reference import (
     load_reference_units,
 )
 from gesturedata.evaluation.spaces import available_spaces, make_space, register_space
-from gesturedata.evaluation.split import Split, SplitSpec, split_dataset, write_part
+from gesturedata.evaluation.split import Split, SplitSpec, make_folds, split_dataset, write_part
 from gesturedata.evaluation.systems import (
     continuous_system,
     played_system,
@@ -37,10 +40,13 @@ __all__ = [
     "concat_trajectories",
     "continuous_system",
     "evaluate_systems",
+    "kendall_tau_b",
     "load_reference_trajectories",
     "load_reference_units",
+    "make_folds",
     "make_space",
     "played_system",
+    "pool_folds",
     "random_units",
     "register_space",
     "run_motion_task",

@@ -335,7 +335,10 @@ def evaluate_systems(
     for s, recipe in recipes.items():
         w = space_window(recipe) or length
         picks = {n: matched_sample(p.seed + 4, x.shape[0], matched_n) for n, x in items[s].items()}
-        for f, fit_seed in enumerate(fit_seeds):
+        # a space whose fit uses no random numbers gives the same features for every fit seed:
+        # fitted once
+        n_fits = 1 if getattr(recipe, "deterministic", False) else len(fit_seeds)
+        for f, fit_seed in enumerate(fit_seeds[:n_fits]):
             tasks.append(
                 SpaceTask(
                     space_name=s,

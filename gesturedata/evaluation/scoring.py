@@ -40,6 +40,7 @@ __all__ = [
     "frechet_batch",
     "matched_sample",
     "run_space_task",
+    "sqrt_psd",
     "time_blocks",
 ]
 
@@ -125,15 +126,15 @@ def index_counts(draws: I64, n: int) -> F64:
     return out
 
 
-def frechet_batch(mu1: F64, s1: F64, mu2: F64, s2: F64) -> F64:
+def frechet_batch(mu1: F64, s1: F64, mu2: F64, s2: F64, *, root1: F64 | None = None) -> F64:
     """Fréchet distances of B pairs of Gaussians at once: (B, d) means, (B, d, d) covariances.
 
     The formula of :func:`~gesturedata.metrics.frechet_terms` (``|mu1 - mu2|² + Tr S1 + Tr S2
     - 2 Σ sqrt(eig(S1^½ S2 S1^½))``), batched through numpy's stacked ``eigh``; eigenvalues
-    negative by round-off count as 0, a distance negative by round-off as 0.
+    negative by round-off count as 0, a distance negative by round-off as 0. ``root1``
+    (:func:`sqrt_psd` of ``s1``) may be given when the same ``s1`` is used for several ``s2``.
     """
-    w1, v1 = np.linalg.eigh(s1)
-    root = (v1 * np.sqrt(np.maximum(w1, 0.0))[:, None, :]) @ v1.transpose(0, 2, 1)
+    root = sqrt_psd(s1) if root1 is None else root1
     inner = root @ s2 @ root
     w = np.linalg.eigvalsh(0.5 * (inner + inner.transpose(0, 2, 1)))
     tr = np.sqrt(np.maximum(w, 0.0)).sum(axis=1)
@@ -144,10 +145,18 @@ def frechet_batch(mu1: F64, s1: F64, mu2: F64, s2: F64) -> F64:
     return out
 
 
-def _boot_fd(test_stats: tuple[F64, F64], f: F64, counts: F64) -> F64:
+def sqrt_psd(s: F64) -> F64:
+    """(B, d, d) symmetric square roots of stacked positive semi-definite matrices (eigenvalues
+    negative by round-off count as 0)."""
+    w, v = np.linalg.eigh(s)
+    out: F64 = (v * np.sqrt(np.maximum(w, 0.0))[:, None, :]) @ v.transpose(0, 2, 1)
+    return out
+
+
+def _boot_fd(test_stats: tuple[F64, F64], f: F64, counts: F64, root: F64 | None = None) -> F64:
     mu_t, cov_t = test_stats
     mu, cov = _boot_stats(f, counts)
-    return frechet_batch(mu_t, cov_t, mu, cov)
+    return frechet_batch(mu_t, cov_t, mu, cov, root1=root)
 
 
 @dataclass(frozen=True, eq=False)
@@ -265,6 +274,7 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
     f_test = _features(fitted, task.test, "test", name)
     n_boot = int(task.n_boot)
     test_boot = _boot_stats(f_test, block_counts(task.test_blocks, n_boot, task.boot_seed))
+    test_root = sqrt_psd(test_boot[1])  # shared by every system's draws
     point: dict[str, float] = {}
     boot: dict[str, F64] = {}
     feats: dict[str, F64] = {}
@@ -273,7 +283,7 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
         feats[sys_name] = f
         point[sys_name] = fd_of_features(f_test, f)
         counts = block_counts(task.system_blocks[sys_name], n_boot, task.boot_seed + 1)
-        boot[sys_name] = _boot_fd(test_boot, f, counts)
+        boot[sys_name] = _boot_fd(test_boot, f, counts, test_root)
     # the noise floor: the first half of the test part (in time) against the second half
     half = f_test.shape[0] // 2
     fa, fb = f_test[:half], f_test[half : 2 * half]

@@ -1,8 +1,11 @@
 """The held-out split: which human motion trains the generators and which one scores them.
 
-``by-speaker`` leaves whole speakers out (no person's style is in both parts: what a system is
-scored on is motion it could not have seen, from a person it never saw); it is the default when
-the data have at least 3 speakers, so that the train part still holds two people. ``by-time``
+``leave-one-speaker-out`` (the default with at least 3 speakers) makes one fold per speaker: each
+speaker is the test part once and the generators are trained on the others, so that no ranking
+rests on which speaker happened to be held out (with one held-out speaker the ranking of the
+demo's systems changed with the speaker: Kendall τ −0.07 to 0.21 between choices). ``by-speaker``
+leaves the chosen speakers out (no person's style is in both parts: what a system is scored on is
+motion it could not have seen, from a person it never saw); ``by-time``
 holds out the last ``fraction`` (default 30 %) of every segment, contiguous, so that neighbouring
 frames — near copies of each other at 15 Hz — never fall on both sides (a random split of units
 would put the unit before and the unit after a test unit into training: the issue measured 0.0075
@@ -22,9 +25,22 @@ import numpy as np
 from gesturedata.errors import MetricsError
 from gesturedata.types import JointTrajectory, UnitSet
 
-__all__ = ["METHODS", "MIN_UNITS", "Split", "SplitSpec", "check_split", "split_dataset"]
+__all__ = [
+    "LOSO",
+    "METHODS",
+    "MIN_LOSO_SPEAKERS",
+    "MIN_UNITS",
+    "Split",
+    "SplitSpec",
+    "check_split",
+    "make_folds",
+    "split_dataset",
+]
 
-METHODS: Final = ("auto", "by-speaker", "by-time")
+LOSO: Final = "leave-one-speaker-out"
+METHODS: Final = ("auto", LOSO, "by-speaker", "by-time")
+#: Fewest speakers a leave-one-speaker-out split needs (each fold trains on two or more people).
+MIN_LOSO_SPEAKERS: Final = 3
 #: Fewest units each part needs (the FGD of a part needs a covariance estimate).
 MIN_UNITS: Final = 20
 
@@ -36,7 +52,8 @@ class SplitSpec:
     Attributes
     ----------
     method
-        ``"auto"`` (by-speaker with >= 3 speakers, else by-time), ``"by-speaker"``, ``"by-time"``.
+        ``"auto"`` (leave-one-speaker-out with >= 3 speakers, else by-time),
+        ``"leave-one-speaker-out"``, ``"by-speaker"``, ``"by-time"``.
     fraction
         Test fraction: of every segment's frames (by-time), of the speakers (by-speaker, rounded,
         at least one).
@@ -165,8 +182,10 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
     }
     speakers = sorted(set(speaker_of.values()))
     method = spec.method
-    if method == "auto":
-        method = "by-speaker" if len(speakers) >= 3 else "by-time"
+    if method in ("auto", LOSO):
+        # a single split of a leave-one-speaker-out spec is its fold of spec.test_speakers (or
+        # the by-speaker default); make_folds makes every fold
+        method = "by-speaker" if len(speakers) >= MIN_LOSO_SPEAKERS else "by-time"
     length = int(dataset.units.unit_length)
     stride = int(dataset.manifest.get("stride", length))
     train: dict[str, JointTrajectory] = {}
@@ -242,6 +261,54 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
     )
     check_split(split)
     return split
+
+
+def make_folds(dataset: Any, spec: SplitSpec | None = None) -> list[Split]:
+    """The folds of a split spec: one per speaker for leave-one-speaker-out (``auto`` with at
+    least :data:`MIN_LOSO_SPEAKERS` speakers), else the one split of :func:`split_dataset`.
+
+    Every fold's ``description`` has ``fold`` (its index), ``n_folds`` and, for a fallback from
+    leave-one-speaker-out to by-time, ``fallback`` (why, in words).
+
+    Raises
+    ------
+    MetricsError
+        As :func:`split_dataset`, with the fold named: a fold whose parts are too small.
+    """
+    spec = spec or SplitSpec()
+    speaker_of = [str(r.get("speaker", r["name"])) for r in dataset.manifest["recordings"]]
+    speakers = sorted(set(speaker_of))
+    fallback = ""
+    if spec.method in ("auto", LOSO) and len(speakers) < MIN_LOSO_SPEAKERS:
+        fallback = (
+            f"{len(speakers)} speaker(s) ({', '.join(speakers)}): leave-one-speaker-out needs at "
+            f"least {MIN_LOSO_SPEAKERS} so that every fold trains on two people; the split falls "
+            f"back to by-time (the last {spec.fraction:.0%} of every segment)"
+        )
+        specs = [replace(spec, method="by-time")]
+    elif spec.method in ("auto", LOSO):
+        specs = [replace(spec, method="by-speaker", test_speakers=(s,)) for s in speakers]
+    else:
+        specs = [spec]
+    folds = []
+    for i, sp in enumerate(specs):
+        try:
+            fold = split_dataset(dataset, sp)
+        except MetricsError as err:
+            who = f" (test speaker {sp.test_speakers[0]})" if len(specs) > 1 else ""
+            raise MetricsError(
+                f"fold {i + 1} of {len(specs)}{who}: {err}", field=err.field, value=err.value
+            ) from err
+        fold.description.update(
+            fold=i,
+            n_folds=len(specs),
+            requested=spec.method,
+            scheme=LOSO if len(specs) > 1 else fold.method,
+        )
+        if fallback:
+            fold.description["fallback"] = fallback
+        folds.append(fold)
+    return folds
 
 
 def check_split(split: Split, *, min_units: int = MIN_UNITS) -> None:

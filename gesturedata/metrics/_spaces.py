@@ -316,6 +316,8 @@ class PosVelSpace:
     window: int = 12
     rate_hz: float = 15.0
     n_dims: int = 16
+    #: The fit uses no random numbers (fitted once whatever the fit seeds).
+    deterministic = True
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -463,6 +465,8 @@ class KinematicSpace:
     n_dims: int = 0
     v_floor: float = 0.02
     a_floor: float = 0.2
+    #: The fit uses no random numbers (fitted once whatever the fit seeds).
+    deterministic = True
 
     @property
     def window(self) -> int:

@@ -258,9 +258,10 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
         "test_speakers": split_sec.get("test_speakers", []),
         "seed": split_sec.get("seed", 0),
     }
-    if split_cfg["method"] not in ("auto", "by-speaker", "by-time"):
+    if split_cfg["method"] not in ("auto", "leave-one-speaker-out", "by-speaker", "by-time"):
         problems.append(
-            f"split.method: {split_cfg['method']!r} is not one of auto, by-speaker, by-time"
+            f"split.method: {split_cfg['method']!r} is not one of auto, leave-one-speaker-out, "
+            "by-speaker, by-time"
         )
     frac = split_cfg["fraction"]
     if isinstance(frac, bool) or not isinstance(frac, (int, float)) or not 0 < frac < 1:

@@ -75,65 +75,101 @@ def _default_space(doc: dict[str, Any]) -> str:
     return str(doc.get("protocol", {}).get("default_space", "posvel"))
 
 
+def _span(values: Sequence[float]) -> str:
+    return f"{_fmt(min(values))}–{_fmt(max(values))}" if len(values) > 1 else "—"
+
+
 def table2_rows(doc: dict[str, Any], space: str | None = None) -> tuple[list[str], list[list[str]]]:
-    """Table 2: FGD of every system against the human test part in one feature space (default:
-    the protocol's default space), with the 95 % paired-bootstrap interval."""
+    """Table 2: FGD of every system against the held-out human test part in one feature space
+    (default: the protocol's default space): the mean over folds with its 95 % interval (over
+    folds, the speaker as the unit; within the one split, the block bootstrap), the range over
+    folds and the diversity."""
     space = space or _default_space(doc)
-    header = ["system", "FGD", "95% CI low", "95% CI high", "std over fits", "matched n",
-              "fits", "memorisation"]  # fmt: skip
+    header = ["system", "what it is", "FGD", "95% CI low", "95% CI high", "range over folds",
+              "diversity (rad)", "memorisation"]  # fmt: skip
     rows = []
     for name in _ok_systems(doc):
-        f = doc["systems"][name].get("fgd_spaces", {}).get(space)
+        sysd = doc["systems"][name]
+        f = sysd.get("fgd_spaces", {}).get(space)
         if not f:
             continue
-        mem = doc["systems"][name].get("memorisation", {})
+        mem = sysd.get("memorisation", {})
+        div = (sysd.get("diversity") or {}).get("mean_pairwise_distance")
         rows.append(
             [
                 name,
+                str(sysd.get("kind", "")),
                 _fmt(f["mean"]),
                 _fmt(f["ci95"][0]),
                 _fmt(f["ci95"][1]),
-                _fmt(f["std"]),
-                str(f.get("matched_n", "")),
-                str(len(f["values"])),
+                _span(f.get("fold_values", [f["mean"]])),
+                _fmt(div, 3),
                 "FLAGGED" if mem.get("flagged") else "—",
             ]
         )
     return header, rows
 
 
+def _fold_batteries(doc: dict[str, Any], space: str) -> list[tuple[str, dict[str, Any]]]:
+    """(fold name, battery) of a space in every fold (one entry for a single split)."""
+    entry = (doc.get("sanity") or {}).get(space) or {}
+    if "per_fold" in entry:
+        return [(f, b or {}) for f, b in entry["per_fold"].items()]
+    return [("", entry)]
+
+
 def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
-    """The sanity battery: one column per feature space, one row per degradation."""
-    from gesturedata.evaluation.sanity import DEGRADATIONS
+    """The sanity battery: one column per feature space, one row per degradation; each cell has
+    the value as a multiple of the fold's noise floor, one per fold (``!`` marks a check that
+    failed: a gross degradation closer than the human row, or any degradation within the floor's
+    95 % interval)."""
+    from gesturedata.evaluation.sanity import DEGRADATIONS, GROSS
 
     san = doc.get("sanity") or {}
     spaces = list(san)
     if not spaces:
         return [], []
-    header = ["degradation", *spaces]
-    rows = [["noise floor (test half A vs half B)",
-             *(_fmt(san[s].get("noise_floor")) for s in spaces)]]  # fmt: skip
-    rows.append(["human train part vs half B", *(_fmt(san[s].get("human_train")) for s in spaces)])
+    header = ["degradation (× noise floor, per fold)", *spaces]
+    per = {s: _fold_batteries(doc, s) for s in spaces}
+
+    def cell(s: str, key: str) -> str:
+        out = []
+        for _f, b in per[s]:
+            if "noise_floor" not in b:
+                return "failed"
+            fl = b["noise_floor"] or float("nan")
+            v = b[key] if key in b else b.get("noise_floor_ci95", [0, 0])[1]
+            bad = key in DEGRADATIONS and (
+                not b["above_floor"][key] or (key in GROSS and not b["worse_than_human_train"][key])
+            )
+            out.append(f"{v / fl:.3g}{'!' if bad else ''}")
+        return " · ".join(out)
+
+    rows = [["noise floor, absolute (test half A vs half B, split in time)",
+             *(" · ".join(_fmt(b.get("noise_floor")) for _f, b in per[s]) for s in spaces)]]
+    rows.append(["noise floor's 95 % upper bound", *(cell(s, "_hi") for s in spaces)])
+    rows.append(["human, other speakers (train part)", *(cell(s, "human_train") for s in spaces)])
     for k in DEGRADATIONS:
-        cells = []
-        for s in spaces:
-            v = san[s].get(k)
-            se = san[s].get("standard_errors", {}).get(k)
-            cells.append("—" if v is None else f"{_fmt(v)} ± {_fmt(se, 3)}")
-        rows.append([k.replace("_", " "), *cells])
+        rows.append([k.replace("_", " "), *(cell(s, k) for s in spaces)])
     rows.append(
-        ["passed", *("yes" if san[s].get("passed") else "NO — not fit to rank systems"
-                     for s in spaces)]
+        ["passed (every fold)",
+         *("yes" if san[s].get("passed") else
+           f"NO ({len(san[s].get('folds_passed', []))} of {len(per[s])} folds) — not fit to rank"
+           for s in spaces)]
     )  # fmt: skip
     return header, rows
 
 
 def pairwise_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
-    """Pairwise paired-bootstrap differences in the default space, Holm-corrected."""
+    """Pairwise differences in the default space (only when it passes the battery): the mean over
+    folds, every fold's difference, and the decision (Holm within each fold, the same sign and a
+    rejection in every fold to be distinguishable; a sign change is unresolved)."""
     pw = doc.get("pairwise") or []
-    header = ["A", "B", "FGD(A) − FGD(B)", "95% CI", "bootstrap p", "decision (Holm)"]
+    header = ["A", "B", "FGD(A) − FGD(B)", "per fold", "95% CI", "bootstrap p (largest fold)",
+              "decision"]  # fmt: skip
     rows = [
         [r["a"], r["b"], _fmt(r["difference"]),
+         " · ".join(_fmt(d, 3) for d in r.get("fold_differences", [r["difference"]])),
          f"[{_fmt(r['ci95'][0])}, {_fmt(r['ci95'][1])}]", _fmt(r["p_bootstrap"]), r["decision"]]
         for r in pw
     ]  # fmt: skip
@@ -142,16 +178,17 @@ def pairwise_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
 
 def memorisation_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     """The leakage check per system."""
-    header = ["system", "median NN to train (rad)", "median NN to test (rad)",
-              "human test→train (rad)", "copies", "flagged"]  # fmt: skip
+    header = ["system", "median NN to train (rad)", "new motion of train speakers (rad)",
+              "threshold (rad)", "copies", "flagged"]  # fmt: skip
     rows = []
     for name in _ok_systems(doc):
         m = doc["systems"][name].get("memorisation") or {}
         if "median_nn_to_train" not in m:
             continue
-        rows.append([name, _fmt(m["median_nn_to_train"]), _fmt(m["median_nn_to_test"]),
-                     _fmt(m["median_nn_test_to_train"]), _fmt(m["copies"], 3),
-                     "FLAGGED" if m["flagged"] else "no"])  # fmt: skip
+        folds = m.get("flagged_in_folds")
+        flag = ("FLAGGED" + (f" ({', '.join(folds)})" if folds else "")) if m["flagged"] else "no"
+        rows.append([name, _fmt(m["median_nn_to_train"]), _fmt(m["median_nn_new_motion"]),
+                     _fmt(m["threshold"]), _fmt(m["copies"], 3), flag])  # fmt: skip
     return header, rows
 
 
@@ -257,84 +294,70 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
              [f"{n}: {s.get('error', 'unknown error')}" for n, s in failed.items()])
         )  # fmt: skip
     pr = doc["protocol"]
-    spl = pr["split"]
-    blocks.append(
-        ("text", "Protocol",
-         f"Split: {spl['method']} ({spl['why']}); train speakers "
-         f"{', '.join(spl['train_speakers'])}, "
-         f"test speakers {', '.join(spl['test_speakers'])}; {spl['train_units']} train units, "
-         f"{spl['test_units']} test units. Generators are trained on the train part only. Every "
-         f"system is scored against the human test part at matched_n = {pr['matched_n']} items "
-         f"(drawn without replacement). Unit-based systems are played with transition "
-         f"'{pr['transition']}' (gesturedata.generators.playback), within the robot's position "
-         f"and velocity limits. Feature spaces are fitted on the reference set only, with "
-         f"{len(pr['fit_seeds'])} fit seeds shared by all systems; 95 % intervals come from "
-         f"{pr['n_boot']} paired bootstrap draws over test items (the same draws for every "
-         "system).")
-    )  # fmt: skip
+    blocks.append(("text", "Protocol", _protocol_text(doc)))
+    blocks.append(("text", "How to read these tables", _HOW_TO_READ))
     blocks.append(("table", "Table 1 — motion measures (forward kinematics, torso frame)",
                    table1_rows(doc)))  # fmt: skip
+    if len(doc.get("folds") or []) > 1:
+        blocks.append(("text", "", "Table 1 gives the mean over folds (the human row and the "
+                       "generators change with the fold's train part; the recorded robot does "
+                       "not); every fold's values are in metrics.json "
+                       "(systems.NAME.table1_folds)."))
     san = doc.get("sanity") or {}
+    ranking = set(pr.get("ranking_spaces") or [])
     for sp, info in doc.get("spaces", {}).items():
         default = sp == pr["default_space"]
-        title = f"Table 2 — FGD against the human test part, space '{sp}'" + (
+        title = f"Table 2 — FGD against the held-out human test part, space '{sp}'" + (
             " (default)" if default else ""
         )
         if info.get("status") != "ok":
             blocks.append(("text", title, f"Space failed: {info.get('error')}"))
             continue
-        blocks.append(("table", title, table2_rows(doc, sp)))
-        nf = info["noise_floor"]
-        verdict = (
-            "passes the sanity battery"
-            if san.get(sp, {}).get("passed")
-            else ("FAILS the sanity battery: not fit to rank systems")
-        )
-        win = "" if info["window"] is None else f" of {info['window']} frames"
-        diag = info.get("diagnostics", {}).get("all")
-        extra = ""
-        if diag:
-            extra = (
-                f" GMM-posterior diagnostics (test part and all systems): mean max posterior "
-                f"{diag['mean_max_posterior']:.3f}, {diag['components_used']} of "
-                f"{diag['n_components']} components used, mean entropy "
-                f"{diag['mean_entropy']:.3g} nats. {diag['warning']}"
-            )
-        blocks.append(
-            ("text", "",
-             f"Noise floor (two disjoint halves of the test part): {_fmt(nf['mean'])} "
-             f"[{_fmt(nf['ci95'][0])}, {_fmt(nf['ci95'][1])}]. This space {verdict}. "
-             f"Features: {info['description'].get('kind')}, "
-             f"{info['items']}{win}; "
-             f"{info['n_reference_items']} reference items.{extra}")
-        )  # fmt: skip
+        warning = _statue_warning(doc, sp)
+        if warning:
+            blocks.append(("warning", title, warning))
+            title = ""
+        if sp in ranking:
+            blocks.append(("table", title, table2_rows(doc, sp)))
+        else:
+            reasons = "; ".join((san.get(sp) or {}).get("failed", [])[:4])
+            blocks.append(("greyed", title, (table2_rows(doc, sp),
+                           "This space FAILS the sanity battery and does not rank systems: its "
+                           f"numbers are shown for inspection only. Why: {reasons}")))  # fmt: skip
+        blocks.append(("text", "", _space_note(doc, sp, info)))
     if san:
-        blocks.append(("table", "Sanity battery — FGD of degraded test half A against half B",
+        blocks.append(("table", "Sanity battery — degraded test half A against half B",
                        sanity_rows(doc)))  # fmt: skip
+        blocks.append(("text", "", _BATTERY_NOTE))
     pw = pairwise_rows(doc)
     if pw[1]:
         n_dist = sum(1 for r in doc["pairwise"] if r["distinguishable"])
+        n_unres = sum(1 for r in doc["pairwise"] if r.get("unresolved"))
         blocks.append(("table", f"Pairwise comparisons — space '{pr['default_space']}'", pw))
         blocks.append(
-            (
-                "text",
-                "",
-                f"{n_dist} of {len(doc['pairwise'])} differences are "
-                f"distinguishable from noise (Holm, α = {doc['pairwise'][0]['alpha']}).",
-            )
-        )
+            ("text", "",
+             f"{n_dist} of {len(doc['pairwise'])} differences are distinguishable from noise; "
+             f"{n_unres} change sign between folds (unresolved). B = {pr['n_boot']} block "
+             f"bootstrap draws per fold (smallest p {_fmt(2.0 / (pr['n_boot'] + 1))}); Holm at "
+             f"α = {doc['pairwise'][0]['alpha']} within each fold.")
+        )  # fmt: skip
+    else:
+        blocks.append(
+            ("text", f"Pairwise comparisons — space '{pr['default_space']}'",
+             f"No pairwise table: the default space '{pr['default_space']}' does not pass the "
+             "sanity battery in every fold, and a space that fails never ranks systems.")
+        )  # fmt: skip
     mem = memorisation_rows(doc)
     if mem[1]:
-        flagged = [r[0] for r in mem[1] if r[-1] == "FLAGGED"]
+        flagged = [r[0] for r in mem[1] if r[-1].startswith("FLAGGED")]
         blocks.append(("table", "Memorisation check (nearest-neighbour distances of units)", mem))
         blocks.append(
-            (
-                "text",
-                "",
-                "Flagged (closer to their training data than the human test "
-                f"part is): {', '.join(flagged) if flagged else 'none'}.",
-            )
-        )
+            ("text", "",
+             "A system is flagged when its median distance to the train part is below half the "
+             "distance of new motion of the train speakers (the last 30 % of each train "
+             "recording against the rest). Flagged: "
+             f"{', '.join(flagged) if flagged else 'none'}.")
+        )  # fmt: skip
     if doc.get("questionnaire"):
         q = doc["questionnaire"]
         blocks.append(("table", "Table 3 — questionnaire (Wilcoxon signed-rank)", table3_rows(doc)))
@@ -359,6 +382,112 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
     return blocks
 
 
+_HOW_TO_READ = (
+    "Every system is scored against people it was not trained on: with leave-one-speaker-out "
+    "each speaker is held out once, the generators are trained on the other speakers, and the "
+    "score of a system is the mean over the folds. FGD is a distance (lower is closer to the "
+    "held-out person); 'human, other speakers (train part)' is what real people who are not "
+    "the test speaker score — a system close to that row moves like a person. The 95 % "
+    "interval of a pooled score treats the held-out speaker as the unit (Student's t over "
+    "folds), so it says how much the score moves with the person scored against; within one "
+    "split it comes from a block bootstrap over contiguous stretches. A feature space ranks "
+    "systems only when it passes the sanity battery in every fold; a space that fails is shown "
+    "greyed. A pair of systems is 'distinguishable' only when its difference has the same sign "
+    "in every fold and is significant (Holm) in every fold; 'unresolved' means the sign changes "
+    "with the held-out speaker."
+)
+_BATTERY_NOTE = (
+    "Each cell is a degradation's FGD as a multiple of that fold's noise floor (the first half "
+    "of the held-out speaker against the second half), one number per fold. A space passes "
+    "when, in every fold, every gross degradation (frozen first pose, mean pose, noise of "
+    "0.05 rad and more, shuffled poses, a 0.5 Hz sine at the human's amplitude, uniform random) "
+    "is further from the held-out speaker than real motion of other people (the human row), "
+    "every degradation (time-reversed windows, arms swapped, noise of 0.01 and 0.02 rad "
+    "included) lies above the noise floor's 95 % upper bound, and the FGD rises with the noise "
+    "level. '!' marks a check that failed."
+)
+
+
+def _protocol_text(doc: dict[str, Any]) -> str:
+    pr = doc["protocol"]
+    spl = pr["split"]
+    folds = doc.get("folds") or []
+    if len(folds) > 1:
+        split = (
+            f"leave-one-speaker-out over {len(folds)} speakers "
+            f"({', '.join(f['name'] for f in folds)}): each is the test part once, the "
+            "generators are trained per fold on the other speakers"
+        )
+        agree = pr.get("rank_agreement")
+        split += (
+            f"; rank agreement between folds (mean Kendall τ, default space): {_fmt(agree, 2)}"
+            if agree is not None
+            else ""
+        )
+    else:
+        split = (
+            f"{spl['method']} ({spl['why']}); train speakers {', '.join(spl['train_speakers'])}, "
+            f"test speakers {', '.join(spl['test_speakers'])}; {spl['train_units']} train units, "
+            f"{spl['test_units']} test units"
+        )
+        if spl.get("fallback"):
+            split += f" — {spl['fallback']}"
+    matched = pr["matched_n"]
+    matched_s = (
+        " / ".join(str(m) for m in matched) + " (per fold)" if isinstance(matched, list)
+        else str(matched)
+    )  # fmt: skip
+    return (
+        f"Split: {split}. Every system is scored against the held-out human test part at "
+        f"matched_n = {matched_s} items (drawn without replacement). Unit-based systems are "
+        f"played with transition '{pr['transition']}' (gesturedata.generators.playback), within "
+        "the robot's position and velocity limits. Feature spaces are fitted on the reference "
+        f"set only, with {len(pr['fit_seeds'])} fit seed(s) shared by all systems. Within a fold, "
+        f"intervals and p values come from B = {pr['n_boot']} paired block-bootstrap draws "
+        f"(stretches of {_fmt(pr.get('block_s'), 1)} s resampled whole; p = 2(k + 1)/(B + 1))."
+    )
+
+
+def _statue_warning(doc: dict[str, Any], space: str) -> str:
+    """Words for the degradations that score closer to the held-out speaker than the human row
+    in some fold of ``space`` ('' when none)."""
+    from gesturedata.evaluation.sanity import DEGRADATIONS
+
+    found: dict[str, list[str]] = {}
+    for fold, b in _fold_batteries(doc, space):
+        for k in DEGRADATIONS:
+            if k in b and not b["worse_than_human_train"][k]:
+                found.setdefault(k.replace("_", " "), []).append(fold or "the split")
+    if not found:
+        return ""
+    what = "; ".join(f"{k} (in {', '.join(v)})" for k, v in found.items())
+    return (
+        f"Warning: in space '{space}' these degraded copies of the held-out speaker score closer "
+        f"to them than real motion of other people does: {what}. A score in this space can rank "
+        "motion that is not a person's above people."
+    )
+
+
+def _space_note(doc: dict[str, Any], space: str, info: dict[str, Any]) -> str:
+    nf = info["noise_floor"]
+    win = "" if info["window"] is None else f" of {info['window']} frames"
+    diag = info.get("diagnostics", {}).get("all")
+    extra = ""
+    if diag:
+        extra = (
+            f" GMM-posterior diagnostics (test part and all systems): mean max posterior "
+            f"{diag['mean_max_posterior']:.3f}, {diag['components_used']} of "
+            f"{diag['n_components']} components used, mean entropy "
+            f"{diag['mean_entropy']:.3g} nats. {diag['warning']}"
+        )
+    return (
+        f"Noise floor (first fold; first half of the test part in time against the second): "
+        f"{_fmt(nf['mean'])} [{_fmt(nf['ci95'][0])}, {_fmt(nf['ci95'][1])}]. Features: "
+        f"{info['description'].get('kind')}, {info['items']}{win}; "
+        f"{info['n_reference_items']} reference items.{extra}"
+    )
+
+
 def write_markdown(doc: dict[str, Any], path: Path) -> Path:
     """Write ``report.md``."""
     out = [
@@ -374,6 +503,11 @@ def write_markdown(doc: dict[str, Any], path: Path) -> Path:
             out += [_md_table(*payload), ""]
         elif kind == "text":
             out += [payload, ""]
+        elif kind == "warning":
+            out += [f"> **{payload}**", ""]
+        elif kind == "greyed":
+            table, why = payload
+            out += [f"> {why}", "", _md_table(*table), ""]
         elif kind == "list":
             out += [f"- {item}" for item in payload] + [""]
         elif kind == "figure":
@@ -394,7 +528,23 @@ th,td{border:1px solid #ccc;padding:.3em .6em;text-align:right}
 th:first-child,td:first-child,th:nth-child(2),td:nth-child(2){text-align:left}
 th{background:#f3f3f3}img{max-width:100%;border:1px solid #eee}
 .note{color:#555;font-size:.9em}
+.warning{color:#8a4b00;background:#fff6e5;padding:.4em .6em;border-left:3px solid #e0a040}
+table.greyed{color:#999;background:#f7f7f7}table.greyed th{background:#eee}
 """
+
+
+def _html_table(payload: tuple[list[str], list[list[str]]], title: str, css: str = "") -> str:
+    esc = html.escape
+    header, rows = payload
+    ident = esc(title.split(" —")[0].lower().replace(" ", "-"))
+    cls = f" class='{css}'" if css else ""
+    parts = [f"<table id='{ident}'{cls}><thead><tr>"]
+    parts += [f"<th>{esc(h)}</th>" for h in header]
+    parts.append("</tr></thead><tbody>")
+    for r in rows:
+        parts.append("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>")
+    parts.append("</tbody></table>")
+    return "".join(parts)
 
 
 def write_html(doc: dict[str, Any], path: Path, *, root: Path) -> Path:
@@ -424,16 +574,15 @@ def write_html(doc: dict[str, Any], path: Path, *, root: Path) -> Path:
             parts.append(f"<h2>{esc(title)}</h2>")
         if kind == "table":
             table_no += 1
-            header, rows = payload
-            ident = esc(title.split(" —")[0].lower().replace(" ", "-"))
-            parts.append(f"<table id='{ident}'><thead><tr>")
-            parts += [f"<th>{esc(h)}</th>" for h in header]
-            parts.append("</tr></thead><tbody>")
-            for r in rows:
-                parts.append("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>")
-            parts.append("</tbody></table>")
+            parts.append(_html_table(payload, title))
         elif kind == "text":
             parts.append(f"<p class='note'>{esc(payload)}</p>")
+        elif kind == "warning":
+            parts.append(f"<p class='warning'><strong>{esc(payload)}</strong></p>")
+        elif kind == "greyed":
+            table, why = payload
+            parts.append(f"<p class='warning'>{esc(why)}</p>")
+            parts.append(_html_table(table, title, css="greyed"))
         elif kind == "list":
             parts.append("<ul>" + "".join(f"<li>{esc(i)}</li>" for i in payload) + "</ul>")
         elif kind == "figure":

@@ -31,6 +31,7 @@ from typing import Any, Literal
 import numpy as np
 
 from gesturedata.errors import GestureDataError
+from gesturedata.report import stages
 from gesturedata.report.config import ReportConfig
 
 __all__ = ["ReportDocument", "ReportResult", "run_report"]
@@ -55,12 +56,17 @@ class ReportDocument:
     systems
         Name → Table 1 measures, ``fgd`` (default space), ``fgd_spaces``, ``memorisation``.
     sanity, spaces, pairwise
-        The sanity battery per space, each space's description and diagnostics, the pairwise
-        table.
+        The sanity battery per space (passed in every fold), each space's description and
+        diagnostics, the pooled pairwise table of the default space (empty when it fails).
     questionnaire
         Table 3 or None.
     parameters, figures, audits, timings_s, versions
         Units and frame, figure and audit paths, stage times (s), package versions.
+    folds
+        One entry per fold: the held-out speaker(s), each system's FGD per space, the fold's
+        sanity battery and pairwise tables.
+    pairwise_spaces
+        The pooled pairwise table of every space fit to rank systems.
     """
 
     config: dict[str, Any]
@@ -79,6 +85,8 @@ class ReportDocument:
     versions: dict[str, str]
     gesturedata_version: str = ""
     tables: dict[str, str] = field(default_factory=dict)
+    folds: list[dict[str, Any]] = field(default_factory=list)
+    pairwise_spaces: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON document (``metrics.json``)."""
@@ -215,16 +223,12 @@ def _run_stages(
 ) -> ReportDocument:
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.evaluation import (
-        Protocol,
         SplitSpec,
-        continuous_system,
-        evaluate_systems,
         load_reference_trajectories,
-        split_dataset,
+        make_folds,
+        pool_folds,
         system_from_dataset,
-        write_part,
     )
-    from gesturedata.report import stages
 
     timer = _Timer(say)
     work = tmp / "work"
@@ -235,7 +239,7 @@ def _run_stages(
         human = read_dataset(ds_dir / "human", check_sources=True)
     with timer.stage("split"):
         sp = config.split
-        split = split_dataset(
+        folds = make_folds(
             human,
             SplitSpec(
                 method=str(sp.get("method", "auto")),
@@ -244,23 +248,18 @@ def _run_stages(
                 seed=int(sp.get("seed", 0)),
             ),
         )
-        train_path = write_part(
-            split, "train", ds_dir / "human_train", unit_length=config.unit_length,
-            stride=config.stride,
-        )  # fmt: skip
-    systems: dict[str, Any] = {
-        "human": continuous_system(
-            "human", f"human train part ({split.method}), as recorded", split.train,
-            split.train_units,
-        )
-    }  # fmt: skip
+    if "fallback" in folds[0].description:
+        say(f"[report] split: {folds[0].description['fallback']}")
     failed: dict[str, dict[str, Any]] = {}
-    robot_ds = None
+    robot_sys = None
     if config.robot_recording is not None:
         with timer.stage("convert robot recording"):
             try:
                 stages.convert_dataset(config, [config.robot_recording], ds_dir / "robot")
-                robot_ds = read_dataset(ds_dir / "robot")
+                robot_sys = system_from_dataset(
+                    "robot", "recorded robot (/joint_states), as recorded",
+                    read_dataset(ds_dir / "robot"), transition=config.transition,
+                )  # fmt: skip
             except GestureDataError as err:
                 failed["robot"] = {"status": "failed", "kind": "recorded robot", "error": str(err)}
 
@@ -273,70 +272,52 @@ def _run_stages(
             seed=int(config.fgd["seed"]),
         )  # fmt: skip
 
-    controls = {}
-    with timer.stage("controls and baselines"):
-        controls = stages.control_rows(config, split, work)
-    if robot_ds is not None:
-        systems["robot"] = system_from_dataset(
-            "robot", "recorded robot (/joint_states)", robot_ds, transition=config.transition
-        )
-    loss_logs: dict[str, dict[str, list[float]]] = {}
-    received: dict[str, int] = {}
-    for gen in config.generators:
-        with timer.stage(f"train and generate {gen}"):
-            res = stages.train_and_generate(config, gen, train_path, work, progress=progress)
-        if res.error is not None:
-            failed[gen] = {"status": "failed", "kind": f"generator '{gen}'", "error": res.error}
-            say(f"[report] generator {gen} failed: {res.error}")
-            continue
-        systems[gen] = system_from_dataset(
-            gen, f"generator '{gen}'", res.dataset, transition=config.transition
-        )
-        received[gen] = res.received_units
-        if res.curves:
-            loss_logs[gen] = res.curves
-    systems[stages.SHUFFLED] = system_from_dataset(
-        stages.SHUFFLED, "human train units in random order, played like a generator's",
-        controls[stages.SHUFFLED], transition=config.transition,
-    )  # fmt: skip
-    systems["random"] = system_from_dataset(
-        "random", "uniform random joint values within the limits (baseline)",
-        controls["random"], transition=config.transition,
-    )  # fmt: skip
-
-    with timer.stage("evaluate"):
-        window = int(config.fgd.get("window", 0))
-        space_params: dict[str, dict[str, Any]] = {
-            "gmm_posterior": {
-                "n_components": int(config.fgd["n_components"]),
-                "covariance_type": str(config.fgd["covariance_type"]),
-            }
-        }
-        if window:
-            space_params.update({"posvel": {"window": window}, "autoencoder": {"window": window}})
-        protocol = Protocol(
-            transition=config.transition,
-            spaces=tuple(config.fgd["spaces"]),
+    runs: list[stages.FoldRun] = []
+    for k, fold in enumerate(folds):
+        tag = "" if len(folds) == 1 else f" (fold {k + 1}/{len(folds)}: test " + ", ".join(
+            fold.description["test_speakers"]) + ")"  # fmt: skip
+        fold_dir = ds_dir if len(folds) == 1 else work / "folds" / f"fold_{k + 1}" / "datasets"
+        runs.append(
+            stages.run_fold(
+                config, fold, fold_dir, work, robot_sys, reference, ref_desc, timer=timer,
+                tag=tag, say=say, progress=progress, map_fn=map_fn, bar=_bar_wrapper(progress),
+            )
+        )  # fmt: skip
+    with timer.stage("pool folds"):
+        pooled = pool_folds(
+            [(r.split.description, r.evaluation) for r in runs],
             default_space=str(config.fgd["default_space"]),
-            space_params=space_params,
-            fits=int(config.fgd["repeats"]),
-            n_boot=int(config.fgd["bootstrap"]),
-            seed=int(config.fgd["seed"]),
+            alpha=0.05,
         )
-        bar = _bar_wrapper(progress)
-        ev = evaluate_systems(
-            split,
-            systems,
-            reference,
-            protocol,
-            reference_description=ref_desc,
-            progress=bar,
-            map_fn=map_fn,
-        )
-    results = dict(ev.systems)
-    for gen, n in received.items():
-        results[gen]["trained_on_units"] = n
-    results.update(failed)
+    first = runs[0]
+    results = dict(pooled["systems"])
+    for r in runs:
+        for gen, err in r.failed.items():
+            results.setdefault(gen, err)
+    results.update({k: v for k, v in failed.items() if k not in results})
+    protocol = dict(first.evaluation.protocol)
+    protocol.update(
+        split={**first.split.description, "folds": [r.split.description for r in runs]},
+        scheme=first.split.description.get("scheme"),
+        n_folds=len(runs),
+        folds=[f["name"] for f in pooled["folds"]],
+        matched_n=[r.evaluation.protocol["matched_n"] for r in runs]
+        if len(runs) > 1 else first.evaluation.protocol["matched_n"],
+        rank_agreement=pooled["rank_agreement"],
+        rank_agreement_spaces=pooled["rank_agreement_spaces"],
+        ranking_spaces=pooled["ranking_spaces"],
+        pooling=(
+            "one fold per held-out speaker; a system's score is the mean over folds with a "
+            "Student's t interval over folds (the speaker is the unit); a pair is "
+            "distinguishable only when its difference has one sign in every fold and every "
+            "fold's Holm-corrected block-bootstrap test rejects; a sign change is unresolved"
+            if len(runs) > 1
+            else "one split: intervals from the block bootstrap within it"
+        ),
+    )
+    spaces_doc = {s: dict(d) for s, d in first.evaluation.spaces.items()}
+    for s in spaces_doc:
+        spaces_doc[s]["fold_status"] = [r.evaluation.spaces.get(s, {}).get("status") for r in runs]
 
     questionnaire = None
     if config.questionnaire_files:
@@ -344,39 +325,41 @@ def _run_stages(
             questionnaire = _questionnaire(config)
 
     with timer.stage("figures"):
-        figs = stages.figures(config, systems, loss_logs, tmp)
+        figs = stages.figures(config, first.systems, first.loss_logs, tmp)
 
     audit_links: dict[str, str] = {}
     if audits:
         from gesturedata.audit import write_audit
 
-        folders = {"human": ds_dir / "human_train", "robot": ds_dir / "robot",
-                   stages.SHUFFLED: ds_dir / "human_shuffled", "random": ds_dir / "random",
-                   **{g: ds_dir / g for g in config.generators}}  # fmt: skip
         with timer.stage("audits"):
-            for name in systems:
-                if (folders[name] / "manifest.json").exists():
-                    rel = f"audit/{folders[name].name}.rrd"
-                    write_audit(folders[name], tmp / rel, robot=config.robot)
+            for name, folder in first.folders.items():
+                if name in first.systems and (folder / "manifest.json").exists():
+                    rel = f"audit/{folder.name}.rrd"
+                    write_audit(folder, tmp / rel, robot=config.robot)
                     audit_links[name] = rel
 
     order = ["human", stages.SHUFFLED, "robot", *config.generators, "random"]
     results = {n: results[n] for n in order if n in results}
+    for gen in config.generators:
+        if gen in results and results[gen].get("status") == "ok":
+            results[gen]["trained_on_units"] = [r.received.get(gen, 0) for r in runs]
     return ReportDocument(
         config=config.to_dict(),
         data=_data_summary(summary, human),
         reference=ref_desc,
-        protocol=ev.protocol,
+        protocol=protocol,
         systems=results,
-        sanity=ev.sanity,
-        spaces=ev.spaces,
-        pairwise=ev.pairwise,
+        sanity=pooled["sanity"],
+        spaces=spaces_doc,
+        pairwise=pooled["pairwise"],
         questionnaire=questionnaire,
-        parameters=ev.parameters,
+        parameters=first.evaluation.parameters,
         figures=figs,
         audits=audit_links,
         timings_s=timer.times,
         versions=_versions(),
+        folds=pooled["folds"],
+        pairwise_spaces=pooled["pairwise_spaces"],
     )
 
 

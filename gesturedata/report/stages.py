@@ -18,13 +18,17 @@ import numpy as np
 
 from gesturedata.evaluation.motion import SystemMotion
 from gesturedata.evaluation.split import Split
+from gesturedata.evaluation.systems import system_from_dataset
 from gesturedata.report.config import ReportConfig
 
 __all__ = [
+    "FoldRun",
     "GeneratorRun",
     "control_rows",
     "convert_dataset",
+    "evaluation_protocol",
     "figures",
+    "run_fold",
     "train_and_generate",
 ]
 
@@ -62,6 +66,7 @@ def train_and_generate(
     work: Path,
     *,
     progress: ProgressFactory | None = None,
+    out_dir: Path | None = None,
 ) -> GeneratorRun:
     """Train generator ``gen`` on the train part of the split and sample ``config.seconds``.
 
@@ -79,7 +84,7 @@ def train_and_generate(
                 params=config.generator_params.get(gen, {}), force=True, progress=cb,
             )
         )  # fmt: skip
-        out = work / "datasets" / gen
+        out = out_dir or work / "datasets" / gen
         generate(model, seconds=config.seconds, out=out, seed=config.seed, force=True)
         meta = json.loads((model / "model.json").read_text(encoding="utf-8"))
         return GeneratorRun(
@@ -104,34 +109,146 @@ def _curves(meta: dict[str, Any]) -> dict[str, list[float]]:
     }
 
 
-def control_rows(config: ReportConfig, split: Split, work: Path) -> dict[str, Any]:
-    """The ``human (units shuffled)`` control and the uniform-random baseline, written as
-    datasets exactly as ``generate`` writes a generator's samples (same playback, same limits).
+def control_rows(config: ReportConfig, split: Split, ds_dir: Path) -> dict[str, Any]:
+    """The ``human (units shuffled)`` control and the uniform-random baseline as systems.
 
     The shuffled row holds every train unit once, in the order
-    ``default_rng(config.seed).permutation``; the random baseline ``ceil(seconds · rate / L)``
-    units uniform within the position limits, seeded by ``config.seed``.
+    ``default_rng(config.seed).permutation``, played by the same function as every generator's
+    units (:func:`~gesturedata.evaluation.played_system`): the units themselves, so its jerk
+    within units is the human's; the random baseline is ``ceil(seconds · rate / L)`` units
+    uniform within the position limits, seeded by ``config.seed``. Both are also written as
+    datasets (for the audits).
     """
-    from gesturedata.dataset import read_dataset
-    from gesturedata.evaluation.systems import random_units, shuffled_units, write_units_dataset
+    from gesturedata.evaluation.systems import (
+        played_system,
+        random_units,
+        shuffled_units,
+        write_units_dataset,
+    )
 
     u = split.train_units
     rate, joints, robot = float(u.rate_hz), tuple(u.joints), str(u.robot)
     n = int(np.ceil(config.seconds * u.rate_hz / u.unit_length - 1e-9))
     out: dict[str, Any] = {}
-    for name, units, params in (
-        (SHUFFLED, shuffled_units(split, config.seed),
+    for name, kind, units, params in (
+        (SHUFFLED, "human train units in random order, played like a generator's",
+         shuffled_units(split, config.seed),
          {"control": "human train units, shuffled", "seed": config.seed}),
-        ("random", random_units(u, n, config.seed),
+        ("random", "uniform random joint values within the limits (baseline)",
+         random_units(u, n, config.seed),
          {"baseline": "uniform random joint values within the limits", "seed": config.seed}),
     ):  # fmt: skip
-        folder = work / "datasets" / ("human_shuffled" if name == SHUFFLED else name)
+        folder = ds_dir / ("human_shuffled" if name == SHUFFLED else name)
         write_units_dataset(
             folder, units, name=name.split(" ")[0], params=params, rate_hz=rate, joints=joints,
             robot=robot,
         )  # fmt: skip
-        out[name] = read_dataset(folder)
+        out[name] = played_system(
+            name, kind, units, rate_hz=rate, joints=joints, robot=robot,
+            transition=config.transition,
+        )  # fmt: skip
     return out
+
+
+@dataclass
+class FoldRun:
+    """One fold of the report: its split, systems, evaluation and where its datasets are."""
+
+    split: Split
+    systems: dict[str, SystemMotion]
+    evaluation: Any
+    folders: dict[str, Path]
+    failed: dict[str, dict[str, Any]] = field(default_factory=dict)
+    loss_logs: dict[str, dict[str, list[float]]] = field(default_factory=dict)
+    received: dict[str, int] = field(default_factory=dict)
+
+
+def run_fold(
+    config: ReportConfig,
+    split: Split,
+    ds_dir: Path,
+    work: Path,
+    robot: SystemMotion | None,
+    reference: Any,
+    ref_desc: dict[str, Any],
+    *,
+    timer: Any,
+    tag: str,
+    say: Callable[[str], None],
+    progress: ProgressFactory | None,
+    map_fn: Callable[..., Any],
+    bar: Any,
+) -> FoldRun:
+    """Train part, controls, generators (trained on this fold's train part) and the evaluation
+    of one fold."""
+    from gesturedata.evaluation import continuous_system, evaluate_systems, write_part
+
+    with timer.stage(f"train part and controls{tag}"):
+        train_path = write_part(
+            split, "train", ds_dir / "human_train", unit_length=config.unit_length,
+            stride=config.stride,
+        )  # fmt: skip
+        controls = control_rows(config, split, ds_dir)
+    speakers = ", ".join(split.description.get("train_speakers", []))
+    systems: dict[str, SystemMotion] = {
+        "human": continuous_system(
+            "human", f"human, other speakers ({speakers}): the train part, as recorded",
+            split.train, split.train_units,
+        )
+    }  # fmt: skip
+    if robot is not None:
+        systems["robot"] = robot
+    folders = {"human": ds_dir / "human_train", "robot": work / "datasets" / "robot",
+               SHUFFLED: ds_dir / "human_shuffled", "random": ds_dir / "random"}  # fmt: skip
+    run = FoldRun(split, systems, None, folders)
+    for gen in config.generators:
+        with timer.stage(f"train and generate {gen}{tag}"):
+            res = train_and_generate(
+                config, gen, train_path, ds_dir.parent, progress=progress, out_dir=ds_dir / gen
+            )
+        if res.error is not None:
+            run.failed[gen] = {"status": "failed", "kind": f"generator '{gen}'", "error": res.error}
+            say(f"[report] generator {gen} failed{tag}: {res.error}")
+            continue
+        systems[gen] = system_from_dataset(
+            gen, f"generator '{gen}' (trained on the other speakers)", res.dataset,
+            transition=config.transition,
+        )  # fmt: skip
+        run.folders[gen] = ds_dir / gen
+        run.received[gen] = res.received_units
+        if res.curves:
+            run.loss_logs[gen] = res.curves
+    systems.update(controls)
+    with timer.stage(f"evaluate{tag}"):
+        run.evaluation = evaluate_systems(
+            split, systems, reference, evaluation_protocol(config), reference_description=ref_desc,
+            progress=bar, map_fn=map_fn,
+        )  # fmt: skip
+    return run
+
+
+def evaluation_protocol(config: ReportConfig) -> Any:
+    """The :class:`~gesturedata.evaluation.Protocol` of a report configuration."""
+    from gesturedata.evaluation import Protocol
+
+    window = int(config.fgd.get("window", 0))
+    space_params: dict[str, dict[str, Any]] = {
+        "gmm_posterior": {
+            "n_components": int(config.fgd["n_components"]),
+            "covariance_type": str(config.fgd["covariance_type"]),
+        }
+    }
+    if window:
+        space_params.update({"posvel": {"window": window}, "autoencoder": {"window": window}})
+    return Protocol(
+        transition=config.transition,
+        spaces=tuple(config.fgd["spaces"]),
+        default_space=str(config.fgd["default_space"]),
+        space_params=space_params,
+        fits=int(config.fgd["repeats"]),
+        n_boot=int(config.fgd["bootstrap"]),
+        seed=int(config.fgd["seed"]),
+    )
 
 
 def figures(

@@ -1,0 +1,300 @@
+"""Pooling the folds of a cross-validated evaluation: per-system scores with the speaker as the
+unit, the battery in every fold, rank agreement, and pairwise decisions that hold in every fold.
+
+With leave-one-speaker-out, each fold holds one speaker out, trains the generators on the others
+and scores every system against the held-out speaker (:func:`~gesturedata.evaluation.
+evaluate_systems`). Pooled over folds:
+
+- a system's score is the mean of its fold scores; its 95 % interval is Student's t over the
+  folds (``mean ± t(0.975, k − 1) · sd / √k``): the speaker, not the window, is the unit, so the
+  interval says how much the score moves with the person scored against;
+- a space is fit to rank systems when it passes the sanity battery in every fold;
+- ``rank_agreement`` is the mean Kendall τ-b between the rankings of every two folds;
+- a pair of systems whose difference changes sign between folds is *unresolved*; a pair is
+  *distinguishable* only when the difference has one sign in every fold and every fold's own
+  Holm-corrected block-bootstrap test rejects (an intersection–union test: its level is at most
+  each fold's, α, without a further correction); otherwise it is not distinguishable.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["kendall_tau_b", "pool_folds", "t_interval"]
+
+
+def kendall_tau_b(x: Sequence[float], y: Sequence[float]) -> float:
+    """Kendall's τ-b of two equally long sequences (ties counted as in scipy's ``kendalltau``);
+    NaN when either is constant."""
+    a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    i, j = np.triu_indices(a.size, k=1)
+    da, db = np.sign(a[i] - a[j]), np.sign(b[i] - b[j])
+    n0 = float(i.size)
+    ta = float(np.sum(da == 0))
+    tb = float(np.sum(db == 0))
+    denom = np.sqrt((n0 - ta) * (n0 - tb))
+    return float(np.sum(da * db) / denom) if denom > 0 else float("nan")
+
+
+def t_interval(values: Sequence[float], level: float = 0.95) -> list[float]:
+    """Student's t interval of the mean of ``values`` (the folds), [lo, hi]; NaN for fewer
+    than two values."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.size < 2:
+        return [float("nan"), float("nan")]
+    from scipy.stats import t
+
+    half = float(t.ppf(0.5 + level / 2.0, v.size - 1)) * float(v.std(ddof=1)) / np.sqrt(v.size)
+    return [float(v.mean() - half), float(v.mean() + half)]
+
+
+def _numeric_mean(dicts: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Key-wise mean of the numbers of ``dicts`` (nested dicts recursively; other values from the
+    first)."""
+    out: dict[str, Any] = {}
+    for k, v in dicts[0].items():
+        vals = [d.get(k) for d in dicts]
+        if isinstance(v, Mapping):
+            subs = [x for x in vals if isinstance(x, Mapping)]
+            out[k] = _numeric_mean(subs)
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            nums = [float(x) for x in vals if isinstance(x, (int, float)) and x == x]
+            out[k] = float(np.mean(nums)) if nums else float("nan")
+        else:
+            out[k] = v
+    return out
+
+
+def _pooled_fgd(per_fold: list[dict[str, Any]], names: list[str]) -> dict[str, Any]:
+    values = [float(f["mean"]) for f in per_fold]
+    if len(values) == 1:
+        out = dict(per_fold[0])
+        out.update(fold_values=values, n_folds=1, interval="block bootstrap within the fold")
+        return out
+    lo, hi = t_interval(values)
+    return {
+        "mean": float(np.mean(values)),
+        "fold_values": values,
+        "folds": names,
+        "sd_over_folds": float(np.std(values, ddof=1)),
+        "ci95": [max(lo, 0.0), max(hi, 0.0)],
+        "n_folds": len(values),
+        "interval": "Student's t over folds (the held-out speaker is the unit)",
+        "fold_ci95": [list(f["ci95"]) for f in per_fold],
+        "matched_n": [int(f.get("matched_n", 0)) for f in per_fold],
+    }
+
+
+def _pool_system(name: str, entries: list[tuple[str, dict[str, Any]]], default_space: str
+                 ) -> dict[str, Any]:  # fmt: skip
+    folds = [f for f, _ in entries]
+    docs = [d for _, d in entries]
+    out = dict(docs[0])
+    for key in ("effectors", "head"):
+        if all(key in d for d in docs):
+            out[key] = _numeric_mean([d[key] for d in docs])
+    for key in ("duration_s", "fps", "n_units"):
+        if all(key in d for d in docs):
+            out[key] = float(np.mean([d[key] for d in docs]))
+    if len(docs) > 1:
+        out["table1_folds"] = {f: {"effectors": d.get("effectors"), "head": d.get("head")}
+                               for f, d in entries}  # fmt: skip
+    spaces = set.intersection(*(set(d.get("fgd_spaces", {})) for d in docs))
+    out["fgd_spaces"] = {
+        s: _pooled_fgd([d["fgd_spaces"][s] for d in docs], folds) for s in sorted(spaces)
+    }
+    if default_space in out["fgd_spaces"]:
+        out["fgd"] = dict(out["fgd_spaces"][default_space], space=default_space)
+    if all("diversity" in d for d in docs):
+        vals = [float(d["diversity"]["mean_pairwise_distance"]) for d in docs]
+        out["diversity"] = {"mean_pairwise_distance": float(np.mean(vals)), "fold_values": vals}
+    mems = [d.get("memorisation") for d in docs]
+    if all(isinstance(m, Mapping) for m in mems):
+        flagged = [f for f, m in zip(folds, mems, strict=True) if m and m.get("flagged")]
+        out["memorisation"] = {
+            **dict(mems[0] or {}),
+            "flagged": bool(flagged),
+            "flagged_in_folds": flagged,
+            "per_fold": {f: m for f, m in zip(folds, mems, strict=True)},
+        }
+        if flagged and len(docs) > 1:
+            out["memorisation"]["statement"] = (
+                f"flagged in {len(flagged)} of {len(docs)} folds ({', '.join(flagged)}): "
+                + str((mems[folds.index(flagged[0])] or {}).get("statement", ""))
+            )
+    out["n_folds"] = len(docs)
+    return out
+
+
+def _pool_sanity(fold_names: list[str], per_fold: list[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    spaces = sorted(set().union(*(set(s) for s in per_fold)))
+    for s in spaces:
+        docs = [(f, d.get(s)) for f, d in zip(fold_names, per_fold, strict=True)]
+        failed = [
+            f"fold {f}: {reason}"
+            for f, d in docs
+            for reason in ((d or {}).get("failed") or (["not run"] if d is None else []))
+        ]
+        out[s] = {
+            "passed": all(bool((d or {}).get("passed")) for _, d in docs),
+            "failed": failed,
+            "folds_passed": [f for f, d in docs if (d or {}).get("passed")],
+            "per_fold": {f: d for f, d in docs},
+        }
+    return out
+
+
+def _pool_pairwise(fold_names: list[str], tables: list[list[dict[str, Any]]], alpha: float
+                   ) -> list[dict[str, Any]]:  # fmt: skip
+    by_pair: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for table in tables:
+        for r in table:
+            by_pair.setdefault((r["a"], r["b"]), []).append(r)
+    rows = []
+    for (a, b), rs in by_pair.items():
+        if len(rs) != len(tables):
+            continue
+        diffs = [float(r["difference"]) for r in rs]
+        signs = {int(np.sign(d)) for d in diffs}
+        every = all(bool(r["distinguishable"]) for r in rs)
+        if len(tables) == 1:
+            rows.append(dict(rs[0], fold_differences=diffs))
+            continue
+        if len(signs) > 1:
+            decision, dist = "unresolved: the difference changes sign between folds", False
+        elif every:
+            closer = a if diffs[0] < 0 else b
+            decision, dist = f"{closer} closer to the held-out speaker in every fold", True
+        else:
+            n_rej = sum(bool(r["distinguishable"]) for r in rs)
+            decision = (
+                f"not distinguishable: same sign in every fold, distinguishable (Holm) in "
+                f"{n_rej} of {len(rs)}"
+            )
+            dist = False
+        rows.append({
+            "a": a,
+            "b": b,
+            "difference": float(np.mean(diffs)),
+            "fold_differences": diffs,
+            "folds": fold_names,
+            "ci95": t_interval(diffs),
+            "p_bootstrap": float(max(r["p_bootstrap"] for r in rs)),
+            "fold_p_bootstrap": [float(r["p_bootstrap"]) for r in rs],
+            "fold_distinguishable": [bool(r["distinguishable"]) for r in rs],
+            "distinguishable": dist,
+            "unresolved": len(signs) > 1,
+            "decision": decision,
+            "correction": "holm within each fold; intersection-union across folds",
+            "alpha": alpha,
+        })  # fmt: skip
+    return rows
+
+
+def _rank_agreement(fold_names: list[str], systems_per_fold: list[dict[str, Any]], space: str
+                    ) -> dict[str, Any]:  # fmt: skip
+    common = sorted(
+        set.intersection(*({n for n, d in s.items() if space in d.get("fgd_spaces", {})}
+                           for s in systems_per_fold))
+    )  # fmt: skip
+    scores = [[float(s[n]["fgd_spaces"][space]["mean"]) for n in common] for s in systems_per_fold]
+    taus = {
+        f"{fold_names[i]} vs {fold_names[j]}": kendall_tau_b(scores[i], scores[j])
+        for i, j in itertools.combinations(range(len(scores)), 2)
+    }
+    vals = [v for v in taus.values() if v == v]
+    return {
+        "mean_kendall_tau": float(np.mean(vals)) if vals else float("nan"),
+        "pairs": taus,
+        "systems": common,
+        "rankings": {
+            f: [common[k] for k in np.argsort(sc, kind="stable")]
+            for f, sc in zip(fold_names, scores, strict=True)
+        },
+    }
+
+
+def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: str, alpha: float
+               ) -> dict[str, Any]:  # fmt: skip
+    """Pool per-fold evaluations (module docstring).
+
+    Parameters
+    ----------
+    folds
+        ``(split description, EvaluationResult)`` per fold.
+    default_space, alpha
+        The protocol's default space and family-wise level.
+
+    Returns
+    -------
+    dict
+        ``systems`` (pooled, each with ``n_folds``), ``sanity`` (per space: ``passed`` in every
+        fold, ``failed`` with the fold named, ``per_fold``), ``pairwise`` (default space, when it
+        passes), ``pairwise_spaces``, ``rank_agreement`` (default space) and
+        ``rank_agreement_spaces``, and ``folds`` (one entry per fold: ``test_speakers``,
+        ``systems.NAME.fgd`` per space, ``sanity``, ``matched_n``, ``n_boot``).
+    """
+    names = [
+        ",".join(d.get("test_speakers", [])) if d.get("n_folds", 1) > 1 else d.get("method", "")
+        for d, _ in folds
+    ]
+    results = [r for _, r in folds]
+    all_systems = list(dict.fromkeys(n for r in results for n in r.systems))
+    systems: dict[str, Any] = {}
+    for n in all_systems:
+        entries = [
+            (f, r.systems[n]) for f, r in zip(names, results, strict=True)
+            if r.systems.get(n, {}).get("status") == "ok"
+        ]  # fmt: skip
+        if entries:
+            systems[n] = _pool_system(n, entries, default_space)
+        else:
+            systems[n] = next(r.systems[n] for r in results if n in r.systems)
+    sanity = _pool_sanity(names, [r.sanity for r in results])
+    spaces = sorted(set.intersection(*(set(r.spaces) for r in results)))
+    ranking_spaces = [s for s in spaces if sanity.get(s, {}).get("passed")]
+    pairwise_spaces = {
+        s: _pool_pairwise(names, [r.pairwise_spaces.get(s, []) for r in results], alpha)
+        for s in ranking_spaces
+    }
+    ok_spaces = [s for s in spaces if all(r.spaces[s].get("status") == "ok" for r in results)]
+    agreement = (
+        {s: _rank_agreement(names, [r.systems for r in results], s) for s in ok_spaces}
+        if len(results) > 1
+        else {}
+    )
+    fold_docs = []
+    for (desc, r), f in zip(folds, names, strict=True):
+        fold_docs.append({
+            "name": f,
+            "test_speakers": list(desc.get("test_speakers", [])),
+            "train_speakers": list(desc.get("train_speakers", [])),
+            "split": desc,
+            "matched_n": r.protocol.get("matched_n"),
+            "n_boot": r.protocol.get("n_boot"),
+            "noise_floor": r.protocol.get("noise_floor"),
+            "test_diversity": r.protocol.get("test_diversity"),
+            "systems": {
+                n: {"fgd": {s: v["mean"] for s, v in d.get("fgd_spaces", {}).items()},
+                    "fgd_ci95": {s: v["ci95"] for s, v in d.get("fgd_spaces", {}).items()},
+                    "diversity": d.get("diversity", {}).get("mean_pairwise_distance")}
+                for n, d in r.systems.items() if d.get("status") == "ok"
+            },
+            "sanity": r.sanity,
+            "pairwise": r.pairwise_spaces,
+        })  # fmt: skip
+    return {
+        "systems": systems,
+        "sanity": sanity,
+        "pairwise": pairwise_spaces.get(default_space, []),
+        "pairwise_spaces": pairwise_spaces,
+        "ranking_spaces": ranking_spaces,
+        "rank_agreement": agreement.get(default_space, {}).get("mean_kendall_tau"),
+        "rank_agreement_spaces": agreement,
+        "folds": fold_docs,
+    }

@@ -27,6 +27,10 @@ from gesturedata.errors import GestureDataError
 __all__ = ["command"]
 
 
+#: Stands for a fold's held-out speaker(s) in a --system or --write-train-part path.
+FOLD_KEY = "{test_speaker}"
+
+
 def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     out: dict[str, Path] = {}
     for v in values:
@@ -58,7 +62,8 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     multiple=True,
     required=True,
     help="NAME=DATASET of a system to evaluate (repeatable). Generators should have "
-    "been trained on the train part (--write-train-part).",
+    "been trained on the train part (--write-train-part); with folds, a path with "
+    "{test_speaker} names each fold's dataset (one without it is used in every fold).",
 )
 @click.option(
     "-o",
@@ -70,10 +75,12 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
 @click.option(
     "--split",
     "split_method",
-    type=click.Choice(["auto", "by-speaker", "by-time"]),
+    type=click.Choice(["auto", "leave-one-speaker-out", "by-speaker", "by-time"]),
     default="auto",
     show_default=True,
-    help="Held-out split: by-speaker (default with >= 3 speakers) or by-time.",
+    help="Held-out split: leave-one-speaker-out (one fold per speaker; what auto does with >= 3 "
+    "speakers), by-speaker (one split) or by-time. With folds, put {test_speaker} in a --system "
+    "or --write-train-part path to name each fold's own dataset.",
 )
 @click.option(
     "--split-fraction",
@@ -92,7 +99,8 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     "--write-train-part",
     type=click.Path(path_type=Path),
     default=None,
-    help="Also write the train part as a dataset folder (to train generators on).",
+    help="Also write the train part as a dataset folder (to train generators on); with folds "
+    "the path must hold {test_speaker}.",
 )
 @click.option(
     "--transition",
@@ -105,11 +113,11 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     "--space",
     "spaces",
     multiple=True,
-    help="Feature space (repeatable; default posvel, gmm_posterior, autoencoder).",
+    help="Feature space (repeatable; default kinematic, posvel, gmm_posterior, autoencoder).",
 )
 @click.option(
     "--default-space",
-    default="posvel",
+    default="kinematic",
     show_default=True,
     help="Space of systems.NAME.fgd and the pairwise table.",
 )
@@ -174,12 +182,14 @@ def command(
         Protocol,
         SplitSpec,
         continuous_system,
+        cross_validated_document,
         evaluate_systems,
         load_reference_trajectories,
-        split_dataset,
+        make_folds,
         system_from_dataset,
         write_part,
     )
+    from gesturedata.evaluation.spaces import DEFAULT_SPACES
     from gesturedata.report.render import (
         memorisation_rows,
         pairwise_rows,
@@ -211,23 +221,20 @@ def command(
             path=reference,
         )
     real = read_dataset(real_path)
-    split = split_dataset(real, SplitSpec(split_method, split_fraction, tuple(test_speakers), seed))
-    if write_train_part is not None:
-        write_part(
-            split,
-            "train",
-            write_train_part,
-            unit_length=real.units.unit_length,
-            stride=int(real.manifest.get("stride", real.units.unit_length)),
+    folds = make_folds(real, SplitSpec(split_method, split_fraction, tuple(test_speakers), seed))
+    if "fallback" in folds[0].description and not as_json:
+        click.echo(f"split: {folds[0].description['fallback']}", err=True)
+    many = len(folds) > 1
+    if many and write_train_part is not None and FOLD_KEY not in str(write_train_part):
+        raise click.BadParameter(
+            f"{len(folds)} folds have {len(folds)} train parts; put {FOLD_KEY} in the path "
+            f"(e.g. parts/{FOLD_KEY}) so that each fold's is written",
+            param_hint="--write-train-part",
         )
-    systems = {"human": continuous_system("human", "human train part", split.train,
-                                          split.train_units)}  # fmt: skip
-    for name, p in specs.items():
-        systems[name] = system_from_dataset(name, name, read_dataset(p), transition=transition)
     ref, ref_desc = load_reference_trajectories(
         reference, rate_hz=real.units.rate_hz, joints=real.units.joints, seed=seed
     )
-    chosen = tuple(spaces) or ("posvel", "gmm_posterior", "autoencoder")
+    chosen = tuple(spaces) or DEFAULT_SPACES
     protocol = Protocol(
         transition=transition,
         spaces=chosen,
@@ -244,21 +251,40 @@ def command(
     def bar(items: Iterable[Any], desc: str, total: int) -> Iterable[Any]:
         return progress(items, desc=desc, total=total, quiet=quiet or as_json)
 
+    evaluated = []
     map_fn, ex = map_function(executor, ray_address)
     try:
-        result = evaluate_systems(
-            split,
-            systems,
-            ref,
-            protocol,
-            reference_description=ref_desc,
-            progress=bar,
-            map_fn=map_fn,
-        )
+        for split in folds:
+            held = "+".join(split.description.get("test_speakers", [])) or "test"
+            if write_train_part is not None:
+                write_part(
+                    split,
+                    "train",
+                    Path(str(write_train_part).replace(FOLD_KEY, held)),
+                    unit_length=real.units.unit_length,
+                    stride=int(real.manifest.get("stride", real.units.unit_length)),
+                )
+            systems = {"human": continuous_system("human", "human train part", split.train,
+                                                  split.train_units)}  # fmt: skip
+            for name, path in specs.items():
+                fold_path = Path(str(path).replace(FOLD_KEY, held))
+                systems[name] = system_from_dataset(
+                    name, name, read_dataset(fold_path), transition=transition
+                )
+            result = evaluate_systems(
+                split,
+                systems,
+                ref,
+                protocol,
+                reference_description=ref_desc,
+                progress=bar,
+                map_fn=map_fn,
+            )
+            evaluated.append((split.description, result))
     finally:
         if ex is not None:
             ex.close()
-    doc = result.to_dict()
+    doc = cross_validated_document(evaluated, default_space=default_space, alpha=protocol.alpha)
     with atomic_file(output) as tmp:
         text = json.dumps(nan_to_none(doc), indent=2, default=json_default, allow_nan=False)
         tmp.write_text(text + "\n", encoding="utf-8")
@@ -278,9 +304,16 @@ def command(
         emit_json(nan_to_none(doc))
         return
     pr = doc["protocol"]
+    if pr["n_folds"] > 1:
+        tau = pr["rank_agreement"]
+        where = (
+            f"{pr['n_folds']} folds (test speakers {', '.join(pr['folds'])}), rank agreement "
+            f"(mean Kendall tau) {'n/a' if tau is None else f'{tau:.2f}'}"
+        )
+    else:
+        where = f"test speakers {pr['split']['test_speakers']}, {pr['split']['test_units']} units"
     click.echo(
-        f"split {pr['split']['method']}: test speakers {pr['split']['test_speakers']}, "
-        f"{pr['split']['test_units']} test units; matched_n = {pr['matched_n']}; "
+        f"split {pr['split']['method']}: {where}; matched_n = {pr['matched_n']}; "
         f"transition {pr['transition']}"
     )
     for title, key in (("Table 1 — motion measures (torso frame)", "table1"),

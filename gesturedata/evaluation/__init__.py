@@ -12,7 +12,7 @@ was made.
 from __future__ import annotations
 
 from gesturedata.evaluation.evaluate import EvaluationResult, Protocol, evaluate_systems
-from gesturedata.evaluation.folds import kendall_tau_b, pool_folds
+from gesturedata.evaluation.folds import cross_validated_document, kendall_tau_b, pool_folds
 from gesturedata.evaluation.motion import SystemMotion, run_motion_task
 from gesturedata.evaluation.reference import (
     concat_trajectories,
@@ -39,6 +39,7 @@ __all__ = [
     "available_spaces",
     "concat_trajectories",
     "continuous_system",
+    "cross_validated_document",
     "evaluate_systems",
     "kendall_tau_b",
     "load_reference_trajectories",

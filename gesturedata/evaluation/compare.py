@@ -10,8 +10,9 @@ fraction of its units within 1e-6 rad of a training unit (copies) is reported to
 
 Pairwise: for systems A and B, the paired-bootstrap differences ``FGD_A[b] - FGD_B[b]`` (the same
 test and system draws for both, shifted so their mean is the observed difference) give an
-interval and a two-sided bootstrap p value ``min(1, 2 (min(#{d <= 0}, #{d >= 0}) + 1) / (B + 1))``; Holm's
-step-down procedure over all pairs decides which differences are distinguishable from
+interval and a two-sided bootstrap p value ``min(1, 2 (k + 1) / (B + 1))`` with
+``k = min(#{d <= 0}, #{d >= 0})`` (never 0: the smallest p B draws can give); Holm's step-down
+procedure over all pairs decides which differences are distinguishable from
 noise at ``alpha``.
 """
 

@@ -18,7 +18,8 @@ the task.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping, Sequence
+import hashlib
+from collections.abc import Callable, Iterable, Mapping, MutableMapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
@@ -42,7 +43,7 @@ from gesturedata.evaluation.scoring import (
     run_space_task,
     time_blocks,
 )
-from gesturedata.evaluation.spaces import DEFAULT_SPACE, make_space, space_window
+from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES, make_space, space_window
 from gesturedata.evaluation.split import Split
 from gesturedata.types import JointTrajectory
 
@@ -89,7 +90,7 @@ class Protocol:
     """
 
     transition: str = "minjerk"
-    spaces: tuple[str, ...] = ("posvel", "gmm_posterior", "autoencoder")
+    spaces: tuple[str, ...] = DEFAULT_SPACES
     default_space: str = DEFAULT_SPACE
     space_params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     fits: int = 3
@@ -223,6 +224,7 @@ def evaluate_systems(
     reference_description: Mapping[str, Any] | None = None,
     map_fn: Callable[..., Iterable[Any]] = map,
     progress: ProgressFn = _identity,
+    fit_cache: MutableMapping[tuple[str, ...], Any] | None = None,
 ) -> EvaluationResult:
     """Tables 1 and 2, the sanity battery, the pairwise table and the leakage check.
 
@@ -242,6 +244,10 @@ def evaluate_systems(
         ``map_fn(fn, items)`` → results in order (default: built-in ``map``).
     progress
         ``progress(iterable, description, total)`` wrapping the results (e.g. a tqdm bar).
+    fit_cache
+        Fitted feature spaces by (space, recipe, fit seed, reference hash), filled and reused:
+        pass one dict to every fold of a cross-validation, whose reference is the same, and
+        each space is fitted once per seed instead of once per fold (same numbers).
 
     Raises
     ------
@@ -282,7 +288,7 @@ def evaluate_systems(
             f"the default feature space cannot be used: {space_errors[p.default_space]}",
             field="fgd.default_space",
         )
-    block_frames = max(1, int(round(p.block_s * rate)))
+    block_frames = max(1, round(p.block_s * rate))
     block_units = max(1, block_frames // length)
     items: dict[str, dict[str, F64]] = {}
     blocks: dict[str, dict[str, I64]] = {}
@@ -327,59 +333,95 @@ def evaluate_systems(
             value=matched_n,
         )
     n_boot = bootstrap_size(p.n_boot, len(ok), p.alpha)
+    # with the battery, every space is scored with the requested draws first; only the spaces
+    # that pass it can rank systems, and only their pairwise decisions need B large enough for
+    # Holm: they are scored again with n_boot draws (same fits, same items)
+    first_boot = int(p.n_boot) if p.sanity else n_boot
 
-    # tasks
     lower, upper, _ = get_robot(robot).limits(joints)
     fit_seeds = np.random.default_rng(p.seed).integers(0, 2**31 - 1, size=p.fits).tolist()
-    tasks: list[SpaceTask] = []
-    for s, recipe in recipes.items():
-        w = space_window(recipe) or length
-        picks = {n: matched_sample(p.seed + 4, x.shape[0], matched_n) for n, x in items[s].items()}
-        # a space whose fit uses no random numbers gives the same features for every fit seed:
-        # fitted once
-        n_fits = 1 if getattr(recipe, "deterministic", False) else len(fit_seeds)
-        for f, fit_seed in enumerate(fit_seeds[:n_fits]):
-            tasks.append(
-                SpaceTask(
-                    space_name=s,
-                    recipe=recipe,
-                    fit_index=f,
-                    fit_seed=int(fit_seed),
-                    reference=ref_items[s],
-                    test=test_items[s],
-                    train=train_items[s],
-                    systems={n: x[picks[n]] for n, x in items[s].items()},
-                    test_blocks=test_blocks[s],
-                    system_blocks={n: b[picks[n]] for n, b in blocks[s].items()},
-                    n_boot=n_boot,
-                    boot_seed=p.seed + 1,
-                    battery=p.sanity,
-                    item_shape=(w, len(joints)),
-                    lower=lower,
-                    upper=upper,
-                    sanity_seed=p.seed + 5,
-                    rate_hz=rate,
-                    joints=tuple(joints),
-                )
-            )
-    outs: list[SpaceTaskResult] = list(
-        progress(map_fn(run_space_task, tasks), "feature spaces × fit seeds", len(tasks))
-    )
-    by_space: dict[str, list[SpaceTaskResult]] = {}
-    for o in outs:
-        by_space.setdefault(o.space_name, []).append(o)
-    for s, lst in by_space.items():
-        errs = [o.error for o in lst if o.error]
-        if errs:
-            space_errors[s] = errs[0] or ""
+    keys: dict[tuple[str, int], tuple[str, ...]] = {}
+    fitted: dict[tuple[str, int], Any] = {}
+
+    def make_tasks(names: Sequence[str], draws: int, battery: bool) -> list[SpaceTask]:
+        tasks: list[SpaceTask] = []
+        for s in names:
+            recipe = recipes[s]
+            w = space_window(recipe) or length
+            picks = {n: matched_sample(p.seed + 4, x.shape[0], matched_n)
+                     for n, x in items[s].items()}  # fmt: skip
+            # a space whose fit uses no random numbers gives the same features for every fit
+            # seed: fitted once
+            n_fits = 1 if getattr(recipe, "deterministic", False) else len(fit_seeds)
+            ref_hash = hashlib.sha256(np.ascontiguousarray(ref_items[s]).tobytes()).hexdigest()
+            for f, fit_seed in enumerate(fit_seeds[:n_fits]):
+                keys[(s, f)] = (s, repr(recipe), str(int(fit_seed)), ref_hash)
+                known = fitted.get((s, f))
+                if known is None and fit_cache is not None:
+                    known = fit_cache.get(keys[(s, f)])
+                tasks.append(
+                    SpaceTask(
+                        space_name=s, recipe=recipe, fit_index=f, fit_seed=int(fit_seed),
+                        reference=ref_items[s], test=test_items[s], train=train_items[s],
+                        systems={n: x[picks[n]] for n, x in items[s].items()},
+                        test_blocks=test_blocks[s],
+                        system_blocks={n: b[picks[n]] for n, b in blocks[s].items()},
+                        n_boot=draws, boot_seed=p.seed + 1, battery=battery,
+                        item_shape=(w, len(joints)), lower=lower, upper=upper,
+                        sanity_seed=p.seed + 5, rate_hz=rate, joints=tuple(joints),
+                        fitted=known,
+                    )
+                )  # fmt: skip
+        return tasks
+
+    def run_tasks(tasks: list[SpaceTask], what: str) -> dict[str, list[SpaceTaskResult]]:
+        outs = list(progress(map_fn(run_space_task, tasks), what, len(tasks)))
+        grouped: dict[str, list[SpaceTaskResult]] = {}
+        for o in outs:
+            grouped.setdefault(o.space_name, []).append(o)
+            if o.error is None and o.fitted is not None:
+                fitted[(o.space_name, o.fit_index)] = o.fitted
+                if fit_cache is not None:
+                    fit_cache[keys[(o.space_name, o.fit_index)]] = o.fitted
+        for s, lst in grouped.items():
+            errs = [o.error for o in lst if o.error]
+            if errs:
+                space_errors[s] = errs[0] or ""
+        return {s: sorted(lst, key=lambda o: o.fit_index) for s, lst in grouped.items()}
+
+    by_space = run_tasks(make_tasks(list(recipes), first_boot, p.sanity),
+                         "feature spaces × fit seeds")  # fmt: skip
+    sanity: dict[str, Any] = {}
+    if p.sanity:
+        for s, lst in by_space.items():
+            if s in space_errors:
+                continue
+            floor_first = _summary([o.floor for o in lst],
+                                   np.mean([o.floor_boot for o in lst], axis=0))  # fmt: skip
+            vals = {k: float(np.mean([o.battery[k] for o in lst])) for k in DEGRADATIONS}
+            ses = {
+                k: float(np.mean([o.battery_boot[k] for o in lst], axis=0).std(ddof=1))
+                for k in DEGRADATIONS
+            }
+            sanity[s] = judge_battery(
+                vals, ses, floor_first["mean"], floor_first["ci95"],
+                float(np.mean([o.battery["human_train"] for o in lst])),
+            )  # fmt: skip
+            sanity[s]["n_boot"] = first_boot
+        ranking = [s for s in by_space if s not in space_errors and sanity[s]["passed"]]
+        if ranking and n_boot > first_boot:
+            again = run_tasks(make_tasks(ranking, n_boot, False), "ranking spaces, more draws")
+            for s in ranking:
+                if s not in space_errors:
+                    by_space[s] = again[s]
+    boot_of = {s: (n_boot if not p.sanity or sanity.get(s, {}).get("passed") else first_boot)
+               for s in by_space}  # fmt: skip
 
     spaces_doc: dict[str, Any] = {}
-    sanity: dict[str, Any] = {}
     point_boot: dict[str, dict[str, F64]] = {}
     for s, lst in by_space.items():
         if s in space_errors:
             continue
-        lst = sorted(lst, key=lambda o: o.fit_index)
         floor_boot = np.mean([o.floor_boot for o in lst], axis=0)
         floor = _summary([o.floor for o in lst], floor_boot)
         spaces_doc[s] = {
@@ -393,6 +435,7 @@ def evaluate_systems(
             "n_reference_items": int(ref_items[s].shape[0]),
             "window": space_window(recipes[s]),
             "items": "units" if space_window(recipes[s]) is None else "windows",
+            "n_boot": boot_of[s],
         }  # fmt: skip
         if lst[0].diagnostics:
             spaces_doc[s]["diagnostics"] = lst[0].diagnostics
@@ -402,17 +445,8 @@ def evaluate_systems(
             point_boot[s][n] = boot
             entry = _summary([o.point[n] for o in lst], boot)
             entry.update(n_items=counts[s][n], matched_n=matched_n)
+            entry.update(n_boot=boot_of[s])
             results[n].setdefault("fgd_spaces", {})[s] = entry
-        if p.sanity:
-            vals = {k: float(np.mean([o.battery[k] for o in lst])) for k in DEGRADATIONS}
-            ses = {
-                k: float(np.mean([o.battery_boot[k] for o in lst], axis=0).std(ddof=1))
-                for k in DEGRADATIONS
-            }
-            sanity[s] = judge_battery(
-                vals, ses, floor["mean"], floor["ci95"],
-                float(np.mean([o.battery["human_train"] for o in lst])),
-            )  # fmt: skip
     for s, message in space_errors.items():
         spaces_doc[s] = {"status": "failed", "error": message}
         if p.sanity:
@@ -464,9 +498,12 @@ def evaluate_systems(
         "fit_seeds": [int(x) for x in fit_seeds],
         "n_boot": n_boot,
         "n_boot_requested": p.n_boot,
+        "n_boot_spaces": boot_of,
         "bootstrap": f"paired block bootstrap: stretches of {p.block_s:g} s of the test part and "
         "of every system's matched sample are resampled whole (the test part's draws shared by "
-        "every system); p = 2 min(k + 1) / (B + 1)",
+        "every system); p = min(1, 2 (k + 1) / (B + 1)), k the draws on the minority side; B "
+        "draws for the spaces that pass the battery (enough for Holm's first threshold), the "
+        "requested number for the others (they do not rank)",
         "noise_floor": {s: d["noise_floor"] for s, d in spaces_doc.items() if d["status"] == "ok"},
         "test_diversity": test_diversity,
         "ranking_spaces": sorted(pairwise),

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["kendall_tau_b", "pool_folds", "t_interval"]
+__all__ = ["cross_validated_document", "kendall_tau_b", "pool_folds", "t_interval"]
 
 
 def kendall_tau_b(x: Sequence[float], y: Sequence[float]) -> float:
@@ -297,4 +297,65 @@ def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: st
         "rank_agreement": agreement.get(default_space, {}).get("mean_kendall_tau"),
         "rank_agreement_spaces": agreement,
         "folds": fold_docs,
+    }
+
+
+def cross_validated_document(
+    folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: str, alpha: float
+) -> dict[str, Any]:
+    """The metrics document of a (possibly one-fold) evaluation: :func:`pool_folds` plus the
+    protocol of the folds, as ``evaluate`` and ``report`` write it.
+
+    Parameters
+    ----------
+    folds
+        ``(split description, EvaluationResult)`` per fold, in fold order.
+    default_space, alpha
+        The protocol's default space and family-wise level.
+
+    Returns
+    -------
+    dict
+        ``systems``, ``protocol`` (the first fold's, with ``split`` naming every fold,
+        ``scheme``, ``n_folds``, ``folds``, ``matched_n`` per fold, ``rank_agreement`` and
+        ``pooling``), ``sanity``, ``spaces`` (with ``fold_status``), ``pairwise``,
+        ``pairwise_spaces``, ``parameters`` and ``folds``.
+    """
+    pooled = pool_folds(folds, default_space=default_space, alpha=alpha)
+    descs = [d for d, _ in folds]
+    results = [r for _, r in folds]
+    first = results[0]
+    protocol = dict(first.protocol)
+    many = len(results) > 1
+    protocol.update(
+        split={**descs[0], "folds": descs},
+        scheme=descs[0].get("scheme"),
+        n_folds=len(results),
+        folds=[f["name"] for f in pooled["folds"]],
+        matched_n=[r.protocol["matched_n"] for r in results] if many else first.protocol[
+            "matched_n"],
+        rank_agreement=pooled["rank_agreement"],
+        rank_agreement_spaces=pooled["rank_agreement_spaces"],
+        ranking_spaces=pooled["ranking_spaces"],
+        pooling=(
+            "one fold per held-out speaker; a system's score is the mean over folds with a "
+            "Student's t interval over folds (the speaker is the unit); a pair is "
+            "distinguishable only when its difference has one sign in every fold and every "
+            "fold's Holm-corrected block-bootstrap test rejects; a sign change is unresolved"
+            if many
+            else "one split: intervals from the block bootstrap within it"
+        ),
+    )  # fmt: skip
+    spaces = {s: dict(d) for s, d in first.spaces.items()}
+    for s in spaces:
+        spaces[s]["fold_status"] = [r.spaces.get(s, {}).get("status") for r in results]
+    return {
+        "systems": pooled["systems"],
+        "protocol": protocol,
+        "sanity": pooled["sanity"],
+        "spaces": spaces,
+        "pairwise": pooled["pairwise"],
+        "pairwise_spaces": pooled["pairwise_spaces"],
+        "parameters": first.parameters,
+        "folds": pooled["folds"],
     }

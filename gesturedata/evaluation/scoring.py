@@ -189,6 +189,9 @@ class SpaceTask:
         Seed of the degradations.
     rate_hz, joints
         Frame rate (Hz) and joint names of the items (the sine and mirror degradations).
+    fitted
+        The space already fitted on this reference with this seed (another fold's fit: the
+        reference is the same in every fold), or None to fit it here.
     """
 
     space_name: str
@@ -210,6 +213,7 @@ class SpaceTask:
     sanity_seed: int
     rate_hz: float = 15.0
     joints: tuple[str, ...] = ()
+    fitted: Any = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,6 +231,7 @@ class SpaceTaskResult:
     diagnostics: dict[str, Any] = field(default_factory=dict)
     description: dict[str, Any] = field(default_factory=dict)
     error: str | None = None
+    fitted: Any = None
 
 
 class _SpaceFailedError(Exception):
@@ -269,7 +274,9 @@ def run_space_task(task: SpaceTask) -> SpaceTaskResult:
 
 
 def _run(task: SpaceTask) -> SpaceTaskResult:
-    fitted = task.recipe.fit(task.reference, np.random.default_rng(task.fit_seed))
+    fitted = task.fitted
+    if fitted is None:
+        fitted = task.recipe.fit(task.reference, np.random.default_rng(task.fit_seed))
     name = task.space_name
     f_test = _features(fitted, task.test, "test", name)
     n_boot = int(task.n_boot)
@@ -343,4 +350,5 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
         battery_boot,
         diagnostics,
         dict(fitted.describe()),
+        fitted=fitted,
     )

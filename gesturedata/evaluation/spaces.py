@@ -11,9 +11,12 @@ Built-in spaces
 ---------------
 ``gmm_posterior``
     The seed's space: posteriors of a Gaussian mixture fitted on the reference units.
+``kinematic``
+    The default: log-scaled per-joint motion statistics and stroke asymmetry over windows set in
+    seconds (docs/metrics.md says why, and what the sanity battery finds in it).
 ``posvel``
-    Joint positions + velocities over windows spanning unit boundaries (the default: the one of
-    the three that passes the sanity battery on the demo data, see docs/metrics.md).
+    Joint positions + velocities over windows spanning unit boundaries (the previous default: on
+    a log-free scale a still robot sits closer to a person than another person does).
 ``autoencoder``
     A torch autoencoder trained on reference windows only (when torch is installed).
 """
@@ -28,6 +31,7 @@ from gesturedata.errors import MetricsError
 
 __all__ = [
     "DEFAULT_SPACE",
+    "DEFAULT_SPACES",
     "GROUP",
     "SpaceFactory",
     "available_spaces",
@@ -37,7 +41,9 @@ __all__ = [
 ]
 
 GROUP: Final = "gesturedata.feature_spaces"
-DEFAULT_SPACE: Final = "posvel"
+DEFAULT_SPACE: Final = "kinematic"
+#: Spaces scored when none are named.
+DEFAULT_SPACES: Final = ("kinematic", "posvel", "gmm_posterior", "autoencoder")
 #: Default window of the windowed spaces, frames: three 4-pose units at 15 Hz (0.8 s).
 DEFAULT_WINDOW_UNITS: Final = 3
 

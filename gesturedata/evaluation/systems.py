@@ -120,13 +120,15 @@ def write_units_dataset(
     params: Mapping[str, Any],
 ) -> Path:
     """Write units as a dataset exactly as ``generate`` writes a generator's samples (back to
-    back within the limits, cut back into units), so a control row goes through the same path."""
+    back, clipped to the position limits, so the dataset's units are ``units``)."""
     from gesturedata.dataset import DatasetRecording, write_dataset
     from gesturedata.generators.playback import units_to_trajectory
 
     arr = np.asarray(units)
     prov = Provenance(file="", sha256="").with_step("units", name=name, **dict(params))
-    traj = units_to_trajectory(arr, rate_hz=rate_hz, joints=joints, robot=robot, provenance=prov)
+    traj = units_to_trajectory(
+        arr, rate_hz=rate_hz, joints=joints, robot=robot, provenance=prov, velocity_limits=False
+    )
     rec = DatasetRecording(
         name=name, speaker=name, trajectory=traj, keypoints=None,
         source={"path": "", "sha256": "", "format": "generated", "frames": traj.n_frames},

@@ -133,6 +133,7 @@ def play_units_smoothly(
     robot: str,
     transition: str = "minjerk",
     provenance: Provenance | None = None,
+    velocity_limits: bool = True,
 ) -> PlayedUnits:
     """Play units one after another with the given ``transition``, within the robot's limits.
 
@@ -150,6 +151,10 @@ def play_units_smoothly(
         ``"none"`` or ``"minjerk"`` (module docstring).
     provenance
         Provenance to extend (the playback step is appended).
+    velocity_limits
+        Also limit the speed (what a robot plays). False clips positions only: the frames then
+        cut back into exactly the units (within the position limits), as a generated dataset
+        stores its samples for the one playback that scores and shows them.
 
     Returns
     -------
@@ -175,7 +180,10 @@ def play_units_smoothly(
         _, _, vmax = model.limits(joints)
         q, unit_of_frame = _minjerk_frames(arr, float(rate_hz), vmax)
     times = np.arange(q.shape[0], dtype=np.float64) / float(rate_hz)
-    limited, clipped = model.enforce_limits(q, times, joints)
+    if velocity_limits:
+        limited, clipped = model.enforce_limits(q, times, joints)
+    else:
+        limited, clipped = model.clip(q, joints)
     prov = (provenance or Provenance()).with_step(
         "playback",
         units=n,
@@ -183,7 +191,7 @@ def play_units_smoothly(
         rate_hz=float(rate_hz),
         transition=transition,
         transition_frames=int(np.count_nonzero(unit_of_frame < 0)),
-        limits="position+coupled+velocity",
+        limits="position+coupled+velocity" if velocity_limits else "position+coupled",
         clipped_values=int(np.count_nonzero(clipped)),
     )
     traj = JointTrajectory(
@@ -206,12 +214,13 @@ def units_to_trajectory(
     robot: str,
     provenance: Provenance | None = None,
     transition: str = "none",
+    velocity_limits: bool = True,
 ) -> JointTrajectory:
     """Concatenate units one after another and play them at ``rate_hz`` within the robot's limits.
 
     :func:`play_units_smoothly` without the unit of each frame. ``transition="none"`` (the
-    default here, so that a generated dataset's frames cut back into exactly its units) plays
-    them back to back.
+    default here) plays them back to back; with ``velocity_limits=False`` as well the frames cut
+    back into exactly the units (clipped to the position limits): how ``generate`` stores samples.
 
     Returns
     -------
@@ -226,5 +235,6 @@ def units_to_trajectory(
         robot=robot,
         transition=transition,
         provenance=provenance,
+        velocity_limits=velocity_limits,
     )
     return replace(played.trajectory)

@@ -210,10 +210,13 @@ def generate(
 ) -> Path:
     """Sample ``ceil(seconds · rate / L)`` units, play them back and write them as a dataset.
 
-    The units are played one after another at the training dataset's rate within the robot's
-    position and velocity limits (:func:`~gesturedata.generators.playback.units_to_trajectory`);
-    the dataset holds one recording named after the generator, whose source is the model folder
-    with its sha256, so ``evaluate`` reads it like any dataset.
+    The dataset holds the samples as sampled, one after another at the training dataset's rate,
+    clipped to the robot's position limits only
+    (:func:`~gesturedata.generators.playback.units_to_trajectory` with ``velocity_limits=False``),
+    so that its units are the generator's: the transitions between units and the velocity limits
+    are the one playback's (:func:`~gesturedata.generators.playback.play_units_smoothly`), applied
+    when ``evaluate``, ``report`` and ``audit`` play it, as for every unit-based system. One
+    recording named after the generator, whose source is the model folder with its sha256.
 
     Parameters
     ----------
@@ -275,8 +278,9 @@ def generate(
         "generate", generator=name, seed=seed, seconds=float(seconds), units=n
     )
     traj = units_to_trajectory(
-        units, rate_hz=rate_hz, joints=joints, robot=str(doc["robot"]), provenance=prov
-    )
+        units, rate_hz=rate_hz, joints=joints, robot=str(doc["robot"]), provenance=prov,
+        velocity_limits=False,
+    )  # fmt: skip
     source = {"path": str(model_path), "sha256": model_sha, "format": "gesturedata.model"}
     recording = DatasetRecording(
         name=name, speaker=name, trajectory=traj, keypoints=None, source=source

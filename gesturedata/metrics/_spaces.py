@@ -471,12 +471,12 @@ class KinematicSpace:
     @property
     def window(self) -> int:
         """Frames per window."""
-        return max(3, int(round(self.window_s * self.rate_hz)))
+        return max(3, round(self.window_s * self.rate_hz))
 
     @property
     def lag(self) -> int:
         """Frames per time step."""
-        return max(1, int(round(self.step_s * self.rate_hz)))
+        return max(1, round(self.step_s * self.rate_hz))
 
     def describe(self) -> dict[str, Any]:
         return {

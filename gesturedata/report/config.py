@@ -232,9 +232,9 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
         "repeats": _positive_int(fgd.get("repeats", 10), "fgd.repeats", problems),
         "seed": fgd.get("seed", 0),
     }
-    from gesturedata.evaluation.spaces import DEFAULT_SPACE, available_spaces
+    from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES, available_spaces
 
-    spaces = fgd.get("spaces", ["posvel", "gmm_posterior", "autoencoder"])
+    spaces = fgd.get("spaces", list(DEFAULT_SPACES))
     known_spaces = available_spaces()
     for name in _str_list(spaces, "fgd.spaces", problems):
         if name not in known_spaces:

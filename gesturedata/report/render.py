@@ -72,7 +72,7 @@ def table1_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
 
 
 def _default_space(doc: dict[str, Any]) -> str:
-    return str(doc.get("protocol", {}).get("default_space", "posvel"))
+    return str(doc.get("protocol", {}).get("default_space", "kinematic"))
 
 
 def _span(values: Sequence[float]) -> str:
@@ -145,8 +145,12 @@ def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
             out.append(f"{v / fl:.3g}{'!' if bad else ''}")
         return " · ".join(out)
 
-    rows = [["noise floor, absolute (test half A vs half B, split in time)",
-             *(" · ".join(_fmt(b.get("noise_floor")) for _f, b in per[s]) for s in spaces)]]
+    rows = [
+        [
+            "noise floor, absolute (test half A vs half B, split in time)",
+            *(" · ".join(_fmt(b.get("noise_floor")) for _f, b in per[s]) for s in spaces),
+        ]
+    ]
     rows.append(["noise floor's 95 % upper bound", *(cell(s, "_hi") for s in spaces)])
     rows.append(["human, other speakers (train part)", *(cell(s, "human_train") for s in spaces)])
     for k in DEGRADATIONS:
@@ -299,10 +303,16 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
     blocks.append(("table", "Table 1 — motion measures (forward kinematics, torso frame)",
                    table1_rows(doc)))  # fmt: skip
     if len(doc.get("folds") or []) > 1:
-        blocks.append(("text", "", "Table 1 gives the mean over folds (the human row and the "
-                       "generators change with the fold's train part; the recorded robot does "
-                       "not); every fold's values are in metrics.json "
-                       "(systems.NAME.table1_folds)."))
+        blocks.append(
+            (
+                "text",
+                "",
+                "Table 1 gives the mean over folds (the human row and the "
+                "generators change with the fold's train part; the recorded robot does "
+                "not); every fold's values are in metrics.json "
+                "(systems.NAME.table1_folds).",
+            )
+        )
     san = doc.get("sanity") or {}
     ranking = set(pr.get("ranking_spaces") or [])
     for sp, info in doc.get("spaces", {}).items():

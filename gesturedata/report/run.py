@@ -224,9 +224,9 @@ def _run_stages(
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.evaluation import (
         SplitSpec,
+        cross_validated_document,
         load_reference_trajectories,
         make_folds,
-        pool_folds,
         system_from_dataset,
     )
 
@@ -284,40 +284,21 @@ def _run_stages(
             )
         )  # fmt: skip
     with timer.stage("pool folds"):
-        pooled = pool_folds(
+        pooled = cross_validated_document(
             [(r.split.description, r.evaluation) for r in runs],
             default_space=str(config.fgd["default_space"]),
             alpha=0.05,
         )
     first = runs[0]
     results = dict(pooled["systems"])
+    if "human" in results and len(runs) > 1:
+        results["human"]["kind"] = (
+            "human, other speakers (the train part of each fold), as recorded"
+        )
     for r in runs:
         for gen, err in r.failed.items():
             results.setdefault(gen, err)
     results.update({k: v for k, v in failed.items() if k not in results})
-    protocol = dict(first.evaluation.protocol)
-    protocol.update(
-        split={**first.split.description, "folds": [r.split.description for r in runs]},
-        scheme=first.split.description.get("scheme"),
-        n_folds=len(runs),
-        folds=[f["name"] for f in pooled["folds"]],
-        matched_n=[r.evaluation.protocol["matched_n"] for r in runs]
-        if len(runs) > 1 else first.evaluation.protocol["matched_n"],
-        rank_agreement=pooled["rank_agreement"],
-        rank_agreement_spaces=pooled["rank_agreement_spaces"],
-        ranking_spaces=pooled["ranking_spaces"],
-        pooling=(
-            "one fold per held-out speaker; a system's score is the mean over folds with a "
-            "Student's t interval over folds (the speaker is the unit); a pair is "
-            "distinguishable only when its difference has one sign in every fold and every "
-            "fold's Holm-corrected block-bootstrap test rejects; a sign change is unresolved"
-            if len(runs) > 1
-            else "one split: intervals from the block bootstrap within it"
-        ),
-    )
-    spaces_doc = {s: dict(d) for s, d in first.evaluation.spaces.items()}
-    for s in spaces_doc:
-        spaces_doc[s]["fold_status"] = [r.evaluation.spaces.get(s, {}).get("status") for r in runs]
 
     questionnaire = None
     if config.questionnaire_files:
@@ -347,13 +328,13 @@ def _run_stages(
         config=config.to_dict(),
         data=_data_summary(summary, human),
         reference=ref_desc,
-        protocol=protocol,
+        protocol=pooled["protocol"],
         systems=results,
         sanity=pooled["sanity"],
-        spaces=spaces_doc,
+        spaces=pooled["spaces"],
         pairwise=pooled["pairwise"],
         questionnaire=questionnaire,
-        parameters=first.evaluation.parameters,
+        parameters=pooled["parameters"],
         figures=figs,
         audits=audit_links,
         timings_s=timer.times,

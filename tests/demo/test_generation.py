@@ -31,7 +31,7 @@ def test_same_seed_gives_identical_bytes_other_seed_other_bytes(tmp_path: Path) 
     first = write_demo(tmp_path / "first", seed=7, duration_s=20.0)
     again = write_demo(tmp_path / "again", seed=7, duration_s=20.0)
     other = write_demo(tmp_path / "other", seed=8, duration_s=20.0)
-    assert [p.name for p in first[:4]] == list(DEMO_FILES)
+    assert [p.name for p in first[: len(DEMO_FILES)]] == list(DEMO_FILES)
     for p, q, r in zip(first, again, other, strict=True):
         assert sha256_path(p) == sha256_path(q), p.name
         if p.name != "demo_manifest.json":

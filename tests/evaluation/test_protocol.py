@@ -22,6 +22,7 @@ from gesturedata.evaluation import (
     continuous_system,
     evaluate_systems,
     load_reference_trajectories,
+    make_folds,
     register_space,
     run_motion_task,
     split_dataset,
@@ -37,7 +38,7 @@ from gesturedata.report.config import ReportConfig
 from gesturedata.report.stages import SHUFFLED, control_rows, train_and_generate
 from gesturedata.robots import UNIT_JOINTS, get_robot
 
-SPACES = ("posvel", "gmm_posterior")
+SPACES = ("kinematic", "posvel", "gmm_posterior")
 PARAMS = {"gmm_posterior": {"n_components": 4}}
 
 
@@ -64,11 +65,9 @@ def world(
     ref, _ = load_reference_trajectories(reference_path, rate_hz=25.0, joints=human.units.joints)
     systems = {
         "human": continuous_system("human", "train part", split.train, split.train_units),
-        SHUFFLED: system_from_dataset(SHUFFLED, "control", controls[SHUFFLED],
-                                      transition="minjerk"),
+        SHUFFLED: controls[SHUFFLED],
         "copy": system_from_dataset("copy", "plug-in", gen.dataset, transition="minjerk"),
-        "random": system_from_dataset("random", "baseline", controls["random"],
-                                      transition="minjerk"),
+        "random": controls["random"],
     }  # fmt: skip
     yield {"tmp": tmp, "split": split, "systems": systems, "ref": ref, "human": human}
     sys.path.remove(str(site))
@@ -124,14 +123,16 @@ def test_matched_sizes_memorisation_and_executor_independence(world: dict[str, A
         for space, e in s["fgd_spaces"].items():
             assert e["matched_n"] == n, (name, space)
             assert e["ci95"][0] <= e["ci95"][1]
-        assert s["fgd"] == {**s["fgd_spaces"]["posvel"], "space": "posvel"}
+        assert s["fgd"] == {**s["fgd_spaces"]["kinematic"], "space": "kinematic"}
     assert res.systems["copy"]["memorisation"]["flagged"]
     mem = res.systems["copy"]["memorisation"]
-    # velocity limits at the back-to-back boundaries alter units' first poses: near copies,
-    # still much closer to the train part than the human test part is
-    assert mem["median_nn_to_train"] < mem["median_nn_test_to_train"]
-    assert mem["median_nn_to_train"] < mem["median_nn_to_test"]
+    # the copy's units are the train units: far closer to them than new motion of the train
+    # speakers is to their earlier motion
+    assert mem["copies"] > 0.9 and mem["ratio"] < 0.1
     assert not res.systems["random"]["memorisation"]["flagged"]
+    # diversity: every system and the test part
+    assert all(s["diversity"]["mean_pairwise_distance"] > 0 for s in res.systems.values())
+    assert res.protocol["test_diversity"]["mean_pairwise_distance"] > 0
     assert {(r["a"], r["b"]) for r in res.pairwise} == {
         (a, b) for i, a in enumerate(res.systems) for b in list(res.systems)[i + 1 :]
     }
@@ -160,7 +161,7 @@ def _close(a: Any, b: Any) -> None:
         for x, y in zip(a, b, strict=True):
             _close(x, y)
     elif isinstance(a, float) and not isinstance(a, bool):
-        assert b == pytest.approx(a, rel=1e-9, abs=1e-12)
+        assert b == pytest.approx(a, rel=1e-9, abs=1e-12, nan_ok=True)
     else:
         assert a == b
 
@@ -236,6 +237,17 @@ def test_bad_split_input(world: dict[str, Any]) -> None:
         check_split(split, min_units=10_000)
     with pytest.raises(MetricsError, match="split fraction"):
         SplitSpec(fraction=1.5)
+    # leave-one-speaker-out with 2 speakers: one by-time split, and it says why
+    (fold,) = make_folds(human, SplitSpec(method="leave-one-speaker-out"))
+    assert fold.method == "by-time"
+    assert "needs at least 3" in fold.description["fallback"]
+    assert "falls back to by-time" in fold.description["fallback"]
+    # a fold too small: named, with its counts and what to change
+    three = read_dataset(
+        make_dataset(world["tmp"] / "three", recordings=3, frames_per_recording=60)
+    )
+    with pytest.raises(MetricsError, match=r"fold 1 of 3 \(test speaker speaker0\): .* units"):
+        make_folds(three, SplitSpec(method="leave-one-speaker-out"))
 
 
 def test_failing_plugin_space_is_reported_not_fatal(world: dict[str, Any]) -> None:
@@ -254,11 +266,11 @@ def test_failing_plugin_space_is_reported_not_fatal(world: dict[str, Any]) -> No
     register_space("nan_space", lambda **_: NaNSpace())
     res = evaluate_systems(
         world["split"], world["systems"], world["ref"],
-        _protocol(spaces=("posvel", "nan_space"), fits=1),
+        _protocol(spaces=("kinematic", "nan_space"), fits=1),
     )  # fmt: skip
     assert res.spaces["nan_space"]["status"] == "failed"
     assert "NaN" in res.spaces["nan_space"]["error"]
-    assert res.spaces["posvel"]["status"] == "ok"
+    assert res.spaces["kinematic"]["status"] == "ok"
     with pytest.raises(MetricsError, match="default feature space"):
         only_nan = _protocol(spaces=("nan_space",), default_space="nan_space", fits=1)
         evaluate_systems(world["split"], world["systems"], world["ref"], only_nan)

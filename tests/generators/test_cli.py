@@ -12,6 +12,7 @@ import pytest
 from gesturedata._files import sha256_path
 from gesturedata.cli import main
 from gesturedata.dataset import read_dataset
+from gesturedata.generators.playback import play_units_smoothly
 from gesturedata.robots import get_robot
 
 
@@ -78,7 +79,13 @@ def test_train_gan_then_generate(
     np.testing.assert_allclose(np.diff(traj.times), 1 / 25.0)
     lower, upper, vmax = get_robot("pepper").limits(traj.joints)
     assert np.all((traj.q >= lower - 1e-9) & (traj.q <= upper + 1e-9))
-    assert np.all(np.abs(np.diff(traj.q, axis=0)) * 25.0 <= vmax + 1e-6)
+    # the dataset stores the samples as sampled (position-clipped): its units are the frames;
+    # the velocity limits are the playback's, which every unit-based system goes through once
+    np.testing.assert_array_equal(ds.units.units.reshape(-1, 14), traj.q.astype(np.float32))
+    played = play_units_smoothly(
+        ds.units.units, rate_hz=25.0, joints=traj.joints, robot="pepper", transition="minjerk"
+    ).trajectory
+    assert np.all(np.abs(np.diff(played.q, axis=0)) * 25.0 <= vmax + 1e-6)
 
     # same model and seed: the same motion; another seed: other motion
     again = tmp_path / "again"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -81,6 +82,7 @@ def command(
             click.echo(msg, err=True)
 
     map_fn, ex = map_function(executor, ray_address)
+    t0 = time.perf_counter()
     try:
         result = run_report(
             config,
@@ -114,6 +116,6 @@ def command(
     failed = {n: s["error"] for n, s in doc["systems"].items() if s.get("status") != "ok"}
     for name, err in failed.items():
         click.echo(f"warning: system {name} failed: {err}", err=True)
-    total = sum(doc["timings_s"].values())
+    total = time.perf_counter() - t0  # folds run at once: their stage times overlap
     click.echo(f"report written in {total:.1f} s: {result.html.resolve()}")
     sys.stdout.flush()

@@ -49,8 +49,11 @@ _STUCK_S = 2.0  # a dead worker that its pool has not noticed after this long: s
 _state: Any = None  # in a worker: the shared per-task state array of the current map
 
 
-def _context() -> Any:
-    """The pool's multiprocessing context: ``fork`` where there is one, else ``spawn``."""
+def _context(start_method: str | None = None) -> Any:
+    """The pool's multiprocessing context: ``start_method``, else ``fork`` where there is one,
+    else ``spawn``."""
+    if start_method is not None:
+        return multiprocessing.get_context(start_method)
     methods = multiprocessing.get_all_start_methods()
     return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
 
@@ -95,13 +98,20 @@ class LocalExecutor(Executor):
         Processes (default: the CPU count); 1 runs every task in this process, in order.
     max_retries
         Times a task whose worker process died is run again before it is reported as failed.
+    start_method
+        ``"spawn"`` for tasks that run threaded libraries (torch, polars) after this process
+        has started their threads: a forked child can inherit a lock some thread held and hang.
+        Default: ``fork`` where there is one (fast to start), else ``spawn``.
     """
 
     name = "local"
 
-    def __init__(self, workers: int | None = None, *, max_retries: int = 3) -> None:
+    def __init__(
+        self, workers: int | None = None, *, max_retries: int = 3, start_method: str | None = None
+    ) -> None:
         self._workers = max(1, workers or os.cpu_count() or 1)
         self.max_retries = max_retries
+        self.start_method = start_method
         self.pool_starts = 0  # pools started over this executor's life (1 per map, +1 per crash)
 
     @property
@@ -120,7 +130,7 @@ class LocalExecutor(Executor):
         self.pool_starts += 1
         return cf.ProcessPoolExecutor(
             max_workers=self._workers,
-            mp_context=_context(),
+            mp_context=_context(self.start_method),
             initializer=_init_worker,
             initargs=(os.getpid(), state),
         )
@@ -130,7 +140,7 @@ class LocalExecutor(Executor):
     ) -> Iterator[Outcome[Any]]:
         n = len(items)
         # per task: 0 waiting, 1 running, 2 run (its result being sent)
-        state = _context().Array("b", n, lock=False)
+        state = _context(self.start_method).Array("b", n, lock=False)
         deaths = [0] * n
         pending: deque[int] = deque(range(n))
         done: dict[int, Outcome[Any]] = {}

@@ -454,28 +454,45 @@ def _protocol_text(doc: dict[str, Any]) -> str:
         "the robot's position and velocity limits. Feature spaces are fitted on the reference "
         f"set only, with {len(pr['fit_seeds'])} fit seed(s) shared by all systems. Within a fold, "
         f"intervals and p values come from B = {pr['n_boot']} paired block-bootstrap draws "
-        f"(stretches of {_fmt(pr.get('block_s'), 1)} s resampled whole; p = 2(k + 1)/(B + 1))."
+        f"(stretches of {_fmt(pr.get('block_s'), 1)} s resampled whole; p = 2(k + 1)/(B + 1)) "
+        f"in the spaces that pass the sanity battery (enough draws for Holm's first threshold), "
+        f"and B = {pr.get('n_boot_requested', pr['n_boot'])} in the others, which do not rank."
     )
 
 
 def _statue_warning(doc: dict[str, Any], space: str) -> str:
     """Words for the degradations that score closer to the held-out speaker than the human row
     in some fold of ``space`` ('' when none)."""
-    from gesturedata.evaluation.sanity import DEGRADATIONS
+    from gesturedata.evaluation.sanity import DEGRADATIONS, GROSS
 
     found: dict[str, list[str]] = {}
     for fold, b in _fold_batteries(doc, space):
         for k in DEGRADATIONS:
             if k in b and not b["worse_than_human_train"][k]:
-                found.setdefault(k.replace("_", " "), []).append(fold or "the split")
+                found.setdefault(k, []).append(fold or "the split")
     if not found:
         return ""
-    what = "; ".join(f"{k} (in {', '.join(v)})" for k, v in found.items())
-    return (
-        f"Warning: in space '{space}' these degraded copies of the held-out speaker score closer "
-        f"to them than real motion of other people does: {what}. A score in this space can rank "
-        "motion that is not a person's above people."
-    )
+
+    def words(keys: list[str]) -> str:
+        return "; ".join(f"{k.replace('_', ' ')} (in {', '.join(found[k])})" for k in keys)
+
+    gross = [k for k in found if k in GROSS]
+    subtle = [k for k in found if k not in GROSS]
+    parts = []
+    if gross:
+        parts.append(
+            f"Warning: in space '{space}' motion that is plainly not a person's scores closer to "
+            f"the held-out speaker than real motion of other people does: {words(gross)}. A "
+            "score in this space can rank such motion above people."
+        )
+    if subtle:
+        parts.append(
+            ("Also" if gross else f"In space '{space}'")
+            + f" these slightly degraded copies of the held-out speaker score closer than other "
+            f"people do (allowed: a copy of the person with a small flaw can be closer than "
+            f"another person): {words(subtle)}."
+        )
+    return " ".join(parts)
 
 
 def _space_note(doc: dict[str, Any], space: str, info: dict[str, Any]) -> str:

@@ -272,17 +272,37 @@ def _run_stages(
             seed=int(config.fgd["seed"]),
         )  # fmt: skip
 
-    runs: list[stages.FoldRun] = []
+    jobs = []
     for k, fold in enumerate(folds):
         tag = "" if len(folds) == 1 else f" (fold {k + 1}/{len(folds)}: test " + ", ".join(
             fold.description["test_speakers"]) + ")"  # fmt: skip
         fold_dir = ds_dir if len(folds) == 1 else work / "folds" / f"fold_{k + 1}" / "datasets"
-        runs.append(
-            stages.run_fold(
-                config, fold, fold_dir, work, robot_sys, reference, ref_desc, timer=timer,
-                tag=tag, say=say, progress=progress, map_fn=map_fn, bar=_bar_wrapper(progress),
-            )
-        )  # fmt: skip
+        jobs.append(_FoldJob(config, fold, fold_dir, work, robot_sys, reference, ref_desc, tag))
+    workers = min(len(jobs), os.cpu_count() or 1, _MAX_FOLD_WORKERS)
+    runs: list[stages.FoldRun] = []
+    if workers > 1 and map_fn is map:
+        # folds are independent (own train part, generators, seeds): a process each, as many at
+        # once as there are cores; the numbers are those of running them one after another.
+        # Spawned, not forked: polars and torch threads already ran in this process
+        from gesturedata.executors import LocalExecutor
+
+        pool = LocalExecutor(workers=workers, start_method="spawn")
+        with timer.stage(f"{len(jobs)} folds, {workers} at a time"):
+            for run, times, lines in pool.map(_run_fold_job, jobs):
+                for line in lines:
+                    say(line)
+                timer.times.update(times)
+                runs.append(run)
+    else:
+        cache: dict[tuple[str, ...], Any] = {}
+        for job in jobs:
+            runs.append(
+                stages.run_fold(
+                    config, job.fold, job.fold_dir, work, robot_sys, reference, ref_desc,
+                    timer=timer, tag=job.tag, say=say, progress=progress, map_fn=map_fn,
+                    bar=_bar_wrapper(progress), fit_cache=cache,
+                )
+            )  # fmt: skip
     with timer.stage("pool folds"):
         pooled = cross_validated_document(
             [(r.split.description, r.evaluation) for r in runs],
@@ -342,6 +362,36 @@ def _run_stages(
         folds=pooled["folds"],
         pairwise_spaces=pooled["pairwise_spaces"],
     )
+
+
+_MAX_FOLD_WORKERS = 4
+"""At most this many folds run at once (each holds its generators and a GAN in memory)."""
+
+
+@dataclass(frozen=True, eq=False)
+class _FoldJob:
+    """What one fold needs (picklable: it runs in a worker process)."""
+
+    config: ReportConfig
+    fold: Any
+    fold_dir: Path
+    work: Path
+    robot: Any
+    reference: Any
+    ref_desc: dict[str, Any]
+    tag: str
+
+
+def _run_fold_job(job: _FoldJob) -> tuple[stages.FoldRun, dict[str, float], list[str]]:
+    """One fold in a worker: its run, its stage timings and its progress lines."""
+    lines: list[str] = []
+    timer = _Timer(lines.append)
+    run = stages.run_fold(
+        job.config, job.fold, job.fold_dir, job.work, job.robot, job.reference, job.ref_desc,
+        timer=timer, tag=job.tag, say=lines.append, progress=None, map_fn=map,
+        bar=_bar_wrapper(None), fit_cache={},
+    )  # fmt: skip
+    return run, timer.times, lines
 
 
 def _bar_wrapper(progress: ProgressFactory | None) -> Any:

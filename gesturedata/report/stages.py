@@ -178,9 +178,11 @@ def run_fold(
     progress: ProgressFactory | None,
     map_fn: Callable[..., Any],
     bar: Any,
+    fit_cache: dict[tuple[str, ...], Any] | None = None,
 ) -> FoldRun:
     """Train part, controls, generators (trained on this fold's train part) and the evaluation
-    of one fold."""
+    of one fold (``fit_cache``: feature spaces fitted by earlier folds, see
+    :func:`~gesturedata.evaluation.evaluate_systems`)."""
     from gesturedata.evaluation import continuous_system, evaluate_systems, write_part
 
     with timer.stage(f"train part and controls{tag}"):
@@ -222,7 +224,7 @@ def run_fold(
     with timer.stage(f"evaluate{tag}"):
         run.evaluation = evaluate_systems(
             split, systems, reference, evaluation_protocol(config), reference_description=ref_desc,
-            progress=bar, map_fn=map_fn,
+            progress=bar, map_fn=map_fn, fit_cache=fit_cache,
         )  # fmt: skip
     return run
 

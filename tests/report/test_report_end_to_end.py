@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import shutil
@@ -22,7 +23,8 @@ def _config(tmp: Path, recordings: Path, generators: list[str]) -> Path:
     gens = ", ".join(f'"{g}"' for g in generators)
     text = f"""
 [data]
-recordings = ["{recordings / "speaker_a.mcap"}", "{recordings / "speaker_c_openpose"}"]
+recordings = ["{recordings / "speaker_a.mcap"}", "{recordings / "speaker_c_openpose"}",
+              "{recordings / "speaker_d_openpose"}"]
 fps = 30.0
 robot_recording = "{recordings / "robot_joint_states.mcap"}"
 [reference]
@@ -34,6 +36,7 @@ seed = 0
 [generators.params.gan]
 epochs = 5
 [fgd]
+spaces = ["kinematic", "posvel", "gmm_posterior"]
 n_components = 8
 repeats = 2
 bootstrap = 100
@@ -73,37 +76,58 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
     ok = [n for n, s in doc["systems"].items() if s["status"] == "ok"]
     assert {"human", "human (units shuffled)", "robot", "gmm", "gan", "random"} <= set(ok)
     protocol = doc["protocol"]
-    assert protocol["split"]["method"] == "by-time"  # two speakers
-    n = protocol["matched_n"]
+    # three speakers: leave-one-speaker-out, one fold per speaker, each with its own entry
+    assert protocol["scheme"] == "leave-one-speaker-out" and protocol["n_folds"] == 3
+    speakers = {"speaker_a", "speaker_c_openpose", "speaker_d_openpose"}
+    assert sorted(f["test_speakers"][0] for f in doc["folds"]) == sorted(speakers)
+    for fold in doc["folds"]:
+        assert set(fold["train_speakers"]) == speakers - set(fold["test_speakers"])
+        assert set(fold["systems"]["gmm"]["fgd"]) == set(doc["spaces"])
+        assert set(fold["sanity"]) == set(doc["spaces"])
+    # the smallest bootstrap p, 2 / (B + 1), is below Holm's first threshold alpha / pairs
+    pairs = len(ok) * (len(ok) - 1) / 2
+    assert 2 / (protocol["n_boot"] + 1) < 0.05 / pairs
+    assert -1.0 <= protocol["rank_agreement"] <= 1.0
     table2 = (report_dir / "tables" / "table2.csv").read_text().splitlines()
     assert len(table2) == 1 + len(ok)
-    for line in table2[1:]:
-        name, mean, lo, hi = line.split(",")[:4]
+    for line in csv.reader(table2[1:]):
+        name, _what, mean, lo, hi = line[:5]
         f = doc["systems"][name]["fgd"]
-        assert f["space"] == protocol["default_space"] and f["matched_n"] == n
+        assert f["space"] == protocol["default_space"] and f["n_folds"] == 3
+        assert f["mean"] == pytest.approx(sum(f["fold_values"]) / 3)
         # the table prints 4 decimals (3 significant digits below 1e-3)
         assert float(mean) == pytest.approx(f["mean"], rel=1e-3, abs=5e-5)
         assert float(lo) == pytest.approx(f["ci95"][0], rel=1e-3, abs=5e-5)
         assert float(hi) == pytest.approx(f["ci95"][1], rel=1e-3, abs=5e-5)
         assert set(doc["systems"][name]["fgd_spaces"]) == set(doc["spaces"])
+    assert "other speakers" in doc["systems"]["human"]["kind"]
     table1 = (report_dir / "tables" / "table1.csv").read_text().splitlines()
     assert table1[0].split(",")[2:] == ok
     assert "jerk within units" in table1[2] and "unit boundaries" in table1[3]
     for system in ok:
         assert system in doc["audits"] and (report_dir / doc["audits"][system]).exists()
-    # the sanity battery: the default space passes; degradations that destroy motion score
-    # worse than the human train part; the GMM-posterior space's diagnostics are reported
+    # the battery in every fold: still motion and random values score worse than other people
+    # in the default space; a space ranks (has a pairwise table) only if it passes everywhere
     sanity = doc["sanity"][protocol["default_space"]]
-    assert sanity["passed"], sanity["failed"]
-    for k in ("frozen_first_pose", "mean_pose", "uniform_random"):
-        assert sanity[k] > sanity["human_train"], k
+    assert set(sanity["per_fold"]) == speakers
+    for fold_sanity in sanity["per_fold"].values():
+        for k in ("frozen_first_pose", "mean_pose", "uniform_random"):
+            assert fold_sanity[k] > fold_sanity["human_train"], k
+    md = (report_dir / "report.md").read_text()
+    for space, s in doc["sanity"].items():
+        assert (space in doc["pairwise_spaces"]) == s["passed"], space
+        if not s["passed"]:
+            assert s["failed"] and "greyed" in (report_dir / "report.html").read_text()
+    if not sanity["passed"]:
+        assert not doc["pairwise"] and "No pairwise table" in md
+    else:
+        assert doc["pairwise"] and all("decision" in r for r in doc["pairwise"])
     diag = doc["spaces"]["gmm_posterior"]["diagnostics"]["all"]
     assert {"mean_max_posterior", "components_used", "mean_entropy"} <= set(diag)
-    assert doc["pairwise"] and all("decision" in r for r in doc["pairwise"])
     assert doc["systems"]["human (units shuffled)"]["memorisation"]["flagged"]
-    md = (report_dir / "report.md").read_text()
     for text in ("matched_n", "human (units shuffled)", "Noise floor", "Sanity battery",
-                 "Pairwise", "Memorisation", "SIMULATED"):  # fmt: skip
+                 "Pairwise", "Memorisation", "SIMULATED", "How to read these tables",
+                 f"B = {protocol['n_boot']}"):  # fmt: skip
         assert text in md, text
     assert doc["figures"]["loss_curves"] == "figures/loss_curves.png"  # the GAN's curves
     assert (report_dir / "figures" / "loss_curves.png").exists()

@@ -30,10 +30,13 @@ from gesturedata.evaluation import (
     run_motion_task,
     split_dataset,
 )
-from gesturedata.evaluation.compare import holdout_units, memorisation, nearest_distances
-from gesturedata.evaluation.compare import pairwise_table
+from gesturedata.evaluation.compare import (
+    holdout_units,
+    memorisation,
+    nearest_distances,
+    pairwise_table,
+)
 from gesturedata.evaluation.folds import t_interval
-from gesturedata.evaluation.sanity import GROSS
 from gesturedata.evaluation.scoring import SpaceTask, run_space_task, time_blocks
 from gesturedata.report.config import ReportConfig
 from gesturedata.report.stages import SHUFFLED, control_rows
@@ -330,3 +333,45 @@ def test_memorisation_spares_new_motion_of_seen_speakers_and_flags_copies(
         nearest_distances(late_o, early_o),
     )
     assert not people["flagged"], people
+
+
+# --- the CLI: evaluate --split leave-one-speaker-out --------------------------------------------
+
+
+def test_evaluate_cli_runs_one_fold_per_speaker(
+    demo_rates: dict[int, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    from gesturedata.cli import main
+
+    ds = demo_rates[15]
+    parts = tmp_path / "parts" / "{test_speaker}"
+    out = tmp_path / "metrics.json"
+    args = [
+        "evaluate", "--reference", "builtin", "--real", str(ds.path), "--split",
+        "leave-one-speaker-out", "--write-train-part", str(parts),
+        # each fold's "system" is that fold's own train part, read back by its {test_speaker}
+        # path: a copy of the train speakers, which the memorisation check must flag
+        "--system", f"copy={parts}", "--space", "kinematic", "--repeats", "1", "-o", str(out),
+        "-q",
+    ]  # fmt: skip
+    try:
+        main(args)
+    except SystemExit as stop:
+        assert not stop.code, capsys.readouterr().err
+    printed = capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["protocol"]["n_folds"] == 4 and "4 folds" in printed
+    held = sorted(f["test_speakers"][0] for f in doc["folds"])
+    assert held == sorted(p.name for p in (tmp_path / "parts").iterdir())
+    for fold in doc["folds"]:
+        copy, human = fold["systems"]["copy"]["fgd"], fold["systems"]["human"]["fgd"]
+        assert copy["kinematic"] == pytest.approx(human["kinematic"], rel=0.05)
+    assert doc["systems"]["copy"]["memorisation"]["flagged"]
+    assert doc["systems"]["copy"]["fgd"]["n_folds"] == 4
+    # without {test_speaker}, four train parts cannot be written to one folder
+    with pytest.raises(SystemExit) as stop:
+        main([*args[:7], "--write-train-part", str(tmp_path / "one"), "--system",
+              f"copy={parts}", "-o", str(tmp_path / "m2.json"), "-q"])  # fmt: skip
+    assert stop.value.code == 2 and "{test_speaker}" in capsys.readouterr().err

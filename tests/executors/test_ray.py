@@ -74,7 +74,7 @@ def test_convert_on_ray_equals_local_byte_for_byte(ray_instance, demo, mediapipe
     res = CliRunner().invoke(_group, [*args, str(tmp_path / "ray"), "--json"])
     assert res.exit_code == 0, res.output
     _same(tmp_path / "local", tmp_path / "ray")
-    assert local.files == 6 and not local.failures and len(local.skipped) == 3
+    assert local.files == 7 and not local.failures and len(local.skipped) == 3
     assert json.loads(res.stdout)["executor"] == "ray"  # stdout: the JSON document only
 
 

@@ -59,10 +59,44 @@ def _rows(path: Path) -> list[list[str]]:
 
 
 def _numbers(path: Path, rows: list[list[str]], what: str) -> F64:
+    """The rows as numbers; an empty cell (the tracker lost the point) is NaN, a missing value.
+
+    Raises
+    ------
+    IngestError
+        A cell that is neither empty nor a number (named, with its row and column).
+    """
+    cleaned = [[c if c.strip() else "nan" for c in r] for r in rows]
     try:
-        return np.array(rows, dtype=np.float64)
-    except ValueError as err:
-        raise IngestError(f"{path}: a {what} value is not a number ({err})", path=path) from err
+        return np.array(cleaned, dtype=np.float64)
+    except ValueError:
+        for i, r in enumerate(cleaned):
+            for j, c in enumerate(r):
+                try:
+                    float(c)
+                except ValueError:
+                    raise IngestError(
+                        f"{path}, row {i + 2}, column {j + 1}: a {what} value {c[:30]!r} is not a "
+                        "number (empty cells are read as missing points; other text is not)",
+                        path=path,
+                        value=c[:30],
+                    ) from None
+        raise
+
+
+def _nanmean_points(xy: F64) -> F64:
+    """(N, 1, 2) mean of the finite points of each hand (N, 21, 2); NaN for a hand with none."""
+    ok = np.isfinite(xy).all(axis=-1, keepdims=True)
+    n = ok.sum(axis=1, keepdims=True)
+    total = np.where(ok, xy, 0.0).sum(axis=1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out: F64 = np.where(n > 0, total / np.maximum(n, 1), np.nan)
+    return out
+
+
+def _missing_cells(values: F64) -> int:
+    """Empty or NaN values among the landmark columns (the time column excluded)."""
+    return int(np.count_nonzero(np.isnan(values[:, 1:])))
 
 
 def _read_numeric_csv(path: Path, n_fields: int) -> F64 | None:
@@ -113,18 +147,32 @@ def _read_body(path: Path) -> F64:
         )
     if not rows:
         raise IngestError(f"{path} has a header but no rows", path=path)
-    return _numbers(path, rows, "body")
+    values = _numbers(path, rows, "body")
+    timed = np.isfinite(values[:, 0])
+    if not timed.all():
+        warnings.warn(
+            f"{path}: {int((~timed).sum())} of {timed.size} rows have no time; they are left out",
+            GestureDataWarning,
+            stacklevel=4,
+        )
+        values = values[timed]
+        if not values.shape[0]:
+            raise IngestError(f"{path}: no row has a time", path=path)
+    return values
 
 
-def _read_hands(path: Path, times: F64, body_img: F64 | None) -> F64:
-    """(T, 42, 3) hand points aligned to body ``times`` (ms); NaN where no hand."""
+def _read_hands(path: Path, times: F64, body_img: F64 | None) -> tuple[F64, int]:
+    """(T, 42, 3) hand points aligned to body ``times`` (ms), NaN where no hand or an empty
+    cell; and the number of empty or NaN cells the file's hand rows hold."""
     out = np.full((times.shape[0], 42, 3), np.nan)
+    empty = 0
     key = {round(float(t), 3): i for i, t in enumerate(times)}
     for n_fields in (1 + 2 * _HAND_FIELDS, 1 + _HAND_FIELDS):
         rows = [r for r in _rows(path) if len(r) == n_fields]
         if not rows:
             continue
         vals = _numbers(path, rows, "hand")
+        empty += _missing_cells(vals)
         at = np.array([key.get(round(float(t), 3), -1) for t in vals[:, 0]])
         ok = at >= 0
         hands = vals[ok, 1:].reshape(-1, n_fields // _HAND_FIELDS, 21, 3)
@@ -137,11 +185,15 @@ def _read_hands(path: Path, times: F64, body_img: F64 | None) -> F64:
         else:
             lw = body_img[at[ok], _L_WRIST, :2]
             rw = body_img[at[ok], _R_WRIST, :2]
-            wr = one[:, 0, :2]
-            left = np.linalg.norm(wr - lw, axis=1) <= np.linalg.norm(wr - rw, axis=1)
+            # the hand's wrist, or the mean of its points where an empty cell lost the wrist;
+            # a body wrist that is missing counts as infinitely far
+            wr = np.where(np.isnan(one[:, :1, :2]), _nanmean_points(one[..., :2]), one[:, :1, :2])
+            dl = np.linalg.norm(wr[:, 0] - lw, axis=1)
+            dr = np.linalg.norm(wr[:, 0] - rw, axis=1)
+            left = np.nan_to_num(dl, nan=np.inf) <= np.nan_to_num(dr, nan=np.inf)
         out[at[ok][left], :21] = one[left]
         out[at[ok][~left], 21:] = one[~left]
-    return out
+    return out, empty
 
 
 def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, str, Path]:
@@ -164,6 +216,8 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
     world = "_body_world.csv" in have
     body = _read_body(have["_body_world.csv"]) if world or body_img is None else body_img
     times_ms = body[:, 0]
+    body_file = have["_body_world.csv"] if world else have["_body.csv"]
+    empty_cells = {body_file.name: _missing_cells(body)}
     lm = body[:, 1:].reshape(-1, 33, 4)
     img_lm = None if body_img is None else body_img[:, 1:].reshape(-1, 33, 4)
     if img_lm is not None and img_lm.shape[0] != lm.shape[0]:
@@ -171,8 +225,8 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
     hands = np.full((lm.shape[0], 42, 3), np.nan)
     hand_file = have.get("_hands_world.csv") if world else have.get("_hands.csv")
     if world and hand_file is not None and "_hands.csv" in have:
-        img_hands = _read_hands(have["_hands.csv"], times_ms, img_lm)
-        world_hands = _read_hands(hand_file, times_ms, img_lm)
+        img_hands, _ = _read_hands(have["_hands.csv"], times_ms, img_lm)
+        world_hands, hand_empty = _read_hands(hand_file, times_ms, img_lm)
         if np.array_equal(img_hands, world_hands, equal_nan=True):
             warnings.warn(
                 f"{hand_file.name} repeats the image-normalised values of {have['_hands.csv'].name}"
@@ -185,13 +239,17 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
             hand_file = None
         else:
             hands = world_hands
+            empty_cells[hand_file.name] = hand_empty
             hand_file = None
     if hand_file is not None:
-        hands = _read_hands(hand_file, times_ms, img_lm)
+        hands, empty_cells[hand_file.name] = _read_hands(hand_file, times_ms, img_lm)
     d = 3 if world else 2
+    # an empty or NaN coordinate or visibility: the point is missing (confidence 0), as an
+    # undetected one
+    body_gone = np.isnan(lm[..., :d]).any(axis=-1) | np.isnan(lm[..., 3])
     values = np.zeros((lm.shape[0], 1, 75, d + 1))
-    values[:, 0, :33, :d] = lm[..., :d]
-    values[:, 0, :33, d] = lm[..., 3]
+    values[:, 0, :33, :d] = np.where(body_gone[..., None], 0.0, lm[..., :d])
+    values[:, 0, :33, d] = np.where(body_gone, 0.0, lm[..., 3])
     values[:, 0, 33:, :d] = hands[..., :d]
     values[:, 0, 33:, d] = np.where(np.isnan(hands[..., 0]), 0.0, 1.0)
     none = np.isnan(hands).any(axis=-1)
@@ -203,4 +261,17 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
     miss = np.broadcast_to(none[:, None, :], stacked.confidence[:, :, 33:].shape)
     stacked.points[:, :, 33:][miss] = np.nan
     stacked.confidence[:, :, 33:][miss] = 0.0
+    if body_gone.any():
+        gone = np.broadcast_to(body_gone[:, None, :], stacked.confidence[:, :, :33].shape)
+        stacked.points[:, :, :33][gone] = np.nan
+        stacked.confidence[:, :, :33][gone] = 0.0
+    found = {name: n for name, n in empty_cells.items() if n}
+    if found:
+        warnings.warn(
+            f"{prefix.name}: "
+            + ", ".join(f"{n} empty or NaN values in {name}" for name, n in found.items())
+            + " (where the tracker lost a point): read as missing points",
+            GestureDataWarning,
+            stacklevel=3,
+        )
     return stacked, ("metric" if world else "normalized"), prefix

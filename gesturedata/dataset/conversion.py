@@ -31,12 +31,12 @@ from gesturedata.dataset._convert_one import (
     pipeline_defaults,
     recording_names,
 )
+from gesturedata.dataset._inputs import expand_inputs
 from gesturedata.dataset._stream import DatasetStream, streaming_dataset
 from gesturedata.dataset.folder import DatasetRecording
 from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import DatasetError
 from gesturedata.executors import WORKER_DIED, Executor, LocalExecutor, Outcome, TaskError
-from gesturedata.ingest import expand_bvh_folders
 from gesturedata.types import DEFAULT_RATE_HZ
 
 __all__ = [
@@ -273,7 +273,15 @@ def convert(
     GestureDataError
         When the output appeared while converting (another process wrote it) without ``force``.
     """
-    files = expand_bvh_folders([Path(p) for p in paths])
+    if speakers is not None and len(speakers) != len(paths):
+        raise DatasetError(
+            f"{len(speakers)} speaker labels for {len(paths)} inputs; give one per input",
+            field="speakers",
+        )
+    # folders of BVH, MediaPipe or animation files opened, a MediaPipe trial's files read as one
+    # recording, duplicate files read once (noted in `skipped`)
+    given = expand_inputs([Path(p) for p in paths], speakers)
+    files, speakers = given.paths, given.speakers
     if not files:
         raise DatasetError("no input files given; pass recordings to convert", field="paths")
     skipped = not_recordings(files)
@@ -381,7 +389,7 @@ def convert(
         clipped_frames=clipped,
         failures=tuple(failures),
         recordings=tuple(info),
-        skipped=tuple(skipped),
+        skipped=(*skipped, *given.notes),
         cpu_s=cpu_s,
         jobs=ex.workers,
         warnings=tuple(warns),

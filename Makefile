@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install install-gan test lint format typecheck check bench demo-data report clean
+.PHONY: install install-gan test test-slow lint format typecheck check bench demo-data report clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -21,8 +21,13 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# the quick suite (a few minutes); `make test-slow` runs the slow end-to-end, Ray and fuzz tests,
+# which CI (.ci/run) runs as well
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -m "not slow and not fuzz"
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -m "slow or fuzz"
 
 lint: $(STAMP)
 	$(BIN)/ruff check gesturedata tests benchmarks

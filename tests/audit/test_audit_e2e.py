@@ -7,6 +7,7 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
+import pytest
 import rerun as rr
 from click.testing import CliRunner
 
@@ -15,6 +16,9 @@ from gesturedata.dataset import convert, read_dataset
 from gesturedata.errors import AuditError, OutputExistsError
 
 RERUN = Path(sys.executable).parent / "rerun"
+
+# rerun recordings of whole datasets, checked with rerun: in the fuller target (make test-slow)
+pytestmark = pytest.mark.slow
 
 
 def _rows(path: Path) -> dict[str, int]:

@@ -26,6 +26,7 @@ from gesturedata.layouts import bones, index
 LAYOUT = "BODY_25+HANDS"
 
 
+@pytest.mark.slow
 def test_same_seed_gives_identical_bytes_other_seed_other_bytes(tmp_path: Path) -> None:
     # short recordings take every code path of the full two minutes (all faults included)
     first = write_demo(tmp_path / "first", seed=7, duration_s=20.0)

@@ -120,6 +120,7 @@ def battery15(demo_rates: dict[int, Any]) -> list[tuple[dict[str, Any], Any]]:
     return _battery_per_fold(demo_rates[15], ("kinematic", "posvel", *TOYS))
 
 
+@pytest.mark.slow
 def test_every_speaker_is_held_out_once_and_no_pipeline_is_confounded(battery15: Any) -> None:
     held = [d["test_speakers"] for d, _ in battery15]
     assert sorted(h[0] for h in held) == sorted(Path(n).stem for n in SPEAKERS)
@@ -133,6 +134,7 @@ def test_every_speaker_is_held_out_once_and_no_pipeline_is_confounded(battery15:
         assert any(pipeline[s] == mine for s in desc["train_speakers"]), desc
 
 
+@pytest.mark.slow
 def test_toy_one_number_spaces_fail_the_battery_in_every_fold(battery15: Any) -> None:
     for desc, res in battery15:
         for toy in TOYS:
@@ -143,6 +145,7 @@ def test_toy_one_number_spaces_fail_the_battery_in_every_fold(battery15: Any) ->
             assert toy not in res.pairwise_spaces
 
 
+@pytest.mark.slow
 def test_default_space_ranks_people_above_a_statue_in_every_fold(battery15: Any) -> None:
     # the issue's first finding: in posvel a frozen pose and the mean pose score closer to the
     # test speaker than real motion of other people. In the default space they are far worse
@@ -160,6 +163,7 @@ def test_default_space_ranks_people_above_a_statue_in_every_fold(battery15: Any)
     assert posvel_statue_wins >= 1  # posvel is still the space the issue describes
 
 
+@pytest.mark.slow
 def test_per_fold_entries_and_pooled_document(battery15: Any) -> None:
     doc = cross_validated_document(battery15, default_space="kinematic", alpha=0.05)
     assert doc["protocol"]["n_folds"] == 4 == len(doc["folds"])
@@ -182,6 +186,7 @@ def test_per_fold_entries_and_pooled_document(battery15: Any) -> None:
                    for r in doc["sanity"][toy]["failed"])  # fmt: skip
 
 
+@pytest.mark.slow
 def test_battery_ratios_do_not_depend_on_the_frame_rate(demo_rates: dict[int, Any]) -> None:
     # the same recordings at 30 Hz and decimated to 15 Hz: the kinematic space's battery, as
     # multiples of its noise floor, agrees within 20 % (posvel's 0.01 rad noise went from 2x to
@@ -290,6 +295,7 @@ def test_kendall_tau_b_and_t_interval_match_scipy() -> None:
 # --- the shuffled control and the memorisation flag ---------------------------------------------
 
 
+@pytest.mark.slow
 def test_shuffled_control_has_the_humans_within_unit_jerk(
     demo_rates: dict[int, Any], tmp_path: Path
 ) -> None:
@@ -307,6 +313,7 @@ def test_shuffled_control_has_the_humans_within_unit_jerk(
         ), eff
 
 
+@pytest.mark.slow
 def test_memorisation_spares_new_motion_of_seen_speakers_and_flags_copies(
     demo_rates: dict[int, Any],
 ) -> None:
@@ -338,6 +345,7 @@ def test_memorisation_spares_new_motion_of_seen_speakers_and_flags_copies(
 # --- the CLI: evaluate --split leave-one-speaker-out --------------------------------------------
 
 
+@pytest.mark.slow
 def test_evaluate_cli_runs_one_fold_per_speaker(
     demo_rates: dict[int, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -242,6 +242,7 @@ print("closed")
 """
 
 
+@pytest.mark.slow
 def test_a_worker_that_dies_as_it_sends_its_result_is_charged_and_the_map_ends(tmp_path):
     """A worker killed while it pickles or sends a result (a sweep of moments): the task is
     charged with the death (it had run, so it was not charged before, and it was retried

@@ -23,7 +23,7 @@ ray = pytest.importorskip(
 )
 from gesturedata.executors._ray import RayExecutor  # noqa: E402
 
-pytestmark = pytest.mark.ray
+pytestmark = [pytest.mark.ray, pytest.mark.slow]
 HERE = Path(__file__).parent
 ROOT = HERE.parents[1]
 FILES = ("manifest.json", "frames.parquet", "units.parquet")

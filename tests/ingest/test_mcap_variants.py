@@ -212,6 +212,7 @@ def test_covering_variants_read_exact_points(tmp_path: Path, payloads: dict, v: 
     _check_read(path, payloads)
 
 
+@pytest.mark.slow
 def test_full_product_reads(tmp_path: Path, payloads: dict) -> None:
     """Every one of the 1,120 variants read point by point (about a minute)."""
     path = tmp_path / "v.mcap"

@@ -14,6 +14,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
+# the whole report, several times, in subprocesses: in the fuller target (make test-slow)
+pytestmark = pytest.mark.slow
+
 
 def _config(tmp: Path, recordings: Path, generators: list[str]) -> Path:
     from gesturedata.metrics.stats.example import write_example_questionnaire

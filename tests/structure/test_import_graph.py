@@ -74,6 +74,7 @@ def test_import_graph_is_acyclic() -> None:
     assert cycles(graph) == [], "import cycles (each: the modules of one strongly connected set)"
 
 
+@pytest.mark.slow
 def test_every_module_imports_on_its_own() -> None:
     """Each module imported with no other gesturedata module loaded before it (one subprocess;
     the package's modules are removed from ``sys.modules`` before each import)."""

@@ -196,6 +196,37 @@ def _read_hands(path: Path, times: F64, body_img: F64 | None) -> tuple[F64, int]
     return out, empty
 
 
+def _trial_hands(
+    have: dict[str, Path],
+    hand_file: Path | None,
+    world: bool,
+    times_ms: F64,
+    img_lm: F64 | None,
+    empty_cells: dict[str, int],
+) -> F64:
+    """(T, 42, 3) hands of a trial (NaN where none); ``empty_cells`` gets the hands file's
+    count. World hands that repeat the image values are left missing, with a warning."""
+    hands = np.full((times_ms.shape[0], 42, 3), np.nan)
+    if world and hand_file is not None and "_hands.csv" in have:
+        img_hands, _ = _read_hands(have["_hands.csv"], times_ms, img_lm)
+        world_hands, hand_empty = _read_hands(hand_file, times_ms, img_lm)
+        if np.array_equal(img_hands, world_hands, equal_nan=True):
+            warnings.warn(
+                f"{hand_file.name} repeats the image-normalised values of {have['_hands.csv'].name}"
+                " (not metres), so the metric result leaves the hands missing; use "
+                "gesturedata.ingest.read_mediapipe(path, world=False) for image coordinates "
+                "with hands",
+                GestureDataWarning,
+                stacklevel=4,
+            )
+            return hands
+        empty_cells[hand_file.name] = hand_empty
+        return world_hands
+    if hand_file is not None:
+        hands, empty_cells[hand_file.name] = _read_hands(hand_file, times_ms, img_lm)
+    return hands
+
+
 def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, str, Path]:
     """Read one trial; returns (arrays, space, prefix). ``log_ns`` holds the times in ns.
 
@@ -224,25 +255,17 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
         img_lm = None
     hands = np.full((lm.shape[0], 42, 3), np.nan)
     hand_file = have.get("_hands_world.csv") if world else have.get("_hands.csv")
-    if world and hand_file is not None and "_hands.csv" in have:
-        img_hands, _ = _read_hands(have["_hands.csv"], times_ms, img_lm)
-        world_hands, hand_empty = _read_hands(hand_file, times_ms, img_lm)
-        if np.array_equal(img_hands, world_hands, equal_nan=True):
-            warnings.warn(
-                f"{hand_file.name} repeats the image-normalised values of {have['_hands.csv'].name}"
-                " (not metres), so the metric result leaves the hands missing; use "
-                "gesturedata.ingest.read_mediapipe(path, world=False) for image coordinates "
-                "with hands",
-                GestureDataWarning,
-                stacklevel=3,
-            )
-            hand_file = None
-        else:
-            hands = world_hands
-            empty_cells[hand_file.name] = hand_empty
-            hand_file = None
-    if hand_file is not None:
-        hands, empty_cells[hand_file.name] = _read_hands(hand_file, times_ms, img_lm)
+    try:
+        hands = _trial_hands(have, hand_file, world, times_ms, img_lm, empty_cells)
+    except IngestError as err:
+        # the body is still a recording: read it, and say why the hands are missing
+        warnings.warn(
+            f"{prefix.name}: the hands file cannot be read ({err}); the body is read and the "
+            "hands are missing",
+            GestureDataWarning,
+            stacklevel=3,
+        )
+        hands = np.full((lm.shape[0], 42, 3), np.nan)
     d = 3 if world else 2
     # an empty or NaN coordinate or visibility: the point is missing (confidence 0), as an
     # undetected one

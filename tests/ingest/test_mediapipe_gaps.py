@@ -84,3 +84,16 @@ def test_text_in_a_cell_is_named(trial_copy: Path) -> None:
     body.write_text("\n".join(lines) + "\n")
     with pytest.raises(IngestError, match=r"row 4, column 6: a body value 'oops' is not a number"):
         read_mediapipe(trial_copy, world=False)
+
+
+def test_an_unreadable_hands_file_leaves_the_body(trial_copy: Path) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GestureDataWarning)
+        want = read_mediapipe(trial_copy, world=False).people
+    Path(f"{trial_copy}_hands.csv").write_bytes(b"\x00\xffnot a csv export\n")
+    with pytest.warns(GestureDataWarning, match="the hands file cannot be read") as caught:
+        got = read_mediapipe(trial_copy, world=False).people
+    assert "cannot read MediaPipe CSV" in str(caught[0].message)
+    assert got is not None and want is not None
+    np.testing.assert_array_equal(got.points[:, 0, :33], want.points[:, 0, :33])
+    assert (got.confidence[:, 0, 33:] == 0).all()

@@ -149,7 +149,7 @@ def _apply(r: F64, v: F64) -> F64:
     if v.ndim == 1:
         out: F64 = r @ v
         return out
-    out = np.einsum("tij,tj->ti", r, v)
+    out = np.asarray(np.einsum("tij,tj->ti", r, v), dtype=np.float64)
     return out
 
 

@@ -69,7 +69,8 @@ def holdout_units(split: Any, length: int) -> tuple[F64, F64]:
     from gesturedata.dataset.units import cut_units
     from gesturedata.evaluation.split import _subset, _tail_mask
 
-    early, late = [], []
+    early: list[F64] = []
+    late: list[F64] = []
     for traj in split.train.values():
         tail = _tail_mask(traj.segment_ids(), HOLDOUT_FRACTION)
         for part, keep in ((early, ~tail), (late, tail)):

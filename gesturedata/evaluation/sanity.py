@@ -159,7 +159,8 @@ def degrade(
         t = np.arange(w) / float(rate_hz)
         phase = rng.uniform(0.0, 2.0 * np.pi, size=(n, 1, j))
         wave = np.sin(2.0 * np.pi * SINE_HZ * t[None, :, None] + phase)
-        return np.clip(mean + amp * wave, lower, upper)
+        sine: F64 = np.clip(mean + amp * wave, lower, upper)
+        return sine
     if kind == "frozen_first_pose":
         return np.repeat(items[:, :1, :], w, axis=1)
     if kind == "mean_pose":

@@ -275,7 +275,7 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
     values[:, 0, :33, d] = np.where(body_gone, 0.0, lm[..., 3])
     values[:, 0, 33:, :d] = hands[..., :d]
     values[:, 0, 33:, d] = np.where(np.isnan(hands[..., 0]), 0.0, 1.0)
-    none = np.isnan(hands).any(axis=-1)
+    none = np.asarray(np.isnan(hands).any(axis=-1), dtype=bool)
     values[:, 0, 33:][none] = 0.0  # no hand: (0, 0) with confidence 0 = missing
     t_ns = np.round(times_ms * 1e6).astype(np.int64)
     acc = PeopleAccumulator(75, d, capacity=lm.shape[0], zero_missing=False)

@@ -77,7 +77,8 @@ def posture_dissimilarity(a: npt.ArrayLike, b: npt.ArrayLike) -> F64:
     r = np.where(ok, sxy / np.where(ok, denom, 1.0), 0.0)
     same = np.all(np.isclose(x, y, rtol=0.0, atol=_TINY), axis=-1)
     r = np.where(~ok & same, 1.0, r)
-    return np.abs(1.0 - np.clip(r, -1.0, 1.0))
+    out: F64 = np.abs(1.0 - np.clip(r, -1.0, 1.0))
+    return out
 
 
 def consecutive_dissimilarity(q: npt.ArrayLike) -> F64:

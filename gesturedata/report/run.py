@@ -316,8 +316,8 @@ def _run_stages(
             "human, other speakers (the train part of each fold), as recorded"
         )
     for r in runs:
-        for gen, err in r.failed.items():
-            results.setdefault(gen, err)
+        for gen, why in r.failed.items():
+            results.setdefault(gen, why)
     results.update({k: v for k, v in failed.items() if k not in results})
 
     questionnaire = None

@@ -251,6 +251,18 @@ def command(
     def bar(items: Iterable[Any], desc: str, total: int) -> Iterable[Any]:
         return progress(items, desc=desc, total=total, quiet=quiet or as_json)
 
+    if many:
+        from gesturedata.evaluation.systems import is_played_dataset
+
+        for name, path in specs.items():
+            if FOLD_KEY not in str(path) and is_played_dataset(read_dataset(path)):
+                click.echo(
+                    f"warning: system {name!r} is one generated dataset ({path}) for all "
+                    f"{len(folds)} folds: if its generator was trained on these speakers, each "
+                    f"fold scores it against a speaker it saw; train one per fold (on "
+                    f"--write-train-part parts/{FOLD_KEY}) and pass {name}=.../{FOLD_KEY}",
+                    err=True,
+                )
     evaluated = []
     map_fn, ex = map_function(executor, ray_address)
     try:

@@ -29,6 +29,7 @@ from gesturedata.evaluation import (
     register_space,
     run_motion_task,
     split_dataset,
+    write_units_dataset,
 )
 from gesturedata.evaluation.compare import (
     holdout_units,
@@ -355,6 +356,10 @@ def test_evaluate_cli_runs_one_fold_per_speaker(
 
     ds = demo_rates[15]
     parts = tmp_path / "parts" / "{test_speaker}"
+    played = write_units_dataset(
+        tmp_path / "played", ds.units.units[:400], name="played", rate_hz=15.0,
+        joints=tuple(ds.units.joints), robot="pepper", params={"control": "test"},
+    )  # fmt: skip
     out = tmp_path / "metrics.json"
     args = [
         "evaluate", "--reference", "builtin", "--real", str(ds.path), "--split",
@@ -362,13 +367,16 @@ def test_evaluate_cli_runs_one_fold_per_speaker(
         # each fold's "system" is that fold's own train part, read back by its {test_speaker}
         # path: a copy of the train speakers, which the memorisation check must flag
         "--system", f"copy={parts}", "--space", "kinematic", "--repeats", "1", "-o", str(out),
-        "-q",
+        "-q", "--system", f"played={played}",
     ]  # fmt: skip
     try:
         main(args)
     except SystemExit as stop:
         assert not stop.code, capsys.readouterr().err
-    printed = capsys.readouterr().out
+    printed, err = capsys.readouterr()
+    # one generated dataset for every fold: said, since its generator may have seen each speaker
+    assert "warning: system 'played' is one generated dataset" in err
+    assert "'copy'" not in err
     doc = json.loads(out.read_text())
     assert doc["protocol"]["n_folds"] == 4 and "4 folds" in printed
     held = sorted(f["test_speakers"][0] for f in doc["folds"])

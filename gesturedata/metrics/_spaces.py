@@ -268,6 +268,22 @@ def _zscore(x: F64) -> tuple[F64, F64]:
     return mean, np.where(scale > 1e-9, scale, 1.0)
 
 
+def _posture_axes(pos: F64, n_dims: int) -> tuple[F64, F64, F64, float]:
+    """Standardisation (mean, scale) of the posture features and their first ``n_dims``
+    principal axes (columns, the largest loading of each positive so fits are reproducible),
+    with the share of variance those axes explain."""
+    pm, ps = _zscore(pos)
+    with threadpool_limits(1):
+        _, sv, vt = np.linalg.svd((pos - pm) / ps, full_matrices=False)
+    k = min(n_dims, vt.shape[0])
+    comp = vt[:k].T
+    signs = np.sign(comp[np.argmax(np.abs(comp), axis=0), np.arange(k)])
+    comp = comp * np.where(signs == 0, 1.0, signs)
+    var = sv**2
+    explained = float(var[:k].sum() / var.sum()) if var.sum() > 0 else 0.0
+    return pm, ps, comp, explained
+
+
 @dataclass(frozen=True)
 class _FittedPosVel:
     window: int
@@ -339,19 +355,11 @@ class PosVelSpace:
                 value=len(reference),
             )
         pos, mot = posvel_features(reference, self.window, self.rate_hz)
-        pm, ps = _zscore(pos)
+        pm, ps, comp, explained = _posture_axes(pos, self.n_dims)
         mm, ms = _zscore(mot)
-        with threadpool_limits(1):
-            _, sv, vt = np.linalg.svd((pos - pm) / ps, full_matrices=False)
-        k = min(self.n_dims, vt.shape[0])
-        comp = vt[:k].T
-        # fix the sign of each axis (largest loading positive) so fits are reproducible
-        signs = np.sign(comp[np.argmax(np.abs(comp), axis=0), np.arange(k)])
-        comp = comp * np.where(signs == 0, 1.0, signs)
-        var = sv**2
         info = self.describe() | {
-            "feature_dim": int(k + mot.shape[1]),
-            "explained_variance": float(var[:k].sum() / var.sum()) if var.sum() > 0 else 0.0,
+            "feature_dim": int(comp.shape[1] + mot.shape[1]),
+            "explained_variance": explained,
         }
         return _FittedPosVel(self.window, self.rate_hz, pm, ps, comp, mm, ms, info)
 
@@ -514,21 +522,14 @@ class KinematicSpace:
         pos, mot, skew = kinematic_features(
             reference, self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor
         )
-        pm, ps = _zscore(pos)
+        pm, ps, comp, explained = _posture_axes(pos, self.n_dims)
         mm, ms = _zscore(mot)
-        with threadpool_limits(1):
-            _, sv, vt = np.linalg.svd((pos - pm) / ps, full_matrices=False)
-        k = min(self.n_dims, vt.shape[0])
-        comp = vt[:k].T
-        signs = np.sign(comp[np.argmax(np.abs(comp), axis=0), np.arange(k)])
-        comp = comp * np.where(signs == 0, 1.0, signs)
-        var = sv**2
         # one scale for every joint's skewness (a per-joint scale would blow up a joint whose
         # reference motion is symmetric)
         skew_scale = float(max(np.sqrt((skew**2).mean()), 0.1))
         info = self.describe() | {
-            "feature_dim": int(k + mot.shape[1] + skew.shape[1]),
-            "explained_variance": float(var[:k].sum() / var.sum()) if var.sum() > 0 else 0.0,
+            "feature_dim": int(comp.shape[1] + mot.shape[1] + skew.shape[1]),
+            "explained_variance": explained,
         }
         return _FittedKinematic(
             self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor, pm, ps, comp, mm,

@@ -324,9 +324,9 @@ def command(
         )
     else:
         where = f"test speakers {pr['split']['test_speakers']}, {pr['split']['test_units']} units"
+    scheme = pr.get("scheme") if pr["n_folds"] > 1 else pr["split"]["method"]
     click.echo(
-        f"split {pr['split']['method']}: {where}; matched_n = {pr['matched_n']}; "
-        f"transition {pr['transition']}"
+        f"split {scheme}: {where}; matched_n = {pr['matched_n']}; transition {pr['transition']}"
     )
     for title, key in (("Table 1 — motion measures (torso frame)", "table1"),
                        (f"Table 2 — FGD against the human test part ({default_space})", "table2"),

@@ -116,7 +116,7 @@ def _pool_system(name: str, entries: list[tuple[str, dict[str, Any]]], default_s
     if all(isinstance(m, Mapping) for m in mems):
         flagged = [f for f, m in zip(folds, mems, strict=True) if m and m.get("flagged")]
         out["memorisation"] = {
-            **dict(mems[0] or {}),
+            **_numeric_mean([dict(m or {}) for m in mems]),
             "flagged": bool(flagged),
             "flagged_in_folds": flagged,
             "per_fold": {f: m for f, m in zip(folds, mems, strict=True)},
@@ -160,7 +160,7 @@ def _pool_pairwise(fold_names: list[str], tables: list[list[dict[str, Any]]], al
         if len(rs) != len(tables):
             continue
         diffs = [float(r["difference"]) for r in rs]
-        signs = {int(np.sign(d)) for d in diffs}
+        signs = {int(np.sign(d)) for d in diffs} - {0}  # an exact tie takes neither side
         every = all(bool(r["distinguishable"]) for r in rs)
         if len(tables) == 1:
             rows.append(dict(rs[0], fold_differences=diffs))
@@ -257,7 +257,9 @@ def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: st
             systems[n] = next(r.systems[n] for r in results if n in r.systems)
     sanity = _pool_sanity(names, [r.sanity for r in results])
     spaces = sorted(set.intersection(*(set(r.spaces) for r in results)))
-    ranking_spaces = [s for s in spaces if sanity.get(s, {}).get("passed")]
+    # without the battery (--no-sanity) every space ranks, as within a fold
+    battery_ran = any(r.sanity for r in results)
+    ranking_spaces = [s for s in spaces if not battery_ran or sanity.get(s, {}).get("passed")]
     pairwise_spaces = {
         s: _pool_pairwise(names, [r.pairwise_spaces.get(s, []) for r in results], alpha)
         for s in ranking_spaces

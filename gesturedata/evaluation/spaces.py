@@ -37,6 +37,7 @@ __all__ = [
     "available_spaces",
     "make_space",
     "register_space",
+    "runtime_registered",
     "space_window",
 ]
 
@@ -101,6 +102,12 @@ _REGISTERED: dict[str, SpaceFactory] = {}
 def register_space(name: str, factory: SpaceFactory) -> None:
     """Add (or replace) a feature space by name for this process."""
     _REGISTERED[name] = factory
+
+
+def runtime_registered() -> list[str]:
+    """Names added with :func:`register_space` in this process (a spawned worker does not see
+    them)."""
+    return sorted(_REGISTERED)
 
 
 def _plugins() -> dict[str, Any]:

@@ -279,6 +279,17 @@ def make_folds(dataset: Any, spec: SplitSpec | None = None) -> list[Split]:
     speaker_of = [str(r.get("speaker", r["name"])) for r in dataset.manifest["recordings"]]
     speakers = sorted(set(speaker_of))
     fallback = ""
+    if spec.test_speakers and spec.method == LOSO:
+        raise MetricsError(
+            f"split.test_speakers {list(spec.test_speakers)} name who to hold out, while "
+            "leave-one-speaker-out holds out every speaker in turn; use method by-speaker (or "
+            "auto) with test_speakers, or leave test_speakers out",
+            field="split.test_speakers",
+            value=list(spec.test_speakers),
+        )
+    if spec.test_speakers and spec.method == "auto":
+        # who to hold out was said: one by-speaker split, as before folds existed
+        spec = replace(spec, method="by-speaker")
     if spec.method in ("auto", LOSO) and len(speakers) < MIN_LOSO_SPEAKERS:
         fallback = (
             f"{len(speakers)} speaker(s) ({', '.join(speakers)}): leave-one-speaker-out needs at "

@@ -280,7 +280,11 @@ def _run_stages(
         jobs.append(_FoldJob(config, fold, fold_dir, work, robot_sys, reference, ref_desc, tag))
     workers = min(len(jobs), os.cpu_count() or 1, _MAX_FOLD_WORKERS)
     runs: list[stages.FoldRun] = []
-    if workers > 1 and map_fn is map:
+    from gesturedata.evaluation.spaces import runtime_registered
+
+    # spaces registered at run time (register_space) exist in this process only
+    local_only = set(config.fgd["spaces"]) & set(runtime_registered())
+    if workers > 1 and map_fn is map and not local_only:
         # folds are independent (own train part, generators, seeds): a process each, as many at
         # once as there are cores; the numbers are those of running them one after another.
         # Spawned, not forked: polars and torch threads already ran in this process
@@ -315,9 +319,12 @@ def _run_stages(
         results["human"]["kind"] = (
             "human, other speakers (the train part of each fold), as recorded"
         )
-    for r in runs:
+    for r, job in zip(runs, jobs, strict=True):
         for gen, why in r.failed.items():
-            results.setdefault(gen, why)
+            # a generator that failed in any fold has no score over all speakers: failed
+            if results.get(gen, {}).get("status") != "failed":
+                results[gen] = dict(why, error=f"{job.tag.strip(' ()') or 'the split'}: "
+                                    f"{why['error']}")  # fmt: skip
     results.update({k: v for k, v in failed.items() if k not in results})
 
     questionnaire = None

@@ -20,6 +20,7 @@ from gesturedata.evaluation import (
     Protocol,
     SplitSpec,
     continuous_system,
+    cross_validated_document,
     evaluate_systems,
     load_reference_trajectories,
     make_folds,
@@ -148,6 +149,11 @@ def test_matched_sizes_memorisation_and_executor_independence(world: dict[str, A
         )
     _close(again.systems["copy"]["fgd_spaces"], res.systems["copy"]["fgd_spaces"])
     _close(again.pairwise, res.pairwise)
+    # without the battery every space ranks, in the pooled document too
+    doc = cross_validated_document(
+        [(world["split"].description, res)], default_space="kinematic", alpha=0.05
+    )
+    assert doc["pairwise"] and set(doc["pairwise_spaces"]) == set(SPACES)
 
 
 def _close(a: Any, b: Any) -> None:
@@ -248,6 +254,13 @@ def test_bad_split_input(world: dict[str, Any]) -> None:
     )
     with pytest.raises(MetricsError, match=r"fold 1 of 3 \(test speaker speaker0\): .* units"):
         make_folds(three, SplitSpec(method="leave-one-speaker-out"))
+    # who to hold out, said with auto: one by-speaker split; with leave-one-speaker-out: refused
+    big = read_dataset(make_dataset(world["tmp"] / "three_big", recordings=3))
+    (held,) = make_folds(big, SplitSpec(test_speakers=("speaker1",)))
+    assert held.method == "by-speaker" and held.description["test_speakers"] == ["speaker1"]
+    assert len(make_folds(big, SplitSpec())) == 3
+    with pytest.raises(MetricsError, match="holds out every speaker in turn"):
+        make_folds(big, SplitSpec(method="leave-one-speaker-out", test_speakers=("speaker1",)))
 
 
 def test_failing_plugin_space_is_reported_not_fatal(world: dict[str, Any]) -> None:

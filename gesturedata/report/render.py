@@ -560,10 +560,23 @@ table.greyed{color:#999;background:#f7f7f7}table.greyed th{background:#eee}
 """
 
 
-def _html_table(payload: tuple[list[str], list[list[str]]], title: str, css: str = "") -> str:
+def _html_table(
+    payload: tuple[list[str], list[list[str]]],
+    title: str,
+    css: str = "",
+    used: set[str] | None = None,
+) -> str:
+    """A table whose id comes from its section title (``table-2`` for "Table 2 — ..."); a
+    title seen before (``used``) gets ``-2``, ``-3``..., so every id is unique."""
     esc = html.escape
     header, rows = payload
-    ident = esc(title.split(" —")[0].lower().replace(" ", "-"))
+    base = esc(title.split(" —")[0].lower().replace(" ", "-")) or "table"
+    ident, n = base, 1
+    while used is not None and ident in used:
+        n += 1
+        ident = f"{base}-{n}"
+    if used is not None:
+        used.add(ident)
     cls = f" class='{css}'" if css else ""
     parts = [f"<table id='{ident}'{cls}><thead><tr>"]
     parts += [f"<th>{esc(h)}</th>" for h in header]
@@ -596,12 +609,15 @@ def write_html(doc: dict[str, Any], path: Path, *, root: Path) -> Path:
         "is also in <a href='metrics.json'>metrics.json</a> with its provenance.</p>",
     ]
     table_no = 0
+    section = ""
+    used: set[str] = set()
     for kind, title, payload in _sections(doc):
         if title:
             parts.append(f"<h2>{esc(title)}</h2>")
+            section = title  # a table after a warning belongs to the same section
         if kind == "table":
             table_no += 1
-            parts.append(_html_table(payload, title))
+            parts.append(_html_table(payload, section, used=used))
         elif kind == "text":
             parts.append(f"<p class='note'>{esc(payload)}</p>")
         elif kind == "warning":
@@ -609,7 +625,7 @@ def write_html(doc: dict[str, Any], path: Path, *, root: Path) -> Path:
         elif kind == "greyed":
             table, why = payload
             parts.append(f"<p class='warning'>{esc(why)}</p>")
-            parts.append(_html_table(table, title, css="greyed"))
+            parts.append(_html_table(table, section, css="greyed", used=used))
         elif kind == "list":
             parts.append("<ul>" + "".join(f"<li>{esc(i)}</li>" for i in payload) + "</ul>")
         elif kind == "figure":

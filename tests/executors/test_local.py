@@ -248,7 +248,10 @@ def test_a_worker_that_dies_as_it_sends_its_result_is_charged_and_the_map_ends(t
     charged with the death (it had run, so it was not charged before, and it was retried
     forever), and a death in the middle of the message, which the pool never notices (its
     manager thread waits for the rest), is caught by the map's watchdog: the map ends with
-    the task failed as WorkerDied and the others done."""
+    the task failed as WorkerDied and the others done. On a fast or idle machine the last
+    moments may come after the whole result was sent: then the task's value is the right
+    answer (it arrived); at least the early deaths must be charged."""
+    died = []
     for delay in (0.05, 0.2, 0.4, 0.6, 0.8):
         try:
             res = subprocess.run(
@@ -260,7 +263,9 @@ def test_a_worker_that_dies_as_it_sends_its_result_is_charged_and_the_map_ends(t
         except subprocess.TimeoutExpired:
             pytest.fail(f"the map did not end (the worker was killed {delay} s into the task)")
         assert res.returncode == 0, res.stderr[-2000:]
-        assert res.stdout.split("\n")[:4] == ["0 0", f"1 {WORKER_DIED}", "2 2", "closed"], (
-            delay,
-            res.stdout,
-        )
+        lines = res.stdout.split("\n")[:4]
+        sent = "1 b'" + "y" * 20  # the whole 300 MB value arrived before the kill
+        assert lines[0] == "0 0" and lines[2:] == ["2 2", "closed"], (delay, res.stdout[:200])
+        assert lines[1] == f"1 {WORKER_DIED}" or lines[1].startswith(sent), (delay, lines[1][:80])
+        died.append(lines[1] == f"1 {WORKER_DIED}")
+    assert died[0] and died[1], died  # killed while pickling: always charged

@@ -15,6 +15,7 @@ the spaces that fail the battery.
 
 from __future__ import annotations
 
+import json
 import tempfile
 import warnings
 from pathlib import Path
@@ -73,8 +74,10 @@ def main() -> bool:
     full = timed(lambda: _run(folds, ref, 1700, cache=False))
     gated = timed(lambda: _run(folds, ref, 200, cache=False))
     cached = timed(lambda: _run(folds, ref, 200, cache=True))
+    # compared as JSON text: NaN (the std over one fit of a deterministic space) equals itself
     same = all(
-        a.systems["human"]["fgd_spaces"] == b.systems["human"]["fgd_spaces"]
+        json.dumps(a.systems["human"]["fgd_spaces"], sort_keys=True)
+        == json.dumps(b.systems["human"]["fgd_spaces"], sort_keys=True)
         for a, b in zip(gated.value, cached.value, strict=True)
     )
     ranking = sorted({s for r in gated.value for s in r.pairwise_spaces})

@@ -1,19 +1,28 @@
 """BVH motion capture → a :class:`~gesturedata.types.Recording` of ``BODY_25+HANDS`` keypoints.
 
-Steps: parse (:mod:`._bvh_parse`), forward kinematics (:mod:`._bvh_fk`), rig mapping
-(:mod:`._bvh_rig`), then the file's own conventions are resolved: the length unit is guessed from
-the rest pose's stature, the up axis from the rest pose's hips → head direction, and the facing
-direction from the shoulders and hips over the motion. Points are given in metres in a virtual
-camera's optical frame (x right, y down, z forward) 3 m in front of the person, looking at them
-(their median facing direction), so the body frame of docs/normalize.md (`to_body_frame`) and its
-sanity checks follow without flags. A converter's T-pose first frame is detected and dropped unless
-kept.
+Steps: parse (:mod:`._bvh_parse`), forward kinematics (:mod:`._bvh_fk`), rig mapping by the
+tree's structure with names breaking ties (:mod:`._bvh_rig`, :mod:`._bvh_structure`), then the
+file's own conventions are resolved from the **motion**, not the rest pose (which in many rigs is
+not a standing pose): the up axis is the one along which the head stays above the feet over the
+clip, the length unit the one that makes the standing stature estimated from bone lengths
+closest to 1.70 m (a warning outside 1.2–2.1 m), and the facing direction comes from the
+shoulders and hips over the motion. Points are given in metres in a virtual camera's optical frame
+(x right, y down, z forward) 3 m in front of the person, looking at them (their median facing
+direction), so the body frame of docs/normalize.md (`to_body_frame`) and its sanity checks follow
+without flags. A converter's T-pose first frame is detected and dropped unless kept.
+
+The face (nose, eyes, ears) is placed from the head joint's motion in a head frame calibrated on
+the clip — forward is the body's facing direction averaged in the head joint's own frame, up the
+world's up likewise — so that joint frames of any convention (bone-aligned ones included) give a
+head that faces forward on average and turns and nods with the head joint. A rig without a neck
+joint gets its Neck point midway between the shoulders (as OpenPose places it).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,10 +31,11 @@ import numpy.typing as npt
 
 from gesturedata import layouts
 from gesturedata._files import sha256_path
-from gesturedata.errors import IngestError
-from gesturedata.ingest._bvh_fk import forward_kinematics, rest_positions
-from gesturedata.ingest._bvh_parse import BvhFile, parse_bvh
+from gesturedata.errors import GestureDataWarning, IngestError
+from gesturedata.ingest._bvh_fk import forward_kinematics
+from gesturedata.ingest._bvh_parse import BvhFile, BvhHierarchy, parse_bvh
 from gesturedata.ingest._bvh_rig import RigMapping, find_mapping, read_mapping_file
+from gesturedata.ingest._bvh_structure import standing_stature, up_from_motion
 from gesturedata.types import PeopleSequence, Provenance, Recording
 
 __all__ = ["LAYOUT", "UNITS", "BvhInfo", "bvh_info", "expand_bvh_folders", "read_bvh", "resolve"]
@@ -42,8 +52,8 @@ UNITS: dict[str, float] = {
     "cmu": 0.0254 / 0.45,
 }
 """Length units (metres per file unit). ``cmu``: the CMU ASF/AMC unit, 1/0.45 inch ≈ 0.0564 m."""
-_STATURE_M = 1.70  # rest-pose height, feet to head top, of an adult
-_UPPER_M = 0.80  # hips to head top, when the rig has no legs
+_STATURE_M = 1.70  # standing height, feet to head top, of an adult
+_HUMAN_M = (1.2, 2.1)  # statures outside this range are warned about
 _CAMERA_M = 3.0  # distance of the virtual camera
 _MAPPING_SIDECAR = "bvh-mapping.toml"
 _AXES = "xyz"
@@ -59,10 +69,13 @@ class BvhInfo:
         Joint names in file order.
     n_frames, frame_time_s, rate_hz
         Frames in the file, ``Frame Time`` (s) and 1 / ``Frame Time`` (Hz).
+    channels
+        Motion values per frame (all joints' channels).
     units, units_source
         Length unit (a key of :data:`UNITS`) and ``"guessed"`` or ``"given"``.
-    stature
-        Rest-pose height along the up axis, file units.
+    stature, stature_m
+        The standing stature estimated from bone lengths, file units and metres (in the unit
+        used).
     up, up_source
         Up axis (``"x"``, ``"y"`` or ``"z"``, a leading ``-`` when negative) and its source.
     mapping, mapped
@@ -75,9 +88,11 @@ class BvhInfo:
     n_frames: int
     frame_time_s: float
     rate_hz: float
+    channels: int
     units: str
     units_source: str
     stature: float
+    stature_m: float
     up: str
     up_source: str
     mapping: str
@@ -91,9 +106,11 @@ class BvhInfo:
             "n_frames": self.n_frames,
             "frame_time_s": self.frame_time_s,
             "rate_hz": self.rate_hz,
+            "channels": self.channels,
             "units": self.units,
             "units_source": self.units_source,
             "stature": self.stature,
+            "stature_m": self.stature_m,
             "up": self.up,
             "up_source": self.up_source,
             "mapping": self.mapping,
@@ -135,10 +152,11 @@ def _user_mapping(
 class _Resolved:
     bvh: BvhFile
     rig: RigMapping
-    rest: F64
+    pos: F64  # (T, J + E, 3) forward-kinematics positions, file units
     units: str
     units_source: str
-    stature: float
+    stature: float  # standing stature estimated from bone lengths, file units
+    stature_how: str
     up: str
     up_source: str
 
@@ -150,41 +168,52 @@ def resolve(
     up: str | None = None,
     mapping: str | Path | None = None,
 ) -> _Resolved:
-    """Parse a file and settle its rig mapping, unit and up axis (see :func:`read_bvh`)."""
+    """Parse a file, run forward kinematics, and settle its rig mapping, unit and up axis (see
+    :func:`read_bvh`); a guessed stature outside 1.2–2.1 m is warned about."""
     p = Path(path)
     bvh = parse_bvh(p)
     user, extra = _user_mapping(p, mapping)
-    rig = find_mapping(p, bvh.hierarchy, user)
-    rest = rest_positions(bvh.hierarchy)
-    j = rig.joints
     up_given = up if up is not None else extra.get("up")
     if up_given is not None:
-        up_v = _check_option(p, "up", up_given, ("x", "y", "z", "-x", "-y", "-z"))
-        up_src = "given"
+        up_given = _check_option(p, "up", up_given, ("x", "y", "z", "-x", "-y", "-z"))
+    pos, _ = forward_kinematics(bvh.hierarchy, bvh.motion)
+    rig = find_mapping(p, bvh.hierarchy, user, pos, up_given)
+    j = rig.joints
+    if up_given is not None:
+        up_v, up_src = up_given, "given"
     else:
-        hips = rest[j["MidHip"]] if "MidHip" in j else 0.5 * (rest[j["LHip"]] + rest[j["RHip"]])
-        d = rest[j["Head"]] - hips
-        k = int(np.argmax(np.abs(d)))
-        up_v = ("-" if d[k] < 0 else "") + _AXES[k]
+        feet = [j[k] for k in ("LAnkle", "RAnkle") if k in j]
+        low = feet if len(feet) == 2 else [_hips_index(j)]
+        up_v, _ = up_from_motion(pos[:: max(1, len(pos) // 2000)], j["Head"], low)
         up_src = "guessed"
-    axis = _axis_vec(up_v)
-    heights = rest @ axis
-    stature = float(heights.max() - heights.min())
+    stature, how = standing_stature(bvh.hierarchy, pos, j)
     units_given = units if units is not None else extra.get("units")
     if units_given is not None:
         unit = _check_option(p, "units", units_given, tuple(UNITS))
         unit_src = "given"
     else:
-        if stature <= 0:
+        if not stature > 0:
             raise IngestError(
-                f"{p}: the rest pose has no height along {up_v}; pass units explicitly",
+                f"{p}: the arms and legs have no length; pass units explicitly (--units)",
                 path=p,
                 field="units",
             )
-        expect = _STATURE_M if "LAnkle" in j and "RAnkle" in j else _UPPER_M
-        unit = min(UNITS, key=lambda u: abs(math.log(stature * UNITS[u] / expect)))
+        unit = min(UNITS, key=lambda u: abs(math.log(stature * UNITS[u] / _STATURE_M)))
         unit_src = "guessed"
-    return _Resolved(bvh, rig, rest, unit, unit_src, stature, up_v, up_src)
+        metres = stature * UNITS[unit]
+        if not _HUMAN_M[0] <= metres <= _HUMAN_M[1]:
+            warnings.warn(
+                f"{p}: read as {unit} (guessed), the person is {metres:.2f} m tall, outside "
+                f"{_HUMAN_M[0]}–{_HUMAN_M[1]} m; if the unit is wrong pass --units "
+                f'({", ".join(UNITS)}) or units = "..." in the mapping file',
+                GestureDataWarning,
+                stacklevel=2,
+            )
+    return _Resolved(bvh, rig, pos, unit, unit_src, stature, how, up_v, up_src)
+
+
+def _hips_index(j: dict[str, int]) -> int:
+    return j["MidHip"] if "MidHip" in j else j["LHip"]
 
 
 def _unit(v: F64) -> F64:
@@ -214,31 +243,59 @@ def _is_tpose(pos: F64, rig: RigMapping, up: F64) -> bool:
     return bool(step[0] > 5.0 * max(float(np.percentile(step[1:], 99)), 1e-9))
 
 
-def _virtual_camera(pos: F64, rig: RigMapping, up: F64) -> tuple[F64, F64, float]:
-    """Rotation (3, 3) world → virtual optical camera, the centre (3,), facing azimuth (deg)."""
-    j = rig.joints
-    lat = pos[:, j["LShoulder"]] - pos[:, j["RShoulder"]]
-    if "LHip" in j and "RHip" in j:
-        lat = lat + pos[:, j["LHip"]] - pos[:, j["RHip"]]
-    lat = lat - (lat @ up)[:, None] * up
-    lat_u = _unit(lat)
-    mean = np.nansum(lat_u, axis=0)
+def _virtual_camera(pts: F64, up: F64) -> tuple[F64, F64, float]:
+    """Rotation (3, 3) world → virtual optical camera, the centre (3,), facing azimuth (deg), from
+    (T, 67, 3) ``BODY_25+HANDS`` points in metres (the centre: the mean Neck point)."""
+    left = _facing_left(pts, up)
+    mean = np.nansum(left, axis=0)
     if not np.linalg.norm(mean) > 0:
         raise IngestError("the shoulders never span a line across the up axis", field="facing")
     left = mean / np.linalg.norm(mean)
     fwd = np.cross(left, up)
     rot = np.stack([left, -up, -fwd])  # rows: camera x (right), y (down), z (forward)
-    centre = np.nanmean(pos[:, j["Neck"]], axis=0)
+    centre = np.nanmean(pts[:, layouts.index(LAYOUT, "Neck")], axis=0)
     k = [i for i in range(3) if up[i] == 0]
     azimuth = math.degrees(math.atan2(fwd[k[1]], fwd[k[0]]))
     return rot, centre, azimuth
+
+
+def _facing_left(pts: F64, up: F64) -> F64:
+    """(T, 3) unit vectors to the person's left, across the up axis, from the shoulders and (where
+    known) the hips."""
+    idx = layouts.index
+    lat = pts[:, idx(LAYOUT, "LShoulder")] - pts[:, idx(LAYOUT, "RShoulder")]
+    hips = pts[:, idx(LAYOUT, "LHip")] - pts[:, idx(LAYOUT, "RHip")]
+    lat = lat + np.where(np.isfinite(hips), hips, 0.0)
+    lat = lat - (lat @ up)[:, None] * up
+    return _unit(lat)
+
+
+def _head_frame(head_rot: F64, pts: F64, up: F64) -> tuple[F64, F64, F64]:
+    """(T, 3) forward, left and up of the head, world axes: the head joint's rotation applied to a
+    forward and an up fixed in the head joint's frame, calibrated on the clip (the body's facing
+    and the world's up, each averaged in that frame), so that any joint-frame convention gives
+    the same face."""
+    left = _facing_left(pts, up)
+    fwd = np.cross(left, up)
+    ok = np.isfinite(fwd).all(axis=1) & (np.linalg.norm(fwd, axis=1) > 0)
+    if not ok.any():
+        raise IngestError("the shoulders never span a line across the up axis", field="facing")
+    h_f = np.einsum("tji,tj->i", head_rot[ok], fwd[ok])  # sum of R^T fwd
+    h_u = np.einsum("tji,j->i", head_rot[ok], up)
+    h_u = h_u / np.linalg.norm(h_u)
+    h_f = h_f - (h_f @ h_u) * h_u
+    if not np.linalg.norm(h_f) > 0:
+        h_f = np.cross(h_u, np.eye(3)[int(np.argmin(np.abs(h_u)))])
+    h_f = h_f / np.linalg.norm(h_f)
+    h_l = np.cross(h_u, h_f)
+    return tuple(np.einsum("tij,j->ti", head_rot, v) for v in (h_f, h_l, h_u))  # type: ignore[return-value]
 
 
 def _points(
     res: _Resolved, pos: F64, head_rot: F64, scale: float, up: F64
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
     """(T, 67, 3) file-frame metric points and (T, 67) confidence of ``BODY_25+HANDS``."""
-    rig, rest = res.rig, res.rest
+    rig = res.rig
     j = rig.joints
     n_t = pos.shape[0]
     n_j = len(res.bvh.hierarchy.names)
@@ -250,13 +307,10 @@ def _points(
             pts[:, idx(LAYOUT, name)] = pos[:, j[name]]
     if "LHip" in j and "RHip" in j:
         pts[:, idx(LAYOUT, "MidHip")] = 0.5 * (pos[:, j["LHip"]] + pos[:, j["RHip"]])
+    if "Neck" not in j:  # no neck joint: between the shoulders, as OpenPose places it
+        pts[:, idx(LAYOUT, "Neck")] = 0.5 * (pos[:, j["LShoulder"]] + pos[:, j["RShoulder"]])
     pts *= scale
-    # face points from the head joint's orientation: at rest (every rotation zero) the head looks
-    # where the body faces, so rest forward / left / up turned by the head's global rotation
-    rest_left = rest[j["LShoulder"]] - rest[j["RShoulder"]]
-    rest_left = _unit(rest_left - (rest_left @ up) * up)
-    rest_fwd = np.cross(rest_left, up)
-    f, lft, u = (np.einsum("tij,j->ti", head_rot, v) for v in (rest_fwd, rest_left, up))
+    f, lft, u = _head_frame(head_rot, pts, up)
     centre = pos[:, j["Head"]] * scale + 0.09 * u
     face = {
         "Nose": centre + 0.10 * f - 0.03 * u,
@@ -278,6 +332,36 @@ def _points(
     return pts.astype(np.float32), conf
 
 
+def _chain_rotation(hier: BvhHierarchy, motion: F64, joint: int) -> F64:
+    """(T, 3, 3) global rotation of one joint, from forward kinematics of its chain of ancestors
+    alone (a rotation depends on nothing else), so the whole skeleton's rotations are never held."""
+    chain = [joint]
+    while hier.parents[chain[-1]] >= 0:
+        chain.append(int(hier.parents[chain[-1]]))
+    chain.reverse()
+    cols: list[int] = []
+    first: list[int] = []
+    for k in chain:
+        first.append(len(cols))
+        cols.extend(
+            range(int(hier.first_channel[k]), int(hier.first_channel[k]) + len(hier.channels[k]))
+        )
+    sub = BvhHierarchy(
+        names=tuple(hier.names[k] for k in chain),
+        parents=np.arange(-1, len(chain) - 1, dtype=np.int64),
+        offsets=hier.offsets[chain],
+        channels=tuple(hier.channels[k] for k in chain),
+        first_channel=np.asarray(first, dtype=np.int64),
+        end_parents=np.zeros(0, dtype=np.int64),
+        end_offsets=np.zeros((0, 3)),
+        lines=tuple(hier.lines[k] for k in chain),
+    )
+    _, rots = forward_kinematics(
+        sub, motion[:, cols], rotations_of=(len(chain) - 1,), additive=frozenset()
+    )
+    return rots[len(chain) - 1]
+
+
 def bvh_info(
     path: str | Path,
     *,
@@ -285,7 +369,7 @@ def bvh_info(
     up: str | None = None,
     mapping: str | Path | None = None,
 ) -> BvhInfo:
-    """Joints, frames, rate, unit, up axis, matched mapping and T-pose of a BVH file.
+    """Joints, channels, frames, rate, unit, up axis, matched mapping and T-pose of a BVH file.
 
     Raises
     ------
@@ -295,20 +379,21 @@ def bvh_info(
     res = resolve(path, units=units, up=up, mapping=mapping)
     names = res.bvh.hierarchy.names
     rig = res.rig
-    pos, _ = forward_kinematics(res.bvh.hierarchy, res.bvh.motion)
     return BvhInfo(
         names,
         res.bvh.n_frames,
         res.bvh.frame_time,
         res.bvh.rate_hz,
+        res.bvh.hierarchy.n_channels,
         res.units,
         res.units_source,
         res.stature,
+        res.stature * UNITS[res.units],
         res.up,
         res.up_source,
         rig.name,
         {k: names[v] for k, v in rig.joints.items()},
-        _is_tpose(pos, rig, _axis_vec(res.up)),
+        _is_tpose(res.pos, rig, _axis_vec(res.up)),
     )
 
 
@@ -323,10 +408,9 @@ def read_bvh(
     """Read a BVH file as ``BODY_25+HANDS`` keypoints (see :func:`gesturedata.ingest.read`)."""
     p = Path(path)
     res = resolve(p, units=units, up=up, mapping=mapping)
-    head = res.rig.joints["Head"]
-    pos, rots = forward_kinematics(res.bvh.hierarchy, res.bvh.motion, rotations_of=(head,))
-    head_rot = rots[head]
+    head_rot = _chain_rotation(res.bvh.hierarchy, res.bvh.motion, res.rig.joints["Head"])
     axis = _axis_vec(res.up)
+    pos = res.pos
     tpose = _is_tpose(pos, res.rig, axis)
     counts: dict[str, int] = {"frames": res.bvh.n_frames}
     first = 0
@@ -335,9 +419,9 @@ def read_bvh(
         counts["tpose_frames_dropped"] = 1
     pos, head_rot = pos[first:], head_rot[first:]
     scale = UNITS[res.units]
-    pts, conf = _points(res, pos, head_rot, scale, axis)
-    rot, centre, azimuth = _virtual_camera(pos * scale, res.rig, axis)
-    cam = (pts.astype(np.float64) - centre * scale) @ rot.T
+    pts, conf = _points(replace(res, pos=pos), pos, head_rot, scale, axis)
+    rot, centre, azimuth = _virtual_camera(pts.astype(np.float64), axis)
+    cam = (pts.astype(np.float64) - centre) @ rot.T
     cam[..., 2] += _CAMERA_M
     times = (np.arange(pos.shape[0]) + first) * res.bvh.frame_time
     times = times - times[0]
@@ -351,11 +435,14 @@ def read_bvh(
         units_source=res.units_source,
         metres_per_unit=scale,
         stature=res.stature,
+        stature_m=res.stature * scale,
+        stature_estimate=res.stature_how,
         up=res.up,
         up_source=res.up_source,
         facing_azimuth_deg=azimuth,
         mapping=res.rig.name,
         mapped={k: names[v] for k, v in res.rig.joints.items()},
+        neck_placed="Neck" not in res.rig.joints,
         tpose_first_frame=tpose,
         tpose_dropped=bool(first),
         frame="virtual camera optical frame, 3 m in front of the person",

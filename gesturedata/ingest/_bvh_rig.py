@@ -1,9 +1,13 @@
-"""Which BVH joints are the shoulders, elbows, wrists, hips, neck and head: rig conventions by
-name, a user mapping file (TOML), and the finger chains under each wrist.
+"""Which BVH joints are the shoulders, elbows, wrists, hips, neck and head: the kinematic tree's
+structure (:mod:`._bvh_structure`), rig conventions by name, a user mapping file (TOML), and the
+finger chains under each wrist.
 
-A convention matches when every required point is found by one of its names (compared without
-case and without a ``namespace:`` prefix such as ``mixamorig:``) and each arm is one chain
-(shoulder → elbow → wrist). Conventions are tried in order; the first that matches is used.
+The structure decides (whatever the joints are called); the name conventions break ties — the
+mapping is reported under a convention's name when that convention finds the same joints — and
+read the rig when the tree is not recognised. A convention matches when every required point is
+found by one of its names (compared without case and without a ``namespace:`` prefix such as
+``mixamorig:``) and each arm is one chain (shoulder → elbow → wrist); conventions are tried in
+order, the first that matches is used.
 """
 
 from __future__ import annotations
@@ -12,8 +16,12 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+import numpy.typing as npt
+
 from gesturedata.errors import IngestError
 from gesturedata.ingest._bvh_parse import BvhHierarchy
+from gesturedata.ingest._bvh_structure import Structure, find_structure
 
 __all__ = [
     "CONVENTIONS",
@@ -25,9 +33,12 @@ __all__ = [
     "read_mapping_file",
 ]
 
-REQUIRED = ("Head", "Neck", "LShoulder", "LElbow", "LWrist", "RShoulder", "RElbow", "RWrist")
-"""Points every rig must give (BODY_25 names); hips: ``LHip`` + ``RHip`` or ``MidHip``."""
-OPTIONAL = ("LHip", "RHip", "MidHip", "LKnee", "RKnee", "LAnkle", "RAnkle")
+REQUIRED = ("Head", "LShoulder", "LElbow", "LWrist", "RShoulder", "RElbow", "RWrist")
+"""Points every rig must give (BODY_25 names); hips: ``LHip`` + ``RHip`` or ``MidHip``; a rig
+without ``Neck`` gets it placed between the shoulders."""
+OPTIONAL = ("Neck", "LHip", "RHip", "MidHip", "LKnee", "RKnee", "LAnkle", "RAnkle")
+_NAMED = ("Head", "Neck", *REQUIRED[1:])
+"""Points a name convention must find (every convention names a neck)."""
 
 FINGERS = ("Thumb", "Index", "Middle", "Ring", "Pinky")
 _FINGER_WORDS: dict[str, tuple[str, ...]] = {
@@ -186,7 +197,9 @@ class RigMapping:
     Attributes
     ----------
     name
-        The convention that matched (a key of :data:`CONVENTIONS`) or ``"file:<path>"``.
+        How the joints were found: ``"structure"`` (the tree, names not recognised), a key of
+        :data:`CONVENTIONS` (the tree's structure and that convention's names agree, or the names
+        alone where the tree was not recognised) or ``"user mapping"``.
     joints
         Point name (BODY_25 names: ``Head``, ``Neck``, ``LShoulder`` ...) → joint index.
     fingers
@@ -221,7 +234,7 @@ def _try(hier: BvhHierarchy, table: dict[str, tuple[str, ...]]) -> dict[str, int
             if c in index:
                 found[point] = index[c]
                 break
-    if not all(p in found for p in REQUIRED):
+    if not all(p in found for p in _NAMED):
         return None
     if not (("LHip" in found and "RHip" in found) or "MidHip" in found):
         return None
@@ -320,54 +333,100 @@ def mapping_example(names: tuple[str, ...] = ()) -> str:
 def _missing_error(path: Path, hier: BvhHierarchy) -> IngestError:
     names = ", ".join(hier.names)
     return IngestError(
-        f"{path}: no known rig convention ({', '.join(CONVENTIONS)}) finds the head, neck, "
-        f"both shoulders, elbows and wrists (each arm one chain) and the hips in this "
-        f"hierarchy. Its {len(hier.names)} joints: {names}.\n{mapping_example()}",
+        f"{path}: neither the kinematic tree (two arms hanging off a spine, each ending in a "
+        f"hand) nor a known rig convention ({', '.join(CONVENTIONS)}) finds the head, "
+        f"both shoulders, elbows and wrists and the hips in this hierarchy. Its "
+        f"{len(hier.names)} joints: {names}.\n{mapping_example()}",
         path=path,
         field="joints",
     )
 
 
-def find_mapping(path: Path, hier: BvhHierarchy, user: dict[str, str] | None) -> RigMapping:
-    """The mapping of a file: the user's (names must exist) or the first convention matching.
+def _roles(st: Structure) -> dict[str, int]:
+    """Point name -> joint index of a structure (MidHip the pelvis; Neck only when a joint)."""
+    out = {"Head": st.head, "MidHip": st.pelvis}
+    if st.neck is not None:
+        out["Neck"] = st.neck
+    for side in "LR":
+        for part, j in zip(("Shoulder", "Elbow", "Wrist"), st.arms[side], strict=True):
+            out[f"{side}{part}"] = j
+        for part, j in zip(("Hip", "Knee", "Ankle"), st.legs.get(side, ()), strict=False):
+            out[f"{side}{part}"] = j
+    return out
+
+
+def _user(path: Path, hier: BvhHierarchy, user: dict[str, str]) -> dict[str, int]:
+    index = {n: i for i, n in enumerate(hier.names)}
+    lower = {canonical(n): i for i, n in enumerate(hier.names)}
+    found: dict[str, int] = {}
+    for point, joint in user.items():
+        j = index.get(joint, lower.get(canonical(joint)))
+        if j is None:
+            raise IngestError(
+                f"{path}: the mapping names joint {joint!r} for {point}, which the file does "
+                f"not have. Its joints: {', '.join(hier.names)}",
+                path=path,
+                field=point,
+                value=joint,
+            )
+        found[point] = j
+    lacking = [p for p in REQUIRED if p not in found]
+    if not (("LHip" in found and "RHip" in found) or "MidHip" in found):
+        lacking.append("LHip + RHip (or MidHip)")
+    if lacking:
+        raise IngestError(
+            f"{path}: the mapping lacks {', '.join(lacking)}.\n{mapping_example()}",
+            path=path,
+            field="joints",
+        )
+    return found
+
+
+def find_mapping(
+    path: Path,
+    hier: BvhHierarchy,
+    user: dict[str, str] | None,
+    positions: npt.NDArray[np.float64] | None = None,
+    up: str | None = None,
+) -> RigMapping:
+    """The mapping of a file: the user's (names must exist), else the tree's structure (names
+    breaking ties), else the first name convention matching.
+
+    Parameters
+    ----------
+    path, hier
+        The file and its skeleton.
+    user
+        A user mapping (point -> joint name), or None.
+    positions
+        (T, J + E, 3) forward-kinematics positions over the clip (file units) for the structural
+        search; None: names only.
+    up
+        The up axis when given (helps tell left from right where the names do not).
 
     Raises
     ------
     IngestError
-        A user mapping naming joints the file lacks or missing required points; no convention
-        matching (the message lists the file's joints and shows a mapping file).
+        A user mapping naming joints the file lacks or missing required points; neither the
+        structure nor a convention matching (the message lists the file's joints and shows a
+        mapping file).
     """
     if user is not None:
-        index = {n: i for i, n in enumerate(hier.names)}
-        lower = {canonical(n): i for i, n in enumerate(hier.names)}
-        found: dict[str, int] = {}
-        for point, joint in user.items():
-            j = index.get(joint, lower.get(canonical(joint)))
-            if j is None:
-                raise IngestError(
-                    f"{path}: the mapping names joint {joint!r} for {point}, which the file does "
-                    f"not have. Its joints: {', '.join(hier.names)}",
-                    path=path,
-                    field=point,
-                    value=joint,
-                )
-            found[point] = j
-        lacking = [p for p in REQUIRED if p not in found]
-        if not (("LHip" in found and "RHip" in found) or "MidHip" in found):
-            lacking.append("LHip + RHip (or MidHip)")
-        if lacking:
-            raise IngestError(
-                f"{path}: the mapping lacks {', '.join(lacking)}.\n{mapping_example()}",
-                path=path,
-                field="joints",
-            )
-        name = "user mapping"
+        name, found = "user mapping", _user(path, hier, user)
     else:
+        st = find_structure(hier, positions, up) if positions is not None else None
         hits = ((n, _try(hier, t)) for n, t in CONVENTIONS.items())
-        name, hit = next(((n, h) for n, h in hits if h is not None), ("", None))
-        if hit is None:
+        conv, named = next(((n, h) for n, h in hits if h is not None), ("", None))
+        if st is not None:
+            found = _roles(st)
+            agree = named is not None and all(
+                named.get(k) == v for k, v in found.items() if k != "MidHip"
+            )
+            name = conv if agree else "structure"
+        elif named is not None:
+            name, found = conv, named
+        else:
             raise _missing_error(path, hier)
-        found = hit
     fingers = {
         **_fingers(hier, found["LWrist"], "L"),
         **_fingers(hier, found["RWrist"], "R"),

@@ -69,7 +69,7 @@ def test_every_file_reads_with_the_files_own_counts(bvh_dir: Path, name: str) ->
     assert bvh.frame_time == ft
     assert bvh.motion.shape == (frames, bvh.hierarchy.n_channels)
     if exp[3] is None:  # no arms: parses, but is no keypoint recording
-        with pytest.raises(IngestError, match="no known rig convention") as err:
+        with pytest.raises(IngestError, match="neither the kinematic tree") as err:
             read(path)
         assert "LeftLeg" in str(err.value) and "[joints]" in str(err.value)
         return
@@ -324,8 +324,15 @@ def test_user_mapping_file_and_its_errors(tmp_path: Path, bvh_dir: Path) -> None
         renamed = re.sub(rf"\b{old}\b", new, renamed)
     path = tmp_path / "custom.bvh"
     path.write_text(renamed)
-    with pytest.raises(IngestError, match="Its 19 joints: Hips, Chest") as err:
-        read(path)
+    # no convention knows these names: the tree's structure reads the rig all the same
+    by_tree = read(path).people
+    assert by_tree is not None and by_tree.provenance.steps[0]["mapping"] == "structure"
+    ref0 = read(bvh_dir / "test_mocapbank.bvh").people
+    assert ref0 is not None
+    np.testing.assert_allclose(by_tree.points, ref0.points, atol=1e-6, equal_nan=True)
+    # a tree without arms: the error lists the joints and shows a mapping file
+    with pytest.raises(IngestError, match="Its 4 joints: Hips, Spine, Head, LeftLeg") as err:
+        read(bvh_dir / "odd_rotation_before_position_mixed_orders__pybvh.bvh")
     assert "[joints]" in str(err.value) and "--mapping" in str(err.value)
     mapping = tmp_path / "rig.toml"
     mapping.write_text(

@@ -68,11 +68,20 @@ def bvh_lines(info: dict[str, Any]) -> list[str]:
     tpose = (
         "; frame 0 is a T-pose (dropped unless --keep-tpose)" if info["tpose_first_frame"] else ""
     )
+    rig = info["mapping"]
+    how = {"structure": "found by the kinematic tree", "user mapping": "from the mapping file"}
+    rig_text = how.get(rig, f"found by the kinematic tree, names as in the {rig} convention")
     return [
-        f"bvh:         {len(info['joints'])} joints, {info['n_frames']} frames, "
-        f"Frame Time {info['frame_time_s']:g} s ({info['rate_hz']:.4g} Hz); units "
-        f"{info['units']} ({info['units_source']}; stature {info['stature']:.4g} file units), "
-        f"up {info['up']} ({info['up_source']}); rig {info['mapping']}{tpose}",
-        "  mapped: " + ", ".join(f"{k}={v}" for k, v in info["mapped"].items()),
+        f"bvh:         {len(info['joints'])} joints, {info.get('channels', 0)} channels, "
+        f"{info['n_frames']} frames, Frame Time {info['frame_time_s']:g} s "
+        f"({info['rate_hz']:.4g} Hz){tpose}",
+        f"  units {info['units']} ({info['units_source']}; standing stature "
+        f"{info['stature']:.4g} file units = {info.get('stature_m', float('nan')):.2f} m), "
+        f"up {info['up']} ({info['up_source']}), rig {rig_text}",
+        "  mapped: "
+        + ", ".join(f"{k}={v}" for k, v in info["mapped"].items())
+        + (
+            "" if "Neck" in info["mapped"] else "; no neck joint: Neck placed between the shoulders"
+        ),
         "  joints: " + " ".join(info["joints"]),
     ]

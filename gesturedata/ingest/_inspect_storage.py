@@ -164,6 +164,8 @@ def storage_info(path: Path, fmt: str) -> StorageInfo:
         return StorageInfo("xml", 1, size, "none")
     if fmt == "choregraphe_py":
         return StorageInfo("python", 1, size, "none")
+    if fmt == "bvh":
+        return StorageInfo("bvh text", 1, size, "none")
     if fmt == "ros1bag":
         return StorageInfo("ros1 bag", 1, size, _describe(_chunks(path, "ros1")) + " (chunks)")
     mcaps = [f for f in files if f.suffix == ".mcap"] if path.is_dir() else [path]

@@ -21,6 +21,7 @@ __all__ = [
     "MetricsError",
     "ModelError",
     "NormalizeError",
+    "OutputError",
     "OutputExistsError",
     "RecognitionError",
     "RetargetError",
@@ -99,6 +100,11 @@ class AuditError(GestureDataError):
 
 class ConfigError(GestureDataError):
     """A configuration file (e.g. ``reports/report.toml``) names missing or unknown things."""
+
+
+class OutputError(GestureDataError):
+    """An output file or folder cannot be written: permission denied, no space left on device, a
+    read-only file system, or a file where a folder should be (``value``: the ``errno`` name)."""
 
 
 class OutputExistsError(GestureDataError):

@@ -5,15 +5,18 @@
 and spills its frames and units to parquet files there, keeping only counts in memory;
 :meth:`DatasetStream.finish` writes ``manifest.json`` and concatenates the spilled parts into
 ``frames.parquet`` and ``units.parquet`` (polars' streaming engine: memory bounded by a part, not
-by the dataset) before the folder is renamed into place. The bytes depend only on the
-recordings and their order.
+by the dataset) before the folder is renamed into place (with ``force``: swapped with the old
+dataset in one atomic step where the system allows it, so a kill at any instant leaves the
+complete old or the complete new dataset). The bytes depend only on the recordings and their
+order. A write the operating system refuses (permission denied, no space left, read-only file
+system, a file where a folder should be; also as polars reports it) is an
+:class:`~gesturedata.errors.OutputError` naming the target, with nothing left behind.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
-import os
 import shutil
 from collections.abc import Iterator
 from pathlib import Path
@@ -21,7 +24,7 @@ from typing import Any
 
 import polars as pl
 
-from gesturedata._files import atomic_dir
+from gesturedata._files import atomic_dir, open_output
 from gesturedata.dataset import folder as _folder
 from gesturedata.dataset._tables import DATASET_FORMAT, frames_table, json_default, units_table
 from gesturedata.dataset.folder import DatasetRecording, recording_entry
@@ -30,7 +33,6 @@ from gesturedata.errors import DatasetError
 
 __all__ = ["DatasetStream", "streaming_dataset"]
 
-_PID_FILE = ".writer.pid"
 _SPILL = ".parts"
 
 
@@ -99,7 +101,8 @@ class DatasetStream:
         frames_path = self._spill / f"frames-{k:07d}.parquet"
         units_path = self._spill / f"units-{k:07d}.parquet"
         if frames_part is None:
-            frames_table(rec).write_parquet(frames_path)
+            with open_output(frames_path) as fh:
+                frames_table(rec).write_parquet(fh)
         else:
             frames_path.write_bytes(frames_part)
         ut = units_table(units)
@@ -107,7 +110,8 @@ class DatasetStream:
         ut = ut.with_columns(
             pl.int_range(first, first + ut.height, dtype=pl.Int64).alias("unit_id")
         )
-        ut.write_parquet(units_path)
+        with open_output(units_path) as fh:
+            ut.write_parquet(fh)
         self._frames.append(frames_path)
         self._units.append(units_path)
         if t.n_frames > 1:
@@ -162,9 +166,11 @@ class DatasetStream:
             json.dumps(manifest, indent=2, sort_keys=False, default=json_default) + "\n"
         )
         frames = pl.concat([pl.scan_parquet(p) for p in self._frames], how="diagonal_relaxed")
-        frames.sink_parquet(self.tmp / "frames.parquet")
+        with open_output(self.tmp / "frames.parquet") as fh:
+            frames.sink_parquet(fh)
         units = pl.concat([pl.scan_parquet(p) for p in self._units], how="vertical")
-        units.sink_parquet(self.tmp / "units.parquet")
+        with open_output(self.tmp / "units.parquet") as fh:
+            units.sink_parquet(fh)
         shutil.rmtree(self._spill)
 
 
@@ -175,19 +181,24 @@ def streaming_dataset(
     """Open a dataset folder for writing one recording at a time; renamed into place when the
     block ends without error (after :meth:`DatasetStream.finish`), removed otherwise.
 
+    Before anything, a dataset that a writer killed while replacing ``target`` moved away is put
+    back, and what dead writers left beside ``target`` is removed
+    (:func:`gesturedata._files.recover_target`).
+
     Raises
     ------
     DatasetError
         When ``target`` exists without ``force`` (checked again at the final rename), or exists
         and is not a dataset.
+    OutputError
+        When the operating system refuses the write (permission denied, no space left on device,
+        read-only file system, a file where a folder should be); the partial folder is removed and
+        an old dataset at ``target`` kept.
     """
     target = Path(target)
     _folder.check_target(target, force)
-    _folder._remove_stale_partials(target)
     with atomic_dir(target, force=force) as tmp:
-        (tmp / _PID_FILE).write_text(str(os.getpid()))
         stream = DatasetStream(tmp, unit_length=unit_length, stride=stride)
         yield stream
         if not (tmp / "manifest.json").is_file():
             raise DatasetError("the dataset was not finished", path=target)
-        (tmp / _PID_FILE).unlink()

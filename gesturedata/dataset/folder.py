@@ -25,16 +25,17 @@ Layout (format ``gesturedata.dataset`` version 1)
     (pose ``i`` of the unit, pose-major: all joints of pose 0, then pose 1, ...).
 
 The folder is written atomically (:func:`gesturedata._files.atomic_dir`): into a hidden temporary
-folder beside the target, renamed into place when complete. A process killed while writing leaves
-the previous dataset intact; the hidden folder it leaves is removed by the next write to the same
-target.
+folder beside the target, renamed into place when complete; ``force`` swaps it with the old
+dataset in one atomic step where the system allows it. A process killed at any instant leaves the
+complete old or the complete new dataset at the target; the next write to the same target puts
+back a dataset a killed replacement moved away and removes the hidden folders dead writers left.
+An output the operating system refuses (permission, space, read-only) is an
+:class:`~gesturedata.errors.OutputError`.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -42,7 +43,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from gesturedata._files import atomic_dir
+from gesturedata._files import atomic_dir, open_output, recover_target
 from gesturedata.dataset._tables import (
     DATASET_FORMAT,
     DatasetRecording,
@@ -69,8 +70,6 @@ __all__ = [
     "unit_columns",
     "write_dataset",
 ]
-
-_PID_FILE = ".writer.pid"
 
 
 def _check_recordings(recordings: Sequence[DatasetRecording]) -> tuple[tuple[str, ...], str]:
@@ -101,11 +100,16 @@ def check_target(target: Path, force: bool) -> None:
     """Refuse to write a dataset into ``target`` when it exists without ``force``, or exists and
     is not a dataset (no ``manifest.json``: never replaced, even with ``force``).
 
+    First recovers from a writer killed while replacing ``target``
+    (:func:`gesturedata._files.recover_target`): a dataset it moved away is put back, what dead
+    writers left beside it is removed.
+
     Raises
     ------
     DatasetError
         Naming the folder and what to do.
     """
+    recover_target(target)
     if target.exists() and not force:
         raise DatasetError(f"{target} already exists; pass --force to replace it", path=target)
     if target.exists() and not (target / "manifest.json").is_file():
@@ -114,29 +118,6 @@ def check_target(target: Path, force: bool) -> None:
             "--force; pick another output folder",
             path=target,
         )
-
-
-def _remove_stale_partials(target: Path) -> None:
-    """Remove hidden temporary folders a killed writer left beside ``target``."""
-    for stale in target.parent.glob(f".{target.name}.partial-*"):
-        pid_file = stale / _PID_FILE
-        try:
-            pid = int(pid_file.read_text())
-        except (OSError, ValueError):
-            pid = None
-        if pid is not None and pid != os.getpid() and _alive(pid):
-            continue  # another live writer
-        shutil.rmtree(stale, ignore_errors=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def _dataset_rate(recordings: Sequence[DatasetRecording], params: dict[str, Any] | None) -> float:
@@ -230,6 +211,8 @@ def write_dataset(
     ------
     DatasetError
         When ``out`` exists without ``force``, or the recordings disagree on robot or joints.
+    OutputError
+        When the operating system refuses the write (see :func:`gesturedata._files.atomic_dir`).
     """
     from gesturedata import __version__
 
@@ -280,13 +263,12 @@ def write_dataset(
         "recordings": per_rec,
         "params": dict(params or {}),
     }
-    _remove_stale_partials(target)
     with atomic_dir(target, force=force) as tmp:
-        (tmp / _PID_FILE).write_text(str(os.getpid()))
         (tmp / "manifest.json").write_text(
             json.dumps(manifest, indent=2, sort_keys=False, default=json_default) + "\n"
         )
-        frames.write_parquet(tmp / "frames.parquet")
-        units_frame.write_parquet(tmp / "units.parquet")
-        (tmp / _PID_FILE).unlink()
+        with open_output(tmp / "frames.parquet") as fh:
+            frames.write_parquet(fh)
+        with open_output(tmp / "units.parquet") as fh:
+            units_frame.write_parquet(fh)
     return target

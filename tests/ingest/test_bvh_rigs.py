@@ -134,7 +134,8 @@ def bone_aligned(rig: Rig, seed: int = 0) -> Rig:
         cp = cs[j.parent] if j.parent >= 0 else Rotation.identity()
         rot = cp.inv() * _rot(j) * cs[k]
         end = None if j.end is None else cs[k].inv().apply(j.end)
-        out.append(Joint(j.name, j.parent, cp.inv().apply(j.offset), end, rot, j.six, j.trans))
+        trans = None if j.trans is None else cp.inv().apply(j.trans)
+        out.append(Joint(j.name, j.parent, cp.inv().apply(j.offset), end, rot, j.six, trans))
     return Rig(out, rig.root_pos.copy())
 
 
@@ -158,7 +159,8 @@ def crouching_rest(rig: Rig) -> Rig:
         cp = cs[j.parent] if j.parent >= 0 else Rotation.identity()
         rot = cp.inv() * _rot(j) * cs[k]
         end = None if j.end is None else cs[k].inv().apply(j.end)
-        out.append(Joint(j.name, j.parent, cp.inv().apply(j.offset), end, rot, j.six, j.trans))
+        trans = None if j.trans is None else cp.inv().apply(j.trans)
+        out.append(Joint(j.name, j.parent, cp.inv().apply(j.offset), end, rot, j.six, trans))
     return Rig(out, rig.root_pos.copy())
 
 
@@ -318,6 +320,10 @@ VARIANTS = {
     "no_neck": without_neck,
     "no_head": without_head,
     "renamed_bone_aligned_z_up_cm": lambda r: scaled(z_up(bone_aligned(renamed(r), 3)), 100.0),
+    # the corpus rig of the issue: joint_Root, UpperArm_L..., six channels, bone-aligned frames
+    "suffix_names_six_channels_bone_aligned": lambda r: bone_aligned(suffix_named(r), 5),
+    # a video pose estimator's rig: no Head joint, Z up, millimetres
+    "no_head_z_up_mm": lambda r: scaled(z_up(without_head(r)), 1000.0),
 }
 
 
@@ -433,3 +439,17 @@ def test_structure_and_names_agree_on_every_shared_rig(shared_data: Path) -> Non
                     ), (f.name, s)
         checked += 1
     assert checked == 8
+
+
+@pytest.mark.filterwarnings("ignore:retarget: . hand points")  # the rig has no fingers
+def test_bone_aligned_rig_gives_a_head_yaw_near_zero(tmp_path: Path) -> None:
+    """The robot's HeadYaw from a bone-aligned rig is the plain rig's (before: +1.9 rad, near the
+    limit, on every clip of such a corpus)."""
+    from gesturedata.pipeline import recording_to_trajectory
+
+    yaws = []
+    for name, rig in (("plain", _plain()), ("aligned", bone_aligned(suffix_named(_plain()), 5))):
+        traj = recording_to_trajectory(write_bvh(rig, tmp_path / f"{name}.bvh")).trajectory
+        yaws.append(traj.q[:, list(traj.joints).index("HeadYaw")])
+    np.testing.assert_allclose(yaws[1], yaws[0], atol=1e-4)
+    assert abs(float(np.median(yaws[1]))) < 0.1

@@ -441,7 +441,7 @@ def test_structure_and_names_agree_on_every_shared_rig(shared_data: Path) -> Non
     assert checked == 8
 
 
-@pytest.mark.filterwarnings("ignore:retarget: . hand points")  # the rig has no fingers
+@pytest.mark.filterwarnings("ignore:retarget.+hand points")  # the rig has no fingers
 def test_bone_aligned_rig_gives_a_head_yaw_near_zero(tmp_path: Path) -> None:
     """The robot's HeadYaw from a bone-aligned rig is the plain rig's (before: +1.9 rad, near the
     limit, on every clip of such a corpus)."""

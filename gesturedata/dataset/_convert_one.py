@@ -246,8 +246,8 @@ def not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
 
     out: list[tuple[str, str]] = []
     for f in files:
-        if not f.exists() or (f.is_file() and f.suffix.lower() in _NEVER_SKIPPED):
-            continue
+        if not f.exists() or (not f.is_dir() and f.suffix.lower() in _NEVER_SKIPPED):
+            continue  # a FIFO named like a recording fails as unreadable, never a quiet skip
         try:
             detect(f)
         except IngestError:

@@ -39,7 +39,9 @@ def _folder_files(folder: Path) -> list[Path] | None:
     """The files a folder stands for, or None when it is a recording itself (or holds none)."""
     if (folder / "metadata.yaml").is_file():
         return None
-    files = sorted(f for f in folder.iterdir() if f.is_file())
+    # every entry but sub-folders: a FIFO or a dangling link named like a recording fails when read
+    # (as an unreadable file does) instead of vanishing from the dataset without a word
+    files = sorted(f for f in folder.iterdir() if not f.is_dir())
     mediapipe = [f for f in files if f.name.endswith(MEDIAPIPE_SUFFIXES)]
     for suffix in FOLDER_SUFFIXES:
         found = [f for f in files if f.suffix.lower() == suffix]

@@ -461,12 +461,13 @@ def read_bvh(
 
 
 def expand_bvh_folders(paths: list[Path]) -> list[Path]:
-    """Each folder holding ``.bvh`` files (and no other recording format) replaced by its
-    ``.bvh`` files in name order; other paths unchanged."""
+    """Each folder holding ``.bvh`` entries (and no other recording format) replaced by them in
+    name order; other paths unchanged. Every ``.bvh`` entry is taken, a FIFO, a socket or a folder
+    so named included, so that it fails as an unreadable file does rather than vanishing."""
     out: list[Path] = []
     for p in paths:
         if p.is_dir() and not (p / "metadata.yaml").is_file():
-            found = sorted(f for f in p.iterdir() if f.is_file() and f.suffix.lower() == ".bvh")
+            found = sorted(f for f in p.iterdir() if f.suffix.lower() == ".bvh")
             if found:
                 out.extend(found)
                 continue

@@ -25,7 +25,14 @@ from gesturedata.errors import IngestError
 from gesturedata.ingest._bvh_hierarchy import CHANNEL_NAMES, BvhHierarchy, parse_hierarchy
 from gesturedata.ingest._bvh_motion import read_motion
 
-__all__ = ["CHANNEL_NAMES", "BvhFile", "BvhHierarchy", "parse_bvh", "parse_hierarchy"]
+__all__ = [
+    "CHANNEL_NAMES",
+    "FRAME_TIME_RANGE_S",
+    "BvhFile",
+    "BvhHierarchy",
+    "parse_bvh",
+    "parse_hierarchy",
+]
 
 F64 = npt.NDArray[np.float64]
 
@@ -74,6 +81,12 @@ def _header_value(path: Path, line: int, text: str, key: str) -> str:
             field=f"line {line}",
         )
     return m.group(2)
+
+
+FRAME_TIME_RANGE_S = (1e-4, 10.0)
+"""Accepted ``Frame Time`` values, seconds: 0.1 to 10,000 frames per second (motion capture runs
+at 30-1,000 fps; anything outside is a broken header, and a tiny or huge value would make frame
+times that overflow or segments of one frame)."""
 
 
 def parse_bvh(path: str | Path) -> BvhFile:
@@ -138,9 +151,12 @@ def parse_bvh(path: str | Path) -> BvhFile:
         frame_time = float(t_val)
     except ValueError:
         frame_time = float("nan")
-    if not (np.isfinite(frame_time) and frame_time > 0):
+    lo, hi = FRAME_TIME_RANGE_S
+    if not (np.isfinite(frame_time) and lo <= frame_time <= hi):
         raise IngestError(
-            f"{p}, line {t_line}: 'Frame Time: {t_val}' must be a positive number of seconds",
+            f"{p}, line {t_line}: 'Frame Time: {t_val}' must be a number of seconds per frame "
+            f"from {lo:g} to {hi:g} ({1 / hi:g}-{1 / lo:g} frames per second); fix the header "
+            "(e.g. 0.0083333 for 120 fps)",
             path=p,
             field=f"line {t_line}",
             value=t_val,

@@ -269,6 +269,12 @@ def evaluate_cmd(
     type=click.FloatRange(min=0, min_open=True),
     help="Frame rate of inputs without timestamps (OpenPose JSON folders), Hz.",
 )
+@click.option(
+    "--phases",
+    is_flag=True,
+    help="Also label the five gesture phases inside each gesture (Preparation, Stroke, Hold, "
+    "Retraction; Rest outside) from the hands' speed and distance from rest.",
+)
 @json_option
 def segment_cmd(
     recording: Path,
@@ -280,11 +286,13 @@ def segment_cmd(
     max_gap: float | None,
     topic: str | None,
     fps: float | None,
+    phases: bool,
     as_json: bool,
 ) -> None:
-    """Print the gesture intervals of RECORDING (start, stop, peak wrist speed), found from the
-    wrists' speed with thresholds relative to the recording's rest level — the defaults of
-    ``convert --moving-only``. Intervals are half-open, in seconds from the recording start."""
+    """Print the gesture intervals of RECORDING (start, stop, peak wrist speed, confidence), found
+    from the wrists' speed with thresholds relative to the recording's rest level. Intervals are
+    half-open, in seconds from the recording start; confidence is 1 − enter / peak (0 at the
+    level that starts a gesture)."""
     from gesturedata.ingest import read
     from gesturedata.recognition.recording import segment_recording
     from gesturedata.recognition.segment import DEFAULT_KEYPOINT_PARAMS
@@ -297,7 +305,7 @@ def segment_cmd(
         min_length_s=min_length,
         max_gap_s=max_gap,
     )
-    res = segment_recording(read(recording, topic=topic, fps=fps), params)
+    res = segment_recording(read(recording, topic=topic, fps=fps), params, phases=phases)
     if as_json:
         emit_json(res.as_dict())
         return
@@ -307,8 +315,12 @@ def segment_cmd(
         f"(points {', '.join(res.points)}, {res.frame} frame; rest level {lv['rest_level']:.3g} "
         f"m/s, enter {lv['enter']:.3g} / leave {lv['leave']:.3g} m/s)"
     )
-    for s in res.segments:
+    doc = res.as_dict()
+    for s, d in zip(res.segments, doc["segments"], strict=True):
         click.echo(
             f"[{s.start_s:7.2f}, {s.stop_s:7.2f}) s  {s.duration_s:5.2f} s  "
-            f"peak {s.peak_speed:.2f} m/s ({s.peak_channel})"
+            f"peak {s.peak_speed:.2f} m/s ({s.peak_channel}), {d['above_rest']:.1f}× rest, "
+            f"confidence {d['confidence']:.2f}"
         )
+    for run in doc.get("phases", []):
+        click.echo(f"  {run['phase']:<11} [{run['start_s']:7.2f}, {run['stop_s']:7.2f}) s")

@@ -67,8 +67,19 @@ class SegmentationResult:
     extra: dict[str, Any] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready document (``gesturedata recognize segment --json``)."""
-        return {
+        """JSON-ready document (``gesturedata recognize segment --json``): per segment also
+        ``above_rest`` (peak speed / rest level) and ``confidence`` (``1 − enter / peak``: 0 at
+        the level that starts a gesture, 0.5 at twice it, 0.9 at ten times); ``phases`` (runs of
+        :data:`~gesturedata.recognition.phases.PHASES`) when they were asked for."""
+        rest = self.levels.get("rest_level", 0.0)
+        enter = self.levels.get("enter", 0.0)
+        segs = []
+        for s in self.segments:
+            d: dict[str, Any] = dict(s.as_dict())
+            d["above_rest"] = s.peak_speed / rest if rest > 0 else None
+            d["confidence"] = max(0.0, 1.0 - enter / s.peak_speed) if s.peak_speed > 0 else 0.0
+            segs.append(d)
+        out = {
             "recording": self.recording,
             "points": list(self.points),
             "frame": self.frame,
@@ -76,8 +87,11 @@ class SegmentationResult:
             "duration_s": self.duration_s,
             "levels_m_s": self.levels,
             "params": self.params.as_dict(),
-            "segments": [s.as_dict() for s in self.segments],
+            "segments": segs,
         }
+        if "phases" in self.extra:
+            out["phases"] = self.extra["phases"]
+        return out
 
 
 def _tracked(people: PeopleSequence, name: str) -> bool:
@@ -132,6 +146,7 @@ def segment_recording(
     params: SegmentParams | None = None,
     *,
     rate_hz: float = DEFAULT_RATE_HZ,
+    phases: bool = False,
 ) -> SegmentationResult:
     """Gesture intervals of a keypoint recording by wrist speed.
 
@@ -143,6 +158,10 @@ def segment_recording(
         Default :data:`~gesturedata.recognition.segment.DEFAULT_KEYPOINT_PARAMS`.
     rate_hz
         Resampling rate before segmentation, Hz.
+    phases
+        Also label the five gesture phases inside the units
+        (:func:`~gesturedata.recognition.phases.label_phases`): ``extra["phases"]`` (runs),
+        ``extra["phase_times"]`` and ``extra["phase_labels"]`` (per frame).
 
     Returns
     -------
@@ -177,14 +196,18 @@ def segment_recording(
     idx = [layouts.index(seq.layout, n) for n in pts]
     xyz = seq.points[:, idx, :].astype(np.float64)
     ids = bridge_gaps(seq.times, seq.segments, p.max_gap_s)
+    speeds = joint_speeds(seq.times, xyz, ids)
     segs, levels = segment_motion(
         seq.times,
-        joint_speeds(seq.times, xyz, ids),
+        speeds,
         p,
         channels=pts,
         segments=ids,
         positions=xyz,
     )
+    extra: dict[str, Any] = {}
+    if phases:
+        extra = _phases(seq.times, speeds, xyz, ids, segs, p, levels)
     return SegmentationResult(
         recording=str(rec.path),
         segments=segs,
@@ -194,4 +217,35 @@ def segment_recording(
         params=p,
         duration_s=float(seq.times[-1] - seq.times[0]) if seq.n_frames else 0.0,
         rate_hz=rate_hz,
+        extra=extra,
     )
+
+
+def _phases(
+    times: np.ndarray,
+    speeds: np.ndarray,
+    xyz: np.ndarray,
+    ids: np.ndarray,
+    segs: list[Segment],
+    p: SegmentParams,
+    levels: dict[str, float],
+) -> dict[str, Any]:
+    """Per-frame phases and their runs (see :mod:`gesturedata.recognition.phases`)."""
+    from gesturedata.recognition.motion import rest_pose_distance, smooth
+    from gesturedata.recognition.phases import label_phases, phase_runs
+
+    fastest = np.nan_to_num(speeds).max(axis=1) if speeds.shape[1] else np.zeros(times.size)
+    same = np.diff(ids) == 0
+    dt = float(np.median(np.diff(times)[same])) if same.any() else 1.0
+    s = smooth(fastest, ids, round(p.smooth_s / dt) if p.smooth_s > 0 else 1)
+    units = [(g.start_index, g.stop_index) for g in segs]
+    outside = np.ones(times.size, bool)
+    for a, b in units:
+        outside[a:b] = False
+    dist = rest_pose_distance(xyz, outside)
+    labels = label_phases(times, s, dist, units, levels["leave"])
+    return {
+        "phases": phase_runs(times, labels),
+        "phase_times": times,
+        "phase_labels": labels,
+    }

@@ -81,11 +81,18 @@ DEFAULT_JOINT_PARAMS = DEFAULT_PARAMS.with_(
 (robot animations never rest) and floored at 0.01 rad/s; a still stretch with some arm joint
 more than 0.3 rad (17°) from its rest angle is a hold (see docs/recognition.md)."""
 DEFAULT_KEYPOINT_PARAMS = DEFAULT_PARAMS.with_(
-    hold_distance=0.2, max_rest_level=0.1, min_rest_level=0.005
+    enter=10.0,
+    leave=4.0,
+    min_rest_s=0.3,
+    hold_distance=0.2,
+    max_rest_level=0.1,
+    min_rest_level=0.005,
 )
-"""Default for metric keypoints: relative thresholds with the rest level in [0.005, 0.1] m/s; a
-still stretch with a wrist more than 0.2 m from its rest position is a hold (see
-docs/recognition.md)."""
+"""Default for metric keypoints: a gesture starts above 10× and lasts while above 4× the rest
+level (in [0.005, 0.1] m/s); 0.3 s of stillness near the rest pose ends it, while a still stretch
+with a wrist more than 0.2 m from its rest position is a hold inside it. Chosen on the first 60 %
+(in time) of the expert-labelled UCI recording a1 and checked on its last 40 % and on the FLESH
+and CMU labels (docs/recognition.md)."""
 
 _ARM_POINTS = tuple(f"{s}{p}" for s in "LR" for p in ("Elbow", "Wrist"))
 _WRISTS = ("LWrist", "RWrist")

@@ -134,8 +134,10 @@ def test_flesh_trials_match_the_labels_above_the_floors(shared_data: Path) -> No
     labels = _labels("mediapipe_flesh.csv")
     assert len(labels) == 7
     (f1, acc), fixed = _evaluate(shared_data / "keypoints/mediapipe_flesh", labels)
-    # measured: F1 1.00 (7 of 7 units, nothing extra), frame accuracy 0.963; fixed thresholds
-    # 0.15 m/s, 1.5 s: F1 0.86, accuracy 0.80; 0.5 m/s, 1.0 s: F1 0.32, accuracy 0.76
+    # measured: F1 1.00 (7 of 7 units, nothing extra), frame accuracy 0.933 (0.963 with the
+    # defaults before they were set on the expert-labelled UCI recording: enter 5, leave 2.5, rest
+    # 1.0 s); fixed thresholds 0.15 m/s, 1.5 s: F1 0.86, accuracy 0.80; 0.5 m/s, 1.0 s: F1 0.32,
+    # accuracy 0.76
     assert f1 >= 0.9 and acc >= 0.93
     for name, (bf1, bacc) in fixed.items():
         assert f1 > bf1 and acc > bacc, name
@@ -144,7 +146,7 @@ def test_flesh_trials_match_the_labels_above_the_floors(shared_data: Path) -> No
 def test_cmu_bvh_clips_match_the_labels_above_the_floors(shared_data: Path) -> None:
     labels = _labels("cmu_bvh.csv")
     (f1, acc), fixed = _evaluate(shared_data / "bvh", labels)
-    # measured: F1 1.0, frame accuracy 0.96; these clips move nearly
+    # measured: F1 1.0, frame accuracy 0.99 (0.96 before); these clips move nearly
     # all the time, so the fixed thresholds do as well here: not worse is what is asked
     assert f1 >= 0.9 and acc >= 0.9
     for name, (bf1, bacc) in fixed.items():
@@ -219,11 +221,11 @@ def test_cli_segment_prints_intervals_and_rejects_bad_options(shared_data: Path)
     assert r.exit_code == 0, r.output
     assert "1 gestures" in r.stdout and "peak" in r.stdout and "rest level" in r.stdout
     bad = subprocess.run(
-        [sys.executable, "-m", "gesturedata", "recognize", "segment", str(path), "--leave", "9"],
+        [sys.executable, "-m", "gesturedata", "recognize", "segment", str(path), "--leave", "12"],
         capture_output=True,
         text=True,
         check=False,
     )
     assert bad.returncode == 1 and bad.stdout == ""
-    assert "error: segmentation parameter leave = 9.0" in bad.stderr
+    assert "error: segmentation parameter leave = 12.0" in bad.stderr
     assert "Traceback" not in bad.stderr

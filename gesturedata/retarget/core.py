@@ -51,6 +51,7 @@ DEFAULTS: dict[str, Any] = {
     "wrist_low_scale": 0.5,  # hands: range factor while the wrist is low (chest tablet)
     "percentiles": (5.0, 95.0),  # per-speaker robust range of rangeConv
     "torso_length_m": 0.5,  # fallback neck–hip length when the hips are missing
+    "velocity_plan": True,  # limit-aware arms: plan over windows (False: rate limiter alone)
     **SOLVER_DEFAULTS,  # limit-aware solver: weights, iterations (limit_aware.SOLVER_DEFAULTS)
 }
 """Retarget parameters and their defaults (every one is recorded in the provenance step)."""
@@ -127,6 +128,12 @@ def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str, solve
             field="forearm_weight",
             value=0,
         )
+    if not isinstance(p["velocity_plan"], bool):
+        raise RetargetError(
+            f"velocity_plan must be true or false, got {p['velocity_plan']!r}",
+            field="velocity_plan",
+            value=p["velocity_plan"],
+        )
     if not (isinstance(p["reach_sweeps"], int) and p["reach_sweeps"] >= 0):
         raise RetargetError(
             f"reach_sweeps must be an integer >= 0, got {p['reach_sweeps']!r}",
@@ -146,6 +153,46 @@ def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str, solve
             value=p["grid_step_deg"],
         )
     return model, p
+
+
+def _plan_arms(
+    q: npt.NDArray[np.float64],
+    res: dict[Any, Any],
+    model: RobotModel,
+    times: npt.NDArray[np.float64],
+    seg: npt.NDArray[np.int32] | None,
+    p: dict[str, Any],
+) -> tuple[npt.NDArray[np.float64], dict[str, Any]]:
+    """Each limit-aware arm's joints planned over windows around its velocity violations
+    (:func:`gesturedata.retarget._velocity.plan_arm`), on the frames with valid arm points."""
+    from gesturedata.retarget._gn import Problem
+    from gesturedata.retarget._velocity import plan_arm
+
+    out = q.copy()
+    plans: dict[str, Any] = {}
+    joints = model.unit_joints
+    for side, r in res.items():
+        v = r.valid
+        if r.info is None or int(v.sum()) < 2:
+            continue
+        cols = [joints.index(f"{side}{j}") for j in _ARM]
+        pb = Problem(model, side, {k: p[k] for k in SOLVER_DEFAULTS})
+        qv, plan = plan_arm(
+            out[v][:, cols],
+            r.u_t,
+            r.f_t,
+            times[v],
+            None if seg is None else np.asarray(seg)[v],
+            model,
+            side,
+            pb,
+            int(p["max_iter"]),
+        )
+        sub = out[v]
+        sub[:, cols] = qv
+        out[v] = sub
+        plans[side] = plan
+    return out, plans
 
 
 def _mirrored_name(name: str) -> str:
@@ -404,6 +451,9 @@ def retarget(
         )
     seg = seq.segments
     q_pos, _ = model.clip(q, joints)
+    plans: dict[str, Any] = {}
+    if solver == "limit_aware" and p["velocity_plan"]:
+        q, plans = _plan_arms(q, res, model, times, seg, p)
     q, clipped = model.enforce_limits(q, times, joints, segments=seg)
     shape_error, solver_counts = {}, {}
     for side, r in res.items():
@@ -431,6 +481,8 @@ def retarget(
             e_fin = (e_pos[0].copy(), e_pos[1].copy())
             e_fin[0][moved], e_fin[1][moved] = e_mov
         shape_error[side] = shape.summary(e_fin, e_pos, limited[v], int((~v).sum()))
+        if side in plans:
+            shape_error[side]["velocity_windows"] = len(plans[side].windows)
     counts = {j: int(clipped[:, i].sum()) for i, j in enumerate(joints)}
     prov = seq.provenance.with_step(
         "retarget",

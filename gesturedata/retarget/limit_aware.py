@@ -76,6 +76,11 @@ SOLVER_DEFAULTS: dict[str, float] = {
 """Parameters of the limit-aware solver and their defaults (recorded in provenance)."""
 
 
+RELEASE_RAD = 0.1
+"""How far inside the box (rad) a constrained frame whose shoulder ended on a bound starts its
+second descent."""
+
+
 @dataclass
 class SolveInfo:
     """What one :func:`solve_arm` call did: counts (frames) and timings (s)."""
@@ -142,7 +147,9 @@ def _grid_start(u: fk.Vec, f: fk.Vec, pb: Problem, left: bool, step_deg: float) 
     and its (N,) cost."""
     n = u[0].shape[0]
     best_x, best_c = np.zeros((n, 4)), np.full(n, np.inf)
-    for sp0 in np.arange(pb.lo[0], pb.hi[0] + 1e-9, np.radians(step_deg)):
+    # both limits included: the best pose of a folded arm often has ShoulderPitch at one of them
+    n_sp = int(np.ceil((pb.hi[0] - pb.lo[0]) / np.radians(step_deg) - 1e-9)) + 1
+    for sp0 in np.linspace(pb.lo[0], pb.hi[0], n_sp):
         sp = np.full(n, sp0)
         ul = fk.rot_y(-sp, u)
         sr = np.arctan2(ul[1], ul[0]) - pb.g.delta
@@ -231,6 +238,21 @@ def solve_arm(
             pb, x0, uc, fc, int(p["max_iter"]), cost0=costs[k, np.arange(m)]
         )
         info.iterations += it2
+        # a descent again from inside the box where the shoulder ended on a bound: a folded
+        # arm's cost is nearly flat there, and the best pose may lie a few degrees inside
+        on = (np.abs(xc[:, :2] - pb.xlo[:2]) < 1e-9) | (np.abs(xc[:, :2] - pb.xhi[:2]) < 1e-9)
+        edge = np.flatnonzero(on.any(axis=1))
+        if edge.size:
+            x1 = xc[edge].copy()
+            inward = np.where(np.abs(x1[:, :2] - pb.xlo[:2]) < 1e-9, RELEASE_RAD, -RELEASE_RAD)
+            x1[:, :2] = np.where(on[edge], x1[:, :2] + inward, x1[:, :2])
+            x2, c2, conv2, it3 = gauss_newton(
+                pb, x1, take(uc, edge), take(fc, edge), int(p["max_iter"])
+            )
+            info.iterations += it3
+            better = c2 < cc[edge] - 1e-12
+            sel = edge[better]
+            xc[sel], cc[sel], convc[sel] = x2[better], c2[better], conv2[better]
         out[idx] = pb.to_q(xc)
         reach = None
         n_reach = int(p["reach_sweeps"])

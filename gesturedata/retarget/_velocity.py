@@ -1,0 +1,409 @@
+"""The arms' velocity stage: what the robot finally plays is the best motion it can reach in time.
+
+The limit-aware solver gives, per frame, the in-limit arm pose of least shape error (the *best*
+pose). Consecutive best poses can be farther apart than the velocity limits allow: where the
+person moves faster than the robot can, and where the best pose *flips branch* — ElbowYaw jumping
+from one limit to the other (±119.5° on Pepper) when two poses of about the same error swap
+order. A frame-by-frame rate limiter then slews through the unreachable middle and lags behind.
+
+Here the arm is planned over a **window** around each stretch of violating frames (from
+``LEAD_S`` before the first to ``LAG_S`` after the last, never across a gap): a few candidate
+plans are built and the one of least summed shape error over the window and its catch-up tail is
+played. Candidates — each followed by the same causal rate limiter that starts from the frame
+before the window, so every plan is within the velocity (and coupled position) limits:
+
+- the per-frame best poses (what the rate limiter alone did before: one reference);
+- the best poses on each ElbowYaw branch (``EY ≥ 0`` and ``EY ≤ 0``, solved within that half:
+  the other reference — staying on a branch — and the target when switching to it);
+- switching from the branch the arm is on to the other one at ``SWITCHES`` times spread over
+  the window (moving early enough, or late), and never switching;
+- each of those also through a zero-lag tracker first (the L-infinity-nearest trajectory within
+  the velocity limits: the mean of the lower and upper Lipschitz envelopes, per joint), which
+  starts a fast movement early instead of lagging behind it — the time-optimal tracking where
+  the person is faster than the robot.
+
+Because the two references are among the candidates, the played error over every window is
+never above the better of them. Deterministic: no random numbers, fixed candidate order, ties
+keep the earlier candidate (the per-frame best poses first).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from gesturedata.retarget import _armfk as fk
+from gesturedata.retarget._gn import Problem, gauss_newton
+from gesturedata.robots import RobotModel
+
+__all__ = ["LAG_S", "LEAD_S", "PLAN_MIN_DEG", "SWITCHES", "VelocityPlan", "plan_arm"]
+
+F64 = npt.NDArray[np.float64]
+BoolArr = npt.NDArray[np.bool_]
+
+LEAD_S = 0.6
+"""Window start before the first violating frame, s (Pepper's ElbowYaw crosses its whole range in
+about 0.6 s at its velocity limit)."""
+LAG_S = 0.6
+"""Window end after the last violating frame, s."""
+SWITCHES = 8
+"""Branch-switch times tried per window (evenly spaced over it)."""
+MAX_WINDOW_S = 3.0
+"""Longest window: windows closer than their catch-up are merged up to this length."""
+_TAIL_S = 1.0
+"""Catch-up after a window counted in a candidate's cost, s."""
+_BATCH = 64
+"""Windows planned together (bounds the candidates' memory)."""
+PLAN_MIN_DEG = 0.5
+"""A window is planned around the frames where the rate limiter alone adds more than this much
+shape error, degrees."""
+
+
+@dataclass
+class VelocityPlan:
+    """What the velocity stage did to one arm: windows planned and the candidate chosen in each."""
+
+    windows: list[tuple[int, int]]
+    chosen: list[str]
+
+
+class _Coupled:
+    """ElbowRoll's range as a function of ElbowYaw: the robot's coupled table intersected with
+    ElbowRoll's own limits, sampled once on a fine grid (linear interpolation between the
+    table's breakpoints is exact on a grid that contains them)."""
+
+    def __init__(self, robot: RobotModel, joint: str, depends_on: str) -> None:
+        lo_d, hi_d, _ = robot.limits([depends_on])
+        pts = [float(lo_d[0]), float(hi_d[0])]
+        for c in robot.coupled:
+            if c.joint == joint:
+                pts.extend(float(b) for b in c.breakpoints)
+        self.x = np.unique(np.asarray(pts))
+        self.lo, self.hi = robot.coupled_bounds(joint, self.x)
+
+    def __call__(self, ey: F64) -> tuple[F64, F64]:
+        return np.interp(ey, self.x, self.lo), np.interp(ey, self.x, self.hi)
+
+
+def _limit(
+    target: F64, start: F64, vmax: F64, dt: F64, robot: RobotModel, names: tuple[str, ...]
+) -> F64:
+    """Causal rate limiter of (K, N, 4) ``target`` (K plans at once) from the (K, 4) states
+    ``start`` before them, with ElbowRoll clipped to its coupled range at the limited ElbowYaw
+    first (as :meth:`RobotModel.enforce_limits` orders it). ``dt`` (K, N): the step into each
+    frame, s (0 holds the previous value: padding)."""
+    y = np.empty_like(target)
+    prev = np.array(start, dtype=np.float64)
+    bounds = _Coupled(robot, names[3], names[2])
+    steps = vmax[None, None, :] * dt[:, :, None]  # (K, N, 4)
+    for t in range(target.shape[1]):
+        step = steps[:, t]
+        cur = np.minimum(np.maximum(target[:, t], prev - step), prev + step)
+        lo, hi = bounds(cur[:, 2])
+        er = np.minimum(np.maximum(target[:, t, 3], lo), hi)
+        cur[:, 3] = np.minimum(np.maximum(er, prev[:, 3] - step[:, 3]), prev[:, 3] + step[:, 3])
+        y[:, t] = cur
+        prev = cur
+    return y
+
+
+def _zero_lag(target: F64, vmax: F64, dt: F64) -> F64:
+    """(K, N, 4) per joint the trajectory within the velocity limits nearest ``target`` in the max
+    norm: the mean of the largest Lipschitz minorant and the smallest majorant (two passes each).
+    ``dt`` (K, N): the step into each frame, s."""
+    n = target.shape[1]
+    step = vmax[None, None, :] * dt[:, :, None]  # step[:, t]: allowed change from t-1 to t
+    lo = target.copy()  # the largest function below target changing at most `step`
+    hi = target.copy()  # the smallest one above it
+    for t in range(1, n):
+        np.minimum(lo[:, t], lo[:, t - 1] + step[:, t], out=lo[:, t])
+        np.maximum(hi[:, t], hi[:, t - 1] - step[:, t], out=hi[:, t])
+    for t in range(n - 2, -1, -1):
+        np.minimum(lo[:, t], lo[:, t + 1] + step[:, t + 1], out=lo[:, t])
+        np.maximum(hi[:, t], hi[:, t + 1] - step[:, t + 1], out=hi[:, t])
+    out: F64 = 0.5 * (lo + hi)
+    return out
+
+
+def _errors(q: F64, u: F64, f: F64, g: fk.ArmGeometry) -> F64:
+    """(N,) the larger of the upper-arm and forearm direction errors, degrees."""
+    ru, rf = fk.directions(q, g)
+    return np.degrees(
+        np.maximum(fk.angle_between(ru, fk.as_vec(u)), fk.angle_between(rf, fk.as_vec(f)))
+    )
+
+
+def _branch_best(pb: Problem, q0: F64, u: F64, f: F64, positive: bool, max_iter: int) -> F64:
+    """(N, 4) the best pose with ElbowYaw in one half of its range (``EY ≥ 0`` or ``≤ 0``):
+    Gauss–Newton within that half from ``q0`` with ElbowYaw at the half's limit (where the
+    per-frame best of the other half flips to)."""
+    n = q0.shape[0]
+    lo = np.tile(pb.xlo, (n, 1))
+    hi = np.tile(pb.xhi, (n, 1))
+    if positive:
+        lo[:, 2] = 0.0
+    else:
+        hi[:, 2] = 0.0
+    uv, fv = fk.as_vec(u), fk.as_vec(f)
+    q = q0.copy()
+    q[:, 2] = hi[0, 2] if positive else lo[0, 2]  # where a flip lands: that half's limit
+    x0 = np.clip(pb.to_x(np.clip(q, *_q_box(pb, q))), lo, hi)
+    x, _, _, _ = gauss_newton(pb, x0, uv, fv, max_iter, (lo, hi))
+    return pb.to_q(x)
+
+
+def _q_box(pb: Problem, q: F64) -> tuple[F64, F64]:
+    """Joint-space bounds of (N, 4) ``q``: the limits, ElbowRoll's coupled range at its EY."""
+    lo = np.tile(pb.lo, (q.shape[0], 1))
+    hi = np.tile(pb.hi, (q.shape[0], 1))
+    elo, ehi = pb.er_bounds(np.clip(q[:, 2], pb.lo[2], pb.hi[2]))
+    lo[:, 3], hi[:, 3] = elo, ehi
+    return lo, hi
+
+
+def _windows(
+    need: BoolArr, times: F64, stretch: npt.NDArray[np.int64], tail_s: float
+) -> list[tuple[int, int, int]]:
+    """Merged windows ``(a, b, c)`` around the frames in ``need``: planned frames ``[a, b)``
+    (``LEAD_S`` before to ``LAG_S`` after), catch-up frames ``[b, c)`` counted in the cost,
+    never across a change of stretch; windows whose spans ``[a, c)`` overlap are merged."""
+    out: list[tuple[int, int, int]] = []
+    idx = np.flatnonzero(need)
+    if idx.size == 0:
+        return out
+    # runs of needing frames within one stretch
+    cut = np.flatnonzero((np.diff(idx) > 1) | (np.diff(stretch[idx]) != 0)) + 1
+    for run in np.split(idx, cut):
+        t0, t1 = int(run[0]), int(run[-1])
+        s = stretch[t0]
+        first = int(np.searchsorted(stretch, s, side="left"))
+        last = int(np.searchsorted(stretch, s, side="right"))
+        a = max(first, int(np.searchsorted(times, times[t0] - LEAD_S, side="left")))
+        b = min(last, int(np.searchsorted(times, times[t1] + LAG_S, side="right")))
+        c = min(last, int(np.searchsorted(times, times[b - 1] + tail_s, side="right")))
+        if (
+            out
+            and a < out[-1][2]
+            and stretch[out[-1][0]] == s
+            and times[b - 1] - times[out[-1][0]] <= MAX_WINDOW_S
+        ):
+            pa, pb, pc = out[-1]
+            out[-1] = (pa, max(pb, b), max(pc, c))
+        else:
+            out.append((a, b, c))
+    return out
+
+
+def _continue(
+    q_best: F64,
+    out: F64,
+    a: int,
+    b: int,
+    t: F64,
+    new: BoolArr,
+    robot: RobotModel,
+    names: tuple[str, ...],
+) -> F64:
+    """The rate limiter on ``q_best[a:b]`` from the state ``out[a - 1]`` (none at a stretch's
+    first frame)."""
+    if a == 0 or new[a]:
+        seg = np.cumsum(new[a:b]).astype(np.int32)
+        y, _ = robot.enforce_limits(q_best[a:b], t[a:b], names, segments=seg)
+        return y
+    q = np.concatenate([out[a - 1 : a], q_best[a:b]])
+    seg = np.cumsum(np.concatenate([[False], new[a:b]])).astype(np.int32)
+    y, _ = robot.enforce_limits(q, t[a - 1 : b], names, segments=seg)
+    return y[1:]
+
+
+def _plan_batch(
+    windows: list[tuple[int, int, int]],
+    window_starts: list[F64 | None],
+    q_best: F64,
+    pos_q: F64,
+    neg_q: F64,
+    u_t: F64,
+    f_t: F64,
+    dt: F64,
+    vmax: F64,
+    robot: RobotModel,
+    names: tuple[str, ...],
+    g: fk.ArmGeometry,
+    out: F64,
+    plan: VelocityPlan,
+) -> None:
+    """Plan a batch of windows at once (one loop over frames for every candidate of every
+    window, padded to the longest); writes the chosen plans into ``out``."""
+    rows_t: list[F64] = []  # per candidate: (N_w, 4) plan over [a, b)
+    rows_w: list[int] = []  # its window
+    labels: list[str] = []
+    starts: list[F64] = []
+    for w, ((a, b, _), given) in enumerate(zip(windows, window_starts, strict=True)):
+        ref = q_best[a] if given is None else given
+        here, there = (pos_q, neg_q) if ref[2] >= 0 else (neg_q, pos_q)
+        h, th = here[a:b], there[a:b]
+        cands: list[tuple[str, F64]] = [
+            ("per-frame best", q_best[a:b]),
+            ("stay", h),
+            ("switch at start", th),
+        ]
+        for k in np.unique(np.linspace(1, b - a - 1, SWITCHES).astype(int)).tolist():
+            if 0 < k < b - a:
+                cands.append((f"switch at +{k}", np.concatenate([h[:k], th[k:]])))
+        for name, x in cands:
+            rows_t.append(x)
+            rows_w.append(w)
+            labels.append(name)
+            starts.append(x[0] if given is None else given)
+    k_all = len(rows_t)
+    n_win = max(b - a for a, b, _ in windows)
+    n_all = max(c - a for a, _, c in windows)
+    tw = np.empty((k_all, n_win, 4))
+    dtw = np.zeros((k_all, n_win))
+    full = np.empty((k_all, n_all, 4))
+    dtf = np.zeros((k_all, n_all))
+    uf = np.zeros((k_all, n_all, 3))
+    ff = np.zeros((k_all, n_all, 3))
+    mask = np.zeros((k_all, n_all), dtype=bool)
+    for r, (x, w) in enumerate(zip(rows_t, rows_w, strict=True)):
+        a, b, c = windows[w]
+        nw, nf = b - a, c - a
+        tw[r, :nw], tw[r, nw:] = x, x[-1]
+        dtw[r, :nw] = dt[a:b]
+        full[r, nw:nf] = q_best[b:c]
+        full[r, nf:] = q_best[c - 1]
+        dtf[r, :nf] = dt[a:c]
+        uf[r, :nf], ff[r, :nf] = u_t[a:c], f_t[a:c]
+        mask[r, :nf] = True
+    zl = _zero_lag(tw, vmax, dtw)
+    tgt = np.concatenate([full, full])
+    for r, (x, w) in enumerate(zip(rows_t, rows_w, strict=True)):
+        nw = windows[w][1] - windows[w][0]
+        tgt[r, :nw] = x
+        tgt[k_all + r, :nw] = zl[r, :nw]
+    st = np.concatenate([np.stack(starts)] * 2)
+    for r, w in enumerate(rows_w):  # a free start begins where its own plan begins
+        if window_starts[w] is None:
+            st[k_all + r] = zl[r, 0]
+    y = _limit(tgt, st, vmax, np.concatenate([dtf, dtf]), robot, names)
+    m2 = np.concatenate([mask, mask])
+    err = _errors(y[m2], np.concatenate([uf, uf])[m2], np.concatenate([ff, ff])[m2], g)
+    cost = np.zeros(2 * k_all)
+    np.add.at(cost, np.nonzero(m2)[0], err)
+    win_of = np.array(rows_w * 2)
+    all_labels = [f"{x}, causal" for x in labels] + [f"{x}, zero-lag" for x in labels]
+    for w, (a, b, c) in enumerate(windows):
+        rows = np.flatnonzero(win_of == w)  # causal candidates first: ties keep them
+        pick = int(rows[np.argmin(cost[rows])])
+        out[a:c] = y[pick, : c - a]
+        plan.windows.append((a, b))
+        plan.chosen.append(all_labels[pick])
+
+
+def plan_arm(
+    q_best: F64,
+    u_t: F64,
+    f_t: F64,
+    times: F64,
+    segments: npt.NDArray[np.int32] | None,
+    robot: RobotModel,
+    side: str,
+    pb: Problem,
+    max_iter: int = 60,
+) -> tuple[F64, VelocityPlan]:
+    """The arm trajectory to play: within the velocity limits, of least shape error (module
+    docstring).
+
+    Parameters
+    ----------
+    q_best
+        (T, 4) per-frame best poses (rad), inside the position limits (coupled included).
+    u_t, f_t
+        (T, 3) the person's unit upper-arm and forearm directions (body frame).
+    times
+        (T,) seconds, increasing.
+    segments
+        (T,) segment ids (no window crosses a change), or None.
+    robot, side
+        The robot model and ``"L"``/``"R"``.
+    pb
+        The solver's problem of this arm (limits, weights, box coordinates).
+    max_iter
+        Gauss–Newton steps for the branch-constrained poses.
+
+    Returns
+    -------
+    q, plan
+        (T, 4) the planned joints (equal to ``q_best`` outside the windows), and what was
+        planned. Where the rate limiter alone costs no more than ``PLAN_MIN_DEG`` of shape, it
+        is what is played (no window).
+    """
+    names = tuple(f"{side}{j}" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll"))
+    n = q_best.shape[0]
+    plan = VelocityPlan([], [])
+    if n < 2:
+        return q_best.copy(), plan
+    vmax = robot.limits(names)[2]
+    t = np.asarray(times, dtype=np.float64)
+    dt = np.diff(t, prepend=t[0])
+    stretch = np.zeros(n, dtype=np.int64)
+    if segments is not None:
+        stretch = np.concatenate([[0], np.cumsum(np.diff(np.asarray(segments)) != 0)])
+    new = np.concatenate([[True], np.diff(stretch) != 0])
+    dt[new] = 0.0
+    # the rate limiter alone, and where it costs shape
+    seg32 = stretch.astype(np.int32)
+    y0, moved = robot.enforce_limits(q_best, t, names, segments=seg32)
+    if not moved.any():
+        return q_best.copy(), plan
+    g = fk.geometry(robot, side)
+    e_best = _errors(q_best, u_t, f_t, g)
+    need = np.zeros(n, dtype=bool)
+    rows = np.flatnonzero(moved.any(axis=1))
+    need[rows] = _errors(y0[rows], u_t[rows], f_t[rows], g) - e_best[rows] > PLAN_MIN_DEG
+    out = y0.copy()
+    if not need.any():
+        return out, plan
+    windows = _windows(need, t, stretch, _TAIL_S)
+    # the best poses on each ElbowYaw half, where the per-frame best is on the other half
+    inside = np.zeros(n, dtype=bool)
+    for a, b, _ in windows:
+        inside[a:b] = True
+    pos_q, neg_q = q_best.copy(), q_best.copy()
+    for positive, dest in ((True, pos_q), (False, neg_q)):
+        other = inside & ((q_best[:, 2] < 0) if positive else (q_best[:, 2] > 0))
+        idx = np.flatnonzero(other)
+        if idx.size:
+            dest[idx] = _branch_best(pb, q_best[idx], u_t[idx], f_t[idx], positive, max_iter)
+    # every window planned at once from the rate limiter's state before it (speculative), then
+    # in order: a window whose real start (after the windows before it and their catch-up)
+    # differs is planned again from that start
+    guess: list[F64 | None] = [None if new[a] else y0[a - 1] for a, _, _ in windows]
+    spec_out = out.copy()
+    spec_plan = VelocityPlan([], [])
+    for lo in range(0, len(windows), _BATCH):
+        part = slice(lo, lo + _BATCH)
+        _plan_batch(windows[part], guess[part], q_best, pos_q, neg_q, u_t, f_t, dt, vmax,
+                    robot, names, g, spec_out, spec_plan)  # fmt: skip
+    done = 0  # out[:done] is final
+    for w, (a, b, c) in enumerate(windows):
+        if a > done:  # the rate limiter up to the window, from the state before it
+            out[done:a] = _continue(q_best, out, done, a, t, new, robot, names)
+        start = None if new[a] else out[a - 1]  # None: a stretch's first frame, a free start
+        g_w = guess[w]
+        same = (start is None and g_w is None) or (
+            start is not None and g_w is not None and np.array_equal(start, g_w)
+        )
+        if same:
+            out[a:c] = spec_out[a:c]
+            plan.windows.append(spec_plan.windows[w])
+            plan.chosen.append(spec_plan.chosen[w])
+        else:
+            _plan_batch([(a, b, c)], [start], q_best, pos_q, neg_q, u_t, f_t, dt, vmax,
+                        robot, names, g, out, plan)  # fmt: skip
+        done = c
+    if done < n:
+        out[done:] = _continue(q_best, out, done, n, t, new, robot, names)
+    return out, plan

@@ -6,7 +6,9 @@ sqlite3 files written before ROS 2 Iron) falls back to :func:`gesturedata.ingest
 A ROS 1 bag that rosbags cannot read (cut short, so without its index, or with a damaged chunk) is
 scanned from the start by :mod:`gesturedata.ingest._ros1_salvage`: with ``salvage=True`` the
 messages before the damage are served from that scan, otherwise the scan only says where the bag
-breaks in the error.
+breaks in the error. A bag whose header declares more connections than
+:data:`~gesturedata._reader_limits.MAX_BAG_CONNECTIONS` is refused before rosbags reads them
+(with ``salvage=True`` it is scanned, up to the limit).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._reader_limits import check_regular
+from gesturedata._reader_limits import MAX_BAG_CONNECTIONS, check_regular
 from gesturedata.errors import IngestError
 from gesturedata.ingest._common import (
     BATCH_BYTES,
@@ -28,7 +30,12 @@ from gesturedata.ingest._common import (
     TopicStats,
     normalize_type,
 )
-from gesturedata.ingest._ros1_salvage import SalvagedBag, SalvagedConnection, scan_bag
+from gesturedata.ingest._ros1_salvage import (
+    SalvagedBag,
+    SalvagedConnection,
+    bag_header,
+    scan_bag,
+)
 from gesturedata.ingest._rosbag2 import (
     Sqlite3Storage,
     cross_check,
@@ -111,6 +118,13 @@ class BagSource:
         self._stats: list[TopicStats] | None = None
         self._reader: Any = None
         self._raw_stores: dict[str, Any] | None = None  # msgtype -> typestore (raw ROS 1 path)
+        if ros == 1:
+            over = _connections_over_limit(path)
+            if over is not None:
+                if not self._salvage:
+                    raise over
+                self._use_scan(over)  # the scan stops at the limit, keeping what precedes
+                return
         open_errors: tuple[type[BaseException], ...] = (*self._errors, AssertionError)
         try:
             try:
@@ -301,6 +315,24 @@ class BagSource:
         """Close the underlying reader (nothing to close after a salvage scan)."""
         if self._reader is not None:
             self._reader.close()
+
+
+def _connections_over_limit(path: Path) -> IngestError | None:
+    """The error for a ROS 1 bag whose header declares more connections than
+    :data:`~gesturedata._reader_limits.MAX_BAG_CONNECTIONS` (rosbags would read and parse each
+    one's definition, ~0.1-0.3 ms apiece), else None."""
+    header = bag_header(path)
+    n = 0 if header is None else header["conn_count"]
+    if n <= MAX_BAG_CONNECTIONS:
+        return None
+    return IngestError(
+        f"{path}: the bag header declares {n} connections, over gesturedata's limit "
+        f"MAX_BAG_CONNECTIONS = {MAX_BAG_CONNECTIONS} (a recording of a large robot has a few "
+        "thousand): the bag is damaged or hostile. Re-copy it, or pass salvage=True "
+        f"(--salvage) to read the messages of its first {MAX_BAG_CONNECTIONS} connections",
+        path=path,
+        value=n,
+    )
 
 
 def _salvaged_stats(bag: SalvagedBag) -> list[TopicStats]:

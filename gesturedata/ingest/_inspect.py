@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from gesturedata._reader_boundary import reader_boundary
+from gesturedata._reader_limits import check_reachable
 from gesturedata.animations import read_animation
 from gesturedata.ingest._common import TopicStats, role_of
 from gesturedata.ingest._formats import detect
@@ -278,6 +279,7 @@ def inspect(path: str | Path, **bvh_options: Any) -> InspectResult:
     """See :func:`gesturedata.ingest.inspect`; ``bvh_options`` are the BVH reader's ``units``,
     ``up`` and ``mapping``."""
     p = Path(path)
+    check_reachable(p)  # a symlink loop or a folder without permission is said as such
     anim = ANIMATION_FORMATS.get(p.suffix.lower())
     if anim is not None and p.is_file():
         return _animation(p, anim)

@@ -9,6 +9,14 @@ Schema name ``gesturedata/Keypoints`` (encoding ``jsonschema``). One message per
      "image_size": [640, 480],            # optional, pixels
      "people": [{"points": [[x, y], ...], # K points of D = 2 or 3 numbers; null = missing
                  "confidence": [c, ...]}]}# optional, K values in [0, 1] (default 1)
+
+A message is refused before it is parsed when its bytes show that it is larger than any real
+frame (see :func:`refusal`): more people than
+:data:`~gesturedata._reader_limits.MAX_PEOPLE_PER_MESSAGE`, more points than that many people of
+:data:`~gesturedata._reader_limits.MAX_POINTS_PER_PERSON`, or more than
+:data:`~gesturedata._reader_limits.MAX_JSON_MESSAGE_BYTES`. The JSON parser is never given such
+a message: a 7.5 KB MCAP of one message of 200,000 people made it build 1.5 GB of Python lists
+(and crash).
 """
 
 from __future__ import annotations
@@ -23,14 +31,23 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata._reader_limits import (
+    MAX_JSON_MESSAGE_BYTES,
+    MAX_PEOPLE_PER_MESSAGE,
+    MAX_POINTS_PER_PERSON,
+)
 from gesturedata.layouts import n_points
 
 __all__ = [
     "KEYPOINTS_JSONSCHEMA",
+    "SCAN_FROM_BYTES",
     "JsonKeypointError",
+    "JsonKeypointLimitError",
+    "check_sizes",
     "decode_keypoints_batch",
     "decode_keypoints_json",
     "keypoints_json",
+    "refusal",
 ]
 
 KEYPOINTS_JSONSCHEMA: dict[str, Any] = {
@@ -69,6 +86,65 @@ KEYPOINTS_JSONSCHEMA: dict[str, Any] = {
 
 class JsonKeypointError(ValueError):
     """A JSON keypoint message does not follow the schema (message index and reason)."""
+
+
+class JsonKeypointLimitError(JsonKeypointError):
+    """A JSON keypoint message is over one of the readers' limits (message index, the limit's
+    name and value)."""
+
+
+SCAN_FROM_BYTES = 1 << 16
+"""Messages up to this size are parsed without the byte counts of :func:`refusal` (64 KiB hold
+at most ~30,000 JSON values, milliseconds of parsing; a message of a few people is ~5-30 KB)."""
+
+_MAX_ARRAYS = MAX_PEOPLE_PER_MESSAGE * (MAX_POINTS_PER_PERSON + 2) + 2
+"""Most ``[`` and ``null`` a message of the most people of the most points can hold (a points
+and a confidence array per person, a point an array or null, and ``image_size``)."""
+
+
+def refusal(payload: bytes, start: int = 0, stop: int | None = None) -> str | None:
+    """Why a raw JSON keypoint message (``payload[start:stop]``, counted in place) is refused
+    before it is parsed, or None.
+
+    Upper bounds from byte counts (C speed, no parsing): every person is a JSON object, so the
+    ``{`` other than the message's own bound its people; every point is an array or ``null``, so
+    ``[`` and ``null`` bound its points. Braces and brackets inside strings only raise the
+    bounds, which real messages (short ``layout``, ``space`` and ``frame_id`` strings) stay far
+    below. Messages up to :data:`SCAN_FROM_BYTES` are not counted (the caller skips them).
+    """
+    stop = len(payload) if stop is None else stop
+    size = stop - start
+    objects = payload.count(b"{", start, stop) - 1
+    if objects > MAX_PEOPLE_PER_MESSAGE:
+        return (
+            f"holds up to {objects} people ({objects + 1} JSON objects in {size} bytes), over "
+            f"the limit of MAX_PEOPLE_PER_MESSAGE = {MAX_PEOPLE_PER_MESSAGE} people per message"
+        )
+    arrays = payload.count(b"[", start, stop) + payload.count(b"null", start, stop)
+    if arrays > _MAX_ARRAYS:
+        return (
+            f"holds up to {arrays} points (JSON arrays and nulls in {size} bytes), more than "
+            f"{MAX_PEOPLE_PER_MESSAGE} people of at most MAX_POINTS_PER_PERSON = "
+            f"{MAX_POINTS_PER_PERSON} points each can have"
+        )
+    if size > MAX_JSON_MESSAGE_BYTES:
+        return (
+            f"is {size} bytes, over the limit of MAX_JSON_MESSAGE_BYTES = "
+            f"{MAX_JSON_MESSAGE_BYTES} bytes per JSON keypoint message"
+        )
+    return None
+
+
+def check_sizes(data: Sequence[bytes], offset: int = 0) -> None:
+    """Raise :class:`JsonKeypointLimitError` for the first message of ``data`` that
+    :func:`refusal` refuses (``offset``: index of the batch's first message in the channel)."""
+    if not data or max(map(len, data)) <= SCAN_FROM_BYTES:
+        return
+    for i, payload in enumerate(data):
+        if len(payload) > SCAN_FROM_BYTES:
+            why = refusal(payload)
+            if why is not None:
+                raise JsonKeypointLimitError(f"message {offset + i} {why}")
 
 
 def keypoints_json(
@@ -153,6 +229,8 @@ def _decode_uniform(
         if set(map(type, people_lists)) != {list}:
             return None
         counts = np.fromiter(map(len, people_lists), np.int64, count=len(docs))
+        if int(counts.max()) > MAX_PEOPLE_PER_MESSAGE:
+            return None  # the general decoder names the message
         persons = list(chain.from_iterable(people_lists))
         if not persons or set(map(type, persons)) != {dict}:
             return None
@@ -219,7 +297,9 @@ def decode_keypoints_batch(
     decoder, one message at a time so a damaged one is named as before) and decode them with
     :func:`decode_keypoints_json`, the garbage collector paused meanwhile (see
     :func:`_gc_paused`). Returns and raises as :func:`decode_keypoints_json`; ``parse``'s own
-    errors pass through."""
+    errors pass through. A message that :func:`refusal` refuses is never parsed: it raises
+    :class:`JsonKeypointLimitError`."""
+    check_sizes(data, offset)
     with _gc_paused():
         return decode_keypoints_json([parse(b) for b in data], offset)
 
@@ -244,7 +324,9 @@ def decode_keypoints_json(
     Raises
     ------
     JsonKeypointError
-        A message lacks a field, changes layout or space mid-stream, or has a wrong point count.
+        A message lacks a field, changes layout or space mid-stream, or has a wrong point count;
+        :class:`JsonKeypointLimitError` when it has more people than
+        :data:`~gesturedata._reader_limits.MAX_PEOPLE_PER_MESSAGE`.
     """
     fast = _decode_uniform(docs)
     if fast is not None:
@@ -278,6 +360,11 @@ def decode_keypoints_json(
             raise JsonKeypointError(
                 f"{where} switches to layout {layout!r} / space {space!r} from "
                 f"{meta['layout']!r} / {meta['space']!r}"
+            )
+        if isinstance(people, list) and len(people) > MAX_PEOPLE_PER_MESSAGE:
+            raise JsonKeypointLimitError(
+                f"{where} holds {len(people)} people, over the limit of "
+                f"MAX_PEOPLE_PER_MESSAGE = {MAX_PEOPLE_PER_MESSAGE} people per message"
             )
         persons: list[tuple[Any, Any]] = []
         for j, person in enumerate(people):

@@ -31,7 +31,13 @@ from typing import Any
 import numpy as np
 import simdjson
 
-from gesturedata.ingest._jsonkp import _gc_paused, decode_keypoints_batch, decode_keypoints_json
+from gesturedata.ingest._jsonkp import (
+    JsonKeypointLimitError,
+    _gc_paused,
+    check_sizes,
+    decode_keypoints_batch,
+    decode_keypoints_json,
+)
 from gesturedata.ingest._jsonkp_parts import Decoded, Fast, Parts, channel_major, fill_fast, merge
 
 __all__ = ["SkeletonDecoder"]
@@ -106,6 +112,10 @@ class SkeletonDecoder:
     # -- batch ------------------------------------------------------------------------------------
     def _decode(self, data: Sequence[bytes]) -> Parts | None:
         """The merged result, or None when the general decoder must decode the whole batch."""
+        try:
+            check_sizes(data)
+        except JsonKeypointLimitError:
+            return None  # never parsed: the general decoder raises it with the message's index
         try:
             doc0 = self._parse(data[0])
         except Exception:  # the general decoder raises it again, as today

@@ -4,12 +4,15 @@ The summary (schemas, channels, statistics, chunk indexes) is read with :mod:`mc
 records are then taken straight out of each chunk (one ``struct.unpack_from`` per record instead
 of one Python object per record), which keeps a full read within a small factor of a bare scan.
 Files without a summary, and damaged files read with ``salvage=True``, are scanned record by
-record from the start until the damage.
+record from the start until the damage. A JSON message longer than
+:data:`~gesturedata._reader_limits.MAX_JSON_MESSAGE_BYTES` is refused inside its chunk, before
+it is copied out or parsed.
 """
 
 from __future__ import annotations
 
 import contextlib
+import io
 import mmap
 import struct
 from collections.abc import Iterator
@@ -19,6 +22,7 @@ from typing import Any, cast
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata._reader_limits import MAX_JSON_MESSAGE_BYTES, os_error_text
 from gesturedata.errors import IngestError
 from gesturedata.ingest._common import (
     BATCH_BYTES,
@@ -37,6 +41,7 @@ from gesturedata.ingest._mcap_records import (
     OP_SCHEMA,
     DamageError,
     decompress_chunk,
+    largest_payload,
     message_lists,
     records,
 )
@@ -156,7 +161,9 @@ class _McapFile:
         try:
             with path.open("rb") as fh:
                 self._buf: Any = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
-        except (OSError, ValueError) as err:
+        except OSError as err:
+            raise IngestError(os_error_text(path, err), path=path) from err
+        except ValueError as err:  # mmap of an empty file
             raise IngestError(f"cannot read {path}: {err}", path=path) from err
         self.size = len(self._buf)
         if self._buf[:8] != MAGIC:
@@ -378,6 +385,7 @@ class _McapFile:
         for ci, chunk in ahead(wanted, lambda ci: self._chunk_records(ci.chunk_start_offset)):
             try:
                 data, base = chunk()
+                self._check_json_sizes(data, ids, base)
                 found = message_lists(data, ids, base)
             except DamageError as dmg:
                 if not self.salvage:
@@ -418,6 +426,8 @@ class _McapFile:
                     return
                 if op == OP_CHUNK:
                     data, base = decompress_chunk(buf, pos + 9, end)
+                    if ids:
+                        self._check_json_sizes(data, ids, base)
                     yield from records(data, ids, base, self)
                 elif op in (OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
                     yield from records(buf[pos:end], ids, pos, self)
@@ -426,6 +436,30 @@ class _McapFile:
             if not self.salvage:
                 raise self._error(dmg) from None
             self._damage = dmg
+
+    def _check_json_sizes(self, data: Any, ids: set[int], base: int) -> None:
+        """Refuse a message of a JSON channel of ``ids`` in the decompressed chunk ``data`` that
+        is longer than :data:`~gesturedata._reader_limits.MAX_JSON_MESSAGE_BYTES`, in place
+        (its copy and its parse would cost several times its size)."""
+        if len(data) <= MAX_JSON_MESSAGE_BYTES:
+            return
+        json_ids = {c for c in ids if self.channels.get(c, ("", 0, ""))[2] == "json"}
+        if not json_ids:
+            return
+        start, stop = largest_payload(data, json_ids)
+        if stop - start <= MAX_JSON_MESSAGE_BYTES:
+            return
+        from gesturedata.ingest._jsonkp import refusal
+
+        topic = self.channels[next(iter(json_ids))][0]
+        raise IngestError(
+            f"{self.path}: a JSON message on {topic} in the chunk at byte {base} "
+            f"{refusal(data, start, stop)}; no real recording comes near this: the file is "
+            "damaged or hostile (nothing of it was parsed)",
+            path=self.path,
+            field=topic,
+            value=stop - start,
+        )
 
     def _scan_definitions(self) -> None:
         for _ in self._linear(set()):
@@ -495,12 +529,16 @@ def _raw_decoder_for(
             from mcap_ros2.decoder import DecoderFactory
 
             rec = Schema(id=1, name=schema[0], encoding=schema[1], data=schema[2])
+            said = io.StringIO()  # the vendored rosidl parser prints to stderr before it raises
             try:
-                fn = DecoderFactory().decoder_for("cdr", rec)
+                with contextlib.redirect_stderr(said), contextlib.redirect_stdout(said):
+                    fn = DecoderFactory().decoder_for("cdr", rec)
             except (McapError, InvalidSpecification, ValueError, KeyError) as err:
+                printed = " ".join(said.getvalue().split())
                 raise IngestError(
                     f"{path}: the embedded definition of {schema[0]} on {topic} does not parse "
-                    f"({err}); the recording's schema is damaged",
+                    f"({err}{'; the parser says: ' + printed[:300] if printed else ''}); the "
+                    "recording's schema is damaged",
                     path=path,
                     field=topic,
                 ) from err

@@ -4,6 +4,14 @@ schema / channel / message records of a chunk or of the data section.
 Decompression is bounded by ``min(the chunk's stated size, MAX_CHUNK_BYTES) + 1`` bytes of
 *output*, whatever the compressed frame's own header claims, so a decompression bomb stops after
 at most that many bytes.
+
+The walk over a chunk's records is bounded too: at most
+:data:`~gesturedata._reader_limits.MAX_CHUNK_RECORDS` records, and at most
+:data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS` of kinds a chunk does not hold. A
+chunk of zero bytes (30 million empty 9-byte records at the decompression limit) is damage found
+in microseconds, not a minute of Python loop; a compressed chunk of more than
+:data:`PROBE_FROM_BYTES` has its first :data:`PROBE_BYTES` walked before the whole of it is
+decompressed.
 """
 
 from __future__ import annotations
@@ -14,13 +22,17 @@ import zlib
 from collections.abc import Iterator
 from typing import Any, Protocol
 
-from gesturedata._reader_limits import MAX_CHUNK_BYTES
+from gesturedata._reader_limits import MAX_CHUNK_BYTES, MAX_CHUNK_OTHER_RECORDS, MAX_CHUNK_RECORDS
 
 __all__ = [
     "COMPRESSIONS",
+    "PROBE_BYTES",
+    "PROBE_FROM_BYTES",
     "DamageError",
     "Definitions",
+    "check_head",
     "decompress_chunk",
+    "largest_payload",
     "message_lists",
     "records",
 ]
@@ -33,6 +45,16 @@ _U32 = struct.Struct("<I")
 _U64 = struct.Struct("<Q")
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_DATA_END = 0x03, 0x04, 0x05, 0x06, 0x0F
 OP_FOOTER = 0x02
+_MIN_DEFINITION = 23
+"""Bytes of the shortest Schema record (opcode, length, id, two empty strings, empty data); a
+Channel record is at least 25, a Message record 31. A shorter record, or one of another kind,
+counts against :data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS`."""
+
+PROBE_FROM_BYTES = 8 << 20
+"""Compressed chunks larger than this (decompressed, bytes) are probed before decompression."""
+PROBE_BYTES = 1 << 16
+"""Decompressed bytes of a probed chunk whose records are walked first (64 KiB: more than
+:data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS` empty records fit in it)."""
 
 
 class DamageError(Exception):
@@ -43,6 +65,27 @@ class DamageError(Exception):
         super().__init__(what)
         self.offset = offset
         self.what = what
+
+
+def _too_many(base: int, what: str, limit: int, name: str) -> DamageError:
+    return DamageError(
+        base,
+        f"the chunk holds more than {limit} {what}, over gesturedata's limit {name} = {limit} "
+        "(no MCAP writer makes such a chunk: it is damaged or hostile)",
+    )
+
+
+def _other_records(base: int) -> DamageError:
+    return _too_many(
+        base,
+        "records that are no schema, channel or message (or too short to be one)",
+        MAX_CHUNK_OTHER_RECORDS,
+        "MAX_CHUNK_OTHER_RECORDS",
+    )
+
+
+def _all_records(base: int) -> DamageError:
+    return _too_many(base, "records", MAX_CHUNK_RECORDS, "MAX_CHUNK_RECORDS")
 
 
 class Definitions(Protocol):
@@ -132,6 +175,9 @@ def decompress_chunk(buf: Any, pos: int, end: int) -> tuple[Any, int]:
         )
     raw = buf[p + 8 : p + 8 + n]
     try:
+        if compression in ("zstd", "lz4") and usize > PROBE_FROM_BYTES:
+            head = (_zstd_stream if compression == "zstd" else _lz4)(raw, PROBE_BYTES)
+            check_head(head, pos)
         if compression == "":
             records = raw
         elif compression == "zstd":
@@ -154,21 +200,58 @@ def decompress_chunk(buf: Any, pos: int, end: int) -> tuple[Any, int]:
     return records, pos
 
 
+def check_head(head: bytes, base: int) -> None:
+    """Walk the complete records at the start of a chunk (``head``: its first decompressed
+    bytes) as :func:`message_lists` would, up to the first one that runs past ``head``.
+
+    Raises
+    ------
+    DamageError
+        More records of other kinds than schemas, channels and messages than
+        :data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS` (at ``base``, the chunk).
+    """
+    pos, size, other = 0, len(head), 0
+    unpack_u64 = _U64.unpack_from
+    while pos + 9 <= size:
+        op = head[pos]
+        end = pos + 9 + unpack_u64(head, pos + 1)[0]
+        if end > size:
+            return
+        if op != OP_MESSAGE and (end - pos < _MIN_DEFINITION or op not in (OP_SCHEMA, OP_CHANNEL)):
+            other += 1
+            if other > MAX_CHUNK_OTHER_RECORDS:
+                raise _other_records(base)
+        pos = end
+
+
 def records(
     buf: Any, ids: set[int] | None, base: int, defs: Definitions | None = None
 ) -> Iterator[tuple[int, int, bytes]]:
     """(channel id, log time ns, payload) of the message records in ``buf``; schemas and
     channels found on the way are registered in ``defs`` when given. ``ids`` None = every
-    channel, an empty set = none (a definitions-only scan)."""
-    pos, size = 0, len(buf)
+    channel, an empty set = none (a definitions-only scan).
+
+    Raises
+    ------
+    DamageError
+        As :func:`message_lists`, and for a schema or channel record cut short.
+    """
+    pos, size, n, other = 0, len(buf), 0, 0
     unpack_u64, unpack_u16 = _U64.unpack_from, _U16.unpack_from
     while pos < size:
         if pos + 9 > size:
             raise DamageError(base + pos, "a record header is cut short")
+        n += 1
+        if n > MAX_CHUNK_RECORDS:
+            raise _all_records(base)
         op = buf[pos]
         end = pos + 9 + unpack_u64(buf, pos + 1)[0]
         if end > size:
             raise DamageError(base + pos, f"a record (opcode 0x{op:02x}) runs past its chunk")
+        if op != OP_MESSAGE and (end - pos < _MIN_DEFINITION or op not in (OP_SCHEMA, OP_CHANNEL)):
+            other += 1
+            if other > MAX_CHUNK_OTHER_RECORDS:
+                raise _other_records(base)
         if op == OP_MESSAGE:
             if end < pos + 31:
                 raise DamageError(base + pos, "message record too short")
@@ -206,17 +289,22 @@ def message_lists(buf: Any, ids: set[int], base: int) -> tuple[list[int], list[b
     Raises
     ------
     DamageError
-        As :func:`records`: a record header cut short, a record past the end of ``buf``, a
-        message record shorter than its fixed fields (offsets relative to ``base``).
+        A record header cut short, a record past the end of ``buf``, a message record shorter
+        than its fixed fields (offsets relative to ``base``); more records than
+        :data:`~gesturedata._reader_limits.MAX_CHUNK_RECORDS`, or more of other kinds than
+        :data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS` (at ``base``).
     """
     times: list[int] = []
     datas: list[bytes] = []
     add_time, add_data = times.append, datas.append
     unpack_u64, unpack_u16 = _U64.unpack_from, _U16.unpack_from
-    pos, size = 0, len(buf)
+    pos, size, n, other = 0, len(buf), 0, 0
     while pos < size:
         if pos + 9 > size:
             raise DamageError(base + pos, "a record header is cut short")
+        n += 1
+        if n > MAX_CHUNK_RECORDS:
+            raise _all_records(base)
         end = pos + 9 + unpack_u64(buf, pos + 1)[0]
         if end > size:
             raise DamageError(base + pos, f"a record (opcode 0x{buf[pos]:02x}) runs past its chunk")
@@ -226,5 +314,29 @@ def message_lists(buf: Any, ids: set[int], base: int) -> tuple[list[int], list[b
             if unpack_u16(buf, pos + 9)[0] in ids:
                 add_time(unpack_u64(buf, pos + 15)[0])
                 add_data(buf[pos + 31 : end])
+        elif end - pos < _MIN_DEFINITION or buf[pos] not in (OP_SCHEMA, OP_CHANNEL):
+            other += 1
+            if other > MAX_CHUNK_OTHER_RECORDS:
+                raise _other_records(base)
         pos = end
     return times, datas
+
+
+def largest_payload(buf: Any, ids: set[int]) -> tuple[int, int]:
+    """(start, stop) in ``buf`` of the longest message payload of channels ``ids`` (0, 0 when
+    none), without copying any; a damaged record ends the walk (:func:`message_lists` reports
+    it)."""
+    best = (0, 0)
+    unpack_u64, unpack_u16 = _U64.unpack_from, _U16.unpack_from
+    pos, size, n, other = 0, len(buf), 0, 0
+    while pos + 9 <= size and n < MAX_CHUNK_RECORDS and other <= MAX_CHUNK_OTHER_RECORDS:
+        n += 1
+        end = pos + 9 + unpack_u64(buf, pos + 1)[0]
+        if end > size:
+            break
+        if buf[pos] != OP_MESSAGE or end < pos + 31:
+            other += 1
+        elif unpack_u16(buf, pos + 9)[0] in ids and end - pos - 31 > best[1] - best[0]:
+            best = (pos + 31, end)
+        pos = end
+    return best

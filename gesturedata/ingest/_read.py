@@ -15,7 +15,7 @@ import numpy as np
 
 from gesturedata._files import sha256_path
 from gesturedata._reader_boundary import reader_boundary
-from gesturedata._reader_limits import bounded_capacity, path_bytes
+from gesturedata._reader_limits import bounded_capacity, check_reachable, path_bytes
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest import _pick, _split_read
 from gesturedata.ingest._assemble import PeopleAccumulator, Stacked, choose_times, order_frames
@@ -78,6 +78,7 @@ def read(
     from gesturedata.ingest._formats import detect
 
     p = Path(path)
+    check_reachable(p)  # a symlink loop or a folder without permission is said as such
     fmt = detect(p)
     if fmt == "bvh":
         from gesturedata.ingest._bvh import read_bvh
@@ -233,7 +234,7 @@ def _read_topic(
     arrays: (the stacked arrays or None without messages, the channel's meta and point count,
     the empty messages skipped). ``meta`` and ``k`` are the defaults of the message type."""
     from gesturedata.ingest._fastdecode import decode_openpose, decode_skeleton2d
-    from gesturedata.ingest._jsonkp import JsonKeypointError
+    from gesturedata.ingest._jsonkp import JsonKeypointError, JsonKeypointLimitError
     from gesturedata.ingest._jsonkp_fast import SkeletonDecoder
     from gesturedata.ingest._jsonkp_parts import Parts
     from gesturedata.ingest._mcap import McapSource
@@ -294,6 +295,13 @@ def _read_topic(
                         f"{meta['layout']} / {meta['space']} / {meta['d']}-D; one channel "
                         "must keep one layout"
                     )
+        except JsonKeypointLimitError as err:
+            raise IngestError(
+                f"{source.path}: {st.name} ({msgtype}): {err}; no real recording comes near "
+                "this: the file is damaged or hostile",
+                path=source.path,
+                field=st.name,
+            ) from err
         except (WrongPointCountError, JsonKeypointError) as err:
             raise IngestError(
                 f"{source.path}: {st.name} ({msgtype}): {err}; this reader needs the layout's "

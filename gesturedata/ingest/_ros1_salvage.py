@@ -16,7 +16,9 @@ fields of ``<u32 field length>name=value``. Op codes (field ``op``):
 The scan stops at the first record whose framing is incomplete or corrupt. A chunk whose framing
 is intact but whose content is damaged (a bad compressed stream, a broken inner record) keeps its
 complete messages before the damage and the scan goes on with the next record. It is used only
-for ``salvage=True`` after rosbags fails, and to say where a bag breaks when it is not.
+for ``salvage=True`` after rosbags fails, and to say where a bag breaks when it is not. More
+than :data:`~gesturedata._reader_limits.MAX_BAG_CONNECTIONS` connections are damage: the scan
+stops at the first connection past the limit.
 """
 
 from __future__ import annotations
@@ -29,9 +31,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gesturedata._reader_limits import MAX_CHUNK_BYTES
+from gesturedata._reader_limits import MAX_BAG_CONNECTIONS, MAX_CHUNK_BYTES
 
-__all__ = ["MAGIC", "SalvagedBag", "SalvagedConnection", "scan_bag"]
+__all__ = ["MAGIC", "SalvagedBag", "SalvagedConnection", "bag_header", "scan_bag"]
 
 MAGIC = b"#ROSBAG V2.0\n"
 _OP_MSG, _OP_HEADER, _OP_INDEX, _OP_CHUNK, _OP_CHUNK_INFO, _OP_CONN = 2, 3, 4, 5, 6, 7
@@ -119,6 +121,10 @@ class _BrokenRecordError(Exception):
     def __init__(self, offset: int, reason: str) -> None:
         super().__init__(reason)
         self.offset, self.reason = offset, reason
+
+
+class _LimitError(_BrokenRecordError):
+    """A record past one of the readers' limits: the scan stops there, also inside a chunk."""
 
 
 @dataclass
@@ -263,6 +269,8 @@ class _Scan:
         try:
             for rec in _records(buf, 0, len(buf), _CHUNK_OPS):
                 self.take(rec, buf, got)
+        except _LimitError:
+            raise
         except _BrokenRecordError as err:
             return got, f"inner record at chunk byte {err.offset}: {err.reason}", err.offset
         return got, "", len(buf)
@@ -271,6 +279,8 @@ class _Scan:
         bag = self.bag
         if rec.op == _OP_CONN:
             c = _connection(rec, buf)
+            if c.conn not in bag.connections and len(bag.connections) >= MAX_BAG_CONNECTIONS:
+                raise _LimitError(rec.start, _too_many_connections(len(bag.connections) + 1))
             bag.connections.setdefault(c.conn, c)
             return
         conn = _int(rec.fields, "conn", 4, rec.start)
@@ -284,6 +294,34 @@ class _Scan:
             c.data.append(bytes(buf[rec.data]))
         got[conn] = got.get(conn, 0) + 1
         bag.recovered += 1
+
+
+def _too_many_connections(n: int) -> str:
+    return (
+        f"{n} connections or more, over gesturedata's limit MAX_BAG_CONNECTIONS = "
+        f"{MAX_BAG_CONNECTIONS} (a recording of a large robot has a few thousand)"
+    )
+
+
+def bag_header(path: Path) -> dict[str, int] | None:
+    """``conn_count``, ``chunk_count`` and ``index_pos`` of a ROS 1 bag's header record (the
+    first record, within its first 4 KiB), or None when they are not readable there (the reader
+    then says what is wrong)."""
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(len(MAGIC) + 4096 + 8)
+    except OSError:
+        return None
+    if not head.startswith(MAGIC):
+        return None
+    try:
+        rec = next(_records(head, len(MAGIC), len(head), {_OP_HEADER}, partial_last=True))
+        return {
+            name: _int(rec.fields, name, size, rec.start)
+            for name, size in (("conn_count", 4), ("chunk_count", 4), ("index_pos", 8))
+        }
+    except (_BrokenRecordError, StopIteration):
+        return None
 
 
 def scan_bag(path: Path, *, keep: bool = True) -> SalvagedBag:
@@ -334,7 +372,10 @@ def _scan(buf: mmap.mmap, bag: SalvagedBag, keep: bool) -> None:
                 kind = rec.fields.get("compression", b"").decode("ascii", "replace")
                 usize = _int(rec.fields, "size", 4, rec.start)
                 raw, why = _decompress(kind, bytes(buf[rec.data]), usize)
-                got, why_inner, stop = scan.chunk_content(raw)
+                try:
+                    got, why_inner, stop = scan.chunk_content(raw)
+                except _LimitError as err:  # its offset is the chunk's: say where in the file
+                    raise _LimitError(rec.start, f"in the chunk: {err.reason}") from None
                 why = why_inner or why
                 if why and rec.complete:
                     bag.damaged_chunks.append((rec.start, why))
@@ -373,10 +414,13 @@ def _indexed(buf: mmap.mmap, index_pos: int, size: int) -> int | None:
     """Messages the chunk-info records at ``index_pos`` list (None when they are unreadable)."""
     if index_pos < len(MAGIC) or index_pos >= size:
         return None
-    total, infos = 0, 0
+    total, infos, conns = 0, 0, 0
     try:
         for rec in _records(buf, index_pos, size, {_OP_CONN, _OP_CHUNK_INFO}):
             if rec.op != _OP_CHUNK_INFO:
+                conns += 1
+                if conns > MAX_BAG_CONNECTIONS:
+                    return None
                 continue
             n = _int(rec.fields, "count", 4, rec.start)
             width = rec.data.stop - rec.data.start

@@ -18,7 +18,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from gesturedata._reader_limits import check_regular
+from gesturedata._reader_limits import check_regular, os_error_text
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest._common import TopicStats
 from gesturedata.ingest.msgdefs import store_for
@@ -54,7 +54,9 @@ def metadata(folder: Path) -> dict[str, Any]:
         info = doc["rosbag2_bagfile_information"]
         if not isinstance(info, dict):
             raise TypeError("rosbag2_bagfile_information is not a mapping")
-    except (OSError, UnicodeDecodeError, YAMLError, KeyError, TypeError, RecursionError) as err:
+    except OSError as err:
+        raise IngestError(os_error_text(path, err), path=path) from err
+    except (UnicodeDecodeError, YAMLError, KeyError, TypeError, RecursionError) as err:
         raise IngestError(
             f"{path} is not a rosbag2 metadata.yaml ({type(err).__name__}: {err}); recreate it "
             "with `ros2 bag reindex`",
@@ -114,6 +116,11 @@ class Sqlite3Storage:
             raise self._error(f, err) from err
 
     def _error(self, f: Path, err: BaseException) -> IngestError:
+        try:  # sqlite3 says "unable to open database file" for a file this user may not read
+            with f.open("rb"):
+                pass
+        except OSError as os_err:
+            return IngestError(os_error_text(f, os_err), path=self.path)
         return IngestError(
             f"{f} is not a readable rosbag2 sqlite3 file ({type(err).__name__}: {err}); the bag "
             "is damaged: re-copy it (sqlite3 storage cannot be salvaged)",

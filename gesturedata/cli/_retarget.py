@@ -110,3 +110,10 @@ def command(
                 f"{se['forearm_deg']['median']:.1f} / {se['forearm_deg']['p95']:.1f}; "
                 f"{100 * se['at_limit_fraction']:.0f} % of frames at a joint limit"
             )
+            fin, add = se.get("final_deg"), se.get("velocity_added_deg")
+            if fin and add and fin.get("max") is not None:
+                click.echo(
+                    f"    played (larger of the two, median / 95th pct / max): "
+                    f"{fin['median']:.1f} / {fin['p95']:.1f} / {fin['max']:.1f}; added by the "
+                    f"velocity stage: {add['median']:.1f} / {add['p95']:.1f} / {add['max']:.1f}"
+                )

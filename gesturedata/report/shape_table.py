@@ -19,7 +19,8 @@ HEADER = [
     "upper arm median / p95 (deg)",
     "forearm median / p95 (deg)",
     "at a limit: upper arm / forearm p95 (deg)",
-    "velocity limits added, p95 (deg)",
+    "played, median / p95 / max (deg)",
+    "velocity stage added, median / p95 / max (deg)",
 ]
 
 
@@ -28,6 +29,13 @@ def _pair(stats: dict[str, Any], a: str = "median", b: str = "p95") -> str:
         return "–" if v is None else f"{float(v):.1f}"
 
     return f"{one(stats.get(a))} / {one(stats.get(b))}"
+
+
+def _three(stats: dict[str, Any]) -> str:
+    """``median / p95 / max`` (an older manifest without the median or max shows "–")."""
+    return " / ".join(
+        "–" if stats.get(k) is None else f"{float(stats[k]):.1f}" for k in ("median", "p95", "max")
+    )
 
 
 def shape_error_rows(manifest: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
@@ -49,7 +57,8 @@ def shape_error_rows(manifest: dict[str, Any]) -> tuple[list[str], list[list[str
                     _pair(se.get("upper_arm_deg", {})),
                     _pair(se.get("forearm_deg", {})),
                     _pair({"u": p95u, "f": p95f}, "u", "f"),
-                    _pair(se.get("velocity_added_deg", {}), "p95", "p95").split(" / ")[0],
+                    _three(se.get("final_deg", {})),
+                    _three(se.get("velocity_added_deg", {})),
                 ]
             )
     return list(HEADER), rows

@@ -7,7 +7,9 @@ from one limit to the other (±119.5° on Pepper) when two poses of about the sa
 order. A frame-by-frame rate limiter then slews through the unreachable middle and lags behind.
 
 Here the arm is planned over a **window** around each stretch of violating frames (from
-``LEAD_S`` before the first to ``LAG_S`` after the last, never across a gap): a few candidate
+``LEAD_S`` before the first — or from the stretch's own start, where the arm may begin on either
+branch, when that is at most ``FREE_START_S`` earlier — to ``LAG_S`` after the last, never across
+a gap): a few candidate
 plans are built and the one of least summed shape error over the window and its catch-up tail is
 played. Candidates — each followed by the same causal rate limiter that starts from the frame
 before the window, so every plan is within the velocity (and coupled position) limits:
@@ -46,6 +48,9 @@ BoolArr = npt.NDArray[np.bool_]
 LEAD_S = 0.6
 """Window start before the first violating frame, s (Pepper's ElbowYaw crosses its whole range in
 about 0.6 s at its velocity limit)."""
+FREE_START_S = 3.0
+"""A window whose first violation comes this soon after its stretch starts (after a gap, or at
+the recording's start) begins at that start, where the arm may begin on either branch, s."""
 LAG_S = 0.6
 """Window end after the last violating frame, s."""
 SWITCHES = 8
@@ -56,7 +61,7 @@ _TAIL_S = 1.0
 """Catch-up after a window counted in a candidate's cost, s."""
 _BATCH = 64
 """Windows planned together (bounds the candidates' memory)."""
-PLAN_MIN_DEG = 0.5
+PLAN_MIN_DEG = 5.0
 """A window is planned around the frames where the rate limiter alone adds more than this much
 shape error, degrees."""
 
@@ -181,6 +186,8 @@ def _windows(
         first = int(np.searchsorted(stretch, s, side="left"))
         last = int(np.searchsorted(stretch, s, side="right"))
         a = max(first, int(np.searchsorted(times, times[t0] - LEAD_S, side="left")))
+        if times[t0] - times[first] <= FREE_START_S:
+            a = first  # from the stretch's free start: it may begin on the other branch
         b = min(last, int(np.searchsorted(times, times[t1] + LAG_S, side="right")))
         c = min(last, int(np.searchsorted(times, times[b - 1] + tail_s, side="right")))
         if (

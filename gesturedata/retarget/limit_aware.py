@@ -76,6 +76,9 @@ SOLVER_DEFAULTS: dict[str, float] = {
 """Parameters of the limit-aware solver and their defaults (recorded in provenance)."""
 
 
+OTHER_BASIN_COST = 0.3
+"""Constrained frames fitting worse than this cost (about 13° on one segment) also descend from
+the best start in the other half of ElbowYaw's range."""
 RELEASE_RAD = 0.1
 """How far inside the box (rad) a constrained frame whose shoulder ended on a bound starts its
 second descent."""
@@ -106,13 +109,21 @@ def _after_shoulder(sp: F64, sr: F64, f: fk.Vec, pb: Problem) -> fk.Vec:
     return fk.rot_y(-pb.g.tau, fk.rot_z(-sr, fk.rot_y(-sp, f)))
 
 
-def _project(sp: F64, sr: F64, f: fk.Vec, pb: Problem, left: bool) -> F64:
-    """(N, 4) box start: clipped shoulder, the elbow solved again for it, clipped (EY, then ER)."""
+def _project(
+    sp: F64,
+    sr: F64,
+    f: fk.Vec,
+    pb: Problem,
+    left: bool,
+    ey_range: tuple[float, float] | None = None,
+) -> F64:
+    """(N, 4) box start: clipped shoulder, the elbow solved again for it, clipped (EY to
+    ``ey_range`` when given, else its limits; then ER)."""
     sp = np.clip(_wrap(sp), pb.lo[0], pb.hi[0])
     sr = np.clip(sr, pb.lo[1], pb.hi[1])
     fp = _after_shoulder(sp, sr, f, pb)
     ey = np.arctan2(-fp[2], -fp[1]) if left else np.arctan2(fp[2], fp[1])
-    ey = np.clip(ey, pb.lo[2], pb.hi[2])
+    ey = np.clip(ey, *(ey_range or (pb.lo[2], pb.hi[2])))
     fe = fk.rot_x(-ey, fp)
     er = np.arctan2(fe[1], fe[0])
     lo, hi = pb.er_bounds(ey)
@@ -142,9 +153,16 @@ def _feasible(q: F64, pb: Problem) -> BoolArr:
     return out
 
 
-def _grid_start(u: fk.Vec, f: fk.Vec, pb: Problem, left: bool, step_deg: float) -> tuple[F64, F64]:
-    """Best (N, 4) box start over a ShoulderPitch grid, ShoulderRoll and elbow fitted to each,
-    and its (N,) cost."""
+def _grid_start(
+    u: fk.Vec,
+    f: fk.Vec,
+    pb: Problem,
+    left: bool,
+    step_deg: float,
+    ey_range: tuple[float, float] | None = None,
+) -> tuple[F64, F64]:
+    """Best (N, 4) box start over a ShoulderPitch grid, ShoulderRoll and elbow fitted to each
+    (ElbowYaw within ``ey_range`` when given), and its (N,) cost."""
     n = u[0].shape[0]
     best_x, best_c = np.zeros((n, 4)), np.full(n, np.inf)
     # both limits included: the best pose of a folded arm often has ShoulderPitch at one of them
@@ -153,7 +171,7 @@ def _grid_start(u: fk.Vec, f: fk.Vec, pb: Problem, left: bool, step_deg: float) 
         sp = np.full(n, sp0)
         ul = fk.rot_y(-sp, u)
         sr = np.arctan2(ul[1], ul[0]) - pb.g.delta
-        x = _project(sp, sr, f, pb, left)
+        x = _project(sp, sr, f, pb, left, ey_range)
         c = pb.cost(x, u, f)
         better = c < best_c
         best_x[better], best_c[better] = x[better], c[better]
@@ -241,7 +259,7 @@ def solve_arm(
         # a descent again from inside the box where the shoulder ended on a bound: a folded
         # arm's cost is nearly flat there, and the best pose may lie a few degrees inside
         on = (np.abs(xc[:, :2] - pb.xlo[:2]) < 1e-9) | (np.abs(xc[:, :2] - pb.xhi[:2]) < 1e-9)
-        edge = np.flatnonzero(on.any(axis=1))
+        edge = np.flatnonzero(on.any(axis=1) & (cc > OTHER_BASIN_COST))
         if edge.size:
             x1 = xc[edge].copy()
             inward = np.where(np.abs(x1[:, :2] - pb.xlo[:2]) < 1e-9, RELEASE_RAD, -RELEASE_RAD)
@@ -253,6 +271,7 @@ def solve_arm(
             better = c2 < cc[edge] - 1e-12
             sel = edge[better]
             xc[sel], cc[sel], convc[sel] = x2[better], c2[better], conv2[better]
+        _other_basin(pb, xc, cc, convc, uc, fc, left, float(p["grid_step_deg"]), p, info)
         out[idx] = pb.to_q(xc)
         reach = None
         n_reach = int(p["reach_sweeps"])
@@ -283,6 +302,41 @@ def solve_arm(
         closer2 = np.abs(_wrap(cands[1][:, 0] - ref)) < np.abs(_wrap(cands[0][:, 0] - ref))
         out[both] = np.where(closer2[both, None], cands[1][both], cands[0][both])
     return out, info
+
+
+def _other_basin(
+    pb: Problem,
+    xc: F64,
+    cc: F64,
+    convc: BoolArr,
+    uc: fk.Vec,
+    fc: fk.Vec,
+    left: bool,
+    step_deg: float,
+    p: dict[str, Any],
+    info: SolveInfo,
+) -> None:
+    """A descent in the other half of ElbowYaw's range where the solution fits poorly (cost over
+    ``OTHER_BASIN_COST``): a nearly folded arm has two basins of about the same depth, ElbowYaw
+    near one limit or the other with very different shoulders; keeps the lower (in place)."""
+    poor = np.flatnonzero(cc > OTHER_BASIN_COST)
+    if poor.size == 0:
+        return
+    ey = xc[poor, 2]
+    up, fp = take(uc, poor), take(fc, poor)
+    x0 = np.empty((poor.size, 4))
+    c0 = np.empty(poor.size)
+    for positive in (True, False):
+        sel = np.flatnonzero((ey < 0) if positive else (ey >= 0))
+        if sel.size == 0:
+            continue
+        half = (0.0, float(pb.hi[2])) if positive else (float(pb.lo[2]), 0.0)
+        x0[sel], c0[sel] = _grid_start(take(up, sel), take(fp, sel), pb, left, step_deg, half)
+    x2, c2, conv2, it = gauss_newton(pb, x0, up, fp, int(p["max_iter"]), cost0=c0)
+    info.iterations += it
+    better = c2 < cc[poor] - 1e-12
+    sel = poor[better]
+    xc[sel], cc[sel], convc[sel] = x2[better], c2[better], conv2[better]
 
 
 def _clipped_closed_form(cands: list[F64], idx: npt.NDArray[np.intp], pb: Problem) -> F64:

@@ -89,12 +89,26 @@ def summary(
     dict
         ``frames``, ``missing_frames``, ``at_limit_fraction``, ``upper_arm_deg`` and
         ``forearm_deg`` (``median``, ``p95``), ``at_limit`` (the same two over the frames at a
-        limit), ``velocity_added_deg`` (``p95`` and ``max`` over all frames of the increase of the
-        larger of the two errors caused by the velocity limits). Empty sets give None.
+        limit), ``final_deg`` (``median``, ``p95``, ``max`` of the larger of the two errors of what
+        is played) and ``velocity_added_deg`` (``median``, ``p95`` and ``max`` over all frames of
+        the increase of the larger of the two errors caused by the velocity stage). Empty sets
+        give None.
     """
     eu, ef = errors
     n = int(eu.shape[0])
-    added = np.maximum(eu, ef) - np.maximum(*errors_position_only)
+    final = np.maximum(eu, ef)
+    added = final - np.maximum(*errors_position_only)
+
+    def three(e: F64) -> dict[str, float | None]:
+        if not n:
+            return {"median": None, "p95": None, "max": None}
+        med, p95 = np.percentile(e, [50.0, 95.0])
+        return {
+            "median": round(float(med), 4),
+            "p95": round(float(p95), 4),
+            "max": round(float(e.max()), 4),
+        }
+
     return {
         "frames": n,
         "missing_frames": int(n_missing),
@@ -102,8 +116,6 @@ def summary(
         "upper_arm_deg": _stats(eu),
         "forearm_deg": _stats(ef),
         "at_limit": {"upper_arm_deg": _stats(eu[limited]), "forearm_deg": _stats(ef[limited])},
-        "velocity_added_deg": {
-            "p95": round(float(np.percentile(added, 95)), 4) if n else None,
-            "max": round(float(added.max()), 4) if n else None,
-        },
+        "final_deg": three(final),
+        "velocity_added_deg": three(added),
     }

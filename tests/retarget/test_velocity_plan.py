@@ -1,0 +1,217 @@
+"""What the robot finally plays, against references built here with an independent oracle.
+
+The oracle (``limit_oracle.Oracle``: a dense grid of the four arm joints, then SLSQP, all through
+the URDF-checked forward kinematics) gives the per-frame best reachable pose and the best pose on
+each ElbowYaw half; a rate limiter written here (each joint's step clipped to its velocity limit,
+ElbowRoll to its coupled range at the new ElbowYaw) turns each into a reference trajectory.
+``retarget`` must play no worse than the better reference over the stretch where the best poses
+move faster than the robot can, and equal the best pose elsewhere.
+"""
+
+from __future__ import annotations
+
+import copy
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gesturedata.retarget import retarget
+from gesturedata.robots import get_robot
+
+sys.path.insert(0, str(Path(__file__).parent))
+from limit_oracle import Oracle
+from retarget_helpers import body_points_from_q, build_seq
+
+ARM = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
+
+
+def _rate_limit(q: np.ndarray, times: np.ndarray, model, names: tuple[str, ...]) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """A plain causal rate limiter (this test's own): (T, 4) rad -> (T, 4)."""
+    vmax = model.limits(list(names))[2]
+    y = q.copy()
+    for t in range(1, q.shape[0]):
+        step = vmax * (times[t] - times[t - 1])
+        y[t] = np.clip(q[t], y[t - 1] - step, y[t - 1] + step)
+        lo, hi = model.coupled_bounds(names[3], y[t, 2:3])
+        y[t, 3] = np.clip(
+            np.clip(q[t, 3], lo[0], hi[0]), y[t - 1, 3] - step[3], y[t - 1, 3] + step[3]
+        )
+    return y
+
+
+def _err(oracle: Oracle, q: np.ndarray, u: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """(T,) the larger of the upper-arm and forearm errors, degrees, by the oracle's FK."""
+    ru, rf = oracle.directions(q)
+    eu = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", ru, u), -1, 1)))
+    ef = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", rf, f), -1, 1)))
+    return np.maximum(eu, ef)
+
+
+def _half(oracle: Oracle, positive: bool) -> Oracle:
+    """The oracle restricted to ElbowYaw >= 0 (or <= 0)."""
+    o = copy.copy(oracle)
+    keep = oracle.grid_x[:, 2] >= 0 if positive else oracle.grid_x[:, 2] <= 0
+    o.grid_x, o.grid_u, o.grid_f = oracle.grid_x[keep], oracle.grid_u[keep], oracle.grid_f[keep]
+    o.lo, o.hi = oracle.lo.copy(), oracle.hi.copy()
+    if positive:
+        o.lo[2] = 0.0
+    else:
+        o.hi[2] = 0.0
+    return o
+
+
+def _arm_seq(u: np.ndarray, f: np.ndarray, times: np.ndarray):  # type: ignore[no-untyped-def]
+    """Body-frame keypoints: the left arm along (T, 3) ``u``, ``f``; the right arm hanging."""
+    n = u.shape[0]
+    ls = np.tile([0.0, 0.15, 0.0], (n, 1))
+    le = ls + 0.2 * u
+    rs = np.tile([0.0, -0.15, 0.0], (n, 1))
+    pts = {
+        "Neck": np.zeros((n, 3)),
+        "MidHip": np.tile([0.0, 0.0, -0.5], (n, 1)),
+        "LShoulder": ls,
+        "LElbow": le,
+        "LWrist": le + 0.2 * f,
+        "RShoulder": rs,
+        "RElbow": rs + np.array([0.0, 0.0, -0.2]),
+        "RWrist": rs + np.array([0.08, 0.0, -0.38]),
+    }
+    return build_seq(pts, times=times)
+
+
+def _flip(rate: float, hold_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Upper arm hanging, forearm bent 150 degrees pointing up and out, held for ``hold_s``, then
+    its azimuth sweeping through the point where the best pose flips ElbowYaw from +119.5 to
+    -119.5 degrees."""
+    n = round(1.6 * rate)
+    times = np.arange(n + round(hold_s * rate)) / rate
+    az = np.radians(np.concatenate([np.full(times.size - n, -50.0), np.linspace(-50.0, 30.0, n)]))
+    el = np.radians(30.0)
+    f = np.stack([np.sin(el) * np.sin(az), np.sin(el) * np.cos(az), np.full(az.size, np.cos(el))], 1)
+    u = np.tile([0.0, 0.0, -1.0], (az.size, 1))
+    return times, u, f
+
+
+def _solve_all(oracle: Oracle, u: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """The oracle on every frame (repeated directions solved once)."""
+    seen: dict[bytes, np.ndarray] = {}
+    out = []
+    for i in range(u.shape[0]):
+        key = u[i].tobytes() + f[i].tobytes()
+        if key not in seen:
+            seen[key] = oracle.solve(u[i], f[i])
+        out.append(seen[key])
+    return np.array(out)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("rate", "hold_s"), [(30.0, 0.0), (60.0, 0.0), (30.0, 4.0)])
+def test_a_branch_flip_plays_no_worse_than_both_references(rate: float, hold_s: float) -> None:
+    """Without a hold the arm may start on either branch (the recording's start is free); after
+    a 4 s hold on the + branch it must choose when to move (or not)."""
+    model = get_robot("pepper")
+    names = tuple(f"L{j}" for j in ARM)
+    times, u, f = _flip(rate, hold_s)
+    oracle = Oracle(model, "L")
+    best = _solve_all(oracle, u, f)
+    vmax = model.limits(list(names))[2]
+    jumps = np.abs(np.diff(best, axis=0)) > vmax * np.diff(times)[:, None] * (1 + 1e-9)
+    assert jumps.any(axis=1).sum() >= 1, "the constructed sweep must force a flip"
+    assert np.ptp(np.sign(best[:, 2])) == 2, "ElbowYaw changes sign"
+    refs = {"per-frame best": _rate_limit(best, times, model, names)}
+    for positive in (True, False):
+        o = _half(oracle, positive)
+        branch = _solve_all(o, u, f)
+        refs[f"EY {'>=' if positive else '<='} 0"] = _rate_limit(branch, times, model, names)
+    ref_sums = {k: float(_err(oracle, v, u, f).sum()) for k, v in refs.items()}
+    seq = _arm_seq(u, f, times)
+    cols = [list(model.unit_joints).index(n) for n in names]
+    played = retarget(seq).q[:, cols]
+    before = retarget(seq, velocity_plan=False).q[:, cols]
+    e_played = _err(oracle, played, u, f)
+    s_played, s_before = float(e_played.sum()), float(_err(oracle, before, u, f).sum())
+    print(f"{rate} Hz, hold {hold_s} s: played {s_played:.0f}, rate limiter alone {s_before:.0f}, "
+          f"refs {ref_sums}")  # fmt: skip
+    # within the velocity limits, and no worse than the better reference (0.3 deg per frame for
+    # the solver's and the oracle's own small differences)
+    steps = np.abs(np.diff(played, axis=0))
+    assert np.all(steps <= vmax * np.diff(times)[:, None] * (1 + 1e-6) + 1e-9)
+    assert s_played <= min(ref_sums.values()) + 0.3 * len(times)
+    sweep = times >= hold_s - 1e-9  # the rate limiter alone loses most there
+    e_before = _err(oracle, before, u, f)
+    print("over the sweep:", float(e_played[sweep].sum()), float(e_before[sweep].sum()))
+    assert e_played[sweep].sum() < 0.8 * e_before[sweep].sum()
+
+
+@pytest.mark.parametrize("rate", [30.0, 60.0])
+def test_a_performer_faster_than_the_robot_is_tracked_without_lag(rate: float) -> None:
+    """ShoulderPitch swings at twice its velocity limit (every pose reachable, so the per-frame
+    best is the pose itself, error 0): played error no worse than the rate limiter's, and its
+    worst moment clearly better (the zero-lag tracker does not trail behind)."""
+    model = get_robot("pepper")
+    names = tuple(f"L{j}" for j in ARM)
+    vmax = model.limits(list(names))[2]
+    times = np.arange(int(3 * rate)) / rate
+    w = 2 * np.pi * 1.5
+    amp = 2.0 * vmax[0] / w  # peak speed twice the limit
+    q = np.zeros((times.size, 14))
+    j = list(model.unit_joints)
+    q[:, j.index("LShoulderPitch")] = 0.3 + amp * np.sin(w * times)
+    q[:, j.index("LShoulderRoll")] = 0.3
+    q[:, j.index("LElbowYaw")] = -0.8
+    q[:, j.index("LElbowRoll")] = -0.9
+    q[:, j.index("RShoulderPitch")] = 1.4
+    q[:, j.index("RShoulderRoll")] = -0.2
+    q[:, j.index("RElbowRoll")] = 0.4
+    assert amp < 1.6  # within ShoulderPitch's range
+    seq = build_seq(body_points_from_q(model, q), times=times)
+    cols = [j.index(n) for n in names]
+    truth = q[:, cols]
+    oracle = Oracle(model, "L", n_grid=(3, 3, 3, 3))  # its FK only
+    u, f = oracle.directions(truth)
+    played = retarget(seq).q[:, cols]
+    ref = _rate_limit(truth, times, model, names)
+    e_played, e_ref = _err(oracle, played, u, f), _err(oracle, ref, u, f)
+    print(f"{rate} Hz: played sum {e_played.sum():.0f} max {e_played.max():.1f}; "
+          f"rate limiter sum {e_ref.sum():.0f} max {e_ref.max():.1f}")  # fmt: skip
+    assert e_ref.max() > 5.0, "the swing must be too fast for the robot"
+    assert e_played.sum() <= e_ref.sum() * 1.01 + 1e-6
+    assert e_played.max() <= 0.75 * e_ref.max()
+
+
+def _folded(n: int, side: str, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Upper arm hanging straight down, forearm up and out: bends 90-178 degrees."""
+    rng = np.random.default_rng(seed)
+    u = np.tile([0.0, 0.0, -1.0], (n, 1))
+    bend = np.radians(rng.uniform(90, 178, n))
+    az = rng.uniform(-np.pi / 2, np.pi / 2, n)
+    el = np.pi - bend
+    sgn = 1.0 if side == "L" else -1.0
+    f = np.stack([np.sin(el) * np.sin(az), sgn * np.sin(el) * np.cos(az), np.cos(el)], 1)
+    return u, f, bend
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("robot", "side"), [("pepper", "L"), ("pepper", "R"), ("nao", "L")])
+def test_folded_arms_find_the_best_branch(robot: str, side: str) -> None:
+    """Within 0.5 degrees of the oracle in the solver's own objective (the weighted squared
+    chords, as an equivalent angle): two poses of a folded arm can tie in it while their larger
+    segment errors differ."""
+    from gesturedata.retarget.limit_aware import solve_arm
+
+    model = get_robot(robot)
+    u, f, _ = _folded(150, side)
+    q, _ = solve_arm(u, f, model, side)
+    oracle = Oracle(model, side)
+    qo = np.array([oracle.solve(u[i], f[i], starts=4) for i in range(u.shape[0])])
+
+    def equiv_deg(qq: np.ndarray) -> np.ndarray:
+        ru, rf = oracle.directions(qq)
+        cost = np.sum((ru - u) ** 2, 1) + np.sum((rf - f) ** 2, 1)
+        return np.degrees(2 * np.arcsin(np.sqrt(np.clip(cost, 0, 8) / 8)))
+
+    gap = equiv_deg(q) - equiv_deg(qo)
+    print(robot, side, "gap max", gap.max(), "p95", np.percentile(gap, 95))
+    assert gap.max() <= 0.5

@@ -32,6 +32,7 @@ import numpy.typing as npt
 
 __all__ = [
     "DEFAULT_RATE_HZ",
+    "MAX_RATE_HZ",
     "CameraInfo",
     "DepthStream",
     "JointTrajectory",
@@ -42,6 +43,7 @@ __all__ = [
     "Space",
     "TimeSource",
     "UnitSet",
+    "rate_hz_problem",
 ]
 
 F32 = npt.NDArray[np.float32]
@@ -53,6 +55,30 @@ DEFAULT_RATE_HZ: float = 15.0
 """The one default output frame rate of the toolkit, Hz: robot poses per second of a retargeted
 trajectory and of a dataset's units (4 poses at 15 Hz are a 0.27 s unit, as in Zabala et al.
 (2022)). Every function and CLI option with a default rate takes this constant."""
+
+MAX_RATE_HZ: float = 1000.0
+"""The highest rate (frames per second, Hz) any rate option or parameter accepts: 1 kHz is above
+every capture device and robot controller the toolkit reads or drives; a larger value is a typo
+(``--fps 5000`` turned 3,595 frames into 11)."""
+
+
+def rate_hz_problem(value: Any) -> str | None:
+    """Why ``value`` is no rate (a finite number of Hz with ``0 < x <= MAX_RATE_HZ``), else None.
+
+    The one rule of every rate option (``--rate``, ``--fps``) and parameter (``rate_hz``,
+    ``fps``, report.toml's ``data.rate_hz`` and ``data.fps``). The reason reads after the value:
+    ``f"--fps {value} {why}"`` gives "--fps 5000 is outside 0 < x <= 1000 Hz (frames per
+    second)".
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return "is not a number of Hz"
+    x = float(value)
+    if not np.isfinite(x):
+        return f"is not a finite number of Hz (0 < x <= {MAX_RATE_HZ:g})"
+    if not 0.0 < x <= MAX_RATE_HZ:
+        return f"is outside 0 < x <= {MAX_RATE_HZ:g} Hz (frames per second)"
+    return None
+
 
 Space = Literal["pixel", "normalized", "metric"]
 """Coordinate space of keypoints: image pixels, image coordinates in [0, 1], or metres."""

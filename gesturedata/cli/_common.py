@@ -20,14 +20,19 @@ import numpy as np
 
 from gesturedata.errors import OutputExistsError
 from gesturedata.robots import KNOWN_ROBOTS
-from gesturedata.types import DEFAULT_RATE_HZ
+from gesturedata.types import DEFAULT_RATE_HZ, MAX_RATE_HZ, rate_hz_problem
 
 __all__ = [
     "DEFAULT_METHOD",
     "DEFAULT_RATE_HZ",
+    "MAX_RATE_HZ",
     "METHODS",
+    "RATE_HZ",
     "FiniteFloatRange",
+    "RateHz",
     "emit_json",
+    "executor_options",
+    "executor_options_for",
     "force_option",
     "fps_option",
     "json_default",
@@ -40,6 +45,7 @@ __all__ = [
     "rate_option",
     "refuse_existing",
     "robot_option",
+    "round_for_json",
 ]
 
 T = TypeVar("T")
@@ -69,6 +75,42 @@ class FiniteFloatRange(click.FloatRange):
         return out
 
 
+class RateHz(click.FloatRange):
+    """A rate in Hz (frames per second): finite, ``0 < x <= MAX_RATE_HZ``; the one type of every
+    rate option (``--rate``, ``--fps``) of every verb. Anything else is a usage error (exit 2)
+    naming the option and the value: ``Invalid value for '--fps': 5000 is outside 0 < x <= 1000
+    Hz (frames per second).``"""
+
+    name = "rate"
+
+    def __init__(self) -> None:
+        super().__init__(min=0.0, min_open=True, max=MAX_RATE_HZ)
+
+    def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
+        return "HZ"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if value is None:
+            return None
+        x = value
+        if isinstance(value, str):
+            try:
+                x = float(value.strip())
+            except ValueError:
+                x = value
+        why = rate_hz_problem(x)
+        if why is not None:
+            self.fail(f"{value} {why}.", param, ctx)
+        return float(x)
+
+    def __repr__(self) -> str:
+        return f"RateHz(0 < x <= {MAX_RATE_HZ:g})"
+
+
+RATE_HZ = RateHz()
+"""The shared :class:`RateHz` instance: ``click.option("--fps", type=RATE_HZ)``."""
+
+
 def robot_option(
     *, default: str | None = "pepper", help: str = "Robot to retarget onto."
 ) -> Callable[[F], F]:
@@ -85,11 +127,11 @@ def robot_option(
 def rate_option(
     *, default: float | None = DEFAULT_RATE_HZ, help: str = "Output frame rate, Hz."
 ) -> Callable[[F], F]:
-    """``--rate`` (stored as ``rate_hz``): a positive number of Hz, at most 1 kHz."""
+    """``--rate`` (stored as ``rate_hz``): a rate of :data:`RATE_HZ` (finite, 0 < x <= 1 kHz)."""
     return click.option(
         "--rate",
         "rate_hz",
-        type=FiniteFloatRange(min=0, min_open=True, max=1000.0),
+        type=RATE_HZ,
         default=default,
         show_default=default is not None,
         help=help,
@@ -99,10 +141,8 @@ def rate_option(
 def fps_option(
     *, help: str = "Frame rate of files without timestamps (OpenPose JSON folders), Hz."
 ) -> Callable[[F], F]:
-    """``--fps``: a positive, finite number of Hz, at most 1 kHz; no default (the data's)."""
-    return click.option(
-        "--fps", type=FiniteFloatRange(min=0, min_open=True, max=1000.0), default=None, help=help
-    )
+    """``--fps``: a rate of :data:`RATE_HZ` (finite, 0 < x <= 1 kHz); no default (the data's)."""
+    return click.option("--fps", type=RATE_HZ, default=None, help=help)
 
 
 def method_option(*, default: str | None = DEFAULT_METHOD) -> Callable[[F], F]:
@@ -144,9 +184,46 @@ def json_default(obj: Any) -> Any:
 
 
 def emit_json(doc: Any) -> None:
-    """Print ``doc`` as one JSON document on stdout (NaN written as null)."""
-    text = json.dumps(nan_to_none(doc), default=json_default, indent=2, allow_nan=False)
+    """Print ``doc`` as one JSON document on stdout (NaN written as null; rates and times
+    rounded to what they mean, :func:`round_for_json`)."""
+    text = json.dumps(
+        nan_to_none(round_for_json(doc)), default=json_default, indent=2, allow_nan=False
+    )
     click.echo(text)
+
+
+RATE_DIGITS = 9
+"""Decimals of a rate in printed JSON (1e-9 Hz): ``15.000000000000053`` is 15."""
+TIME_DIGITS = 6
+"""Decimals of a time in printed JSON (1 µs): ``2.6000000000000005`` is 2.6."""
+
+_NOT_TIMES = ("_rad_s", "_m_s", "_deg_s", "_per_s")
+
+
+def _digits(key: str) -> int | None:
+    """Decimals to keep of a float under ``key``: rates (``fps``, ``rate``, ``*_hz``, ``*_per_s``,
+    ``*_per_second``) to :data:`RATE_DIGITS`, times in seconds (``*_s``, ``seconds``; not speeds
+    such as ``*_rad_s``) to :data:`TIME_DIGITS`, others kept."""
+    k = key.lower()
+    if k in ("fps", "rate", "hz") or k.endswith(("_hz", "_fps", "_per_s", "_per_second")):
+        return RATE_DIGITS
+    if k == "seconds" or (k.endswith("_s") and not k.endswith(_NOT_TIMES)):
+        return TIME_DIGITS
+    return None
+
+
+def round_for_json(obj: Any, _digits_now: int | None = None) -> Any:
+    """``obj`` with the floats of rate and time fields rounded to what they mean, recursively:
+    a float (or a list of them) under a rate key to 1e-9, under a time key to 1 µs (see
+    :func:`_digits`); other values as they are. For the JSON the CLI prints, where
+    ``15.000000000000004`` Hz is 15 Hz and a key time of ``48.800000000000004`` s is 48.8 s."""
+    if isinstance(obj, dict):  # a key of its own decides, else the enclosing one's (timings_s)
+        return {k: round_for_json(v, _digits(str(k)) or _digits_now) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [round_for_json(v, _digits_now) for v in obj]
+    if _digits_now is not None and isinstance(obj, (float, np.floating)) and np.isfinite(obj):
+        return round(float(obj), _digits_now)
+    return obj
 
 
 def nan_to_none(obj: Any) -> Any:
@@ -189,24 +266,34 @@ def progress(
     yield from progress_bar(iterable=items, desc=desc, total=total, disable=disable)
 
 
-def executor_options(fn: F) -> F:
+def executor_options_for(local: str) -> Callable[[F], F]:
     """``--executor local|ray`` and ``--ray-address``: where a stage's tasks run (parameters
-    ``executor`` and ``ray_address``); see :mod:`gesturedata.executors`."""
-    fn = click.option(
-        "--ray-address",
-        default=None,
-        metavar="ADDRESS|auto",
-        help="Ray cluster to attach to (default: $GESTUREDATA_RAY_ADDRESS, else a new local Ray).",
-    )(fn)
-    fn = click.option(
-        "--executor",
-        type=click.Choice(["local", "ray"]),
-        default="local",
-        show_default=True,
-        help="Where the tasks run: on this machine (convert: a process pool), or as Ray Core "
-        "tasks (extra gesturedata[ray]); the results are the same.",
-    )(fn)
-    return fn
+    ``executor`` and ``ray_address``; see :mod:`gesturedata.executors`), with ``local`` saying
+    in words where this verb's local tasks run (e.g. "in this process")."""
+
+    def decorate(fn: F) -> F:
+        fn = click.option(
+            "--ray-address",
+            default=None,
+            metavar="ADDRESS|auto",
+            help="Ray cluster to attach to (default: $GESTUREDATA_RAY_ADDRESS, else a new "
+            "local Ray).",
+        )(fn)
+        fn = click.option(
+            "--executor",
+            type=click.Choice(["local", "ray"]),
+            default="local",
+            show_default=True,
+            help=f"Where the tasks run: local ({local}) or ray (Ray Core tasks, extra "
+            "gesturedata[ray]); the results are the same.",
+        )(fn)
+        return fn
+
+    return decorate
+
+
+executor_options = executor_options_for("on this machine")
+""":func:`executor_options_for` with a verb-neutral wording of ``local``."""
 
 
 def map_function(executor: str, ray_address: str | None) -> tuple[Callable[..., Any], Any]:

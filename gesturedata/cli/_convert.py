@@ -12,7 +12,8 @@ import click
 from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
 from gesturedata.cli._common import (
     emit_json,
-    executor_options,
+    executor_options_for,
+    fps_option,
     json_option,
     progress_bar,
     quiet_option,
@@ -75,13 +76,14 @@ def read_list(path: Path) -> list[Path]:
     show_default=True,
     help="Frames between the starts of consecutive units.",
 )
-@click.option(
-    "--fps",
-    type=click.FloatRange(min=0, min_open=True),
-    default=None,
-    help="Frame rate of files without timestamps (OpenPose JSON folders), Hz.",
-)
+@fps_option()
 @click.option("--mirror", is_flag=True, help="Swap left and right (the robot mirrors the person).")
+@click.option(
+    "--include-robot",
+    is_flag=True,
+    help="Keep robot /joint_states recordings among human keypoint recordings (default: left "
+    "out with a note, so that a recorded robot is no speaker of a human dataset).",
+)
 @click.option(
     "--speaker",
     "speakers",
@@ -100,7 +102,7 @@ def read_list(path: Path) -> list[Path]:
     help="Local worker processes (default: one per file, at most the CPU count); with "
     "--executor ray, the CPUs of a new local Ray instance.",
 )
-@executor_options
+@executor_options_for("a pool of worker processes, --jobs")
 @click.option(
     "--moving-only", is_flag=True, help="Keep only moving stretches (needs gesture segmentation)."
 )
@@ -119,6 +121,7 @@ def command(
     stride: int,
     fps: float | None,
     mirror: bool,
+    include_robot: bool,
     speakers: tuple[str, ...],
     force: bool,
     strict: bool,
@@ -138,7 +141,9 @@ def command(
     CSV, robot /joint_states recordings, Choregraphe animations, BVH files or folders of them)
     into one dataset folder of units of movement, one task per file (locally, or on Ray with
     --executor ray). Warnings are summarised per file and in a table at the end (all of them in
-    the manifest and with -v). Exit code 1 when any file failed (the others are converted)."""
+    the manifest and with -v). Robot /joint_states recordings among human keypoint recordings
+    are left out with a note unless --include-robot. Exit code 1 when any file failed (the
+    others are converted)."""
     from gesturedata.dataset.conversion import FileReport, convert
     from gesturedata.executors import get_executor
 
@@ -191,6 +196,7 @@ def command(
             executor=ex,
             on_file=report,
             cli_wording=True,
+            include_robot=include_robot,
         )
     finally:
         bar.close()

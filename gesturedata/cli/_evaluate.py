@@ -13,7 +13,7 @@ import click
 
 from gesturedata.cli._common import (
     emit_json,
-    executor_options,
+    executor_options_for,
     force_option,
     json_default,
     json_option,
@@ -21,6 +21,7 @@ from gesturedata.cli._common import (
     nan_to_none,
     quiet_option,
     refuse_existing,
+    round_for_json,
 )
 from gesturedata.errors import GestureDataError
 
@@ -54,7 +55,8 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     "real_path",
     required=True,
     type=click.Path(path_type=Path),
-    help="Dataset of real (human, retargeted) motion; split into train and test.",
+    help="Dataset of real (human, retargeted) motion; split into train and test (with --split "
+    "none: all of it is the test part).",
 )
 @click.option(
     "--system",
@@ -75,12 +77,13 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
 @click.option(
     "--split",
     "split_method",
-    type=click.Choice(["auto", "leave-one-speaker-out", "by-speaker", "by-time"]),
+    type=click.Choice(["auto", "leave-one-speaker-out", "by-speaker", "by-time", "none"]),
     default="auto",
     show_default=True,
     help="Held-out split: leave-one-speaker-out (one fold per speaker; what auto does with >= 3 "
-    "speakers), by-speaker (one split) or by-time. With folds, put {test_speaker} in a --system "
-    "or --write-train-part path to name each fold's own dataset.",
+    "speakers), by-speaker (one split), by-time, or none (all of --real is the test part, for "
+    "systems trained elsewhere: no human row, no memorisation check). With folds, put "
+    "{test_speaker} in a --system or --write-train-part path to name each fold's own dataset.",
 )
 @click.option(
     "--split-fraction",
@@ -160,8 +163,9 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     type=click.Choice(["full", "diag", "tied", "spherical"]),
     default="full",
     show_default=True,
+    help="Covariance of the GMM-posterior space's mixture components.",
 )
-@executor_options
+@executor_options_for("in this process")
 @force_option
 @json_option
 @quiet_option
@@ -174,7 +178,8 @@ def command(
     quiet: bool,
 ) -> None:  # fmt: skip
     """Score each system against the held-out human test part (Tables 1 and 2, the sanity
-    battery with --sanity, the pairwise table and the memorisation check)."""
+    battery with --sanity, the pairwise table and the memorisation check). A warning says when a
+    generated system was trained on recordings of the test part (the manifests' hashes)."""
     from gesturedata._files import atomic_file
     from gesturedata.cli._common import progress
     from gesturedata.dataset import read_dataset
@@ -186,6 +191,7 @@ def command(
         evaluate_systems,
         load_reference_trajectories,
         make_folds,
+        overlap_warning,
         system_from_dataset,
         write_part,
     )
@@ -219,6 +225,11 @@ def command(
             f"--reference {reference!r} does not exist; pass 'builtin', a folder of animations "
             "or a dataset folder",
             path=reference,
+        )
+    if split_method == "none" and write_train_part is not None:
+        raise click.BadParameter(
+            "--split none has no train part to write (all of --real is the test part)",
+            param_hint="--write-train-part",
         )
     real = read_dataset(real_path)
     folds = make_folds(real, SplitSpec(split_method, split_fraction, tuple(test_speakers), seed))
@@ -264,6 +275,7 @@ def command(
                     err=True,
                 )
     evaluated = []
+    overlaps: list[str] = []
     map_fn, ex = map_function(executor, ray_address)
     try:
         for split in folds:
@@ -276,13 +288,18 @@ def command(
                     unit_length=real.units.unit_length,
                     stride=int(real.manifest.get("stride", real.units.unit_length)),
                 )
-            systems = {"human": continuous_system("human", "human train part", split.train,
-                                                  split.train_units)}  # fmt: skip
+            systems = {}
+            if split.train_units.n_units:  # split none: no train part, no human row
+                systems["human"] = continuous_system("human", "human train part", split.train,
+                                                     split.train_units)  # fmt: skip
             for name, path in specs.items():
                 fold_path = Path(str(path).replace(FOLD_KEY, held))
-                systems[name] = system_from_dataset(
-                    name, name, read_dataset(fold_path), transition=transition
-                )
+                data = read_dataset(fold_path)
+                why = overlap_warning(name, data.manifest, split)
+                if why is not None and why not in overlaps:
+                    overlaps.append(why)
+                    click.echo(f"warning: {why}", err=True)
+                systems[name] = system_from_dataset(name, name, data, transition=transition)
             result = evaluate_systems(
                 split,
                 systems,
@@ -297,8 +314,12 @@ def command(
         if ex is not None:
             ex.close()
     doc = cross_validated_document(evaluated, default_space=default_space, alpha=protocol.alpha)
+    if overlaps:
+        doc["warnings"] = overlaps
     with atomic_file(output) as tmp:
-        text = json.dumps(nan_to_none(doc), indent=2, default=json_default, allow_nan=False)
+        text = json.dumps(
+            nan_to_none(round_for_json(doc)), indent=2, default=json_default, allow_nan=False
+        )
         tmp.write_text(text + "\n", encoding="utf-8")
     tables = {}
     for name, fn in (("table1", table1_rows), ("table2", table2_rows), ("sanity", sanity_rows),

@@ -11,7 +11,7 @@ import click
 
 from gesturedata.cli._common import (
     emit_json,
-    executor_options,
+    executor_options_for,
     json_option,
     map_function,
     progress_bar,
@@ -60,7 +60,7 @@ def bar_factory(quiet: bool) -> Callable[[str, int], Callable[[int, int], None] 
     help="Output folder.",
 )
 @click.option("--no-audits", is_flag=True, help="Skip the rerun audits.")
-@executor_options
+@executor_options_for("several folds at once in worker processes")
 @json_option
 @quiet_option
 def command(

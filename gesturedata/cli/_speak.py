@@ -20,7 +20,11 @@ __all__ = ["command"]
 
 @click.command("speak")
 @click.argument("text", required=False)
-@click.option("--text-file", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option(
+    "--text-file",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="Read the text from this UTF-8 file instead of the TEXT argument.",
+)
 @click.option(
     "--textgrid",
     type=click.Path(exists=True, dir_okay=False, path_type=Path),
@@ -46,7 +50,14 @@ __all__ = ["command"]
     is_flag=True,
     help="Draw gesture types with eq. 2's probabilities (seeded) instead of the most likely.",
 )
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Seed of every random choice (the gesture types drawn with --sample, the motion's "
+    "variation); the same seed gives the same file.",
+)
 @click.option(
     "--tagger",
     type=click.Choice(TAGGERS),

@@ -50,6 +50,8 @@ def _parse_p_values(text: str) -> dict[str, float]:
     type=click.Choice(["bonferroni", "holm"]),
     default="bonferroni",
     show_default=True,
+    help="Multiple-comparison correction over the items: bonferroni (alpha / m for every "
+    "item) or holm (step-down, as powerful or more).",
 )
 @click.option(
     "--item-column",
@@ -64,7 +66,13 @@ def _parse_p_values(text: str) -> dict[str, float]:
     help="Wide-form column pattern.",
 )
 @click.option(
-    "--form", type=click.Choice(["auto", "long", "wide"]), default="auto", show_default=True
+    "--form",
+    type=click.Choice(["auto", "long", "wide"]),
+    default="auto",
+    show_default=True,
+    help="CSV layout: long (one rating a row: participant, system, item, rating columns), wide "
+    "(one participant a row, a column per item and system, see --pattern) or auto (long when "
+    "the header has system, item and rating columns).",
 )
 @click.option(
     "--zero-method",

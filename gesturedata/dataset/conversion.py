@@ -6,8 +6,10 @@ recordings, Choregraphe animations (``.qianim``, ``.xar``, ``.py``) and robot ``
 recordings taken as they are (no retargeting). Results come back in input order and are
 streamed into the dataset folder one recording at a time (:mod:`gesturedata.dataset._stream`),
 so this process holds one recording's arrays at a time and the bytes do not depend on the
-executor or on scheduling. A file that fails is reported with its reason; converting nothing is
-an error listing every file's reason. The folder appears atomically, and never replaces one that
+executor or on scheduling. Robot ``/joint_states`` recordings among human keypoint recordings
+are left out, with a note, unless ``include_robot`` (:mod:`gesturedata.dataset._robot_hold`).
+A file that fails is reported with its reason; converting nothing is an error listing every
+file's reason. The folder appears atomically, and never replaces one that
 another process wrote meanwhile unless ``force``.
 """
 
@@ -32,6 +34,7 @@ from gesturedata.dataset._convert_one import (
     recording_names,
 )
 from gesturedata.dataset._inputs import expand_inputs
+from gesturedata.dataset._robot_hold import RobotHold, robot_note
 from gesturedata.dataset._stream import DatasetStream, streaming_dataset
 from gesturedata.dataset.folder import DatasetRecording
 from gesturedata.dataset.units import unit_starts
@@ -216,6 +219,7 @@ def convert(
     on_file: Callable[[FileReport], None] | None = None,
     cli_wording: bool = False,
     read_options: dict[str, Any] | None = None,
+    include_robot: bool = False,
 ) -> ConvertSummary:
     """Convert recordings into one dataset folder of units of movement.
 
@@ -259,6 +263,12 @@ def convert(
     read_options
         Further :func:`gesturedata.ingest.read` options (BVH ``units``, ``up``, ``mapping``,
         ``keep_tpose``).
+    include_robot
+        Keep robot ``/joint_states`` recordings in a dataset that also holds human keypoint
+        recordings. Without it they are left out of such a mixed conversion (each noted in
+        ``skipped`` and the manifest's ``skipped``): a recorded robot is no speaker of a human
+        dataset (``convert recordings/*`` of the demo would otherwise train and score on it as a
+        fourth person). A conversion without keypoint recordings keeps them.
 
     Returns
     -------
@@ -273,6 +283,7 @@ def convert(
     GestureDataError
         When the output appeared while converting (another process wrote it) without ``force``.
     """
+    _check_rates(rate_hz, fps)
     if speakers is not None and len(speakers) != len(paths):
         raise DatasetError(
             f"{len(speakers)} speaker labels for {len(paths)} inputs; give one per input",
@@ -323,6 +334,7 @@ def convert(
         "fps": fps,
         "mirror": bool(mirror),
         "moving_only": bool(moving_only),
+        "include_robot": bool(include_robot),
         **pipeline_defaults(),
         "inputs": [str(f) for f in files],
     }
@@ -335,6 +347,8 @@ def convert(
     warns: list[dict[str, str]] = []
     info: list[dict[str, Any]] = []
     walls: list[float] = []
+    robot_out: list[tuple[str, str]] = []
+    hold = RobotHold(include_robot)
     dropped = 0
     cpu_s = write_s = 0.0
     try:
@@ -356,9 +370,12 @@ def convert(
                     if not out_.error.user_error and out_.error.traceback:
                         tracebacks.append((str(f), out_.error.traceback))
                 else:
-                    t0 = time.perf_counter()
-                    dropped += _add(ds, out_, names[i], tasks[i][3], f, info)
-                    write_s += time.perf_counter() - t0
+                    ready, left_out = hold.offer(i, out_)
+                    robot_out.extend((str(files[j]), robot_note()) for j in left_out)
+                    for j, o in ready:
+                        t0 = time.perf_counter()
+                        dropped += _add(ds, o, names[j], tasks[j][3], files[j], info)
+                        write_s += time.perf_counter() - t0
                 if on_file is not None:
                     pairs = tuple((w.kind, w.message) for w in out_.warnings)
                     on_file(FileReport(str(f), out_.error is None, reason, pairs))
@@ -368,11 +385,19 @@ def convert(
                     raise DatasetError(
                         f"{f}: {reason} (--strict stops at the first failure)", path=f
                     )
+            for j, o in hold.release():  # no human recording came: the robot ones stay
+                t0 = time.perf_counter()
+                dropped += _add(ds, o, names[j], tasks[j][3], files[j], info)
+                write_s += time.perf_counter() - t0
             if not info:
                 lines = "\n".join(f"  {p}: {r}" for p, r in [*failures, *skipped])
                 raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
             t0 = time.perf_counter()
-            ds.finish(params, {"warnings": warns})
+            all_skipped = [*skipped, *given.notes, *robot_out]
+            ds.finish(
+                params,
+                {"warnings": warns, "skipped": [{"path": p, "reason": r} for p, r in all_skipped]},
+            )
             write_s += time.perf_counter() - t0
             clipped = dict(ds.clipped)
     finally:
@@ -389,7 +414,7 @@ def convert(
         clipped_frames=clipped,
         failures=tuple(failures),
         recordings=tuple(info),
-        skipped=(*skipped, *given.notes),
+        skipped=(*skipped, *given.notes, *robot_out),
         cpu_s=cpu_s,
         jobs=ex.workers,
         warnings=tuple(warns),
@@ -398,6 +423,17 @@ def convert(
         tracebacks=tuple(tracebacks),
         write_s=write_s,
     )
+
+
+def _check_rates(rate_hz: Any, fps: Any) -> None:
+    """The one rate rule (:func:`gesturedata.types.rate_hz_problem`) for ``rate_hz`` and
+    ``fps``."""
+    from gesturedata.types import rate_hz_problem
+
+    for key, value in (("rate_hz", rate_hz), ("fps", fps)):
+        why = None if value is None and key == "fps" else rate_hz_problem(value)
+        if why is not None:
+            raise DatasetError(f"{key} {value!r} {why}", field=key, value=value)
 
 
 def _add(

@@ -1,12 +1,14 @@
 """Evaluation protocol: held-out split, one playback, feature spaces, sanity battery, uncertainty.
 
 Used by ``gesturedata evaluate`` and ``gesturedata report``. The human data are split
-(:func:`make_folds`: one fold per speaker, or one split by speaker or by time); in every fold the
+(:func:`make_folds`: one fold per speaker, or one split by speaker or by time, or none: the whole
+dataset is the test part, for systems trained elsewhere); in every fold the
 generators train on the train part and every system — generators, baselines, the
 ``human (units shuffled)`` control and the human train part as the real-data row — is scored
 against the human test part at one matched sample size (:func:`evaluate_systems`); the folds are
-pooled with the speaker as the unit (:func:`pool_folds`). See docs/metrics.md for why each choice
-was made.
+pooled with the speaker as the unit (:func:`pool_folds`). :func:`overlap_warning` says when a
+generated system was trained on recordings of the test part (from the manifests' hashes). See
+docs/metrics.md for why each choice was made.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 from gesturedata.evaluation.evaluate import EvaluationResult, Protocol, evaluate_systems
 from gesturedata.evaluation.folds import cross_validated_document, kendall_tau_b, pool_folds
 from gesturedata.evaluation.motion import SystemMotion, run_motion_task
+from gesturedata.evaluation.provenance import overlap_warning
 from gesturedata.evaluation.reference import (
     concat_trajectories,
     load_reference_trajectories,
@@ -46,6 +49,7 @@ __all__ = [
     "load_reference_units",
     "make_folds",
     "make_space",
+    "overlap_warning",
     "played_system",
     "pool_folds",
     "random_units",

@@ -475,7 +475,12 @@ def evaluate_systems(
     early, late = holdout_units(split, length)
     calibration = nearest_distances(late, early) if early.size and late.size else np.zeros(0)
     for n in ok:
-        if systems[n].played or n != "human":
+        if not train_flat.shape[0]:
+            results[n]["memorisation"] = {
+                "flagged": False,
+                "statement": "not checked: no train part (split none; trained elsewhere)",
+            }
+        elif systems[n].played or n != "human":
             u = systems[n].units.reshape(systems[n].units.shape[0], -1)
             results[n]["memorisation"] = memorisation(u, train_flat, calibration)
         else:

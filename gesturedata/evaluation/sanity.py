@@ -186,7 +186,10 @@ def judge_battery(
     floor, floor_ci95
         FGD of the two halves of the human test part, and its 95 % (block-bootstrap) interval.
     human_train
-        FGD of the human train part (other people, as many items as half A) against half B.
+        FGD of the human train part (other people, as many items as half A) against half B;
+        NaN when there is no train part (split ``none``): the gross degradations are then
+        judged against the noise floor only (``worse_than_human_train`` all True, and
+        ``not_judged`` says why).
 
     Returns
     -------
@@ -199,7 +202,8 @@ def judge_battery(
     noise = [values[f"noise_{s:g}"] for s in NOISE_LEVELS]
     monotonic = all(a < b for a, b in itertools.pairwise(noise))
     above = {k: bool(values[k] > hi) for k in DEGRADATIONS}
-    worse = {k: bool(values[k] > human_train) for k in DEGRADATIONS}
+    compared = bool(np.isfinite(human_train))
+    worse = {k: bool(values[k] > human_train) or not compared for k in DEGRADATIONS}
     failed = [] if monotonic else ["the FGD does not rise monotonically with the noise level"]
     failed += [
         f"{k.replace('_', ' ')} ({values[k]:.4g}) scores closer to the test speaker than real "
@@ -226,4 +230,9 @@ def judge_battery(
         "subtle": list(SUBTLE),
         "failed": failed,
         "passed": not failed,
+        **(
+            {}
+            if compared
+            else {"not_judged": ["worse than other people: no train part (split none)"]}
+        ),
     }

@@ -312,9 +312,11 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
         rng = np.random.default_rng(task.sanity_seed)
         items_a = task.test[:half].reshape(half, *task.item_shape)
         counts_a = block_counts(blocks_a, nb, task.boot_seed + 4)
-        train_pick = np.random.default_rng(task.sanity_seed).permutation(task.train.shape[0])
-        f_train = _features(fitted, task.train[np.sort(train_pick[:half])], "train", name)
-        battery["human_train"] = frechet_terms(*_stats(f_train), *fb_stats).value
+        battery["human_train"] = float("nan")  # no train part (split none): not compared
+        if task.train.shape[0]:
+            pick = np.random.default_rng(task.sanity_seed).permutation(task.train.shape[0])
+            f_train = _features(fitted, task.train[np.sort(pick[:half])], "train", name)
+            battery["human_train"] = frechet_terms(*_stats(f_train), *fb_stats).value
         for kind in DEGRADATIONS:
             bad = degrade(
                 items_a, kind, lower=task.lower, upper=task.upper, rng=rng,

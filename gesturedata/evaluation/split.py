@@ -9,7 +9,10 @@ motion it could not have seen, from a person it never saw); ``by-time``
 holds out the last ``fraction`` (default 30 %) of every segment, contiguous, so that neighbouring
 frames — near copies of each other at 15 Hz — never fall on both sides (a random split of units
 would put the unit before and the unit after a test unit into training: the issue measured 0.0075
-for it against 0.036 for a split by time at equal size).
+for it against 0.036 for a split by time at equal size). ``none`` splits nothing: the whole
+dataset is the test part, for systems trained elsewhere (a user's own held-out test set); there
+is no train part, so no ``human`` row, no memorisation check and no comparison of the sanity
+battery with other people's motion.
 
 Units are cut inside each part separately, so no unit straddles the cut.
 """
@@ -30,6 +33,7 @@ __all__ = [
     "METHODS",
     "MIN_LOSO_SPEAKERS",
     "MIN_UNITS",
+    "NONE",
     "Split",
     "SplitSpec",
     "check_split",
@@ -38,7 +42,8 @@ __all__ = [
 ]
 
 LOSO: Final = "leave-one-speaker-out"
-METHODS: Final = ("auto", LOSO, "by-speaker", "by-time")
+NONE: Final = "none"
+METHODS: Final = ("auto", LOSO, "by-speaker", "by-time", NONE)
 #: Fewest speakers a leave-one-speaker-out split needs (each fold trains on two or more people).
 MIN_LOSO_SPEAKERS: Final = 3
 #: Fewest units each part needs (the FGD of a part needs a covariance estimate).
@@ -53,7 +58,8 @@ class SplitSpec:
     ----------
     method
         ``"auto"`` (leave-one-speaker-out with >= 3 speakers, else by-time),
-        ``"leave-one-speaker-out"``, ``"by-speaker"``, ``"by-time"``.
+        ``"leave-one-speaker-out"``, ``"by-speaker"``, ``"by-time"``, ``"none"`` (the whole
+        dataset is the test part: for systems trained elsewhere).
     fraction
         Test fraction: of every segment's frames (by-time), of the speakers (by-speaker, rounded,
         at least one).
@@ -90,7 +96,7 @@ class Split:
     Attributes
     ----------
     method
-        ``"by-speaker"`` or ``"by-time"`` (``auto`` resolved).
+        ``"by-speaker"``, ``"by-time"`` (``auto`` resolved) or ``"none"`` (an empty train part).
     train, test
         Recording name → trajectory of that part (frames of a part keep their segment ids).
     train_speakers, test_speakers
@@ -98,7 +104,11 @@ class Split:
     train_units, test_units
         Units cut inside each part.
     description
-        JSON-able: method, fraction, speakers per part, units and frames per part, seed.
+        JSON-able: method, fraction, speakers per part, units and frames per part, seed, and
+        ``dataset_manifest_sha256`` (the sha256 of the split dataset's ``manifest.json``).
+    source_sha256
+        Recording name → the sha256 of its source file (the dataset manifest's), so that a
+        part written as a dataset (:func:`write_part`) still names what it came from.
     """
 
     method: str
@@ -109,6 +119,7 @@ class Split:
     train_units: UnitSet
     test_units: UnitSet
     description: dict[str, Any] = field(default_factory=dict)
+    source_sha256: dict[str, str] = field(default_factory=dict)
 
 
 def _subset(traj: JointTrajectory, keep: np.ndarray) -> JointTrajectory:
@@ -191,7 +202,17 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
     train: dict[str, JointTrajectory] = {}
     test: dict[str, JointTrajectory] = {}
     held: list[str] = []
-    if method == "by-speaker":
+    if method == NONE:
+        if spec.test_speakers:
+            raise MetricsError(
+                f"split.test_speakers {list(spec.test_speakers)} choose who to hold out, while "
+                "split none holds out everything (the whole dataset is the test part); leave "
+                "test_speakers out, or use by-speaker",
+                field="split.test_speakers",
+                value=list(spec.test_speakers),
+            )
+        test = dict(trajs)
+    elif method == "by-speaker":
         if len(speakers) < 2:
             raise MetricsError(
                 f"a by-speaker split needs at least 2 speakers; {dataset.path} has "
@@ -233,7 +254,7 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
     desc: dict[str, Any] = {
         "method": method,
         "requested": spec.method,
-        "fraction": spec.fraction,
+        "fraction": None if method == NONE else spec.fraction,
         "seed": spec.seed,
         "speakers": speakers,
         "train_speakers": sorted({speaker_of[n] for n, t in train.items() if t.n_frames}),
@@ -242,12 +263,19 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
         "test_units": test_units.n_units,
         "train_frames": int(sum(t.n_frames for t in train.values())),
         "test_frames": int(sum(t.n_frames for t in test.values())),
-        "why": (
-            "whole speakers held out: scored on people the generators never saw"
-            if method == "by-speaker"
-            else f"last {spec.fraction:.0%} of every segment held out, contiguous: "
-            "neighbouring frames never fall on both sides"
-        ),
+        "why": _why(method, spec.fraction),
+    }
+    manifest_file = Path(dataset.path) / "manifest.json"
+    if manifest_file.is_file():
+        from gesturedata._files import sha256_path
+
+        desc["dataset_manifest_sha256"] = sha256_path(manifest_file)
+    if method == NONE:
+        desc["dataset"] = str(dataset.path)
+    origin = {
+        str(src["name"]): str(src.get("origin_sha256") or src.get("sha256") or "")
+        for src in dataset.manifest.get("sources", [])
+        if "name" in src
     }
     split = Split(
         method,
@@ -258,9 +286,24 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
         train_units,
         test_units,
         desc,
+        origin,
     )
     check_split(split)
     return split
+
+
+def _why(method: str, fraction: float) -> str:
+    if method == NONE:
+        return (
+            "no split: the whole dataset is the test part, for systems trained elsewhere "
+            "(no train part: no human row, no memorisation check)"
+        )
+    if method == "by-speaker":
+        return "whole speakers held out: scored on people the generators never saw"
+    return (
+        f"last {fraction:.0%} of every segment held out, contiguous: neighbouring frames never "
+        "fall on both sides"
+    )
 
 
 def make_folds(dataset: Any, spec: SplitSpec | None = None) -> list[Split]:
@@ -341,7 +384,10 @@ def check_split(split: Split, *, min_units: int = MIN_UNITS) -> None:
                 field="split",
                 value=both,
             )
-    for part, units in (("train", split.train_units), ("test", split.test_units)):
+    parts = [("test", split.test_units)]
+    if split.method != NONE:
+        parts.insert(0, ("train", split.train_units))
+    for part, units in parts:
         if units.n_units < min_units:
             raise MetricsError(
                 f"the {split.method} split leaves {units.n_units} units in the {part} part "
@@ -350,6 +396,8 @@ def check_split(split: Split, *, min_units: int = MIN_UNITS) -> None:
                 + (
                     "more speakers or --split by-time"
                     if split.method == "by-speaker"
+                    else "or more recordings"
+                    if split.method == NONE
                     else "or another split fraction (--split-fraction)"
                 ),
                 field="split",
@@ -358,15 +406,29 @@ def check_split(split: Split, *, min_units: int = MIN_UNITS) -> None:
 
 
 def write_part(split: Split, part: str, out: Path, *, unit_length: int, stride: int) -> Path:
-    """Write one part of the split as a dataset folder (what the generators train on)."""
+    """Write one part of the split as a dataset folder (what the generators train on).
+
+    Raises
+    ------
+    MetricsError
+        For the train part of a ``none`` split (there is none).
+    """
     from gesturedata.dataset import DatasetRecording, write_dataset
 
+    if part == "train" and split.method == NONE:
+        raise MetricsError(
+            "split none has no train part to write (the whole dataset is the test part); "
+            "use another split to write one",
+            field="split.method",
+            value=split.method,
+        )
     trajs = split.train if part == "train" else split.test
     speakers = split.train_speakers if part == "train" else split.test_speakers
     recs = [
         DatasetRecording(
             name=n, speaker=speakers[n], trajectory=t, keypoints=None,
-            source={"format": "split", "part": part, "method": split.method},
+            source={"format": "split", "part": part, "method": split.method,
+                    "origin_sha256": split.source_sha256.get(n, "")},
         )
         for n, t in trajs.items()
     ]  # fmt: skip

@@ -1,9 +1,12 @@
 """Train a registered generator on a dataset folder, and generate a dataset from a trained model.
 
 A model folder holds ``model.json`` (format version, generator name and its package version,
-parameters, seed, the training dataset's path and manifest sha256, joints, robot, rate, unit
-length, the training log), ``generator/`` (the generator's own arrays and JSON) and, when the
-training log has per-epoch curves, ``loss.png``.
+parameters, seed, the training dataset — its path, manifest sha256, the sha256 of each of its
+source recordings and, for a part of a split, the split —, joints, robot, rate, unit length, the
+training log), ``generator/`` (the generator's own arrays and JSON) and, when the training log
+has per-epoch curves, ``loss.png``. A generated dataset repeats what its model was trained on
+(``params.generate.trained_on``), so that ``evaluate`` can tell when a system's training data
+overlaps the test part from the manifests alone.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from gesturedata.generators.playback import units_to_trajectory
 from gesturedata.generators.registry import available_generators, load_generator
 from gesturedata.types import Provenance
 
-__all__ = ["MODEL_FORMAT", "generate", "read_model", "train"]
+__all__ = ["MODEL_FORMAT", "generate", "read_model", "train", "training_sources"]
 
 MODEL_FORMAT = 1
 _GENERATOR_DIR = "generator"
@@ -52,6 +55,7 @@ def train(
     params: Mapping[str, Any] | None = None,
     force: bool = False,
     progress: ProgressCallback | None = None,
+    dataset_recorded_as: str | Path | None = None,
 ) -> Path:
     """Fit the generator ``generator`` on the units of a dataset folder and save the model.
 
@@ -71,6 +75,10 @@ def train(
         Replace an existing ``out``.
     progress
         ``progress(done, total)`` passed to the generator's ``fit`` when it accepts one.
+    dataset_recorded_as
+        The training dataset's path as ``model.json`` records it (default ``dataset_path``):
+        its final path when it is read from a temporary folder that is moved into place later
+        (the report's work folder).
 
     Returns
     -------
@@ -105,9 +113,10 @@ def train(
         "params": model.describe().get("params", values),
         "seed": seed,
         "dataset": {
-            "path": str(dataset_path),
+            "path": str(dataset_path if dataset_recorded_as is None else dataset_recorded_as),
             "manifest_sha256": sha256_path(dataset_path / "manifest.json"),
             "n_units": units.n_units,
+            **training_sources(manifest),
         },
         "joints": list(units.joints),
         "robot": units.robot,
@@ -135,6 +144,29 @@ def train(
                 title=f"{generator} training ({units.n_units} units, seed {seed})",
                 groups=groups if isinstance(groups, dict) else None,
             )
+    return out
+
+
+def training_sources(manifest: Mapping[str, Any]) -> dict[str, Any]:
+    """What a training dataset's manifest says it was made of: ``sources`` (name, speaker and
+    sha256 of each source recording; for a part of a split, of the recording it was cut from)
+    and, for a part of a split, ``split`` (the split's method, part, speakers and the sha256 of
+    the split dataset's manifest)."""
+    out: dict[str, Any] = {
+        "sources": [
+            {
+                "name": str(src.get("name", "")),
+                "speaker": str(src.get("speaker", src.get("name", ""))),
+                "sha256": str(src.get("origin_sha256") or src.get("sha256") or ""),
+            }
+            for src in manifest.get("sources", [])
+        ]
+    }
+    split = (manifest.get("params") or {}).get("split")
+    if isinstance(split, Mapping):
+        keep = ("method", "part", "fraction", "seed", "train_speakers", "test_speakers",
+                "dataset_manifest_sha256")  # fmt: skip
+        out["split"] = {k: split[k] for k in keep if k in split}
     return out
 
 
@@ -207,6 +239,7 @@ def generate(
     out: str | Path,
     seed: int = 0,
     force: bool = False,
+    model_recorded_as: str | Path | None = None,
 ) -> Path:
     """Sample ``ceil(seconds · rate / L)`` units, play them back and write them as a dataset.
 
@@ -230,6 +263,10 @@ def generate(
         Seed of the sampling ``numpy.random.Generator``; recorded in the manifest.
     force
         Replace an existing ``out``.
+    model_recorded_as
+        The model's path as the dataset's provenance records it (default ``model_path``): its
+        final path when the model is in a temporary folder that is moved into place later (the
+        report's work folder); the sha256 is of the folder's content, the same after the move.
 
     Returns
     -------
@@ -274,21 +311,22 @@ def generate(
             value=units.shape,
         )
     model_sha = sha256_path(model_path)
-    prov = Provenance(file=str(model_path), sha256=model_sha).with_step(
+    recorded = str(model_path if model_recorded_as is None else model_recorded_as)
+    prov = Provenance(file=recorded, sha256=model_sha).with_step(
         "generate", generator=name, seed=seed, seconds=float(seconds), units=n
     )
     traj = units_to_trajectory(
         units, rate_hz=rate_hz, joints=joints, robot=str(doc["robot"]), provenance=prov,
         velocity_limits=False,
     )  # fmt: skip
-    source = {"path": str(model_path), "sha256": model_sha, "format": "gesturedata.model"}
+    source = {"path": recorded, "sha256": model_sha, "format": "gesturedata.model"}
     recording = DatasetRecording(
         name=name, speaker=name, trajectory=traj, keypoints=None, source=source
     )
     params = {
         "rate_hz": rate_hz,
         "generate": {
-            "model": str(model_path),
+            "model": recorded,
             "model_sha256": model_sha,
             "generator": name,
             "package": doc.get("package", ""),
@@ -297,6 +335,7 @@ def generate(
             "seconds": float(seconds),
             "units": n,
             "clipped_values": 0 if traj.clipped is None else int(np.count_nonzero(traj.clipped)),
+            "trained_on": doc.get("dataset", {}),
         },
     }
     write_dataset(out, [recording], unit_length=length, stride=length, params=params, force=force)

@@ -182,9 +182,9 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
     robot = data.get("robot", "pepper")
     if robot not in KNOWN_ROBOTS:
         problems.append(f"data.robot: unknown robot {robot!r} (known: {', '.join(KNOWN_ROBOTS)})")
-    rate_hz = _positive(data.get("rate_hz", DEFAULT_RATE_HZ), "data.rate_hz", problems)
+    rate_hz = _rate(data.get("rate_hz", DEFAULT_RATE_HZ), "data.rate_hz", problems)
     fps_value = data.get("fps")
-    fps = None if fps_value is None else _positive(fps_value, "data.fps", problems)
+    fps = None if fps_value is None else _rate(fps_value, "data.fps", problems)
     unit_length = _positive_int(data.get("unit_length", 4), "data.unit_length", problems)
     stride = _positive_int(data.get("stride", 4), "data.stride", problems)
 
@@ -258,7 +258,13 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
         "test_speakers": split_sec.get("test_speakers", []),
         "seed": split_sec.get("seed", 0),
     }
-    if split_cfg["method"] not in ("auto", "leave-one-speaker-out", "by-speaker", "by-time"):
+    if split_cfg["method"] == "none":
+        problems.append(
+            'split.method: "none" is for `gesturedata evaluate --split none` (systems trained '
+            "elsewhere, scored on all of --real); the report trains its generators on the train "
+            "part, so it needs a split: auto, leave-one-speaker-out, by-speaker or by-time"
+        )
+    elif split_cfg["method"] not in ("auto", "leave-one-speaker-out", "by-speaker", "by-time"):
         problems.append(
             f"split.method: {split_cfg['method']!r} is not one of auto, leave-one-speaker-out, "
             "by-speaker, by-time"
@@ -355,6 +361,17 @@ def _positive(value: Any, key: str, problems: list[str]) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
         problems.append(f"{key} must be a positive number, got {value!r}")
         return 1.0
+    return float(value)
+
+
+def _rate(value: Any, key: str, problems: list[str]) -> float:
+    """A rate, Hz, checked as every rate option is (:func:`gesturedata.types.rate_hz_problem`)."""
+    from gesturedata.types import DEFAULT_RATE_HZ, rate_hz_problem
+
+    why = rate_hz_problem(value)
+    if why is not None:
+        problems.append(f"{key}: {value!r} {why}")
+        return DEFAULT_RATE_HZ
     return float(value)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import csv
 import html
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -139,6 +140,9 @@ def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
                 return "failed"
             fl = b["noise_floor"] or float("nan")
             v = b[key] if key in b else b.get("noise_floor_ci95", [0, 0])[1]
+            if v is None or not math.isfinite(v):
+                out.append("—")  # human_train of split none: no train part
+                continue
             bad = key in DEGRADATIONS and (
                 not b["above_floor"][key] or (key in GROSS and not b["worse_than_human_train"][key])
             )

@@ -178,8 +178,9 @@ def run_report(
     tmp = Path(tempfile.mkdtemp(prefix=".report-partial-", dir=out))
     try:
         document = _run_stages(
-            config, tmp, say=say, audits=audits, progress=progress, map_fn=map_fn
-        )
+            config, tmp, say=say, audits=audits, progress=progress, map_fn=map_fn,
+            final_root=out.resolve(),
+        )  # fmt: skip
         document.gesturedata_version = __version__
         from gesturedata.report.render import write_html, write_markdown, write_tables
 
@@ -220,7 +221,10 @@ def _run_stages(
     audits: bool,
     progress: ProgressFactory | None,
     map_fn: Callable[..., Iterable[Any]] = map,
+    final_root: Path | None = None,
 ) -> ReportDocument:
+    """The stages, written into ``tmp``; provenance names the paths under ``final_root`` that
+    ``tmp``'s outputs will have once moved into place (default: ``tmp``'s own)."""
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.evaluation import (
         SplitSpec,
@@ -231,6 +235,7 @@ def _run_stages(
     )
 
     timer = _Timer(say)
+    moved = None if final_root is None else (tmp, final_root)
     work = tmp / "work"
     ds_dir = work / "datasets"
 
@@ -277,7 +282,9 @@ def _run_stages(
         tag = "" if len(folds) == 1 else f" (fold {k + 1}/{len(folds)}: test " + ", ".join(
             fold.description["test_speakers"]) + ")"  # fmt: skip
         fold_dir = ds_dir if len(folds) == 1 else work / "folds" / f"fold_{k + 1}" / "datasets"
-        jobs.append(_FoldJob(config, fold, fold_dir, work, robot_sys, reference, ref_desc, tag))
+        jobs.append(
+            _FoldJob(config, fold, fold_dir, work, robot_sys, reference, ref_desc, tag, moved)
+        )
     workers = min(len(jobs), os.cpu_count() or 1, _MAX_FOLD_WORKERS)
     runs: list[stages.FoldRun] = []
     from gesturedata.evaluation.spaces import runtime_registered
@@ -304,7 +311,7 @@ def _run_stages(
                 stages.run_fold(
                     config, job.fold, job.fold_dir, work, robot_sys, reference, ref_desc,
                     timer=timer, tag=job.tag, say=say, progress=progress, map_fn=map_fn,
-                    bar=_bar_wrapper(progress), fit_cache=cache,
+                    bar=_bar_wrapper(progress), fit_cache=cache, moved=moved,
                 )
             )  # fmt: skip
     with timer.stage("pool folds"):
@@ -387,6 +394,7 @@ class _FoldJob:
     reference: Any
     ref_desc: dict[str, Any]
     tag: str
+    moved: tuple[Path, Path] | None = None
 
 
 def _run_fold_job(job: _FoldJob) -> tuple[stages.FoldRun, dict[str, float], list[str]]:
@@ -396,7 +404,7 @@ def _run_fold_job(job: _FoldJob) -> tuple[stages.FoldRun, dict[str, float], list
     run = stages.run_fold(
         job.config, job.fold, job.fold_dir, job.work, job.robot, job.reference, job.ref_desc,
         timer=timer, tag=job.tag, say=lines.append, progress=None, map_fn=map,
-        bar=_bar_wrapper(None), fit_cache={},
+        bar=_bar_wrapper(None), fit_cache={}, moved=job.moved,
     )  # fmt: skip
     return run, timer.times, lines
 

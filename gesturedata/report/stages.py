@@ -28,6 +28,7 @@ __all__ = [
     "convert_dataset",
     "evaluation_protocol",
     "figures",
+    "final_path",
     "run_fold",
     "train_and_generate",
 ]
@@ -59,6 +60,23 @@ def convert_dataset(config: ReportConfig, paths: list[Path], out: Path) -> Any:
     )  # fmt: skip
 
 
+Moved = tuple[Path, Path] | None
+"""``(temporary root, final root)``: the report writes into a temporary folder and moves it into
+place at the end; paths recorded in provenance are the final ones (:func:`final_path`)."""
+
+
+def final_path(path: Path, moved: Moved) -> Path:
+    """Where ``path`` will be once the temporary folder is moved into place (``path`` itself
+    when nothing moves or it lies outside the temporary folder)."""
+    if moved is None:
+        return path
+    tmp, final = moved
+    try:
+        return final / path.relative_to(tmp)
+    except ValueError:
+        return path
+
+
 def train_and_generate(
     config: ReportConfig,
     gen: str,
@@ -67,11 +85,13 @@ def train_and_generate(
     *,
     progress: ProgressFactory | None = None,
     out_dir: Path | None = None,
+    moved: Moved = None,
 ) -> GeneratorRun:
     """Train generator ``gen`` on the train part of the split and sample ``config.seconds``.
 
     A generator that fails in any way is reported (the traceback goes to ``work/logs``), not
-    raised, so the others go on.
+    raised, so the others go on. The model and the generated dataset record the final paths of
+    the training dataset and of the model (``moved``), never the temporary folder's.
     """
     from gesturedata.dataset import read_dataset
     from gesturedata.generators.train import generate, train
@@ -82,10 +102,14 @@ def train_and_generate(
             train(
                 train_dataset, gen, work / "models" / gen, seed=config.seed,
                 params=config.generator_params.get(gen, {}), force=True, progress=cb,
+                dataset_recorded_as=final_path(train_dataset, moved),
             )
         )  # fmt: skip
         out = out_dir or work / "datasets" / gen
-        generate(model, seconds=config.seconds, out=out, seed=config.seed, force=True)
+        generate(
+            model, seconds=config.seconds, out=out, seed=config.seed, force=True,
+            model_recorded_as=final_path(model, moved),
+        )  # fmt: skip
         meta = json.loads((model / "model.json").read_text(encoding="utf-8"))
         return GeneratorRun(
             gen,
@@ -179,10 +203,11 @@ def run_fold(
     map_fn: Callable[..., Any],
     bar: Any,
     fit_cache: dict[tuple[str, ...], Any] | None = None,
+    moved: Moved = None,
 ) -> FoldRun:
     """Train part, controls, generators (trained on this fold's train part) and the evaluation
     of one fold (``fit_cache``: feature spaces fitted by earlier folds, see
-    :func:`~gesturedata.evaluation.evaluate_systems`)."""
+    :func:`~gesturedata.evaluation.evaluate_systems`; ``moved``: see :func:`final_path`)."""
     from gesturedata.evaluation import continuous_system, evaluate_systems, write_part
 
     with timer.stage(f"train part and controls{tag}"):
@@ -206,8 +231,9 @@ def run_fold(
     for gen in config.generators:
         with timer.stage(f"train and generate {gen}{tag}"):
             res = train_and_generate(
-                config, gen, train_path, ds_dir.parent, progress=progress, out_dir=ds_dir / gen
-            )
+                config, gen, train_path, ds_dir.parent, progress=progress, out_dir=ds_dir / gen,
+                moved=moved,
+            )  # fmt: skip
         if res.error is not None:
             run.failed[gen] = {"status": "failed", "kind": f"generator '{gen}'", "error": res.error}
             say(f"[report] generator {gen} failed{tag}: {res.error}")

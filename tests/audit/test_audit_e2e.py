@@ -52,6 +52,7 @@ def test_audit_of_a_dataset_every_recording_every_frame(demo_recordings, tmp_pat
         ds_dir,
         fps=30.0,
         jobs=2,
+        include_robot=True,  # a person and the recorded robot, in one dataset on purpose
     )
     ds = read_dataset(ds_dir)
     out = tmp_path / "ds.rrd"

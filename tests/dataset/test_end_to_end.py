@@ -20,7 +20,9 @@ DEMO = ("speaker_a.mcap", "speaker_b.bag", "speaker_c_openpose", "robot_joint_st
 @pytest.fixture(scope="module")
 def demo_dataset(demo_recordings, tmp_path_factory):
     out = tmp_path_factory.mktemp("e2e") / "demo"
-    summary = convert([demo_recordings / n for n in DEMO], out, fps=30.0)
+    # a dataset of people and the recorded robot, asked for: robot recordings are left out of a
+    # human dataset unless include_robot (tests/dataset/test_robot_recordings.py)
+    summary = convert([demo_recordings / n for n in DEMO], out, fps=30.0, include_robot=True)
     return out, summary
 
 

@@ -74,9 +74,9 @@ def test_convert_on_ray_equals_local_byte_for_byte(ray_instance, demo, mediapipe
     res = CliRunner().invoke(_group, [*args, str(tmp_path / "ray"), "--json"])
     assert res.exit_code == 0, res.output
     _same(tmp_path / "local", tmp_path / "ray")
-    # five speakers, the robot, the commands folder's five MediaPipe users, two shared trials;
-    # skipped: the demo manifest and the questionnaire
-    assert local.files == 12 and not local.failures and len(local.skipped) == 2
+    # four speakers, the commands folder's five MediaPipe users, two shared trials; skipped: the
+    # demo manifest, the questionnaire and the robot (a robot recording among people's)
+    assert local.files == 11 and not local.failures and len(local.skipped) == 3
     assert json.loads(res.stdout)["executor"] == "ray"  # stdout: the JSON document only
 
 

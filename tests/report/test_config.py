@@ -115,3 +115,35 @@ def test_simulated_ratings_are_declared_not_guessed_from_the_file_name() -> None
     )  # fmt: skip
     assert _questionnaire_note(base) == ""
     assert "SIMULATED" in _questionnaire_note(replace(base, questionnaire_simulated=True))
+
+
+@pytest.mark.parametrize(
+    ("line", "needle"),
+    [
+        ("fps = 5000.0", "data.fps: 5000.0 is outside 0 < x <= 1000"),
+        ("fps = nan", "data.fps: nan is not a finite number"),
+        ("fps = inf", "data.fps: inf is not a finite number"),
+        ("rate_hz = 0", "data.rate_hz: 0 is outside 0 < x <= 1000"),
+        ('fps = "30"', "data.fps: '30' is not a number"),
+    ],
+)
+def test_rates_are_checked_as_every_rate_option_is(tmp_path: Path, line: str, needle: str) -> None:
+    rec = tmp_path / "recordings"
+    rec.mkdir()
+    (rec / "a.mcap").write_bytes(b"x")
+    path = _write(tmp_path, f'[data]\nrecordings = ["recordings/a.mcap"]\n{line}\n')
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    assert needle in str(info.value)
+
+
+def test_split_none_is_for_evaluate_not_the_report(tmp_path: Path) -> None:
+    rec = tmp_path / "recordings"
+    rec.mkdir()
+    (rec / "a.mcap").write_bytes(b"x")
+    path = _write(
+        tmp_path, '[data]\nrecordings = ["recordings/a.mcap"]\n[split]\nmethod = "none"\n'
+    )
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    assert "evaluate --split none" in str(info.value) and "needs a split" in str(info.value)

@@ -212,3 +212,35 @@ def test_ctrl_c_leaves_the_previous_report_intact(report_dir: Path, tmp_path: Pa
     after = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
     assert after == before
     assert not [p for p in out.iterdir() if p.name.startswith(".report-")]
+
+
+def test_provenance_names_final_paths(report_dir: Path) -> None:
+    """Models and generated datasets name the report's final folders, never the temporary one
+    the report was written in (whose paths `evaluate` then warned no longer exist)."""
+    import warnings
+
+    from gesturedata.dataset import read_dataset
+    from gesturedata.errors import GestureDataWarning
+
+    manifests = sorted((report_dir / "work").rglob("manifest.json"))
+    models = sorted((report_dir / "work").rglob("model.json"))
+    assert manifests and models
+    named: list[str] = []
+    for path in [*manifests, *models]:
+        assert ".report-partial" not in path.read_text(encoding="utf-8"), path
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        named += [s["path"] for s in doc.get("sources", []) if s.get("path")]
+        generate = doc.get("params", {}).get("generate", {})
+        named += [p for p in (generate.get("model"), generate.get("trained_on", {}).get("path"))
+                  if p]  # fmt: skip
+        if path.name == "model.json":
+            named.append(doc["dataset"]["path"])
+    generated = [m.parent for m in manifests if "generate" in json.loads(m.read_text())["params"]]
+    assert {"gmm", "gan"} <= {g.name for g in generated}
+    assert len(named) > len(generated)
+    for p in named:
+        assert Path(p).exists(), p
+    for folder in generated:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", GestureDataWarning)
+            read_dataset(folder)  # sources exist and their hashes match

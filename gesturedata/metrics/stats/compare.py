@@ -333,12 +333,15 @@ def _fmt_p(p: float) -> str:
 
 
 def format_table(report: StatsReport) -> str:
-    """The report as a text table shaped like Zabala et al. (2022), Table 3."""
+    """The report as a text table shaped like Zabala et al. (2022), Table 3, with the zero
+    differences of each item beside its n (dropped by ``wilcox``, kept by ``pratt``/``zsplit``)."""
+    dropped = report.zero_method == "wilcox"
     head = [
         "item",
         f"{report.system_a} (mean ± SD)",
         f"{report.system_b} (mean ± SD)",
         "n",
+        "zeros dropped" if dropped else "zeros kept",
         "V",
         "p",
         "p adj.",
@@ -351,6 +354,7 @@ def format_table(report: StatsReport) -> str:
             f"{it.mean_a:.2f} ± {it.sd_a:.2f}",
             f"{it.mean_b:.2f} ± {it.sd_b:.2f}",
             str(it.n),
+            str(it.n_zeros),
             f"{it.statistic:g}",
             _fmt_p(it.p_value),
             _fmt_p(it.p_adjusted),
@@ -366,6 +370,14 @@ def format_table(report: StatsReport) -> str:
     lines.append(
         f"* significant at alpha = {report.alpha:g} with {report.correction} correction over "
         f"m = {report.n_comparisons} items (alpha per test = {report.alpha_per_test:.4g})"
+    )
+    lines.append(
+        "n: rating pairs; zeros: pairs with equal ratings, "
+        + (
+            "left out of the test (zero_method=wilcox, as R's wilcox.test): it ran on n - zeros"
+            if dropped
+            else f"kept in the test (zero_method={report.zero_method})"
+        )
     )
     methods = sorted({it.method for it in report.items})
     lines.append(f"test: {report.method}; used: {', '.join(methods)}")

@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 
 import click
 
-from gesturedata.cli._common import METHODS, emit_json, json_option
+from gesturedata.cli._common import METHODS, RATE_HZ, emit_json, json_option
 
 __all__ = ["command"]
 
@@ -57,7 +57,7 @@ _pipeline_options = [
     click.option("--m", "m", type=click.IntRange(min=1), help="FFT frequencies per joint."),
     click.option(
         "--rate",
-        type=click.FloatRange(min=0, min_open=True, max=1000.0),
+        type=RATE_HZ,
         help="Joint trajectory rate, Hz (default 30, the recognition pipeline's).",
     ),
     # the recognition features are defined on Yan et al. (2012)'s pan-tilt inverse: the
@@ -164,13 +164,36 @@ def fit_cmd(
 @command.command("predict")
 @click.argument("model", type=click.Path(exists=True, file_okay=False, path_type=Path))
 @click.argument("recording", type=click.Path(exists=True, path_type=Path))
+@click.option(
+    "--reject",
+    is_flag=True,
+    help="Label a gesture 'unknown' when it is farther from its nearest class centre than that "
+    "label's demonstrations are from theirs (1.2 x the largest, leave-one-out).",
+)
+@click.option(
+    "--reject-distance",
+    type=click.FloatRange(min=0, min_open=True),
+    help="One reject distance for every label, rad (RMS per feature dimension); implies --reject.",
+)
 @json_option
-def predict_cmd(model: Path, recording: Path, as_json: bool) -> None:
-    """Segment RECORDING and label every gesture with MODEL."""
+def predict_cmd(
+    model: Path, recording: Path, reject: bool, reject_distance: float | None, as_json: bool
+) -> None:
+    """Segment RECORDING and label every gesture with MODEL; each label comes with a confidence
+    (the posterior probability of the nearest class)."""
     from gesturedata.recognition.evaluate import predict
     from gesturedata.recognition.model import load_model
 
-    doc = predict(load_model(model), recording)
+    m = load_model(model)
+    limit: Any = reject_distance
+    if limit is None and reject:
+        limit = m.reject_distance()
+        if not (limit > 0).all():
+            raise click.UsageError(
+                "--reject needs a model with two or more demonstrations of some label; pass "
+                "--reject-distance instead"
+            )
+    doc = predict(m, recording, reject=limit)
     if as_json:
         emit_json(doc)
         return
@@ -181,6 +204,7 @@ def predict_cmd(model: Path, recording: Path, as_json: bool) -> None:
         near = sorted(s["distances"].items(), key=lambda kv: kv[1])[:3]
         click.echo(
             f"[{s['start_s']:7.2f}, {s['stop_s']:7.2f}) s  {s['label']:<10} "
+            f"confidence {s['confidence']:.2f}, distance {s['distance']:.3g} rad  "
             f"{s['iterations']:3d} iterations  nearest: "
             + ", ".join(f"{k} {v:.3g}" for k, v in near)
             + f"  (centroid {s['nearest_centroid']}, k-NN {s['knn']})"
@@ -266,7 +290,7 @@ def evaluate_cmd(
 @click.option("--topic", help="Keypoint topic (bags with several).")
 @click.option(
     "--fps",
-    type=click.FloatRange(min=0, min_open=True),
+    type=RATE_HZ,
     help="Frame rate of inputs without timestamps (OpenPose JSON folders), Hz.",
 )
 @click.option(

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gesturedata.errors import GestureDataWarning, RecognitionError
 from gesturedata.recognition.data import (
@@ -70,16 +71,36 @@ def _fit_items(
 
 
 def predict(
-    model: RecognitionModel, recording: str | Path, recordings: Recordings | None = None
+    model: RecognitionModel,
+    recording: str | Path,
+    recordings: Recordings | None = None,
+    *,
+    reject: npt.NDArray[np.float64] | float | None = None,
 ) -> dict[str, Any]:
     """Segment a recording and label each segment.
+
+    Parameters
+    ----------
+    model, recording
+        The fitted model and the recording to label.
+    recordings
+        A cache of read recordings (tests, evaluation).
+    reject
+        None: every segment gets one of the model's labels. Per label (or one for all) a
+        distance (rad, RMS per feature dimension; :meth:`RecognitionModel.reject_distance` learns
+        them from the demonstrations): a segment farther than that from its nearest class centre
+        is ``"unknown"``.
 
     Returns
     -------
     dict
-        ``recording``, ``labels`` (attractor order), ``segments``: per segment its interval and
-        peak speed, ``label`` (LAN; ``"unknown"`` for a spurious response, None when the segment
-        is too short for the FFT, with ``skipped`` saying why), ``converged``, ``iterations``,
+        ``recording``, ``labels`` (attractor order), ``reject_distance`` (label → distance, or
+        None), ``segments``:
+        per segment its interval and peak speed, ``label`` (LAN; ``"unknown"`` for a spurious
+        response or a rejected segment, None when the segment is too short for the FFT, with
+        ``skipped`` saying why), ``nearest`` (the nearest class centre's label), ``distance``
+        (RMS per dimension to it, rad), ``confidence`` (``1 − d₁ / d₂`` with the nearest and the
+        second-nearest centre's distances), ``rejected``, ``converged``, ``iterations``,
         ``distances`` (label → final distance to that attractor, rad), ``initial_distances``
         (of the observation), ``nearest_centroid`` and ``knn`` labels.
 
@@ -122,9 +143,16 @@ def predict(
         lan = model.run(x)
         base = model.predict_baselines(x)
         lab = model.label_of(lan.index)
+        near, dist, conf = model.nearest(x)
+        limit = None if reject is None else np.broadcast_to(reject, (len(model.labels),))
         for i, g in enumerate(ok):
+            rejected = limit is not None and float(dist[i]) > float(limit[near[i]])
             results[g.start_index] = {
-                "label": lab[i],
+                "label": "unknown" if rejected else lab[i],
+                "nearest": model.labels[int(near[i])],
+                "distance": float(dist[i]),
+                "confidence": float(conf[i]),
+                "rejected": bool(rejected),
                 "converged": bool(lan.converged[i]),
                 "iterations": int(lan.iterations[i]),
                 "distances": dict(zip(model.labels, lan.distances[i].tolist(), strict=True)),
@@ -138,7 +166,16 @@ def predict(
             results.get(g.start_index, {"label": None, "skipped": f"shorter than {need} frames"})
         )
         out_segs.append(row)
-    return {"recording": str(path), "labels": list(model.labels), "segments": out_segs}
+    return {
+        "recording": str(path),
+        "labels": list(model.labels),
+        "reject_distance": None
+        if reject is None
+        else dict(
+            zip(model.labels, np.broadcast_to(reject, (len(model.labels),)).tolist(), strict=True)
+        ),
+        "segments": out_segs,
+    }
 
 
 def confusion(

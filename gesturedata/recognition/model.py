@@ -34,6 +34,9 @@ I64 = npt.NDArray[np.int64]
 FORMAT = "gesturedata-recognition-model"
 FORMAT_VERSION = 1
 _SIGMA_MODES = ("pooled", "per_class")
+REJECT_FACTOR = 1.2
+"""A label's reject distance over its demonstrations' largest leave-one-out distance to their own
+class centre."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +90,43 @@ class RecognitionModel:
     def label_of(self, index: I64) -> list[str]:
         """Labels of indices, ``"unknown"`` for −1."""
         return [self.labels[i] if i >= 0 else "unknown" for i in np.asarray(index).tolist()]
+
+    def reject_distance(self, factor: float = REJECT_FACTOR) -> F64:
+        """(m,) per label the distance (rad, RMS per feature dimension) to its class centre beyond
+        which an observation is no gesture of it: ``factor`` × the largest leave-one-out distance
+        of the label's demonstrations to the centre of its other demonstrations (so new gestures
+        of a known label fall inside); a label with one demonstration takes the largest of the
+        others' (0 when no label has two)."""
+        n_dim = self.demos.shape[1]
+        out = np.zeros(len(self.labels))
+        for j in range(len(self.labels)):
+            own = self.demos[self.demo_labels == j]
+            if own.shape[0] < 2:
+                continue
+            loo = (own.sum(axis=0)[None, :] - own) / (own.shape[0] - 1)
+            out[j] = float(np.max(np.linalg.norm(own - loo, axis=1)) / np.sqrt(n_dim))
+        missing = out == 0
+        if missing.any() and (~missing).any():
+            out[missing] = out[~missing].max()
+        return factor * out
+
+    def nearest(self, features: F64) -> tuple[npt.NDArray[np.intp], F64, F64]:
+        """Per (B, n) feature vector the nearest class centre: (B,) its index, (B,) the RMS
+        distance to it (rad per dimension) and (B,) the confidence ``1 − d₁ / d₂`` (d₂ the
+        second-nearest centre's distance: 0 when the two are equally near, towards 1 when the
+        nearest is much nearer)."""
+        x = np.asarray(features, dtype=np.float64)
+        n_dim = x.shape[1]
+        d = np.sqrt(((x[:, None, :] - self.attractors[None, :, :]) ** 2).sum(axis=2) / n_dim)
+        order = np.argsort(d, axis=1)
+        rows = np.arange(x.shape[0])
+        d1 = d[rows, order[:, 0]]
+        if d.shape[1] < 2:
+            return order[:, 0], d1, np.ones(x.shape[0])
+        d2 = d[rows, order[:, 1]]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            conf = np.where(d2 > 0, 1.0 - d1 / d2, 0.0)
+        return order[:, 0], d1, conf
 
     def predict_baselines(self, features: F64) -> dict[str, list[str]]:
         """Nearest-centroid and k-NN labels of (B, n) features."""

@@ -16,7 +16,7 @@ from gesturedata.errors import DatasetError
 
 BAD = ("5000", "nan", "inf", "-inf", "0", "-1", "1e9", "30Hz")
 
-# every verb's rate options (recognize is checked by its own tests)
+# every verb's rate options
 RATE_OPTIONS = {
     ("convert", "--rate"),
     ("convert", "--fps"),
@@ -24,6 +24,9 @@ RATE_OPTIONS = {
     ("retarget", "--fps"),
     ("audit", "--fps"),
     ("speak", "--rate"),
+    ("recognize fit", "--rate"),
+    ("recognize evaluate", "--rate"),
+    ("recognize segment", "--fps"),
 }
 
 
@@ -44,8 +47,7 @@ def test_every_rate_option_has_the_one_rate_type() -> None:
     rate_like = {
         key
         for key, p in opts.items()
-        if not key[0].startswith("recognize")
-        and (p.name in ("fps", "rate", "rate_hz") or isinstance(p.type, RateHz))
+        if p.name in ("fps", "rate", "rate_hz") or isinstance(p.type, RateHz)
     }
     assert rate_like == RATE_OPTIONS
     for key in RATE_OPTIONS:
@@ -59,6 +61,9 @@ def _args(verb: str, demo: Path, out: Path) -> list[str]:
         "retarget": ["retarget", openpose, "-o", str(out)],
         "audit": ["audit", openpose, "-o", str(out)],
         "speak": ["speak", "hello there", "-o", str(out)],
+        "recognize fit": ["recognize", "fit", openpose, "-o", str(out)],
+        "recognize evaluate": ["recognize", "evaluate", "--demo"],
+        "recognize segment": ["recognize", "segment", openpose],
     }[verb]
 
 

@@ -47,7 +47,8 @@ def _sigma(value: str) -> float | str:
 
 _pipeline_options = [
     click.option(
-        "--threshold",
+        "--threshold-rad-s",
+        "threshold",
         type=click.FloatRange(min=0, min_open=True),
         help="Absolute segmentation threshold, rad/s (default: relative to each recording's rest).",
     ),
@@ -278,9 +279,11 @@ def evaluate_cmd(
 @command.command("segment")
 @click.argument("recording", type=click.Path(exists=True, path_type=Path))
 @click.option(
-    "--threshold",
+    "--threshold-m-s",
+    "threshold",
     type=click.FloatRange(min=0, min_open=True),
-    help="Absolute speed that starts a gesture, m/s (default: relative to the recording's rest).",
+    help="Absolute wrist speed that starts a gesture, m/s (default: relative to the recording's "
+    "rest).",
 )
 @click.option("--enter", type=click.FloatRange(min=0, min_open=True), help="Start level, × rest.")
 @click.option("--leave", type=click.FloatRange(min=0, min_open=True), help="End level, × rest.")

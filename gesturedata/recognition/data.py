@@ -237,7 +237,7 @@ def no_movement_phrase(params: dict[str, Any]) -> str:
     thr = params.get("threshold_rad_s")
     if thr is None:
         return "no movement above the recording's rest level"
-    return f"no movement above {float(thr):g} rad/s (lower --threshold)"
+    return f"no movement above {float(thr):g} rad/s (lower --threshold-rad-s)"
 
 
 def _interval_segment(traj: JointTrajectory, a: float, b: float) -> Segment:

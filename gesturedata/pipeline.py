@@ -151,6 +151,7 @@ def recording_to_trajectory(
     max_gap_s: float = 0.2,
     cutoff_hz: float | None = None,
     read_options: Mapping[str, Any] | None = None,
+    retarget_params: Mapping[str, Any] | None = None,
 ) -> PipelineResult:
     """Read a recording (or take one already read) and turn it into a robot joint trajectory.
 
@@ -180,6 +181,9 @@ def recording_to_trajectory(
     read_options
         Further keyword arguments of :func:`gesturedata.ingest.read` (the BVH reader's
         ``units``, ``up``, ``mapping``, ``keep_tpose``); ignored for a ``Recording``.
+    retarget_params
+        Overrides of :data:`gesturedata.retarget.DEFAULTS` (e.g. ``velocity_plan``,
+        ``reach_sweeps``).
 
     Returns
     -------
@@ -214,7 +218,14 @@ def recording_to_trajectory(
         cutoff_hz=cutoff_hz,
         rate_hz=rate_hz,
     )
-    traj = retarget(keypoints, robot=robot, mirror=mirror, method=method, solver=solver)
+    traj = retarget(
+        keypoints,
+        robot=robot,
+        mirror=mirror,
+        method=method,
+        solver=solver,
+        **dict(retarget_params or {}),
+    )
     return PipelineResult(traj, keypoints, rec.people, rec, summarize(traj, keypoints, rec))
 
 

@@ -49,6 +49,22 @@ __all__ = ["command"]
     help="Joint limits: the in-limit arm pose of least shape error, or clip each joint "
     "(closed-form, the behaviour before).",
 )
+@click.option(
+    "--velocity",
+    type=click.Choice(["plan", "rate-limit"]),
+    default="plan",
+    show_default=True,
+    help="Velocity limits of the limit-aware arms: plan over windows around what the robot "
+    "cannot follow (least shape error, docs/retarget.md), or the frame-by-frame rate limiter.",
+)
+@click.option(
+    "--reach-sweeps",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Re-solve frames that move faster than the robot can within reach, this many sweeps "
+    "(opt-in; slower).",
+)
 @click.option("--salvage", is_flag=True, help="Read what is readable of a damaged recording.")
 @bvh_options
 @force_option
@@ -64,6 +80,8 @@ def command(
     person: int | None,
     method: str,
     solver: str,
+    velocity: str,
+    reach_sweeps: int,
     salvage: bool,
     units: str | None,
     up: str | None,
@@ -89,6 +107,7 @@ def command(
         solver=solver.replace("-", "_"),
         salvage=salvage,
         read_options=bvh_read_options(units, up, mapping, keep_tpose),
+        retarget_params={"velocity_plan": velocity == "plan", "reach_sweeps": reach_sweeps},
     )
     write_trajectory(result.trajectory, output)
     summary = {**result.summary, "output": str(output)}

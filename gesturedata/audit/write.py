@@ -17,7 +17,9 @@ For each recording (a dataset's recordings, or the one recording given), under t
 
 Timelines: ``time`` (s from the recording start) and ``frame`` (resampled frame index; the raw
 2-D skeletons use ``time`` and ``raw_frame``). The blueprint (:func:`audit_blueprint`) has one tab
-per recording, laid out from the data. Open the file with ``rerun FILE.rrd``.
+per recording, laid out from the data: the person and the robot side by side in one 3-D view
+from the front, the joint curves beside them; the recordings of people come first and the first
+of them is open. Open the file with ``rerun FILE.rrd``.
 """
 
 from __future__ import annotations
@@ -179,14 +181,27 @@ def _on_frames(kp: KeypointSequence, times: np.ndarray[Any, Any]) -> tuple[Any, 
     return keypoints_on_frames(kp, times)
 
 
+EYE_POSITION_M = (3.2, -0.45, -0.1)
+"""Where the 3-D view's camera starts, body frame (m): in front of the person and the robot
+beside them, at chest height, far enough to see both from head to feet."""
+EYE_TARGET_M = (0.0, -0.45, -0.45)
+"""What it looks at: between the person and the robot, at about hip height (m)."""
+
+
 def audit_blueprint(logged: Sequence[dict[str, Any]]) -> rrb.Blueprint:
-    """The viewer layout derived from what was logged: per recording, the skeletons (3-D, and the
-    image when there is one) on the left and one time-series panel per joint group on the right;
-    several recordings become tabs."""
+    """The viewer layout derived from what was logged: per recording, the person (3-D keypoints)
+    and the robot side by side in one 3-D view seen from the front (and the image when there is
+    one) on the left, one time-series panel per joint group on the right; several recordings
+    become tabs, the recordings of people first and the first of them open."""
     tabs = []
-    for info in logged:
+    ordered = [i for i in logged if i["has_human"]] + [i for i in logged if not i["has_human"]]
+    for info in ordered:
         p = info["prefix"]
-        left: list[Any] = [rrb.Spatial3DView(origin=f"{p}/world", name="human and robot (3-D)")]
+        eye = rrb.archetypes.EyeControls3D(
+            position=EYE_POSITION_M, look_target=EYE_TARGET_M, eye_up=(0.0, 0.0, 1.0)
+        )
+        title = "person and robot (3-D)" if info["has_human"] else "robot (3-D)"
+        left: list[Any] = [rrb.Spatial3DView(origin=f"{p}/world", name=title, eye_controls=eye)]
         if info["has_image"]:
             left.append(rrb.Spatial2DView(origin=f"{p}/image", name="raw 2-D keypoints"))
         series = [
@@ -202,7 +217,7 @@ def audit_blueprint(logged: Sequence[dict[str, Any]]) -> rrb.Blueprint:
             rrb.Vertical(*left), rrb.Vertical(*series), column_shares=[3, 2], name=info["name"]
         )
         tabs.append(layout)
-    root = tabs[0] if len(tabs) == 1 else rrb.Tabs(*tabs, name="recordings")
+    root = tabs[0] if len(tabs) == 1 else rrb.Tabs(*tabs, name="recordings", active_tab=0)
     return rrb.Blueprint(root, rrb.TimePanel(timeline="time"), collapse_panels=False)
 
 

@@ -347,7 +347,14 @@ def _run_stages(
         from gesturedata.audit import write_audit
 
         with timer.stage("audits"):
+            # the people as recorded (their 3-D keypoints beside the robot's retargeted motion):
+            # the train part of a split keeps joints only, so the whole human dataset is shown
+            rel = "audit/human_recordings.rrd"
+            write_audit(ds_dir / "human", tmp / rel, robot=config.robot)
+            audit_links["human recordings (person and robot)"] = rel
             for name, folder in first.folders.items():
+                if name == "human":
+                    continue
                 if name in first.systems and (folder / "manifest.json").exists():
                     rel = f"audit/{folder.name}.rrd"
                     write_audit(folder, tmp / rel, robot=config.robot)

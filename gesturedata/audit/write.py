@@ -18,7 +18,7 @@ For each recording (a dataset's recordings, or the one recording given), under t
 Timelines: ``time`` (s from the recording start) and ``frame`` (resampled frame index; the raw
 2-D skeletons use ``time`` and ``raw_frame``). The blueprint (:func:`audit_blueprint`) has one tab
 per recording, laid out from the data: the person and the robot side by side in one 3-D view
-from the front, the joint curves beside them; the recordings of people come first and the first
+from the front, the joint curves below; the recordings of people come first and the first
 of them is open. Open the file with ``rerun FILE.rrd``.
 """
 
@@ -191,8 +191,8 @@ EYE_TARGET_M = (0.0, -0.45, -0.45)
 def audit_blueprint(logged: Sequence[dict[str, Any]]) -> rrb.Blueprint:
     """The viewer layout derived from what was logged: per recording, the person (3-D keypoints)
     and the robot side by side in one 3-D view seen from the front (and the image when there is
-    one) on the left, one time-series panel per joint group on the right; several recordings
-    become tabs, the recordings of people first and the first of them open."""
+    one) on top, one time-series panel per joint group below; several recordings become tabs,
+    the recordings of people first and the first of them open."""
     tabs = []
     ordered = [i for i in logged if i["has_human"]] + [i for i in logged if not i["has_human"]]
     for info in ordered:
@@ -213,8 +213,8 @@ def audit_blueprint(logged: Sequence[dict[str, Any]]) -> rrb.Blueprint:
             )
             for g in info["groups"]
         ]
-        layout = rrb.Horizontal(
-            rrb.Vertical(*left), rrb.Vertical(*series), column_shares=[3, 2], name=info["name"]
+        layout = rrb.Vertical(
+            rrb.Horizontal(*left), rrb.Horizontal(*series), row_shares=[3, 2], name=info["name"]
         )
         tabs.append(layout)
     root = tabs[0] if len(tabs) == 1 else rrb.Tabs(*tabs, name="recordings", active_tab=0)

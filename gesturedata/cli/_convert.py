@@ -20,6 +20,7 @@ from gesturedata.cli._common import (
     rate_option,
     robot_option,
 )
+from gesturedata.cli._velocity_options import retarget_params, velocity_options
 from gesturedata.errors import DatasetError
 
 
@@ -106,6 +107,7 @@ def read_list(path: Path) -> list[Path]:
 @click.option(
     "--moving-only", is_flag=True, help="Keep only moving stretches (needs gesture segmentation)."
 )
+@velocity_options
 @bvh_options
 @click.option("--verbose", "-v", is_flag=True, help="Print every warning (and tracebacks).")
 @quiet_option
@@ -129,6 +131,8 @@ def command(
     executor: str,
     ray_address: str | None,
     moving_only: bool,
+    velocity: str,
+    reach_sweeps: int,
     units: str | None,
     up: str | None,
     mapping: Path | None,
@@ -197,6 +201,7 @@ def command(
             on_file=report,
             cli_wording=True,
             include_robot=include_robot,
+            retarget_params=retarget_params(velocity, reach_sweeps),
         )
     finally:
         bar.close()

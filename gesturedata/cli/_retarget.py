@@ -17,6 +17,7 @@ from gesturedata.cli._common import (
     refuse_existing,
     robot_option,
 )
+from gesturedata.cli._velocity_options import retarget_params, velocity_options
 
 __all__ = ["command"]
 
@@ -49,22 +50,7 @@ __all__ = ["command"]
     help="Joint limits: the in-limit arm pose of least shape error, or clip each joint "
     "(closed-form, the behaviour before).",
 )
-@click.option(
-    "--velocity",
-    type=click.Choice(["plan", "rate-limit"]),
-    default="plan",
-    show_default=True,
-    help="Velocity limits of the limit-aware arms: plan over windows around what the robot "
-    "cannot follow (least shape error, docs/retarget.md), or the frame-by-frame rate limiter.",
-)
-@click.option(
-    "--reach-sweeps",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Re-solve frames that move faster than the robot can within reach, this many sweeps "
-    "(opt-in; slower).",
-)
+@velocity_options
 @click.option("--salvage", is_flag=True, help="Read what is readable of a damaged recording.")
 @bvh_options
 @force_option
@@ -107,7 +93,7 @@ def command(
         solver=solver.replace("-", "_"),
         salvage=salvage,
         read_options=bvh_read_options(units, up, mapping, keep_tpose),
-        retarget_params={"velocity_plan": velocity == "plan", "reach_sweeps": reach_sweeps},
+        retarget_params=retarget_params(velocity, reach_sweeps),
     )
     write_trajectory(result.trajectory, output)
     summary = {**result.summary, "output": str(output)}

@@ -46,6 +46,8 @@ class ConvertOptions:
     moving_only: bool
     read_options: tuple[tuple[str, Any], ...] = ()
     """Further reader options, sorted ``(name, value)`` pairs (BVH units, up, mapping, T-pose)."""
+    retarget_params: tuple[tuple[str, Any], ...] = ()
+    """Retarget parameter overrides, sorted ``(name, value)`` pairs (``velocity_plan``...)."""
 
 
 def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
@@ -123,6 +125,7 @@ def convert_one(
                 rate_hz=opts.rate_hz,
                 mirror=opts.mirror,
                 read_options=dict(opts.read_options),
+                retarget_params=dict(opts.retarget_params),
             )
             digest = trial_digest.result() if trial_digest is not None else None
         prov = (res.keypoints if res.keypoints is not None else res.trajectory).provenance

@@ -220,6 +220,7 @@ def convert(
     cli_wording: bool = False,
     read_options: dict[str, Any] | None = None,
     include_robot: bool = False,
+    retarget_params: dict[str, Any] | None = None,
 ) -> ConvertSummary:
     """Convert recordings into one dataset folder of units of movement.
 
@@ -263,6 +264,10 @@ def convert(
     read_options
         Further :func:`gesturedata.ingest.read` options (BVH ``units``, ``up``, ``mapping``,
         ``keep_tpose``).
+    retarget_params
+        Overrides of :data:`gesturedata.retarget.DEFAULTS` for every recording (e.g.
+        ``{"velocity_plan": False}``: the frame-by-frame rate limiter instead of the planned
+        velocity stage), recorded in the manifest's ``params.retarget``.
     include_robot
         Keep robot ``/joint_states`` recordings in a dataset that also holds human keypoint
         recordings. Without it they are left out of such a mixed conversion (each noted in
@@ -320,6 +325,7 @@ def convert(
         mirror,
         moving_only,
         tuple(sorted((read_options or {}).items())),
+        tuple(sorted((retarget_params or {}).items())),
     )
     own = executor is None
     ex = LocalExecutor(min(len(files), jobs or LocalExecutor().workers)) if own else executor
@@ -336,6 +342,7 @@ def convert(
         "moving_only": bool(moving_only),
         "include_robot": bool(include_robot),
         **pipeline_defaults(),
+        **({"retarget": dict(sorted(retarget_params.items()))} if retarget_params else {}),
         "inputs": [str(f) for f in files],
     }
     tasks = [

@@ -52,6 +52,9 @@ class ReportConfig:
         ``method`` (auto, by-speaker, by-time), ``fraction``, ``test_speakers``, ``seed``.
     transition
         Playback of unit-based systems (``[playback] transition``: ``minjerk`` or ``none``).
+    velocity
+        The retarget velocity stage of the recordings (``[data] velocity``: ``plan``, the
+        default, or ``rate-limit``; docs/retarget.md).
     questionnaire_files, questionnaire_systems, scale, alpha, correction
         Table 3 inputs.
     questionnaire_simulated
@@ -80,6 +83,7 @@ class ReportConfig:
     split: dict[str, Any] = field(default_factory=dict)
     transition: str = "minjerk"
     questionnaire_simulated: bool = False
+    velocity: str = "plan"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready view (paths as strings) for the report's provenance."""
@@ -89,6 +93,7 @@ class ReportConfig:
             "fps": self.fps,
             "robot": self.robot,
             "rate_hz": self.rate_hz,
+            "velocity": self.velocity,
             "unit_length": self.unit_length,
             "stride": self.stride,
             "robot_recording": None if self.robot_recording is None else str(self.robot_recording),
@@ -185,6 +190,9 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
     rate_hz = _rate(data.get("rate_hz", DEFAULT_RATE_HZ), "data.rate_hz", problems)
     fps_value = data.get("fps")
     fps = None if fps_value is None else _rate(fps_value, "data.fps", problems)
+    velocity = data.get("velocity", "plan")
+    if velocity not in ("plan", "rate-limit"):
+        problems.append(f'data.velocity: {velocity!r} is not "plan" or "rate-limit"')
     unit_length = _positive_int(data.get("unit_length", 4), "data.unit_length", problems)
     stride = _positive_int(data.get("stride", 4), "data.stride", problems)
 
@@ -319,6 +327,7 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
         rate_hz=rate_hz,
         unit_length=unit_length,
         stride=stride,
+        velocity=str(velocity),
         robot_recording=robot_recording,
         reference=reference,
         generators=names,

@@ -57,6 +57,7 @@ def convert_dataset(config: ReportConfig, paths: list[Path], out: Path) -> Any:
     return convert(
         paths, out, robot=config.robot, rate_hz=config.rate_hz, unit_length=config.unit_length,
         stride=config.stride, fps=config.fps, force=True,
+        retarget_params={} if config.velocity == "plan" else {"velocity_plan": False},
     )  # fmt: skip
 
 

@@ -38,3 +38,25 @@ def test_velocity_choice_and_what_is_played(shared_data: Path, tmp_path: Path) -
         main, ["retarget", str(clip), "-o", str(tmp_path / "x.parquet"), "--reach-sweeps", "-1"]
     )
     assert r.exit_code == 2 and "--reach-sweeps" in r.output
+
+
+def test_convert_and_report_config_carry_the_choice(shared_data: Path, tmp_path: Path) -> None:
+    from gesturedata.dataset import read_dataset
+    from gesturedata.report.config import load_config
+
+    clip = shared_data / "bvh" / "cmu_13_26_direct_traffic_wave__mb_rig.bvh"
+    if not clip.is_file():
+        pytest.skip(f"no BVH clip at {clip}")
+    out = tmp_path / "ds"
+    r = CliRunner().invoke(main, ["convert", str(clip), "-o", str(out), "--velocity", "rate-limit"])
+    assert r.exit_code == 0, r.output
+    man = read_dataset(out).manifest
+    assert man["params"]["retarget"] == {"velocity_plan": False}
+    se = man["recordings"][0]["shape_error"]["R"]
+    assert "velocity_windows" not in se
+    toml = tmp_path / "r.toml"
+    toml.write_text(f'[data]\nrecordings = ["{clip}"]\nvelocity = "slow"\n')
+    from gesturedata.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"data\.velocity"):
+        load_config(toml)

@@ -351,7 +351,7 @@ def _run_stages(
             # the train part of a split keeps joints only, so the whole human dataset is shown
             rel = "audit/human_recordings.rrd"
             write_audit(ds_dir / "human", tmp / rel, robot=config.robot)
-            audit_links["human recordings (person and robot)"] = rel
+            audit_links["human"] = rel
             for name, folder in first.folders.items():
                 if name == "human":
                     continue

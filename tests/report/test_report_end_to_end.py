@@ -109,6 +109,14 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
     assert "jerk within units" in table1[2] and "unit boundaries" in table1[3]
     for system in ok:
         assert system in doc["audits"] and (report_dir / doc["audits"][system]).exists()
+    # the human audit shows the people (their 3-D keypoints) beside the robot
+    import rerun as rr
+
+    human_rrd = report_dir / doc["audits"]["human"]
+    assert human_rrd.name == "human_recordings.rrd"
+    entities = {c.entity_path for c in rr.chunk.RrdReader(human_rrd).stream()}
+    for sp in speakers:
+        assert f"/{sp}/world/human/points" in entities and f"/{sp}/world/robot/points" in entities
     # the battery in every fold: still motion and random values score worse than other people
     # in the default space; a space ranks (has a pairwise table) only if it passes everywhere
     sanity = doc["sanity"][protocol["default_space"]]

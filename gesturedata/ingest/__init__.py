@@ -8,7 +8,8 @@ MediaPipe CSV trials and BVH motion capture (any common rig, or a TOML mapping);
 states. ``inspect`` lists what a recording holds. See ``docs/ingest.md`` for every format.
 
 Public names: ``read``, ``read_mediapipe``, ``inspect``, ``InspectResult``, ``TopicInfo``,
-``SUPPORTED_FORMATS``, ``KEYPOINTS_SCHEMA``, ``KEYPOINTS_JSONSCHEMA``, ``keypoints_json``.
+``SUPPORTED_FORMATS``, ``KEYPOINTS_SCHEMA``, ``KEYPOINTS_JSONSCHEMA``, ``keypoints_json``;
+speech sidecars: ``read_speech``, ``find_speech``, ``SpeechTrack``.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from gesturedata.ingest._inspect import inspect as _inspect
 from gesturedata.ingest._jsonkp import KEYPOINTS_JSONSCHEMA, keypoints_json
 from gesturedata.ingest._read import read as _read
 from gesturedata.ingest._read import read_mediapipe as _read_mediapipe
+from gesturedata.ingest._speech import SpeechTrack, find_speech, read_speech
 from gesturedata.types import Recording
 
 __all__ = [
@@ -30,12 +32,15 @@ __all__ = [
     "KEYPOINTS_SCHEMA",
     "SUPPORTED_FORMATS",
     "InspectResult",
+    "SpeechTrack",
     "TopicInfo",
     "expand_bvh_folders",
+    "find_speech",
     "inspect",
     "keypoints_json",
     "read",
     "read_mediapipe",
+    "read_speech",
 ]
 
 

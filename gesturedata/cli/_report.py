@@ -18,14 +18,19 @@ from gesturedata.cli._common import (
     quiet_option,
 )
 
-__all__ = ["bar_factory", "command"]
+__all__ = ["bar_factory", "command", "wants_progress"]
+
+
+def wants_progress(quiet: bool) -> bool:
+    """Progress inside the report's stages: on a terminal (stderr), unless ``quiet``."""
+    return not quiet and sys.stderr.isatty()
 
 
 def bar_factory(quiet: bool) -> Callable[[str, int], Callable[[int, int], None] | None]:
     """Progress bars on stderr (tqdm), none when ``quiet`` or stderr is not a terminal."""
 
     def make(desc: str, total: int) -> Callable[[int, int], None] | None:
-        if quiet or not sys.stderr.isatty():
+        if not wants_progress(quiet):
             return None
         bar = progress_bar(desc=desc, total=total or None)
 
@@ -89,7 +94,9 @@ def command(
             output,
             say=say,
             audits=not no_audits,
-            progress=bar_factory(quiet or as_json),
+            # None off a terminal (or with --quiet / --json): no bars, and folds running in
+            # worker processes print no progress lines either
+            progress=bar_factory(False) if wants_progress(quiet or as_json) else None,
             map_fn=map_fn,
         )
     finally:

@@ -14,6 +14,24 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from gesturedata.report.wording import (
+    TABLE1_NOTE,
+    audits_note,
+    battery_note,
+    clipped_text,
+    figure_caption,
+    fmt,
+    fold_batteries,
+    how_to_read,
+    protocol_text,
+    space_note,
+    statue_warning,
+    system_label,
+    systems_rows,
+    table2_legend,
+    table3_note,
+)
+
 __all__ = [
     "memorisation_rows",
     "pairwise_rows",
@@ -29,18 +47,6 @@ __all__ = [
 _EFFECTORS = ("LHand", "RHand", "LElbow", "RElbow")
 
 
-def _fmt(value: Any, digits: int = 4) -> str:
-    if value is None:
-        return "—"
-    if isinstance(value, float):
-        if value != value:  # NaN
-            return "—"
-        if value != 0 and (abs(value) < 1e-3 or abs(value) >= 1e5):
-            return f"{value:.3g}"
-        return f"{value:.{digits}f}"
-    return str(value)
-
-
 def _ok_systems(doc: dict[str, Any]) -> list[str]:
     return [n for n, s in doc["systems"].items() if s.get("status") == "ok"]
 
@@ -49,7 +55,7 @@ def table1_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     """Table 1 (Zabala et al.): rows effector × measure, one column per system; jerk within units
     and at unit boundaries are separate rows."""
     systems = _ok_systems(doc)
-    header = ["effector", "measure", *systems]
+    header = ["effector", "measure", *(system_label(doc, s) for s in systems)]
     rows: list[list[str]] = []
     for eff in _EFFECTORS:
         for key, label in (
@@ -62,12 +68,12 @@ def table1_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
         ):
             rows.append(
                 [eff, label,
-                 *(_fmt(doc["systems"][s]["effectors"][eff].get(key)) for s in systems)]
+                 *(fmt(doc["systems"][s]["effectors"][eff].get(key)) for s in systems)]
             )  # fmt: skip
     for key, label in (("pitch_jerk", "pitch jerk (rad/s³)"), ("yaw_jerk", "yaw jerk (rad/s³)")):
-        rows.append(["Head", label, *(_fmt(doc["systems"][s]["head"][key]) for s in systems)])
+        rows.append(["Head", label, *(fmt(doc["systems"][s]["head"][key]) for s in systems)])
     rows.append(
-        ["—", "duration covered (s)", *(_fmt(doc["systems"][s]["duration_s"], 1) for s in systems)]
+        ["—", "duration covered (s)", *(fmt(doc["systems"][s]["duration_s"], 1) for s in systems)]
     )
     return header, rows
 
@@ -77,7 +83,7 @@ def _default_space(doc: dict[str, Any]) -> str:
 
 
 def _span(values: Sequence[float]) -> str:
-    return f"{_fmt(min(values))}–{_fmt(max(values))}" if len(values) > 1 else "—"
+    return f"{fmt(min(values))}–{fmt(max(values))}" if len(values) > 1 else "—"
 
 
 def table2_rows(doc: dict[str, Any], space: str | None = None) -> tuple[list[str], list[list[str]]]:
@@ -98,25 +104,17 @@ def table2_rows(doc: dict[str, Any], space: str | None = None) -> tuple[list[str
         div = (sysd.get("diversity") or {}).get("mean_pairwise_distance")
         rows.append(
             [
-                name,
+                system_label(doc, name),
                 str(sysd.get("kind", "")),
-                _fmt(f["mean"]),
-                _fmt(f["ci95"][0]),
-                _fmt(f["ci95"][1]),
+                fmt(f["mean"]),
+                fmt(f["ci95"][0]),
+                fmt(f["ci95"][1]),
                 _span(f.get("fold_values", [f["mean"]])),
-                _fmt(div, 3),
+                fmt(div, 3),
                 "FLAGGED" if mem.get("flagged") else "—",
             ]
         )
     return header, rows
-
-
-def _fold_batteries(doc: dict[str, Any], space: str) -> list[tuple[str, dict[str, Any]]]:
-    """(fold name, battery) of a space in every fold (one entry for a single split)."""
-    entry = (doc.get("sanity") or {}).get(space) or {}
-    if "per_fold" in entry:
-        return [(f, b or {}) for f, b in entry["per_fold"].items()]
-    return [("", entry)]
 
 
 def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
@@ -131,7 +129,7 @@ def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     if not spaces:
         return [], []
     header = ["degradation (× noise floor, per fold)", *spaces]
-    per = {s: _fold_batteries(doc, s) for s in spaces}
+    per = {s: fold_batteries(doc, s) for s in spaces}
 
     def cell(s: str, key: str) -> str:
         out = []
@@ -152,7 +150,7 @@ def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     rows = [
         [
             "noise floor, absolute (test half A vs half B, split in time)",
-            *(" · ".join(_fmt(b.get("noise_floor")) for _f, b in per[s]) for s in spaces),
+            *(" · ".join(fmt(b.get("noise_floor")) for _f, b in per[s]) for s in spaces),
         ]
     ]
     rows.append(["noise floor's 95 % upper bound", *(cell(s, "_hi") for s in spaces)])
@@ -176,9 +174,9 @@ def pairwise_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     header = ["A", "B", "FGD(A) − FGD(B)", "per fold", "95% CI", "bootstrap p (largest fold)",
               "decision"]  # fmt: skip
     rows = [
-        [r["a"], r["b"], _fmt(r["difference"]),
-         " · ".join(_fmt(d, 3) for d in r.get("fold_differences", [r["difference"]])),
-         f"[{_fmt(r['ci95'][0])}, {_fmt(r['ci95'][1])}]", _fmt(r["p_bootstrap"]), r["decision"]]
+        [r["a"], r["b"], fmt(r["difference"]),
+         " · ".join(fmt(d, 3) for d in r.get("fold_differences", [r["difference"]])),
+         f"[{fmt(r['ci95'][0])}, {fmt(r['ci95'][1])}]", fmt(r["p_bootstrap"]), r["decision"]]
         for r in pw
     ]  # fmt: skip
     return header, rows
@@ -186,8 +184,9 @@ def pairwise_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
 
 def memorisation_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     """The leakage check per system."""
-    header = ["system", "median NN to train (rad)", "new motion of train speakers (rad)",
-              "threshold (rad)", "copies", "flagged"]  # fmt: skip
+    header = ["system", "median nearest-neighbour distance to the train part (rad)",
+              "the same for new motion of the train speakers (rad)", "threshold (rad)",
+              "copies (share of units within 1e-6 rad of a train unit)", "flagged"]  # fmt: skip
     rows = []
     for name in _ok_systems(doc):
         m = doc["systems"][name].get("memorisation") or {}
@@ -195,8 +194,8 @@ def memorisation_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
             continue
         folds = m.get("flagged_in_folds")
         flag = ("FLAGGED" + (f" ({', '.join(folds)})" if folds else "")) if m["flagged"] else "no"
-        rows.append([name, _fmt(m["median_nn_to_train"]), _fmt(m["median_nn_new_motion"]),
-                     _fmt(m["threshold"]), _fmt(m["copies"], 3), flag])  # fmt: skip
+        rows.append([name, fmt(m["median_nn_to_train"]), fmt(m["median_nn_new_motion"]),
+                     fmt(m["threshold"]), fmt(m["copies"], 3), flag])  # fmt: skip
     return header, rows
 
 
@@ -206,9 +205,11 @@ def table3_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     if not q:
         return [], []
     a, b = q["systems"]
+    kept = str(q.get("zero_method", "wilcox")) != "wilcox"
     header = [
         "item",
         "n",
+        "zeros kept" if kept else "zeros dropped",
         f"{a} mean ± SD",
         f"{b} mean ± SD",
         "V",
@@ -222,11 +223,12 @@ def table3_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
             [
                 it["item"],
                 str(it["n"]),
-                f"{_fmt(it['mean_a'], 2)} ± {_fmt(it['sd_a'], 2)}",
-                f"{_fmt(it['mean_b'], 2)} ± {_fmt(it['sd_b'], 2)}",
-                _fmt(it["statistic"], 1),
-                _fmt(it["p_value"]),
-                _fmt(it["p_adjusted"]),
+                str(it.get("n_zeros", "—")),
+                f"{fmt(it['mean_a'], 2)} ± {fmt(it['sd_a'], 2)}",
+                f"{fmt(it['mean_b'], 2)} ± {fmt(it['sd_b'], 2)}",
+                fmt(it["statistic"], 1),
+                fmt(it["p_value"]),
+                fmt(it["p_adjusted"]),
                 "yes" if it["significant"] else "no",
             ]
         )
@@ -270,10 +272,10 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
         ["recordings", str(len(data["recordings"]))],
         ["speakers", str(len({r["speaker"] for r in data["recordings"]}))],
         ["frames (after resampling)", str(data["frames"])],
-        ["rate (Hz)", _fmt(data["rate_hz"], 1)],
+        ["rate (Hz)", fmt(data["rate_hz"], 1)],
         ["units of movement", str(data["units"])],
         ["dropped frames", str(data["dropped_frames"])],
-        ["clipped frames (all joints)", str(sum(data["clipped_frames"].values()))],
+        list(clipped_text(data["clipped_frames"], int(data["frames"]))),
         [
             "reference set",
             f"{doc['reference'].get('kind')} — {doc['reference'].get('frames')} frames",
@@ -302,10 +304,12 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
              [f"{n}: {s.get('error', 'unknown error')}" for n, s in failed.items()])
         )  # fmt: skip
     pr = doc["protocol"]
-    blocks.append(("text", "Protocol", _protocol_text(doc)))
-    blocks.append(("text", "How to read these tables", _HOW_TO_READ))
+    blocks.append(("text", "Protocol", protocol_text(doc)))
+    blocks.append(("text", "How to read these tables", how_to_read(doc)))
+    blocks.append(("table", "Systems compared", systems_rows(doc, _ok_systems(doc))))
     blocks.append(("table", "Table 1 — motion measures (forward kinematics, torso frame)",
                    table1_rows(doc)))  # fmt: skip
+    blocks.append(("text", "", TABLE1_NOTE))
     if len(doc.get("folds") or []) > 1:
         blocks.append(
             (
@@ -319,6 +323,7 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
         )
     san = doc.get("sanity") or {}
     ranking = set(pr.get("ranking_spaces") or [])
+    legend_done = False
     for sp, info in doc.get("spaces", {}).items():
         default = sp == pr["default_space"]
         title = f"Table 2 — FGD against the held-out human test part, space '{sp}'" + (
@@ -327,7 +332,7 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
         if info.get("status") != "ok":
             blocks.append(("text", title, f"Space failed: {info.get('error')}"))
             continue
-        warning = _statue_warning(doc, sp)
+        warning = statue_warning(doc, sp)
         if warning:
             blocks.append(("warning", title, warning))
             title = ""
@@ -338,11 +343,14 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
             blocks.append(("greyed", title, (table2_rows(doc, sp),
                            "This space FAILS the sanity battery and does not rank systems: its "
                            f"numbers are shown for inspection only. Why: {reasons}")))  # fmt: skip
-        blocks.append(("text", "", _space_note(doc, sp, info)))
+        blocks.append(("text", "", space_note(doc, sp, info)))
+        if not legend_done:
+            blocks.append(("text", "", table2_legend(doc)))
+            legend_done = True
     if san:
         blocks.append(("table", "Sanity battery — degraded test half A against half B",
                        sanity_rows(doc)))  # fmt: skip
-        blocks.append(("text", "", _BATTERY_NOTE))
+        blocks.append(("text", "", battery_note(doc)))
     pw = pairwise_rows(doc)
     if pw[1]:
         n_dist = sum(1 for r in doc["pairwise"] if r["distinguishable"])
@@ -352,8 +360,10 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
             ("text", "",
              f"{n_dist} of {len(doc['pairwise'])} differences are distinguishable from noise; "
              f"{n_unres} change sign between folds (unresolved). B = {pr['n_boot']} block "
-             f"bootstrap draws per fold (smallest p {_fmt(2.0 / (pr['n_boot'] + 1))}); Holm at "
-             f"α = {doc['pairwise'][0]['alpha']} within each fold.")
+             f"bootstrap draws per fold (smallest p {fmt(2.0 / (pr['n_boot'] + 1))}); Holm at "
+             f"α = {doc['pairwise'][0]['alpha']} (the family-wise error rate) within each fold. "
+             "FGD(A) − FGD(B) < 0: A is closer to the held-out speaker; 95% CI: percentile "
+             "interval of the bootstrap differences.")
         )  # fmt: skip
     else:
         blocks.append(
@@ -375,148 +385,22 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
     if doc.get("questionnaire"):
         q = doc["questionnaire"]
         blocks.append(("table", "Table 3 — questionnaire (Wilcoxon signed-rank)", table3_rows(doc)))
-        blocks.append(
-            ("text", "",
-             f"{q['correction'].capitalize()} correction over {q['n_comparisons']} items: "
-             f"α = {q['alpha']} → α per test = {_fmt(q['alpha_per_test'])}. Method: {q['method']}. "
-             f"Source: {', '.join(q.get('files', []))}. {q.get('note', '')}")
-        )  # fmt: skip
+        blocks.append(("text", "", table3_note(q)))
     for key, title in (
         ("elbow_clouds", "Elbows' motion paths (Zabala et al., Fig. 8)"),
         ("joint_curves", "Joint curves"),
         ("speed_histograms", "Hand speed histograms"),
-        ("loss_curves", "Training losses"),
+        ("loss_curves", "Training curves (GAN): losses and D's output"),
     ):
         if key in doc["figures"]:
-            blocks.append(("figure", title, doc["figures"][key]))
+            blocks.append(("figure", title, (doc["figures"][key], figure_caption(doc, key))))
     if doc.get("audits"):
-        blocks.append(("links", "Rerun audits (open with `rerun FILE`)", doc["audits"]))
-    timing_rows = [[k, _fmt(v, 2)] for k, v in doc["timings_s"].items()]
+        blocks.append(("text", "Rerun audits", audits_note(doc)))
+        blocks.append(("links", "", {system_label(doc, n): rel
+                                     for n, rel in doc["audits"].items()}))  # fmt: skip
+    timing_rows = [[k, fmt(v, 2)] for k, v in doc["timings_s"].items()]
     blocks.append(("table", "Stage timings (s)", (["stage", "seconds"], timing_rows)))
     return blocks
-
-
-_HOW_TO_READ = (
-    "Every system is scored against people it was not trained on: with leave-one-speaker-out "
-    "each speaker is held out once, the generators are trained on the other speakers, and the "
-    "score of a system is the mean over the folds. FGD is a distance (lower is closer to the "
-    "held-out person); 'human, other speakers (train part)' is what real people who are not "
-    "the test speaker score — a system close to that row moves like a person. The 95 % "
-    "interval of a pooled score treats the held-out speaker as the unit (Student's t over "
-    "folds), so it says how much the score moves with the person scored against; within one "
-    "split it comes from a block bootstrap over contiguous stretches. A feature space ranks "
-    "systems only when it passes the sanity battery in every fold; a space that fails is shown "
-    "greyed. A pair of systems is 'distinguishable' only when its difference has the same sign "
-    "in every fold and is significant (Holm) in every fold; 'unresolved' means the sign changes "
-    "with the held-out speaker."
-)
-_BATTERY_NOTE = (
-    "Each cell is a degradation's FGD as a multiple of that fold's noise floor (the first half "
-    "of the held-out speaker against the second half), one number per fold. A space passes "
-    "when, in every fold, every gross degradation (frozen first pose, mean pose, noise of "
-    "0.05 rad and more, shuffled poses, a 0.5 Hz sine at the human's amplitude, uniform random) "
-    "is further from the held-out speaker than real motion of other people (the human row), "
-    "every degradation (time-reversed windows, arms swapped, noise of 0.01 and 0.02 rad "
-    "included) lies above the noise floor's 95 % upper bound, and the FGD rises with the noise "
-    "level. '!' marks a check that failed."
-)
-
-
-def _protocol_text(doc: dict[str, Any]) -> str:
-    pr = doc["protocol"]
-    spl = pr["split"]
-    folds = doc.get("folds") or []
-    if len(folds) > 1:
-        split = (
-            f"leave-one-speaker-out over {len(folds)} speakers "
-            f"({', '.join(f['name'] for f in folds)}): each is the test part once, the "
-            "generators are trained per fold on the other speakers"
-        )
-        agree = pr.get("rank_agreement")
-        split += (
-            f"; rank agreement between folds (mean Kendall τ, default space): {_fmt(agree, 2)}"
-            if agree is not None
-            else ""
-        )
-    else:
-        split = (
-            f"{spl['method']} ({spl['why']}); train speakers {', '.join(spl['train_speakers'])}, "
-            f"test speakers {', '.join(spl['test_speakers'])}; {spl['train_units']} train units, "
-            f"{spl['test_units']} test units"
-        )
-        if spl.get("fallback"):
-            split += f" — {spl['fallback']}"
-    matched = pr["matched_n"]
-    matched_s = (
-        " / ".join(str(m) for m in matched) + " (per fold)" if isinstance(matched, list)
-        else str(matched)
-    )  # fmt: skip
-    return (
-        f"Split: {split}. Every system is scored against the held-out human test part at "
-        f"matched_n = {matched_s} items (drawn without replacement). Unit-based systems are "
-        f"played with transition '{pr['transition']}' (gesturedata.generators.playback), within "
-        "the robot's position and velocity limits. Feature spaces are fitted on the reference "
-        f"set only, with {len(pr['fit_seeds'])} fit seed(s) shared by all systems. Within a fold, "
-        f"intervals and p values come from B = {pr['n_boot']} paired block-bootstrap draws "
-        f"(stretches of {_fmt(pr.get('block_s'), 1)} s resampled whole; p = 2(k + 1)/(B + 1)) "
-        f"in the spaces that pass the sanity battery (enough draws for Holm's first threshold), "
-        f"and B = {pr.get('n_boot_requested', pr['n_boot'])} in the others, which do not rank."
-    )
-
-
-def _statue_warning(doc: dict[str, Any], space: str) -> str:
-    """Words for the degradations that score closer to the held-out speaker than the human row
-    in some fold of ``space`` ('' when none)."""
-    from gesturedata.evaluation.sanity import DEGRADATIONS, GROSS
-
-    found: dict[str, list[str]] = {}
-    for fold, b in _fold_batteries(doc, space):
-        for k in DEGRADATIONS:
-            if k in b and not b["worse_than_human_train"][k]:
-                found.setdefault(k, []).append(fold or "the split")
-    if not found:
-        return ""
-
-    def words(keys: list[str]) -> str:
-        return "; ".join(f"{k.replace('_', ' ')} (in {', '.join(found[k])})" for k in keys)
-
-    gross = [k for k in found if k in GROSS]
-    subtle = [k for k in found if k not in GROSS]
-    parts = []
-    if gross:
-        parts.append(
-            f"Warning: in space '{space}' motion that is plainly not a person's scores closer to "
-            f"the held-out speaker than real motion of other people does: {words(gross)}. A "
-            "score in this space can rank such motion above people."
-        )
-    if subtle:
-        parts.append(
-            ("Also" if gross else f"In space '{space}'")
-            + f" these slightly degraded copies of the held-out speaker score closer than other "
-            f"people do (allowed: a copy of the person with a small flaw can be closer than "
-            f"another person): {words(subtle)}."
-        )
-    return " ".join(parts)
-
-
-def _space_note(doc: dict[str, Any], space: str, info: dict[str, Any]) -> str:
-    nf = info["noise_floor"]
-    win = "" if info["window"] is None else f" of {info['window']} frames"
-    diag = info.get("diagnostics", {}).get("all")
-    extra = ""
-    if diag:
-        extra = (
-            f" GMM-posterior diagnostics (test part and all systems): mean max posterior "
-            f"{diag['mean_max_posterior']:.3f}, {diag['components_used']} of "
-            f"{diag['n_components']} components used, mean entropy "
-            f"{diag['mean_entropy']:.3g} nats. {diag['warning']}"
-        )
-    return (
-        f"Noise floor (first fold; first half of the test part in time against the second): "
-        f"{_fmt(nf['mean'])} [{_fmt(nf['ci95'][0])}, {_fmt(nf['ci95'][1])}]. Features: "
-        f"{info['description'].get('kind')}, {info['items']}{win}; "
-        f"{info['n_reference_items']} reference items.{extra}"
-    )
 
 
 def write_markdown(doc: dict[str, Any], path: Path) -> Path:
@@ -542,7 +426,8 @@ def write_markdown(doc: dict[str, Any], path: Path) -> Path:
         elif kind == "list":
             out += [f"- {item}" for item in payload] + [""]
         elif kind == "figure":
-            out += [f"![{title}]({payload})", ""]
+            rel, caption = payload
+            out += [f"![{title}]({rel})", "", caption, ""]
         elif kind == "links":
             out += [f"- {name}: [{rel}]({rel})" for name, rel in payload.items()] + [""]
     path.write_text("\n".join(out), encoding="utf-8")
@@ -561,6 +446,13 @@ th{background:#f3f3f3}img{max-width:100%;border:1px solid #eee}
 .note{color:#555;font-size:.9em}
 .warning{color:#8a4b00;background:#fff6e5;padding:.4em .6em;border-left:3px solid #e0a040}
 table.greyed{color:#999;background:#f7f7f7}table.greyed th{background:#eee}
+figure{margin:.6em 0}figcaption{color:#555;font-size:.9em;margin-top:.3em}
+h2{break-after:avoid;page-break-after:avoid}
+section.figure,figure{break-inside:avoid;page-break-inside:avoid}
+tr,img{break-inside:avoid;page-break-inside:avoid}
+thead{display:table-header-group}
+@media print{body{max-width:none;margin:0}section.figure img{max-height:75vh}
+table{font-size:.8em}}
 """
 
 
@@ -612,15 +504,19 @@ def write_html(doc: dict[str, Any], path: Path, *, root: Path) -> Path:
         f"<p class='note'>Generated by gesturedata {esc(doc['gesturedata_version'])}; every number "
         "is also in <a href='metrics.json'>metrics.json</a> with its provenance.</p>",
     ]
-    table_no = 0
     section = ""
     used: set[str] = set()
+    open_section = False
     for kind, title, payload in _sections(doc):
         if title:
-            parts.append(f"<h2>{esc(title)}</h2>")
+            if open_section:
+                parts.append("</section>")
+            # a heading stays with what follows it in print (CSS break-after, break-inside)
+            cls = " class='figure'" if kind == "figure" else ""
+            parts.append(f"<section{cls}><h2>{esc(title)}</h2>")
+            open_section = True
             section = title  # a table after a warning belongs to the same section
         if kind == "table":
-            table_no += 1
             parts.append(_html_table(payload, section, used=used))
         elif kind == "text":
             parts.append(f"<p class='note'>{esc(payload)}</p>")
@@ -633,8 +529,12 @@ def write_html(doc: dict[str, Any], path: Path, *, root: Path) -> Path:
         elif kind == "list":
             parts.append("<ul>" + "".join(f"<li>{esc(i)}</li>" for i in payload) + "</ul>")
         elif kind == "figure":
-            data = base64.b64encode((root / payload).read_bytes()).decode("ascii")
-            parts.append(f"<img alt='{esc(title)}' src='data:image/png;base64,{data}'>")
+            rel, caption = payload
+            data = base64.b64encode((root / rel).read_bytes()).decode("ascii")
+            parts.append(
+                f"<figure><img alt='{esc(title)}' src='data:image/png;base64,{data}'>"
+                f"<figcaption>{esc(caption)}</figcaption></figure>"
+            )
         elif kind == "links":
             parts.append(
                 "<ul>"
@@ -644,6 +544,8 @@ def write_html(doc: dict[str, Any], path: Path, *, root: Path) -> Path:
                 )
                 + "</ul>"
             )
+    if open_section:
+        parts.append("</section>")
     parts.append("</body></html>")
     path.write_text("\n".join(parts), encoding="utf-8")
     return path

@@ -165,7 +165,10 @@ def run_report(
     audits
         Write a rerun audit per system.
     progress
-        Progress bars for GAN epochs and the evaluation (the CLI passes tqdm bars on a TTY).
+        Progress bars for GAN epochs and the evaluation (the CLI passes tqdm bars on a
+        terminal, None otherwise); folds run in worker processes print throttled lines on
+        stderr instead (:mod:`gesturedata.report.progress`). None: nothing prints while a
+        stage runs.
     map_fn
         ``map_fn(fn, tasks)`` for the evaluation's tasks (per-system measures, feature-space
         fits and bootstrap draws): the built-in :func:`map`, or an executor's ordered map
@@ -283,8 +286,9 @@ def _run_stages(
             fold.description["test_speakers"]) + ")"  # fmt: skip
         fold_dir = ds_dir if len(folds) == 1 else work / "folds" / f"fold_{k + 1}" / "datasets"
         jobs.append(
-            _FoldJob(config, fold, fold_dir, work, robot_sys, reference, ref_desc, tag, moved)
-        )
+            _FoldJob(config, fold, fold_dir, work, robot_sys, reference, ref_desc, tag, moved,
+                     live=progress is not None)
+        )  # fmt: skip
     workers = min(len(jobs), os.cpu_count() or 1, _MAX_FOLD_WORKERS)
     runs: list[stages.FoldRun] = []
     from gesturedata.evaluation.spaces import runtime_registered
@@ -340,7 +344,9 @@ def _run_stages(
             questionnaire = _questionnaire(config)
 
     with timer.stage("figures"):
-        figs = stages.figures(config, first.systems, first.loss_logs, tmp)
+        figs = stages.figures(
+            config, first.systems, first.loss_logs, tmp, loss_groups=first.loss_groups
+        )
 
     audit_links: dict[str, str] = {}
     if audits:
@@ -402,16 +408,24 @@ class _FoldJob:
     ref_desc: dict[str, Any]
     tag: str
     moved: tuple[Path, Path] | None = None
+    live: bool = False
+    """Print stage and progress lines on stderr as they happen (the caller asked for progress:
+    a terminal); otherwise the lines come back with the fold and nothing prints meanwhile."""
 
 
 def _run_fold_job(job: _FoldJob) -> tuple[stages.FoldRun, dict[str, float], list[str]]:
-    """One fold in a worker: its run, its stage timings and its progress lines."""
+    """One fold in a worker: its run, its stage timings and its progress lines (none when they
+    were printed live)."""
+    from gesturedata.report.progress import LineProgress, print_line
+
     lines: list[str] = []
-    timer = _Timer(lines.append)
+    say: Callable[[str], None] = print_line if job.live else lines.append
+    progress: ProgressFactory | None = LineProgress(job.tag) if job.live else None
+    timer = _Timer(say)
     run = stages.run_fold(
         job.config, job.fold, job.fold_dir, job.work, job.robot, job.reference, job.ref_desc,
-        timer=timer, tag=job.tag, say=lines.append, progress=None, map_fn=map,
-        bar=_bar_wrapper(None), fit_cache={}, moved=job.moved,
+        timer=timer, tag=job.tag, say=say, progress=progress, map_fn=map,
+        bar=_bar_wrapper(progress), fit_cache={}, moved=job.moved,
     )  # fmt: skip
     return run, timer.times, lines
 

@@ -38,6 +38,9 @@ SHUFFLED = "human (units shuffled)"
 
 ProgressFactory = Callable[[str, int], Callable[[int, int], None] | None]
 
+_EARLIER = "earlier in time"
+"""In the human row's description of a by-time split (the figures name the row by it)."""
+
 
 @dataclass
 class GeneratorRun:
@@ -48,6 +51,7 @@ class GeneratorRun:
     error: str | None = None
     curves: dict[str, list[float]] = field(default_factory=dict)
     received_units: int = 0
+    curve_groups: dict[str, list[str]] = field(default_factory=dict)
 
 
 def convert_dataset(config: ReportConfig, paths: list[Path], out: Path) -> Any:
@@ -114,9 +118,13 @@ def train_and_generate(
         meta = json.loads((model / "model.json").read_text(encoding="utf-8"))
         return GeneratorRun(
             gen,
-            dataset=read_dataset(out),
+            # its sources are named by their final paths (``moved``), which exist only once the
+            # report is in place, or hold the previous report's model (a GAN's differs run to
+            # run): there is nothing to check them against yet
+            dataset=read_dataset(out, check_sources=moved is None),
             curves=_curves(meta),
             received_units=int(meta.get("dataset", {}).get("n_units", 0)),
+            curve_groups=_curve_groups(meta),
         )
     except Exception as err:  # a plug-in may fail in any way: report it, go on with the others
         (work / "logs").mkdir(parents=True, exist_ok=True)
@@ -132,6 +140,16 @@ def _curves(meta: dict[str, Any]) -> dict[str, list[float]]:
         for k, v in log.items()
         if isinstance(v, list) and len(v) > 1 and all(isinstance(x, (int, float)) for x in v)
     }
+
+
+def _curve_groups(meta: dict[str, Any]) -> dict[str, list[str]]:
+    """A model's ``training.curve_groups``: panel y label → curve names (the GAN's losses, in
+    nats, apart from D's mean output, a probability)."""
+    training = meta.get("training", {}) or {}
+    groups = training.get("curve_groups", {}) if isinstance(training, dict) else {}
+    if not isinstance(groups, dict):
+        return {}
+    return {str(k): [str(c) for c in v] for k, v in groups.items() if isinstance(v, list)}
 
 
 def control_rows(config: ReportConfig, split: Split, ds_dir: Path) -> dict[str, Any]:
@@ -186,6 +204,7 @@ class FoldRun:
     failed: dict[str, dict[str, Any]] = field(default_factory=dict)
     loss_logs: dict[str, dict[str, list[float]]] = field(default_factory=dict)
     received: dict[str, int] = field(default_factory=dict)
+    loss_groups: dict[str, dict[str, list[str]]] = field(default_factory=dict)
 
 
 def run_fold(
@@ -218,12 +237,16 @@ def run_fold(
         )  # fmt: skip
         controls = control_rows(config, split, ds_dir)
     speakers = ", ".join(split.description.get("train_speakers", []))
+    who = (
+        f"human, the same speakers ({speakers}) {_EARLIER}"
+        if split.description.get("method") == "by-time"
+        else f"human, other speakers ({speakers})"
+    )
     systems: dict[str, SystemMotion] = {
         "human": continuous_system(
-            "human", f"human, other speakers ({speakers}): the train part, as recorded",
-            split.train, split.train_units,
+            "human", f"{who}: the train part, as recorded", split.train, split.train_units
         )
-    }  # fmt: skip
+    }
     if robot is not None:
         systems["robot"] = robot
     folders = {"human": ds_dir / "human_train", "robot": work / "datasets" / "robot",
@@ -247,6 +270,8 @@ def run_fold(
         run.received[gen] = res.received_units
         if res.curves:
             run.loss_logs[gen] = res.curves
+            if res.curve_groups:
+                run.loss_groups[gen] = res.curve_groups
     systems.update(controls)
     with timer.stage(f"evaluate{tag}"):
         run.evaluation = evaluate_systems(
@@ -285,14 +310,19 @@ def figures(
     systems: dict[str, SystemMotion],
     loss_logs: dict[str, dict[str, list[float]]],
     tmp: Path,
+    *,
+    loss_groups: dict[str, dict[str, list[str]]] | None = None,
 ) -> dict[str, str]:
-    """The report's figures (elbow clouds, joint curves, hand speeds, training losses)."""
+    """The report's figures (elbow clouds, joint curves, hand speeds, training curves, one
+    panel per curve group of ``loss_groups``)."""
     from gesturedata.evaluation.reference import concat_trajectories
     from gesturedata.report import figures as fig
     from gesturedata.robots import get_robot
 
     robot = get_robot(config.robot)
-    trajs = {n: concat_trajectories(list(s.trajectories)) for n, s in systems.items()}
+    # panels are named as the tables name them: which humans the human row is
+    trajs = {_panel_name(n, s): concat_trajectories(list(s.trajectories))
+             for n, s in systems.items()}  # fmt: skip
     clouds, speeds = {}, {}
     for name, tr in trajs.items():
         pos = robot.forward_kinematics(tr.q, tr.joints)
@@ -308,5 +338,15 @@ def figures(
         "speed_histograms": fig.speed_histograms(speeds, tmp / "figures" / "speed_histograms.png"),
     }
     if loss_logs:
-        out["loss_curves"] = fig.loss_curves(loss_logs, tmp / "figures" / "loss_curves.png")
+        out["loss_curves"] = fig.loss_curves(
+            loss_logs, tmp / "figures" / "loss_curves.png", groups=loss_groups
+        )
     return {k: str(p.relative_to(tmp)) for k, p in out.items()}
+
+
+def _panel_name(name: str, system: SystemMotion) -> str:
+    from gesturedata.report.wording import HUMAN_EARLIER, HUMAN_OTHER_SPEAKERS
+
+    if name != "human":
+        return name
+    return HUMAN_EARLIER if _EARLIER in system.kind else HUMAN_OTHER_SPEAKERS

@@ -53,3 +53,31 @@ def test_a_moved_model_and_its_dataset_name_where_they_end_up(tmp_path: Path) ->
     with warnings.catch_warnings():
         warnings.simplefilter("error", GestureDataWarning)
         read_dataset(gen)  # the source exists and its sha256 is the one recorded
+
+
+def test_a_report_over_a_previous_one_reads_its_new_generated_datasets(tmp_path: Path) -> None:
+    """A second `make report` into the same folder: the generated dataset names its model's
+    final path, which still holds the previous report's model (a GAN's differs run to run,
+    its training time is in model.json); reading it inside the temporary folder must not check
+    it against that (it did, and every GAN fold failed with 'changed since conversion')."""
+    from gesturedata.report.config import ReportConfig
+    from gesturedata.report.stages import train_and_generate
+
+    out = tmp_path / "reports"
+    tmp = out / ".report-partial-test"
+    work = tmp / "work"
+    moved = (tmp, out.resolve())
+    previous = out / "work" / "models" / "gmm"
+    previous.mkdir(parents=True)
+    (previous / "model.json").write_text('{"the previous report": "a different model"}')
+    data = make_dataset(work / "datasets" / "human_train", recordings=2)
+    config = ReportConfig(
+        source=None, recordings=(), fps=None, robot="pepper", rate_hz=15.0, unit_length=4,
+        stride=4, robot_recording=None, reference="builtin", generators=("gmm",),
+        generator_params={"gmm": {"n_components": 2}}, seconds=10.0,
+    )  # fmt: skip
+    run = train_and_generate(config, "gmm", data, work, moved=moved)
+    assert run.error is None, run.error
+    assert run.dataset is not None and run.dataset.units.n_units > 0
+    manifest = json.loads((work / "datasets" / "gmm" / "manifest.json").read_text())
+    assert manifest["sources"][0]["path"] == str(previous.resolve())

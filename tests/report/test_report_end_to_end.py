@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+HUMAN = "human, other speakers (train part)"
 
 # the whole report, several times, in subprocesses: in the fuller target (make test-slow)
 pytestmark = pytest.mark.slow
@@ -68,6 +69,7 @@ def report_dir(tmp_path_factory: pytest.TempPathFactory, demo_recordings: Path) 
     )
     assert proc.returncode == 0, proc.stderr
     assert "report.html" in proc.stdout
+    (tmp / "stderr.txt").write_text(proc.stderr, encoding="utf-8")
     return out
 
 
@@ -91,10 +93,13 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
     pairs = len(ok) * (len(ok) - 1) / 2
     assert 2 / (protocol["n_boot"] + 1) < 0.05 / pairs
     assert -1.0 <= protocol["rank_agreement"] <= 1.0
+    # the tables name the human row by what it is: the other speakers' train part
+    key_of = {HUMAN: "human", **{n: n for n in ok if n != "human"}}
     table2 = (report_dir / "tables" / "table2.csv").read_text().splitlines()
     assert len(table2) == 1 + len(ok)
     for line in csv.reader(table2[1:]):
-        name, _what, mean, lo, hi = line[:5]
+        label, _what, mean, lo, hi = line[:5]
+        name = key_of[label]
         f = doc["systems"][name]["fgd"]
         assert f["space"] == protocol["default_space"] and f["n_folds"] == 3
         assert f["mean"] == pytest.approx(sum(f["fold_values"]) / 3)
@@ -105,7 +110,7 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
         assert set(doc["systems"][name]["fgd_spaces"]) == set(doc["spaces"])
     assert "other speakers" in doc["systems"]["human"]["kind"]
     table1 = (report_dir / "tables" / "table1.csv").read_text().splitlines()
-    assert table1[0].split(",")[2:] == ok
+    assert next(csv.reader(table1[:1]))[2:] == [HUMAN if n == "human" else n for n in ok]
     assert "jerk within units" in table1[2] and "unit boundaries" in table1[3]
     for system in ok:
         assert system in doc["audits"] and (report_dir / doc["audits"][system]).exists()
@@ -143,6 +148,11 @@ def test_report_files_and_tables_match_metrics(report_dir: Path) -> None:
     assert doc["figures"]["loss_curves"] == "figures/loss_curves.png"  # the GAN's curves
     assert (report_dir / "figures" / "loss_curves.png").exists()
     assert doc["timings_s"]
+    # issue 29: rows say what they are, counts what they count, symbols are defined
+    assert f"| {HUMAN} |" in md and "joint-frames changed by a limit" in md
+    assert "mean ± SD: the mean rating" in md and "clipped frames (all joints)" not in md
+    assert "the space is fitted once" in md  # kinematic and posvel: no random numbers
+    assert "Rerun audits (open with" not in md
     # issue 12: the data section has the retargeting's shape-error table, per recording and arm
     assert "Shape error of the retargeting" in (report_dir / "report.md").read_text()
     assert len(doc["data"]["shape_error"][1]) >= 2
@@ -252,3 +262,50 @@ def test_provenance_names_final_paths(report_dir: Path) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("error", GestureDataWarning)
             read_dataset(folder)  # sources exist and their hashes match
+
+
+def test_no_progress_lines_off_a_terminal(report_dir: Path) -> None:
+    """The fixture's report ran with stderr to a pipe: stage lines, and no progress inside them
+    (the GAN's epochs, the evaluation's tasks)."""
+    err = (report_dir.parent / "stderr.txt").read_text(encoding="utf-8")
+    assert "[report] train and generate gan" in err
+    assert "[report]   " not in err and "/5" not in err and "\r" not in err
+
+
+def test_progress_on_a_terminal_over_the_previous_report(report_dir: Path, tmp_path: Path) -> None:
+    """On a terminal the stages report progress as they run (each fold's GAN epochs and
+    evaluation tasks, from the fold worker processes); run over an existing report (a second
+    `make report`), every generator still trains and scores."""
+    pty = pytest.importorskip("pty")
+    out = tmp_path / "out"
+    shutil.copytree(report_dir, out)
+    cfg = report_dir.parent / "report.toml"
+    master, slave = pty.openpty()
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "gesturedata.cli", "report", "--config", str(cfg), "-o",
+             str(out), "--no-audits"],
+            stdout=subprocess.PIPE, stderr=slave, text=True,
+        )  # fmt: skip
+        os.close(slave)
+        chunks = []
+        while True:
+            try:
+                data = os.read(master, 65536)
+            except OSError:  # the terminal closed: the report exited
+                break
+            if not data:
+                break
+            chunks.append(data)
+        stdout, _ = proc.communicate(timeout=600)
+    finally:
+        os.close(master)
+    err = b"".join(chunks).decode("utf-8", "replace")
+    assert proc.returncode == 0, err
+    assert "report.html" in stdout
+    # worker folds print lines; a single process (one CPU) draws tqdm bars: both name the task
+    assert "train gan" in err and "feature spaces" in err, err
+    if "[report]   " in err:
+        assert "train gan (fold 1/3: test speaker_a): 5/5" in err, err
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["systems"]["gan"]["status"] == "ok", doc["systems"]["gan"]

@@ -89,7 +89,9 @@ def _flip(rate: float, hold_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarra
     times = np.arange(n + round(hold_s * rate)) / rate
     az = np.radians(np.concatenate([np.full(times.size - n, -50.0), np.linspace(-50.0, 30.0, n)]))
     el = np.radians(30.0)
-    f = np.stack([np.sin(el) * np.sin(az), np.sin(el) * np.cos(az), np.full(az.size, np.cos(el))], 1)
+    f = np.stack(
+        [np.sin(el) * np.sin(az), np.sin(el) * np.cos(az), np.full(az.size, np.cos(el))], 1
+    )
     u = np.tile([0.0, 0.0, -1.0], (az.size, 1))
     return times, u, f
 

@@ -188,7 +188,10 @@ def run_report(
         from gesturedata.report.render import write_html, write_markdown, write_tables
 
         document.tables = write_tables(document.to_dict(), tmp / "tables")
-        doc = _jsonable(document.to_dict())
+        from gesturedata._json_round import round_for_json
+
+        # rates to 1e-9 Hz, times to 1 µs (as every JSON the CLI prints)
+        doc = round_for_json(_jsonable(document.to_dict()))
         (tmp / "metrics.json").write_text(
             json.dumps(doc, indent=2, sort_keys=False, allow_nan=False) + "\n",
             encoding="utf-8",

@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install install-gan test test-slow lint format typecheck check bench demo-data report clean
+.PHONY: install install-gan test test-slow test-all lint format typecheck check bench demo-data report clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -21,13 +21,21 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-# the quick suite (a few minutes); `make test-slow` runs the slow end-to-end, Ray and fuzz tests,
-# which CI (.ci/run) runs as well
+# the quick suite (a few minutes); `make test-slow` runs the slow end-to-end, Ray and fuzz tests
+# (the fuzzer at its fixed seed, about 250 s), which CI (.ci/run) runs as well; `make test-all`
+# runs the quick suite, the slow tests and the fuzzer seeded with today's date (UTC), printing
+# the seed: GESTUREDATA_FUZZ_SEED=<that seed> $(BIN)/pytest -m fuzz tests/fuzz replays it
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow and not fuzz"
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m "slow or fuzz"
+
+test-all: test
+	$(BIN)/python -m pytest -q -m "slow and not fuzz"
+	@seed=$$(date -u +%Y%m%d); \
+	echo "test-all: fuzz seed $$seed (replay: GESTUREDATA_FUZZ_SEED=$$seed $(BIN)/pytest -m fuzz tests/fuzz)"; \
+	GESTUREDATA_FUZZ_SEED=$$seed $(BIN)/python -m pytest -q -m fuzz tests/fuzz
 
 lint: $(STAMP)
 	$(BIN)/ruff check gesturedata tests benchmarks

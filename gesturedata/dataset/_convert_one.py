@@ -244,6 +244,7 @@ def not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
     Existing paths only: a missing path, or a damaged file with a recording's suffix (``.mcap``,
     ``.bag``, ``.db3``), is a failure, not a skip.
     """
+    from gesturedata._reader_limits import check_reachable
     from gesturedata.errors import IngestError
     from gesturedata.ingest._formats import detect
 
@@ -252,8 +253,13 @@ def not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
         if not f.exists() or (not f.is_dir() and f.suffix.lower() in _NEVER_SKIPPED):
             continue  # a FIFO named like a recording fails as unreadable, never a quiet skip
         try:
+            check_reachable(f)  # the readers' check: a symlink loop is said as such
             detect(f)
-        except IngestError:
+        except IngestError as err:
+            if isinstance(err.__cause__, OSError) or (err.path and Path(err.path) != f):
+                # unreachable (a symlink loop, permission denied) or a file inside that is
+                # (a looping link, a FIFO): a failure the reader reports in these words
+                continue
             kind = "folder" if f.is_dir() else f"{f.suffix or 'suffix-less'} file"
             out.append((str(f), f"not a recording ({kind} of no supported format)"))
     return out

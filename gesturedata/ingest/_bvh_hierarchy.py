@@ -14,12 +14,19 @@ import numpy.typing as npt
 
 from gesturedata.errors import IngestError
 
-__all__ = ["CHANNEL_NAMES", "BvhHierarchy", "parse_hierarchy"]
+__all__ = ["CHANNEL_NAMES", "MAX_BVH_JOINTS", "BvhHierarchy", "parse_hierarchy"]
 
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
+
+MAX_BVH_JOINTS = 1024
+"""Most joints, and most End Sites, in one BVH hierarchy. Motion-capture rigs have 18-60 joints,
+with fingers and face bones up to a few hundred (173 in MakeHuman's, the largest rig of
+``shared/data/bvh``); the rig recognition and the forward kinematics cost grows with the joints
+(a 250 KB hierarchy of 5,000 sibling joints took 40 s of CPU), so more are refused as a
+damaged or hostile file."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,6 +157,12 @@ def _joint(tk: _Tokens, acc: _Acc, name: str, line: int, parent: int) -> None:
             line,
         )
     me = len(acc.names)
+    if me >= MAX_BVH_JOINTS:
+        raise tk.error(
+            f"more than {MAX_BVH_JOINTS} joints (MAX_BVH_JOINTS); motion-capture rigs have "
+            "tens to a few hundred: the file is damaged or not a skeleton",
+            line,
+        )
     acc.names.append(name)
     acc.parents.append(parent)
     acc.lines.append(line)
@@ -186,6 +199,12 @@ def _joint(tk: _Tokens, acc: _Acc, name: str, line: int, parent: int) -> None:
             site, _ = tk.next("'Site'")
             if site != "Site":
                 raise tk.error(f"expected 'End Site', found 'End {site}'", tline)
+            if len(acc.end_parents) >= MAX_BVH_JOINTS:
+                raise tk.error(
+                    f"more than {MAX_BVH_JOINTS} End Sites (MAX_BVH_JOINTS); motion-capture "
+                    "rigs have one per chain: the file is damaged or not a skeleton",
+                    tline,
+                )
             tk.expect("{")
             acc.end_parents.append(me)
             acc.end_offsets.append(_offset(tk))

@@ -43,6 +43,10 @@ _PAIR_REACH = 0.2
 root-to-leaf path (fingers, eyes and toes stay below it)."""
 _PAIR_RATIO = 1.25
 """Largest ratio between the reaches of the two subtrees of a mirror pair."""
+_MAX_PAIRS = 128
+"""Mirror pairs kept, the longest first: arms and legs are among the first few on every rig of
+``shared/data/bvh``; the legs search tries pairs against pairs, and a hand of 120 equal
+fingers (7,140 pairs) took 3 s of CPU, 240 fingers most of a minute."""
 _MAX_FRAMES = 2000
 """Frames (evenly spaced) the search looks at: enough for medians, bounded work for long clips."""
 _STRAIGHT = 1.005
@@ -178,22 +182,34 @@ class _Tree:
 
 
 def _pairs(tree: _Tree) -> list[tuple[int, int, int]]:
-    """Mirror pairs (parent, a, b) of sibling subtrees, longest reach first."""
+    """Mirror pairs (parent, a, b) of sibling subtrees, longest reach first; at most
+    :data:`_MAX_PAIRS` (the longest), so that the search for legs and arms stays bounded."""
     top = float(max(tree.reach[k] for k in range(tree.n_joints) if tree.parent[k] < 0))
     out: list[tuple[float, int, int, int]] = []
     for p in range(tree.n_joints):
         kids = tree.joint_children(p)
-        for i, a in enumerate(kids):
-            for b in kids[i + 1 :]:
-                ra = tree.bone[a] + tree.reach[a]
-                rb = tree.bone[b] + tree.reach[b]
-                if tree.shape[a] != tree.shape[b] or min(ra, rb) < _PAIR_REACH * top:
-                    continue
-                if max(ra, rb) > _PAIR_RATIO * min(ra, rb):
-                    continue
-                out.append((min(ra, rb), p, a, b))
+        if len(kids) < 2:
+            continue
+        # every pair (a, b) of siblings at once, a before b: same subtree shape, the shorter
+        # reach at least _PAIR_REACH of the rig's, the longer within _PAIR_RATIO of it
+        # (min/max as Python's min(ra, rb)/max(ra, rb): ra unless rb is smaller/larger)
+        r = tree.bone[kids] + tree.reach[kids]
+        ra, rb = r[:, None], r[None, :]
+        lo = np.where(rb < ra, rb, ra)
+        hi = np.where(rb > ra, rb, ra)
+        _, shape = np.unique([tree.shape[c] for c in kids], return_inverse=True)
+        keep = (shape[:, None] == shape[None, :]) & ~(lo < _PAIR_REACH * top)
+        keep &= ~(hi > _PAIR_RATIO * lo)
+        ia, ib = np.nonzero(np.triu(keep, 1))
+        if len(ia) > _MAX_PAIRS:  # the longest of this parent (ties in file order)
+            order = np.argsort(-lo[ia, ib], kind="stable")[:_MAX_PAIRS]
+            ia, ib = ia[np.sort(order)], ib[np.sort(order)]
+        out.extend(
+            (float(lo[i, j]), p, kids[i], kids[j])
+            for i, j in zip(ia.tolist(), ib.tolist(), strict=True)
+        )
     out.sort(key=lambda t: -t[0])
-    return [(p, a, b) for _, p, a, b in out]
+    return [(p, a, b) for _, p, a, b in out[:_MAX_PAIRS]]
 
 
 def _balanced(a: float, b: float) -> float:

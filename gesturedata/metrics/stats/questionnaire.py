@@ -43,6 +43,12 @@ _ALIASES: dict[str, tuple[str, ...]] = {
 }
 _MISSING = ("", "na", "nan", "null", "none")
 
+MAX_COLUMNS = 10_000
+"""Most columns of a questionnaire CSV (a header's commas bound them, counted before the file is
+parsed). Questionnaires have tens to hundreds of item x system columns; polars holds each column
+in its own buffers (a one-line file of 60,000 columns, 650 KB, took 440 MB and 1.5 GB of address
+space), so wider files are refused."""
+
 
 @dataclass(frozen=True, eq=False)
 class QuestionnaireTable:
@@ -182,6 +188,7 @@ def _read_one(
     systems: Sequence[str] | None,
     item_columns: Sequence[str] | None,
 ) -> tuple[pl.DataFrame, str, list[str], int]:
+    _check_width(path)
     try:
         frame = pl.read_csv(path, infer_schema=False, null_values=None)
     except (OSError, pl.exceptions.PolarsError) as err:
@@ -225,7 +232,8 @@ def _read_one(
     else:
         pcol = roles["participant"]
         candidates = list(item_columns) if item_columns else [c for c in cols if c != pcol]
-        unknown = [c for c in candidates if c not in cols]
+        known = set(cols)
+        unknown = [c for c in candidates if c not in known]
         if unknown:
             raise StatsError(
                 f"{path}: item columns {unknown} are not in the header {cols}",
@@ -239,34 +247,18 @@ def _read_one(
             else "  participant <- row (no participant column; each row is one participant)"
         )
         regex = _choose_reading(pattern, systems, [c.strip() for c in candidates], notes)
-        pieces: list[pl.DataFrame] = []
+        matched: list[tuple[str, str, str]] = []  # column, item, system
         ignored: list[str] = []
-        n_missing = 0
-        ids = (
-            frame[pcol].str.strip_chars()
-            if pcol
-            else (pl.lit(f"{path.stem}:") + (frame["_row"] + 2).cast(pl.Utf8)).alias("p")
-        )
         for c in candidates:
             m = regex.match(c.strip())
             if m is None:
                 ignored.append(c)
                 continue
-            rating, miss = _ratings(frame, c, str(path), 2)
-            n_missing += miss
+            matched.append((c, m["item"], m["system"]))
             notes.append(f"  {c!r} -> item {m['item']!r}, system {m['system']!r}")
-            part = frame.select(
-                (pl.col(pcol).str.strip_chars() if pcol else ids).alias("participant"),
-                lines.alias("line"),
-            ).with_columns(
-                pl.lit(m["system"]).alias("system"),
-                pl.lit(m["item"]).alias("item"),
-                rating.alias("rating"),
-            )
-            pieces.append(part.select("participant", "system", "item", "line", "rating"))
         if ignored:
             notes.append(f"  ignored columns (not matching {pattern!r}): {ignored}")
-        if not pieces:
+        if not matched:
             raise StatsError(
                 f"{path}: no column matches the pattern {pattern!r} (header {cols}); pass the "
                 "column pattern (e.g. '{item}_{system}') or use long form with participant, "
@@ -275,8 +267,70 @@ def _read_one(
                 field="pattern",
                 value=pattern,
             )
-        out = pl.concat(pieces)
+        ids = (
+            pl.col(pcol).str.strip_chars()
+            if pcol
+            else pl.lit(f"{path.stem}:") + (pl.col("_row") + 2).cast(pl.Utf8)
+        )
+        out, n_missing = _wide_ratings(frame, matched, ids, lines, path)
     return out.with_columns(pl.lit(str(path)).alias("source")), chosen, notes, n_missing
+
+
+def _check_width(path: Path) -> None:
+    """Refuse a header of more than :data:`MAX_COLUMNS` columns before polars parses the file
+    (every comma of the first line counted, quoted or not: an upper bound)."""
+    commas, chunk = 0, b""
+    try:
+        with path.open("rb") as fh:
+            while (chunk := fh.read(1 << 16)) and b"\n" not in chunk and b"\r" not in chunk:
+                commas += chunk.count(b",")
+                if commas >= MAX_COLUMNS:
+                    break
+    except OSError as err:
+        raise StatsError(f"{path}: cannot read as CSV: {err.strerror or err}", path=path) from err
+    commas += chunk.split(b"\n")[0].split(b"\r")[0].count(b",") if commas < MAX_COLUMNS else 0
+    if commas + 1 > MAX_COLUMNS:
+        raise StatsError(
+            f"{path}: the header has more than {MAX_COLUMNS:,} columns (MAX_COLUMNS); a "
+            "questionnaire has one per item and system (wide form) or four (long form): check "
+            "the file is the questionnaire and its line ends are intact",
+            path=path,
+            value=MAX_COLUMNS,
+        )
+
+
+def _wide_ratings(
+    frame: pl.DataFrame,
+    matched: list[tuple[str, str, str]],
+    ids: pl.Expr,
+    lines: pl.Expr,
+    path: Path,
+) -> tuple[pl.DataFrame, int]:
+    """The wide-form ratings of the ``matched`` (column, item, system) columns in long form, in
+    column order, and the number of missing cells: one unpivot of all columns (a file of tens of
+    thousands of columns costs what its cells cost, not columns x columns)."""
+    names = [f"_c{k}" for k in range(len(matched))]  # unique even if a column is named twice
+    long = frame.select(
+        ids.alias("participant"),
+        lines.alias("line"),
+        *[pl.col(c).alias(n) for (c, _, _), n in zip(matched, names, strict=True)],
+    ).unpivot(index=["participant", "line"], on=names, variable_name="_col", value_name="_raw")
+    raw = pl.col("_raw").str.strip_chars()
+    missing = raw.is_null() | raw.str.to_lowercase().is_in(list(_MISSING))
+    value = raw.cast(pl.Float64, strict=False)
+    long = long.with_columns(missing.alias("_missing"), value.alias("_value"))
+    bad = long.filter(~pl.col("_missing") & pl.col("_value").is_null())
+    if bad.height:
+        first = min(int(c[2:]) for c in bad["_col"].unique().to_list())  # "_c<k>" -> k
+        _ratings(frame, matched[first][0], str(path), 2)  # raises, naming lines and column
+    out = long.select(
+        "participant",
+        pl.col("_col").replace_strict(names, [s for _, _, s in matched]).alias("system"),
+        pl.col("_col").replace_strict(names, [i for _, i, _ in matched]).alias("item"),
+        "line",
+        pl.when(pl.col("_missing")).then(None).otherwise(pl.col("_value")).alias("rating"),
+    )
+    return out, int(long["_missing"].sum())
 
 
 def read_questionnaire(
@@ -331,6 +385,7 @@ def read_questionnaire(
     data = pl.concat(frames).filter(pl.col("rating").is_not_null())
     if data.height == 0:
         raise StatsError(f"no ratings found in {[str(p) for p in path_list]}", field="rating")
+    _check_labels(data)
     _check_duplicates(data)
     if scale is not None:
         _check_scale(data, scale)
@@ -345,6 +400,22 @@ def read_questionnaire(
         integer=integer,
         n_missing=n_missing,
     )
+
+
+def _check_labels(data: pl.DataFrame) -> None:
+    """Every rating has a participant, a system and an item (no empty cell among them)."""
+    for role in ("participant", "system", "item"):
+        empty = data.filter(pl.col(role).is_null() | (pl.col(role) == ""))
+        if empty.height:
+            where = ", ".join(
+                f"{r['source']} line {r['line']}" for r in empty.head(5).iter_rows(named=True)
+            )
+            raise StatsError(
+                f"{empty.height} ratings have an empty {role} cell ({where}); every rating "
+                "needs its participant, system and item: fill the cells or remove the rows",
+                field=role,
+                value=empty["line"].head(5).to_list(),
+            )
 
 
 def _check_duplicates(data: pl.DataFrame) -> None:

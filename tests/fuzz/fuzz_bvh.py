@@ -13,6 +13,7 @@ widened to match), a second ``ROOT``, and keywords missing or repeated.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import random
 import re
@@ -238,6 +239,7 @@ def mut_big_tree(text: str, rng: random.Random) -> str:
         return text
     at = idx[0] + 1
     n = rng.choice((10, 200, 1000, 5000))
+    n = max(10, min(n, (8 << 20) // (6 * len(rows) + 1)))  # the widened rows: 8 MB at most
     new: list[str] = []
     if rng.random() < 0.5:  # a chain: JOINT c0 { ... JOINT c1 { ... } }
         for k in range(n):
@@ -304,5 +306,7 @@ def mutate(text: str, rng: random.Random) -> tuple[bytes, list[str]]:
     weights = [_WEIGHTS.get(n, 1) for n in names]
     picked = rng.choices(names, weights, k=rng.choice((1, 1, 1, 2, 3)))
     for name in picked:
-        text = MUTATORS[name](text, rng)
+        # a mutator with nothing to change here (an empty row, no such line) is skipped
+        with contextlib.suppress(ValueError, IndexError):
+            text = MUTATORS[name](text, rng)
     return text.encode("utf-8", "surrogatepass"), picked

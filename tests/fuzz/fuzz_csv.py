@@ -11,6 +11,7 @@ file of one huge line, byte-order marks, other line endings and delimiters, brok
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import random
@@ -240,7 +241,9 @@ def mutate(text: str, rng: random.Random) -> tuple[bytes, list[str]]:
     weights = [_WEIGHTS.get(n, 1) for n in names]
     picked = rng.choices(names, weights, k=rng.choice((1, 1, 2, 3)))
     for name in picked:
-        rows = MUTATORS[name](rows, rng)
+        # a mutator with nothing to change here (an empty row, no header) is skipped
+        with contextlib.suppress(ValueError, IndexError):
+            rows = MUTATORS[name](rows, rng)
     out = write_rows(rows)
     if rng.random() < 0.15:
         out, how = _text_level(out, rng)

@@ -123,7 +123,11 @@ class Inputs:
 
 
 def _openpose(text: str, rng: random.Random) -> tuple[bytes, list[str]]:
-    return fuzz_json.mutate_openpose(text.encode("utf-8", "surrogateescape"), rng), ["json"]
+    data = text.encode("utf-8", "surrogateescape")
+    try:
+        return fuzz_json.mutate_openpose(data, rng), ["json"]
+    except (ValueError, IndexError):  # nothing to change where it looked
+        return data, ["json (unchanged)"]
 
 
 _STRUCTURAL: dict[str, Callable[[Any, random.Random], tuple[bytes, list[str]]]] = {

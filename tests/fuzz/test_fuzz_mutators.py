@@ -173,3 +173,14 @@ def test_run_seed_comes_from_the_environment(monkeypatch: pytest.MonkeyPatch) ->
     assert replay_indexes("ros1") == []
     monkeypatch.delenv("GESTUREDATA_FUZZ_REPLAY")
     assert replay_indexes("mcap") is None
+
+
+def test_making_inputs_never_fails(seeds: dict[str, Seed]) -> None:
+    """A mutator with nothing to change (an empty row, a field an earlier one broke) is skipped,
+    never an exception that would end a kind's run (seed 777 once stopped the BVH kind so)."""
+    for kind in KINDS:
+        for run in (777, 20261224):
+            inputs = Inputs(kind, seeds[kind], run)
+            for i in range(60):
+                data, how = inputs.make(i)
+                assert isinstance(data, bytes) and how

@@ -124,6 +124,21 @@ def main(argv: list[str] | None = None) -> Any:
     as_json = _wants_json(args)
     warnings.formatwarning = _format_warning
     try:
+        return _run(args, as_json)
+    finally:
+        if argv is None:
+            # the console command has done its work (the dataset is complete, the error said):
+            # a Ctrl-C while the interpreter shuts down must not turn that into exit -2
+            import contextlib
+            import signal
+
+            with contextlib.suppress(ValueError):  # not the main thread: nothing to guard
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run(args: list[str], as_json: bool) -> Any:
+    """The command, with errors translated (see :func:`main`)."""
+    try:
         return _group.main(args=args, prog_name="gesturedata", standalone_mode=False)
     except GestureDataError as err:
         click.echo(f"error: {err}", err=True)

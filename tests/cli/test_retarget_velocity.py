@@ -11,7 +11,11 @@ from click.testing import CliRunner
 
 from gesturedata.cli import _group as main
 
-pytestmark = pytest.mark.filterwarnings("ignore::gesturedata.errors.GestureDataWarning")
+# several seconds each (child processes, real conversions): in the fuller target, which CI runs
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.filterwarnings("ignore::gesturedata.errors.GestureDataWarning"),
+]
 
 
 def test_velocity_choice_and_what_is_played(shared_data: Path, tmp_path: Path) -> None:

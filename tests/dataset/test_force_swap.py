@@ -25,6 +25,9 @@ from gesturedata.dataset.folder import read_dataset
 from gesturedata.errors import DatasetError
 from gesturedata.reference_library import write_reference_library
 
+# several seconds each (child processes, real conversions): in the fuller target, which CI runs
+pytestmark = pytest.mark.slow
+
 KILLED = 137
 
 _LAUNCHER = """\

@@ -29,6 +29,9 @@ from gesturedata.dataset.folder import DatasetRecording, read_dataset
 from gesturedata.errors import OutputError
 from gesturedata.reference_library import write_reference_library
 
+# several seconds each (child processes, real conversions): in the fuller target, which CI runs
+pytestmark = pytest.mark.slow
+
 GESTUREDATA = Path(sys.executable).parent / "gesturedata"
 _DROP_CAPS = "--bounding-set=-dac_override,-dac_read_search,-fowner"
 

@@ -8,12 +8,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from gesturedata.cli import _group
 from gesturedata.dataset import read_dataset
 from gesturedata.dataset._robot_hold import RobotHold
 from gesturedata.executors import Outcome
+
+# several seconds each (child processes, real conversions): in the fuller target, which CI runs
+pytestmark = pytest.mark.slow
 
 ROBOT = "robot_joint_states.mcap"
 

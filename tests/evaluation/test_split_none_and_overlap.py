@@ -15,6 +15,9 @@ from gesturedata.cli import _group
 from gesturedata.dataset import convert, read_dataset
 from gesturedata.evaluation.evaluate import windows_of
 
+# several seconds each (child processes, real conversions): in the fuller target, which CI runs
+pytestmark = pytest.mark.slow
+
 SPEAKERS = ("speaker_a.mcap", "speaker_c_openpose", "speaker_d_openpose")
 FAST = ["--space", "kinematic", "--repeats", "1", "--bootstrap", "20", "--reference", "builtin"]
 

@@ -20,6 +20,9 @@ from fuzz_seeds import KP_TOPIC, OP_TOPIC, Seed, build_seeds
 
 from gesturedata.ingest import read
 
+# several seconds each (child processes, real conversions): in the fuller target, which CI runs
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def seeds(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Seed]:

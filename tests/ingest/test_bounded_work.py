@@ -49,6 +49,9 @@ from gesturedata.ingest._jsonkp import (
     refusal,
 )
 
+# several seconds each (child processes, real conversions): in the fuller target, which CI runs
+pytestmark = pytest.mark.slow
+
 _CHILD = """\
 import json, resource, sys, time, warnings
 resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))

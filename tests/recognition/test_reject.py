@@ -15,7 +15,11 @@ from gesturedata.cli import _group as main
 from gesturedata.recognition.data import Recordings, read_labels
 from gesturedata.recognition.evaluate import fit, predict
 
-pytestmark = pytest.mark.filterwarnings("ignore::gesturedata.errors.GestureDataWarning")
+# several seconds each (child processes, real conversions): in the fuller target, which CI runs
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.filterwarnings("ignore::gesturedata.errors.GestureDataWarning"),
+]
 
 
 @pytest.fixture(scope="module")

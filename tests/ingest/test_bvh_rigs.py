@@ -123,12 +123,9 @@ def _rot(j: Joint) -> Rotation:
     return j.rot if j.rot is not None else Rotation.identity(T)
 
 
-def bone_aligned(rig: Rig, seed: int = 0) -> Rig:
-    """Every joint frame turned by a constant rotation C_j (seeded), the same world motion: local
-    rotations C_parent^-1 R_j C_j, offsets C_parent^-1 offset (a rest pose that is no longer
-    standing)."""
-    rng = np.random.default_rng(seed)
-    cs = [Rotation.from_rotvec(rng.normal(size=3) * 1.2) for _ in rig.joints]
+def _reframed(rig: Rig, cs: list[Rotation]) -> Rig:
+    """Joint j's frame turned by the constant rotation ``cs[j]``, the same world motion: local
+    rotations C_parent^-1 R_j C_j, offsets and translations C_parent^-1 x, End Sites C_j^-1 x."""
     out = []
     for k, j in enumerate(rig.joints):
         cp = cs[j.parent] if j.parent >= 0 else Rotation.identity()
@@ -137,6 +134,15 @@ def bone_aligned(rig: Rig, seed: int = 0) -> Rig:
         trans = None if j.trans is None else cp.inv().apply(j.trans)
         out.append(Joint(j.name, j.parent, cp.inv().apply(j.offset), end, rot, j.six, trans))
     return Rig(out, rig.root_pos.copy())
+
+
+def bone_aligned(rig: Rig, seed: int = 0) -> Rig:
+    """Every joint frame turned by a constant rotation C_j (seeded), the same world motion: local
+    rotations C_parent^-1 R_j C_j, offsets C_parent^-1 offset (a rest pose that is no longer
+    standing)."""
+    rng = np.random.default_rng(seed)
+    cs = [Rotation.from_rotvec(rng.normal(size=3) * 1.2) for _ in rig.joints]
+    return _reframed(rig, cs)
 
 
 def crouching_rest(rig: Rig) -> Rig:
@@ -154,14 +160,7 @@ def crouching_rest(rig: Rig) -> Rig:
         if base == "UpperArm" and j.name.startswith("Right"):
             r = r.inv()
         cs.append(r)
-    out = []
-    for k, j in enumerate(rig.joints):
-        cp = cs[j.parent] if j.parent >= 0 else Rotation.identity()
-        rot = cp.inv() * _rot(j) * cs[k]
-        end = None if j.end is None else cs[k].inv().apply(j.end)
-        trans = None if j.trans is None else cp.inv().apply(j.trans)
-        out.append(Joint(j.name, j.parent, cp.inv().apply(j.offset), end, rot, j.six, trans))
-    return Rig(out, rig.root_pos.copy())
+    return _reframed(rig, cs)
 
 
 def z_up(rig: Rig) -> Rig:

@@ -30,7 +30,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("_demo", "Write the deterministic demo recordings."),
     "retarget": ("_retarget", "Turn a recording into a robot joint trajectory (parquet)."),
     "convert": ("_convert", "Recordings -> unit-of-movement dataset folder."),
-    "export": ("_export", "Export a dataset to npz, csv or the LeRobot layout."),
+    "export": ("_export", "Export to npz, csv, LeRobot, or a robot: qianim, ROS 2/1, NAOqi."),
     "audit": ("_audit", "Write a rerun .rrd recording of a recording or dataset."),
     "generators": ("_generators", "List installed gesture generators."),
     "train": ("_train", "Train a generator on a dataset."),

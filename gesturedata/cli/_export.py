@@ -1,12 +1,23 @@
-"""``gesturedata export``: a dataset folder -> NumPy .npz, CSV or the LeRobot v3 layout."""
+"""``gesturedata export``: a dataset folder -> NumPy .npz, CSV or the LeRobot v3 layout; a dataset
+or a trajectory -> a robot (Choregraphe .qianim, ROS 2 MCAP, ROS 1 bag, NAOqi script)."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
-from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    refuse_existing,
+    robot_option,
+)
+
+_LEARNING = ("npz", "csv", "lerobot")
+_ROBOT = ("qianim", "ros2", "ros1", "naoqi")
 
 
 @click.command("export")
@@ -15,9 +26,11 @@ from gesturedata.cli._common import emit_json, force_option, json_option, refuse
     "--to",
     "fmt",
     required=True,
-    type=click.Choice(["npz", "csv", "lerobot"]),
+    type=click.Choice([*_LEARNING, *_ROBOT]),
     help="npz: units array for training code; csv: one row per frame; lerobot: the "
-    "LeRobot v3 dataset layout (a folder).",
+    "LeRobot v3 dataset layout (a folder); qianim: Choregraphe animations (a folder); ros2: an "
+    "MCAP file (JointTrajectory + JointState, CDR); ros1: a ROS 1 bag; naoqi: an ALMotion "
+    "script (.py) and its data (.json).",
 )
 @click.option(
     "--output",
@@ -25,15 +38,46 @@ from gesturedata.cli._common import emit_json, force_option, json_option, refuse
     "out",
     required=True,
     type=click.Path(path_type=Path),
-    help="File (npz, csv) or folder (lerobot) to write.",
+    help="File (npz, csv, ros2 .mcap, ros1 .bag, naoqi .py) or folder (lerobot, qianim) to write.",
 )
 @click.option("--keypoints", is_flag=True, help="csv: also write the human keypoint columns.")
+@robot_option(
+    default=None,
+    help="Robot exports: the target robot (default: the data's); another robot's data is refused.",
+)
+@click.option(
+    "--per",
+    type=click.Choice(["sequence", "recording"]),
+    default="sequence",
+    show_default=True,
+    help="qianim, naoqi: one animation per unit sequence (a segment of a recording) or per "
+    "recording. ros1/ros2 always hold one JointTrajectory per unit sequence.",
+)
+@click.option(
+    "--fps",
+    type=click.IntRange(1, 1000),
+    default=None,
+    help="qianim: frames per second of the animations (default: the data's rate when it is a "
+    "whole number, else 25, Choregraphe's default); another rate resamples linearly.",
+)
 @force_option
 @json_option
 def command(
-    dataset: Path, fmt: str, out: Path, keypoints: bool, force: bool, as_json: bool
+    dataset: Path,
+    fmt: str,
+    out: Path,
+    keypoints: bool,
+    robot: str | None,
+    per: str,
+    fps: int | None,
+    force: bool,
+    as_json: bool,
 ) -> None:
-    """Export DATASET (written by `gesturedata convert` or `generate`)."""
+    """Export DATASET (written by `gesturedata convert` or `generate`; for the robot formats
+    also a trajectory .parquet written by `gesturedata retarget`)."""
+    if fmt in _ROBOT:
+        _robot_export(dataset, fmt, out, robot, per, fps, force, as_json)
+        return
     from gesturedata.dataset.export import export_csv, export_npz
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.dataset.lerobot import export_lerobot
@@ -57,3 +101,43 @@ def command(
         emit_json(doc)
     else:
         click.echo(f"wrote {path} ({fmt}: {doc['units']} units, {doc['frames']} frames)")
+
+
+def _robot_export(
+    source: Path,
+    fmt: str,
+    out: Path,
+    robot: str | None,
+    per: str,
+    fps: int | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    from gesturedata.robot_export import export_robot, load_source
+
+    targets = [out, out.with_suffix(".json")] if fmt == "naoqi" and out.suffix == ".py" else [out]
+    refuse_existing(targets, force)
+    src = load_source(source, robot=robot)
+    result = export_robot(fmt, src, out, per=per, fps=fps, force=force)
+    doc: dict[str, Any] = {
+        "format": fmt,
+        "out": str(result.path),
+        "files": [str(f) for f in result.files],
+        "robot": result.robot,
+        "rate_hz": result.rate_hz,
+        "per": result.per,
+        "items": result.items,
+        "frames": result.frames,
+        "limits": result.limits,
+        "source": result.metadata["source"],
+    }
+    if as_json:
+        emit_json(doc)
+        return
+    what = {"qianim": "animations", "naoqi": "motions"}.get(fmt, "trajectory messages")
+    click.echo(
+        f"wrote {result.path} ({fmt}: {result.items} {what}, one per "
+        f"{'unit sequence' if result.per == 'sequence' else 'recording'}, {result.frames} "
+        f"frames; {result.robot} at {result.rate_hz:g} Hz; {result.limits['total']} values "
+        "changed by the robot's limits)"
+    )

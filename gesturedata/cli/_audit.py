@@ -15,6 +15,7 @@ from gesturedata.cli._common import (
     refuse_existing,
     robot_option,
 )
+from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read_options
 
 
 @click.command("audit")
@@ -32,6 +33,7 @@ from gesturedata.cli._common import (
 @fps_option(help="Recording: frame rate of files without timestamps, Hz.")
 @force_option
 @bvh_options
+@mediapipe_options
 @json_option
 def command(
     source: Path,
@@ -44,6 +46,8 @@ def command(
     up: str | None,
     mapping: Path | None,
     keep_tpose: bool,
+    image_coords: bool,
+    image_size: tuple[int, int] | None,
     as_json: bool,
 ) -> None:
     """Write a rerun recording of SOURCE (a recording or a dataset folder): the human and robot
@@ -57,7 +61,10 @@ def command(
         robot=robot,
         topic=topic,
         fps=fps,
-        read_options=bvh_read_options(units, up, mapping, keep_tpose),
+        read_options={
+            **bvh_read_options(units, up, mapping, keep_tpose),
+            **mediapipe_read_options(image_coords, image_size),
+        },
     )
     if as_json:
         emit_json({"out": str(path), "bytes": path.stat().st_size})

@@ -20,6 +20,7 @@ from gesturedata.cli._common import (
     rate_option,
     robot_option,
 )
+from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read_options
 from gesturedata.cli._velocity_options import retarget_params, velocity_options
 from gesturedata.errors import DatasetError
 
@@ -109,6 +110,7 @@ def read_list(path: Path) -> list[Path]:
 )
 @velocity_options
 @bvh_options
+@mediapipe_options
 @click.option("--verbose", "-v", is_flag=True, help="Print every warning (and tracebacks).")
 @quiet_option
 @json_option
@@ -137,6 +139,8 @@ def command(
     up: str | None,
     mapping: Path | None,
     keep_tpose: bool,
+    image_coords: bool,
+    image_size: tuple[int, int] | None,
     verbose: bool,
     quiet: bool,
     as_json: bool,
@@ -196,7 +200,10 @@ def command(
             moving_only=moving_only,
             speakers=list(speakers) if speakers else None,
             progress=tick,
-            read_options=bvh_read_options(units, up, mapping, keep_tpose),
+            read_options={
+                **bvh_read_options(units, up, mapping, keep_tpose),
+                **mediapipe_read_options(image_coords, image_size),
+            },
             executor=ex,
             on_file=report,
             cli_wording=True,

@@ -17,6 +17,7 @@ from gesturedata.cli._common import (
     refuse_existing,
     robot_option,
 )
+from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read_options
 from gesturedata.cli._velocity_options import retarget_params, velocity_options
 
 __all__ = ["command"]
@@ -53,6 +54,7 @@ __all__ = ["command"]
 @velocity_options
 @click.option("--salvage", is_flag=True, help="Read what is readable of a damaged recording.")
 @bvh_options
+@mediapipe_options
 @force_option
 @json_option
 def command(
@@ -73,6 +75,8 @@ def command(
     up: str | None,
     mapping: Path | None,
     keep_tpose: bool,
+    image_coords: bool,
+    image_size: tuple[int, int] | None,
     force: bool,
     as_json: bool,
 ) -> None:
@@ -92,7 +96,10 @@ def command(
         method=method.replace("-", "_"),
         solver=solver.replace("-", "_"),
         salvage=salvage,
-        read_options=bvh_read_options(units, up, mapping, keep_tpose),
+        read_options={
+            **bvh_read_options(units, up, mapping, keep_tpose),
+            **mediapipe_read_options(image_coords, image_size),
+        },
         retarget_params=retarget_params(velocity, reach_sweeps),
     )
     write_trajectory(result.trajectory, output)
@@ -114,6 +121,7 @@ def command(
                 f"{se['upper_arm_deg']['median']:.1f} / {se['upper_arm_deg']['p95']:.1f}, forearm "
                 f"{se['forearm_deg']['median']:.1f} / {se['forearm_deg']['p95']:.1f}; "
                 f"{100 * se['at_limit_fraction']:.0f} % of frames at a joint limit"
+                + ("; depth monocular (image landmarks lifted)" if se.get("depth") else "")
             )
             fin, add = se.get("final_deg"), se.get("velocity_added_deg")
             if fin and add and fin.get("max") is not None:

@@ -57,6 +57,8 @@ def read(
     up: str | None = None,
     mapping: str | Path | None = None,
     keep_tpose: bool = False,
+    image_coords: bool = False,
+    image_size: tuple[int, int] | None = None,
 ) -> Recording:
     """Read a recording into core types.
 
@@ -82,6 +84,11 @@ def read(
         ``bvh-mapping.toml`` beside the file when present, else the rig found by name) and
         whether to keep a converter's T-pose first frame (dropped by default, counted as
         ``counts["tpose_frames_dropped"]``). See ``docs/ingest.md``, "BVH".
+    image_coords, image_size
+        MediaPipe only: read the image landmarks (lifted to metric 3-D) even where world
+        landmark files exist; the video's (width, height) in pixels, when known (else the
+        aspect is estimated from the recording). A trial without world files is always read
+        from its image landmarks, lifted. See ``docs/ingest.md``, "MediaPipe image landmarks".
 
     Returns
     -------
@@ -116,13 +123,29 @@ def read(
         up=up,
         mapping=mapping,
         keep_tpose=keep_tpose,
+        image_coords=image_coords,
+        image_size=image_size,
     )
 
 
-def read_mediapipe(path: str | Path, *, world: bool = True) -> Recording:
-    """Read a MediaPipe CSV trial; ``world=False`` reads image-normalised coordinates (with
-    hands) even when ``*_world.csv`` files exist. See :func:`read`."""
-    return _read_mediapipe(Path(path), world=world)
+def read_mediapipe(
+    path: str | Path,
+    *,
+    world: bool = True,
+    image_coords: bool = False,
+    image_size: tuple[int, int] | None = None,
+) -> Recording:
+    """Read a MediaPipe CSV trial. See :func:`read`.
+
+    The world landmark files (metres) are read where they exist; otherwise, or with
+    ``image_coords=True``, the image landmarks lifted to metric 3-D (monocular depth: the image
+    aspect ``image_size`` = (width, height) pixels, or estimated; the scale from a shoulder-width
+    prior; recorded as the ``monocular_lift`` provenance step). ``world=False`` reads the image
+    landmarks as they are: normalised 2-D (with hands), not lifted.
+    """
+    return _read_mediapipe(
+        Path(path), world=world, image_coords=image_coords, image_size=image_size
+    )
 
 
 def inspect(

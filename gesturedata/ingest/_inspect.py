@@ -17,7 +17,7 @@ from gesturedata.ingest._openpose_json import _is_3d as openpose_is_3d
 from gesturedata.ingest._openpose_json import _load as load_openpose_frame
 from gesturedata.ingest._openpose_json import frame_files
 from gesturedata.ingest._read import open_source, read
-from gesturedata.types import DEFAULT_RATE_HZ
+from gesturedata.types import DEFAULT_RATE_HZ, PeopleSequence
 
 __all__ = ["ANIMATION_FORMATS", "InspectResult", "TopicInfo", "inspect"]
 
@@ -323,6 +323,23 @@ def inspect(path: str | Path, **bvh_options: Any) -> InspectResult:
         "keypoints", f"mediapipe/csv {seq.layout if seq else ''}", n, rate, "keypoints"
     )
     res = InspectResult(
-        str(p), fmt, dur, 0, (info,), readable_as=("keypoints",) if n else (), counts_from="rows"
-    )
+        str(p), fmt, dur, 0, (info,), readable_as=("keypoints",) if n else (), counts_from="rows",
+        notes=_mediapipe_notes(seq),
+    )  # fmt: skip
     return _with_storage(res, p)
+
+
+def _mediapipe_notes(seq: PeopleSequence | None) -> tuple[str, ...]:
+    """What a MediaPipe trial's points are: world landmarks, or image landmarks lifted."""
+    if seq is None:
+        return ()
+    lift = next((s for s in seq.provenance.steps if s.get("step") == "monocular_lift"), None)
+    if lift is None:
+        return ("world landmarks (metres)",) if seq.space == "metric" else ()
+    lo, hi = lift["aspect_range"]
+    return (
+        f"image landmarks lifted to 3-D (monocular depth): image aspect {lift['aspect']:.3g} "
+        f"({lift['aspect_source']}, range {lo:.3g}-{hi:.3g}, {lift['confidence']} confidence), "
+        f"depth scale {lift['depth_scale']:.3g} ({lift['depth_source']}), metric scale from "
+        f"{lift['scale_prior']}; --image-size WxH gives the video's size",
+    )

@@ -21,6 +21,7 @@ import numpy.typing as npt
 from gesturedata.errors import GestureDataWarning, IngestError
 from gesturedata.ingest import _arrow_text
 from gesturedata.ingest._assemble import PeopleAccumulator, Stacked
+from gesturedata.ingest._mediapipe_lift import Lift, estimate_lift, lift_landmarks
 
 __all__ = ["SUFFIXES", "read_mediapipe_trial", "trial_prefix"]
 
@@ -214,8 +215,8 @@ def _trial_hands(
             warnings.warn(
                 f"{hand_file.name} repeats the image-normalised values of {have['_hands.csv'].name}"
                 " (not metres), so the metric result leaves the hands missing; use "
-                "gesturedata.ingest.read_mediapipe(path, world=False) for image coordinates "
-                "with hands",
+                "--image-coords (Python: read_mediapipe(path, image_coords=True)) to read the "
+                "image landmarks, lifted to 3-D, with hands",
                 GestureDataWarning,
                 stacklevel=4,
             )
@@ -227,11 +228,23 @@ def _trial_hands(
     return hands
 
 
-def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, str, Path]:
-    """Read one trial; returns (arrays, space, prefix). ``log_ns`` holds the times in ns.
+def read_mediapipe_trial(
+    path: Path,
+    *,
+    world: bool = True,
+    image_coords: bool = False,
+    image_size: tuple[int, int] | None = None,
+) -> tuple[Stacked, str, Path, Lift | None]:
+    """Read one trial; returns (arrays, space, prefix, lift). ``log_ns`` holds the times in ns.
 
-    ``world=True`` prefers the ``*_world.csv`` files (metres); False reads image coordinates.
+    ``world=True`` prefers the ``*_world.csv`` files (metres) and lifts the image landmarks to
+    metric 3-D (:mod:`._mediapipe_lift`) where there are none; ``image_coords=True`` lifts the
+    image landmarks even where world files exist (``image_size`` = (width, height) in pixels
+    when known, else estimated); ``world=False`` reads the image coordinates as they are
+    (normalised 2-D). ``lift`` says how the points were lifted (None when they were not).
     """
+    if image_coords:
+        world = False
     prefix = trial_prefix(path)
     if prefix is None:
         raise IngestError(f"{path} is not a MediaPipe trial file", path=path)
@@ -244,6 +257,7 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
             path=path,
         )
     body_img = _read_body(have["_body.csv"]) if "_body.csv" in have else None
+    lifting = image_coords or (world and "_body_world.csv" not in have)
     world = "_body_world.csv" in have
     body = _read_body(have["_body_world.csv"]) if world or body_img is None else body_img
     times_ms = body[:, 0]
@@ -266,7 +280,22 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
             stacklevel=3,
         )
         hands = np.full((lm.shape[0], 42, 3), np.nan)
-    d = 3 if world else 2
+    lift = None
+    if lifting and body_img is not None:
+        lift = estimate_lift(lm, image_size=image_size, path=prefix)
+        if lift.confidence == "low":
+            lo, hi = lift.aspect_range
+            warnings.warn(
+                f"{prefix.name}: image landmarks lifted to 3-D with an estimated image aspect "
+                f"(width/height) of {lift.aspect:.3g}, of low confidence (anything from "
+                f"{lo:.3g} to {hi:.3g} fits the body about as well); pass --image-size "
+                "WIDTHxHEIGHT (Python: image_size=(w, h)) when the video's size is known",
+                GestureDataWarning,
+                stacklevel=3,
+            )
+        lifted, hands = lift_landmarks(lm, hands, lift)
+        lm = np.concatenate([lifted, lm[..., 3:]], axis=-1)
+    d = 3 if world or lift is not None else 2
     # an empty or NaN coordinate or visibility: the point is missing (confidence 0), as an
     # undetected one
     body_gone = np.isnan(lm[..., :d]).any(axis=-1) | np.isnan(lm[..., 3])
@@ -297,4 +326,4 @@ def read_mediapipe_trial(path: Path, *, world: bool = True) -> tuple[Stacked, st
             GestureDataWarning,
             stacklevel=3,
         )
-    return stacked, ("metric" if world else "normalized"), prefix
+    return stacked, ("metric" if d == 3 else "normalized"), prefix, lift

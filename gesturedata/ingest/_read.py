@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import warnings
 from collections.abc import Iterator
@@ -73,6 +74,8 @@ def read(
     up: str | None = None,
     mapping: str | Path | None = None,
     keep_tpose: bool = False,
+    image_coords: bool = False,
+    image_size: tuple[int, int] | None = None,
 ) -> Recording:
     """See :func:`gesturedata.ingest.read` (the public docstring lives there)."""
     from gesturedata.ingest._formats import detect
@@ -93,7 +96,7 @@ def read(
         people, counts = _people(stacked, p, None, "BODY_25+HANDS", space, frame, "file", "frames")
         return Recording(str(path), fmt, people=people, counts=counts)
     if fmt == "mediapipe_csv":
-        return read_mediapipe(p)
+        return read_mediapipe(p, image_coords=image_coords, image_size=image_size)
     source = open_source(p, fmt, salvage=salvage)
     try:
         # the digest starts once the reader knows whether it forks (see _read_container)
@@ -109,18 +112,29 @@ def read(
 
 
 @reader_boundary
-def read_mediapipe(path: Path, *, world: bool = True) -> Recording:
+def read_mediapipe(
+    path: Path,
+    *,
+    world: bool = True,
+    image_coords: bool = False,
+    image_size: tuple[int, int] | None = None,
+) -> Recording:
     """A MediaPipe CSV trial as a Recording (see :func:`gesturedata.ingest.read_mediapipe`)."""
     from gesturedata.ingest._mediapipe import read_mediapipe_trial, trial_prefix
 
     named = trial_prefix(path)
     with _hashing(named) if named is not None else contextlib.nullcontext():
-        stacked, space, prefix = read_mediapipe_trial(path, world=world)
+        stacked, space, prefix, lift = read_mediapipe_trial(
+            path, world=world, image_coords=image_coords, image_size=image_size
+        )
         frame = "mediapipe_world" if space == "metric" else ""
         people, counts = _people(
             stacked, path, None, "MEDIAPIPE_33+HANDS", space, frame, "column", "rows",
             sha_of=prefix,
         )  # fmt: skip
+    if lift is not None:
+        prov = people.provenance.with_step("monocular_lift", **lift.step())
+        people = dataclasses.replace(people, provenance=prov)
     return Recording(str(path), "mediapipe_csv", people=people, counts=counts)
 
 

@@ -456,6 +456,7 @@ def retarget(
         q, plans = _plan_arms(q, res, model, times, seg, p)
     q, clipped = model.enforce_limits(q, times, joints, segments=seg)
     shape_error, solver_counts = {}, {}
+    monocular = any(st.get("step") == "monocular_lift" for st in seq.provenance.steps)
     for side, r in res.items():
         cols = [joints.index(f"{side}{j}") for j in _ARM]
         limited = shape.at_limit(q_pos[:, cols], model, side)
@@ -483,6 +484,9 @@ def retarget(
         shape_error[side] = shape.summary(e_fin, e_pos, limited[v], int((~v).sum()))
         if side in plans:
             shape_error[side]["velocity_windows"] = len(plans[side].windows)
+        if monocular:
+            # the arm's 3-D shape came from one camera's image (MediaPipe image landmarks)
+            shape_error[side]["depth"] = "monocular"
     counts = {j: int(clipped[:, i].sum()) for i, j in enumerate(joints)}
     prov = seq.provenance.with_step(
         "retarget",

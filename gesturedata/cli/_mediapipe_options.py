@@ -1,0 +1,56 @@
+"""``--image-coords`` and ``--image-size``: the MediaPipe reader's options, shared by the commands
+that read recordings."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import click
+
+__all__ = ["mediapipe_options", "mediapipe_read_options"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _image_size(ctx: click.Context, param: click.Parameter, value: str | None) -> Any:
+    if value is None:
+        return None
+    m = re.fullmatch(r"\s*(\d{1,6})\s*[xX]\s*(\d{1,6})\s*", value)
+    if m is None or int(m[1]) == 0 or int(m[2]) == 0:
+        raise click.BadParameter(
+            f"{value!r} is not WIDTHxHEIGHT in pixels (e.g. 1920x1080)", ctx=ctx, param=param
+        )
+    return (int(m[1]), int(m[2]))
+
+
+def mediapipe_options(fn: F) -> F:
+    """Add ``--image-coords`` and ``--image-size`` (parameters ``image_coords``, ``image_size``)."""
+    fn = click.option(
+        "--image-size",
+        default=None,
+        callback=_image_size,
+        metavar="WxH",
+        help="MediaPipe: the video's size in pixels, for image landmarks (default: the aspect "
+        "is estimated from the body's constant bone lengths).",
+    )(fn)
+    fn = click.option(
+        "--image-coords",
+        is_flag=True,
+        help="MediaPipe: read the image landmarks (lifted to 3-D) even where *_world.csv files "
+        "exist, e.g. when the world hands repeat the image values.",
+    )(fn)
+    return fn
+
+
+def mediapipe_read_options(
+    image_coords: bool, image_size: tuple[int, int] | None
+) -> dict[str, Any]:
+    """The options given, as keyword arguments of :func:`gesturedata.ingest.read`."""
+    out: dict[str, Any] = {}
+    if image_coords:
+        out["image_coords"] = True
+    if image_size is not None:
+        out["image_size"] = tuple(image_size)
+    return out

@@ -3,7 +3,8 @@
 Layout written (episodes = recordings, one task per speaker)::
 
     OUT/meta/info.json                          fps, features, totals, path templates
-    OUT/meta/stats.json                         per feature: mean, std, min, max, count
+    OUT/meta/stats.json                         per feature: mean, std, min, max, count,
+                                                q01, q10, q50, q90, q99
     OUT/meta/tasks.parquet                      task (str), task_index (int64)
     OUT/meta/episodes/chunk-000/file-000.parquet  one row per episode
     OUT/data/chunk-000/file-000.parquet         one row per frame
@@ -16,11 +17,22 @@ command that moves the robot there; the last frame of a segment repeats its own 
 recording had a gap: timestamps run on across a gap, so split on it if your policy must not
 learn across gaps). Feature names follow LeRobot's ``features`` schema (dtype, shape, names).
 
+Quantiles (``q01 q10 q50 q90 q99``, what LeRobot's QUANTILES and QUANTILE10 normalisations read)
+are computed as LeRobot 0.4's ``compute_stats`` does, per feature dimension: per episode from a
+5000-bin histogram between the episode's minimum and maximum (``RunningQuantileStats``: the bin
+where the cumulative count reaches ``q x count``, linear within the bin; the first bin gives its
+lower edge; an episode of one frame gives its mean), on the values as stored (float32 states and
+actions, int64 indices); ``stats.json`` holds the frame-count-weighted mean of the episodes'
+quantiles (``aggregate_stats``). They are approximations of the exact order statistics: within
+one bin width, ``(max - min) / 5000``, of them for an episode.
+
 References
 ----------
 LeRobot ``LeRobotDataset`` v3.0 (Hugging Face): ``meta/info.json`` with ``codebase_version``,
 ``fps``, ``features`` and the ``data_path`` template
-``data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet``.
+``data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet``. Quantile statistics: LeRobot
+0.4 ``lerobot/datasets/compute_stats.py`` (``RunningQuantileStats``, ``get_feature_stats``,
+``aggregate_feature_stats``), added in huggingface/lerobot pull request #1985.
 """
 
 from __future__ import annotations
@@ -37,12 +49,15 @@ from gesturedata._files import atomic_dir
 from gesturedata.dataset.export import as_dataset
 from gesturedata.dataset.folder import Dataset
 
-__all__ = ["LEROBOT_VERSION", "export_lerobot"]
+__all__ = ["LEROBOT_VERSION", "QUANTILES", "export_lerobot", "lerobot_quantiles"]
 
 LEROBOT_VERSION = "v3.0"
 _DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 _EPISODES_PATH = "meta/episodes/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 _SCALARS = ("timestamp", "frame_index", "episode_index", "index", "task_index", "segment_index")
+QUANTILES: tuple[float, ...] = (0.01, 0.10, 0.50, 0.90, 0.99)
+"""The quantiles LeRobot's statistics hold, written as ``q01 q10 q50 q90 q99``."""
+_QUANTILE_BINS = 5000
 
 
 def _features(joints: list[str]) -> dict[str, dict[str, Any]]:
@@ -63,6 +78,69 @@ def _stats(values: npt.NDArray[Any]) -> dict[str, list[float] | list[int]]:
         "min": v.min(axis=0).tolist(),
         "max": v.max(axis=0).tolist(),
         "count": [int(v.shape[0])],
+    }
+
+
+def _quantile_key(q: float) -> str:
+    return f"q{int(q * 100):02d}"
+
+
+def lerobot_quantiles(values: npt.NDArray[Any]) -> dict[str, npt.NDArray[np.float64]]:
+    """LeRobot 0.4's per-dimension quantile estimates of one episode's values.
+
+    Parameters
+    ----------
+    values
+        (T, D) values of one feature in one episode, in the dtype stored (float32 joint values,
+        radians and hand openings; int64 indices); (T,) is taken as (T, 1).
+
+    Returns
+    -------
+    dict
+        ``q01 q10 q50 q90 q99`` -> (D,) float64: from a 5000-bin histogram spanning
+        ``[min - 1e-10, max + 1e-10]`` (in the values' precision), the bin where the cumulative
+        count first reaches ``q * T``, interpolated linearly inside it (its lower edge in the
+        first bin, the upper end past the last); the mean for T < 2. Within one bin width of
+        the order statistic of rank ``ceil(q * T)``.
+    """
+    v = values.reshape(values.shape[0], -1)
+    if v.shape[0] < 2:
+        mean = np.mean(v, axis=0).astype(np.float64)
+        return {_quantile_key(q): mean.copy() for q in QUANTILES}
+    lo, hi = np.min(v, axis=0), np.max(v, axis=0)
+    out: dict[str, list[float]] = {_quantile_key(q): [] for q in QUANTILES}
+    for d in range(v.shape[1]):
+        edges = np.linspace(lo[d] - 1e-10, hi[d] + 1e-10, _QUANTILE_BINS + 1)
+        counts, _ = np.histogram(v[:, d], bins=edges)
+        cumsum = np.cumsum(np.zeros(_QUANTILE_BINS) + counts)
+        for q in QUANTILES:
+            out[_quantile_key(q)].append(_bin_quantile(cumsum, edges, q * v.shape[0]))
+    return {k: np.array(x, dtype=np.float64) for k, x in out.items()}
+
+
+def _bin_quantile(cumsum: npt.NDArray[np.float64], edges: npt.NDArray[Any], target: float) -> float:
+    idx = int(np.searchsorted(cumsum, target))
+    if idx == 0:
+        return float(edges[0])
+    if idx >= len(cumsum):
+        return float(edges[-1])
+    before = cumsum[idx - 1]
+    inside = cumsum[idx] - before
+    if inside == 0:
+        return float(edges[idx])
+    fraction = (target - before) / inside
+    return float(edges[idx] + fraction * (edges[idx + 1] - edges[idx]))
+
+
+def _weighted_quantiles(
+    per_episode: list[dict[str, npt.NDArray[np.float64]]], counts: list[int]
+) -> dict[str, list[float]]:
+    """LeRobot 0.4's ``aggregate_stats`` of quantiles: the count-weighted mean over episodes."""
+    n = np.array([[c] for c in counts])
+    total = n.sum(axis=0)
+    return {
+        key: ((np.stack([e[key] for e in per_episode]) * n).sum(axis=0) / total).tolist()
+        for key in map(_quantile_key, QUANTILES)
     }
 
 
@@ -141,11 +219,17 @@ def export_lerobot(dataset: str | Path | Dataset, out: str | Path, *, force: boo
     joints = list(ds.joints)
     table, tasks, task_of = _frame_table(ds, fps)
     features = _features(joints)
-    stats = {name: _stats(_column(table, name)) for name in features}
+    stats: dict[str, dict[str, Any]] = {name: _stats(_column(table, name)) for name in features}
     episodes: list[dict[str, Any]] = []
+    ep_quantiles: dict[str, list[dict[str, npt.NDArray[np.float64]]]] = {f: [] for f in features}
+    ep_counts: list[int] = []
     start = 0
     for e, name in enumerate(ds.recording_names()):
         part = table.filter(pl.col("episode_index") == e)
+        if part.height:
+            ep_counts.append(part.height)
+            for feat in features:
+                ep_quantiles[feat].append(lerobot_quantiles(_column(part, feat)))
         row: dict[str, Any] = {
             "episode_index": e,
             "tasks": [tasks[task_of[name]]],
@@ -162,8 +246,13 @@ def export_lerobot(dataset: str | Path | Dataset, out: str | Path, *, force: boo
             if part.height:
                 for stat, value in _stats(_column(part, feat)).items():
                     row[f"stats/{feat}/{stat}"] = value
+                for stat, qv in ep_quantiles[feat][-1].items():
+                    row[f"stats/{feat}/{stat}"] = qv.tolist()
         episodes.append(row)
         start += part.height
+    if ep_counts:
+        for feat in features:
+            stats[feat].update(_weighted_quantiles(ep_quantiles[feat], ep_counts))
     info = {
         "codebase_version": LEROBOT_VERSION,
         "robot_type": str(ds.manifest["robot"]),

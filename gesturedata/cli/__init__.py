@@ -47,6 +47,8 @@ _COMMANDS: dict[str, tuple[str, str]] = {
         "Text-driven rule-based gestures with TCB splines (Ng-Thow-Hing et al.).",
     ),
     "recognize": ("_recognize", "Gesture segmentation and recognition with attractor networks."),
+    "stimuli": ("_stimuli", "Robot videos, a counterbalanced plan and rating pages for a study."),
+    "study": ("_study", "Study steps after the pages: collect ratings for `stats`."),
 }
 
 

@@ -8,7 +8,12 @@ ordinateParam editor:interpType``), NAOqi actuator names, angles in degrees and 
 with a right tangent only, the last with a left one only, abscissa a third of the neighbouring
 interval (frames), ordinate from the neighbours' slope, flat at a local extremum, scaled down
 where it would overshoot a neighbour. A Bézier segment with such tangents stays between its two
-keys' values, so positions within the limits at the keys are within them in between.
+keys' values, so positions within the limits at the keys are within them in between. Its speed
+between the keys can pass the chord's (up to 3 times it in the worst case; 1.33 times on
+smooth data): a segment whose peak speed (:func:`peak_speeds`) would pass the joint's maximum
+is given straight tangents on its chord (``editor:interpType="bezier"``, Choregraphe's name for
+a tangent set by hand), whose speed is the keys' step, within the limit. ``export.json`` counts
+them (``straight_segments``).
 
 Keys lie at integer frames. At the default frame rate (the data's rate when it is a whole
 number of Hz) there is one key per frame of the data, its value the data's; at another ``fps``
@@ -31,8 +36,9 @@ from gesturedata.errors import DatasetError
 from gesturedata.robot_export._limits import LimitCounts, enforce, warn_counts
 from gesturedata.robot_export._meta import ExportResult, metadata
 from gesturedata.robot_export._source import ExportSource, Piece, load_source, pieces
+from gesturedata.robots import get_robot
 
-__all__ = ["EDITOR_NS", "auto_tangents", "export_qianim", "qianim_text"]
+__all__ = ["EDITOR_NS", "auto_tangents", "export_qianim", "peak_speeds", "qianim_text"]
 
 F64 = npt.NDArray[np.float64]
 
@@ -87,12 +93,63 @@ def _num(x: float) -> str:
     return format(float(x), ".10g")
 
 
-def _curve_lines(joint: str, fps: int, frames: npt.NDArray[np.int64], values: F64) -> list[str]:
+def peak_speeds(frames: F64, values: F64, left: F64, right: F64) -> F64:
+    """Largest speed of each Bézier segment between consecutive keys, curve units per frame.
+
+    With tangent abscissas at a third of the interval (as :func:`auto_tangents` gives) the
+    abscissa is linear in the curve parameter ``u``, so the speed is ``|y'(u)| / dx`` with
+    ``y'(u) / 3 = a (1-u)^2 + 2 c u (1-u) + b u^2`` (``a`` the right tangent's height at the
+    first key, ``b`` the left one's at the second, negated, ``c = dy - a - b``): largest at an
+    end or at the parabola's vertex.
+
+    Parameters
+    ----------
+    frames
+        (K,) key frames.
+    values
+        (K,) key values (curve unit).
+    left, right
+        (K, 2) tangents (abscissa, ordinate) from :func:`auto_tangents`.
+
+    Returns
+    -------
+    numpy.ndarray
+        (K - 1,) float64 peak ``|dy/dframe|`` per segment.
+    """
+    dx = np.diff(frames)
+    a, b = right[:-1, 1], -left[1:, 1]
+    c = np.diff(values) - a - b
+    u = np.clip(
+        np.divide(a - c, a - 2 * c + b, out=np.zeros_like(a), where=(a - 2 * c + b) != 0), 0, 1
+    )
+    at_u = a * (1 - u) ** 2 + 2 * c * u * (1 - u) + b * u**2
+    peak = np.maximum(np.maximum(np.abs(a), np.abs(b)), np.abs(at_u))
+    out: F64 = 3.0 * peak / dx
+    return out
+
+
+def _curve_lines(
+    joint: str, fps: int, frames: npt.NDArray[np.int64], values: F64, vmax: float
+) -> tuple[list[str], int]:
     hand = joint in HANDS
     unit = "dimensionless" if hand else "degree"
     shown = [_num(x) for x in (values if hand else values * _DEG)]
     written = np.array([float(s) for s in shown])
-    left, right = auto_tangents(frames.astype(np.float64), written)
+    f = frames.astype(np.float64)
+    left, right = auto_tangents(f, written)
+    kind_left = np.full(f.size, "bezier_auto", dtype=object)
+    kind_right = kind_left.copy()
+    # a segment whose curve would pass the joint's maximum speed between its keys (the keys'
+    # own steps respect it) is made straight: both its tangents on the chord ("bezier", as
+    # Choregraphe calls a tangent set by hand)
+    limit = (vmax if hand else vmax * _DEG) / fps * (1 + 1e-9)
+    fast: list[int] = (
+        np.flatnonzero(peak_speeds(f, written, left, right) > limit).tolist() if f.size > 1 else []
+    )
+    for k in fast:
+        step = (written[k + 1] - written[k]) / 3.0
+        right[k, 1], left[k + 1, 1] = step, -step
+        kind_right[k] = kind_left[k + 1] = "bezier"
     lines = [
         f'  <ActuatorCurve actuator={quoteattr(joint)} mute="0" alwaysVisible="1" '
         f'unit="{unit}" fps="{fps}">'
@@ -100,20 +157,28 @@ def _curve_lines(joint: str, fps: int, frames: npt.NDArray[np.int64], values: F6
     n = frames.size
     for k in range(n):
         lines.append(f'    <Key frame="{int(frames[k])}" value="{shown[k]}">')
-        for side, tan, present in (("left", left[k], k > 0), ("right", right[k], k < n - 1)):
+        for side, tan, kind, present in (
+            ("left", left[k], kind_left[k], k > 0),
+            ("right", right[k], kind_right[k], k < n - 1),
+        ):
             if present:
                 lines.append(
                     f'      <Tangent side="{side}" abscissaParam="{_num(tan[0])}" '
-                    f'ordinateParam="{_num(tan[1])}" editor:interpType="bezier_auto"/>'
+                    f'ordinateParam="{_num(tan[1])}" editor:interpType="{kind}"/>'
                 )
         lines.append("    </Key>")
     lines.append("  </ActuatorCurve>")
-    return lines
+    return lines, len(fast)
 
 
 def qianim_text(
-    joints: tuple[str, ...], fps: int, frames: npt.NDArray[np.int64], q: F64, comment: str = ""
-) -> str:
+    joints: tuple[str, ...],
+    fps: int,
+    frames: npt.NDArray[np.int64],
+    q: F64,
+    vmax: F64,
+    comment: str = "",
+) -> tuple[str, int]:
     """The ``.qianim`` XML of keys at integer ``frames``.
 
     Parameters
@@ -126,23 +191,30 @@ def qianim_text(
         (K,) strictly increasing integer key frames, from 0.
     q
         (K, J) key values: radians (written in degrees), hands 0 … 1 (``dimensionless``).
+    vmax
+        (J,) maximum speeds, rad/s (hands 1/s): a segment whose Bézier would pass its joint's
+        between the keys gets straight tangents.
     comment
         Text of an XML comment after the declaration (provenance); ``--`` is not allowed there
         and is replaced.
 
     Returns
     -------
-    str
-        The document, UTF-8 declared, one element per line as SoftBank's files.
+    text, straightened
+        The document (UTF-8 declared, one element per line as SoftBank's files) and the number
+        of segments given straight tangents.
     """
     lines = ['<?xml version="1.0" encoding="utf-8"?>']
     if comment:
         lines.append(f"<!-- {comment.replace('--', '- -')} -->")
     lines.append(f'<Animation typeVersion="2.0" xmlns:editor="{EDITOR_NS}">')
+    straightened = 0
     for j, joint in enumerate(joints):
-        lines.extend(_curve_lines(joint, fps, frames, q[:, j]))
+        curve, n = _curve_lines(joint, fps, frames, q[:, j], float(vmax[j]))
+        lines.extend(curve)
+        straightened += n
     lines.append("</Animation>")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n", straightened
 
 
 def _default_fps(rate_hz: float) -> int:
@@ -212,7 +284,8 @@ def export_qianim(
     counts = LimitCounts()
     docs: list[tuple[str, str]] = []
     items: list[dict[str, object]] = []
-    n_values = n_keys = 0
+    n_values = n_keys = straightened = 0
+    _, _, vmax = get_robot(src.robot).limits(src.joints)
     for piece in pieces(src, per):
         frames, times, q = _keys(piece, rate)
         segs = None if per == "recording" else np.zeros(frames.size, dtype=np.int32)
@@ -226,7 +299,9 @@ def export_qianim(
             f"recording {piece.recording}"
             + (f" segment {piece.segment}" if piece.segment >= 0 else "")
         )
-        docs.append((name, qianim_text(src.joints, rate, frames, q, comment)))
+        text, n_straight = qianim_text(src.joints, rate, frames, q, vmax, comment)
+        straightened += n_straight
+        docs.append((name, text))
         items.append(
             {
                 "file": name,
@@ -241,6 +316,7 @@ def export_qianim(
     warn_counts(counts, src.robot, "qianim", n_values)
     meta = metadata("qianim", src, per, counts, items)
     meta["fps"] = rate
+    meta["straight_segments"] = straightened
     out = Path(out)
     with atomic_dir(out, force=force) as tmp:
         for name, text in docs:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from gesturedata.trajectory_io import write_trajectory
 PEPPER_LSHOULDERROLL_MAX = 1.56207
 PEPPER_HEADYAW_VMAX = 7.33998
 NAO_LSHOULDERROLL_MAX = 1.32645
+EDITOR = "{http://www.aldebaran.com/animation/editor}"
 LSR, HY = JOINTS.index("LShoulderRoll"), JOINTS.index("HeadYaw")
 
 
@@ -209,3 +211,25 @@ def test_a_nao_dataset_gets_nao_limits(tmp_path):
     assert res.robot == "nao" and res.limits["position_clipped"] == {"LShoulderRoll": 15}
     back = read_qianim(tmp_path / "q" / "n0_000.qianim")
     np.testing.assert_allclose(back.q[:, LSR], NAO_LSHOULDERROLL_MAX, atol=1e-6)
+
+
+def test_played_curves_keep_the_speed_limit_between_keys(beyond, tmp_path):
+    """The reader's own Bézier sampler, 100 samples a frame: between the keys too, no joint
+    passes its maximum speed (HeadYaw ramps at its limit after the 1.5 rad step)."""
+    from gesturedata.animations._curves import sample_curve
+    from gesturedata.animations.qianim import curves_of, parse_xml
+
+    path, _ = beyond
+    with pytest.warns(GestureDataWarning):
+        export_qianim(path, tmp_path / "anim")
+    file = tmp_path / "anim" / "r0_000.qianim"
+    meta = json.loads((tmp_path / "anim" / "export.json").read_text())
+    assert meta["straight_segments"] >= 1
+    curves, _ = curves_of(parse_xml(file), file)
+    by_name = {c.actuator: c for c in curves}
+    fine = np.linspace(0, 20, 2001)  # frames
+    speed = np.abs(np.diff(sample_curve(by_name["HeadYaw"], fine))) / np.diff(fine) * 15.0
+    assert speed.max() <= PEPPER_HEADYAW_VMAX * (1 + 1e-6), speed.max()
+    root = ET.parse(file).getroot()
+    kinds = {t.get(f"{EDITOR}interpType") for t in root.iter("Tangent")}
+    assert kinds == {"bezier_auto", "bezier"}  # both kinds occur in SoftBank's files

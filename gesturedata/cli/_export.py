@@ -54,11 +54,13 @@ _ROBOT = ("qianim", "ros2", "ros1", "naoqi")
     "recording. ros1/ros2 always hold one JointTrajectory per unit sequence.",
 )
 @click.option(
-    "--fps",
+    "--timeline-fps",
+    "timeline_fps",
     type=click.IntRange(1, 1000),
     default=None,
-    help="qianim: frames per second of the animations (default: the data's rate when it is a "
-    "whole number, else 25, Choregraphe's default); another rate resamples linearly.",
+    help="qianim: the Choregraphe timeline's frames per second, a whole number (default: the "
+    "data's rate when it is one, else 25, Choregraphe's default); another rate resamples the "
+    "data linearly.",
 )
 @force_option
 @json_option
@@ -69,14 +71,14 @@ def command(
     keypoints: bool,
     robot: str | None,
     per: str,
-    fps: int | None,
+    timeline_fps: int | None,
     force: bool,
     as_json: bool,
 ) -> None:
     """Export DATASET (written by `gesturedata convert` or `generate`; for the robot formats
     also a trajectory .parquet written by `gesturedata retarget`)."""
     if fmt in _ROBOT:
-        _robot_export(dataset, fmt, out, robot, per, fps, force, as_json)
+        _robot_export(dataset, fmt, out, robot, per, timeline_fps, force, as_json)
         return
     from gesturedata.dataset.export import export_csv, export_npz
     from gesturedata.dataset.folder import read_dataset

@@ -213,14 +213,21 @@ def collect_ratings(
     mapped = raw.with_columns(
         pl.col("system").replace_strict(system_of).alias("system"), ratings.alias("rating")
     )
+    table = mapped.group_by(["participant", "system", "item"], maintain_order=True).agg(
+        pl.col("rating").mean(),
+        pl.col("version").first(),
+        pl.col("clip").n_unique().alias("n_clips"),
+    )
+    # rows by participant, then systems and items in the study's order (Table 3 follows it)
+    system_rank = {m["name"]: k for k, m in enumerate(doc["systems"])}
+    item_rank = {i["id"]: k for k, i in enumerate(doc["questionnaire"]["items"])}
     table = (
-        mapped.group_by(["participant", "system", "item"], maintain_order=True)
-        .agg(
-            pl.col("rating").mean(),
-            pl.col("version").first(),
-            pl.col("clip").n_unique().alias("n_clips"),
+        table.with_columns(
+            pl.col("system").replace_strict(system_rank).alias("_s"),
+            pl.col("item").replace_strict(item_rank).alias("_i"),
         )
-        .sort(["participant", "system", "item"])
+        .sort(["participant", "_s", "_i"])
+        .drop("_s", "_i")
     )
     counts = table.group_by("version").agg(pl.col("participant").n_unique())
     participants = {str(v): int(n) for v, n in counts.sort("version").iter_rows()}

@@ -102,9 +102,24 @@ def read_list(path: Path) -> list[Path]:
     type=click.IntRange(min=1),
     default=None,
     help="Local worker processes (default: one per file, at most the CPU count); with "
-    "--executor ray, the CPUs of a new local Ray instance.",
+    "--executor ray and no cluster named, the CPUs of its own new local Ray instance.",
 )
 @executor_options_for("a pool of worker processes, --jobs")
+@click.option(
+    "--ship-inputs",
+    type=click.Choice(["auto", "always", "never"]),
+    default="auto",
+    show_default=True,
+    help="Send the recordings' bytes to the Ray nodes through the object store: auto for the "
+    "files some node cannot see (probed once per node), always, or never (a shared file "
+    "system at the same paths on every node).",
+)
+@click.option(
+    "--skip-unreachable",
+    is_flag=True,
+    help="A recording a Ray node cannot read is listed as failed and the others converted "
+    "(default: the run fails and nothing is written).",
+)
 @click.option(
     "--moving-only", is_flag=True, help="Keep only moving stretches (needs gesture segmentation)."
 )
@@ -132,6 +147,8 @@ def command(
     jobs: int | None,
     executor: str,
     ray_address: str | None,
+    ship_inputs: str,
+    skip_unreachable: bool,
     moving_only: bool,
     velocity: str,
     reach_sweeps: int,
@@ -209,6 +226,8 @@ def command(
             cli_wording=True,
             include_robot=include_robot,
             retarget_params=retarget_params(velocity, reach_sweeps),
+            ship_inputs=ship_inputs,
+            skip_unreachable=skip_unreachable,
         )
     finally:
         bar.close()

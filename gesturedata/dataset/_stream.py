@@ -31,7 +31,7 @@ from gesturedata.dataset.folder import DatasetRecording, recording_entry
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
 
-__all__ = ["DatasetStream", "streaming_dataset"]
+__all__ = ["DatasetStream", "merge_parts", "streaming_dataset"]
 
 _SPILL = ".parts"
 
@@ -165,13 +165,55 @@ class DatasetStream:
         (self.tmp / "manifest.json").write_text(
             json.dumps(manifest, indent=2, sort_keys=False, default=json_default) + "\n"
         )
-        frames = pl.concat([pl.scan_parquet(p) for p in self._frames], how="diagonal_relaxed")
-        with open_output(self.tmp / "frames.parquet") as fh:
-            frames.sink_parquet(fh)
-        units = pl.concat([pl.scan_parquet(p) for p in self._units], how="vertical")
-        with open_output(self.tmp / "units.parquet") as fh:
-            units.sink_parquet(fh)
+        merge_parts(self._frames, self.tmp / "frames.parquet")
+        merge_parts(self._units, self.tmp / "units.parquet")
         shutil.rmtree(self._spill)
+
+
+def merge_parts(parts: list[Path], out: Path) -> None:
+    """Concatenate the parquet files ``parts`` into ``out``, one part in memory at a time.
+
+    The columns are those of every part in order of first appearance (a column a part lacks is
+    null there; a column whose type differs between parts takes the types' common supertype),
+    and each part becomes one row group of ``out``. Memory is bounded by the largest part, not
+    by the number of parts (polars' ``concat(scan_parquet...).sink_parquet`` held more the
+    more parts it merged: 81 MB over the imports for 10 six-minute parts, 228 MB for 160).
+    The bytes depend only on the parts and their order.
+
+    Raises
+    ------
+    OutputError
+        When the operating system refuses the write (as :func:`~gesturedata._files.open_output`).
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    schemas = [pq.read_schema(p) for p in parts]
+    try:
+        schema = pa.unify_schemas(schemas, promote_options="permissive")
+    except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
+        raise DatasetError(
+            f"the recordings' frame tables do not fit one table: {err}", path=out.parent
+        ) from err
+    schema = schema.remove_metadata()
+    with open_output(out) as fh:
+        writer = pq.ParquetWriter(
+            fh, schema, compression="zstd", use_dictionary=_dictionary_columns(schema)
+        )
+        try:
+            for p in parts:
+                part = pq.read_table(p)
+                n = part.num_rows
+                arrays = [
+                    part.column(f.name).cast(f.type)
+                    if f.name in part.column_names
+                    else pa.nulls(n, f.type)
+                    for f in schema
+                ]
+                writer.write_table(pa.Table.from_arrays(arrays, schema=schema))
+                del part, arrays
+        finally:
+            writer.close()
 
 
 @contextlib.contextmanager
@@ -202,3 +244,13 @@ def streaming_dataset(
         yield stream
         if not (tmp / "manifest.json").is_file():
             raise DatasetError("the dataset was not finished", path=target)
+
+
+def _dictionary_columns(schema: Any) -> list[str]:
+    """The columns worth dictionary-encoding: strings (recording, speaker; few distinct values
+    per row group). Numbers are not: a dictionary of measured floats only grows the file."""
+    import pyarrow as pa
+
+    return [
+        f.name for f in schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)
+    ]

@@ -9,8 +9,12 @@ so this process holds one recording's arrays at a time and the bytes do not depe
 executor or on scheduling. Robot ``/joint_states`` recordings among human keypoint recordings
 are left out, with a note, unless ``include_robot`` (:mod:`gesturedata.dataset._robot_hold`).
 A file that fails is reported with its reason; converting nothing is an error listing every
-file's reason. The folder appears atomically, and never replaces one that
-another process wrote meanwhile unless ``force``.
+file's reason. Inputs reach every node (:mod:`gesturedata.dataset._remote_inputs`): relative
+paths are resolved here, and an input a node cannot see travels as bytes (``ship_inputs``); a
+node that cannot read an input fails the whole run with nothing written, naming the node,
+unless ``skip_unreachable``: never a dataset of whatever landed on the other nodes. The folder
+appears atomically, and never replaces one that another process wrote meanwhile unless
+``force``.
 """
 
 from __future__ import annotations
@@ -34,12 +38,27 @@ from gesturedata.dataset._convert_one import (
     recording_names,
 )
 from gesturedata.dataset._inputs import expand_inputs
+from gesturedata.dataset._remote_inputs import (
+    UNREACHABLE,
+    InputSpec,
+    InputTasks,
+    convert_input_task,
+    input_spec,
+    plan_shipping,
+)
 from gesturedata.dataset._robot_hold import RobotHold, robot_note
 from gesturedata.dataset._stream import DatasetStream, streaming_dataset
 from gesturedata.dataset.folder import DatasetRecording
 from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import DatasetError
-from gesturedata.executors import WORKER_DIED, Executor, LocalExecutor, Outcome, TaskError
+from gesturedata.executors import (
+    WORKER_DIED,
+    Executor,
+    ExecutorError,
+    LocalExecutor,
+    Outcome,
+    TaskError,
+)
 from gesturedata.types import DEFAULT_RATE_HZ
 
 __all__ = [
@@ -221,6 +240,8 @@ def convert(
     read_options: dict[str, Any] | None = None,
     include_robot: bool = False,
     retarget_params: dict[str, Any] | None = None,
+    ship_inputs: str = "auto",
+    skip_unreachable: bool = False,
 ) -> ConvertSummary:
     """Convert recordings into one dataset folder of units of movement.
 
@@ -274,6 +295,13 @@ def convert(
         ``skipped`` and the manifest's ``skipped``): a recorded robot is no speaker of a human
         dataset (``convert recordings/*`` of the demo would otherwise train and score on it as a
         fourth person). A conversion without keypoint recordings keeps them.
+    ship_inputs
+        ``"auto"``: send the bytes of the inputs that some node of the executor cannot see
+        (probed once per node) through its object store; ``"always"``: of every input;
+        ``"never"``: none (every node must see the inputs at the same absolute paths).
+    skip_unreachable
+        List an input that a node cannot read as failed and convert the others, instead of
+        failing the run with nothing written.
 
     Returns
     -------
@@ -287,8 +315,20 @@ def convert(
         or the output exists without ``force``.
     GestureDataError
         When the output appeared while converting (another process wrote it) without ``force``.
+    ExecutorError
+        When a node cannot read an input (not shipped) and not ``skip_unreachable``: nothing is
+        written.
     """
     _check_rates(rate_hz, fps)
+    for p in paths:
+        if isinstance(p, str) and "://" in p:
+            raise DatasetError(
+                f"{p} is a URL; convert reads files: copy the recordings to a disk the "
+                "converting machine sees (or mount the bucket, e.g. with s3fs or gcsfuse) and "
+                "pass those paths; with --executor ray the bytes then reach every node",
+                path=p,
+                field="paths",
+            )
     if speakers is not None and len(speakers) != len(paths):
         raise DatasetError(
             f"{len(speakers)} speaker labels for {len(paths)} inputs; give one per input",
@@ -345,10 +385,13 @@ def convert(
         **({"retarget": dict(sorted(retarget_params.items()))} if retarget_params else {}),
         "inputs": [str(f) for f in files],
     }
-    tasks = [
-        (str(f), opts, names[i], speakers[i] if speakers is not None else names[i])
+    specs = [input_spec(f) for f in files]  # relative paths resolved here, on the driver
+    ship = plan_shipping(ex, specs, ship_inputs)
+    args = [
+        (opts, names[i], speakers[i] if speakers is not None else names[i])
         for i, f in enumerate(files)
     ]
+    tasks = InputTasks(ex, specs, ship, convert_task, args)
     failures: list[tuple[str, str]] = []
     tracebacks: list[tuple[str, str]] = []
     warns: list[dict[str, str]] = []
@@ -361,7 +404,7 @@ def convert(
     try:
         with (
             streaming_dataset(target, unit_length=unit_length, stride=stride, force=force) as ds,
-            ex.map_ordered(convert_task, tasks) as stream,
+            ex.map_ordered(convert_input_task, tasks) as stream,
         ):
             for out_ in stream:
                 i = out_.index
@@ -372,6 +415,15 @@ def convert(
                     {"path": str(f), "kind": w.kind, "message": w.message} for w in out_.warnings
                 )
                 reason = "" if out_.error is None else _reason(out_.error, opts, f, cli_wording)
+                unreachable = out_.error is not None and out_.error.kind == UNREACHABLE
+                if unreachable and not skip_unreachable:
+                    raise ExecutorError(
+                        f"{reason}\nnothing was written: a node that cannot read an input "
+                        "fails the run (skip_unreachable / --skip-unreachable converts the "
+                        "others and lists it as failed)",
+                        path=f,
+                        field="node",
+                    )
                 if out_.error is not None:
                     failures.append((str(f), reason))
                     if not out_.error.user_error and out_.error.traceback:
@@ -381,7 +433,7 @@ def convert(
                     robot_out.extend((str(files[j]), robot_note()) for j in left_out)
                     for j, o in ready:
                         t0 = time.perf_counter()
-                        dropped += _add(ds, o, names[j], tasks[j][3], files[j], info)
+                        dropped += _add(ds, o, names[j], args[j][2], specs[j], info)
                         write_s += time.perf_counter() - t0
                 if on_file is not None:
                     pairs = tuple((w.kind, w.message) for w in out_.warnings)
@@ -394,7 +446,7 @@ def convert(
                     )
             for j, o in hold.release():  # no human recording came: the robot ones stay
                 t0 = time.perf_counter()
-                dropped += _add(ds, o, names[j], tasks[j][3], files[j], info)
+                dropped += _add(ds, o, names[j], args[j][2], specs[j], info)
                 write_s += time.perf_counter() - t0
             if not info:
                 lines = "\n".join(f"  {p}: {r}" for p, r in [*failures, *skipped])
@@ -448,12 +500,14 @@ def _add(
     out: Outcome[Any],
     name: str,
     speaker: str,
-    path: Path,
+    spec: InputSpec,
     info: list[dict[str, Any]],
 ) -> int:
-    """Stream one converted file into the dataset; returns the frames the pipeline dropped."""
+    """Stream one converted file into the dataset; returns the frames the pipeline dropped.
+    The source's ``path`` is resolved here (a task that read a shipped copy resolved the copy)."""
     assert out.value is not None
     traj, kp, source, frames_part = out.value
+    source["path"] = str(Path(spec.path).resolve())
     dropped = int(source.pop("dropped_frames", 0))
     kind = source.pop("kind")
     entry = ds.add(DatasetRecording(name, speaker, traj, kp, source), frames_part)
@@ -462,7 +516,7 @@ def _add(
         {
             "name": name,
             "speaker": speaker,
-            "path": str(path),
+            "path": spec.given,
             "kind": kind,
             "frames": traj.n_frames,
             "segments": int(np.unique(traj.segment_ids()).size),

@@ -15,6 +15,10 @@ Every executor offers the same small API (:class:`Executor`):
     executor is therefore an injectable ``map_fn(fn, tasks)`` for any stage whose work is a pure
     function of (task, seed) — put the seed in the task.
 
+``executor.put(data) -> Blob`` / ``executor.each_node(fn, arg)``
+    Bytes a task fetches wherever it runs (Ray's object store), and a cheap probe run once on
+    every machine with CPUs: how ``convert`` gets its inputs to nodes that cannot see them.
+
 Implementations: ``local`` (:class:`LocalExecutor`, the default: this process or a process
 pool) and ``ray`` (:class:`RayExecutor`, Ray Core tasks; optional extra ``gesturedata[ray]``).
 :func:`get_executor` picks one by name.
@@ -24,6 +28,7 @@ from __future__ import annotations
 
 from gesturedata.executors._base import (
     WORKER_DIED,
+    Blob,
     CapturedWarning,
     Executor,
     ExecutorError,
@@ -37,6 +42,7 @@ from gesturedata.executors._local import LocalExecutor
 __all__ = [
     "EXECUTORS",
     "WORKER_DIED",
+    "Blob",
     "CapturedWarning",
     "Executor",
     "ExecutorError",
@@ -65,8 +71,9 @@ def get_executor(
         Local processes (``local``); CPUs of a new local Ray instance (``ray``, ignored when
         attaching to a cluster).
     address
-        Ray cluster address (``ray`` only; default ``GESTUREDATA_RAY_ADDRESS``, else a new
-        local instance).
+        Ray cluster address (``ray`` only; default ``$GESTUREDATA_RAY_ADDRESS``, else
+        ``$RAY_ADDRESS``, else a new local instance of its own — never a cluster that merely
+        runs on this machine).
 
     Raises
     ------

@@ -24,6 +24,7 @@ from typing import Any, Generic, TypeVar
 from gesturedata.errors import GestureDataError
 
 __all__ = [
+    "Blob",
     "CapturedWarning",
     "Executor",
     "ExecutorError",
@@ -31,6 +32,7 @@ __all__ = [
     "TaskError",
     "TaskFailedError",
     "TaskStream",
+    "node_name",
 ]
 
 T = TypeVar("T")
@@ -269,6 +271,18 @@ class Executor(abc.ABC):
     def __call__(self, fn: Callable[[T], R], tasks: Iterable[T]) -> list[R]:
         return list(self.map(fn, tasks))
 
+    def put(self, data: bytes) -> Blob:
+        """``data`` as a :class:`Blob` a task can fetch wherever it runs (a Ray executor puts it
+        in the object store, so it travels once to each node that needs it, apart from the
+        task's arguments; locally it travels with the task)."""
+        return Blob(data)
+
+    def each_node(self, fn: Callable[[T], R], arg: T) -> dict[str, R]:
+        """``fn(arg)`` once on every machine that runs this executor's tasks, by
+        :func:`node_name` (locally: this machine, in this process). ``fn`` must be cheap: it
+        asks for no CPU of its own."""
+        return {node_name(): fn(arg)}
+
     def close(self) -> None:  # noqa: B027 - most executors hold nothing between maps
         """Release what the executor holds (worker processes, a cluster connection)."""
 
@@ -287,3 +301,28 @@ class Executor(abc.ABC):
 def as_list(tasks: Iterable[T]) -> Sequence[T]:
     """The tasks as a sequence (executors need to resubmit a task after a crash)."""
     return tasks if isinstance(tasks, Sequence) else list(tasks)
+
+
+class Blob:
+    """Bytes a task fetches with :meth:`get`, wherever it runs (see :meth:`Executor.put`)."""
+
+    def __init__(self, data: bytes) -> None:
+        self._data = data
+
+    def get(self) -> bytes:
+        """The bytes."""
+        return self._data
+
+
+def node_name() -> str:
+    """The machine this code runs on, as messages name it: in a Ray task the node's IP and Ray
+    node id (two nodes of one machine share the IP), elsewhere the host name."""
+    import socket
+    import sys
+
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        ctx = ray.get_runtime_context()
+        ip = ray.util.get_node_ip_address()
+        return f"{ip} (Ray node {ctx.get_node_id()[:12]})"
+    return socket.gethostname()

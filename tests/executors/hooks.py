@@ -108,3 +108,10 @@ def _convert_main(argv: list[str]) -> int:
 if __name__ == "__main__":
     if sys.argv[1] == "convert":
         sys.exit(_convert_main(sys.argv[2:]))
+
+
+def where(x: Any) -> tuple[Any, str]:
+    """``(x, the node it ran on)``: which node a task landed on."""
+    from gesturedata.executors._base import node_name
+
+    return x, node_name()

@@ -7,7 +7,9 @@ from __future__ import annotations
 import json
 import logging
 import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -30,16 +32,25 @@ FILES = ("manifest.json", "frames.parquet", "units.parquet")
 
 
 @pytest.fixture(scope="module")
-def ray_instance():
-    """A 2-CPU local Ray instance; its workers import gesturedata and the test hooks from this
-    checkout (they inherit the driver's environment at ``ray.init``)."""
+def ray_instance(tmp_path_factory: pytest.TempPathFactory):
+    """A 2-CPU local Ray instance of this test's own (``address="local"``, a private temporary
+    folder, no dashboard: never a Ray that runs on the machine); its workers import gesturedata
+    and the test hooks from this checkout (they inherit the driver's environment)."""
     old = os.environ.get("PYTHONPATH")
     os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT), str(HERE), *([old] if old else [])])
-    ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
+    temp = tempfile.mkdtemp(prefix="gdray", dir="/tmp")  # short: Ray's socket paths live in it
+    ray.init(
+        address="local",
+        num_cpus=2,
+        include_dashboard=False,
+        logging_level=logging.WARNING,
+        _temp_dir=temp,
+    )
     try:
         yield
     finally:
         ray.shutdown()
+        shutil.rmtree(temp, ignore_errors=True)
         if old is None:
             os.environ.pop("PYTHONPATH", None)
         else:

@@ -314,6 +314,10 @@ def command(
         if ex is not None:
             ex.close()
     doc = cross_validated_document(evaluated, default_space=default_space, alpha=protocol.alpha)
+    from gesturedata.evaluation.synchrony import add_synchrony
+
+    own = {n: read_dataset(p) for n, p in specs.items() if FOLD_KEY not in str(p)}
+    add_synchrony(doc["systems"], real, own, seed=int(protocol.seed))
     if overlaps:
         doc["warnings"] = overlaps
     with atomic_file(output) as tmp:
@@ -323,7 +327,8 @@ def command(
         tmp.write_text(text + "\n", encoding="utf-8")
     tables = {}
     for name, fn in (("table1", table1_rows), ("table2", table2_rows), ("sanity", sanity_rows),
-                     ("pairwise", pairwise_rows), ("memorisation", memorisation_rows)):  # fmt: skip
+                     ("pairwise", pairwise_rows), ("memorisation", memorisation_rows),
+                     ("synchrony", _synchrony_rows)):  # fmt: skip
         header, rows = fn(doc)
         if not header:
             continue
@@ -352,7 +357,8 @@ def command(
     for title, key in (("Table 1 — motion measures (torso frame)", "table1"),
                        (f"Table 2 — FGD against the human test part ({default_space})", "table2"),
                        ("Sanity battery", "sanity"), ("Pairwise (Holm)", "pairwise"),
-                       ("Memorisation", "memorisation")):  # fmt: skip
+                       ("Memorisation", "memorisation"),
+                       ("Speech-gesture synchrony", "synchrony")):  # fmt: skip
         if key not in tables:
             continue
         header, rows = tables[key]
@@ -365,3 +371,10 @@ def command(
         if s.get("status") == "failed":
             click.echo(f"system {name} failed: {s['error']}", err=True)
     click.echo(f"written: {output} and {', '.join(f'{output.stem}_{k}.csv' for k in tables)}")
+
+
+def _synchrony_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+    from gesturedata.report.synchrony_table import synchrony_rows
+
+    got = synchrony_rows(doc)
+    return got if got is not None else ([], [])

@@ -26,6 +26,7 @@ __all__ = [
     "not_recordings",
     "pipeline_defaults",
     "recording_names",
+    "speech_of",
 ]
 
 ANIMATION_SUFFIXES = (".qianim", ".xar", ".py")
@@ -204,7 +205,8 @@ def convert_task(
 
     path, opts, name, speaker = task
     traj, keypoints, source = convert_one(path, opts)
-    part = frames_part(DatasetRecording(name, speaker, traj, keypoints))
+    speech = speech_of(Path(path), traj, source)
+    part = frames_part(DatasetRecording(name, speaker, traj, keypoints, speech=speech))
     if keypoints is not None:
         segments = keypoints.segments
         keypoints = replace(
@@ -215,6 +217,46 @@ def convert_task(
             segments=None if segments is None else segments[:0].copy(),
         )
     return traj, keypoints, source, part
+
+
+def speech_of(p: Path, traj: JointTrajectory, source: dict[str, Any]) -> Any:
+    """The speech sidecar of recording ``p`` (found by name beside it,
+    :func:`gesturedata.ingest.find_speech`), read as a
+    :class:`~gesturedata.ingest.SpeechTrack`, and described in ``source["speech"]`` (file,
+    sha256, kind, duration, word intervals); None without one. An unreadable sidecar is warned
+    about, naming the file, and the motion converts without speech; one of another length than
+    the motion is warned about with both durations (aligned by their starts)."""
+    import warnings
+
+    from gesturedata.errors import GestureDataWarning, IngestError
+    from gesturedata.ingest import find_speech, read_speech
+    from gesturedata.ingest._read import source_sha256
+    from gesturedata.ingest._speech import check_alignment
+
+    side = find_speech(p)
+    if side is None:
+        return None
+    try:
+        track = read_speech(side)
+    except IngestError as err:
+        warnings.warn(
+            f"{p.name}: its speech sidecar cannot be read ({err}); the motion converts without "
+            "speech",
+            GestureDataWarning,
+            stacklevel=2,
+        )
+        return None
+    span = float(traj.times[-1] - traj.times[0]) if traj.n_frames else 0.0
+    check_alignment(track, span, p.name)
+    source["speech"] = {
+        "path": str(side.resolve()),
+        "sha256": source_sha256(side),
+        "kind": track.kind,
+        "duration_s": float(track.duration_s),
+        "aligned": "by start",
+        "words": [[float(a), float(b), w] for a, b, w in track.words],
+    }
+    return track
 
 
 def recording_names(paths: Sequence[Path]) -> list[str]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import polars as pl
@@ -13,6 +13,9 @@ import polars as pl
 from gesturedata.dataset.units import INDEX_SCHEMA
 from gesturedata.layouts import layout_points
 from gesturedata.types import JointTrajectory, KeypointSequence, UnitSet
+
+if TYPE_CHECKING:
+    from gesturedata.ingest import SpeechTrack
 
 DATASET_FORMAT: dict[str, Any] = {"name": "gesturedata.dataset", "version": 1}
 """Format name and version written to, and required in, ``manifest.json``."""
@@ -50,6 +53,9 @@ class DatasetRecording:
     source
         ``path``, ``sha256``, ``topic``, ``layout``, ``format``, ``frames`` (frames read) of the
         source file; empty for generated data.
+    speech
+        The recording's speech sidecar (aligned by start), or None: its envelope and word onsets
+        become the ``speech.envelope`` and ``speech.onset`` columns of ``frames.parquet``.
     """
 
     name: str
@@ -57,6 +63,7 @@ class DatasetRecording:
     trajectory: JointTrajectory
     keypoints: KeypointSequence | None = None
     source: dict[str, Any] = field(default_factory=dict)
+    speech: SpeechTrack | None = None
 
 
 def unit_columns(length: int, joints: Sequence[str]) -> list[str]:
@@ -89,7 +96,27 @@ def frames_columns(rec: DatasetRecording) -> dict[str, np.ndarray[Any, Any]]:
             for a, axis in enumerate(axes):
                 cols[f"kp.{point}.{axis}"] = pts[:, k, a]
             cols[f"kp.{point}.c"] = conf[:, k]
+    if rec.speech is not None:
+        cols.update(speech_columns(rec.speech, t.times))
     return cols
+
+
+def speech_columns(
+    speech: SpeechTrack, times: np.ndarray[Any, Any]
+) -> dict[str, np.ndarray[Any, Any]]:
+    """``speech.envelope`` (float32: the envelope at each frame's time, NaN outside the speech or
+    for a TextGrid) and ``speech.onset`` (bool: a word starts within the frame, i.e. in
+    [t - dt/2, t + dt/2)) for frames at ``times`` (s, the recording's clock, speech aligned by
+    start)."""
+    env = speech.envelope_at(times).astype(np.float32)
+    onset = np.zeros(times.shape[0], dtype=bool)
+    words = speech.onsets_s()
+    if words.size and times.size:
+        dt = float(np.median(np.diff(times))) if times.size > 1 else 1.0
+        edges = np.append(times - dt / 2, times[-1] + dt / 2)
+        at = np.searchsorted(edges, words, side="right") - 1
+        onset[at[(at >= 0) & (at < times.size)]] = True
+    return {"speech.envelope": env, "speech.onset": onset}
 
 
 def frames_table(rec: DatasetRecording) -> pl.DataFrame:

@@ -89,6 +89,24 @@ class Dataset:
             sample_rate_hz=self.rate_hz if np.isfinite(self.rate_hz) else None,
         )
 
+    def speech(self, name: str) -> tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]] | None:
+        """The speech timing of one recording on its frames, or None where it has none.
+
+        Returns
+        -------
+        envelope, onset
+            (T,) float64 envelope at each frame (NaN where the speech does not reach, and
+            everywhere for a word grid) and (T,) bool: a word starts within the frame; the
+            frames of :meth:`trajectory`.
+        """
+        src: dict[str, Any] = next((s for s in self.manifest.get("sources", []) if s["name"] == name), {})
+        if not src.get("speech") or "speech.envelope" not in self.frames.columns:
+            return None
+        rows = self._rows(name)
+        env = rows["speech.envelope"].cast(pl.Float64).fill_null(float("nan")).to_numpy()
+        onset = rows["speech.onset"].fill_null(False).to_numpy().astype(bool)
+        return env.astype(np.float64), onset
+
     def trajectories(self) -> dict[str, JointTrajectory]:
         """Every recording's joint trajectory, by name."""
         return {name: self.trajectory(name) for name in self.recording_names()}

@@ -20,6 +20,7 @@ from gesturedata.demo.faults import FaultPlan, Observations, observe, plan_fault
 from gesturedata.demo.openpose_json import write_openpose_json
 from gesturedata.demo.robot import PEPPER_JOINTS, RobotMotion
 from gesturedata.demo.speaker import demo_speaker
+from gesturedata.demo.speech_track import write_speech_envelope
 from gesturedata.errors import GestureDataError
 from gesturedata.ingest.msgdefs import typestore
 
@@ -64,6 +65,16 @@ _SPEAKER_FILES = {
     "speaker_c": "speaker_c_openpose",
     "speaker_d": "speaker_d_openpose",
 }
+
+
+def speech_name(recording: str) -> str:
+    """The speech sidecar of a demo recording (``speaker_a.mcap`` -> ``speaker_a.envelope.csv``,
+    a folder ``speaker_c_openpose`` -> ``speaker_c_openpose.envelope.csv``)."""
+    return f"{Path(recording).stem}.envelope.csv"
+
+
+SPEECH_FILES: tuple[str, ...] = tuple(speech_name(f) for f in _SPEAKER_FILES.values())
+"""The speakers' speech envelopes, beside their recordings (found by ``convert``)."""
 #: Speakers recorded as OpenPose JSON folders (the others as ROS recordings with depth): two per
 #: capture pipeline, so that no held-out speaker is the only one of their pipeline.
 _OPENPOSE_SPEAKERS = ("speaker_c", "speaker_d")
@@ -241,7 +252,7 @@ def _robot_file(out: Path, seed: int, duration_s: float) -> dict[str, Any]:
 def missing_files(out_dir: str | Path) -> list[str]:
     """Names of :data:`DEMO_FILES` (and the manifest) absent from ``out_dir``."""
     out = Path(out_dir)
-    names = (*DEMO_FILES, QUESTIONNAIRE_NAME, COMMANDS_LABELS, MANIFEST_NAME)
+    names = (*DEMO_FILES, *SPEECH_FILES, QUESTIONNAIRE_NAME, COMMANDS_LABELS, MANIFEST_NAME)
     return [n for n in names if not (out / n).exists()]
 
 
@@ -262,7 +273,8 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
 
     Returns
     -------
-    Paths of the :data:`DEMO_FILES`, in that order, then of the simulated questionnaire
+    Paths of the :data:`DEMO_FILES`, in that order, then of their :data:`SPEECH_FILES`, of the
+    simulated questionnaire
     ``questionnaire_example.csv``, of the seed-003 command recordings in ``commands/``
     (:func:`gesturedata.demo.commands.write_commands`) and of ``demo_manifest.json``.
 
@@ -280,6 +292,14 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
     files: dict[str, dict[str, Any]] = {}
     for name, file in _SPEAKER_FILES.items():
         files[file] = _speaker_file(out, name, seed, duration_s)
+        speech = speech_name(file)
+        write_speech_envelope(
+            out / speech,
+            demo_speaker(name, seed=seed, duration_s=duration_s).schedule,
+            duration_s,
+            stream_seed(seed, name, "speech"),
+        )
+        files[speech] = {"speaker": name, "what": "speech envelope, onsets on the beats' apexes"}
     files["robot_joint_states.mcap"] = _robot_file(out, seed, duration_s)
     from gesturedata.metrics.stats.example import write_example_questionnaire
 
@@ -305,13 +325,14 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
             "frame_id": camera.CAMERA_FRAME,
         },
         "layout": "BODY_25+HANDS",
-        "files": {f: files[f] for f in (*DEMO_FILES, QUESTIONNAIRE_NAME)},
+        "files": {f: files[f] for f in (*DEMO_FILES, *SPEECH_FILES, QUESTIONNAIRE_NAME)},
     }
     with atomic_file(out / MANIFEST_NAME) as tmp:
         tmp.write_text(json.dumps(manifest, indent=2, sort_keys=False) + "\n")
         make_readable(tmp)
     return [
         *(out / f for f in DEMO_FILES),
+        *(out / f for f in SPEECH_FILES),
         out / QUESTIONNAIRE_NAME,
         *commands,
         out / MANIFEST_NAME,

@@ -134,9 +134,10 @@ def _wav(p: Path) -> SpeechTrack:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # scipy warns about chunks it skips (LIST, ...)
             rate, data = wavfile.read(p)
-    except (ValueError, OSError, EOFError) as err:
+    except Exception as err:  # scipy's parser fails in many ways on a damaged file
         raise IngestError(
-            f"{p}: not a readable WAV file ({err}); export it again as PCM or float WAV",
+            f"{p}: not a readable WAV file ({type(err).__name__}: {err}); export it again as PCM "
+            "or float WAV",
             path=p,
         ) from err
     x = np.asarray(data)

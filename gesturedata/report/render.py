@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from gesturedata.report.synchrony_table import SYNCHRONY_NOTE, synchrony_rows
 from gesturedata.report.wording import (
     TABLE1_NOTE,
     audits_note,
@@ -310,6 +311,10 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
     blocks.append(("table", "Table 1 — motion measures (forward kinematics, torso frame)",
                    table1_rows(doc)))  # fmt: skip
     blocks.append(("text", "", TABLE1_NOTE))
+    sync = synchrony_rows(doc)
+    if sync is not None:
+        blocks.append(("table", "Speech–gesture synchrony", sync))
+        blocks.append(("text", "", SYNCHRONY_NOTE))
     if len(doc.get("folds") or []) > 1:
         blocks.append(
             (

@@ -371,6 +371,10 @@ def _run_stages(
 
     order = ["human", stages.SHUFFLED, "robot", *config.generators, "random"]
     results = {n: results[n] for n in order if n in results}
+    with timer.stage("speech-gesture synchrony"):
+        from gesturedata.evaluation.synchrony import add_synchrony
+
+        add_synchrony(results, human, seed=int(config.fgd["seed"]))
     for gen in config.generators:
         if gen in results and results[gen].get("status") == "ok":
             results[gen]["trained_on_units"] = [r.received.get(gen, 0) for r in runs]

@@ -26,6 +26,7 @@ from gesturedata.demo import (
     demo_observations,
     true_keypoints,
 )
+from gesturedata.demo._writer import SPEECH_FILES, speech_name
 from gesturedata.demo.camera import HEIGHT, WIDTH, project
 from gesturedata.demo.faults import JITTER_BODY_PX, LOW_CONF_MAX
 from gesturedata.demo.robot import PEPPER_JOINTS, PEPPER_LIMITS
@@ -73,7 +74,13 @@ def _mcap_messages(path: Path, topic: str) -> list[tuple[int, bytes]]:
 
 def test_every_file_written_and_nothing_partial_left(demo_recordings: Path) -> None:
     names = sorted(p.name for p in demo_recordings.iterdir())
-    assert names == sorted([*DEMO_FILES, QUESTIONNAIRE_NAME, "commands", MANIFEST_NAME])
+    want = [*DEMO_FILES, *SPEECH_FILES, QUESTIONNAIRE_NAME, "commands", MANIFEST_NAME]
+    assert names == sorted(want)
+    # the speech sidecars are named so that convert finds them beside their recordings
+    from gesturedata.ingest import find_speech
+
+    for rec in DEMO_FILES[:4]:
+        assert find_speech(demo_recordings / rec) == demo_recordings / speech_name(rec)
 
 
 def test_mcap_topics_types_and_counts(demo_recordings: Path, manifest: dict[str, Any]) -> None:

@@ -104,14 +104,14 @@ def _stem(p: Path) -> str:
 
 
 def _members(p: Path) -> list[Path]:
-    """The files a reader of ``p`` opens (module docstring)."""
-    if p.is_dir():
-        return sorted(f for f in p.rglob("*") if f.is_file())
+    """The files a reader of ``p`` opens (module docstring): a folder's files, and beside a
+    file or folder the files named after it (its trial's other files, speech sidecars)."""
     if p.name == "metadata.yaml":  # a rosbag2 bag named by its metadata: the whole folder
         return _members(p.parent)
-    folder = p.parent
-    stem = _stem(p)
-    out = {p} if p.is_file() else set()
+    out = {f for f in p.rglob("*") if f.is_file()} if p.is_dir() else set()
+    if p.is_file():
+        out.add(p)
+    folder, stem = p.parent, _stem(p)
     if folder.is_dir():
         for f in folder.iterdir():
             named = f.name.startswith(f"{stem}.") or f.name.startswith(f"{stem}_")
@@ -270,7 +270,8 @@ def convert_input_task(task: InputTask) -> Any:
         return _renamed(task.work, (spec.path, *task.args), spec.path, spec.given)
     with tempfile.TemporaryDirectory(prefix="gesturedata-input-") as tmp:
         local = _materialise(Path(tmp), spec, task.blobs)
-        return _renamed(task.work, (local, *task.args), local, spec.given)
+        value = _renamed(task.work, (local, *task.args), local, spec.given)
+        return _unmirrored(value, tmp)
 
 
 def _mirror(root: Path, path: str) -> Path:
@@ -325,4 +326,22 @@ def _renamed(work: Callable[[Any], Any], args: tuple[Any, ...], local: str, give
         warnings.warn_explicit(rename(str(w.message)), w.category, w.filename, w.lineno)
     if error is not None:
         raise error
+    return value
+
+
+def _unmirrored(value: Any, root: str) -> Any:
+    """``value`` with the copy's paths in its dicts (a source's sidecar paths) turned back into
+    the driver's: a tuple's dicts, lists and strings rewritten, anything else kept as it is."""
+
+    def walk(obj: Any) -> Any:
+        if isinstance(obj, str):
+            return obj[len(root) :] if obj.startswith(root + os.sep) else obj
+        if isinstance(obj, dict):
+            return {k: walk(v) for k, v in obj.items()}
+        if isinstance(obj, list):
+            return [walk(v) for v in obj]
+        return obj
+
+    if isinstance(value, tuple):
+        return tuple(walk(v) if isinstance(v, dict | list) else v for v in value)
     return value

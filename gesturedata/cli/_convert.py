@@ -123,6 +123,13 @@ def read_list(path: Path) -> list[Path]:
 @click.option(
     "--moving-only", is_flag=True, help="Keep only moving stretches (needs gesture segmentation)."
 )
+@click.option(
+    "--speech",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Speech sidecar (.wav, .envelope.csv, .TextGrid) of the one recording converted, or a "
+    "folder of sidecars named like the recordings (default: found beside each recording).",
+)
 @velocity_options
 @bvh_options
 @mediapipe_options
@@ -150,6 +157,7 @@ def command(
     ship_inputs: str,
     skip_unreachable: bool,
     moving_only: bool,
+    speech: Path | None,
     velocity: str,
     reach_sweeps: int,
     units: str | None,
@@ -228,6 +236,7 @@ def command(
             retarget_params=retarget_params(velocity, reach_sweeps),
             ship_inputs=ship_inputs,
             skip_unreachable=skip_unreachable,
+            speech=speech,
         )
     finally:
         bar.close()

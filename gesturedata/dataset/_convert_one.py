@@ -23,6 +23,7 @@ __all__ = [
     "ConvertOptions",
     "convert_one",
     "convert_task",
+    "given_speech",
     "not_recordings",
     "pipeline_defaults",
     "recording_names",
@@ -49,6 +50,9 @@ class ConvertOptions:
     """Further reader options, sorted ``(name, value)`` pairs (BVH units, up, mapping, T-pose)."""
     retarget_params: tuple[tuple[str, Any], ...] = ()
     """Retarget parameter overrides, sorted ``(name, value)`` pairs (``velocity_plan``...)."""
+    speech: str | None = None
+    """A speech sidecar file (one recording) or a folder of sidecars (:func:`given_speech`);
+    None: found beside each recording."""
 
 
 def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
@@ -205,7 +209,7 @@ def convert_task(
 
     path, opts, name, speaker = task
     traj, keypoints, source = convert_one(path, opts)
-    speech = speech_of(Path(path), traj, source)
+    speech = speech_of(Path(path), traj, source, opts.speech)
     part = frames_part(DatasetRecording(name, speaker, traj, keypoints, speech=speech))
     if keypoints is not None:
         segments = keypoints.segments
@@ -219,8 +223,40 @@ def convert_task(
     return traj, keypoints, source, part
 
 
-def speech_of(p: Path, traj: JointTrajectory, source: dict[str, Any]) -> Any:
-    """The speech sidecar of recording ``p`` (found by name beside it,
+def given_speech(speech: str | Path | None, files: Sequence[Path]) -> str | None:
+    """``convert``'s ``speech`` checked: an existing file (for one recording) or folder, as an
+    absolute path; None when not given.
+
+    Raises
+    ------
+    DatasetError
+        A path that does not exist, or a file given for several recordings.
+    """
+    if speech is None:
+        return None
+    p = Path(speech)
+    if not p.exists():
+        raise DatasetError(
+            f"the speech sidecar {p} does not exist; give a .wav, .envelope.csv or .TextGrid "
+            "file, or a folder of them named like the recordings",
+            path=p,
+            field="speech",
+        )
+    if p.is_file() and len(files) > 1:
+        raise DatasetError(
+            f"--speech {p} is one file for {len(files)} recordings; give a folder of sidecars "
+            "named like the recordings (talk.mcap -> talk.wav), or convert one recording",
+            path=p,
+            field="speech",
+        )
+    return str(p.resolve())
+
+
+def speech_of(
+    p: Path, traj: JointTrajectory, source: dict[str, Any], given: str | None = None
+) -> Any:
+    """The speech sidecar of recording ``p`` (``given``: a sidecar file, or a folder where it
+    is found by the recording's name; else found by name beside the recording,
     :func:`gesturedata.ingest.find_speech`), read as a
     :class:`~gesturedata.ingest.SpeechTrack`, and described in ``source["speech"]`` (file,
     sha256, kind, duration, word intervals); None without one. An unreadable sidecar is warned
@@ -233,7 +269,12 @@ def speech_of(p: Path, traj: JointTrajectory, source: dict[str, Any]) -> Any:
     from gesturedata.ingest._read import source_sha256
     from gesturedata.ingest._speech import check_alignment
 
-    side = find_speech(p)
+    if given is not None and Path(given).is_file():
+        side: Path | None = Path(given)
+    elif given is not None:
+        side = find_speech(Path(given) / p.name)
+    else:
+        side = find_speech(p)
     if side is None:
         return None
     try:

@@ -33,6 +33,7 @@ from gesturedata.dataset._convert_one import (
     ConvertOptions,
     convert_one,
     convert_task,
+    given_speech,
     not_recordings,
     pipeline_defaults,
     recording_names,
@@ -242,6 +243,7 @@ def convert(
     retarget_params: dict[str, Any] | None = None,
     ship_inputs: str = "auto",
     skip_unreachable: bool = False,
+    speech: str | Path | None = None,
 ) -> ConvertSummary:
     """Convert recordings into one dataset folder of units of movement.
 
@@ -295,6 +297,10 @@ def convert(
         ``skipped`` and the manifest's ``skipped``): a recorded robot is no speaker of a human
         dataset (``convert recordings/*`` of the demo would otherwise train and score on it as a
         fourth person). A conversion without keypoint recordings keeps them.
+    speech
+        A speech sidecar for the one recording converted, or a folder of sidecars named like the
+        recordings (``talk.wav``, ``talk.envelope.csv``, ``talk.TextGrid``); default: found
+        beside each recording (docs/dataset.md, "Speech beside motion").
     ship_inputs
         ``"auto"``: send the bytes of the inputs that some node of the executor cannot see
         (probed once per node) through its object store; ``"always"``: of every input;
@@ -366,6 +372,7 @@ def convert(
         moving_only,
         tuple(sorted((read_options or {}).items())),
         tuple(sorted((retarget_params or {}).items())),
+        speech=given_speech(speech, files),
     )
     own = executor is None
     ex = LocalExecutor(min(len(files), jobs or LocalExecutor().workers)) if own else executor

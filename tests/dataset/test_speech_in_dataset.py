@@ -22,7 +22,7 @@ from gesturedata.dataset import read_dataset
 from gesturedata.dataset._tables import DatasetRecording
 from gesturedata.dataset.conversion import convert
 from gesturedata.dataset.folder import write_dataset
-from gesturedata.errors import GestureDataWarning
+from gesturedata.errors import DatasetError, GestureDataWarning
 from gesturedata.evaluation.synchrony import add_synchrony, dataset_synchrony
 from gesturedata.ingest import SpeechTrack
 from gesturedata.types import JointTrajectory, Provenance
@@ -30,11 +30,11 @@ from gesturedata.types import JointTrajectory, Provenance
 TRIAL = "0_1_trial_24_p0_lopen_combinatie_video_raw_cam2.avi"
 
 
-def _trial(shared_data: Path, to: Path) -> Path:
+def _trial(shared_data: Path, to: Path, trial: str = TRIAL) -> Path:
     src = shared_data / "keypoints" / "mediapipe_flesh"
     for suffix in ("_body.csv", "_body_world.csv"):
-        shutil.copy(src / f"{TRIAL}{suffix}", to / f"{TRIAL}{suffix}")
-    return to / f"{TRIAL}_body.csv"
+        shutil.copy(src / f"{trial}{suffix}", to / f"{trial}{suffix}")
+    return to / f"{trial}_body.csv"
 
 
 def _textgrid(path: Path, words: list[tuple[float, float, str]], end: float) -> None:
@@ -183,3 +183,45 @@ def test_systems_without_speech_timing_say_no_speech(demo_recordings: Path, tmp_
     assert isinstance(sync, dict) and sync["status"] == "ok" and sync["seed"] == 3
     # the demo's speech falls on its beats: the real alignment beats the shifted control
     assert sync["beat_alignment"] > sync["control_beat_alignment"]
+
+
+def test_speech_given_on_the_command_line_as_a_file_or_a_folder(
+    shared_data: Path, tmp_path: Path
+) -> None:
+    from click.testing import CliRunner
+
+    from gesturedata.cli import _group
+
+    body = _trial(shared_data, tmp_path)
+    elsewhere = tmp_path / "audio"
+    elsewhere.mkdir()
+    side = elsewhere / f"{TRIAL}.envelope.csv"
+    side.write_text(
+        "time,value\n" + "".join(f"{t / 100:.2f},{t % 7 / 7:.3f}\n" for t in range(500))
+    )
+    for given in (side, elsewhere):
+        out = tmp_path / f"ds_{given.name}"
+        res = CliRunner().invoke(
+            _group, ["convert", str(body), "-o", str(out), "--speech", str(given), "-q"]
+        )
+        assert res.exit_code == 0, res.output
+        src = read_dataset(out).manifest["sources"][0]["speech"]
+        assert Path(src["path"]) == side.resolve() and src["kind"] == "envelope"
+    # one file for two recordings, or a path that is not there: a DatasetError, nothing written
+    two = [
+        str(body),
+        str(_trial(shared_data, tmp_path, TRIAL.replace("24_p0_lopen", "21_p0_koud"))),
+    ]
+    res = CliRunner().invoke(
+        _group, ["convert", *two, "-o", str(tmp_path / "x"), "--speech", str(side)]
+    )
+    # (the console entry point prints a GestureDataError as one line; _group raises it)
+    assert isinstance(res.exception, DatasetError) and "is one file for 2 recordings" in str(
+        res.exception
+    )
+    res = CliRunner().invoke(
+        _group,
+        ["convert", str(body), "-o", str(tmp_path / "y"), "--speech", str(tmp_path / "nope.wav")],
+    )
+    assert isinstance(res.exception, DatasetError) and "does not exist" in str(res.exception)
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()

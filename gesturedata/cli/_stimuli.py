@@ -68,7 +68,8 @@ def _parse_size(text: str) -> tuple[int, int]:
               help="Questionnaire TOML (scale, items); default Zabala et al.'s six "
               "items, 1-5.")  # fmt: skip
 @click.option("--fps", type=RATE_HZ, default=30.0, show_default=True, help="Video frame rate.")
-@click.option("--size", default="640x480", show_default=True, help="Panel size WIDTHxHEIGHT.")
+@click.option("--size", default="480x360", show_default=True,
+              help="Panel size WIDTHxHEIGHT (a pair clip is twice as wide).")  # fmt: skip
 @click.option("--caption", default="", help="Text along the bottom of every clip.")
 @click.option("--no-webm", is_flag=True, help="MP4 only (the pages then need a browser "
               "that plays MPEG-4 part 2).")  # fmt: skip

@@ -15,6 +15,7 @@ Frames: the scene is in the robot's ``torso`` frame (X forward, Y left, Z up, me
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,11 +140,21 @@ class Ellipsoid:
 
 
 class _Buffers:
-    """Depth (m), normal and albedo of a pixel rectangle, filled primitive by primitive."""
+    """Depth (m), normal and material (an index into ``palette``, -1 where nothing was hit) of
+    a pixel rectangle whose top-left pixel is (``y0``, ``x0``), filled primitive by primitive."""
 
-    def __init__(self, depth: F32, normal: F32, albedo: F32, y0: int, x0: int) -> None:
-        self.depth, self.normal, self.albedo, self.y0, self.x0 = depth, normal, albedo, y0, x0
-        self.hit = np.zeros(depth.shape, dtype=bool)
+    def __init__(self, depth: F32, y0: int, x0: int) -> None:
+        self.depth, self.y0, self.x0 = depth, y0, x0
+        self.normal: F32 = np.empty((*depth.shape, 3), dtype=np.float32)  # read where hit
+        self.material = np.full(depth.shape, -1, dtype=np.int16)
+        self.palette: list[F64] = []
+
+    def shade_into(self, image: U8, shade: Callable[[F32, F32], U8]) -> None:
+        """Write the shaded hits into ``image`` (the same rectangle, uint8 BGR)."""
+        hit = self.material >= 0
+        if self.palette:
+            albedo = np.asarray(self.palette, dtype=np.float32)[self.material[hit]]
+            image[hit] = shade(self.normal[hit], albedo)
 
 
 class Rasterizer:
@@ -179,18 +190,10 @@ class Rasterizer:
     def set_static(self, capsules: Capsule | None, ellipsoids: Ellipsoid | None) -> None:
         """Cast the parts that never move once; :meth:`render` draws over them."""
         h, w = self.camera.height_px, self.camera.width_px
-        buf = _Buffers(
-            np.full((h, w), np.inf, dtype=np.float32),
-            np.zeros((h, w, 3), dtype=np.float32),
-            np.zeros((h, w, 3), dtype=np.float32),
-            0,
-            0,
-        )
+        buf = _Buffers(np.full((h, w), np.inf, dtype=np.float32), 0, 0)
         self._cast_all(buf, capsules, ellipsoids)
         self._static_depth = buf.depth
-        img = self._static_image
-        img[buf.hit] = self._shade(buf.normal[buf.hit], buf.albedo[buf.hit])
-        self._static_image = img
+        buf.shade_into(self._static_image, self._shade)
 
     def render(self, capsules: Capsule | None, ellipsoids: Ellipsoid | None) -> U8:
         """(H, W, 3) uint8 BGR image of the static scene with these moving parts."""
@@ -199,16 +202,9 @@ class Rasterizer:
         if box is None:
             return out
         y0, y1, x0, x1 = box
-        buf = _Buffers(
-            self._static_depth[y0:y1, x0:x1].copy(),
-            np.zeros((y1 - y0, x1 - x0, 3), dtype=np.float32),
-            np.zeros((y1 - y0, x1 - x0, 3), dtype=np.float32),
-            y0,
-            x0,
-        )
+        buf = _Buffers(self._static_depth[y0:y1, x0:x1].copy(), y0, x0)
         self._cast_all(buf, capsules, ellipsoids)
-        region = out[y0:y1, x0:x1]
-        region[buf.hit] = self._shade(buf.normal[buf.hit], buf.albedo[buf.hit])
+        buf.shade_into(out[y0:y1, x0:x1], self._shade)
         return out
 
     # ------------------------------------------------------------------------------ casting
@@ -281,10 +277,9 @@ class Rasterizer:
         depth = buf.depth[sl]
         win = t < depth
         np.copyto(depth, t, where=win)
-        w3 = win[..., None]
-        np.copyto(buf.normal[sl], normal, where=w3)
-        np.copyto(buf.albedo[sl], color.astype(np.float32), where=w3)
-        np.logical_or(buf.hit[sl], win, out=buf.hit[sl])
+        np.copyto(buf.normal[sl], normal, where=win[..., None])
+        np.copyto(buf.material[sl], len(buf.palette), where=win)
+        buf.palette.append(color)
 
     def _cast_capsules(self, buf: _Buffers, c: Capsule) -> None:
         """Ray–capsule intersection: the nearer of the cylinder (between the end planes) and
@@ -336,9 +331,19 @@ class Rasterizer:
                 continue
             rd = self._rays[y0:y1, x0:x1]
             rot, radii = e.rotation[k], e.radii_m[k]
+            if radii[0] == radii[1] == radii[2]:  # a sphere: no change of frame needed
+                oc = (self._eye - e.center_m[k]).astype(np.float32)
+                r = float(radii[0])
+                b = rd @ oc
+                t = -b - np.sqrt(b * b - np.float32(oc @ oc - r * r))
+                n = t[..., None] * rd + oc
+                n *= np.float32(1.0 / r)
+                self._commit(buf, t, n, e.color[k], (y0, y1, x0, x1))
+                continue
             o = ((rot.T @ (self._eye - e.center_m[k])) / radii).astype(np.float32)
             d = rd @ (rot / radii[None, :]).astype(np.float32)  # ray directions, unit-sphere frame
-            qa = np.einsum("hwk,hwk->hw", d, d)
+            d0, d1, d2 = d[..., 0], d[..., 1], d[..., 2]
+            qa = d0 * d0 + d1 * d1 + d2 * d2
             qb = d @ o
             t = (-qb - np.sqrt(qb * qb - qa * np.float32(o @ o - 1.0))) / qa
             s = t[..., None] * d + o  # on the unit sphere

@@ -9,8 +9,9 @@ Files: ``NAME.mp4`` (MPEG-4 part 2, fourcc ``mp4v``: the codec OpenCV's wheels c
 unless ``web=False``, ``NAME.webm`` (VP8) for the study page, because browsers play WebM but not
 ``mp4v``. Each is written to a hidden temporary file and renamed into place when complete.
 
-Cost (docs/stimuli.md has the measurements): casting the moving parts of a 640 × 480 panel takes
-about 10 ms a frame on one core and the MP4 encoder about 3 ms; VP8 adds about 12 ms.
+Cost (docs/stimuli.md has the measurements): on one core of the 2-core machine, casting the
+moving parts of a 480 × 360 panel takes about 7 ms a frame, the MP4 encoder about 1.5 ms and the
+VP8 encoder about 8 ms (640 × 480: about 10, 3 and 14 ms).
 """
 
 from __future__ import annotations
@@ -56,8 +57,8 @@ class RenderOptions:
         Also write a ``.webm`` (VP8) copy for the study page.
     """
 
-    width_px: int = 640
-    height_px: int = 480
+    width_px: int = 480
+    height_px: int = 360
     fps: float = 30.0
     caption: str = ""
     web: bool = True

@@ -9,8 +9,8 @@ head and hands), so they are built once per clip from the same chain with the le
 
 Camera (the same for every system of a robot): from the front (on the robot's +X axis),
 ``CAMERA_ELEVATION_DEG`` = 8° above the horizontal through the aim point, vertical field of view
-``CAMERA_VFOV_DEG`` = 30°, at a distance that frames the whole standing robot (Pepper 3.0 m,
-NAO 1.45 m, see :data:`FRAMING`). Sizes are approximate (metres), chosen to read as the robot.
+``CAMERA_VFOV_DEG`` = 30°, at a distance that frames the whole standing robot (Pepper 2.8 m,
+NAO 1.35 m, see :data:`FRAMING`). Sizes are approximate (metres), chosen to read as the robot.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ CAMERA_ELEVATION_DEG = 8.0
 CAMERA_VFOV_DEG = 30.0
 """Vertical field of view, degrees."""
 
-FRAMING: dict[str, tuple[float, float]] = {"pepper": (3.0, -0.22), "nao": (1.45, -0.06)}
+FRAMING: dict[str, tuple[float, float]] = {"pepper": (2.8, -0.2), "nao": (1.35, -0.05)}
 """Robot → (camera distance m, aim height m in ``torso``): the whole robot, floor to head."""
 
 _WHITE = (0.93, 0.93, 0.91)
@@ -177,10 +177,11 @@ def body_frames(model: RobotModel, q: F64) -> BodyFrames:
         b_list += [elbow, wrist, grip]
         radius += [s["upper"], s["fore"], s["fore"] * 0.8]
         color += [_WHITE, _WHITE, _WHITE]
-        centers.append(shoulder)  # a shoulder cap in the accent colour
-        rots.append(np.broadcast_to(np.eye(3), (n, 3, 3)))
-        radii.append((s["upper"] * 1.25,) * 3)
-        ecolor.append(accent)
+        if model.name == "nao":  # NAO's orange shoulder caps
+            centers.append(shoulder)
+            rots.append(np.broadcast_to(np.eye(3), (n, 3, 3)))
+            radii.append((s["upper"] * 1.25,) * 3)
+            ecolor.append(accent)
         # the palm on the gripper frame, fingers and thumb spreading with the hand opening
         opening = np.clip(q[:, UNIT_JOINTS.index(f"{side}Hand")], 0.0, 1.0)
         palm = grip + 0.035 * sc * r_grip[:, :, 0]
@@ -206,14 +207,14 @@ def body_frames(model: RobotModel, q: F64) -> BodyFrames:
     r_head, head = poses["Head"]
     centers.append(head + s["head_z"] * r_head[:, :, 2])
     rots.append(r_head)
-    radii.append((s["head"] * 0.95, s["head"], s["head"] * 0.98))
+    radii.append((s["head"],) * 3)
     ecolor.append(_WHITE)
     for eye_y in (0.042, -0.042):
         local = np.array([s["head"] * 0.86, eye_y * sc * 2.0 if sc < 1 else eye_y, 0.0])
         local[2] = s["head_z"] + 0.012 * sc
         centers.append(head + np.einsum("tij,j->ti", r_head, local))
         rots.append(r_head)
-        radii.append((0.012 * sc, 0.020 * sc, 0.020 * sc))
+        radii.append((0.017 * sc,) * 3)
         ecolor.append(_EYE)
     return BodyFrames(
         capsule_a_m=np.stack(a_list, axis=1),

@@ -16,7 +16,6 @@ from gesturedata.cli._common import (
     quiet_option,
     refuse_existing,
 )
-from gesturedata.errors import ConfigError
 
 __all__ = ["command"]
 
@@ -106,8 +105,6 @@ def command(
         read_questionnaire_toml,
     )
 
-    if fps > 120:
-        raise ConfigError(f"--fps {fps:g}: videos are rendered at 1 … 120 fps", field="fps")
     width, height = _parse_size(size)
     refuse_existing(out, force)
     config = StudyConfig(

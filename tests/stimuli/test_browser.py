@@ -17,7 +17,7 @@ from stimuli_cdp import Browser
 from gesturedata.cli import main
 from gesturedata.stimuli import RenderOptions, StudyConfig, build_study, collect_ratings
 
-# a browser, two pages, eight participants: about 15 s
+# a browser, two pages, eight participants, per layout: about 10 s each
 pytestmark = pytest.mark.slow
 
 
@@ -43,7 +43,7 @@ def _oracle(x: np.ndarray, y: np.ndarray) -> float:
 
 
 def _answer(b: Browser, participant: str, ratings: dict[str, dict[str, int]], cfg: dict,
-            manifest: dict) -> None:  # fmt: skip
+            manifest: dict, width: int) -> None:  # fmt: skip
     """One participant: code, every clip watched to its end, every item clicked, Next."""
     system_of = {t: s for c in manifest["clips"] for t, s in c["targets"].items()}
     b.evaluate(f"document.getElementById('participant').value = '{participant}'; "
@@ -52,7 +52,7 @@ def _answer(b: Browser, participant: str, ratings: dict[str, dict[str, int]], cf
         b.wait_for(f"document.getElementById('progress').textContent.includes("
                    f"'Video {cfg['clips'].index(clip) + 1} of')")  # fmt: skip
         b.wait_for("document.getElementById('video').readyState >= 2")
-        assert b.evaluate("document.getElementById('video').videoWidth") == 160
+        assert b.evaluate("document.getElementById('video').videoWidth") == width
         # the questions stay hidden until the video has played to its end
         assert b.evaluate("document.getElementById('rating').classList.contains('hidden')")
         b.evaluate("(() => { const v = document.getElementById('video'); v.playbackRate = 4; "
@@ -79,10 +79,15 @@ def _wait_file(folder: Path, name: str) -> Path:
     raise TimeoutError(f"no download {name} in {sorted(p.name for p in folder.iterdir())}")
 
 
-def test_study_page_end_to_end(tmp_path: Path, two_systems: dict[str, Path], capsys) -> None:
+@pytest.mark.parametrize("layout", ["single", "pair"])
+def test_study_page_end_to_end(
+    tmp_path: Path, two_systems: dict[str, Path], capsys: pytest.CaptureFixture[str], layout: str
+) -> None:
     chromium = _chromium()
+    width = 160 if layout == "single" else 2 * 160 + 8
     res = build_study(StudyConfig(
         systems=tuple(two_systems.items()), out=tmp_path / "study", clip_s=1.5, name="e2e",
+        layout=layout,
         render=RenderOptions(width_px=160, height_px=120, fps=10.0, web=True),
     ))  # fmt: skip
     manifest = json.loads(res.manifest.read_text())
@@ -107,9 +112,13 @@ def test_study_page_end_to_end(tmp_path: Path, two_systems: dict[str, Path], cap
             cfg = b.evaluate("window.gesturedataStudy.config")
             assert cfg["version"] == str(v) and cfg["study"] == res.study
             assert [c["name"] for c in cfg["clips"]] == manifest["versions"][v - 1]["clips"]
+            # the pages play the WebM copies: browsers do not play MPEG-4 part 2 (mp4v)
             assert b.evaluate("document.createElement('video').canPlayType('video/webm')")
+            assert not b.evaluate(
+                "document.createElement('video').canPlayType('video/mp4; codecs=\"mp4v.20.8\"')"
+            )
             for who in list(people)[(v - 1) * 4 : v * 4]:
-                _answer(b, who, people[who], cfg, manifest)
+                _answer(b, who, people[who], cfg, manifest, width)
                 name = f"ratings_{res.study}_v{v}_{who}.csv"
                 files.append(_wait_file(downloads, name))
                 b.evaluate("document.getElementById('another').click(); true")

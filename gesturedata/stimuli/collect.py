@@ -154,6 +154,25 @@ def _check_rows(frame: pl.DataFrame, manifest: dict[str, Any], where: str) -> No
             )
 
 
+def _check_repeats(raw: pl.DataFrame) -> None:
+    """A participant rates an item of a clip once: a second row (a file collected twice, two
+    people under one code) is refused, naming both places."""
+    keys = ["participant", "system", "item"]
+    dup = raw.filter(pl.struct(keys).is_duplicated())
+    if dup.height:
+        first = dup.group_by(keys, maintain_order=True).agg("source", "line").row(0, named=True)
+        where = ", ".join(
+            f"{s} line {n}" for s, n in zip(first["source"], first["line"], strict=True)
+        )
+        raise StatsError(
+            f"participant {first['participant']!r} rated {first['item']!r} of "
+            f"{first['system']!r} more than once ({where}); collect each page's file once and "
+            "give different people different codes",
+            field="participant",
+            value=first["participant"],
+        )
+
+
 def collect_ratings(
     paths: Sequence[str | Path], manifest: str | Path, out: str | Path | None = None
 ) -> CollectResult:
@@ -182,6 +201,12 @@ def collect_ratings(
     raw = pl.concat(frames, how="diagonal_relaxed").with_columns(
         pl.col(c).str.strip_chars() for c in CSV_HEADER
     )
+    if raw.height == 0:
+        raise StatsError(
+            f"no ratings in {[str(p) for p in paths]} (a header only); give the CSVs the pages "
+            "downloaded after the last video",
+            field="rating",
+        )
     _check_rows(raw, doc, where)
     q = doc["questionnaire"]["scale"]
     ratings = raw["rating"].cast(pl.Float64, strict=False)
@@ -209,6 +234,7 @@ def collect_ratings(
             field="participant",
             value=two["participant"][0],
         )
+    _check_repeats(raw)
     system_of = {t: s for c in doc["clips"] for t, s in c["targets"].items()}
     mapped = raw.with_columns(
         pl.col("system").replace_strict(system_of).alias("system"), ratings.alias("rating")

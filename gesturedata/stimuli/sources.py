@@ -147,11 +147,22 @@ def read_system(name: str, path: str | Path) -> SystemMotion:
         raise DatasetError(
             f"system {name!r}: {path} holds fewer than two frames of motion", path=path
         )
+    q = np.concatenate(qs)
+    bad = ~np.isfinite(q)
+    if bad.any():
+        frames, cols = np.nonzero(bad)
+        raise DatasetError(
+            f"system {name!r}: {path} has {int(bad.sum())} joint values that are not finite "
+            f"(first: frame {int(frames[0])}, joint {UNIT_JOINTS[int(cols[0])]}); a robot cannot "
+            "play them: convert or generate the motion again",
+            path=path,
+            field=UNIT_JOINTS[int(cols[0])],
+        )
     return SystemMotion(
         name=name,
         robot=robot,
         times_s=np.concatenate(times),
-        q=np.concatenate(qs),
+        q=q,
         source=str(path),
         sha256=digest,
     )

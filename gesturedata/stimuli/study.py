@@ -150,6 +150,14 @@ def build_study(
 
     cfg = _check_config(config)
     motions = [read_system(n, p) for n, p in cfg.systems]
+    robots = {m.name: m.robot for m in motions}
+    if len(set(robots.values())) > 1:
+        raise ConfigError(
+            f"the systems are of different robots ({robots}); every clip of a study has the "
+            "same framing, which is per robot: build one study per robot",
+            field="robot",
+            value=robots,
+        )
     plan = make_plan(
         {m.name: m.duration_s for m in motions},
         n_clips=cfg.n_clips,

@@ -170,3 +170,28 @@ def test_questionnaire_toml(tmp_path: Path) -> None:
     p.write_text("title = \n")
     with pytest.raises(ConfigError, match="cannot read the questionnaire"):
         read_questionnaire_toml(p)
+
+
+def test_repeated_and_empty_files_are_refused(study: dict, tmp_path: Path) -> None:
+    good = _page_csv(tmp_path / "v1.csv", study, "1", {"p1": {"lively": 5, "calm": 2}})
+    copy = tmp_path / "copy.csv"
+    copy.write_bytes(good.read_bytes())
+    with pytest.raises(StatsError, match=r"more than once \(.*v1.csv line 2, .*copy.csv line 2\)"):
+        collect_ratings([good, copy], study["_out"])
+    empty = tmp_path / "empty.csv"
+    empty.write_text(",".join(CSV_HEADER) + "\n")
+    with pytest.raises(StatsError, match="no ratings"):
+        collect_ratings([empty], study["_out"])
+
+
+def test_systems_of_two_robots_are_refused(tmp_path: Path, two_systems: dict[str, Path]) -> None:
+    from stimuli_helpers import write_system_trajectory
+
+    nao = write_system_trajectory(tmp_path / "nao.parquet", 6.0, robot="nao")
+    cfg = StudyConfig(
+        systems=(("lively", two_systems["lively"]), ("nao", nao)), out=tmp_path / "s",
+        clip_s=1.0, render=TINY,
+    )  # fmt: skip
+    with pytest.raises(ConfigError, match="different robots"):
+        build_study(cfg)
+    assert not (tmp_path / "s").exists()

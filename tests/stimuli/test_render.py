@@ -122,3 +122,17 @@ def test_dataset_recordings_are_laid_end_to_end(tmp_path: Path) -> None:
     assert motion.duration_s == pytest.approx(4.0)
     assert np.all(np.diff(motion.times_s) > 0)
     assert motion.q.shape == (100, 14)
+
+
+def test_non_finite_joint_values_are_refused(tmp_path: Path) -> None:
+    from stimuli_helpers import beat_trajectory
+
+    traj = beat_trajectory(2.0)
+    q = traj.q.copy()
+    q[7, 3] = np.nan
+    path = write_trajectory(
+        JointTrajectory(times=traj.times, q=q, joints=traj.joints, robot="pepper"),
+        tmp_path / "nan.parquet",
+    )
+    with pytest.raises(DatasetError, match=r"not finite .*frame 7, joint LShoulderRoll"):
+        read_system("nan", path)

@@ -33,11 +33,12 @@ def synchrony_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]] | N
     rows = []
     for name, s in systems.items():
         sy = s.get("synchrony") or {"status": "no speech"}
+        label = "human (every recording with speech)" if name == "human" else None
         if sy.get("status") != "ok":
             rows.append([system_label(doc, name), "no speech", "", "", "", ""])
             continue
         rows.append([
-            system_label(doc, name), _f(sy["beat_alignment"]),
+            label or system_label(doc, name), _f(sy["beat_alignment"]),
             _f(sy["control_beat_alignment"]), _f(sy["lag_s"], 2), str(sy["recordings"]),
             f"{sy['motion_beats']} / {sy['speech_beats']}",
         ])  # fmt: skip

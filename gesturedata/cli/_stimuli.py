@@ -73,6 +73,8 @@ def _parse_size(text: str) -> tuple[int, int]:
 @click.option("--no-webm", is_flag=True, help="MP4 only (the pages then need a browser "
               "that plays MPEG-4 part 2).")  # fmt: skip
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the clip names.")
+@click.option("-j", "--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
+              help="Clips rendered at once, in worker processes.")  # fmt: skip
 @force_option
 @quiet_option
 @json_option
@@ -90,6 +92,7 @@ def command(
     caption: str,
     no_webm: bool,
     seed: int,
+    jobs: int,
     force: bool,
     quiet: bool,
     as_json: bool,
@@ -121,6 +124,7 @@ def command(
         render=RenderOptions(width, height, fps, caption, web=not no_webm),
         seed=seed,
         force=force,
+        jobs=jobs,
     )
     bar = progress_bar(desc="frames", unit="frame", disable=quiet or not sys.stderr.isatty())
     try:

@@ -61,6 +61,8 @@ class StudyConfig:
         Seed of the neutral clip names.
     force
         Replace an existing ``out``.
+    jobs
+        Clips rendered at once, in worker processes (1: one after another, in this process).
     """
 
     systems: tuple[tuple[str, Path], ...]
@@ -74,6 +76,7 @@ class StudyConfig:
     render: RenderOptions = field(default_factory=RenderOptions)
     seed: int = 0
     force: bool = False
+    jobs: int = 1
 
 
 @dataclass(frozen=True)
@@ -123,6 +126,14 @@ def _study_id(name: str, plan: StudyPlan, motions: Sequence[SystemMotion], cfg: 
     }
     digest = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
     return f"{name}-{digest[:12]}"
+
+
+def _render_task(
+    task: tuple[list[SystemMotion], float, float, Path, RenderOptions],
+) -> list[Path]:
+    """One clip in a worker process (see :func:`render_clip`)."""
+    motions, start_s, stop_s, stem, options = task
+    return render_clip(motions, start_s, stop_s, stem, options)
 
 
 def build_study(
@@ -176,21 +187,33 @@ def build_study(
         clips_dir = tmp / "study" / "clips"
         clips_dir.mkdir(parents=True)
         written: list[Path] = []
-        for clip in plan.clips:
+        tasks = [
+            ([by_name[s] for s in clip.systems], clip.start_s, clip.stop_s, clips_dir / clip.name,
+             cfg.render)
+            for clip in plan.clips
+        ]  # fmt: skip
+        if cfg.jobs > 1 and len(tasks) > 1:
+            from gesturedata.executors import LocalExecutor
 
-            def progress(k: int, base: int = done) -> None:
-                if on_frame is not None:
-                    on_frame(base + k, total)
+            # spawn: this process has run polars (its threads), a forked child could hang
+            ex = LocalExecutor(min(cfg.jobs, len(tasks)), start_method="spawn")
+            try:
+                for files in ex.map(_render_task, tasks):
+                    written += files
+                    done += per_clip
+                    if on_frame is not None:
+                        on_frame(done, total)
+            finally:
+                ex.close()
+        else:
+            for task in tasks:
 
-            written += render_clip(
-                [by_name[s] for s in clip.systems],
-                clip.start_s,
-                clip.stop_s,
-                clips_dir / clip.name,
-                cfg.render,
-                on_frame=progress,
-            )
-            done += per_clip
+                def progress(k: int, base: int = done) -> None:
+                    if on_frame is not None:
+                        on_frame(base + k, total)
+
+                written += render_clip(*task, on_frame=progress)
+                done += per_clip
         render_s = time.perf_counter() - t0
         pages = []
         for v in range(1, len(plan.versions) + 1):

@@ -195,3 +195,19 @@ def test_systems_of_two_robots_are_refused(tmp_path: Path, two_systems: dict[str
     with pytest.raises(ConfigError, match="different robots"):
         build_study(cfg)
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.slow  # two spawned worker processes start in ~2 s
+def test_jobs_give_the_same_study(tmp_path: Path, two_systems: dict[str, Path]) -> None:
+    built = []
+    for jobs in (1, 2):
+        cfg = StudyConfig(
+            systems=tuple(two_systems.items()), out=tmp_path / f"j{jobs}", n_clips=2,
+            clip_s=1.0, render=TINY, jobs=jobs,
+        )  # fmt: skip
+        built.append(build_study(cfg))
+    one, two = built
+    assert one.study == two.study
+    for a in one.clips:
+        b = two.out / a.relative_to(one.out)
+        assert a.read_bytes() == b.read_bytes(), a.name

@@ -98,7 +98,7 @@ _JS = r"""
     return out;
   }
   function renderClip() {
-    if (state.index >= CFG.clips.length) { show('end'); return; }
+    if (state.index >= CFG.clips.length) { keep(); show('end'); return; }
     const clip = CFG.clips[state.index];
     $('progress').textContent = 'Video ' + (state.index + 1) + ' of ' + CFG.clips.length;
     const video = $('video');
@@ -174,13 +174,33 @@ _JS = r"""
     });
     return lines.join('\n') + '\n';
   }
-  function download() {
-    const blob = new Blob([csv()], {type: 'text/csv'});
+  function saveBlob(text, name) {
+    const blob = new Blob([text], {type: 'text/csv'});
     const a = document.createElement('a');
     a.href = URL.createObjectURL(blob);
-    a.download = 'ratings_' + CFG.study + '_v' + CFG.version + '_' + state.participant + '.csv';
+    a.download = name;
     document.body.appendChild(a); a.click(); a.remove();
+  }
+  function download() {
+    saveBlob(csv(), 'ratings_' + CFG.study + '_v' + CFG.version + '_' + state.participant + '.csv');
     state.downloaded = true; save();
+  }
+  // every finished participant's rows stay in this browser too, so that nothing is lost when a
+  // file was not saved: "all participants" downloads them as one file
+  function archive() {
+    let done = {};
+    try { done = JSON.parse(localStorage.getItem(KEY + ':done')) || {}; } catch (e) { done = {}; }
+    return done;
+  }
+  function keep() {
+    const done = archive();
+    done[state.participant] = csv().split('\n').slice(1).filter((l) => l).join('\n');
+    localStorage.setItem(KEY + ':done', JSON.stringify(done));
+  }
+  function downloadAll() {
+    const rows = Object.values(archive()).filter((r) => r);
+    saveBlob([CFG.header.join(',')].concat(rows).join('\n') + '\n',
+             'ratings_' + CFG.study + '_v' + CFG.version + '_all.csv');
   }
   $('begin').addEventListener('click', () => {
     state.participant = cleanId($('participant').value) || newId();
@@ -188,6 +208,7 @@ _JS = r"""
   });
   $('next').addEventListener('click', () => { state.index += 1; save(); renderClip(); });
   $('download').addEventListener('click', download);
+  $('download-all').addEventListener('click', downloadAll);
   $('another').addEventListener('click', () => {
     state = fresh(); save(); $('participant').value = ''; show('start');
   });
@@ -220,7 +241,9 @@ def study_page(config: dict[str, Any]) -> str:
             "<section id='end' class='hidden'><h1>Thank you</h1>",
             "<p>Your answers are stored in this browser. Download them and hand the file to the "
             "experimenter.</p><button id='download'>Download answers (CSV)</button>",
-            "<button id='another'>Next participant</button></section>",
+            "<button id='another'>Next participant</button>",
+            "<p class='note'>Experimenter: <button id='download-all'>Download all participants "
+            "of this version stored in this browser (CSV)</button></p></section>",
             f"<script>{_JS}</script></body></html>",
         ]
     )

@@ -121,6 +121,12 @@ def test_study_page_end_to_end(
                 _answer(b, who, people[who], cfg, manifest, width)
                 name = f"ratings_{res.study}_v{v}_{who}.csv"
                 files.append(_wait_file(downloads, name))
+                if who == list(people)[v * 4 - 1]:
+                    # every finished participant stays stored in the page: one file of them all
+                    b.evaluate("document.getElementById('download-all').click(); true")
+                    merged = _wait_file(downloads, f"ratings_{res.study}_v{v}_all.csv")
+                    rows = [r for f in files[-4:] for r in f.read_text().splitlines()[1:]]
+                    assert sorted(merged.read_text().splitlines()[1:]) == sorted(rows)
                 b.evaluate("document.getElementById('another').click(); true")
             # answers are kept in the page: a reload resumes with the last participant's state
             b.evaluate("document.getElementById('participant').value = 'resume'; "

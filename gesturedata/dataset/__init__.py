@@ -11,7 +11,15 @@ module has the same name, and importing a submodule would otherwise shadow the f
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): never run
+    from gesturedata.dataset.conversion import ConvertSummary, convert
+    from gesturedata.dataset.export import export_csv, export_npz
+    from gesturedata.dataset.folder import DATASET_FORMAT, DatasetRecording, write_dataset
+    from gesturedata.dataset.lerobot import export_lerobot
+    from gesturedata.dataset.reader import Dataset, read_dataset
+    from gesturedata.dataset.units import cut_units, play_units
 
 __all__ = [
     "DATASET_FORMAT",

@@ -17,7 +17,27 @@ others' dependencies.
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): never run
+    from gesturedata.metrics._battery import motion_battery
+    from gesturedata.metrics.gesture_distance import (
+        FGDResult,
+        GMMPosteriorSpace,
+        RawSpace,
+        fgd,
+        frechet_distance,
+    )
+    from gesturedata.metrics.gmm import GaussianMixture
+    from gesturedata.metrics.motion import (
+        hellinger_distance,
+        mean_acceleration,
+        mean_jerk,
+        mean_speed,
+        path_length,
+        speed_histogram,
+    )
+    from gesturedata.metrics.stats import adjust_p_values, paired_wilcoxon
 
 _LAZY: dict[str, str] = {
     "mean_jerk": "motion",
@@ -37,7 +57,23 @@ _LAZY: dict[str, str] = {
     "adjust_p_values": "stats",
 }
 
-__all__ = sorted(_LAZY)
+__all__ = [
+    "FGDResult",
+    "GMMPosteriorSpace",
+    "GaussianMixture",
+    "RawSpace",
+    "adjust_p_values",
+    "fgd",
+    "frechet_distance",
+    "hellinger_distance",
+    "mean_acceleration",
+    "mean_jerk",
+    "mean_speed",
+    "motion_battery",
+    "paired_wilcoxon",
+    "path_length",
+    "speed_histogram",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -205,6 +205,13 @@ def render_clip(
         )
     robot = robots.pop()
     times = frame_times(start_s, stop_s, opts.fps)
+    if len(times) == 0:
+        raise ConfigError(
+            f"the window [{start_s:g}, {stop_s:g}) s holds no frame at {opts.fps:g} fps; make "
+            "the clips longer than one frame period",
+            field="clip_s",
+            value=stop_s - start_s,
+        )
     model = get_robot(robot)
     bodies = [body_frames(model, m.sample(times)) for m in motions]
     panel = _panel_renderer(robot, opts)

@@ -136,3 +136,12 @@ def test_non_finite_joint_values_are_refused(tmp_path: Path) -> None:
     )
     with pytest.raises(DatasetError, match=r"not finite .*frame 7, joint LShoulderRoll"):
         read_system("nan", path)
+
+
+def test_a_window_without_a_frame_is_refused(tmp_path: Path) -> None:
+    from gesturedata.errors import ConfigError
+
+    motion = read_system("s", write_system_trajectory(tmp_path / "s.parquet", 2.0))
+    with pytest.raises(ConfigError, match="holds no frame at 15 fps"):
+        render_clip([motion], 0.0, 0.02, tmp_path / "c", SMALL)
+    assert list(tmp_path.iterdir()) == [tmp_path / "s.parquet"]

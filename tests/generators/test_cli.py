@@ -46,6 +46,7 @@ def test_generators_table_and_json(capsys: pytest.CaptureFixture[str]) -> None:
 def test_train_gan_then_generate(
     tmp_path: Path, dataset_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    pytest.importorskip("torch", reason="the gan extra (torch) is not installed")
     model = tmp_path / "gan_model"
     args = ["train", str(dataset_path), "--generator", "gan", "-o", str(model), "--seed", "3"]
     code, out, err = _run([*args, "--set", "epochs=2", "--set", "width=16", "--json"], capsys)

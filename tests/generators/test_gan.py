@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 from generator_helpers import RATE_HZ, small_units
 
 from gesturedata.errors import ModelError
@@ -14,6 +13,10 @@ from gesturedata.generators.gan import GANGenerator
 from gesturedata.generators.playback import units_to_trajectory
 from gesturedata.robots import get_robot
 from gesturedata.types import UnitSet
+
+torch = pytest.importorskip(
+    "torch", reason="the gan extra (torch) is not installed: pip install -e '.[gan]'"
+)
 
 FAST = {"epochs": 3, "batch_size": 32, "width": 32}
 

@@ -99,7 +99,9 @@ class Dataset:
             everywhere for a word grid) and (T,) bool: a word starts within the frame; the
             frames of :meth:`trajectory`.
         """
-        src: dict[str, Any] = next((s for s in self.manifest.get("sources", []) if s["name"] == name), {})
+        src: dict[str, Any] = next(
+            (s for s in self.manifest.get("sources", []) if s["name"] == name), {}
+        )
         if not src.get("speech") or "speech.envelope" not in self.frames.columns:
             return None
         rows = self._rows(name)

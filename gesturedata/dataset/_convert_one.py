@@ -265,9 +265,8 @@ def speech_of(
     import warnings
 
     from gesturedata.errors import GestureDataWarning, IngestError
-    from gesturedata.ingest import find_speech, read_speech
+    from gesturedata.ingest import check_alignment, find_speech, read_speech
     from gesturedata.ingest._read import source_sha256
-    from gesturedata.ingest._speech import check_alignment
 
     if given is not None and Path(given).is_file():
         side: Path | None = Path(given)

@@ -24,7 +24,7 @@ from gesturedata.ingest._inspect import inspect as _inspect
 from gesturedata.ingest._jsonkp import KEYPOINTS_JSONSCHEMA, keypoints_json
 from gesturedata.ingest._read import read as _read
 from gesturedata.ingest._read import read_mediapipe as _read_mediapipe
-from gesturedata.ingest._speech import SpeechTrack, find_speech, read_speech
+from gesturedata.ingest._speech import SpeechTrack, check_alignment, find_speech, read_speech
 from gesturedata.types import Recording
 
 __all__ = [
@@ -34,6 +34,7 @@ __all__ = [
     "InspectResult",
     "SpeechTrack",
     "TopicInfo",
+    "check_alignment",
     "expand_bvh_folders",
     "find_speech",
     "inspect",

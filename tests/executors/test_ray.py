@@ -87,7 +87,9 @@ def test_convert_on_ray_equals_local_byte_for_byte(ray_instance, demo, mediapipe
     _same(tmp_path / "local", tmp_path / "ray")
     # four speakers, the commands folder's five MediaPipe users, two shared trials; skipped: the
     # demo manifest, the questionnaire and the robot (a robot recording among people's)
-    assert local.files == 11 and not local.failures and len(local.skipped) == 3
+    # (and the speech sidecars beside the recordings, where the demo writes them)
+    skipped = [p for p, _ in local.skipped if ".envelope." not in p]
+    assert local.files == 11 and not local.failures and len(skipped) == 3
     assert json.loads(res.stdout)["executor"] == "ray"  # stdout: the JSON document only
 
 

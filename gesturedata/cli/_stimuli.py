@@ -72,7 +72,8 @@ def _parse_size(text: str) -> tuple[int, int]:
 @click.option("--caption", default="", help="Text along the bottom of every clip.")
 @click.option("--no-webm", is_flag=True, help="MP4 only (the pages then need a browser "
               "that plays MPEG-4 part 2).")  # fmt: skip
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the clip names.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the clip names.")  # fmt: skip
 @click.option("-j", "--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Clips rendered at once, in worker processes.")  # fmt: skip
 @force_option

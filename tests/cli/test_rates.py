@@ -27,6 +27,7 @@ RATE_OPTIONS = {
     ("recognize fit", "--rate"),
     ("recognize evaluate", "--rate"),
     ("recognize segment", "--fps"),
+    ("stimuli", "--fps"),
 }
 
 
@@ -64,6 +65,7 @@ def _args(verb: str, demo: Path, out: Path) -> list[str]:
         "recognize fit": ["recognize", "fit", openpose, "-o", str(out)],
         "recognize evaluate": ["recognize", "evaluate", "--demo"],
         "recognize segment": ["recognize", "segment", openpose],
+        "stimuli": ["stimuli", "--system", f"a={openpose}", "-o", str(out)],
     }[verb]
 
 

@@ -329,6 +329,7 @@ def not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
     from gesturedata._reader_limits import check_reachable
     from gesturedata.errors import IngestError
     from gesturedata.ingest._formats import detect
+    from gesturedata.ingest._speech import SPEECH_SUFFIXES
 
     out: list[tuple[str, str]] = []
     for f in files:
@@ -341,6 +342,9 @@ def not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
             if isinstance(err.__cause__, OSError) or (err.path and Path(err.path) != f):
                 # unreachable (a symlink loop, permission denied) or a file inside that is
                 # (a looping link, a FIFO): a failure the reader reports in these words
+                continue
+            if f.is_file() and f.name.endswith(SPEECH_SUFFIXES):
+                out.append((str(f), "a speech sidecar (read with the recording of its name)"))
                 continue
             kind = "folder" if f.is_dir() else f"{f.suffix or 'suffix-less'} file"
             out.append((str(f), f"not a recording ({kind} of no supported format)"))

@@ -92,3 +92,12 @@ def test_every_module_imports_on_its_own() -> None:
     assert doc["failures"] == {}
     if doc["skipped"]:
         pytest.skip(f"optional dependencies absent for: {doc['skipped']}")
+
+
+def test_test_file_names_are_unique() -> None:
+    """pytest imports test files by basename (no packages under tests/): two files of one name
+    stop collection with "import file mismatch"."""
+    from collections import Counter
+
+    names = Counter(p.name for p in (ROOT / "tests").rglob("test_*.py"))
+    assert [n for n, k in names.items() if k > 1] == []

@@ -58,7 +58,7 @@ image z in image-width units on the shared FLESH trials, fitted over all their f
 MIN_FRAMES = 30
 """Frames with both arms visible needed to estimate the aspect and depth scale."""
 
-ESTIMATE_FRAMES = 1500
+ESTIMATE_FRAMES = 1000
 """At most this many of those frames (evenly spaced) enter the estimate: its cost stays that of
 a minute of video however long the recording."""
 
@@ -68,8 +68,11 @@ VISIBLE = 0.8
 _BONES = ((11, 13), (12, 14), (13, 15), (14, 16), (11, 12), (23, 24), (11, 23), (12, 24))
 """Constant-length segments: upper arms, forearms, shoulder width, hip width, torso sides."""
 _ARMS = (11, 12, 13, 14, 15, 16)
-_ASPECTS = np.exp(np.linspace(np.log(0.25), np.log(4.0), 161))
-_DEPTHS = np.exp(np.linspace(np.log(0.03), np.log(2.0), 141))
+_ASPECTS = np.exp(np.linspace(np.log(0.25), np.log(4.0), 41))
+_DEPTHS = np.exp(np.linspace(np.log(0.03), np.log(2.0), 36))
+"""The coarse grid (log steps of 7 % and 12.8 %); the best cell is refined on a 21 x 21 grid
+spanning its neighbours (steps of 0.7 % and 1.3 %)."""
+_FINE = 21
 _NEAR = 1.10
 """The aspect's range: where the least cost is within 10 % of the best."""
 
@@ -145,6 +148,13 @@ def _segments(lm: F64) -> tuple[F64, npt.NDArray[np.bool_], int]:
     return np.moveaxis(d2, 1, 0), ok.T, int(arms.sum())
 
 
+def _around(grid: F64, best: int) -> F64:
+    """A fine grid spanning the neighbours of coarse cell ``best`` of ``grid``."""
+    lo = np.log(grid[max(best - 1, 0)])
+    hi = np.log(grid[min(best + 1, grid.size - 1)])
+    return np.exp(np.linspace(lo, hi, _FINE))
+
+
 def _costs(d2: F64, ok: npt.NDArray[np.bool_], aspects: F64, depths: F64) -> F64:
     """(A, K) summed variance over frames of each segment's log length."""
     out = np.zeros((aspects.size, depths.size))
@@ -191,8 +201,10 @@ def estimate_lift(
             raise IngestError(f"image size {w}x{h} must be positive (WIDTHxHEIGHT in pixels)")
         aspect = w / h
         if n >= MIN_FRAMES:
-            costs = _costs(d2, ok, np.array([aspect]), _DEPTHS)[0]
-            depth, depth_source = float(_DEPTHS[int(np.argmin(costs))]), "estimated"
+            coarse = _costs(d2, ok, np.array([aspect]), _DEPTHS)[0]
+            fine = _around(_DEPTHS, int(np.argmin(coarse)))
+            costs = _costs(d2, ok, np.array([aspect]), fine)[0]
+            depth, depth_source = float(fine[int(np.argmin(costs))]), "estimated"
         else:
             depth, depth_source = DEPTH_SCALE_PRIOR, "prior"
         lift = Lift(aspect, "image_size", (aspect, aspect), depth, depth_source, 1.0, n, "high")
@@ -205,14 +217,21 @@ def estimate_lift(
                 path=path,
                 field="image_size",
             )
-        costs = _costs(d2, ok, _ASPECTS, _DEPTHS)
-        i, k = np.unravel_index(int(np.argmin(costs)), costs.shape)
-        best = costs.min(axis=1)
-        near = _ASPECTS[best <= _NEAR * best[i]]
+        coarse = _costs(d2, ok, _ASPECTS, _DEPTHS)
+        i, k = np.unravel_index(int(np.argmin(coarse)), coarse.shape)
+        fine_a, fine_k = _around(_ASPECTS, int(i)), _around(_DEPTHS, int(k))
+        costs = _costs(d2, ok, fine_a, fine_k)
+        fi, fk = np.unravel_index(int(np.argmin(costs)), costs.shape)
+        least = float(costs[fi, fk])
+        # the range: the aspects (coarse and fine) within 10 % of the least cost
+        near = np.concatenate([
+            _ASPECTS[coarse.min(axis=1) <= _NEAR * least],
+            fine_a[costs.min(axis=1) <= _NEAR * least],
+        ])  # fmt: skip
         lo, hi = float(near.min()), float(near.max())
-        aspect = float(_ASPECTS[i])
+        aspect = float(fine_a[fi])
         confidence = "high" if hi <= CONFIDENT_RANGE * lo else "low"
-        lift = Lift(aspect, "estimated", (lo, hi), float(_DEPTHS[k]), "estimated", 1.0, n,
+        lift = Lift(aspect, "estimated", (lo, hi), float(fine_k[fk]), "estimated", 1.0, n,
                     confidence)  # fmt: skip
     width = np.hypot(
         (lm[:, 11, 0] - lm[:, 12, 0]) * lift.aspect,

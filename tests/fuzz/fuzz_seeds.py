@@ -123,13 +123,17 @@ def _seed_mediapipe(d: Path) -> Path:
     bodies = sorted(src.glob("*_body.csv")) if src.exists() else []
     out = d / "trial_body.csv"
     if bodies:
-        lines = bodies[0].read_text().splitlines()[:12]
+        # 40 frames: image landmarks are lifted to 3-D, which needs 30 frames showing both arms
+        lines = bodies[0].read_text().splitlines()[:41]
         out.write_text("\n".join(lines) + "\n")
     else:
         cols = ["time"] + [f"{c}_{i}" for i in range(33) for c in ("X", "Y", "Z", "visibility")]
         rows = [",".join(cols)]
-        for t in range(10):
-            vals = [f"{t * 16.949:.3f}"] + [f"{0.5 + 0.001 * i:.4f}" for i in range(132)]
+        for t in range(40):
+            vals = [f"{t * 16.949:.3f}"] + [
+                "0.99" if i % 4 == 3 else f"{0.5 + 0.001 * i + 0.01 * (t % 5):.4f}"
+                for i in range(132)
+            ]
             rows.append(",".join(vals))
         out.write_text("\n".join(rows) + "\n")
     return out

@@ -185,6 +185,7 @@ def test_moving_only_keeps_moving_stretches(animations, tmp_path):
     assert "moving_segments" in steps
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_recorded_digests_are_of_the_inputs_as_given(demo_recordings, shared_data, tmp_path):
     """Each source's ``sha256`` is the digest of the path given (the reader's digest is reused
     where it is of that path, a MediaPipe trial file is hashed on its own) and a trial's

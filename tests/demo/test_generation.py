@@ -104,6 +104,7 @@ def test_cli_if_missing_skips_a_complete_folder(
     assert missing_files(demo_recordings) == []
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_cli_writes_into_an_empty_folder(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

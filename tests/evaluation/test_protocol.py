@@ -115,6 +115,7 @@ def test_copy_generator_gets_the_shuffled_rows_table1_exactly(world: dict[str, A
     )
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_matched_sizes_memorisation_and_executor_independence(world: dict[str, Any]) -> None:
     res = evaluate_systems(world["split"], world["systems"], world["ref"], _protocol())
     n = res.protocol["matched_n"]

@@ -150,6 +150,7 @@ def test_ctrl_c_cancels_the_tasks_and_leaves_no_partial_dataset(animations, tmp_
     assert not out.exists() and not list(tmp_path.glob(".ds.partial-*"))
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_of_two_concurrent_converts_to_one_output_one_fails_clearly(animations, tmp_path):
     out = tmp_path / "ds"
     a = _start(out, animations[:2], tmp_path / "pa", seconds=6.0)
@@ -201,6 +202,7 @@ print("closed")
 """
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_a_map_that_fails_while_a_worker_sends_its_result_still_shuts_down(tmp_path):
     """The driver raises while a worker is in the middle of sending a large result: the worker
     is killed, and the pool must shut down instead of waiting forever for the rest of the

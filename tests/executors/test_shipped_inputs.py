@@ -35,6 +35,7 @@ def _same(a: Path, b: Path) -> None:
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_shipped_inputs_give_the_dataset_read_in_place(demo, tmp_path):
     # a file, a ROS 1 bag, an OpenPose folder (several files), a MediaPipe trial
     inputs = [demo / "speaker_a.mcap", demo / "speaker_b.bag", demo / "speaker_c_openpose",

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from generator_helpers import make_dataset
 from plugin_factory import build_plugin
 
@@ -32,6 +33,7 @@ def _cli(args: list[str], site: Path, cwd: Path) -> subprocess.CompletedProcess[
     )
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_third_party_generator_end_to_end(tmp_path: Path, dataset_path: Path) -> None:
     site = build_plugin(tmp_path / "site")
 

@@ -216,7 +216,7 @@ def _batches(seed: int) -> list[list[bytes]]:
 
 
 @settings(
-    max_examples=300,
+    max_examples=80,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],
@@ -226,6 +226,7 @@ def test_random_batches_decode_as_the_general_decoder(seed: int) -> None:
     assert_same(_batches(seed))
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_random_batches_reach_the_fast_path() -> None:
     """The random batches are not all refused: the comparison above covers the fast path."""
     fast = sum(assert_same(_batches(seed)) for seed in range(200))

@@ -183,6 +183,7 @@ def test_variant_matrix_is_the_full_product() -> None:
     assert 10 < len(COVERING) < 60
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_every_variant_inspects_exactly(tmp_path: Path, payloads: dict) -> None:
     """All 1,120 variants: exact topics, counts, start and end (the counts' source is the best
     one the file allows)."""

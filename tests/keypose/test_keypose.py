@@ -136,6 +136,7 @@ def test_generator_through_train_and_generate(tmp_path: Path) -> None:
     np.testing.assert_array_equal(read_dataset(again).units.units, units.units)
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_cli_on_dataset_and_trajectory(tmp_path: Path) -> None:
     from gesturedata.trajectory_io import read_trajectory, write_trajectory
 

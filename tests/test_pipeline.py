@@ -179,6 +179,7 @@ def test_real_openpose_2d_sample_says_what_is_missing(shared_data: Path, capsys)
     assert "Traceback" not in err
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_demo_mcap_through_the_cli(demo_recordings: Path, tmp_path: Path, capsys) -> None:
     import json
 
@@ -199,6 +200,7 @@ def test_demo_mcap_through_the_cli(demo_recordings: Path, tmp_path: Path, capsys
     _within_limits(traj)
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_demo_passerby_does_not_take_over(demo_recordings: Path) -> None:
     import json
 
@@ -220,6 +222,7 @@ def test_demo_passerby_does_not_take_over(demo_recordings: Path) -> None:
         assert np.abs(neck[m] - centre).max() < 0.15 * rec.camera_info.width
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_demo_joint_states_and_bag_through_the_cli(
     demo_recordings: Path, tmp_path: Path, capsys
 ) -> None:

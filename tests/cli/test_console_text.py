@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import click
+import pytest
 from click.testing import CliRunner
 
 from gesturedata.cli import _COMMANDS, _group
@@ -64,6 +65,7 @@ def test_stats_table_shows_n_and_the_zeros_dropped(demo_recordings: Path) -> Non
     assert "zeros kept" in pratt.splitlines()[0]
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_printed_json_rounds_rates_and_times(demo_recordings: Path, tmp_path: Path) -> None:
     assert round_for_json({"rate_hz": 15.000000000000053, "end_s": 2.6000000000000005,
                            "times_s": [48.800000000000004], "threshold_rad_s": 1e-7,

@@ -134,6 +134,7 @@ def test_ros1_bag_chunk_compression(tmp_path: Path, comp: str) -> None:
     assert res.end_time_ns - res.start_time_ns == 4 * 10**8
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_openpose_folder_needs_fps_and_convert_agrees(
     shared_data: Path,
     demo_recordings: Path,

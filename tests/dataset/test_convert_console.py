@@ -30,6 +30,7 @@ def _run(args: list[str]):
     return CliRunner().invoke(_group, args)
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_from_list_converts_the_listed_paths(real, tmp_path):
     mp = real["mediapipe"]
     (tmp_path / "sub").mkdir()
@@ -53,6 +54,7 @@ def test_from_list_converts_the_listed_paths(real, tmp_path):
     assert res.exit_code == 2 and "--from-list" in res.output
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_warnings_one_line_per_file_and_one_table(real, tmp_path):
     inputs = [str(p) for p in real["mediapipe"]]
     res = _run(["convert", *inputs, "--fps", "30", "-o", str(tmp_path / "ds")])

@@ -130,6 +130,7 @@ def test_mcap_decodes_with_mcap_ros2(demo_recordings: Path) -> None:
     assert seen[CDEPTH_TOPIC].format == "16UC1; compressedDepth png"
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_mcap_keypoints_are_the_projected_truth(demo_recordings: Path) -> None:
     store = typestore(2)
     obs = demo_observations("speaker_a")
@@ -165,6 +166,7 @@ def test_mcap_keypoints_are_the_projected_truth(demo_recordings: Path) -> None:
     assert JITTER_BODY_PX * 0.9 < res.std() < 2.0 and np.abs(res).max() < 12.0
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_mcap_stamp_faults_and_speaker_sides(demo_recordings: Path) -> None:
     store = typestore(2)
     msgs = _mcap_messages(demo_recordings / "speaker_a.mcap", KP_TOPIC)

@@ -255,6 +255,7 @@ def _null_rejections(block: int, reps: int, seed: int) -> float:
     return rejected / reps
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_block_bootstrap_keeps_its_level_under_the_null() -> None:
     # stretches of 24 dependent items (6.4 s of windows) resampled whole: at most 7 % rejections
     # at alpha = 0.05 (0.04 measured)

@@ -43,6 +43,7 @@ def test_generators_table_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     }  # fmt: skip
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_train_gan_then_generate(
     tmp_path: Path, dataset_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -104,6 +104,7 @@ def test_without_the_plugin_path_it_is_unknown(tmp_path: Path, dataset_path: Pat
     assert "unknown generator 'bootstrap'" in run.stderr
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_generate_with_a_model_whose_plugin_is_gone(tmp_path: Path, dataset_path: Path) -> None:
     site = build_plugin(tmp_path / "site")
     model = tmp_path / "m"

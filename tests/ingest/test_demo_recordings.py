@@ -31,6 +31,7 @@ def test_speaker_mcap_with_depth_and_camera_info(demo_recordings: Path) -> None:
     assert roles == {"keypoints", "depth", "camera_info"}
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_speaker_bag_and_openpose_folder(demo_recordings: Path) -> None:
     bag = read(demo_recordings / "speaker_b.bag")
     assert bag.format == "ros1bag" and bag.people is not None and bag.depth is not None

@@ -74,6 +74,7 @@ def test_lan_on_held_out_users_beside_the_baseline(commands: Path) -> None:
     assert set(res["lan"]["per_user"]) == {"user_3", "user_4", "user_5"}
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_cli_fit_predict_evaluate(commands: Path, tmp_path: Path) -> None:
     runner = CliRunner()
     model = tmp_path / "model"

@@ -113,6 +113,7 @@ def _real_directions(shared_data: Path) -> dict[str, tuple[np.ndarray, np.ndarra
     return {s: (np.concatenate(out[f"{s}u"]), np.concatenate(out[f"{s}f"])) for s in "LR"}
 
 
+@pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_real_trials_match_the_oracle_on_frames_at_a_limit(shared_data: Path) -> None:
     dirs = _real_directions(shared_data)
     rng = np.random.default_rng(12)

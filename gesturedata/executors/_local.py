@@ -37,6 +37,7 @@ from gesturedata.executors._base import (
     as_list,
     run_task,
 )
+from gesturedata.executors._cpython_pool import close_result_writer, pool_processes
 
 __all__ = ["LocalExecutor"]
 
@@ -240,8 +241,7 @@ class _StuckWatch:
         self._since: float | None = None
 
     def expired(self, pool: cf.ProcessPoolExecutor) -> bool:
-        procs = (getattr(pool, "_processes", None) or {}).values()
-        if not any(p.exitcode is not None for p in procs):
+        if not any(p.exitcode is not None for p in pool_processes(pool)):
             self._since = None
             return False
         now = time.monotonic()
@@ -257,12 +257,10 @@ def _kill_workers(pool: cf.ProcessPoolExecutor) -> None:
     the pool's manager thread would wait for the rest forever (so would ``shutdown``, which
     joins it): once the killed workers are gone, this process's copy of the pipe's write end
     is closed too, so the manager thread's read ends (end of file) and the pool shuts down."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
+    procs = pool_processes(pool)
     for proc in procs:
         if proc.is_alive():
             proc.kill()
     for proc in procs:
         proc.join()
-    writer = getattr(getattr(pool, "_result_queue", None), "_writer", None)
-    if writer is not None:
-        writer.close()
+    close_result_writer(pool)

@@ -12,6 +12,7 @@ from gesturedata.cli._common import (
     force_option,
     fps_option,
     json_option,
+    output_option,
     refuse_existing,
     robot_option,
 )
@@ -20,14 +21,7 @@ from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read
 
 @click.command("audit")
 @click.argument("source", type=click.Path(path_type=Path))
-@click.option(
-    "--output",
-    "-o",
-    "out",
-    required=True,
-    type=click.Path(path_type=Path),
-    help=".rrd file to write.",
-)
+@output_option(".rrd file to write.")
 @robot_option(default=None, help="Robot model (default: the dataset's robot, else pepper).")
 @click.option("--topic", default=None, help="Recording: keypoint topic to read.")
 @fps_option(help="Recording: frame rate of files without timestamps, Hz.")

@@ -40,6 +40,7 @@ __all__ = [
     "json_option",
     "method_option",
     "nan_to_none",
+    "output_option",
     "progress",
     "progress_bar",
     "quiet_option",
@@ -47,6 +48,7 @@ __all__ = [
     "refuse_existing",
     "robot_option",
     "round_for_json",
+    "seed_option",
 ]
 
 T = TypeVar("T")
@@ -155,6 +157,41 @@ def method_option(*, default: str | None = DEFAULT_METHOD) -> Callable[[F], F]:
         show_default=default is not None,
         help="Arm inverse kinematics: closed-form (the default of every verb) or pantilt "
         "(the singularity-robust pan-tilt inverse of Yan et al. (2012)).",
+    )
+
+
+def output_option(
+    help: str,
+    *,
+    dest: str = "out",
+    path_type: click.Path | None = None,
+    default: Path | None = None,
+) -> Callable[[F], F]:
+    """``--output`` / ``-o``: where a verb writes, stored as ``dest``.
+
+    Parameters
+    ----------
+    help
+        What is written there (a file or a folder, and which).
+    dest
+        The name of the verb function's parameter that receives it.
+    path_type
+        The click path type (default: ``click.Path(path_type=Path)``, file or folder).
+    default
+        Where to write when the option is not given; None makes the option required.
+    """
+    kind = path_type or click.Path(path_type=Path)
+    if default is None:
+        return click.option("--output", "-o", dest, required=True, type=kind, help=help)
+    return click.option(
+        "--output", "-o", dest, type=kind, default=default, show_default=True, help=help
+    )
+
+
+def seed_option(help: str = "Random seed.") -> Callable[[F], F]:
+    """``--seed``: a whole number >= 0, default 0; ``help`` says what it seeds."""
+    return click.option(
+        "--seed", type=click.IntRange(min=0), default=0, show_default=True, help=help
     )
 
 

@@ -15,6 +15,7 @@ from gesturedata.cli._common import (
     executor_options_for,
     fps_option,
     json_option,
+    output_option,
     progress_bar,
     quiet_option,
     rate_option,
@@ -45,14 +46,7 @@ def read_list(path: Path) -> list[Path]:
 
 @click.command("convert")
 @click.argument("paths", nargs=-1, required=False, type=click.Path(path_type=Path))
-@click.option(
-    "--output",
-    "-o",
-    "out",
-    required=True,
-    type=click.Path(path_type=Path),
-    help="Dataset folder to write.",
-)
+@output_option("Dataset folder to write.")
 @click.option(
     "--from-list",
     "from_list",

@@ -7,26 +7,24 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    output_option,
+    refuse_existing,
+    seed_option,
+)
 
 
 @click.command("demo")
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
+@output_option(
+    "Folder to write the demo recordings into (its demo files are replaced with --force).",
+    dest="out_dir",
+    path_type=click.Path(file_okay=False, path_type=Path),
     default=Path("recordings"),
-    show_default=True,
-    help="Folder to write the demo recordings into (its demo files are replaced with --force).",
 )
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Seed of every random choice; the same seed gives byte-identical files.",
-)
+@seed_option("Seed of every random choice; the same seed gives byte-identical files.")
 @click.option(
     "--duration",
     "duration_s",

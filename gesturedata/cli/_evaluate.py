@@ -19,9 +19,11 @@ from gesturedata.cli._common import (
     json_option,
     map_function,
     nan_to_none,
+    output_option,
     quiet_option,
     refuse_existing,
     round_for_json,
+    seed_option,
 )
 from gesturedata.errors import GestureDataError
 
@@ -67,13 +69,7 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     "been trained on the train part (--write-train-part); with folds, a path with "
     "{test_speaker} names each fold's dataset (one without it is used in every fold).",
 )
-@click.option(
-    "-o",
-    "--output",
-    required=True,
-    type=click.Path(path_type=Path),
-    help="metrics.json to write (tables go beside it as CSV).",
-)
+@output_option("metrics.json to write (tables go beside it as CSV).", dest="output")
 @click.option(
     "--split",
     "split_method",
@@ -130,13 +126,7 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     show_default=True,
     help="Run the sanity battery of every feature space.",
 )
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Seed of the fit seeds, bootstrap draws, matched samples and split.",
-)
+@seed_option("Seed of the fit seeds, bootstrap draws, matched samples and split.")
 @click.option(
     "--repeats",
     type=click.IntRange(min=1),

@@ -12,6 +12,7 @@ from gesturedata.cli._common import (
     emit_json,
     force_option,
     json_option,
+    output_option,
     refuse_existing,
     robot_option,
 )
@@ -32,13 +33,8 @@ _ROBOT = ("qianim", "ros2", "ros1", "naoqi")
     "MCAP file (JointTrajectory + JointState, CDR); ros1: a ROS 1 bag; naoqi: an ALMotion "
     "script (.py) and its data (.json).",
 )
-@click.option(
-    "--output",
-    "-o",
-    "out",
-    required=True,
-    type=click.Path(path_type=Path),
-    help="File (npz, csv, ros2 .mcap, ros1 .bag, naoqi .py) or folder (lerobot, qianim) to write.",
+@output_option(
+    "File (npz, csv, ros2 .mcap, ros1 .bag, naoqi .py) or folder (lerobot, qianim) to write."
 )
 @click.option("--keypoints", is_flag=True, help="csv: also write the human keypoint columns.")
 @robot_option(

@@ -6,7 +6,14 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    output_option,
+    refuse_existing,
+    seed_option,
+)
 
 
 @click.command("generate")
@@ -18,17 +25,8 @@ from gesturedata.cli._common import emit_json, force_option, json_option, refuse
     required=True,
     help="Seconds of motion to generate (rounded up to whole units).",
 )
-@click.option(
-    "--output",
-    "-o",
-    "out",
-    required=True,
-    type=click.Path(path_type=Path),
-    help="Dataset folder to write.",
-)
-@click.option(
-    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Random seed."
-)
+@output_option("Dataset folder to write.")
+@seed_option("Random seed.")
 @force_option
 @json_option
 def command(model: Path, seconds: float, out: Path, seed: int, force: bool, as_json: bool) -> None:

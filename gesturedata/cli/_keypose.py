@@ -7,20 +7,24 @@ from typing import Any
 
 import click
 
-from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    output_option,
+    refuse_existing,
+    seed_option,
+)
 
 __all__ = ["command"]
 
 
 @click.command("keypose")
 @click.argument("path", type=click.Path(exists=True, path_type=Path))
-@click.option(
-    "-o",
-    "--output",
-    required=True,
-    type=click.Path(path_type=Path),
-    help="Regenerated motion: a trajectory parquet file for a trajectory input, a dataset "
+@output_option(
+    "Regenerated motion: a trajectory parquet file for a trajectory input, a dataset "
     "folder for a dataset input.",
+    dest="output",
 )
 @click.option(
     "--threshold",
@@ -36,9 +40,7 @@ __all__ = ["command"]
     show_default=True,
     help="ε of the read-out, in [0, 1].",
 )
-@click.option(
-    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the read-out."
-)
+@seed_option("Seed of the read-out.")
 @click.option("--no-limits", is_flag=True, help="Do not apply the robot's limits.")
 @force_option
 @json_option

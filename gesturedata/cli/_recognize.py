@@ -9,7 +9,14 @@ from typing import Any, TypeVar
 
 import click
 
-from gesturedata.cli._common import METHODS, RATE_HZ, emit_json, json_option
+from gesturedata.cli._common import (
+    METHODS,
+    RATE_HZ,
+    emit_json,
+    json_option,
+    output_option,
+    seed_option,
+)
 
 __all__ = ["command"]
 
@@ -110,9 +117,7 @@ def command() -> None:
 
 @command.command("fit")
 @click.argument("demos", nargs=-1, required=True)
-@click.option(
-    "-o", "--output", required=True, type=click.Path(path_type=Path), help="Model folder to write."
-)
+@output_option("Model folder to write.", dest="output")
 @click.option("--force", is_flag=True, help="Replace an existing model folder.")
 @_apply(_pipeline_options + _lan_options)
 @json_option
@@ -215,13 +220,7 @@ def predict_cmd(
 @command.command("evaluate")
 @click.argument("data", nargs=-1)
 @click.option("--demo", is_flag=True, help="Evaluate on freshly written demo command recordings.")
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Seed of the --demo recordings.",
-)
+@seed_option("Seed of the --demo recordings.")
 @click.option("--train-users", help="Comma-separated users to train on (default: first half).")
 @click.option("--test-users", help="Comma-separated users to test on (default: the others).")
 @_apply(_pipeline_options + _lan_options)

@@ -14,6 +14,7 @@ from gesturedata.cli._common import (
     executor_options_for,
     json_option,
     map_function,
+    output_option,
     progress_bar,
     quiet_option,
 )
@@ -56,14 +57,7 @@ def bar_factory(quiet: bool) -> Callable[[str, int], Callable[[int, int], None] 
     show_default=True,
     help="Report configuration (TOML).",
 )
-@click.option(
-    "-o",
-    "--output",
-    type=click.Path(path_type=Path),
-    default=Path("reports"),
-    show_default=True,
-    help="Output folder.",
-)
+@output_option("Output folder.", dest="output", default=Path("reports"))
 @click.option("--no-audits", is_flag=True, help="Skip the rerun audits.")
 @executor_options_for("several folds at once in worker processes")
 @json_option

@@ -13,6 +13,7 @@ from gesturedata.cli._common import (
     fps_option,
     json_option,
     method_option,
+    output_option,
     rate_option,
     refuse_existing,
     robot_option,
@@ -25,12 +26,10 @@ __all__ = ["command"]
 
 @click.command("retarget")
 @click.argument("path", type=click.Path(exists=True, path_type=Path))
-@click.option(
-    "-o",
-    "--output",
-    required=True,
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="Trajectory parquet file to write (one row per frame: time, segment, one column a joint).",
+@output_option(
+    "Trajectory parquet file to write (one row per frame: time, segment, one column a joint).",
+    dest="output",
+    path_type=click.Path(dir_okay=False, path_type=Path),
 )
 @robot_option()
 @click.option("--mirror", is_flag=True, help="Mirror imitation (robot facing the person).")

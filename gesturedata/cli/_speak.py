@@ -10,8 +10,10 @@ from gesturedata.cli._common import (
     emit_json,
     force_option,
     json_option,
+    output_option,
     rate_option,
     refuse_existing,
+    seed_option,
 )
 from gesturedata.speech.pos import TAGGERS
 
@@ -50,13 +52,9 @@ __all__ = ["command"]
     is_flag=True,
     help="Draw gesture types with eq. 2's probabilities (seeded) instead of the most likely.",
 )
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Seed of every random choice (the gesture types drawn with --sample, the motion's "
-    "variation); the same seed gives the same file.",
+@seed_option(
+    "Seed of every random choice (the gesture types drawn with --sample, the motion's "
+    "variation); the same seed gives the same file."
 )
 @click.option(
     "--tagger",
@@ -66,12 +64,10 @@ __all__ = ["command"]
     help="Part-of-speech tagger: the built-in one, or spaCy (the optional extra "
     "gesturedata[spacy]; used only when chosen here).",
 )
-@click.option(
-    "-o",
-    "--output",
-    required=True,
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="Trajectory parquet file to write.",
+@output_option(
+    "Trajectory parquet file to write.",
+    dest="output",
+    path_type=click.Path(dir_okay=False, path_type=Path),
 )
 @force_option
 @json_option

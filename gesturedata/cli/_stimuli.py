@@ -12,9 +12,11 @@ from gesturedata.cli._common import (
     emit_json,
     force_option,
     json_option,
+    output_option,
     progress_bar,
     quiet_option,
     refuse_existing,
+    seed_option,
 )
 
 __all__ = ["command"]
@@ -50,8 +52,7 @@ def _parse_size(text: str) -> tuple[int, int]:
     help="A system: its name (hidden from participants) and a dataset folder, generated "
     "dataset or trajectory .parquet (repeatable, in display order).",
 )
-@click.option("--output", "-o", "out", required=True, type=click.Path(path_type=Path),
-              help="Study folder to write (manifest.json + study/).")  # fmt: skip
+@output_option("Study folder to write (manifest.json + study/).")
 @click.option("--name", default="study", show_default=True, help="Study name (start of its id).")
 @click.option("--clips", "n_clips", type=click.IntRange(1, 1000), default=1, show_default=True,
               help="Clips (time windows) per system.")  # fmt: skip
@@ -72,8 +73,7 @@ def _parse_size(text: str) -> tuple[int, int]:
 @click.option("--caption", default="", help="Text along the bottom of every clip.")
 @click.option("--no-webm", is_flag=True, help="MP4 only (the pages then need a browser "
               "that plays MPEG-4 part 2).")  # fmt: skip
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Seed of the clip names.")  # fmt: skip
+@seed_option("Seed of the clip names.")
 @click.option("-j", "--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Clips rendered at once, in worker processes.")  # fmt: skip
 @force_option

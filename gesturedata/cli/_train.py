@@ -12,9 +12,11 @@ from gesturedata.cli._common import (
     emit_json,
     force_option,
     json_option,
+    output_option,
     progress_bar,
     quiet_option,
     refuse_existing,
+    seed_option,
 )
 
 
@@ -27,17 +29,8 @@ from gesturedata.cli._common import (
     required=True,
     help="Generator name (see `gesturedata generators`).",
 )
-@click.option(
-    "--output",
-    "-o",
-    "out",
-    required=True,
-    type=click.Path(path_type=Path),
-    help="Model folder to write.",
-)
-@click.option(
-    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Random seed."
-)
+@output_option("Model folder to write.")
+@seed_option("Random seed.")
 @click.option(
     "--set",
     "assignments",

@@ -25,9 +25,10 @@ definitions (ROS 1 serialisation, md5sums and definitions in the connection reco
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -49,6 +50,7 @@ __all__ = [
 ]
 
 F64 = npt.NDArray[np.float64]
+_F = TypeVar("_F", bound=Callable[..., ExportResult])
 
 JOINT_STATES_TOPIC = "/joint_states"
 TRAJECTORY_TOPIC = "/joint_trajectory"
@@ -176,32 +178,9 @@ def _result(
     )
 
 
-def export_ros2(
-    source: str | Path | ExportSource, out: str | Path, *, robot: str | None = None
-) -> ExportResult:
-    """Write a ROS 2 MCAP file (``ros2`` profile, CDR, zstd chunks); topics in the module
-    docstring.
-
-    Parameters
-    ----------
-    source
-        Dataset folder, trajectory parquet, or an :class:`ExportSource` loaded already.
-    out
-        ``.mcap`` file to write (atomically; replaced if present — the CLI refuses that
-        without ``--force``).
-    robot
-        Export target (None: the data's robot); another robot's data is refused.
-
-    Returns
-    -------
-    ExportResult
-        What was written (``items``: trajectory messages, one per unit sequence).
-    """
-    src, parts, meta = _prepare(source, robot, "ros2")
-    info = json.dumps(meta, sort_keys=True)
-    store = get_typestore(Stores.ROS2_HUMBLE)
-    msgs = _messages(src, parts, info, store, ros=2)
-    out = Path(out)
+def _write_mcap(out: Path, msgs: list[_Msg], store: Any, info: str) -> None:
+    """``msgs`` as a ``ros2`` profile MCAP (CDR, ``ros2msg`` schemas, zstd chunks) with the
+    export's metadata record, written atomically to ``out``."""
     with atomic_file(out) as tmp, tmp.open("wb") as fh:
         writer = Writer(fh, chunk_size=1 << 20, compression=CompressionType.ZSTD)
         writer.start(profile="ros2", library=_LIBRARY)
@@ -223,35 +202,11 @@ def export_ros2(
             )
             seq[m.topic] = n + 1
         writer.finish()  # type: ignore[no-untyped-call]  # mcap's writer lacks annotations
-    return _result("ros2", out, src, parts, meta)
 
 
-def export_ros1(
-    source: str | Path | ExportSource, out: str | Path, *, robot: str | None = None
-) -> ExportResult:
-    """Write a ROS 1 bag (format 2.0, uncompressed chunks) via rosbags; topics in the module
-    docstring.
-
-    Parameters
-    ----------
-    source
-        Dataset folder, trajectory parquet, or an :class:`ExportSource` loaded already.
-    out
-        ``.bag`` file to write (atomically; replaced if present — the CLI refuses that without
-        ``--force``).
-    robot
-        Export target (None: the data's robot); another robot's data is refused.
-
-    Returns
-    -------
-    ExportResult
-        What was written (``items``: trajectory messages, one per unit sequence).
-    """
-    src, parts, meta = _prepare(source, robot, "ros1")
-    info = json.dumps(meta, sort_keys=True)
-    store = get_typestore(Stores.ROS1_NOETIC)
-    msgs = _messages(src, parts, info, store, ros=1)
-    out = Path(out)
+def _write_bag1(out: Path, msgs: list[_Msg], store: Any, info: str) -> None:
+    """``msgs`` as a ROS 1 bag (format 2.0, uncompressed chunks; the info topic latched),
+    written atomically to ``out`` (``info`` travels in its message)."""
     with atomic_file(out) as tmp:
         tmp.unlink()  # rosbags creates the file itself and refuses an existing one
         writer = Bag1Writer(tmp)
@@ -267,4 +222,66 @@ def export_ros1(
                         latching=1 if m.topic == INFO_TOPIC else None,
                     )
                 writer.write(conns[m.topic], m.log_ns, store.serialize_ros1(m.msg, m.msgtype))
-    return _result("ros1", out, src, parts, meta)
+
+
+_Write = Callable[[Path, list[_Msg], Any, str], None]
+_FORMATS: dict[str, tuple[Stores, int, _Write]] = {
+    "ros2": (Stores.ROS2_HUMBLE, 2, _write_mcap),
+    "ros1": (Stores.ROS1_NOETIC, 1, _write_bag1),
+}
+
+
+def _export(
+    fmt: str, source: str | Path | ExportSource, out: str | Path, robot: str | None
+) -> ExportResult:
+    """The ROS export ``fmt`` (a key of :data:`_FORMATS`) of ``source`` to ``out``."""
+    stores, ros, write = _FORMATS[fmt]
+    src, parts, meta = _prepare(source, robot, fmt)
+    info = json.dumps(meta, sort_keys=True)
+    store = get_typestore(stores)
+    out = Path(out)
+    write(out, _messages(src, parts, info, store, ros=ros), store, info)
+    return _result(fmt, out, src, parts, meta)
+
+
+_DOC = """{summary}; topics in the module docstring.
+
+    Parameters
+    ----------
+    source
+        Dataset folder, trajectory parquet, or an :class:`ExportSource` loaded already.
+    out
+        ``{suffix}`` file to write (atomically; replaced if present — the CLI refuses that
+        without ``--force``).
+    robot
+        Export target (None: the data's robot); another robot's data is refused.
+
+    Returns
+    -------
+    ExportResult
+        What was written (``items``: trajectory messages, one per unit sequence).
+    """
+
+
+def _documented(summary: str, suffix: str) -> Callable[[_F], _F]:
+    """Give a ROS export function the shared docstring, with its summary and file suffix."""
+
+    def decorate(fn: _F) -> _F:
+        fn.__doc__ = _DOC.format(summary=summary, suffix=suffix)
+        return fn
+
+    return decorate
+
+
+@_documented("Write a ROS 2 MCAP file (``ros2`` profile, CDR, zstd chunks)", ".mcap")
+def export_ros2(
+    source: str | Path | ExportSource, out: str | Path, *, robot: str | None = None
+) -> ExportResult:
+    return _export("ros2", source, out, robot)
+
+
+@_documented("Write a ROS 1 bag (format 2.0, uncompressed chunks) via rosbags", ".bag")
+def export_ros1(
+    source: str | Path | ExportSource, out: str | Path, *, robot: str | None = None
+) -> ExportResult:
+    return _export("ros1", source, out, robot)

@@ -111,47 +111,56 @@ def _read_page_csv(path: Path) -> pl.DataFrame:
 
 
 def _check_rows(frame: pl.DataFrame, manifest: dict[str, Any], where: str) -> None:
+    """Every row rates a clip, version and item of ``manifest``'s study: the first that does
+    not is refused, naming its file and line and the column at fault."""
     study = manifest["study"]
     versions = {v["version"]: set(v["clips"]) for v in manifest["versions"]}
     items = {i["id"] for i in manifest["questionnaire"]["items"]}
     targets = {t: c["name"] for c in manifest["clips"] for t in c["targets"]}
     for row in frame.iter_rows(named=True):
-        at = f"{row['source']} line {row['line']}"
-        if row["study"] != study:
+        problem = _row_problem(row, study, versions, items, targets, where)
+        if problem is not None:
+            field, message = problem
             raise StatsError(
-                f"{at}: ratings of study {row['study']!r} version {row['version']!r}, but "
-                f"{where} is study {study!r} (versions {', '.join(sorted(versions))}); collect "
-                "these ratings with the manifest of their own study",
+                f"{row['source']} line {row['line']}: {message}",
                 path=row["source"],
-                field="study",
-                value=row["study"],
+                field=field,
+                value=row[field],
             )
-        if row["version"] not in versions:
-            raise StatsError(
-                f"{at}: version {row['version']!r} is not a version of study {study!r} "
-                f"(versions {', '.join(sorted(versions))})",
-                path=row["source"],
-                field="version",
-                value=row["version"],
-            )
-        clip = targets.get(row["system"])
-        if clip is None or clip != row["clip"] or clip not in versions[row["version"]]:
-            raise StatsError(
-                f"{at}: {row['system']!r} (clip {row['clip']!r}) is not rated in version "
-                f"{row['version']!r} of study {study!r}; the file does not belong to this "
-                "study's pages",
-                path=row["source"],
-                field="system",
-                value=row["system"],
-            )
-        if row["item"] not in items:
-            raise StatsError(
-                f"{at}: item {row['item']!r} is not in the study's questionnaire "
-                f"({', '.join(sorted(items))})",
-                path=row["source"],
-                field="item",
-                value=row["item"],
-            )
+
+
+def _row_problem(
+    row: dict[str, Any],
+    study: str,
+    versions: dict[str, set[str]],
+    items: set[str],
+    targets: dict[str, str],
+    where: str,
+) -> tuple[str, str] | None:
+    """What is wrong with one ratings row, as ``(column, message)``; None when nothing is."""
+    known = ", ".join(sorted(versions))
+    if row["study"] != study:
+        return "study", (
+            f"ratings of study {row['study']!r} version {row['version']!r}, but {where} is "
+            f"study {study!r} (versions {known}); collect these ratings with the manifest of "
+            "their own study"
+        )
+    if row["version"] not in versions:
+        return "version", (
+            f"version {row['version']!r} is not a version of study {study!r} (versions {known})"
+        )
+    clip = targets.get(row["system"])
+    if clip is None or clip != row["clip"] or clip not in versions[row["version"]]:
+        return "system", (
+            f"{row['system']!r} (clip {row['clip']!r}) is not rated in version "
+            f"{row['version']!r} of study {study!r}; the file does not belong to this "
+            "study's pages"
+        )
+    if row["item"] not in items:
+        return "item", (
+            f"item {row['item']!r} is not in the study's questionnaire ({', '.join(sorted(items))})"
+        )
+    return None
 
 
 def _check_repeats(raw: pl.DataFrame) -> None:

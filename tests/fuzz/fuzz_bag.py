@@ -14,13 +14,14 @@ layout: ``<u32 header length><header><u32 data length><data>``, a header being f
 
 from __future__ import annotations
 
-import bz2
 import contextlib
 import copy
 import random
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass, field
+
+from fuzz_codecs import compress, decompress
 
 MAGIC = b"#ROSBAG V2.0\n"
 OP_MSG, OP_HEADER, OP_INDEX, OP_CHUNK, OP_CHUNK_INFO, OP_CONN = 2, 3, 4, 5, 6, 7
@@ -106,26 +107,6 @@ def _records(buf: bytes, pos: int) -> list[BagRecord]:
     return out
 
 
-def _decompress(name: bytes, data: bytes) -> bytes:
-    if name == b"bz2":
-        return bz2.decompress(data)
-    if name == b"lz4":
-        import lz4.frame
-
-        return bytes(lz4.frame.decompress(data))
-    return data
-
-
-def compress(name: str, data: bytes) -> bytes:
-    if name == "bz2":
-        return bz2.compress(data, 1)
-    if name == "lz4":
-        import lz4.frame
-
-        return bytes(lz4.frame.compress(data))
-    return data
-
-
 def parse(buf: bytes) -> Bag:
     """The model of a well-formed bag (index data and chunk info dropped: recomputed)."""
     if not buf.startswith(MAGIC):
@@ -134,7 +115,7 @@ def parse(buf: bytes) -> Bag:
     for r in _records(buf, len(MAGIC)):
         if r.op == OP_CHUNK:
             name = r.get(b"compression") or b"none"
-            inner = _records(_decompress(name, r.data), 0)
+            inner = _records(decompress(name.decode(), r.data), 0)
             chunks.append(BagChunk(inner, name.decode()))
         elif r.op == OP_CONN:
             conns.append(r)

@@ -14,6 +14,7 @@ widened to match), a second ``ROOT``, and keywords missing or repeated.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import random
 import re
@@ -86,13 +87,36 @@ def _where(lines: list[str], pattern: str) -> list[int]:
     return [i for i, ln in enumerate(lines) if rx.search(ln)]
 
 
-def mut_channels(text: str, rng: random.Random) -> str:
+Mutator = Callable[[str, random.Random], str]
+LineEdit = Callable[[list[str], int, list[int], list[str], random.Random], str]
+
+
+def _line_mutator(pattern: str, *, first: bool = False) -> Callable[[LineEdit], Mutator]:
+    """A mutator that rewrites one hierarchy line matching ``pattern`` (a random one, or the
+    first): the decorated ``edit(head, i, idx, rows, rng)`` returns the new ``head[i]`` (``idx``:
+    all the matching lines); text without such a line is returned unchanged."""
+
+    def wrap(edit: LineEdit) -> Mutator:
+        @functools.wraps(edit)
+        def mutator(text: str, rng: random.Random) -> str:
+            head, rows = _split(text)
+            idx = _where(head, pattern)
+            if not idx:
+                return text
+            i = idx[0] if first else rng.choice(idx)
+            head[i] = edit(head, i, idx, rows, rng)
+            return _join(head, rows)
+
+        return mutator
+
+    return wrap
+
+
+@_line_mutator(r"^\s*CHANNELS\b")
+def mut_channels(
+    head: list[str], i: int, idx: list[int], rows: list[str], rng: random.Random
+) -> str:
     """A CHANNELS count that does not match its names (or the rows), a name unknown or twice."""
-    head, rows = _split(text)
-    idx = _where(head, r"^\s*CHANNELS\b")
-    if not idx:
-        return text
-    i = rng.choice(idx)
     parts = head[i].split()
     n, names = parts[1], parts[2:]
     how = rng.choice(("count", "count", "drop_name", "add_name", "unknown", "repeat"))
@@ -108,8 +132,7 @@ def mut_channels(text: str, rng: random.Random) -> str:
         names[rng.randrange(len(names))] = rng.choice(("Wrotation", "xrotation", "X", "", "Xpos"))
     elif names:
         names[rng.randrange(len(names))] = names[0]
-    head[i] = " ".join(["  CHANNELS", n, *names])
-    return _join(head, rows)
+    return " ".join(["  CHANNELS", n, *names])
 
 
 def mut_braces(text: str, rng: random.Random) -> str:
@@ -129,39 +152,32 @@ def mut_braces(text: str, rng: random.Random) -> str:
     return _join(head, rows)
 
 
-def mut_joint_names(text: str, rng: random.Random) -> str:
+@_line_mutator(r"^\s*(JOINT|ROOT)\b")
+def mut_joint_names(
+    head: list[str], i: int, idx: list[int], rows: list[str], rng: random.Random
+) -> str:
     """A joint renamed to another joint's name, emptied, made huge, or given spaces."""
-    head, rows = _split(text)
-    idx = _where(head, r"^\s*(JOINT|ROOT)\b")
-    if not idx:
-        return text
-    i = rng.choice(idx)
     kw = head[i].split()[0]
     others = [head[j].split()[-1] for j in idx if j != i and len(head[j].split()) > 1]
     name = rng.choice((*others, *others, "", "A B", "x" * 10_000, "End", "Site", "{"))
-    head[i] = f"{kw} {name}".rstrip()
-    return _join(head, rows)
+    return f"{kw} {name}".rstrip()
 
 
-def mut_frames(text: str, rng: random.Random) -> str:
+@_line_mutator(r"^\s*Frames\s*:", first=True)
+def mut_frames(head: list[str], i: int, idx: list[int], rows: list[str], rng: random.Random) -> str:
     """``Frames:`` not the number of rows, or not a number."""
-    head, rows = _split(text)
-    idx = _where(head, r"^\s*Frames\s*:")
-    if not idx:
-        return text
     n = len(rows)
     value = rng.choice(
         (n - 1, n + 1, 0, -1, 2 * n, 10**9, 2**31, 2**63, 2**64, "", "x", "1e3", "2.5", "0x10")
     )
-    head[idx[0]] = f"Frames: {value}"
-    return _join(head, rows)
+    return f"Frames: {value}"
 
 
-def mut_frame_time(text: str, rng: random.Random) -> str:
-    head, rows = _split(text)
-    idx = _where(head, r"^\s*Frame\s+Time\s*:")
-    if not idx:
-        return text
+@_line_mutator(r"^\s*Frame\s+Time\s*:", first=True)
+def mut_frame_time(
+    head: list[str], i: int, idx: list[int], rows: list[str], rng: random.Random
+) -> str:
+    """``Frame Time:`` zero, negative, non-finite, tiny, huge or not a number."""
     value = rng.choice(
         (
             "0",
@@ -183,8 +199,7 @@ def mut_frame_time(text: str, rng: random.Random) -> str:
             "1e400",
         )
     )
-    head[idx[0]] = f"Frame Time: {value}"
-    return _join(head, rows)
+    return f"Frame Time: {value}"
 
 
 def mut_rows(text: str, rng: random.Random) -> str:
@@ -219,15 +234,13 @@ def mut_rows(text: str, rng: random.Random) -> str:
     return _join(head, rows)
 
 
-def mut_offsets(text: str, rng: random.Random) -> str:
-    head, rows = _split(text)
-    idx = _where(head, r"^\s*OFFSET\b")
-    if not idx:
-        return text
-    i = rng.choice(idx)
+@_line_mutator(r"^\s*OFFSET\b")
+def mut_offsets(
+    head: list[str], i: int, idx: list[int], rows: list[str], rng: random.Random
+) -> str:
+    """An OFFSET with too few or too many values, non-finite, huge or not numbers."""
     value = rng.choice(("0 0", "0 0 0 0", "nan 0 0", "1e308 1e308 1e308", "inf 0 0", "", "a b c"))
-    head[i] = f"  OFFSET {value}"
-    return _join(head, rows)
+    return f"  OFFSET {value}"
 
 
 def mut_big_tree(text: str, rng: random.Random) -> str:
@@ -284,7 +297,7 @@ def mut_keywords(text: str, rng: random.Random) -> str:
     return _join(head, rows)
 
 
-MUTATORS: dict[str, Callable[[str, random.Random], str]] = {
+MUTATORS: dict[str, Mutator] = {
     "channels": mut_channels,
     "braces": mut_braces,
     "joint_names": mut_joint_names,

@@ -147,13 +147,19 @@ def _repeat(items: list[Any], n: int) -> _Raw:
     return _Raw("[" + ",".join((texts * (n // len(texts) + 1))[:n]) + "]")
 
 
-def mutate_keypoints(data: bytes, rng: random.Random) -> bytes:
-    """A ``gesturedata/Keypoints`` message changed in shape, counts, numbers or types."""
+def _object(data: bytes) -> dict[str, Any] | None:
+    """``data`` parsed as a JSON object; None when it is not JSON or not an object."""
     try:
         doc = json.loads(data)
     except ValueError:
-        return data
-    if not isinstance(doc, dict):
+        return None
+    return doc if isinstance(doc, dict) else None
+
+
+def mutate_keypoints(data: bytes, rng: random.Random) -> bytes:
+    """A ``gesturedata/Keypoints`` message changed in shape, counts, numbers or types."""
+    doc = _object(data)
+    if doc is None:
         return data
     people = doc.get("people")
     how = rng.choice(("people", "points", "dims", "numbers", "confidence", "tree", "tree", "keys"))
@@ -209,11 +215,8 @@ def mutate_keypoints(data: bytes, rng: random.Random) -> bytes:
 def mutate_openpose(data: bytes, rng: random.Random) -> bytes:
     """An OpenPose ``*_keypoints.json`` frame changed: people counts, flat keypoint arrays of
     the wrong length, 3D keys, extreme numbers, wrong types, nesting."""
-    try:
-        doc = json.loads(data)
-    except ValueError:
-        return data
-    if not isinstance(doc, dict):
+    doc = _object(data)
+    if doc is None:
         return data
     people = doc.get("people")
     how = rng.choice(("people", "length", "numbers", "key3d", "tree", "tree", "version"))

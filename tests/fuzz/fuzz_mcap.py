@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import fuzz_json
+from fuzz_codecs import compress, decompress
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x01, 0x02, 0x03, 0x04, 0x05
@@ -95,30 +96,6 @@ def _records(buf: bytes, pos: int, end: int) -> tuple[list[Record], int]:
     return out, pos
 
 
-def _decompress(name: str, data: bytes, usize: int) -> bytes:
-    if name == "zstd":
-        import zstandard
-
-        return zstandard.ZstdDecompressor().decompress(data, max_output_size=usize)
-    if name == "lz4":
-        import lz4.frame
-
-        return bytes(lz4.frame.decompress(data))
-    return data
-
-
-def compress(name: str, data: bytes) -> bytes:
-    if name == "zstd":
-        import zstandard
-
-        return zstandard.ZstdCompressor(level=1).compress(data)
-    if name == "lz4":
-        import lz4.frame
-
-        return bytes(lz4.frame.compress(data))
-    return data
-
-
 def parse(buf: bytes) -> Mcap:
     """The model of a well-formed MCAP file (summary and message indexes dropped)."""
     if not buf.startswith(MAGIC):
@@ -135,7 +112,7 @@ def parse(buf: bytes) -> Mcap:
             name = r.body[32 : 32 + n].decode()
             (clen,) = struct.unpack_from("<Q", r.body, 32 + n)
             packed = r.body[40 + n : 40 + n + clen]
-            inner = _decompress(name, packed, usize)
+            inner = decompress(name, packed, usize)
             records, _ = _records(inner, 0, len(inner))
             data.append(Chunk(start, end, name, records))
         elif r.op != OP_MESSAGE_INDEX:

@@ -14,14 +14,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import GestureDataError
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, JointTrajectory
 
 __all__ = ["write_bvh"]
 
-F64 = npt.NDArray[np.float64]
 
 _SCALE = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
 

@@ -46,9 +46,13 @@ __all__ = [
     "rate_hz_problem",
 ]
 
+# The package's array aliases, defined here once: ``from gesturedata.types import F64``.
 F32 = npt.NDArray[np.float32]
 F64 = npt.NDArray[np.float64]
 I32 = npt.NDArray[np.int32]
+I64 = npt.NDArray[np.int64]
+U8 = npt.NDArray[np.uint8]
+U16 = npt.NDArray[np.uint16]
 BoolArr = npt.NDArray[np.bool_]
 
 DEFAULT_RATE_HZ: float = 15.0

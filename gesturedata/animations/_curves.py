@@ -23,16 +23,13 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata._files import sha256_path
 from gesturedata._reader_limits import MAX_KEYFRAME
 from gesturedata.errors import IngestError
-from gesturedata.types import JointTrajectory, Provenance
+from gesturedata.types import F64, JointTrajectory, Provenance
 
 __all__ = ["Curve", "auto_tangent", "fill_tangents", "sample_curve", "trajectory_from_curves"]
-
-F64 = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,6 +14,8 @@ import numpy as np
 import numpy.typing as npt
 import rerun as rr
 
+from gesturedata.types import F64
+
 __all__ = [
     "ROBOT_BONES",
     "ROBOT_POINTS",
@@ -24,7 +26,6 @@ __all__ = [
     "time_columns",
 ]
 
-F64 = npt.NDArray[np.float64]
 
 ROBOT_POINTS: tuple[str, ...] = (
     "Torso", "Neck", "Head", "LShoulder", "LElbow", "LWrist", "LHand", "RShoulder", "RElbow",

@@ -17,11 +17,11 @@ import re
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
+
+from gesturedata.types import F64
 
 __all__ = ["read_regular"]
 
-F64 = npt.NDArray[np.float64]
 
 MIN_BYTES = 4 << 20
 """Smaller texts are better left to ``loadtxt`` (under 0.1 s): the import of pyarrow.csv costs

@@ -9,11 +9,9 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import DroppedFramesWarning, IngestError
+from gesturedata.types import F32, I64
 
 __all__ = ["PeopleAccumulator", "Stacked", "choose_times", "order_frames"]
-
-F32 = npt.NDArray[np.float32]
-I64 = npt.NDArray[np.int64]
 
 
 @dataclass

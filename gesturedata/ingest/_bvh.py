@@ -36,11 +36,10 @@ from gesturedata.ingest._bvh_fk import forward_kinematics
 from gesturedata.ingest._bvh_parse import BvhFile, BvhHierarchy, parse_bvh
 from gesturedata.ingest._bvh_rig import RigMapping, find_mapping, read_mapping_file
 from gesturedata.ingest._bvh_structure import standing_stature, up_from_motion
-from gesturedata.types import PeopleSequence, Provenance, Recording
+from gesturedata.types import F64, PeopleSequence, Provenance, Recording
 
 __all__ = ["LAYOUT", "UNITS", "BvhInfo", "bvh_info", "expand_bvh_folders", "read_bvh", "resolve"]
 
-F64 = npt.NDArray[np.float64]
 
 LAYOUT = "BODY_25+HANDS"
 UNITS: dict[str, float] = {

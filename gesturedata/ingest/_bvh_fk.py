@@ -14,10 +14,10 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.ingest._bvh_parse import BvhHierarchy
+from gesturedata.types import F64
 
 __all__ = ["additive_position_joints", "forward_kinematics", "rest_positions"]
 
-F64 = npt.NDArray[np.float64]
 
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
 

@@ -10,14 +10,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import IngestError
+from gesturedata.types import F64, I64
 
 __all__ = ["CHANNEL_NAMES", "MAX_BVH_JOINTS", "BvhHierarchy", "parse_hierarchy"]
 
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 

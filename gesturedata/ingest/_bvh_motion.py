@@ -21,14 +21,13 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import IngestError
 from gesturedata.ingest import _arrow_text
+from gesturedata.types import F64
 
 __all__ = ["read_motion"]
 
-F64 = npt.NDArray[np.float64]
 
 _FAST_MIN_BYTES = _arrow_text.MIN_BYTES
 """Smaller blocks go straight to ``loadtxt``."""

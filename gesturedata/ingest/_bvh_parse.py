@@ -19,11 +19,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import IngestError
 from gesturedata.ingest._bvh_hierarchy import CHANNEL_NAMES, BvhHierarchy, parse_hierarchy
 from gesturedata.ingest._bvh_motion import read_motion
+from gesturedata.types import F64
 
 __all__ = [
     "CHANNEL_NAMES",
@@ -33,8 +33,6 @@ __all__ = [
     "parse_bvh",
     "parse_hierarchy",
 ]
-
-F64 = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)

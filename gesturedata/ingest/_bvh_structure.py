@@ -33,10 +33,10 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.ingest._bvh_parse import BvhHierarchy
+from gesturedata.types import F64
 
 __all__ = ["Structure", "find_structure", "side_of_name", "standing_stature", "up_from_motion"]
 
-F64 = npt.NDArray[np.float64]
 
 _PAIR_REACH = 0.2
 """A mirror pair counts when each subtree reaches at least this fraction of the tree's longest

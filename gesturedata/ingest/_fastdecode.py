@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.ingest._generic import openpose_from_msg, skeleton_from_msg
+from gesturedata.types import F64, I64
 
 __all__ = ["HUMAN_BYTES", "decode_openpose", "decode_skeleton2d"]
 
@@ -31,8 +32,6 @@ _B0 = 8
 _R0 = _B0 + 3 * (_BODY + _FACE)
 _L0 = _R0 + 3 * _HAND
 
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 Decoded = tuple[F64, I64, I64]
 """(N, P, K, 3) float64 (x, y, confidence; NaN in empty slots), (N,) int64 header stamps in ns,
 (N,) int64 number of people in each message."""

@@ -10,11 +10,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
+
+from gesturedata.types import F64
 
 __all__ = ["WrongPointCountError", "openpose_from_msg", "skeleton_from_msg", "stamp_ns"]
-
-F64 = npt.NDArray[np.float64]
 
 
 class WrongPointCountError(ValueError):

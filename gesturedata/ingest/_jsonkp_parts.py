@@ -16,11 +16,10 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.ingest._assemble import PeopleAccumulator
+from gesturedata.types import F64, I64
 
 __all__ = ["Decoded", "Fast", "Parts", "channel_major", "fill_fast", "merge"]
 
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 Decoded = tuple[F64, I64, I64, dict[str, Any]]
 """As :func:`gesturedata.ingest._jsonkp.decode_keypoints_json` returns."""
 

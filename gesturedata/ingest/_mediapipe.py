@@ -16,12 +16,12 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import GestureDataWarning, IngestError
 from gesturedata.ingest import _arrow_text
 from gesturedata.ingest._assemble import PeopleAccumulator, Stacked
 from gesturedata.ingest._mediapipe_lift import Lift, estimate_lift, lift_landmarks
+from gesturedata.types import F64
 
 __all__ = ["SUFFIXES", "read_mediapipe_trial", "trial_prefix"]
 
@@ -30,7 +30,6 @@ _BODY_FIELDS = 1 + 33 * 4
 _HAND_FIELDS = 21 * 3
 _L_WRIST, _R_WRIST = 15, 16
 
-F64 = npt.NDArray[np.float64]
 
 _FAST_MIN_BYTES = _arrow_text.MIN_BYTES
 """Smaller files go straight to ``loadtxt``."""

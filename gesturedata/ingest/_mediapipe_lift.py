@@ -34,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import IngestError
+from gesturedata.types import F64
 
 __all__ = [
     "CONFIDENT_RANGE",
@@ -45,7 +46,6 @@ __all__ = [
     "lift_landmarks",
 ]
 
-F64 = npt.NDArray[np.float64]
 
 SHOULDER_WIDTH_M = 0.36
 """Body prior of the metric scale: distance of MediaPipe's shoulder landmarks, metres (adult

@@ -23,6 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import GestureDataWarning, IngestError
+from gesturedata.types import F64
 
 __all__ = [
     "ENVELOPE_HZ",
@@ -33,7 +34,6 @@ __all__ = [
     "read_speech",
 ]
 
-F64 = npt.NDArray[np.float64]
 
 ENVELOPE_HZ = 100.0
 """Rate of the envelope computed from a WAV, Hz (10 ms hops)."""

@@ -38,6 +38,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata.types import F64, I64
+
 __all__ = [
     "candidate_postures",
     "consecutive_dissimilarity",
@@ -46,8 +48,6 @@ __all__ = [
     "turning_dissimilarity",
 ]
 
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 _TINY = 1e-12
 
 

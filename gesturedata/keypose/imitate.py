@@ -31,12 +31,10 @@ from gesturedata.keypose.dissimilarity import (
     turning_dissimilarity,
 )
 from gesturedata.keypose.qlearning import learn_q, optimal_states, reward_matrix
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, I64, JointTrajectory
 
 __all__ = ["MIN_FRAMES", "KeyPoseResult", "imitate", "key_postures", "regenerate"]
 
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 
 MIN_FRAMES = 4
 """Fewest frames a trajectory segment needs for key postures (three changes of posture)."""

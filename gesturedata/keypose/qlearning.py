@@ -30,11 +30,9 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.keypose.dissimilarity import posture_dissimilarity
+from gesturedata.types import F64, I64
 
 __all__ = ["learn_q", "optimal_states", "reward_matrix"]
-
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 
 
 def reward_matrix(postures: npt.ArrayLike, *, min_change: float = 0.0) -> F64:

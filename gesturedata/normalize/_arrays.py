@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-F64 = npt.NDArray[np.float64]
+from gesturedata.types import F64, BoolArr
+
 Arr = npt.NDArray[np.floating]
 IntArr = npt.NDArray[np.intp]
-BoolArr = npt.NDArray[np.bool_]
 
 
 def segment_bounds(segments: npt.NDArray[np.int32]) -> list[tuple[int, int]]:

@@ -28,11 +28,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
+
+from gesturedata.types import F64
 
 __all__ = ["BLOCK", "GROUP", "BlockIIR", "butter_lowpass_sos", "step_state"]
 
-F64 = npt.NDArray[np.float64]
 
 BLOCK = 32
 """Samples per block: the impulse response inside a block is a dense (32, 32) product."""

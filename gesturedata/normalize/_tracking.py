@@ -7,8 +7,7 @@ from itertools import permutations
 import numpy as np
 import numpy.typing as npt
 
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
+from gesturedata.types import F64, I64
 
 _MAX_PERM_SLOTS = 5  # up to 5 slots the best permutation is found by enumeration (120)
 _CHUNK = 16384  # frame pairs whose cost tensors are built at once

@@ -12,12 +12,10 @@ import numpy.typing as npt
 from gesturedata import layouts
 from gesturedata._threads import map_in_threads, stage_threads
 from gesturedata.errors import DroppedFramesWarning, GestureDataWarning, NormalizeError
-from gesturedata.types import KeypointSequence
+from gesturedata.types import F64, BoolArr, KeypointSequence
 
 __all__ = ["CONVENTIONS", "Convention", "convention_for", "to_body_frame"]
 
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 
 Convention = Literal["camera_optical", "openpose_pixels", "mediapipe_world"]
 

@@ -6,14 +6,11 @@ import warnings
 from dataclasses import replace
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata import layouts
 from gesturedata.errors import DroppedFramesWarning, NormalizeError
 from gesturedata.normalize._arrays import fill_values, point_missing
-from gesturedata.types import KeypointSequence, Provenance
-
-BoolArr = npt.NDArray[np.bool_]
+from gesturedata.types import BoolArr, KeypointSequence, Provenance
 
 __all__ = ["CORE_POINTS", "core_indices", "fill_gaps", "mask_low_confidence"]
 

@@ -12,11 +12,10 @@ from gesturedata._threads import map_in_threads, stage_threads
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize._arrays import fill_values, point_missing, segment_bounds
 from gesturedata.normalize._iir import BlockIIR, butter_lowpass_sos, step_state
-from gesturedata.types import DEFAULT_RATE_HZ, KeypointSequence
+from gesturedata.types import DEFAULT_RATE_HZ, F64, KeypointSequence
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
 
-F64 = npt.NDArray[np.float64]
 
 _THREADED_VALUES = 1 << 20
 """Recordings with fewer values (frames x points x coordinates) are filtered in one thread."""

@@ -5,14 +5,12 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import NormalizeError
-from gesturedata.types import CameraInfo, DepthStream, KeypointSequence
+from gesturedata.types import F64, CameraInfo, DepthStream, KeypointSequence
 
 __all__ = ["lift_to_3d", "pixels_to_rays"]
 
-F64 = npt.NDArray[np.float64]
 
 _CHUNK_FRAMES = 1024  # keypoint frames gathered at once (bounds the window buffer's memory)
 _UNDISTORT_ITERATIONS = (50, 1e-12)

@@ -8,11 +8,10 @@ import numpy.typing as npt
 from gesturedata import layouts
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize._tracking import frame_links, merge_tracklets, tracklet_labels
-from gesturedata.types import KeypointSequence, PeopleSequence
+from gesturedata.types import F64, KeypointSequence, PeopleSequence
 
 __all__ = ["pick_speaker", "track_people"]
 
-F64 = npt.NDArray[np.float64]
 
 _TORSO = ("Neck", "LShoulder", "RShoulder", "MidHip", "LHip", "RHip")
 _MAX_LOST_S = 1.0  # a track unseen for longer no longer takes detections

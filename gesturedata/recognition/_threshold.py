@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import RecognitionError
+from gesturedata.types import F64, I32
 
 __all__ = [
     "DEFAULT_MIN_LENGTH_S",
@@ -29,8 +30,6 @@ __all__ = [
     "segment_speeds",
 ]
 
-F64 = npt.NDArray[np.float64]
-I32 = npt.NDArray[np.int32]
 
 DEFAULT_THRESHOLD_RAD_S = 0.8
 """Absolute segmenter: joint speed above which a gesture is moving, rad/s (docs/recognition.md)."""

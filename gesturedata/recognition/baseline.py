@@ -12,14 +12,11 @@ Yan et al. (2012), section I (prototype-based classifiers: KNN, LVQ, SOM, ART).
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import RecognitionError
+from gesturedata.types import F64, I64
 
 __all__ = ["knn_predict", "nearest_centroid_predict", "pairwise_distances"]
-
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 
 
 def pairwise_distances(a: F64, b: F64) -> F64:

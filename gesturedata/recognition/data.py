@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import GestureDataWarning, RecognitionError
 from gesturedata.recognition.features import DEFAULT_M, segment_features
@@ -32,7 +31,7 @@ from gesturedata.recognition.segment import (
     Segment,
     segment_trajectory,
 )
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, JointTrajectory
 
 __all__ = [
     "DEFAULT_PARAMS",
@@ -45,7 +44,6 @@ __all__ = [
     "read_labels",
 ]
 
-F64 = npt.NDArray[np.float64]
 
 DEFAULT_PARAMS: dict[str, Any] = {
     "joints": list(ARM_JOINTS),

@@ -22,15 +22,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import RecognitionError
 from gesturedata.recognition.segment import Segment
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, JointTrajectory
 
 __all__ = ["DEFAULT_M", "fft_features", "min_frames", "segment_features"]
 
-F64 = npt.NDArray[np.float64]
 
 DEFAULT_M = 10
 """Frequencies per joint (Yan et al. (2012) uses 10)."""

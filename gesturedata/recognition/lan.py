@@ -37,15 +37,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import RecognitionError
+from gesturedata.types import F64, I64, BoolArr
 
 __all__ = ["LanResult", "LanStep", "lan_step", "run_lan"]
-
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
-BoolArr = npt.NDArray[np.bool_]
 
 
 @dataclass(frozen=True, eq=False)

@@ -25,11 +25,10 @@ from gesturedata._files import atomic_dir
 from gesturedata.errors import ModelError, RecognitionError
 from gesturedata.recognition.baseline import knn_predict, nearest_centroid_predict
 from gesturedata.recognition.lan import LanResult, run_lan
+from gesturedata.types import F64, I64
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "RecognitionModel", "fit_model", "load_model"]
 
-F64 = npt.NDArray[np.float64]
-I64 = npt.NDArray[np.int64]
 
 FORMAT = "gesturedata-recognition-model"
 FORMAT_VERSION = 1

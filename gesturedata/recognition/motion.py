@@ -40,6 +40,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import RecognitionError
+from gesturedata.types import F64, I32
 
 __all__ = [
     "DEFAULT_PARAMS",
@@ -50,8 +51,6 @@ __all__ = [
     "smooth",
 ]
 
-F64 = npt.NDArray[np.float64]
-I32 = npt.NDArray[np.int32]
 B = npt.NDArray[np.bool_]
 
 

@@ -22,9 +22,10 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata.types import F64
+
 __all__ = ["PHASES", "label_phases", "phase_runs"]
 
-F64 = npt.NDArray[np.float64]
 
 PHASES = ("Rest", "Preparation", "Stroke", "Hold", "Retraction")
 """Phase names, as the UCI Gesture Phase Segmentation labels spell them."""

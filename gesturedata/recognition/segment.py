@@ -28,7 +28,6 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import RecognitionError
 from gesturedata.recognition._threshold import (
@@ -46,7 +45,7 @@ from gesturedata.recognition.motion import (
     bridge_gaps,
     motion_intervals,
 )
-from gesturedata.types import JointTrajectory, KeypointSequence
+from gesturedata.types import F64, I32, JointTrajectory, KeypointSequence
 
 __all__ = [
     "ARM_JOINTS",
@@ -65,8 +64,6 @@ __all__ = [
     "segment_trajectory",
 ]
 
-F64 = npt.NDArray[np.float64]
-I32 = npt.NDArray[np.int32]
 
 ARM_JOINTS: tuple[str, ...] = tuple(
     f"{s}{j}" for s in "LR" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")

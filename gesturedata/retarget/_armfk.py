@@ -15,11 +15,10 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.robots import RobotModel
+from gesturedata.types import F64
 
-F64 = npt.NDArray[np.float64]
 Vec = tuple[F64, F64, F64]
 
 

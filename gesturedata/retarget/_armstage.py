@@ -17,16 +17,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import GestureDataWarning, RetargetError
 from gesturedata.retarget import arms
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS, SolveInfo, solve_arm
 from gesturedata.robots import RobotModel
-
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
+from gesturedata.types import F64, BoolArr
 
 KNOWN_SOLVERS: tuple[str, ...] = ("limit_aware", "closed_form")
 

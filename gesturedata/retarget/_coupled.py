@@ -13,8 +13,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.robots import RobotModel
+from gesturedata.types import F64
 
-F64 = npt.NDArray[np.float64]
 IntArr = npt.NDArray[np.intp]
 
 

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
+from gesturedata.types import F64, BoolArr
 
 
 def hold_last(values: F64, valid: BoolArr, default: F64 | float) -> F64:

@@ -23,9 +23,8 @@ import numpy.typing as npt
 from gesturedata.retarget import _armfk as fk
 from gesturedata.retarget._coupled import CoupledRange
 from gesturedata.robots import RobotModel
+from gesturedata.types import F64, BoolArr
 
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 Rows = tuple[F64, F64, F64, F64]  # SP, SR, EY, s (or their steps, bounds, gradient), (N,) each
 V3 = tuple[F64 | float, F64 | float, F64 | float]  # a 3-vector, components (N,) or constant
 

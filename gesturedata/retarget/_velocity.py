@@ -39,11 +39,10 @@ import numpy.typing as npt
 from gesturedata.retarget import _armfk as fk
 from gesturedata.retarget._gn import Problem, gauss_newton
 from gesturedata.robots import RobotModel
+from gesturedata.types import F64, BoolArr
 
 __all__ = ["LAG_S", "LEAD_S", "PLAN_MIN_DEG", "SWITCHES", "VelocityPlan", "plan_arm"]
 
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 
 LEAD_S = 0.6
 """Window start before the first violating frame, s (Pepper's ElbowYaw crosses its whole range in

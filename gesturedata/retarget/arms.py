@@ -30,15 +30,14 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.robots import RobotModel
+from gesturedata.types import F64
 
 __all__ = ["arm_angles", "arm_geometry"]
 
-F64 = npt.NDArray[np.float64]
 Side = Literal["L", "R"]
 
 _EPS = 1e-9

@@ -15,7 +15,7 @@ from gesturedata.retarget import _armstage, hands, head, shape
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
 from gesturedata.robots import RobotModel, get_robot
-from gesturedata.types import JointTrajectory, KeypointSequence
+from gesturedata.types import F64, JointTrajectory, KeypointSequence
 
 __all__ = [
     "DEFAULTS",
@@ -26,8 +26,6 @@ __all__ = [
     "retarget",
 ]
 
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 
 KNOWN_METHODS: tuple[str, ...] = ("closed_form", "pantilt")
 KNOWN_HEADS: tuple[str, ...] = ("3d", "seed")

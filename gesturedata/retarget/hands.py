@@ -29,14 +29,12 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.retarget._fill import finite_rows, norm_rows, range_conv
+from gesturedata.types import F64, BoolArr
 
 __all__ = ["hand_side", "hand_values"]
 
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 Side = Literal["L", "R"]
 
 

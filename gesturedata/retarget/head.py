@@ -23,14 +23,11 @@ Zabala et al. (2022), section 3.2.2, eqs. 1 and 2; docs/retarget.md, "Head" and 
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.retarget._fill import finite_rows, norm_rows, range_conv
+from gesturedata.types import F64, BoolArr
 
 __all__ = ["head_angles_3d", "head_angles_seed"]
-
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 
 
 def head_angles_3d(

@@ -57,11 +57,10 @@ from gesturedata.retarget import _armfk as fk
 from gesturedata.retarget._fill import hold_last
 from gesturedata.retarget._gn import Problem, gauss_newton, take
 from gesturedata.robots import RobotModel
+from gesturedata.types import F64, BoolArr
 
 __all__ = ["SOLVER_DEFAULTS", "SolveInfo", "solve_arm"]
 
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 
 SOLVER_DEFAULTS: dict[str, float] = {
     "upper_arm_weight": 1.0,  # w_u

@@ -52,16 +52,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
 from gesturedata.retarget._fill import finite_rows, norm_rows
 from gesturedata.retarget.arms import Side, _continuous, arm_geometry
 from gesturedata.robots import RobotModel
+from gesturedata.types import F64
 
 __all__ = ["PANTILT_DEFAULTS", "arm_angles", "epsilon", "pan_tilt", "pan_tilt_rates", "track"]
 
-F64 = npt.NDArray[np.float64]
 
 PANTILT_DEFAULTS: dict[str, float] = {
     "eps0": 0.01,  # ε0: the pan rate is at most |v| / (2 √ε0) = 5 |v| near the singularity

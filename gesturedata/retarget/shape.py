@@ -16,15 +16,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.retarget import _armfk as fk
 from gesturedata.robots import RobotModel
+from gesturedata.types import F64, BoolArr
 
 __all__ = ["arm_errors_deg", "at_bounds", "at_limit", "summary"]
-
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 
 
 def arm_errors_deg(q: F64, u_t: F64, f_t: F64, robot: RobotModel, side: str) -> tuple[F64, F64]:

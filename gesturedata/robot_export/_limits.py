@@ -9,15 +9,12 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import GestureDataWarning
 from gesturedata.robots import get_robot
+from gesturedata.types import F64, I32
 
 __all__ = ["LimitCounts", "enforce", "warn_counts"]
-
-F64 = npt.NDArray[np.float64]
-I32 = npt.NDArray[np.int32]
 
 
 @dataclass

@@ -37,10 +37,10 @@ from gesturedata.robot_export._limits import LimitCounts, enforce, warn_counts
 from gesturedata.robot_export._meta import ExportResult, metadata
 from gesturedata.robot_export._source import ExportSource, Piece, load_source, pieces
 from gesturedata.robots import get_robot
+from gesturedata.types import F64
 
 __all__ = ["EDITOR_NS", "auto_tangents", "export_qianim", "peak_speeds", "qianim_text"]
 
-F64 = npt.NDArray[np.float64]
 
 EDITOR_NS = "http://www.aldebaran.com/animation/editor"
 """The ``editor`` namespace of SoftBank's ``.qianim`` files."""

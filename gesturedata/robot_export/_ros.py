@@ -31,7 +31,6 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
-import numpy.typing as npt
 from mcap.writer import CompressionType, Writer
 from rosbags.rosbag1 import Writer as Bag1Writer
 from rosbags.typesys import Stores, get_typestore
@@ -39,6 +38,7 @@ from rosbags.typesys import Stores, get_typestore
 from gesturedata._files import atomic_file
 from gesturedata.robot_export._meta import ExportResult, limited_pieces, metadata
 from gesturedata.robot_export._source import ExportSource, Piece, load_source
+from gesturedata.types import F64
 
 __all__ = [
     "GAP_S",
@@ -49,7 +49,6 @@ __all__ = [
     "export_ros2",
 ]
 
-F64 = npt.NDArray[np.float64]
 _F = TypeVar("_F", bound=Callable[..., ExportResult])
 
 JOINT_STATES_TOPIC = "/joint_states"

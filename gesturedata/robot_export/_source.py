@@ -13,19 +13,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata._files import sha256_path
 from gesturedata.dataset.folder import Dataset, read_dataset
 from gesturedata.errors import DatasetError
 from gesturedata.robots import KNOWN_ROBOTS
 from gesturedata.trajectory_io import read_trajectory
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, I32, JointTrajectory
 
 __all__ = ["PER", "ExportSource", "Piece", "SourceRecording", "load_source", "pieces"]
 
-F64 = npt.NDArray[np.float64]
-I32 = npt.NDArray[np.int32]
 
 PER: tuple[str, ...] = ("sequence", "recording")
 """What one animation (qianim file, NAOqi motion) holds: a unit sequence or a whole recording."""

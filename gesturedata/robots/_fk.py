@@ -8,9 +8,8 @@ slower in numpy). ``None`` stands for the identity rotation.
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 
-F64 = npt.NDArray[np.float64]
+from gesturedata.types import F64
 
 
 def rot_rpy(rpy: tuple[float, float, float]) -> F64:

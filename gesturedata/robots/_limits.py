@@ -10,9 +10,7 @@ import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
 from gesturedata.robots._tables import CoupledLimit
-
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
+from gesturedata.types import F64, BoolArr
 
 
 class _CoupledRobot(Protocol):

@@ -11,11 +11,10 @@ import numpy.typing as npt
 from gesturedata.errors import RetargetError
 from gesturedata.robots import _fk, _limits
 from gesturedata.robots._tables import CoupledLimit, JointSpec
+from gesturedata.types import F64, BoolArr
 
 __all__ = ["UNIT_JOINTS", "RobotModel"]
 
-F64 = npt.NDArray[np.float64]
-BoolArr = npt.NDArray[np.bool_]
 
 UNIT_JOINTS: tuple[str, ...] = (
     "HeadYaw", "HeadPitch",

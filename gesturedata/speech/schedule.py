@@ -33,15 +33,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.robots import get_robot
 from gesturedata.speech.lexicon import LEXICON, REST
 from gesturedata.speech.tcb import tcb_evaluate
+from gesturedata.types import F64
 
 __all__ = ["STYLE_RANGES", "GestureSpan", "StyleParams", "render", "style_params"]
 
-F64 = npt.NDArray[np.float64]
 STYLE_RANGES: dict[str, tuple[float, float]] = {
     "excited": (0.6, 1.0),
     "neutral": (0.3, 0.7),

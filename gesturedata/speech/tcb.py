@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["tcb_evaluate", "tcb_tangents"]
+from gesturedata.types import F64
 
-F64 = npt.NDArray[np.float64]
+__all__ = ["tcb_evaluate", "tcb_tangents"]
 
 
 def tcb_tangents(

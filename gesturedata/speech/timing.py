@@ -23,13 +23,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 from praatio.data_classes.interval_tier import IntervalTier
 from praatio.data_classes.textgrid import Textgrid
 from praatio.utilities import errors as praatio_errors
 from praatio.utilities import textgrid_io
 
 from gesturedata.speech.text import SpeechError, Word
+from gesturedata.types import F64
 
 __all__ = [
     "WordTiming",
@@ -39,7 +39,6 @@ __all__ = [
     "read_textgrid",
 ]
 
-F64 = npt.NDArray[np.float64]
 _SILENCE = {"", "sil", "sp", "spn", "<sil>", "#", "<p:>", "<s>", "</s>", "{sil}", "silence"}
 _VOWELS = re.compile(r"[aeiouy]+")
 

@@ -21,11 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata.types import F32, F64, U8
+
 __all__ = ["Camera", "Capsule", "Ellipsoid", "Rasterizer"]
 
-F32 = npt.NDArray[np.float32]
-F64 = npt.NDArray[np.float64]
-U8 = npt.NDArray[np.uint8]
 
 _KEY = np.array([0.55, 0.45, 0.70])  # towards the key light (front, robot's left, above)
 _FILL = np.array([0.60, -0.70, 0.20])  # towards the fill light (front, robot's right)

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata._files import atomic_file
 from gesturedata.errors import ConfigError, OutputError
@@ -31,11 +30,10 @@ from gesturedata.robots import get_robot
 from gesturedata.stimuli.raster import Rasterizer
 from gesturedata.stimuli.scene import body_frames, camera_for, static_body
 from gesturedata.stimuli.sources import SystemMotion
+from gesturedata.types import F64, U8
 
 __all__ = ["RenderOptions", "frame_times", "render_clip"]
 
-U8 = npt.NDArray[np.uint8]
-F64 = npt.NDArray[np.float64]
 
 _BACKGROUND = (236, 236, 234)  # BGR
 _TEXT = (40, 40, 40)

@@ -19,11 +19,11 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.robots import RobotModel
 from gesturedata.robots.model import UNIT_JOINTS
 from gesturedata.stimuli.raster import Camera, Capsule, Ellipsoid
+from gesturedata.types import F64
 
 __all__ = [
     "CAMERA_ELEVATION_DEG",
@@ -35,7 +35,6 @@ __all__ = [
     "static_body",
 ]
 
-F64 = npt.NDArray[np.float64]
 
 CAMERA_ELEVATION_DEG = 8.0
 """Camera elevation above the horizontal through the aim point, degrees."""

@@ -14,17 +14,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata._files import sha256_path
 from gesturedata.errors import DatasetError
 from gesturedata.robots import KNOWN_ROBOTS, get_robot
 from gesturedata.robots.model import UNIT_JOINTS
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, JointTrajectory
 
 __all__ = ["SystemMotion", "read_system"]
-
-F64 = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,9 +12,10 @@ The local executor needs two things the public API of a process pool does not gi
   closing this process's copy of the write end lets the manager thread's read end at end of file,
   so the pool shuts down instead of hanging.
 
-Checked against CPython 3.11 (run: the executor tests) and read in the sources of 3.12, 3.13 and
-3.14, where both attributes have the same names and types. :data:`CHECKED_VERSIONS` names that
-range; ``tests/executors/test_cpython_pool.py`` checks the attributes on the running interpreter
+Run on CPython 3.11 (the executor tests); for 3.12 and 3.13 only read, in published copies of
+``concurrent/futures/process.py``, which create both attributes the same way
+(``self._processes = {}``, ``self._result_queue = mp_context.SimpleQueue()``; ``SimpleQueue``
+keeps its write end as ``_writer``). :data:`CHECKED_VERSIONS` names that range; ``tests/executors/test_cpython_pool.py`` checks the attributes on the running interpreter
 and fails on one outside the range, so that an interpreter change shows in that one test rather
 than as a hang in a kill sweep. Every accessor here degrades to "nothing" (no processes, no pipe)
 when an attribute is missing, as after ``shutdown``, where the pool sets both to ``None``.
@@ -28,7 +29,7 @@ from typing import Any
 
 __all__ = ["CHECKED_VERSIONS", "close_result_writer", "pool_processes"]
 
-CHECKED_VERSIONS: tuple[tuple[int, int], tuple[int, int]] = ((3, 11), (3, 14))
+CHECKED_VERSIONS: tuple[tuple[int, int], tuple[int, int]] = ((3, 11), (3, 13))
 """The first and last CPython ``(major, minor)`` whose pool internals this module was checked on."""
 
 

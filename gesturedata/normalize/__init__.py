@@ -7,7 +7,9 @@ them in this order:
 1. :func:`pick_speaker` — track people over frames, keep the speaker (``person`` overrides);
 2. :func:`mask_low_confidence` — points below a confidence threshold become missing;
 3. :func:`lift_to_3d` — 2D pixels + aligned depth + intrinsics → metres (camera optical frame),
-   skipped for 3D input;
+   then :func:`despike_depth` — depths that jump off the body for a frame or two (the wall
+   behind a wrist, the side of the head behind an ear) moved back to the local median along
+   their rays; both skipped for 3D input;
 4. :func:`to_body_frame` — origin neck, X forward, Y the person's left, Z up (docs/normalize.md);
 5. :func:`fill_gaps` — interpolate gaps up to ``max_gap_s``; longer gaps of the arms or torso
    split the recording into segments;
@@ -33,6 +35,7 @@ from gesturedata.normalize.body_frame import (
     to_body_frame,
 )
 from gesturedata.normalize.clean import CORE_POINTS, fill_gaps, low_confidence, mask_low_confidence
+from gesturedata.normalize.despike import despike_depth
 from gesturedata.normalize.filtering import (
     DEFAULT_CUTOFF_HZ,
     default_cutoff_hz,
@@ -51,6 +54,7 @@ __all__ = [
     "Convention",
     "convention_for",
     "default_cutoff_hz",
+    "despike_depth",
     "fill_gaps",
     "lift_to_3d",
     "lowpass",
@@ -144,7 +148,7 @@ def normalize(
                 path=src,
                 field="depth/camera_info",
             )
-        seq = lift_to_3d(seq, rec.depth, rec.camera_info, window_px=window_px)
+        seq = despike_depth(lift_to_3d(seq, rec.depth, rec.camera_info, window_px=window_px))
     elif seq.space != "metric":
         raise NormalizeError(
             f"{src} has 3D keypoints in {seq.space} space; the body frame needs metres",

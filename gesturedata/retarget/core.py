@@ -13,6 +13,7 @@ from gesturedata._threads import stage_threads
 from gesturedata.errors import RetargetError
 from gesturedata.retarget import _armstage, hands, head, shape
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
+from gesturedata.retarget.head_depth import head_angles_lateral
 from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
 from gesturedata.robots import RobotModel, get_robot
 from gesturedata.types import F64, JointTrajectory, KeypointSequence
@@ -259,6 +260,10 @@ def _head(
         yaw, pitch, valid = head.head_angles_3d(
             pts["Nose"], pts["LEar"], pts["REar"], neutral_pitch=p["head_neutral_pitch"]
         )
+    elif mode == "3d_lateral":
+        yaw, pitch, valid = head_angles_lateral(
+            pts["Nose"], pts["LEar"], pts["REar"], neutral_pitch=p["head_neutral_pitch"]
+        )
     else:
         neck = pts["Neck"] if pts.has("Neck") else pts.mid("LShoulder", "RShoulder")
         yaw, pitch, valid = head.head_angles_seed(
@@ -386,6 +391,9 @@ def retarget(
     head
         ``"3d"`` (default: nose relative to the ears, no calibration) or ``"seed"`` (Zabala et al.
         (2022) eqs. 1–2 with per-speaker range conversion); see :mod:`gesturedata.retarget.head`.
+        With ``"3d"`` and points lifted from a depth camera (a ``lift_to_3d`` provenance step),
+        the angles come from the face points' lateral and vertical offsets only
+        (:mod:`gesturedata.retarget.head_depth`), since the ears' depth is unreliable.
     solver
         ``"limit_aware"`` (default: per frame the in-limit arm pose of least weighted upper-arm
         and forearm direction error, :mod:`gesturedata.retarget.limit_aware`) or
@@ -433,8 +441,12 @@ def retarget(
                 field=name,
             )
     times = np.asarray(seq.times, dtype=np.float64)
+    # from a depth camera the ears' depth is unreliable: the head angles use the face points'
+    # lateral and vertical offsets only (gesturedata.retarget.head_depth)
+    depth_lifted = any(st.get("step") == "lift_to_3d" for st in seq.provenance.steps)
+    head_mode = "3d_lateral" if head == "3d" and depth_lifted else head
     res, (head_q, head_w), (hands_q, hands_mode, hands_w) = _solve_parts(
-        pts, model, seq.layout, method, head, solver, times, p
+        pts, model, seq.layout, method, head_mode, solver, times, p
     )
     # the warnings about missing points, in a fixed order whichever thread found them
     _armstage.warn_all([*head_w, res["L"].warning, res["R"].warning, *hands_w], stacklevel=2)
@@ -492,6 +504,11 @@ def retarget(
         mirror=bool(mirror),
         method=method,
         head=head,
+        head_points=(
+            "lateral and vertical offsets of the face points (depth-camera points)"
+            if head_mode == "3d_lateral"
+            else "3-D"
+        ),
         solver=solver,
         hands=hands_mode,
         **{k: (list(v) if isinstance(v, tuple) else v) for k, v in p.items()},

@@ -30,7 +30,7 @@ def _units(n: int) -> np.ndarray:
 
 
 def main() -> bool:
-    from gesturedata.metrics._spaces import GMMPosteriorSpace, PosVelSpace
+    from gesturedata.metrics.feature_spaces import GMMPosteriorSpace, PosVelSpace
     from gesturedata.metrics.gmm import GaussianMixture
 
     x = _units(3000)

@@ -311,7 +311,7 @@ class JointTrajectory:
         Source and steps.
     sample_rate_hz
         The rate of the uniform grid the frames lie on, Hz, when the trajectory was sampled on
-        one (:func:`gesturedata.trajectory.resample_trajectory`, generators); None otherwise.
+        one (:func:`gesturedata.util.trajectory.resample_trajectory`, generators); None otherwise.
         Carried with the data so that later stages (datasets, metrics) use the rate it was made
         at instead of re-estimating it; :meth:`rate_hz` estimates it from the timestamps.
     """

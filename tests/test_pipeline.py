@@ -184,7 +184,7 @@ def test_demo_mcap_through_the_cli(demo_recordings: Path, tmp_path: Path, capsys
     import json
 
     from gesturedata.cli import main
-    from gesturedata.trajectory_io import read_trajectory
+    from gesturedata.dataset.trajectory_io import read_trajectory
 
     out = tmp_path / "x.parquet"
     capsys.readouterr()
@@ -229,7 +229,7 @@ def test_demo_joint_states_and_bag_through_the_cli(
     import json
 
     from gesturedata.cli import main
-    from gesturedata.trajectory_io import read_trajectory
+    from gesturedata.dataset.trajectory_io import read_trajectory
 
     out = tmp_path / "robot.parquet"
     capsys.readouterr()

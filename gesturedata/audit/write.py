@@ -33,7 +33,6 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from gesturedata._files import atomic_file
 from gesturedata.audit.joints import GROUP_TITLES, log_joint_series
 from gesturedata.audit.skeleton import (
     ROBOT_BONES,
@@ -47,6 +46,7 @@ from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import AuditError
 from gesturedata.layouts import bones, layout_points
 from gesturedata.types import JointTrajectory, KeypointSequence, PeopleSequence
+from gesturedata.util.files import atomic_file
 
 __all__ = [
     "ROBOT_OFFSET_M",
@@ -176,7 +176,7 @@ def _limits(model: Any, joints: Sequence[str]) -> tuple[Any, Any]:
 
 
 def _on_frames(kp: KeypointSequence, times: np.ndarray[Any, Any]) -> tuple[Any, Any]:
-    from gesturedata.dataset._tables import keypoints_on_frames
+    from gesturedata.dataset import keypoints_on_frames
 
     return keypoints_on_frames(kp, times)
 
@@ -253,7 +253,7 @@ def _items_from_source(
         )
     if source.is_file() and source.suffix.lower() == ".parquet":
         # a joint trajectory (`gesturedata retarget`, `speak`, `keypose` output): robot only
-        from gesturedata.trajectory_io import read_trajectory
+        from gesturedata.dataset.trajectory_io import read_trajectory
 
         traj = read_trajectory(source)
         traj_robot = traj.robot or robot or "pepper"

@@ -18,10 +18,10 @@ from typing import Any, TypeVar
 import click
 import numpy as np
 
-from gesturedata._json_round import round_for_json
 from gesturedata.errors import OutputExistsError
 from gesturedata.robots import KNOWN_ROBOTS
 from gesturedata.types import DEFAULT_RATE_HZ, MAX_RATE_HZ, rate_hz_problem
+from gesturedata.util.json_round import round_for_json
 
 __all__ = [
     "DEFAULT_METHOD",

@@ -170,7 +170,6 @@ def command(
     """Score each system against the held-out human test part (Tables 1 and 2, the sanity
     battery with --sanity, the pairwise table and the memorisation check). A warning says when a
     generated system was trained on recordings of the test part (the manifests' hashes)."""
-    from gesturedata._files import atomic_file
     from gesturedata.cli._common import progress
     from gesturedata.dataset import read_dataset
     from gesturedata.evaluation import (
@@ -193,6 +192,7 @@ def command(
         table1_rows,
         table2_rows,
     )
+    from gesturedata.util.files import atomic_file
 
     specs = _parse_systems(system_specs)
     refuse_existing(

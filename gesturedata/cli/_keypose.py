@@ -94,7 +94,7 @@ def command(
         )
         doc: dict[str, Any] = {"input": str(path), "output": str(output), "recordings": per}
     else:
-        from gesturedata.trajectory_io import read_trajectory, write_trajectory
+        from gesturedata.dataset.trajectory_io import read_trajectory, write_trajectory
 
         res = imitate(read_trajectory(path), **opts)
         write_trajectory(res.trajectory, output)

@@ -137,7 +137,7 @@ def fit_cmd(
 ) -> None:
     """Fit a model from DEMOS: labels CSVs (recording,label,start_s,stop_s[,user]) or recordings
     per label (LABEL=PATH, or PATH named after its label)."""
-    from gesturedata.recognition.evaluate import fit
+    from gesturedata.recognition.workflow import fit
 
     model = fit(
         demos,
@@ -187,8 +187,8 @@ def predict_cmd(
 ) -> None:
     """Segment RECORDING and label every gesture with MODEL; each label comes with a confidence
     (the posterior probability of the nearest class)."""
-    from gesturedata.recognition.evaluate import predict
     from gesturedata.recognition.model import load_model
+    from gesturedata.recognition.workflow import predict
 
     m = load_model(model)
     limit: Any = reject_distance
@@ -244,7 +244,7 @@ def evaluate_cmd(
     """Train on some users and test on held-out users: accuracy, confusion table and per-user
     table (Yan et al. (2012) Tables 3–4) for the LAN and the baselines. DATA: labels CSVs with a
     user column; or --demo."""
-    from gesturedata.recognition.evaluate import evaluate, format_tables
+    from gesturedata.recognition.workflow import evaluate, format_tables
 
     if demo == bool(data):
         raise click.UsageError("give labels CSVs as DATA or --demo (one of them)")

@@ -80,8 +80,8 @@ def command(
     as_json: bool,
 ) -> None:
     """Turn the recording PATH into a robot joint trajectory written to -o TRAJECTORY.parquet."""
+    from gesturedata.dataset.trajectory_io import write_trajectory
     from gesturedata.pipeline import recording_to_trajectory
-    from gesturedata.trajectory_io import write_trajectory
 
     refuse_existing(output, force)
     result = recording_to_trajectory(

@@ -86,8 +86,8 @@ def command(
     as_json: bool,
 ) -> None:
     """Gestures for TEXT (or --text-file), synchronised with its words, written to -o."""
+    from gesturedata.dataset.trajectory_io import write_trajectory
     from gesturedata.speech import speak
-    from gesturedata.trajectory_io import write_trajectory
 
     if (text is None) == (text_file is None):
         raise click.UsageError("give the text either as an argument or with --text-file")

@@ -14,6 +14,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): never run
+    from gesturedata.dataset._parquet import keypoints_on_frames
     from gesturedata.dataset.conversion import ConvertSummary, convert
     from gesturedata.dataset.export import export_csv, export_npz
     from gesturedata.dataset.folder import DATASET_FORMAT, DatasetRecording, write_dataset
@@ -31,6 +32,7 @@ __all__ = [
     "export_csv",
     "export_lerobot",
     "export_npz",
+    "keypoints_on_frames",
     "play_units",
     "read_dataset",
     "write_dataset",
@@ -40,6 +42,7 @@ _WHERE = {
     "cut_units": "units",
     "play_units": "units",
     "DATASET_FORMAT": "folder",
+    "keypoints_on_frames": "_parquet",
     "Dataset": "reader",
     "DatasetRecording": "folder",
     "read_dataset": "reader",

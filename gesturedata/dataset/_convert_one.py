@@ -57,7 +57,7 @@ class ConvertOptions:
 
 def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
     """Values for joints an animation does not move: the library's relaxed talking pose."""
-    from gesturedata.reference_library import REST_POSE_DEG
+    from gesturedata.ingest.animations.library import REST_POSE_DEG
 
     return {
         j: (v if j.endswith("Hand") else float(np.deg2rad(v)))
@@ -71,8 +71,8 @@ def _trial_file_digest(p: Path) -> Iterator[Future[str] | None]:
     """The :func:`source_sha256` of a MediaPipe trial file ``p``, computed in a thread while the
     block converts it (hashlib releases the GIL): the trial's reader hashes the whole trial, not
     ``p``. None for other inputs, whose reader's digest is of ``p`` itself."""
-    from gesturedata.ingest._mediapipe import trial_prefix
-    from gesturedata.ingest._read import source_sha256
+    from gesturedata.ingest import mediapipe_trial_prefix as trial_prefix
+    from gesturedata.ingest import source_sha256
 
     if not (p.is_file() and trial_prefix(p) is not None):
         yield None
@@ -96,14 +96,14 @@ def convert_one(
         Whatever the reader, normaliser or retargeter raises for this file.
     """
     from gesturedata.robots import get_robot
-    from gesturedata.trajectory import resample_trajectory, select_joints
+    from gesturedata.util.trajectory import resample_trajectory, select_joints
 
     p = Path(path)
     digest: str | None = None  # the sha256 of ``p``, when known before the end
     robot = get_robot(opts.robot)
     joints = tuple(robot.unit_joints)
     if p.is_file() and p.suffix.lower() in ANIMATION_SUFFIXES:
-        from gesturedata.animations import read_animation
+        from gesturedata.ingest.animations import read_animation
 
         anim = read_animation(p, rate_hz=opts.rate_hz)  # a Python export samples at --rate
         traj = resample_trajectory(anim, opts.rate_hz)
@@ -156,7 +156,7 @@ def convert_one(
         traj = _moving_only(traj)
     # what read_dataset checks: the digest of the path as given (a MediaPipe trial may be named
     # by its prefix, which is no file: then the digest of the trial's files)
-    from gesturedata.ingest._read import source_sha256
+    from gesturedata.ingest import source_sha256
 
     source["sha256"] = digest if digest is not None else source_sha256(p)
     source["path"] = str(p.resolve())
@@ -164,23 +164,11 @@ def convert_one(
 
 
 def _moving_only(traj: JointTrajectory) -> JointTrajectory:
-    try:
-        from gesturedata import recognition
-    except ImportError as err:
-        raise DatasetError(
-            "--moving-only needs gesturedata.recognition (gesture segmentation), which is not "
-            "available in this installation; convert without --moving-only",
-            field="moving_only",
-        ) from err
-    fn = getattr(recognition, "moving_segments", None)
-    if fn is None:
-        raise DatasetError(
-            "--moving-only needs gesturedata.recognition.moving_segments, which this version of "
-            "gesturedata.recognition does not provide; convert without --moving-only",
-            field="moving_only",
-        )
-    out: JointTrajectory = fn(traj)
-    return out
+    """The moving stretches of ``traj`` (``--moving-only``): recognition's segmentation, a layer
+    below this one (imported on use: most conversions never need it)."""
+    from gesturedata.recognition import moving_segments
+
+    return moving_segments(traj)
 
 
 def pipeline_defaults() -> dict[str, Any]:
@@ -201,11 +189,11 @@ def convert_task(
     """Executor task: convert one file, ``task = (path, options, recording name, speaker)``.
 
     Returns :func:`convert_one`'s ``(trajectory, keypoints, source)`` and the recording's frames
-    table encoded as parquet (:func:`~gesturedata.dataset._tables.frames_part`), keypoints
+    table encoded as parquet (:func:`~gesturedata.dataset._parquet.frames_part`), keypoints
     included: built here, in the worker, so the dataset writer (one process for all workers)
     only stores it. The keypoints returned are the sequence without its frames (layout, person,
     provenance), so their arrays are not sent back a second time."""
-    from gesturedata.dataset._tables import DatasetRecording, frames_part
+    from gesturedata.dataset._parquet import DatasetRecording, frames_part
 
     path, opts, name, speaker = task
     traj, keypoints, source = convert_one(path, opts)
@@ -265,8 +253,7 @@ def speech_of(
     import warnings
 
     from gesturedata.errors import GestureDataWarning, IngestError
-    from gesturedata.ingest import check_alignment, find_speech, read_speech
-    from gesturedata.ingest._read import source_sha256
+    from gesturedata.ingest import check_alignment, find_speech, read_speech, source_sha256
 
     if given is not None and Path(given).is_file():
         side: Path | None = Path(given)
@@ -326,10 +313,9 @@ def not_recordings(files: Sequence[Path]) -> list[tuple[str, str]]:
     Existing paths only: a missing path, or a damaged file with a recording's suffix (``.mcap``,
     ``.bag``, ``.db3``), is a failure, not a skip.
     """
-    from gesturedata._reader_limits import check_reachable
     from gesturedata.errors import IngestError
-    from gesturedata.ingest._formats import detect
-    from gesturedata.ingest._speech import SPEECH_SUFFIXES
+    from gesturedata.ingest import SPEECH_SUFFIXES, check_reachable
+    from gesturedata.ingest import detect_format as detect
 
     out: list[tuple[str, str]] = []
     for f in files:

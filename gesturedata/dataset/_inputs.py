@@ -16,9 +16,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from gesturedata._files import sha256_path
-from gesturedata.ingest._mediapipe import SUFFIXES as MEDIAPIPE_SUFFIXES
-from gesturedata.ingest._mediapipe import trial_prefix
+from gesturedata.ingest import MEDIAPIPE_SUFFIXES
+from gesturedata.ingest import mediapipe_trial_prefix as trial_prefix
+from gesturedata.util.files import sha256_path
 
 __all__ = ["FOLDER_SUFFIXES", "Inputs", "expand_inputs"]
 

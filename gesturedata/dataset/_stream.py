@@ -1,8 +1,8 @@
 """Writing a dataset folder one recording at a time (the layout of :mod:`.folder`).
 
 :func:`streaming_dataset` opens the hidden temporary folder beside the target (as
-:func:`gesturedata._files.atomic_dir`); each :meth:`DatasetStream.add` cuts one recording's units
-and spills its frames and units to parquet files there, keeping only counts in memory;
+:func:`gesturedata.util.files.atomic_dir`); each :meth:`DatasetStream.add` cuts one recording's
+units and spills its frames and units to parquet files there, keeping only counts in memory;
 :meth:`DatasetStream.finish` writes ``manifest.json`` and concatenates the spilled parts into
 ``frames.parquet`` and ``units.parquet`` (polars' streaming engine: memory bounded by a part, not
 by the dataset) before the folder is renamed into place (with ``force``: swapped with the old
@@ -24,12 +24,12 @@ from typing import Any
 
 import polars as pl
 
-from gesturedata._files import atomic_dir, open_output
 from gesturedata.dataset import folder as _folder
-from gesturedata.dataset._tables import DATASET_FORMAT, frames_table, json_default, units_table
+from gesturedata.dataset._parquet import DATASET_FORMAT, frames_table, json_default, units_table
 from gesturedata.dataset.folder import DatasetRecording, recording_entry
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
+from gesturedata.util.files import atomic_dir, open_output
 
 __all__ = ["DatasetStream", "merge_parts", "streaming_dataset"]
 
@@ -69,7 +69,7 @@ class DatasetStream:
     def add(self, rec: DatasetRecording, frames_part: bytes | None = None) -> dict[str, Any]:
         """Spill one recording; returns its manifest entry (frames, segments, units, ...).
         ``frames_part``: the recording's frames table already encoded
-        (:func:`~gesturedata.dataset._tables.frames_part` of ``rec``), written as it is.
+        (:func:`~gesturedata.dataset._parquet.frames_part` of ``rec``), written as it is.
 
         Raises
         ------
@@ -183,7 +183,8 @@ def merge_parts(parts: list[Path], out: Path) -> None:
     Raises
     ------
     OutputError
-        When the operating system refuses the write (as :func:`~gesturedata._files.open_output`).
+        When the operating system refuses the write (as
+        :func:`~gesturedata.util.files.open_output`).
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -225,7 +226,7 @@ def streaming_dataset(
 
     Before anything, a dataset that a writer killed while replacing ``target`` moved away is put
     back, and what dead writers left beside ``target`` is removed
-    (:func:`gesturedata._files.recover_target`).
+    (:func:`gesturedata.util.files.recover_target`).
 
     Raises
     ------

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
-from gesturedata._files import atomic_file
 from gesturedata.dataset.folder import Dataset, read_dataset
+from gesturedata.util.files import atomic_file
 
 __all__ = ["as_dataset", "export_csv", "export_npz"]
 

@@ -24,10 +24,10 @@ Layout (format ``gesturedata.dataset`` version 1)
     ``segment`` (int32), ``start_s`` (float64, s), then L x J float32 columns ``p{i}_{joint}``
     (pose ``i`` of the unit, pose-major: all joints of pose 0, then pose 1, ...).
 
-The folder is written atomically (:func:`gesturedata._files.atomic_dir`): into a hidden temporary
-folder beside the target, renamed into place when complete; ``force`` swaps it with the old
-dataset in one atomic step where the system allows it. A process killed at any instant leaves the
-complete old or the complete new dataset at the target; the next write to the same target puts
+The folder is written atomically (:func:`gesturedata.util.files.atomic_dir`): into a hidden
+temporary folder beside the target, renamed into place when complete; ``force`` swaps it with the
+old dataset in one atomic step where the system allows it. A process killed at any instant leaves
+the complete old or the complete new dataset at the target; the next write to the same target puts
 back a dataset a killed replacement moved away and removes the hidden folders dead writers left.
 An output the operating system refuses (permission, space, read-only) is an
 :class:`~gesturedata.errors.OutputError`.
@@ -43,8 +43,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from gesturedata._files import atomic_dir, open_output, recover_target
-from gesturedata.dataset._tables import (
+from gesturedata.dataset._parquet import (
     DATASET_FORMAT,
     DatasetRecording,
     frames_table,
@@ -58,6 +57,7 @@ from gesturedata.dataset.reader import Dataset, read_dataset
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
 from gesturedata.types import JointTrajectory, UnitSet
+from gesturedata.util.files import atomic_dir, open_output, recover_target
 
 __all__ = [
     "DATASET_FORMAT",
@@ -101,7 +101,7 @@ def check_target(target: Path, force: bool) -> None:
     is not a dataset (no ``manifest.json``: never replaced, even with ``force``).
 
     First recovers from a writer killed while replacing ``target``
-    (:func:`gesturedata._files.recover_target`): a dataset it moved away is put back, what dead
+    (:func:`gesturedata.util.files.recover_target`): a dataset it moved away is put back, what dead
     writers left beside it is removed.
 
     Raises
@@ -212,7 +212,7 @@ def write_dataset(
     DatasetError
         When ``out`` exists without ``force``, or the recordings disagree on robot or joints.
     OutputError
-        When the operating system refuses the write (see :func:`gesturedata._files.atomic_dir`).
+        When the operating system refuses the write (see :func:`gesturedata.util.files.atomic_dir`).
     """
     from gesturedata import __version__
 

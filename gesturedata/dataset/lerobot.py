@@ -45,9 +45,9 @@ import numpy as np
 import numpy.typing as npt
 import polars as pl
 
-from gesturedata._files import atomic_dir
 from gesturedata.dataset.export import as_dataset
 from gesturedata.dataset.folder import Dataset
+from gesturedata.util.files import atomic_dir
 
 __all__ = ["LEROBOT_VERSION", "QUANTILES", "export_lerobot", "lerobot_quantiles"]
 

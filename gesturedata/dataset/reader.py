@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from gesturedata.dataset._tables import DATASET_FORMAT, FILES, unit_columns
+from gesturedata.dataset._parquet import DATASET_FORMAT, FILES, unit_columns
 from gesturedata.dataset.units import INDEX_SCHEMA, empty_units
 from gesturedata.errors import DatasetError, GestureDataWarning
 from gesturedata.layouts import layout_points
@@ -228,7 +228,7 @@ def _check_sources(root: Path, manifest: dict[str, Any]) -> None:
         path, digest = src.get("path"), src.get("sha256")
         if not path or not digest:
             continue
-        from gesturedata.ingest._read import source_sha256
+        from gesturedata.ingest import source_sha256
 
         exists = Path(path).exists() or any(Path(path).parent.glob(Path(path).name + "_*.csv"))
         if not exists:

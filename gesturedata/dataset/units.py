@@ -22,8 +22,8 @@ import numpy.typing as npt
 import polars as pl
 
 from gesturedata.errors import DatasetError
-from gesturedata.trajectory import select_joints
 from gesturedata.types import JointTrajectory, Provenance, UnitSet
+from gesturedata.util.trajectory import select_joints
 
 __all__ = ["INDEX_SCHEMA", "cut_units", "empty_units", "play_units", "unit_starts"]
 
@@ -105,7 +105,7 @@ def cut_units(
     ----------
     traj
         (T, J) joint trajectory at a uniform rate, radians (hands 0..1); see
-        :func:`gesturedata.trajectory.resample_trajectory`.
+        :func:`gesturedata.util.trajectory.resample_trajectory`.
     length
         Poses per unit L (frames; 4 at 15 Hz is 0.27 s).
     stride

@@ -12,8 +12,8 @@ from typing import Any
 from mcap.writer import CompressionType, Writer
 from rosbags.rosbag1 import Writer as Bag1Writer
 
-from gesturedata._files import atomic_file
-from gesturedata.demo._streams import Message
+from gesturedata.demo._stream_writers import Message
+from gesturedata.util.files import atomic_file
 
 __all__ = ["make_readable", "write_bag1", "write_mcap"]
 

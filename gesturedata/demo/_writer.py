@@ -11,8 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata import __version__ as _version
-from gesturedata._files import atomic_file, sha256_path
-from gesturedata.demo import _rosmsgs, _streams, camera
+from gesturedata.demo import _rosmsgs, _stream_writers, camera
 from gesturedata.demo._rosfiles import make_readable, write_bag1, write_mcap
 from gesturedata.demo._seeds import stream_rng, stream_seed
 from gesturedata.demo.depth import render_depth_mm
@@ -23,6 +22,7 @@ from gesturedata.demo.speaker import demo_speaker
 from gesturedata.demo.speech_track import write_speech_envelope
 from gesturedata.errors import GestureDataError
 from gesturedata.ingest.msgdefs import typestore
+from gesturedata.util.files import atomic_file, sha256_path
 
 F64 = npt.NDArray[np.float64]
 
@@ -203,7 +203,7 @@ def _speaker_file(out: Path, name: str, seed: int, duration_s: float) -> dict[st
     d_dropped = np.zeros(d_times.shape, dtype=bool)
     d_rng = stream_rng(seed, name, "depth")
     d_dropped[d_rng.choice(np.arange(5, len(d_times) - 5), _N_DEPTH_DROPPED, replace=False)] = True
-    messages = _streams.speaker_messages(
+    messages = _stream_writers.speaker_messages(
         store,
         ros,
         obs,
@@ -227,12 +227,12 @@ def _robot_file(out: Path, seed: int, duration_s: float) -> dict[str, Any]:
     times = _frame_times(duration_s, JOINT_STATES_HZ)
     q = motion.positions(times)
     dq = np.gradient(q, times, axis=0)
-    stamps = _streams.stamps_ns(times)
+    stamps = _stream_writers.stamps_ns(times)
     store = typestore(2)
     messages = (
-        _streams.Message(
+        _stream_writers.Message(
             int(s) + 2_000_000,
-            _streams.JOINT_STATES_TOPIC,
+            _stream_writers.JOINT_STATES_TOPIC,
             "sensor_msgs/msg/JointState",
             _rosmsgs.joint_state_msg(store, 2, int(s), PEPPER_JOINTS, q[i], dq[i]),
         )
@@ -315,7 +315,7 @@ def write_demo(out_dir: str | Path, *, seed: int = 0, duration_s: float = 120.0)
         "gesturedata_version": _version,
         "seed": seed,
         "duration_s": duration_s,
-        "start_ns": _streams.START_NS,
+        "start_ns": _stream_writers.START_NS,
         "camera": {
             "width": camera.WIDTH,
             "height": camera.HEIGHT,

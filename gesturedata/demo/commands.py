@@ -44,11 +44,11 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata._files import atomic_file, sha256_path
 from gesturedata.demo._seeds import stream_rng
 from gesturedata.demo.skeleton import Proportions, pose_points
 from gesturedata.errors import GestureDataError
 from gesturedata.layouts import BODY_25, HAND_21, MEDIAPIPE_33
+from gesturedata.util.files import atomic_file, sha256_path
 
 F64 = npt.NDArray[np.float64]
 

@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata._files import atomic_dir
 from gesturedata.demo._rosfiles import make_readable
 from gesturedata.demo.faults import Observations
 from gesturedata.layouts import BODY_25
+from gesturedata.util.files import atomic_dir
 
 F64 = npt.NDArray[np.float64]
 

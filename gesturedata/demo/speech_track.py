@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata._files import atomic_file
 from gesturedata.demo._rosfiles import make_readable
 from gesturedata.demo._schedule import Schedule
+from gesturedata.util.files import atomic_file
 
 __all__ = ["ENVELOPE_HZ", "speech_envelope", "write_speech_envelope"]
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from gesturedata.evaluation.evaluate import EvaluationResult, Protocol, evaluate_systems
 from gesturedata.evaluation.folds import cross_validated_document, kendall_tau_b, pool_folds
-from gesturedata.evaluation.motion import SystemMotion, run_motion_task
+from gesturedata.evaluation.motion_scores import SystemMotion, run_motion_task
 from gesturedata.evaluation.provenance import overlap_warning
 from gesturedata.evaluation.reference import (
     concat_trajectories,

@@ -2,7 +2,7 @@
 
 Steps (each a pure function of its inputs and seeds, mapped with ``map_fn``):
 
-1. Table 1 per system (:func:`~gesturedata.evaluation.motion.run_motion_task`).
+1. Table 1 per system (:func:`~gesturedata.evaluation.motion_scores.run_motion_task`).
 2. Per feature space and fit seed, one :class:`~gesturedata.evaluation.scoring.SpaceTask`: fit the
    space on the reference set with the fit seed (shared by all systems), score every system's
    ``matched_n`` items against the test part, with a paired bootstrap over test items (the same
@@ -27,14 +27,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesturedata.errors import GestureDataError, MetricsError
-from gesturedata.evaluation.compare import (
+from gesturedata.evaluation.motion_scores import SystemMotion, run_motion_task
+from gesturedata.evaluation.pairwise import (
     holdout_units,
     mean_pairwise_distance,
     memorisation,
     nearest_distances,
     pairwise_table,
 )
-from gesturedata.evaluation.motion import SystemMotion, run_motion_task
 from gesturedata.evaluation.sanity import DEGRADATIONS, judge_battery
 from gesturedata.evaluation.scoring import (
     SpaceTask,

@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._files import sha256_path
 from gesturedata.errors import MetricsError
-from gesturedata.trajectory import select_joints
 from gesturedata.types import JointTrajectory, UnitSet
+from gesturedata.util.files import sha256_path
+from gesturedata.util.trajectory import select_joints
 
 __all__ = ["concat_trajectories", "load_reference_trajectories", "load_reference_units"]
 
@@ -84,9 +84,9 @@ def load_reference_trajectories(
         The trajectories (joints a reference animation does not move hold Pepper's rest value)
         and a description (source, files and hashes, filled joints).
     """
-    from gesturedata.animations import read_reference_set
     from gesturedata.dataset import read_dataset
-    from gesturedata.reference_library import REST_POSE_DEG, write_reference_library
+    from gesturedata.ingest.animations import read_reference_set
+    from gesturedata.ingest.animations.library import REST_POSE_DEG, write_reference_library
 
     key = (repr(spec), float(rate_hz), tuple(joints), int(seed))
     if key in _REFERENCE_CACHE:
@@ -144,8 +144,8 @@ def load_reference_units(
     ----------
     spec
         ``"builtin"`` (the project's designed gesture library, see
-        :mod:`gesturedata.reference_library`), a dataset folder, or animation files / folders
-        (``.qianim``, ``.xar``, Choregraphe ``.py``).
+        :mod:`gesturedata.ingest.animations.library`), a dataset folder, or animation files /
+        folders (``.qianim``, ``.xar``, Choregraphe ``.py``).
     rate_hz
         Rate the animations are resampled to (the evaluated datasets' rate), Hz.
     unit_length

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesturedata.evaluation.sanity import DEGRADATIONS, degrade
-from gesturedata.metrics._frechet import frechet_terms
+from gesturedata.metrics.frechet import frechet_terms
 
 __all__ = [
     "SpaceTask",
@@ -333,7 +333,7 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
             )
     diagnostics: dict[str, Any] = {}
     if hasattr(fitted, "posteriors"):
-        from gesturedata.metrics._spaces import posterior_diagnostics
+        from gesturedata.metrics.feature_spaces import posterior_diagnostics
 
         diagnostics["test"] = posterior_diagnostics(fitted.posteriors(task.test))
         diagnostics["systems"] = {

@@ -57,20 +57,20 @@ SpaceFactory = Callable[..., Any]
 
 
 def _gmm(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
-    from gesturedata.metrics._spaces import GMMPosteriorSpace
+    from gesturedata.metrics.feature_spaces import GMMPosteriorSpace
 
     return GMMPosteriorSpace(**params)
 
 
 def _posvel(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
-    from gesturedata.metrics._spaces import PosVelSpace
+    from gesturedata.metrics.feature_spaces import PosVelSpace
 
     params.setdefault("window", DEFAULT_WINDOW_UNITS * unit_length)
     return PosVelSpace(rate_hz=float(rate_hz), **params)
 
 
 def _kinematic(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
-    from gesturedata.metrics._spaces import KinematicSpace
+    from gesturedata.metrics.feature_spaces import KinematicSpace
 
     params.setdefault("window_s", DEFAULT_WINDOW_S)
     params.setdefault("step_s", DEFAULT_STEP_S)
@@ -78,7 +78,7 @@ def _kinematic(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
 
 
 def _autoencoder(*, rate_hz: float, unit_length: int, **params: Any) -> Any:
-    from gesturedata.metrics._learned import AutoencoderSpace, torch_available
+    from gesturedata.metrics.learned import AutoencoderSpace, torch_available
 
     if not torch_available():
         raise MetricsError(

@@ -267,7 +267,7 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
     }
     manifest_file = Path(dataset.path) / "manifest.json"
     if manifest_file.is_file():
-        from gesturedata._files import sha256_path
+        from gesturedata.util.files import sha256_path
 
         desc["dataset_manifest_sha256"] = sha256_path(manifest_file)
     if method == NONE:

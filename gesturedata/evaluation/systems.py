@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gesturedata.evaluation.motion import SystemMotion, unit_grid
+from gesturedata.evaluation.motion_scores import SystemMotion, unit_grid
 from gesturedata.evaluation.split import Split
 from gesturedata.types import JointTrajectory, Provenance, UnitSet
 

@@ -36,6 +36,7 @@ from gesturedata.executors._base import (
     TaskError,
     TaskFailedError,
     TaskStream,
+    node_name,
 )
 from gesturedata.executors._local import LocalExecutor
 
@@ -52,6 +53,7 @@ __all__ = [
     "TaskFailedError",
     "TaskStream",
     "get_executor",
+    "node_name",
 ]
 
 EXECUTORS = ("local", "ray")

@@ -16,12 +16,9 @@ the same contract as Ray's task retries.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import ctypes
 import multiprocessing
 import os
 import signal
-import sys
-import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -38,13 +35,13 @@ from gesturedata.executors._base import (
     run_task,
 )
 from gesturedata.executors._cpython_pool import close_result_writer, pool_processes
+from gesturedata.util.processes import die_with_parent
 
 __all__ = ["LocalExecutor"]
 
 T = TypeVar("T")
 R = TypeVar("R")
 
-_PR_SET_PDEATHSIG = 1
 _POLL_S = 0.2
 _STUCK_S = 2.0  # a dead worker that its pool has not noticed after this long: see _StuckWatch
 _state: Any = None  # in a worker: the shared per-task state array of the current map
@@ -59,28 +56,11 @@ def _context(start_method: str | None = None) -> Any:
     return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
 
 
-def _die_with_parent(parent_pid: int) -> None:
-    """Make this process exit when ``parent_pid`` exits."""
-    if sys.platform.startswith("linux"):
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    else:  # pragma: no cover - exercised on macOS/Windows only
-
-        def watch() -> None:
-            while os.getppid() == parent_pid:
-                time.sleep(1.0)
-            os._exit(1)
-
-        threading.Thread(target=watch, daemon=True).start()
-    if os.getppid() != parent_pid:  # the parent died before the line above took effect
-        os._exit(1)
-
-
 def _init_worker(parent_pid: int, state: Any) -> None:
     global _state
     _state = state
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid)
 
 
 def _pool_task(fn: Callable[[Any], Any], index: int, task: Any) -> Outcome[Any]:

@@ -20,12 +20,12 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._files import atomic_dir, sha256_path
 from gesturedata.errors import ModelError
 from gesturedata.generators.base import ProgressCallback, coerce_params, read_json, write_json
 from gesturedata.generators.playback import units_to_trajectory
 from gesturedata.generators.registry import available_generators, load_generator
 from gesturedata.types import Provenance
+from gesturedata.util.files import atomic_dir, sha256_path
 
 __all__ = ["MODEL_FORMAT", "generate", "read_model", "train", "training_sources"]
 

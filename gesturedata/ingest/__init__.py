@@ -9,7 +9,10 @@ states. ``inspect`` lists what a recording holds. See ``docs/ingest.md`` for eve
 
 Public names: ``read``, ``read_mediapipe``, ``inspect``, ``InspectResult``, ``TopicInfo``,
 ``SUPPORTED_FORMATS``, ``KEYPOINTS_SCHEMA``, ``KEYPOINTS_JSONSCHEMA``, ``keypoints_json``;
-speech sidecars: ``read_speech``, ``find_speech``, ``SpeechTrack``.
+speech sidecars: ``read_speech``, ``find_speech``, ``SpeechTrack``. For the dataset stage above
+(which files a folder holds, and what a source is): ``detect_format``, ``check_reachable``,
+``source_sha256``, ``MEDIAPIPE_SUFFIXES``, ``mediapipe_trial_prefix``, ``SPEECH_SUFFIXES``.
+Animation readers (Choregraphe, QiSDK): :mod:`gesturedata.ingest.animations`.
 """
 
 from __future__ import annotations
@@ -19,29 +22,46 @@ from pathlib import Path
 from gesturedata.ingest._bvh import expand_bvh_folders
 from gesturedata.ingest._common import KEYPOINTS_SCHEMA
 from gesturedata.ingest._formats import SUPPORTED_FORMATS
+from gesturedata.ingest._formats import detect as detect_format
 from gesturedata.ingest._inspect import InspectResult, TopicInfo
 from gesturedata.ingest._inspect import inspect as _inspect
 from gesturedata.ingest._jsonkp import KEYPOINTS_JSONSCHEMA, keypoints_json
+from gesturedata.ingest._mediapipe import SUFFIXES as MEDIAPIPE_SUFFIXES
+from gesturedata.ingest._mediapipe import trial_prefix as mediapipe_trial_prefix
 from gesturedata.ingest._read import read as _read
 from gesturedata.ingest._read import read_mediapipe as _read_mediapipe
-from gesturedata.ingest._speech import SpeechTrack, check_alignment, find_speech, read_speech
+from gesturedata.ingest._read import source_sha256
+from gesturedata.ingest._reader_limits import check_reachable
+from gesturedata.ingest._speech import (
+    SPEECH_SUFFIXES,
+    SpeechTrack,
+    check_alignment,
+    find_speech,
+    read_speech,
+)
 from gesturedata.types import Recording
 
 __all__ = [
     "KEYPOINTS_JSONSCHEMA",
     "KEYPOINTS_SCHEMA",
+    "MEDIAPIPE_SUFFIXES",
+    "SPEECH_SUFFIXES",
     "SUPPORTED_FORMATS",
     "InspectResult",
     "SpeechTrack",
     "TopicInfo",
     "check_alignment",
+    "check_reachable",
+    "detect_format",
     "expand_bvh_folders",
     "find_speech",
     "inspect",
     "keypoints_json",
+    "mediapipe_trial_prefix",
     "read",
     "read_mediapipe",
     "read_speech",
+    "source_sha256",
 ]
 
 

@@ -7,7 +7,7 @@ A ROS 1 bag that rosbags cannot read (cut short, so without its index, or with a
 scanned from the start by :mod:`gesturedata.ingest._ros1_salvage`: with ``salvage=True`` the
 messages before the damage are served from that scan, otherwise the scan only says where the bag
 breaks in the error. A bag whose header declares more connections than
-:data:`~gesturedata._reader_limits.MAX_BAG_CONNECTIONS` is refused before rosbags reads them
+:data:`~gesturedata.ingest._reader_limits.MAX_BAG_CONNECTIONS` is refused before rosbags reads them
 (with ``salvage=True`` it is scanned, up to the limit).
 """
 
@@ -21,7 +21,6 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._reader_limits import MAX_BAG_CONNECTIONS, check_regular
 from gesturedata.errors import IngestError
 from gesturedata.ingest._common import (
     BATCH_BYTES,
@@ -30,6 +29,7 @@ from gesturedata.ingest._common import (
     TopicStats,
     normalize_type,
 )
+from gesturedata.ingest._reader_limits import MAX_BAG_CONNECTIONS, check_regular
 from gesturedata.ingest._ros1_salvage import (
     SalvagedBag,
     SalvagedConnection,
@@ -319,8 +319,8 @@ class BagSource:
 
 def _connections_over_limit(path: Path) -> IngestError | None:
     """The error for a ROS 1 bag whose header declares more connections than
-    :data:`~gesturedata._reader_limits.MAX_BAG_CONNECTIONS` (rosbags would read and parse each
-    one's definition, ~0.1-0.3 ms apiece), else None."""
+    :data:`~gesturedata.ingest._reader_limits.MAX_BAG_CONNECTIONS` (rosbags would read and parse
+    each one's definition, ~0.1-0.3 ms apiece), else None."""
     header = bag_header(path)
     n = 0 if header is None else header["conn_count"]
     if n <= MAX_BAG_CONNECTIONS:

@@ -30,13 +30,13 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata import layouts
-from gesturedata._files import sha256_path
 from gesturedata.errors import GestureDataWarning, IngestError
 from gesturedata.ingest._bvh_fk import forward_kinematics
 from gesturedata.ingest._bvh_parse import BvhFile, BvhHierarchy, parse_bvh
 from gesturedata.ingest._bvh_rig import RigMapping, find_mapping, read_mapping_file
 from gesturedata.ingest._bvh_structure import standing_stature, up_from_motion
 from gesturedata.types import F64, PeopleSequence, Provenance, Recording
+from gesturedata.util.files import sha256_path
 
 __all__ = ["LAYOUT", "UNITS", "BvhInfo", "bvh_info", "expand_bvh_folders", "read_bvh", "resolve"]
 

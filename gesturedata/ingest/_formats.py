@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gesturedata._reader_limits import check_regular
 from gesturedata.errors import IngestError
 from gesturedata.ingest._mcap import MAGIC
 from gesturedata.ingest._mediapipe import trial_prefix
-from gesturedata.ingest._openpose_json import FRAME_FILE
+from gesturedata.ingest._openpose_reader import FRAME_FILE
+from gesturedata.ingest._reader_limits import check_regular
 from gesturedata.ingest._rosbag2 import rosbag2_files
 
 __all__ = ["SUPPORTED_FORMATS", "detect", "rosbag2_files"]

@@ -7,16 +7,16 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from gesturedata._reader_boundary import reader_boundary
-from gesturedata._reader_limits import check_reachable
-from gesturedata.animations import read_animation
 from gesturedata.ingest._common import TopicStats, role_of
 from gesturedata.ingest._formats import detect
 from gesturedata.ingest._inspect_storage import storage_info
-from gesturedata.ingest._openpose_json import _is_3d as openpose_is_3d
-from gesturedata.ingest._openpose_json import _load as load_openpose_frame
-from gesturedata.ingest._openpose_json import frame_files
+from gesturedata.ingest._openpose_reader import _is_3d as openpose_is_3d
+from gesturedata.ingest._openpose_reader import _load as load_openpose_frame
+from gesturedata.ingest._openpose_reader import frame_files
 from gesturedata.ingest._read import open_source, read
+from gesturedata.ingest._reader_boundary import reader_boundary
+from gesturedata.ingest._reader_limits import check_reachable
+from gesturedata.ingest.animations import read_animation
 from gesturedata.types import DEFAULT_RATE_HZ, PeopleSequence
 
 __all__ = ["ANIMATION_FORMATS", "InspectResult", "TopicInfo", "inspect"]

@@ -12,10 +12,10 @@ Schema name ``gesturedata/Keypoints`` (encoding ``jsonschema``). One message per
 
 A message is refused before it is parsed when its bytes show that it is larger than any real
 frame (see :func:`refusal`): more people than
-:data:`~gesturedata._reader_limits.MAX_PEOPLE_PER_MESSAGE`, more points than that many people of
-:data:`~gesturedata._reader_limits.MAX_POINTS_PER_PERSON`, or more than
-:data:`~gesturedata._reader_limits.MAX_JSON_MESSAGE_BYTES`. The JSON parser is never given such
-a message: a 7.5 KB MCAP of one message of 200,000 people made it build 1.5 GB of Python lists
+:data:`~gesturedata.ingest._reader_limits.MAX_PEOPLE_PER_MESSAGE`, more points than that many people
+of :data:`~gesturedata.ingest._reader_limits.MAX_POINTS_PER_PERSON`, or more than
+:data:`~gesturedata.ingest._reader_limits.MAX_JSON_MESSAGE_BYTES`. The JSON parser is never given
+such a message: a 7.5 KB MCAP of one message of 200,000 people made it build 1.5 GB of Python lists
 (and crash).
 """
 
@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata._reader_limits import (
+from gesturedata.ingest._reader_limits import (
     MAX_JSON_MESSAGE_BYTES,
     MAX_PEOPLE_PER_MESSAGE,
     MAX_POINTS_PER_PERSON,
@@ -326,7 +326,7 @@ def decode_keypoints_json(
     JsonKeypointError
         A message lacks a field, changes layout or space mid-stream, or has a wrong point count;
         :class:`JsonKeypointLimitError` when it has more people than
-        :data:`~gesturedata._reader_limits.MAX_PEOPLE_PER_MESSAGE`.
+        :data:`~gesturedata.ingest._reader_limits.MAX_PEOPLE_PER_MESSAGE`.
     """
     fast = _decode_uniform(docs)
     if fast is not None:

@@ -5,8 +5,8 @@ records are then taken straight out of each chunk (one ``struct.unpack_from`` pe
 of one Python object per record), which keeps a full read within a small factor of a bare scan.
 Files without a summary, and damaged files read with ``salvage=True``, are scanned record by
 record from the start until the damage. A JSON message longer than
-:data:`~gesturedata._reader_limits.MAX_JSON_MESSAGE_BYTES` is refused inside its chunk, before
-it is copied out or parsed.
+:data:`~gesturedata.ingest._reader_limits.MAX_JSON_MESSAGE_BYTES` is refused inside its chunk,
+before it is copied out or parsed.
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ from typing import Any, cast
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata._reader_limits import MAX_JSON_MESSAGE_BYTES, os_error_text
 from gesturedata.errors import IngestError
 from gesturedata.ingest._common import (
     BATCH_BYTES,
@@ -45,6 +44,7 @@ from gesturedata.ingest._mcap_records import (
     message_lists,
     records,
 )
+from gesturedata.ingest._reader_limits import MAX_JSON_MESSAGE_BYTES, os_error_text
 
 __all__ = ["MAGIC", "McapSource"]
 
@@ -439,7 +439,7 @@ class _McapFile:
 
     def _check_json_sizes(self, data: Any, ids: set[int], base: int) -> None:
         """Refuse a message of a JSON channel of ``ids`` in the decompressed chunk ``data`` that
-        is longer than :data:`~gesturedata._reader_limits.MAX_JSON_MESSAGE_BYTES`, in place
+        is longer than :data:`~gesturedata.ingest._reader_limits.MAX_JSON_MESSAGE_BYTES`, in place
         (its copy and its parse would cost several times its size)."""
         if len(data) <= MAX_JSON_MESSAGE_BYTES:
             return

@@ -6,8 +6,8 @@ Decompression is bounded by ``min(the chunk's stated size, MAX_CHUNK_BYTES) + 1`
 at most that many bytes.
 
 The walk over a chunk's records is bounded too: at most
-:data:`~gesturedata._reader_limits.MAX_CHUNK_RECORDS` records, and at most
-:data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS` of kinds a chunk does not hold. A
+:data:`~gesturedata.ingest._reader_limits.MAX_CHUNK_RECORDS` records, and at most
+:data:`~gesturedata.ingest._reader_limits.MAX_CHUNK_OTHER_RECORDS` of kinds a chunk does not hold. A
 chunk of zero bytes (30 million empty 9-byte records at the decompression limit) is damage found
 in microseconds, not a minute of Python loop; a compressed chunk of more than
 :data:`PROBE_FROM_BYTES` has its first :data:`PROBE_BYTES` walked before the whole of it is
@@ -22,7 +22,11 @@ import zlib
 from collections.abc import Iterator
 from typing import Any, Protocol
 
-from gesturedata._reader_limits import MAX_CHUNK_BYTES, MAX_CHUNK_OTHER_RECORDS, MAX_CHUNK_RECORDS
+from gesturedata.ingest._reader_limits import (
+    MAX_CHUNK_BYTES,
+    MAX_CHUNK_OTHER_RECORDS,
+    MAX_CHUNK_RECORDS,
+)
 
 __all__ = [
     "COMPRESSIONS",
@@ -48,13 +52,13 @@ OP_FOOTER = 0x02
 _MIN_DEFINITION = 23
 """Bytes of the shortest Schema record (opcode, length, id, two empty strings, empty data); a
 Channel record is at least 25, a Message record 31. A shorter record, or one of another kind,
-counts against :data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS`."""
+counts against :data:`~gesturedata.ingest._reader_limits.MAX_CHUNK_OTHER_RECORDS`."""
 
 PROBE_FROM_BYTES = 8 << 20
 """Compressed chunks larger than this (decompressed, bytes) are probed before decompression."""
 PROBE_BYTES = 1 << 16
 """Decompressed bytes of a probed chunk whose records are walked first (64 KiB: more than
-:data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS` empty records fit in it)."""
+:data:`~gesturedata.ingest._reader_limits.MAX_CHUNK_OTHER_RECORDS` empty records fit in it)."""
 
 
 class DamageError(Exception):
@@ -208,7 +212,7 @@ def check_head(head: bytes, base: int) -> None:
     ------
     DamageError
         More records of other kinds than schemas, channels and messages than
-        :data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS` (at ``base``, the chunk).
+        :data:`~gesturedata.ingest._reader_limits.MAX_CHUNK_OTHER_RECORDS` (at ``base``, the chunk).
     """
     pos, size, other = 0, len(head), 0
     unpack_u64 = _U64.unpack_from
@@ -291,8 +295,8 @@ def message_lists(buf: Any, ids: set[int], base: int) -> tuple[list[int], list[b
     DamageError
         A record header cut short, a record past the end of ``buf``, a message record shorter
         than its fixed fields (offsets relative to ``base``); more records than
-        :data:`~gesturedata._reader_limits.MAX_CHUNK_RECORDS`, or more of other kinds than
-        :data:`~gesturedata._reader_limits.MAX_CHUNK_OTHER_RECORDS` (at ``base``).
+        :data:`~gesturedata.ingest._reader_limits.MAX_CHUNK_RECORDS`, or more of other kinds than
+        :data:`~gesturedata.ingest._reader_limits.MAX_CHUNK_OTHER_RECORDS` (at ``base``).
     """
     times: list[int] = []
     datas: list[bytes] = []

@@ -14,14 +14,13 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._files import sha256_path
-from gesturedata._reader_boundary import reader_boundary
-from gesturedata._reader_limits import bounded_capacity, check_reachable, path_bytes
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest import _pick, _split_read
 from gesturedata.ingest._assemble import PeopleAccumulator, Stacked, choose_times, order_frames
 from gesturedata.ingest._common import KEYPOINTS_SCHEMA, Source, TopicStats
 from gesturedata.ingest._generic import WrongPointCountError
+from gesturedata.ingest._reader_boundary import reader_boundary
+from gesturedata.ingest._reader_limits import bounded_capacity, check_reachable, path_bytes
 from gesturedata.ingest._streams import camera_info_from_msg, decode_depth, infer_robot, joint_rows
 from gesturedata.ingest.msgdefs import OPENPOSE_HUMAN_LIST, SKELETON_2D
 from gesturedata.types import (
@@ -32,6 +31,7 @@ from gesturedata.types import (
     Provenance,
     Recording,
 )
+from gesturedata.util.files import sha256_path
 
 __all__ = ["open_source", "read", "read_mediapipe"]
 
@@ -88,7 +88,7 @@ def read(
 
         return read_bvh(p, units=units, up=up, mapping=mapping, keep_tpose=keep_tpose)
     if fmt == "openpose_json":
-        from gesturedata.ingest._openpose_json import read_openpose_folder
+        from gesturedata.ingest._openpose_reader import read_openpose_folder
 
         stacked, d = read_openpose_folder(p, fps)
         space = "metric" if d == 3 else "pixel"

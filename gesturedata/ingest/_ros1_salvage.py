@@ -17,7 +17,7 @@ The scan stops at the first record whose framing is incomplete or corrupt. A chu
 is intact but whose content is damaged (a bad compressed stream, a broken inner record) keeps its
 complete messages before the damage and the scan goes on with the next record. It is used only
 for ``salvage=True`` after rosbags fails, and to say where a bag breaks when it is not. More
-than :data:`~gesturedata._reader_limits.MAX_BAG_CONNECTIONS` connections are damage: the scan
+than :data:`~gesturedata.ingest._reader_limits.MAX_BAG_CONNECTIONS` connections are damage: the scan
 stops at the first connection past the limit.
 """
 
@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gesturedata._reader_limits import MAX_BAG_CONNECTIONS, MAX_CHUNK_BYTES
+from gesturedata.ingest._reader_limits import MAX_BAG_CONNECTIONS, MAX_CHUNK_BYTES
 
 __all__ = ["MAGIC", "SalvagedBag", "SalvagedConnection", "bag_header", "scan_bag"]
 

@@ -18,9 +18,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from gesturedata._reader_limits import check_regular, os_error_text
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest._common import TopicStats
+from gesturedata.ingest._reader_limits import check_regular, os_error_text
 from gesturedata.ingest.msgdefs import store_for
 
 __all__ = ["Sqlite3Storage", "cross_check", "metadata", "rosbag2_files"]

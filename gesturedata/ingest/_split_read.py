@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._threads import stage_threads
 from gesturedata.ingest._assemble import Stacked
 from gesturedata.ingest._common import KEYPOINTS_SCHEMA, Source, TopicStats
+from gesturedata.util.threads import stage_threads
 
 __all__ = ["MIN_MESSAGES", "may_split", "read_in_two"]
 
@@ -109,9 +109,9 @@ def _quietly(read_part: Callable[[tuple[int, int]], Half], part: tuple[int, int]
 
 def _child(send: Any, read_part: Callable[[tuple[int, int]], Half], parent: int) -> None:
     """The forked child: the second half, sent back (None when it gave up)."""
-    from gesturedata.executors._local import _die_with_parent
+    from gesturedata.util.processes import die_with_parent
 
-    _die_with_parent(parent)
+    die_with_parent(parent)
     out = _quietly(read_part, (1, 2))
     try:
         send.send(out)

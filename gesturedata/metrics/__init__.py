@@ -3,7 +3,7 @@ questionnaire statistics.
 
 - :mod:`~gesturedata.metrics.motion`: ``mean_jerk``, ``mean_acceleration``, ``mean_speed``,
   ``path_length``, speed histograms and their Hellinger distance; ``motion_battery`` (Table 1)
-  from ``metrics._battery``.
+  from :mod:`~gesturedata.metrics.battery`.
 - :mod:`~gesturedata.metrics.gmm`: ``GaussianMixture`` (EM in numpy, sklearn estimator shape).
 - :mod:`~gesturedata.metrics.gesture_distance`: ``frechet_distance``, feature spaces and ``fgd``
   with repeats.
@@ -20,7 +20,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): never run
-    from gesturedata.metrics._battery import motion_battery
+    from gesturedata.metrics.battery import motion_battery
     from gesturedata.metrics.gesture_distance import (
         FGDResult,
         GMMPosteriorSpace,
@@ -46,7 +46,7 @@ _LAZY: dict[str, str] = {
     "path_length": "motion",
     "speed_histogram": "motion",
     "hellinger_distance": "motion",
-    "motion_battery": "_battery",
+    "motion_battery": "battery",
     "GaussianMixture": "gmm",
     "frechet_distance": "gesture_distance",
     "fgd": "gesture_distance",

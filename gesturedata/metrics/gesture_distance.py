@@ -30,18 +30,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gesturedata.errors import MetricsError
-from gesturedata.metrics._frechet import (
-    FrechetTerms,
-    frechet_distance,
-    frechet_distance_from_stats,
-    frechet_terms,
-)
-from gesturedata.metrics._spaces import (
+from gesturedata.metrics.feature_spaces import (
     FeatureSpace,
     FittedSpace,
     GMMPosteriorSpace,
     RawSpace,
     sum_to_zero_basis,
+)
+from gesturedata.metrics.frechet import (
+    FrechetTerms,
+    frechet_distance,
+    frechet_distance_from_stats,
+    frechet_terms,
 )
 
 __all__ = [

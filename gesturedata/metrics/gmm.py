@@ -27,12 +27,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import solve_triangular
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from gesturedata._files import atomic_dir
 from gesturedata.errors import ConvergenceWarning, MetricsError, ModelError
 from gesturedata.metrics import _gmm_numerics as nx
 from gesturedata.metrics._gmm_full import FullEM
 from gesturedata.metrics._gmm_init import INIT_METHODS, initial_responsibilities
 from gesturedata.metrics._gmm_io import load_model_files, save_model_files
+from gesturedata.util.files import atomic_dir
 
 __all__ = ["GaussianMixture"]
 

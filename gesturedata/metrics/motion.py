@@ -1,5 +1,5 @@
 """Motion measures: mean jerk, acceleration and speed, path length and speed histograms (the
-Table 1 battery on a robot joint trajectory, built on them, is :mod:`gesturedata.metrics._battery`,
+Table 1 battery on a robot joint trajectory, built on them, is :mod:`gesturedata.metrics.battery`,
 public as ``gesturedata.metrics.motion_battery``).
 
 Conventions. A position array is (T, D) — one point of D coordinates per frame, the norm taken

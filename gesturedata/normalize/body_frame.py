@@ -10,9 +10,9 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata import layouts
-from gesturedata._threads import map_in_threads, stage_threads
 from gesturedata.errors import DroppedFramesWarning, GestureDataWarning, NormalizeError
 from gesturedata.types import F64, BoolArr, KeypointSequence
+from gesturedata.util.threads import map_in_threads, stage_threads
 
 __all__ = ["CONVENTIONS", "Convention", "convention_for", "to_body_frame"]
 

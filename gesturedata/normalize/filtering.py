@@ -8,11 +8,11 @@ import numpy as np
 import numpy.typing as npt
 from threadpoolctl import threadpool_limits
 
-from gesturedata._threads import map_in_threads, stage_threads
 from gesturedata.errors import NormalizeError
 from gesturedata.normalize._arrays import fill_values, point_missing, segment_bounds
 from gesturedata.normalize._iir import BlockIIR, butter_lowpass_sos, step_state
 from gesturedata.types import DEFAULT_RATE_HZ, F64, KeypointSequence
+from gesturedata.util.threads import map_in_threads, stage_threads
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "default_cutoff_hz", "lowpass", "resample"]
 

@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata._files import atomic_dir
 from gesturedata.errors import ModelError, RecognitionError
 from gesturedata.recognition.baseline import knn_predict, nearest_centroid_predict
 from gesturedata.recognition.lan import LanResult, run_lan
 from gesturedata.types import F64, I64
+from gesturedata.util.files import atomic_dir
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "RecognitionModel", "fit_model", "load_model"]
 

@@ -188,7 +188,7 @@ def run_report(
         from gesturedata.report.render import write_html, write_markdown, write_tables
 
         document.tables = write_tables(document.to_dict(), tmp / "tables")
-        from gesturedata._json_round import round_for_json
+        from gesturedata.util.json_round import round_for_json
 
         # rates to 1e-9 Hz, times to 1 µs (as every JSON the CLI prints)
         doc = round_for_json(_jsonable(document.to_dict()))

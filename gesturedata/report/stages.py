@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata.evaluation.motion import SystemMotion
+from gesturedata.evaluation.motion_scores import SystemMotion
 from gesturedata.evaluation.split import Split
 from gesturedata.evaluation.systems import system_from_dataset
 from gesturedata.report.config import ReportConfig

@@ -9,7 +9,6 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata import layouts
-from gesturedata._threads import stage_threads
 from gesturedata.errors import RetargetError
 from gesturedata.retarget import _armstage, hands, head, shape
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
@@ -17,6 +16,7 @@ from gesturedata.retarget.head_depth import head_angles_lateral
 from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
 from gesturedata.robots import RobotModel, get_robot
 from gesturedata.types import F64, JointTrajectory, KeypointSequence
+from gesturedata.util.threads import stage_threads
 
 __all__ = [
     "DEFAULTS",

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata.robot_export._limits import LimitCounts, enforce, warn_counts
+from gesturedata.robot_export._limit_check import LimitCounts, enforce, warn_counts
 from gesturedata.robot_export._source import ExportSource, Piece, pieces
 
 __all__ = ["EXPORT_FORMAT", "ExportResult", "limited_pieces", "metadata"]

@@ -19,10 +19,10 @@ import json
 from pathlib import Path
 from typing import Any
 
-from gesturedata._files import atomic_file
 from gesturedata.errors import DatasetError
 from gesturedata.robot_export._meta import ExportResult, limited_pieces, metadata
 from gesturedata.robot_export._source import ExportSource, load_source
+from gesturedata.util.files import atomic_file
 
 __all__ = ["LEAD_S", "export_naoqi", "naoqi_script"]
 

@@ -31,13 +31,13 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import numpy.typing as npt
 
-from gesturedata._files import atomic_dir
 from gesturedata.errors import DatasetError
-from gesturedata.robot_export._limits import LimitCounts, enforce, warn_counts
+from gesturedata.robot_export._limit_check import LimitCounts, enforce, warn_counts
 from gesturedata.robot_export._meta import ExportResult, metadata
 from gesturedata.robot_export._source import ExportSource, Piece, load_source, pieces
 from gesturedata.robots import get_robot
 from gesturedata.types import F64
+from gesturedata.util.files import atomic_dir
 
 __all__ = ["EDITOR_NS", "auto_tangents", "export_qianim", "peak_speeds", "qianim_text"]
 

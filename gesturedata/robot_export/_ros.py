@@ -35,10 +35,10 @@ from mcap.writer import CompressionType, Writer
 from rosbags.rosbag1 import Writer as Bag1Writer
 from rosbags.typesys import Stores, get_typestore
 
-from gesturedata._files import atomic_file
 from gesturedata.robot_export._meta import ExportResult, limited_pieces, metadata
 from gesturedata.robot_export._source import ExportSource, Piece, load_source
 from gesturedata.types import F64
+from gesturedata.util.files import atomic_file
 
 __all__ = [
     "GAP_S",

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturedata._files import sha256_path
 from gesturedata.dataset.folder import Dataset, read_dataset
+from gesturedata.dataset.trajectory_io import read_trajectory
 from gesturedata.errors import DatasetError
 from gesturedata.robots import KNOWN_ROBOTS
-from gesturedata.trajectory_io import read_trajectory
 from gesturedata.types import F64, I32, JointTrajectory
+from gesturedata.util.files import sha256_path
 
 __all__ = ["PER", "ExportSource", "Piece", "SourceRecording", "load_source", "pieces"]
 

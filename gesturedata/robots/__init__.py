@@ -1,6 +1,6 @@
 """Robot models: kinematic tables, joint limits and forward kinematics of Pepper and NAO.
 
-The tables (:mod:`gesturedata.robots._tables`) are the project's own statement of the joint
+The tables (:mod:`gesturedata.robots._joint_tables`) are the project's own statement of the joint
 origins, axes, position limits, coupled limits and velocity limits; a test checks them against the
 public URDF files. :class:`RobotModel` clips joint trajectories to the limits, caps their speeds,
 and computes the positions (and orientations) of the shoulders, elbows, wrists, hands and head in
@@ -14,7 +14,7 @@ from __future__ import annotations
 from functools import cache
 
 from gesturedata.errors import RetargetError
-from gesturedata.robots import _tables
+from gesturedata.robots import _joint_tables
 from gesturedata.robots.model import UNIT_JOINTS, RobotModel
 
 __all__ = ["KNOWN_ROBOTS", "UNIT_JOINTS", "RobotModel", "get_robot"]
@@ -58,17 +58,17 @@ def get_robot(name: str) -> RobotModel:
     if key == "pepper":
         return RobotModel(
             "pepper",
-            _tables.PEPPER_JOINTS,
-            _tables.PEPPER_COUPLED,
-            _tables.points_table(_tables.PEPPER_HEAD_CAMERA),
+            _joint_tables.PEPPER_JOINTS,
+            _joint_tables.PEPPER_COUPLED,
+            _joint_tables.points_table(_joint_tables.PEPPER_HEAD_CAMERA),
             dict(_NEUTRAL),
         )
     if key == "nao":
         return RobotModel(
             "nao",
-            _tables.NAO_JOINTS,
+            _joint_tables.NAO_JOINTS,
             (),
-            _tables.points_table(_tables.NAO_HEAD_CAMERA),
+            _joint_tables.points_table(_joint_tables.NAO_HEAD_CAMERA),
             dict(_NEUTRAL),
         )
     raise RetargetError(

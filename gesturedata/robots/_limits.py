@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
-from gesturedata.robots._tables import CoupledLimit
+from gesturedata.robots._joint_tables import CoupledLimit
 from gesturedata.types import F64, BoolArr
 
 

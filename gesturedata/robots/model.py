@@ -10,7 +10,7 @@ import numpy.typing as npt
 
 from gesturedata.errors import RetargetError
 from gesturedata.robots import _fk, _limits
-from gesturedata.robots._tables import CoupledLimit, JointSpec
+from gesturedata.robots._joint_tables import CoupledLimit, JointSpec
 from gesturedata.types import F64, BoolArr
 
 __all__ = ["UNIT_JOINTS", "RobotModel"]
@@ -29,7 +29,7 @@ HAND_ACTUATORS = frozenset({"LHand", "RHand"})
 
 @dataclass(frozen=True, eq=False)
 class RobotModel:
-    """Kinematic model of one robot, built from a table in :mod:`gesturedata.robots._tables`.
+    """Kinematic model of one robot, built from a table in :mod:`gesturedata.robots._joint_tables`.
 
     Attributes
     ----------

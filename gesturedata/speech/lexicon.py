@@ -6,7 +6,7 @@ hands 0 closed … 1 open) at normalised times in [0, 1], optionally a cycle of 
 often as the stroke's length and the style's frequency allow (waving, circling, rolling), and the
 arms it uses (the head looks at them). Joints a pose does not name stay at :data:`REST`. The
 lexicon is this module's own design and shares no pose with the FGD reference library
-(:mod:`gesturedata.reference_library`), so that reference stays independent of the systems it
+(:mod:`gesturedata.ingest.animations.library`), so that reference stays independent of the systems it
 scores.
 
 References

@@ -21,9 +21,9 @@ from typing import Any
 
 import polars as pl
 
-from gesturedata._files import atomic_file
 from gesturedata.errors import StatsError
 from gesturedata.stimuli.page import CSV_HEADER
+from gesturedata.util.files import atomic_file
 
 __all__ = ["CollectResult", "collect_ratings", "read_manifest"]
 

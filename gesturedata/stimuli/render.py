@@ -24,13 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturedata._files import atomic_file
 from gesturedata.errors import ConfigError, OutputError
 from gesturedata.robots import get_robot
 from gesturedata.stimuli.raster import Rasterizer
 from gesturedata.stimuli.scene import body_frames, camera_for, static_body
 from gesturedata.stimuli.sources import SystemMotion
 from gesturedata.types import F64, U8
+from gesturedata.util.files import atomic_file
 
 __all__ = ["RenderOptions", "frame_times", "render_clip"]
 

@@ -4,8 +4,8 @@ A dataset (``gesturedata convert`` or ``gesturedata generate``) is read with
 :func:`gesturedata.dataset.read_dataset`; its recordings, in dataset order, are laid end to end
 into one timeline (each recording starts where the previous one ended, one frame period later).
 A trajectory parquet file (``gesturedata retarget``) is read with
-:func:`gesturedata.trajectory_io.read_trajectory`. Joints of the 14 unit joints the source lacks
-stay at the robot's neutral pose; other columns (legs, wheels) are ignored.
+:func:`gesturedata.dataset.trajectory_io.read_trajectory`. Joints of the 14 unit joints the source
+lacks stay at the robot's neutral pose; other columns (legs, wheels) are ignored.
 """
 
 from __future__ import annotations
@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturedata._files import sha256_path
 from gesturedata.errors import DatasetError
 from gesturedata.robots import KNOWN_ROBOTS, get_robot
 from gesturedata.robots.model import UNIT_JOINTS
 from gesturedata.types import F64, JointTrajectory
+from gesturedata.util.files import sha256_path
 
 __all__ = ["SystemMotion", "read_system"]
 
@@ -124,7 +124,7 @@ def read_system(name: str, path: str | Path) -> SystemMotion:
             offset = float(t[-1]) + 1.0 / ds.rate_hz
         digest = sha256_path(path / "frames.parquet")
     elif path.is_file() and path.suffix == ".parquet":
-        from gesturedata.trajectory_io import read_trajectory
+        from gesturedata.dataset.trajectory_io import read_trajectory
 
         traj = read_trajectory(path)
         robot = _check_robot(traj.robot, path, "the trajectory")

@@ -23,7 +23,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gesturedata._files import atomic_dir
 from gesturedata.errors import ConfigError
 from gesturedata.stimuli.page import page_config, study_page
 from gesturedata.stimuli.plan import StudyPlan, make_plan
@@ -31,6 +30,7 @@ from gesturedata.stimuli.questionnaire import DEFAULT_QUESTIONNAIRE, Questionnai
 from gesturedata.stimuli.render import RenderOptions, render_clip
 from gesturedata.stimuli.scene import CAMERA_ELEVATION_DEG, CAMERA_VFOV_DEG, FRAMING
 from gesturedata.stimuli.sources import SystemMotion, read_system
+from gesturedata.util.files import atomic_dir
 
 __all__ = ["MANIFEST_FORMAT", "StudyConfig", "StudyResult", "build_study"]
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from gesturedata.animations import read_animation, read_qianim
 from gesturedata.errors import IngestError
+from gesturedata.ingest.animations import read_animation, read_qianim
 
 HEADER = (
     '<?xml version="1.0" encoding="UTF-8"?>\n'

@@ -8,14 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gesturedata.animations import (
+from gesturedata.errors import IngestError
+from gesturedata.ingest.animations import (
     read_animation,
     read_choregraphe_py,
     read_qianim,
     read_reference_set,
     read_xar,
 )
-from gesturedata.errors import IngestError
 
 # written by hand from the documented Choregraphe behaviour format (xar_version 3)
 XAR = """<?xml version="1.0" encoding="UTF-8" ?>

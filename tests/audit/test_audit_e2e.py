@@ -78,8 +78,8 @@ def test_audit_of_a_dataset_every_recording_every_frame(demo_recordings, tmp_pat
 
 def test_audit_of_a_trajectory_file_has_the_robot_and_its_joints(tmp_path):
     """A `speak`/`retarget`/`keypose` parquet output opens in rerun: robot skeleton and joints."""
+    from gesturedata.dataset.trajectory_io import write_trajectory
     from gesturedata.speech import speak
-    from gesturedata.trajectory_io import write_trajectory
 
     traj = speak("Hello, it is a big pleasure to be here. Goodbye!").trajectory
     src = write_trajectory(traj, tmp_path / "s.parquet")

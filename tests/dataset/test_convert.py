@@ -15,14 +15,14 @@ import polars as pl
 import pytest
 from click.testing import CliRunner
 
-from gesturedata.animations import read_animation
 from gesturedata.cli import _group
 from gesturedata.dataset.conversion import convert
 from gesturedata.dataset.folder import read_dataset
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
-from gesturedata.reference_library import write_reference_library
-from gesturedata.trajectory import resample_trajectory
+from gesturedata.ingest.animations import read_animation
+from gesturedata.ingest.animations.library import write_reference_library
+from gesturedata.util.trajectory import resample_trajectory
 
 GESTUREDATA = Path(sys.executable).parent / "gesturedata"
 

@@ -8,11 +8,11 @@ import numpy as np
 import polars as pl
 import pytest
 
-from gesturedata._files import sha256_path
 from gesturedata.dataset import convert, read_dataset
 from gesturedata.dataset.lerobot import export_lerobot
 from gesturedata.dataset.units import cut_units
 from gesturedata.pipeline import recording_to_trajectory
+from gesturedata.util.files import sha256_path
 
 DEMO = ("speaker_a.mcap", "speaker_b.bag", "speaker_c_openpose", "robot_joint_states.mcap")
 

@@ -10,10 +10,10 @@ import polars as pl
 import pytest
 from _factories import JOINTS, make_keypoints, make_trajectory
 
-from gesturedata._files import sha256_path
 from gesturedata.dataset.folder import DatasetRecording, read_dataset, write_dataset
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError, GestureDataWarning
+from gesturedata.util.files import sha256_path
 
 PARAMS = {"robot": "pepper", "rate_hz": 15.0, "mirror": False, "fps": None, "method": "closed_form"}
 

@@ -1,7 +1,7 @@
 """`convert --force` replaces a dataset in a way that survives a kill at any instant.
 
 The kill is injected by a launcher written here (the hook lives in the test, not in the package):
-it wraps the swap step of :mod:`gesturedata._files` in the child process, then runs the CLI, and
+it wraps the swap step of :mod:`gesturedata.util.files` in the child process, then runs the CLI, and
 the wrapper ends the process with ``os._exit`` before or after a step. With the one atomic
 exchange (``renameat2(RENAME_EXCHANGE)``) the target holds the complete old or the complete new
 dataset after every kill; on a system without it (``renameat2`` hidden from the child) the two
@@ -18,12 +18,12 @@ from pathlib import Path
 
 import pytest
 
-from gesturedata import _files
-from gesturedata._files import recover_target
 from gesturedata.dataset.conversion import convert
 from gesturedata.dataset.folder import read_dataset
 from gesturedata.errors import DatasetError
-from gesturedata.reference_library import write_reference_library
+from gesturedata.ingest.animations.library import write_reference_library
+from gesturedata.util import files as _files
+from gesturedata.util.files import recover_target
 
 # several seconds each (child processes, real conversions): in the fuller target, which CI runs
 pytestmark = pytest.mark.slow
@@ -34,7 +34,7 @@ _LAUNCHER = """\
 import os
 import sys
 
-from gesturedata import _files
+from gesturedata.util import files as _files
 
 mode, when = sys.argv[1], sys.argv[2]
 if mode == "exchange":  # kill just before or just after the one atomic exchange

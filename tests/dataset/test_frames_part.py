@@ -20,8 +20,8 @@ import pytest
 from _factories import make_keypoints, make_trajectory
 from polars.testing import assert_frame_equal
 
+from gesturedata.dataset._parquet import DatasetRecording, frames_part, frames_table
 from gesturedata.dataset._stream import streaming_dataset
-from gesturedata.dataset._tables import DatasetRecording, frames_part, frames_table
 from gesturedata.dataset.folder import read_dataset, write_dataset
 
 

@@ -22,12 +22,12 @@ import polars as pl
 import pytest
 from _factories import make_keypoints, make_trajectory
 
-from gesturedata._files import atomic_dir, output_error
 from gesturedata.cli import main
 from gesturedata.dataset._stream import streaming_dataset
 from gesturedata.dataset.folder import DatasetRecording, read_dataset
 from gesturedata.errors import OutputError
-from gesturedata.reference_library import write_reference_library
+from gesturedata.ingest.animations.library import write_reference_library
+from gesturedata.util.files import atomic_dir, output_error
 
 # several seconds each (child processes, real conversions): in the fuller target, which CI runs
 pytestmark = pytest.mark.slow

@@ -10,8 +10,8 @@ import pytest
 from gesturedata.dataset.folder import DatasetRecording, read_dataset, write_dataset
 from gesturedata.errors import DatasetError
 from gesturedata.robots import UNIT_JOINTS
-from gesturedata.trajectory import resample_trajectory
 from gesturedata.types import DEFAULT_RATE_HZ, JointTrajectory
+from gesturedata.util.trajectory import resample_trajectory
 
 
 def _traj(rate: float, n: int = 60, jitter: float = 0.0) -> JointTrajectory:

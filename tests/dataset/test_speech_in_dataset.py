@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from gesturedata.dataset import read_dataset
-from gesturedata.dataset._tables import DatasetRecording
+from gesturedata.dataset._parquet import DatasetRecording
 from gesturedata.dataset.conversion import convert
 from gesturedata.dataset.folder import write_dataset
 from gesturedata.errors import DatasetError, GestureDataWarning

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gesturedata._files import sha256_path
 from gesturedata.cli import main
 from gesturedata.demo import (
     DEMO_FILES,
@@ -22,6 +21,7 @@ from gesturedata.demo import (
 from gesturedata.demo.camera import camera_info, project
 from gesturedata.errors import GestureDataError
 from gesturedata.layouts import bones, index
+from gesturedata.util.files import sha256_path
 
 LAYOUT = "BODY_25+HANDS"
 

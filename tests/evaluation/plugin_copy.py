@@ -64,7 +64,7 @@ def build_copy_plugin(site: Path) -> Path:
     with (pkg / "__init__.py").open("a") as fh:
         fh.write(
             "\n\ndef PosVel(*, rate_hz, unit_length, **params):\n"
-            "    from gesturedata.metrics._spaces import PosVelSpace\n"
+            "    from gesturedata.metrics.feature_spaces import PosVelSpace\n"
             "    return PosVelSpace(window=3 * unit_length, rate_hz=rate_hz, **params)\n"
         )
     return site

@@ -30,11 +30,11 @@ from gesturedata.evaluation import (
     system_from_dataset,
     write_part,
 )
-from gesturedata.evaluation.compare import holm
+from gesturedata.evaluation.pairwise import holm
 from gesturedata.evaluation.scoring import fd_of_features, frechet_batch
 from gesturedata.evaluation.split import check_split
 from gesturedata.generators.playback import play_units_smoothly
-from gesturedata.metrics._spaces import posterior_diagnostics
+from gesturedata.metrics.feature_spaces import posterior_diagnostics
 from gesturedata.report.config import ReportConfig
 from gesturedata.report.stages import SHUFFLED, control_rows, train_and_generate
 from gesturedata.robots import UNIT_JOINTS, get_robot

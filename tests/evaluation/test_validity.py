@@ -31,13 +31,13 @@ from gesturedata.evaluation import (
     split_dataset,
     write_units_dataset,
 )
-from gesturedata.evaluation.compare import (
+from gesturedata.evaluation.folds import t_interval
+from gesturedata.evaluation.pairwise import (
     holdout_units,
     memorisation,
     nearest_distances,
     pairwise_table,
 )
-from gesturedata.evaluation.folds import t_interval
 from gesturedata.evaluation.scoring import SpaceTask, run_space_task, time_blocks
 from gesturedata.report.config import ReportConfig
 from gesturedata.report.stages import SHUFFLED, control_rows

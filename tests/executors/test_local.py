@@ -19,7 +19,7 @@ from hooks import AlwaysCrash, CrashOnce, WrappedExecutor
 
 from gesturedata.dataset.folder import read_dataset
 from gesturedata.executors import WORKER_DIED, LocalExecutor, TaskFailedError
-from gesturedata.reference_library import write_reference_library
+from gesturedata.ingest.animations.library import write_reference_library
 
 HOOKS = Path(__file__).with_name("hooks.py")
 ROOT = Path(__file__).resolve().parents[2]

@@ -76,8 +76,8 @@ def _stats(path: Path) -> str:
 def run(kind: str, path: Path) -> str:
     """Read ``path`` the way the CLI's inspect and convert do for its kind; ``"ok"``, or what
     the CLI exit means for ``questionnaire``."""
-    from gesturedata.animations import read_animation
     from gesturedata.ingest import inspect, read
+    from gesturedata.ingest.animations import read_animation
 
     if kind in ("qianim", "xar"):
         read_animation(path)
@@ -147,9 +147,9 @@ def main() -> None:
     sys.stdout = io.TextIOWrapper(os.fdopen(1, "wb", buffering=0), write_through=True)
     sys.stderr = io.TextIOWrapper(os.fdopen(2, "wb", buffering=0), write_through=True)
     faulthandler.enable(sys.stderr)
-    import gesturedata.animations
     import gesturedata.cli
     import gesturedata.ingest
+    import gesturedata.ingest.animations
     import gesturedata.metrics.stats  # noqa: F401
     from gesturedata.errors import GestureDataError
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 from pathlib import Path
@@ -9,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gesturedata._files import sha256_path
 from gesturedata.cli import main
 from gesturedata.dataset import read_dataset
 from gesturedata.generators.playback import play_units_smoothly
 from gesturedata.robots import get_robot
+from gesturedata.util.files import sha256_path
 
 
 def _run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -32,12 +33,18 @@ def test_generators_table_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     lines = out.splitlines()
     assert lines[0].split() == ["name", "package", "version", "status"]
     gan = next(line for line in lines if line.startswith("gan "))
-    assert "gesturedata" in gan and gan.rstrip().endswith("available")
+    # the gan extra is optional: available exactly when torch can be imported here
+    has_torch = importlib.util.find_spec("torch") is not None
+    assert "gesturedata" in gan
+    if has_torch:
+        assert gan.rstrip().endswith(" available")
+    else:
+        assert "unavailable: needs torch" in gan and "gesturedata[gan]" in gan
     code, out, _ = _run(["generators", "--json"], capsys)
     assert code == 0
     doc = json.loads(out)
     names = {g["name"]: g for g in doc["generators"]}
-    assert names["gmm"]["available"] and names["gan"]["available"]
+    assert names["gmm"]["available"] and names["gan"]["available"] is has_torch
     assert set(names["gan"]) == {
         "name", "target", "package", "version", "available", "missing", "install_hint", "error"
     }  # fmt: skip

@@ -32,14 +32,6 @@ from bounded_builders import (
 )
 from ingest_builders import OP, make_people, openpose_msgs, serialize, write_bag2
 
-from gesturedata._reader_limits import (
-    MAX_BAG_CONNECTIONS,
-    MAX_CHUNK_BYTES,
-    MAX_CHUNK_OTHER_RECORDS,
-    MAX_JSON_MESSAGE_BYTES,
-    MAX_PEOPLE_PER_MESSAGE,
-    MAX_POINTS_PER_PERSON,
-)
 from gesturedata.errors import IngestError
 from gesturedata.ingest import inspect, read
 from gesturedata.ingest._bags import BagSource
@@ -47,6 +39,14 @@ from gesturedata.ingest._jsonkp import (
     JsonKeypointLimitError,
     decode_keypoints_json,
     refusal,
+)
+from gesturedata.ingest._reader_limits import (
+    MAX_BAG_CONNECTIONS,
+    MAX_CHUNK_BYTES,
+    MAX_CHUNK_OTHER_RECORDS,
+    MAX_JSON_MESSAGE_BYTES,
+    MAX_PEOPLE_PER_MESSAGE,
+    MAX_POINTS_PER_PERSON,
 )
 
 # several seconds each (child processes, real conversions): in the fuller target, which CI runs

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gesturedata.dataset.trajectory_bvh import write_bvh
 from gesturedata.ingest._bvh_fk import forward_kinematics
 from gesturedata.ingest._bvh_parse import parse_bvh
 from gesturedata.robots import get_robot
-from gesturedata.trajectory_bvh import write_bvh
 from gesturedata.types import JointTrajectory
 
 

@@ -25,7 +25,7 @@ FILES = sorted(p for p in HERE.iterdir() if "statistics" not in p.name) if HERE.
 
 
 def _replay(path: Path) -> None:
-    from gesturedata.animations import read_animation
+    from gesturedata.ingest.animations import read_animation
 
     if path.suffix in (".qianim", ".xar"):
         read_animation(path)
@@ -43,7 +43,7 @@ def test_regression_input_is_an_ingest_error(path: Path) -> None:
         "import resource, sys\n"
         "from pathlib import Path\n"
         "sys.path.insert(0, sys.argv[2])\n"
-        "import gesturedata.ingest, gesturedata.animations\n"
+        "import gesturedata.ingest, gesturedata.ingest.animations\n"
         "resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
         "from test_regressions import _replay\n"
         "from gesturedata.errors import IngestError\n"

@@ -138,7 +138,7 @@ def test_generator_through_train_and_generate(tmp_path: Path) -> None:
 
 @pytest.mark.slow  # several seconds: the fuller target (make test-slow, CI)
 def test_cli_on_dataset_and_trajectory(tmp_path: Path) -> None:
-    from gesturedata.trajectory_io import read_trajectory, write_trajectory
+    from gesturedata.dataset.trajectory_io import read_trajectory, write_trajectory
 
     ds = _dataset(tmp_path)
     res = _cli("keypose", str(ds), "-o", str(tmp_path / "kp"), "--json")

@@ -215,7 +215,7 @@ def test_stage_threads_is_one_in_a_pool_worker() -> None:
     import concurrent.futures as cf
     import multiprocessing
 
-    from gesturedata._threads import stage_threads
+    from gesturedata.util.threads import stage_threads
 
     assert stage_threads() >= 1
     ctx = multiprocessing.get_context("fork")
@@ -228,7 +228,7 @@ def test_map_in_threads_runs_tasks_at_once_and_keeps_their_order() -> None:
     or one task: no thread at all. Results come back in task order."""
     import threading
 
-    from gesturedata._threads import map_in_threads
+    from gesturedata.util.threads import map_in_threads
 
     barrier = threading.Barrier(2, timeout=10)
 

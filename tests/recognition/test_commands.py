@@ -13,8 +13,8 @@ from click.testing import CliRunner
 from gesturedata.cli import _group as main
 from gesturedata.errors import ModelError, RecognitionError
 from gesturedata.recognition.data import Recordings, match_segments, read_labels
-from gesturedata.recognition.evaluate import evaluate, fit, predict
 from gesturedata.recognition.model import load_model
+from gesturedata.recognition.workflow import evaluate, fit, predict
 
 pytestmark = pytest.mark.filterwarnings("ignore::gesturedata.errors.GestureDataWarning")
 
@@ -155,8 +155,8 @@ def test_bad_input(commands: Path, tmp_path: Path, recs: Recordings) -> None:
 
 
 def test_retarget_pantilt_cli_and_difference_to_closed_form(commands: Path, tmp_path: Path) -> None:
+    from gesturedata.dataset.trajectory_io import read_trajectory
     from gesturedata.recognition import ARM_JOINTS
-    from gesturedata.trajectory_io import read_trajectory
 
     rec = commands.parent / "user_1_body_world.csv"
     runner = CliRunner()

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 
 from gesturedata.cli import _group as main
 from gesturedata.recognition.data import Recordings, read_labels
-from gesturedata.recognition.evaluate import fit, predict
+from gesturedata.recognition.workflow import fit, predict
 
 # several seconds each (child processes, real conversions): in the fuller target, which CI runs
 pytestmark = [

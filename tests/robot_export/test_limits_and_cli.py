@@ -14,12 +14,12 @@ import pytest
 from _data import JOINTS, in_limits_trajectory
 
 from gesturedata import ingest
-from gesturedata.animations import read_qianim
 from gesturedata.cli import main
 from gesturedata.dataset.folder import DatasetRecording, write_dataset
+from gesturedata.dataset.trajectory_io import write_trajectory
 from gesturedata.errors import DatasetError, GestureDataWarning
+from gesturedata.ingest.animations import read_qianim
 from gesturedata.robot_export import export_naoqi, export_qianim, export_ros2
-from gesturedata.trajectory_io import write_trajectory
 
 # Pepper's documented limits (Aldebaran, "Pepper - Joints"; URDF): LShoulderRoll upper 1.56207
 # rad (89.5°), HeadYaw maximum speed 7.33998 rad/s; NAO's LShoulderRoll upper 1.32645 rad (76°)
@@ -216,8 +216,8 @@ def test_a_nao_dataset_gets_nao_limits(tmp_path):
 def test_played_curves_keep_the_speed_limit_between_keys(beyond, tmp_path):
     """The reader's own Bézier sampler, 100 samples a frame: between the keys too, no joint
     passes its maximum speed (HeadYaw ramps at its limit after the 1.5 rad step)."""
-    from gesturedata.animations._curves import sample_curve
-    from gesturedata.animations.qianim import curves_of, parse_xml
+    from gesturedata.ingest.animations._curves import sample_curve
+    from gesturedata.ingest.animations.qianim import curves_of, parse_xml
 
     path, _ = beyond
     with pytest.warns(GestureDataWarning):

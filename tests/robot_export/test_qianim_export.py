@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from _data import JOINTS
 
-from gesturedata.animations import read_qianim
 from gesturedata.dataset.folder import read_dataset
+from gesturedata.ingest.animations import read_qianim
 from gesturedata.robot_export import auto_tangents, export_qianim
 from gesturedata.types import JointTrajectory
 

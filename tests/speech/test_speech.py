@@ -234,7 +234,7 @@ def test_grammars_seed_examples() -> None:
 
 def test_speak_cli_waves_on_goodbye_and_holds_hands_apart_on_big(tmp_path: Path) -> None:
     """The issue's done-when command, with the defaults (expressivity 0.5, most likely types)."""
-    from gesturedata.trajectory_io import read_trajectory
+    from gesturedata.dataset.trajectory_io import read_trajectory
 
     out = tmp_path / "s.parquet"
     res = _cli("speak", DONE_TEXT, "-o", str(out), "--json")

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from gesturedata.dataset import DatasetRecording, write_dataset
+from gesturedata.dataset.trajectory_io import write_trajectory
 from gesturedata.robots import UNIT_JOINTS, get_robot
-from gesturedata.trajectory_io import write_trajectory
 from gesturedata.types import JointTrajectory
 
 RATE_HZ = 25.0

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from stimuli_helpers import write_system_dataset, write_system_trajectory
 
+from gesturedata.dataset.trajectory_io import write_trajectory
 from gesturedata.errors import DatasetError
 from gesturedata.robots import UNIT_JOINTS, get_robot
 from gesturedata.stimuli import RenderOptions, read_system, render_clip
-from gesturedata.trajectory_io import write_trajectory
 from gesturedata.types import JointTrajectory
 
 SMALL = RenderOptions(width_px=160, height_px=120, fps=15.0, web=False)

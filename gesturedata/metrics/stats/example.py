@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
-from gesturedata._files import atomic_file
+from gesturedata.util.files import atomic_file
 
 __all__ = ["EXAMPLE_ITEMS", "EXAMPLE_SYSTEMS", "write_example_questionnaire"]
 

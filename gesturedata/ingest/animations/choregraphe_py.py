@@ -14,8 +14,8 @@ other than the three lists (``import``, ``ALProxy`` calls, anything else) are ig
 A Bézier triple is ``[value, left_handle, right_handle]`` with handles ``[interpolation, d_time,
 d_value]`` relative to the key (seconds, radians), as NAOqi's ``angleInterpolationBezier`` takes
 them. Plain values get Choregraphe's automatic tangents (see
-:mod:`gesturedata.animations._curves`). The file has no frame rate, so the caller gives the rate
-the curves are sampled at.
+:mod:`gesturedata.ingest.animations._curves`). The file has no frame rate, so the caller gives the
+rate the curves are sampled at.
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._reader_boundary import reader_boundary
-from gesturedata.animations._curves import Curve, trajectory_from_curves
 from gesturedata.errors import IngestError
+from gesturedata.ingest._reader_boundary import reader_boundary
+from gesturedata.ingest.animations._curves import Curve, trajectory_from_curves
 from gesturedata.types import JointTrajectory
 
 __all__ = ["read_choregraphe_py"]

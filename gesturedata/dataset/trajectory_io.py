@@ -17,13 +17,13 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from gesturedata._files import atomic_file
 from gesturedata.errors import DatasetError
 from gesturedata.types import JointTrajectory, Provenance
+from gesturedata.util.files import atomic_file
 
 __all__ = ["TRAJECTORY_FORMAT", "read_trajectory", "trajectory_frame", "write_trajectory"]
 
-TRAJECTORY_FORMAT = {"name": "gesturedata.trajectory", "version": 1}
+TRAJECTORY_FORMAT = {"name": "gesturedata.util.trajectory", "version": 1}
 _META_KEY = "gesturedata"
 
 

@@ -24,10 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gesturedata._files import sha256_path
-from gesturedata._reader_limits import MAX_KEYFRAME
 from gesturedata.errors import IngestError
+from gesturedata.ingest._reader_limits import MAX_KEYFRAME
 from gesturedata.types import F64, JointTrajectory, Provenance
+from gesturedata.util.files import sha256_path
 
 __all__ = ["Curve", "auto_tangent", "fill_tangents", "sample_curve", "trajectory_from_curves"]
 

@@ -79,7 +79,7 @@ rosbags parses each one's message definition (0.1-0.3 ms apiece, so the limit co
 MAX_KEYFRAME = 20_000_000
 """Most samples (frames x curves) of a robot animation's grid (160 MB of float64); the frames
 are also at most ``max(100000, 100 x file bytes)`` (see
-:func:`gesturedata.animations._curves.trajectory_from_curves`)."""
+:func:`gesturedata.ingest.animations._curves.trajectory_from_curves`)."""
 
 
 def os_error_text(path: Path, err: OSError) -> str:

@@ -22,10 +22,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gesturedata._reader_boundary import reader_boundary
-from gesturedata.animations._curves import trajectory_from_curves
-from gesturedata.animations.qianim import attr, curves_of, local, parse_xml
 from gesturedata.errors import IngestError
+from gesturedata.ingest._reader_boundary import reader_boundary
+from gesturedata.ingest.animations._curves import trajectory_from_curves
+from gesturedata.ingest.animations.qianim import attr, curves_of, local, parse_xml
 from gesturedata.types import JointTrajectory
 
 __all__ = ["read_xar"]

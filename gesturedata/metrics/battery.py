@@ -94,7 +94,8 @@ def _check_battery_input(traj: JointTrajectory, bounds: list[tuple[int, int]]) -
     if dt <= 0 or np.max(np.abs(steps - dt)) > 0.01 * dt:
         raise MetricsError(
             f"{where}: frames are not evenly spaced within segments (steps {steps.min():.4g} to "
-            f"{steps.max():.4g} s); resample first (gesturedata.trajectory.resample_trajectory)",
+            f"{steps.max():.4g} s); resample first "
+            "(gesturedata.util.trajectory.resample_trajectory)",
             path=traj.provenance.file or None,
             field="times",
         )

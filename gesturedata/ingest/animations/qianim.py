@@ -10,7 +10,7 @@ Layout::
         ...
 
 Each curve is sampled once per frame at its ``fps`` (all curves of a file must share it) with the
-Bézier rules of :mod:`gesturedata.animations._curves`. Units: ``degree`` → radians,
+Bézier rules of :mod:`gesturedata.ingest.animations._curves`. Units: ``degree`` → radians,
 ``dimensionless`` (hands, 0 … 1) and ``radian`` as they are. Muted curves (``mute="true"``) are
 not played and so not read. Joints without a curve are absent from the trajectory.
 """
@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gesturedata._reader_boundary import reader_boundary
-from gesturedata.animations._curves import Curve, trajectory_from_curves
 from gesturedata.errors import IngestError
+from gesturedata.ingest._reader_boundary import reader_boundary
+from gesturedata.ingest.animations._curves import Curve, trajectory_from_curves
 from gesturedata.types import JointTrajectory
 
 __all__ = ["parse_curve", "read_qianim"]
@@ -154,7 +154,7 @@ def parse_xml(path: Path) -> ET.Element:
     """
     from xml.parsers import expat
 
-    from gesturedata._reader_limits import check_regular
+    from gesturedata.ingest._reader_limits import check_regular
 
     check_regular(path, "robot animation")
     try:

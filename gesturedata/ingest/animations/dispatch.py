@@ -5,13 +5,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from gesturedata._reader_boundary import reader_boundary
-from gesturedata.animations.choregraphe_py import read_choregraphe_py
-from gesturedata.animations.qianim import read_qianim
-from gesturedata.animations.xar import read_xar
 from gesturedata.errors import GestureDataError, IngestError
-from gesturedata.trajectory import resample_trajectory
+from gesturedata.ingest._reader_boundary import reader_boundary
+from gesturedata.ingest.animations.choregraphe_py import read_choregraphe_py
+from gesturedata.ingest.animations.qianim import read_qianim
+from gesturedata.ingest.animations.xar import read_xar
 from gesturedata.types import JointTrajectory
+from gesturedata.util.trajectory import resample_trajectory
 
 __all__ = ["ANIMATION_SUFFIXES", "animation_files", "read_animation", "read_reference_set"]
 
@@ -40,7 +40,7 @@ def read_animation(
     -------
     JointTrajectory
         Radians (hands 0 … 1) of the joints the file animates; others are absent (the caller
-        fills them, e.g. with :func:`gesturedata.trajectory.select_joints`).
+        fills them, e.g. with :func:`gesturedata.util.trajectory.select_joints`).
     """
     p = Path(path)
     if not p.is_file():
@@ -112,7 +112,7 @@ def read_reference_set(
     -------
     list of JointTrajectory
         One per file, in order, sampled at the file's rate and resampled linearly with
-        :func:`gesturedata.trajectory.resample_trajectory` (provenance records both).
+        :func:`gesturedata.util.trajectory.resample_trajectory` (provenance records both).
     """
     if not (isinstance(rate_hz, (int, float)) and rate_hz > 0):
         raise IngestError(

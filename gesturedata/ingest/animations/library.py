@@ -20,7 +20,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from gesturedata._files import atomic_dir
+from gesturedata.util.files import atomic_dir
 
 __all__ = ["GESTURES", "REST_POSE_DEG", "write_reference_library"]
 

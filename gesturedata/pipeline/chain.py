@@ -16,13 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata._files import sha256_path
 from gesturedata.errors import DroppedFramesWarning, GestureDataError, RetargetError
 from gesturedata.ingest import read
 from gesturedata.normalize import DEFAULT_CONFIDENCE, normalize
 from gesturedata.retarget import retarget
 from gesturedata.robots import KNOWN_ROBOTS, get_robot
-from gesturedata.trajectory import resample_trajectory
 from gesturedata.types import (
     DEFAULT_RATE_HZ,
     JointTrajectory,
@@ -30,6 +28,8 @@ from gesturedata.types import (
     PeopleSequence,
     Recording,
 )
+from gesturedata.util.files import sha256_path
+from gesturedata.util.trajectory import resample_trajectory
 
 __all__ = ["PipelineResult", "recording_to_trajectory", "shape_error_of", "summarize"]
 

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gesturedata.metrics._battery import EFFECTORS
+from gesturedata.metrics.battery import EFFECTORS
 from gesturedata.types import JointTrajectory
 
 __all__ = ["SystemMotion", "jerk_split", "run_motion_task", "unit_grid"]
@@ -119,7 +119,7 @@ def run_motion_task(system: SystemMotion) -> dict[str, Any]:
     """Table 1 of one system: :func:`~gesturedata.metrics.motion_battery` of its motion, plus
     :func:`jerk_split` per effector (``effectors.EFF.jerk_within`` …). Pure: depends only on
     ``system``."""
-    from gesturedata.metrics._battery import motion_battery
+    from gesturedata.metrics.battery import motion_battery
     from gesturedata.robots import get_robot
 
     traj, owner = _concat(system.trajectories, system.unit_of_frame)

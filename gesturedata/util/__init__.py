@@ -1,0 +1,13 @@
+"""Helpers every stage shares, below the stages: atomic files and hashes (:mod:`.files`), thread
+limits for array work (:mod:`.threads`), rounding for JSON output (:mod:`.json_round`) and the
+operations on the core :class:`~gesturedata.types.JointTrajectory` that several stages apply
+(:mod:`.trajectory`: ``resample_trajectory``, ``select_joints``).
+
+Layer 1 of the package map (docs/architecture.md): imports only ``errors``, ``types`` and
+``layouts``. Import the modules themselves (``from gesturedata.util.files import atomic_file``);
+this ``__init__`` loads nothing.
+"""
+
+from __future__ import annotations
+
+__all__: list[str] = []

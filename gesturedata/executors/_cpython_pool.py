@@ -15,9 +15,10 @@ The local executor needs two things the public API of a process pool does not gi
 Run on CPython 3.11 (the executor tests); for 3.12 and 3.13 only read, in published copies of
 ``concurrent/futures/process.py``, which create both attributes the same way
 (``self._processes = {}``, ``self._result_queue = mp_context.SimpleQueue()``; ``SimpleQueue``
-keeps its write end as ``_writer``). :data:`CHECKED_VERSIONS` names that range; ``tests/executors/test_cpython_pool.py`` checks the attributes on the running interpreter
-and fails on one outside the range, so that an interpreter change shows in that one test rather
-than as a hang in a kill sweep. Every accessor here degrades to "nothing" (no processes, no pipe)
+keeps its write end as ``_writer``). :data:`CHECKED_VERSIONS` names that range;
+``tests/executors/test_cpython_pool.py`` checks the attributes on the running interpreter and
+fails on one outside the range, so that an interpreter change shows in that one test rather than
+as a hang in a kill sweep. Every accessor here degrades to "nothing" (no processes, no pipe)
 when an attribute is missing, as after ``shutdown``, where the pool sets both to ``None``.
 """
 

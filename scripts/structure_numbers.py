@@ -1,0 +1,147 @@
+"""Print the structure numbers of issue 30: untyped dicts and long functions in the orchestration
+packages, wide public functions, the modules at the top, upward edges and cross-package private
+imports.
+
+Run from the repository root: ``python scripts/structure_numbers.py``. It reads the sources with
+:mod:`ast` (nothing is imported from ``gesturedata``); the layers come from
+``tests/structure/layering.py``, where the layering test keeps them.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "gesturedata"
+ORCHESTRATION = ("evaluation", "report", "cli")
+LONG_LINES = 80
+WIDE_PARAMS = 8
+
+sys.path.insert(0, str(ROOT / "tests" / "structure"))
+import layering  # noqa: E402
+from import_graph import import_edges  # noqa: E402
+
+_Func = ast.FunctionDef | ast.AsyncFunctionDef
+
+
+def count_dict_any(tree: ast.AST) -> int:
+    """``dict[str, Any]`` occurrences in annotations (parameters, returns, annotated names)."""
+    annotations: list[ast.expr] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.arg) and node.annotation is not None:
+            annotations.append(node.annotation)
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.returns is not None:
+            annotations.append(node.returns)
+        elif isinstance(node, ast.AnnAssign):
+            annotations.append(node.annotation)
+    return sum(ast.unparse(a).replace("'", "").count("dict[str, Any]") for a in annotations)
+
+
+def _functions(tree: ast.AST, prefix: str = "") -> Iterator[tuple[str, _Func]]:
+    """Every function with its qualified name (``Class.method``, ``outer.inner``)."""
+    for node in ast.iter_child_nodes(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield prefix + node.name, node
+            yield from _functions(node, prefix + node.name + ".")
+        elif isinstance(node, ast.ClassDef):
+            yield from _functions(node, prefix + node.name + ".")
+        else:
+            yield from _functions(node, prefix)
+
+
+def long_functions(tree: ast.AST, limit: int = LONG_LINES) -> list[tuple[str, int]]:
+    """Functions longer than ``limit`` lines (``def`` line to last line), as (name, lines)."""
+    out = []
+    for name, fn in _functions(tree):
+        lines = (fn.end_lineno or fn.lineno) - fn.lineno + 1
+        if lines > limit:
+            out.append((name, lines))
+    return out
+
+
+def wide_public_functions(tree: ast.AST, limit: int = WIDE_PARAMS) -> list[tuple[str, int]]:
+    """Public module-level functions and public methods of public classes with more than ``limit``
+    named parameters (``self``/``cls`` not counted), as (name, parameters)."""
+    out = []
+    for name, fn in _functions(tree):
+        parts = name.split(".")
+        if any(p.startswith("_") for p in parts) or len(parts) > 2:
+            continue
+        a = fn.args
+        named = [x.arg for x in (*a.posonlyargs, *a.args, *a.kwonlyargs)]
+        if len(parts) == 2 and named[:1] in (["self"], ["cls"]):
+            named = named[1:]
+        if len(named) > limit:
+            out.append((name, len(named)))
+    return out
+
+
+def _module(path: Path) -> str:
+    return ".".join(path.relative_to(ROOT).with_suffix("").parts)
+
+
+def _is_public(path: Path) -> bool:
+    parts = path.relative_to(PACKAGE).with_suffix("").parts
+    return not any(p.startswith("_") and p != "__init__" for p in parts)
+
+
+def main() -> int:
+    trees = {p: ast.parse(p.read_text(encoding="utf-8")) for p in sorted(PACKAGE.rglob("*.py"))}
+
+    print(f"dict[str, Any] annotations ({', '.join(ORCHESTRATION)}):")
+    total = 0
+    for pkg in ORCHESTRATION:
+        n = sum(count_dict_any(t) for p, t in trees.items() if p.is_relative_to(PACKAGE / pkg))
+        total += n
+        print(f"  {pkg}: {n}")
+    print(f"  total: {total}")
+    print(f"  (whole package: {sum(count_dict_any(t) for t in trees.values())})")
+
+    print(f"functions over {LONG_LINES} lines ({', '.join(ORCHESTRATION)}):")
+    long = [
+        (f"{_module(p)}.{name}", n)
+        for p, t in trees.items()
+        if any(p.is_relative_to(PACKAGE / pkg) for pkg in ORCHESTRATION)
+        for name, n in long_functions(t)
+    ]
+    for name, n in sorted(long, key=lambda x: -x[1]):
+        print(f"  {name}: {n} lines")
+    print(f"  count: {len(long)}")
+
+    print(f"public functions with more than {WIDE_PARAMS} parameters:")
+    wide = [
+        (f"{_module(p)}.{name}", n)
+        for p, t in trees.items()
+        if _is_public(p)
+        for name, n in wide_public_functions(t)
+    ]
+    for name, n in sorted(wide, key=lambda x: -x[1]):
+        print(f"  {name}: {n} parameters")
+    print(f"  count: {len(wide)}")
+
+    top = layering.top_level_modules(ROOT)
+    compat = sorted(set(top) & layering.COMPAT_MODULES)
+    real = [m for m in top if m not in layering.COMPAT_MODULES]
+    print(f"top-level modules: {len(real)} ({', '.join(real)})")
+    print(f"  compatibility re-exports at the top: {len(compat)} ({', '.join(compat)})")
+
+    graph = import_edges(ROOT, function_level=True)
+    upward = layering.upward_edges(graph, layering.LAYERS)
+    private = layering.private_imports(graph)
+    collisions = layering.name_collisions(ROOT, graph)
+    for title, rows, sep in (
+        ("upward edges (0 expected)", upward, "->"),
+        ("cross-package private imports (0 expected)", private, "->"),
+        ("module names shared by packages that import each other", collisions, "~"),
+    ):
+        print(f"{title}: {len(rows)}")
+        for a, b in rows:
+            print(f"  {a} {sep} {b}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -4,7 +4,7 @@ The converting process (the *driver*) describes each input once (:func:`input_sp
 given, the absolute path (relative paths are resolved here, on the driver, before any task is
 sent: a worker runs in another directory), and the files its reader opens with their sizes — the
 file, the other files of a MediaPipe trial and the sidecars named after it (speech, a BVH mapping),
-or every file of a folder (rosbag2, OpenPose JSON).
+or every file of a folder (rosbag2, OpenPose JSON), and a file its options name (BVH ``--mapping``).
 
 Where the task runs, :func:`convert_input_task` opens the input at the driver's absolute path when
 that node sees every one of those files with the driver's sizes. Otherwise the input's bytes
@@ -24,6 +24,7 @@ dataset of the recordings that happened to land on the other nodes.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tempfile
 import warnings
@@ -120,13 +121,17 @@ def _members(p: Path) -> list[Path]:
     return sorted(out)
 
 
-def input_spec(path: Path) -> InputSpec:
+def input_spec(path: Path, extra: Sequence[Path] = ()) -> InputSpec:
     """Describe ``path`` (relative to this process's working directory) for a task.
 
     Parameters
     ----------
     path
         An input as :func:`~gesturedata.dataset._inputs.expand_inputs` gives it.
+    extra
+        Further files its task reads, wherever they are (a BVH ``--mapping`` file): checked on
+        every node and shipped with the input like its own files; the task's arguments that
+        name one are pointed at the copy (:func:`convert_input_task`).
 
     Returns
     -------
@@ -135,7 +140,9 @@ def input_spec(path: Path) -> InputSpec:
     """
     absolute = Path(os.path.abspath(path))
     members = []
-    for f in _members(absolute):
+    files = _members(absolute)
+    files += sorted({Path(os.path.abspath(f)) for f in extra} - set(files))
+    for f in files:
         try:
             members.append((str(f), f.stat().st_size))
         except OSError:
@@ -270,8 +277,26 @@ def convert_input_task(task: InputTask) -> Any:
         return _renamed(task.work, (spec.path, *task.args), spec.path, spec.given)
     with tempfile.TemporaryDirectory(prefix="gesturedata-input-") as tmp:
         local = _materialise(Path(tmp), spec, task.blobs)
-        value = _renamed(task.work, (local, *task.args), local, spec.given)
+        moved = {f: str(_mirror(Path(tmp), f)) for f, _ in spec.members if f != spec.path}
+        args = _relocated(task.args, moved)
+        value = _renamed(task.work, (local, *args), local, spec.given, tmp)
         return _unmirrored(value, tmp)
+
+
+def _relocated(obj: Any, moved: dict[str, str]) -> Any:
+    """``obj`` with each string that names a shipped file (``moved``: driver path -> copy)
+    replaced by the copy's path, in tuples, lists, dicts and dataclasses (the task's options:
+    a BVH ``mapping`` file); anything else kept as it is."""
+    if isinstance(obj, str):
+        return moved.get(obj, obj)
+    if isinstance(obj, tuple | list):
+        return type(obj)(_relocated(v, moved) for v in obj)
+    if isinstance(obj, dict):
+        return {k: _relocated(v, moved) for k, v in obj.items()}
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        fields = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj) if f.init}
+        return dataclasses.replace(obj, **{k: _relocated(v, moved) for k, v in fields.items()})
+    return obj
 
 
 def _mirror(root: Path, path: str) -> Path:
@@ -298,11 +323,16 @@ def _materialise(root: Path, spec: InputSpec, blobs: tuple[tuple[Blob, ...], ...
     return str(_mirror(root, spec.path))
 
 
-def _renamed(work: Callable[[Any], Any], args: tuple[Any, ...], local: str, given: str) -> Any:
+def _renamed(
+    work: Callable[[Any], Any], args: tuple[Any, ...], local: str, given: str, root: str = ""
+) -> Any:
     """``work(args)``, with ``local`` (and its folder) written as ``given`` (and its folder) in
-    the warnings and the error it raises: what a local run of ``given`` would say."""
+    the warnings and the error it raises: what a local run of ``given`` would say; the other
+    copies under ``root`` (a mapping file) as the driver's absolute paths."""
     local_dir, given_dir = os.path.dirname(local), os.path.dirname(given)
     pairs = [(local, given), (local_dir + os.sep, given_dir + os.sep if given_dir else "")]
+    if root:
+        pairs.append((root + os.sep, os.sep))
 
     def rename(text: str) -> str:
         for old, new in pairs:

@@ -19,6 +19,7 @@ appears atomically, and never replaces one that another process wrote meanwhile 
 
 from __future__ import annotations
 
+import os
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -370,7 +371,7 @@ def convert(
         fps,
         mirror,
         moving_only,
-        tuple(sorted((read_options or {}).items())),
+        tuple(sorted(_resolved(read_options or {}).items())),
         tuple(sorted((retarget_params or {}).items())),
         speech=given_speech(speech, files),
     )
@@ -392,7 +393,10 @@ def convert(
         **({"retarget": dict(sorted(retarget_params.items()))} if retarget_params else {}),
         "inputs": [str(f) for f in files],
     }
-    specs = [input_spec(f) for f in files]  # relative paths resolved here, on the driver
+    # relative paths resolved here, on the driver; a BVH mapping file goes where its input goes
+    mapping = _mapping(opts)
+    extra = [Path(mapping)] if mapping is not None else []
+    specs = [input_spec(f, extra if f.suffix.lower() == ".bvh" else []) for f in files]
     ship = plan_shipping(ex, specs, ship_inputs)
     args = [
         (opts, names[i], speakers[i] if speakers is not None else names[i])
@@ -489,6 +493,20 @@ def convert(
         tracebacks=tuple(tracebacks),
         write_s=write_s,
     )
+
+
+def _resolved(read_options: dict[str, Any]) -> dict[str, Any]:
+    """``read_options`` with a BVH ``mapping`` file made absolute (a task may run elsewhere)."""
+    mapping = read_options.get("mapping")
+    if mapping is None:
+        return read_options
+    return {**read_options, "mapping": os.path.abspath(mapping)}
+
+
+def _mapping(opts: ConvertOptions) -> str | None:
+    """The BVH mapping file the tasks read, if one was given."""
+    value = dict(opts.read_options).get("mapping")
+    return None if value is None else str(value)
 
 
 def _check_rates(rate_hz: Any, fps: Any) -> None:

@@ -208,6 +208,50 @@ def test_asked_to_skip_the_unreachable_inputs_are_failures_and_the_rest_publishe
     assert shared == ["shared/speaker_a.mcap", "shared/speaker_c_openpose"]
 
 
+_MIRROR_RIG = """units = "cm"
+[joints]
+Head = "Head"
+Neck = "Neck"
+LShoulder = "RightShoulder"
+LElbow = "RightElbow"
+LWrist = "RightWrist"
+RShoulder = "LeftShoulder"
+RElbow = "LeftElbow"
+RWrist = "LeftWrist"
+LHip = "RightHip"
+RHip = "LeftHip"
+LKnee = "RightKnee"
+RKnee = "LeftKnee"
+LAnkle = "RightAnkle"
+RAnkle = "LeftAnkle"
+"""
+
+
+def test_a_bvh_mapping_file_the_node_cannot_see_travels_with_the_bvh(cluster, shared_data):
+    """--mapping names a file under hidden/ (relative to the working directory): the node gets
+    its bytes with the BVH's and reads the copy, so the dataset equals a local run's (which the
+    mapping changes: it swaps the sides); not shipped, the run fails naming the mapping."""
+    bvh = cluster.inputs / "shared" / "mocap.bvh"
+    shutil.copyfile(shared_data / "bvh" / "test_mocapbank.bvh", bvh)
+    (cluster.inputs / "hidden" / "rigs").mkdir()
+    (cluster.inputs / "hidden" / "rigs" / "mirror.toml").write_text(_MIRROR_RIG)
+    args = ["shared/mocap.bvh", "--mapping", "hidden/rigs/mirror.toml"]
+    here, there, plain = (cluster.root / n for n in ("bvh_local", "bvh_ray", "bvh_plain"))
+    res = cluster.convert(*args, "-o", str(here), address=False)
+    assert res.returncode == 0, res.stderr
+    res = cluster.convert("shared/mocap.bvh", "-o", str(plain), address=False)
+    assert res.returncode == 0, res.stderr
+    assert (here / "frames.parquet").read_bytes() != (plain / "frames.parquet").read_bytes()
+    res = cluster.convert(*args, "-o", str(there))
+    assert res.returncode == 0, res.stderr
+    _same(here, there)
+    assert "user mapping" in (there / "manifest.json").read_text()
+    never = cluster.root / "bvh_never"
+    res = cluster.convert(*args, "--ship-inputs", "never", "-o", str(never))
+    assert res.returncode == 1 and "cannot be read on node" in res.stderr
+    assert "hidden/rigs/mirror.toml" in res.stderr and not never.exists()
+
+
 def test_executor_ray_without_an_address_starts_its_own_instance_beside_a_cluster(cluster):
     """The cluster runs (its address is in RAY_TMPDIR's ray_current_cluster, where a bare
     ray.init() finds it): --jobs 2 gets an own 2-CPU instance; --ray-address auto and

@@ -19,15 +19,21 @@ from gesturedata.generators.registry import available_generators, load_generator
 def test_builtin_generators_are_listed_with_package_and_version() -> None:
     infos = {i.name: i for i in available_generators()}
     assert {"gmm", "gan", "keypose", "rules"} <= set(infos)
+    # the gan extra is optional: available exactly when torch can be imported here
+    has_torch = importlib.util.find_spec("torch") is not None
     for name in ("gmm", "gan"):
         info = infos[name]
-        assert info.available, info.error
         assert info.package == "gesturedata"
         assert info.version and info.version[0].isdigit()
-        assert info.missing == []
+        if name == "gmm" or has_torch:
+            assert info.available, info.error
+            assert info.missing == []
+        else:
+            assert not info.available and info.missing == ["torch"]
     assert infos["gan"].install_hint == "pip install 'gesturedata[gan]'"
     assert load_generator("gmm") is GMMGenerator
-    assert load_generator("gan") is GANGenerator
+    if has_torch:
+        assert load_generator("gan") is GANGenerator
 
 
 @pytest.mark.parametrize("name", ["keypose", "rules"])
@@ -74,7 +80,8 @@ def test_third_party_entry_points_on_sys_path(
     assert not broken.available
     assert "gd_plugin_test.nowhere" in broken.error
     # the built-in generators are still listed beside the broken plug-in
-    assert infos["gmm"].available and infos["gan"].available
+    assert infos["gmm"].available
+    assert infos["gan"].available is (importlib.util.find_spec("torch") is not None)
 
 
 def test_plugin_that_is_not_a_generator_class(

@@ -31,7 +31,7 @@ def _units(n: int) -> np.ndarray:
 
 def main() -> bool:
     from gesturedata.metrics.feature_spaces import GMMPosteriorSpace, PosVelSpace
-    from gesturedata.metrics.gmm import GaussianMixture
+    from gesturedata.metrics.mixture import GaussianMixture
 
     x = _units(3000)
     space = GMMPosteriorSpace()

@@ -304,7 +304,7 @@ def command(
         if ex is not None:
             ex.close()
     doc = cross_validated_document(evaluated, default_space=default_space, alpha=protocol.alpha)
-    from gesturedata.evaluation.synchrony import add_synchrony
+    from gesturedata.evaluation.synchrony_scores import add_synchrony
 
     own = {n: read_dataset(p) for n, p in specs.items() if FOLD_KEY not in str(p)}
     add_synchrony(doc["systems"], real, own, seed=int(protocol.seed))

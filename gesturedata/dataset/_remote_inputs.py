@@ -33,8 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gesturedata.executors import Blob, Executor, ExecutorError
-from gesturedata.executors._base import node_name
+from gesturedata.executors import Blob, Executor, ExecutorError, node_name
 
 __all__ = [
     "CHUNK_BYTES",

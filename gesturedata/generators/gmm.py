@@ -1,8 +1,8 @@
 """A Gaussian mixture over flattened units as a gesture generator.
 
 Each unit (L poses × J joints) is one point in R^(L·J); a Gaussian mixture fitted by EM
-(:class:`gesturedata.metrics.gmm.GaussianMixture`, numpy) models their density, and new units are
-drawn from it. The seed notes that, as generators, GMMs rank second after GANs.
+(:class:`gesturedata.metrics.mixture.GaussianMixture`, numpy) models their density, and new
+units are drawn from it. The seed notes that, as generators, GMMs rank second after GANs.
 
 References
 ----------
@@ -93,7 +93,7 @@ class GMMGenerator(GeneratorBase):
             ``n_iter``, ``lower_bound`` (mean log-likelihood per unit at the end) and
             ``mean_log_likelihood`` of the training units.
         """
-        from gesturedata.metrics.gmm import GaussianMixture
+        from gesturedata.metrics.mixture import GaussianMixture
 
         arr = check_units(self.name, units)
         n, length, n_joints = arr.shape
@@ -153,7 +153,7 @@ class GMMGenerator(GeneratorBase):
     @classmethod
     def load(cls, folder: Path) -> Self:
         """Read what :meth:`save` wrote."""
-        from gesturedata.metrics.gmm import GaussianMixture
+        from gesturedata.metrics.mixture import GaussianMixture
 
         folder = Path(folder)
         meta = read_json(folder / _META, "the gmm model")

@@ -4,7 +4,7 @@ questionnaire statistics.
 - :mod:`~gesturedata.metrics.motion`: ``mean_jerk``, ``mean_acceleration``, ``mean_speed``,
   ``path_length``, speed histograms and their Hellinger distance; ``motion_battery`` (Table 1)
   from :mod:`~gesturedata.metrics.battery`.
-- :mod:`~gesturedata.metrics.gmm`: ``GaussianMixture`` (EM in numpy, sklearn estimator shape).
+- :mod:`~gesturedata.metrics.mixture`: ``GaussianMixture`` (EM in numpy, sklearn estimator shape).
 - :mod:`~gesturedata.metrics.gesture_distance`: ``frechet_distance``, feature spaces and ``fgd``
   with repeats.
 - :mod:`~gesturedata.metrics.stats`: ``paired_wilcoxon``, multiple-comparison corrections,
@@ -28,7 +28,7 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): neve
         fgd,
         frechet_distance,
     )
-    from gesturedata.metrics.gmm import GaussianMixture
+    from gesturedata.metrics.mixture import GaussianMixture
     from gesturedata.metrics.motion import (
         hellinger_distance,
         mean_acceleration,
@@ -47,7 +47,7 @@ _LAZY: dict[str, str] = {
     "speed_histogram": "motion",
     "hellinger_distance": "motion",
     "motion_battery": "battery",
-    "GaussianMixture": "gmm",
+    "GaussianMixture": "mixture",
     "frechet_distance": "gesture_distance",
     "fgd": "gesture_distance",
     "FGDResult": "gesture_distance",

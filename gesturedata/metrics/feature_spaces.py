@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from gesturedata.errors import MetricsError
-from gesturedata.metrics.gmm import GaussianMixture
+from gesturedata.metrics.mixture import GaussianMixture
 
 __all__ = [
     "FeatureSpace",

@@ -372,7 +372,7 @@ def _run_stages(
     order = ["human", stages.SHUFFLED, "robot", *config.generators, "random"]
     results = {n: results[n] for n in order if n in results}
     with timer.stage("speech-gesture synchrony"):
-        from gesturedata.evaluation.synchrony import add_synchrony
+        from gesturedata.evaluation.synchrony_scores import add_synchrony
 
         add_synchrony(results, human, seed=int(config.fgd["seed"]))
     for gen in config.generators:

@@ -1,4 +1,4 @@
-"""The report's speech–gesture synchrony table (:mod:`gesturedata.evaluation.synchrony`)."""
+"""The report's speech–gesture synchrony table (:mod:`gesturedata.evaluation.synchrony_scores`)."""
 
 from __future__ import annotations
 

@@ -23,7 +23,7 @@ from gesturedata.dataset._parquet import DatasetRecording
 from gesturedata.dataset.conversion import convert
 from gesturedata.dataset.folder import write_dataset
 from gesturedata.errors import DatasetError, GestureDataWarning
-from gesturedata.evaluation.synchrony import add_synchrony, dataset_synchrony
+from gesturedata.evaluation.synchrony_scores import add_synchrony, dataset_synchrony
 from gesturedata.ingest import SpeechTrack
 from gesturedata.types import JointTrajectory, Provenance
 

@@ -26,18 +26,6 @@ from layering import (
 
 ROOT = Path(__file__).resolve().parents[2]
 
-PENDING_PRIVATE = {
-    # dataset/_remote_inputs.py is being changed in parallel by another engineer; the public
-    # name exists (gesturedata.executors.node_name). Remove this entry when the import switches.
-    ("gesturedata.dataset._remote_inputs", "gesturedata.executors._base"),
-}
-KNOWN_COLLISIONS = {
-    # evaluation.synchrony is a documented path (docs/metrics.md); rename it with that page.
-    ("gesturedata.evaluation.synchrony", "gesturedata.metrics.synchrony"),
-    # generators.gmm is the registered entry point "gesturedata.generators.gmm:GMMGenerator".
-    ("gesturedata.generators.gmm", "gesturedata.metrics.gmm"),
-}
-
 
 def _write(root: Path, files: dict[str, str]) -> None:
     for rel, text in files.items():
@@ -100,8 +88,7 @@ def test_no_import_goes_up_a_layer() -> None:
 
 def test_no_import_of_another_packages_private_module() -> None:
     found = set(private_imports(import_edges(ROOT, function_level=True)))
-    assert found - PENDING_PRIVATE == set()
-    assert found >= PENDING_PRIVATE, "a pending entry was fixed: remove it from PENDING_PRIVATE"
+    assert found == set()
 
 
 def test_only_the_core_modules_sit_at_the_top() -> None:
@@ -111,8 +98,7 @@ def test_only_the_core_modules_sit_at_the_top() -> None:
 
 def test_no_module_name_in_two_packages_that_import_each_other() -> None:
     found = set(name_collisions(ROOT, import_edges(ROOT, function_level=True)))
-    assert found - KNOWN_COLLISIONS == set()
-    assert found >= KNOWN_COLLISIONS, "a known collision was fixed: remove it from the list"
+    assert found == set()
 
 
 def test_the_map_in_docs_lists_every_layer() -> None:

@@ -160,8 +160,12 @@ def test_default_space_ranks_people_above_a_statue_in_every_fold(battery15: Any)
         for deg in ("frozen_first_pose", "mean_pose"):
             assert k[deg] > 5.0 * k["human_train"], (desc["test_speakers"], deg)
         assert k["monotonic_in_noise"]
-        posvel_statue_wins += not res.sanity["posvel"]["worse_than_human_train"]["mean_pose"]
-    assert posvel_statue_wins >= 1  # posvel is still the space the issue describes
+        worse = res.sanity["posvel"]["worse_than_human_train"]
+        posvel_statue_wins += not all(worse[d] for d in ("frozen_first_pose", "mean_pose", "sine"))
+    # posvel is still the space the issue describes: somewhere a frozen pose, the mean pose or a
+    # sine wave scores closer to the test speaker than other people (with the depth-camera
+    # speakers mended, the frozen pose and the sine in the OpenPose folds)
+    assert posvel_statue_wins >= 1
 
 
 @pytest.mark.slow

@@ -304,43 +304,8 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
     battery: dict[str, float] = {}
     battery_boot: dict[str, F64] = {}
     if task.battery:
-        # degraded copies of test half A against test half B: the same person and sample sizes
-        # as the noise floor (A against B), so the battery measures what the space sees, not
-        # the gap between train and test speakers (docs/metrics.md)
-        fb_stats = _stats(fb)
-        nb = min(n_boot, 200)
-        rng = np.random.default_rng(task.sanity_seed)
-        items_a = task.test[:half].reshape(half, *task.item_shape)
-        counts_a = block_counts(blocks_a, nb, task.boot_seed + 4)
-        battery["human_train"] = float("nan")  # no train part (split none): not compared
-        if task.train.shape[0]:
-            pick = np.random.default_rng(task.sanity_seed).permutation(task.train.shape[0])
-            f_train = _features(fitted, task.train[np.sort(pick[:half])], "train", name)
-            battery["human_train"] = frechet_terms(*_stats(f_train), *fb_stats).value
-        for kind in DEGRADATIONS:
-            bad = degrade(
-                items_a, kind, lower=task.lower, upper=task.upper, rng=rng,
-                rate_hz=task.rate_hz, joints=task.joints,
-            )  # fmt: skip
-            f_bad = _features(fitted, bad.reshape(half, -1), kind, name)
-            battery[kind] = frechet_terms(*_stats(f_bad), *fb_stats).value
-            mu, cov = _boot_stats(f_bad, counts_a)
-            battery_boot[kind] = frechet_batch(
-                mu,
-                cov,
-                np.broadcast_to(fb_stats[0], mu.shape),
-                np.broadcast_to(fb_stats[1], cov.shape),
-            )
-    diagnostics: dict[str, Any] = {}
-    if hasattr(fitted, "posteriors"):
-        from gesturedata.metrics.feature_spaces import posterior_diagnostics
-
-        diagnostics["test"] = posterior_diagnostics(fitted.posteriors(task.test))
-        diagnostics["systems"] = {
-            s: posterior_diagnostics(fitted.posteriors(x)) for s, x in task.systems.items()
-        }
-        pooled = np.concatenate([task.test, *task.systems.values()])
-        diagnostics["all"] = posterior_diagnostics(fitted.posteriors(pooled))
+        battery, battery_boot = _battery(task, fitted, fb, blocks_a, half)
+    diagnostics = _posterior_diagnostics(task, fitted)
     return SpaceTaskResult(
         name,
         task.fit_index,
@@ -354,3 +319,57 @@ def _run(task: SpaceTask) -> SpaceTaskResult:
         dict(fitted.describe()),
         fitted=fitted,
     )
+
+
+def _battery(
+    task: SpaceTask, fitted: Any, fb: F64, blocks_a: I64, half: int
+) -> tuple[dict[str, float], dict[str, F64]]:
+    """The sanity battery's FGDs and their bootstrap draws (:func:`run_space_task`).
+
+    Degraded copies of test half A against test half B: the same person and sample sizes as the
+    noise floor (A against B), so the battery measures what the space sees, not the gap between
+    train and test speakers (docs/metrics.md); and the human train part against half B.
+    """
+    name = task.space_name
+    fb_stats = _stats(fb)
+    nb = min(int(task.n_boot), 200)
+    rng = np.random.default_rng(task.sanity_seed)
+    items_a = task.test[:half].reshape(half, *task.item_shape)
+    counts_a = block_counts(blocks_a, nb, task.boot_seed + 4)
+    battery = {"human_train": float("nan")}  # no train part (split none): not compared
+    battery_boot: dict[str, F64] = {}
+    if task.train.shape[0]:
+        pick = np.random.default_rng(task.sanity_seed).permutation(task.train.shape[0])
+        f_train = _features(fitted, task.train[np.sort(pick[:half])], "train", name)
+        battery["human_train"] = frechet_terms(*_stats(f_train), *fb_stats).value
+    for kind in DEGRADATIONS:
+        bad = degrade(
+            items_a, kind, lower=task.lower, upper=task.upper, rng=rng,
+            rate_hz=task.rate_hz, joints=task.joints,
+        )  # fmt: skip
+        f_bad = _features(fitted, bad.reshape(half, -1), kind, name)
+        battery[kind] = frechet_terms(*_stats(f_bad), *fb_stats).value
+        mu, cov = _boot_stats(f_bad, counts_a)
+        battery_boot[kind] = frechet_batch(
+            mu,
+            cov,
+            np.broadcast_to(fb_stats[0], mu.shape),
+            np.broadcast_to(fb_stats[1], cov.shape),
+        )
+    return battery, battery_boot
+
+
+def _posterior_diagnostics(task: SpaceTask, fitted: Any) -> dict[str, Any]:
+    """How informative a posterior space's features are (empty for other spaces)."""
+    if not hasattr(fitted, "posteriors"):
+        return {}
+    from gesturedata.metrics.feature_spaces import posterior_diagnostics
+
+    pooled = np.concatenate([task.test, *task.systems.values()])
+    return {
+        "test": posterior_diagnostics(fitted.posteriors(task.test)),
+        "systems": {
+            s: posterior_diagnostics(fitted.posteriors(x)) for s, x in task.systems.items()
+        },
+        "all": posterior_diagnostics(fitted.posteriors(pooled)),
+    }

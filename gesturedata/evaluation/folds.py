@@ -219,6 +219,29 @@ def _rank_agreement(fold_names: list[str], systems_per_fold: list[dict[str, Any]
     }
 
 
+def _fold_doc(name: str, desc: dict[str, Any], r: Any) -> dict[str, Any]:
+    """One entry of ``folds`` (:func:`pool_folds`): the fold's speakers, split, protocol numbers,
+    per-space scores of every system that ran, sanity and pairwise tables."""
+    return {
+        "name": name,
+        "test_speakers": list(desc.get("test_speakers", [])),
+        "train_speakers": list(desc.get("train_speakers", [])),
+        "split": desc,
+        "matched_n": r.protocol.get("matched_n"),
+        "n_boot": r.protocol.get("n_boot"),
+        "noise_floor": r.protocol.get("noise_floor"),
+        "test_diversity": r.protocol.get("test_diversity"),
+        "systems": {
+            n: {"fgd": {s: v["mean"] for s, v in d.get("fgd_spaces", {}).items()},
+                "fgd_ci95": {s: v["ci95"] for s, v in d.get("fgd_spaces", {}).items()},
+                "diversity": d.get("diversity", {}).get("mean_pairwise_distance")}
+            for n, d in r.systems.items() if d.get("status") == "ok"
+        },
+        "sanity": r.sanity,
+        "pairwise": r.pairwise_spaces,
+    }  # fmt: skip
+
+
 def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: str, alpha: float
                ) -> dict[str, Any]:  # fmt: skip
     """Pool per-fold evaluations (module docstring).
@@ -270,26 +293,7 @@ def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: st
         if len(results) > 1
         else {}
     )
-    fold_docs = []
-    for (desc, r), f in zip(folds, names, strict=True):
-        fold_docs.append({
-            "name": f,
-            "test_speakers": list(desc.get("test_speakers", [])),
-            "train_speakers": list(desc.get("train_speakers", [])),
-            "split": desc,
-            "matched_n": r.protocol.get("matched_n"),
-            "n_boot": r.protocol.get("n_boot"),
-            "noise_floor": r.protocol.get("noise_floor"),
-            "test_diversity": r.protocol.get("test_diversity"),
-            "systems": {
-                n: {"fgd": {s: v["mean"] for s, v in d.get("fgd_spaces", {}).items()},
-                    "fgd_ci95": {s: v["ci95"] for s, v in d.get("fgd_spaces", {}).items()},
-                    "diversity": d.get("diversity", {}).get("mean_pairwise_distance")}
-                for n, d in r.systems.items() if d.get("status") == "ok"
-            },
-            "sanity": r.sanity,
-            "pairwise": r.pairwise_spaces,
-        })  # fmt: skip
+    fold_docs = [_fold_doc(f, desc, r) for (desc, r), f in zip(folds, names, strict=True)]
     return {
         "systems": systems,
         "sanity": sanity,

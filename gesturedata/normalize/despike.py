@@ -25,6 +25,7 @@ from dataclasses import replace
 import numpy as np
 
 from gesturedata.errors import NormalizeError
+from gesturedata.normalize.lift import _window_median
 from gesturedata.types import F64, KeypointSequence
 
 __all__ = ["DESPIKE_MAD_K", "DESPIKE_THRESHOLD_M", "DESPIKE_WINDOW_S", "despike_depth"]
@@ -53,29 +54,14 @@ def _running_median_and_mad(z: F64, half: int) -> tuple[F64, F64]:
     offsets = np.arange(2 * half + 1)
     for lo in range(0, t, _CHUNK):
         hi = min(lo + _CHUNK, t)
-        win = padded[lo + offsets[:, None] + np.arange(hi - lo)[None, :]]  # (W, n, K)
-        finite = np.isfinite(win)
-        some = finite.any(axis=0)
-        filled = np.where(finite, win, 0.0)
+        # (n, K, W): the frames of each window on the last axis, NaN where missing
+        win = padded[lo + np.arange(hi - lo)[:, None] + offsets[None, :]].transpose(0, 2, 1)
         with np.errstate(invalid="ignore"):
-            m = np.where(some, _nanmedian0(win, finite), np.nan)
-            dev = np.abs(np.where(finite, filled - m[None], np.nan))
-            d = np.where(some, _nanmedian0(dev, finite), np.nan)
+            m = _window_median(win)
+            d = _window_median(np.abs(win - m[..., None]))
         med[lo:hi] = m
         mad[lo:hi] = d
     return med, mad
-
-
-def _nanmedian0(values: F64, finite: np.ndarray) -> F64:
-    """Median along axis 0 of the finite entries (``finite`` their mask; any value where none)."""
-    s = np.sort(np.where(finite, values, np.inf), axis=0)
-    n = finite.sum(axis=0)
-    lo = np.clip((n - 1) // 2, 0, None)
-    hi = np.clip(n // 2, 0, None)
-    a = np.take_along_axis(s, lo[None], axis=0)[0]
-    b = np.take_along_axis(s, hi[None], axis=0)[0]
-    out: F64 = np.where(n > 0, 0.5 * (a + b), 0.0)
-    return out
 
 
 def despike_depth(

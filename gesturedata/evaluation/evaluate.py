@@ -18,8 +18,7 @@ the task.
 
 from __future__ import annotations
 
-import hashlib
-from collections.abc import Callable, Iterable, Mapping, MutableMapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
@@ -35,19 +34,31 @@ from gesturedata.evaluation.pairwise import (
     nearest_distances,
     pairwise_table,
 )
-from gesturedata.evaluation.sanity import DEGRADATIONS, judge_battery
-from gesturedata.evaluation.scoring import (
-    SpaceTask,
-    SpaceTaskResult,
-    matched_sample,
-    run_space_task,
-    time_blocks,
+from gesturedata.evaluation.scoring import SpaceTaskResult, matched_sample
+from gesturedata.evaluation.space_runs import (
+    FitCache,
+    SeedStreams,
+    SpaceItems,
+    SpaceRunner,
+    TaskContext,
+    battery_verdict,
+    space_items,
+    summary,
+    windows_and_blocks,
+    windows_of,
 )
-from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES, make_space, space_window
+from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES, make_space
 from gesturedata.evaluation.split import Split
 from gesturedata.types import JointTrajectory
 
-__all__ = ["EvaluationResult", "Protocol", "evaluate_systems", "windows_of"]
+__all__ = [
+    "EvaluationResult",
+    "Protocol",
+    "SeedStreams",
+    "evaluate_systems",
+    "windows_and_blocks",
+    "windows_of",
+]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -100,6 +111,11 @@ class Protocol:
     alpha: float = 0.05
     block_s: float = 6.0
 
+    @property
+    def seeds(self) -> SeedStreams:
+        """The named seed streams of :attr:`seed` (:class:`SeedStreams`)."""
+        return SeedStreams.of(self.seed)
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-able view."""
         return {
@@ -146,73 +162,8 @@ class EvaluationResult:
         }
 
 
-def windows_of(trajs: Sequence[JointTrajectory], window: int, stride: int) -> F64:
-    """(N, window*J) windows of ``window`` consecutive frames inside segments, every ``stride``
-    frames."""
-    return windows_and_blocks(trajs, window, stride, block_frames=1)[0]
-
-
-def windows_and_blocks(
-    trajs: Sequence[JointTrajectory], window: int, stride: int, *, block_frames: int
-) -> tuple[F64, I64]:
-    """Windows (:func:`windows_of`) and the block each falls in, in time order.
-
-    A block is a stretch of ``block_frames`` frames of one segment of one trajectory (by the
-    window's first frame); the block bootstrap resamples blocks whole.
-
-    Returns
-    -------
-    windows
-        (N, window*J) rad.
-    blocks
-        (N,) int64 block ids, non-decreasing.
-    """
-    from gesturedata.dataset.units import unit_starts
-
-    parts, blocks, offset = [], [], 0
-    for t in trajs:
-        seg = t.segment_ids()
-        starts, _ = unit_starts(seg, length=window, stride=stride)
-        if starts.size:
-            idx = starts[:, None] + np.arange(window)[None, :]
-            parts.append(t.q[idx].reshape(starts.size, -1))
-            seg_first = np.r_[0, np.flatnonzero(np.diff(seg) != 0) + 1]
-            which = np.searchsorted(seg_first, starts, side="right") - 1
-            local = (starts - seg_first[which]) // max(1, block_frames)
-            key = which.astype(np.int64) * (int(local.max()) + 1) + local
-            _, ids = np.unique(key, return_inverse=True)
-            blocks.append(ids.astype(np.int64) + offset)
-            offset += int(ids.max()) + 1
-    if not parts:
-        width = window * (trajs[0].q.shape[1] if trajs else 0)
-        return np.zeros((0, width)), np.zeros(0, dtype=np.int64)
-    out = np.ascontiguousarray(np.concatenate(parts).astype(np.float64))
-    return out, np.concatenate(blocks)
-
-
 def _identity(items: Iterable[Any], _desc: str, _total: int) -> Iterable[Any]:
     return items
-
-
-def _summary(values: list[float], boot: F64) -> dict[str, Any]:
-    """Mean/std/values over fits and the bias-shifted percentile interval of the bootstrap.
-
-    Resampling with replacement repeats items, which inflates a Fréchet distance (fewer distinct
-    items): the bootstrap distribution sits above the point estimate. The interval is the
-    bootstrap's 2.5-97.5 % percentiles shifted by that bias (``mean(boot) - point``), floored
-    at 0.
-    """
-    arr = np.asarray(values)
-    bias = float(boot.mean() - arr.mean())
-    lo, hi = np.maximum(np.percentile(boot, [2.5, 97.5]) - bias, 0.0)
-    return {
-        "mean": float(arr.mean()),
-        "std": float(arr.std(ddof=1)) if arr.size > 1 else float("nan"),
-        "values": [float(v) for v in values],
-        "ci95": [float(lo), float(hi)],
-        "se_bootstrap": float(boot.std(ddof=1)),
-        "bootstrap_bias": bias,
-    }
 
 
 def evaluate_systems(
@@ -224,7 +175,7 @@ def evaluate_systems(
     reference_description: Mapping[str, Any] | None = None,
     map_fn: Callable[..., Iterable[Any]] = map,
     progress: ProgressFn = _identity,
-    fit_cache: MutableMapping[tuple[str, ...], Any] | None = None,
+    fit_cache: FitCache | None = None,
 ) -> EvaluationResult:
     """Tables 1 and 2, the sanity battery, the pairwise table and the leakage check.
 
@@ -254,199 +205,27 @@ def evaluate_systems(
     MetricsError
         Too few items for the matched sample, or an unknown default space.
     """
-    from gesturedata.robots import get_robot
-
     p = protocol or Protocol()
-    if p.default_space not in p.spaces:
-        raise MetricsError(
-            f"the default feature space {p.default_space!r} is not among the spaces scored "
-            f"({list(p.spaces)})",
-            field="fgd.default_space",
-        )
-    test_u = split.test_units
-    length, rate = test_u.unit_length, float(test_u.rate_hz)
-    joints, robot = test_u.joints, test_u.robot
-    results: dict[str, dict[str, Any]] = {}
+    _check_default_space(p)
     names = list(systems)
     motion = progress(map_fn(_safe_motion, [systems[n] for n in names]), "Table 1", len(names))
-    for name, res in zip(names, motion, strict=True):
-        results[name] = {"kind": systems[name].kind, **res, **systems[name].info}
+    results: dict[str, dict[str, Any]] = {
+        name: {"kind": systems[name].kind, **res, **systems[name].info}
+        for name, res in zip(names, motion, strict=True)
+    }
     ok = [n for n in names if results[n]["status"] == "ok"]
-
-    # items of every space
-    recipes: dict[str, Any] = {}
-    space_errors: dict[str, str] = {}
-    for s in p.spaces:
-        try:
-            recipes[s] = make_space(
-                s, rate_hz=rate, unit_length=length, params=p.space_params.get(s, {})
-            )
-        except GestureDataError as err:
-            space_errors[s] = str(err)
-    if p.default_space in space_errors:
-        raise MetricsError(
-            f"the default feature space cannot be used: {space_errors[p.default_space]}",
-            field="fgd.default_space",
-        )
-    block_frames = max(1, round(p.block_s * rate))
-    block_units = max(1, block_frames // length)
-    items: dict[str, dict[str, F64]] = {}
-    blocks: dict[str, dict[str, I64]] = {}
-    ref_items: dict[str, F64] = {}
-    test_items: dict[str, F64] = {}
-    test_blocks: dict[str, I64] = {}
-    train_items: dict[str, F64] = {}
-    for s, recipe in recipes.items():
-        w = space_window(recipe)
-        if w is None:
-            from gesturedata.dataset.units import cut_units
-
-            ref_items[s] = np.concatenate(
-                [cut_units(t, length=length, stride=1)[0].flat() for t in reference]
-            ).astype(np.float64)
-            test_items[s] = test_u.flat().astype(np.float64)
-            test_blocks[s] = time_blocks(test_items[s].shape[0], block_units)
-            train_items[s] = split.train_units.flat().astype(np.float64)
-            items[s] = {n: systems[n].units.reshape(systems[n].units.shape[0], -1) for n in ok}
-            blocks[s] = {n: time_blocks(items[s][n].shape[0], block_units) for n in ok}
-        else:
-            ref_items[s] = windows_of(reference, w, 1)
-            test_items[s], test_blocks[s] = windows_and_blocks(
-                list(split.test.values()), w, length, block_frames=block_frames
-            )
-            train_items[s] = windows_of(list(split.train.values()), w, length)
-            items[s], blocks[s] = {}, {}
-            for n in ok:
-                items[s][n], blocks[s][n] = windows_and_blocks(
-                    systems[n].trajectories, w, length, block_frames=block_frames
-                )
-    counts = {s: {n: int(x.shape[0]) for n, x in d.items()} for s, d in items.items()}
-    halves_n = {s: test_items[s].shape[0] // 2 for s in recipes}
-    candidates = [v for s in recipes for v in counts[s].values()] + list(halves_n.values())
-    matched_n = int(min(candidates)) if candidates else 0
-    if matched_n < MIN_MATCHED:
-        small = {s: {"test_half": halves_n[s], **counts[s]} for s in recipes}
-        raise MetricsError(
-            f"matched sample size {matched_n} is below {MIN_MATCHED}: items per space and system "
-            f"{small}; generate more seconds, use longer recordings or a larger test fraction",
-            field="matched_n",
-            value=matched_n,
-        )
+    recipes, space_errors = _recipes(p, split.test_units.rate_hz, split.test_units.unit_length)
+    scored = {n: systems[n] for n in ok}
+    spaces = {
+        s: space_items(recipe, split, scored, reference, block_s=p.block_s)
+        for s, recipe in recipes.items()
+    }
+    runner = SpaceRunner(
+        _task_context(p, split, spaces), spaces, map_fn, progress, fit_cache, space_errors
+    )
     n_boot = bootstrap_size(p.n_boot, len(ok), p.alpha)
-    # with the battery, every space is scored with the requested draws first; only the spaces
-    # that pass it can rank systems, and only their pairwise decisions need B large enough for
-    # Holm: they are scored again with n_boot draws (same fits, same items)
-    first_boot = int(p.n_boot) if p.sanity else n_boot
-
-    lower, upper, _ = get_robot(robot).limits(joints)
-    fit_seeds = np.random.default_rng(p.seed).integers(0, 2**31 - 1, size=p.fits).tolist()
-    keys: dict[tuple[str, int], tuple[str, ...]] = {}
-    fitted: dict[tuple[str, int], Any] = {}
-
-    def make_tasks(names: Sequence[str], draws: int, battery: bool) -> list[SpaceTask]:
-        tasks: list[SpaceTask] = []
-        for s in names:
-            recipe = recipes[s]
-            w = space_window(recipe) or length
-            picks = {n: matched_sample(p.seed + 4, x.shape[0], matched_n)
-                     for n, x in items[s].items()}  # fmt: skip
-            # a space whose fit uses no random numbers gives the same features for every fit
-            # seed: fitted once
-            n_fits = 1 if getattr(recipe, "deterministic", False) else len(fit_seeds)
-            ref_hash = hashlib.sha256(np.ascontiguousarray(ref_items[s]).tobytes()).hexdigest()
-            for f, fit_seed in enumerate(fit_seeds[:n_fits]):
-                keys[(s, f)] = (s, repr(recipe), str(int(fit_seed)), ref_hash)
-                known = fitted.get((s, f))
-                if known is None and fit_cache is not None:
-                    known = fit_cache.get(keys[(s, f)])
-                tasks.append(
-                    SpaceTask(
-                        space_name=s, recipe=recipe, fit_index=f, fit_seed=int(fit_seed),
-                        reference=ref_items[s], test=test_items[s], train=train_items[s],
-                        systems={n: x[picks[n]] for n, x in items[s].items()},
-                        test_blocks=test_blocks[s],
-                        system_blocks={n: b[picks[n]] for n, b in blocks[s].items()},
-                        n_boot=draws, boot_seed=p.seed + 1, battery=battery,
-                        item_shape=(w, len(joints)), lower=lower, upper=upper,
-                        sanity_seed=p.seed + 5, rate_hz=rate, joints=tuple(joints),
-                        fitted=known,
-                    )
-                )  # fmt: skip
-        return tasks
-
-    def run_tasks(tasks: list[SpaceTask], what: str) -> dict[str, list[SpaceTaskResult]]:
-        outs = list(progress(map_fn(run_space_task, tasks), what, len(tasks)))
-        grouped: dict[str, list[SpaceTaskResult]] = {}
-        for o in outs:
-            grouped.setdefault(o.space_name, []).append(o)
-            if o.error is None and o.fitted is not None:
-                fitted[(o.space_name, o.fit_index)] = o.fitted
-                if fit_cache is not None:
-                    fit_cache[keys[(o.space_name, o.fit_index)]] = o.fitted
-        for s, lst in grouped.items():
-            errs = [o.error for o in lst if o.error]
-            if errs:
-                space_errors[s] = errs[0] or ""
-        return {s: sorted(lst, key=lambda o: o.fit_index) for s, lst in grouped.items()}
-
-    by_space = run_tasks(make_tasks(list(recipes), first_boot, p.sanity),
-                         "feature spaces × fit seeds")  # fmt: skip
-    sanity: dict[str, Any] = {}
-    if p.sanity:
-        for s, lst in by_space.items():
-            if s in space_errors:
-                continue
-            floor_first = _summary([o.floor for o in lst],
-                                   np.mean([o.floor_boot for o in lst], axis=0))  # fmt: skip
-            vals = {k: float(np.mean([o.battery[k] for o in lst])) for k in DEGRADATIONS}
-            ses = {
-                k: float(np.mean([o.battery_boot[k] for o in lst], axis=0).std(ddof=1))
-                for k in DEGRADATIONS
-            }
-            sanity[s] = judge_battery(
-                vals, ses, floor_first["mean"], floor_first["ci95"],
-                float(np.mean([o.battery["human_train"] for o in lst])),
-            )  # fmt: skip
-            sanity[s]["n_boot"] = first_boot
-        ranking = [s for s in by_space if s not in space_errors and sanity[s]["passed"]]
-        if ranking and n_boot > first_boot:
-            again = run_tasks(make_tasks(ranking, n_boot, False), "ranking spaces, more draws")
-            for s in ranking:
-                if s not in space_errors:
-                    by_space[s] = again[s]
-    boot_of = {s: (n_boot if not p.sanity or sanity.get(s, {}).get("passed") else first_boot)
-               for s in by_space}  # fmt: skip
-
-    spaces_doc: dict[str, Any] = {}
-    point_boot: dict[str, dict[str, F64]] = {}
-    for s, lst in by_space.items():
-        if s in space_errors:
-            continue
-        floor_boot = np.mean([o.floor_boot for o in lst], axis=0)
-        floor = _summary([o.floor for o in lst], floor_boot)
-        spaces_doc[s] = {
-            "status": "ok",
-            "description": lst[0].description,
-            "per_fit": [{"fit_seed": int(fit_seeds[o.fit_index]), **{k: v for k, v in
-                         o.description.items() if k.startswith(("gmm_", "ae_"))}} for o in lst],
-            "noise_floor": floor,
-            "n_test_items": int(test_items[s].shape[0]),
-            "n_test_blocks": int(np.unique(test_blocks[s]).size),
-            "n_reference_items": int(ref_items[s].shape[0]),
-            "window": space_window(recipes[s]),
-            "items": "units" if space_window(recipes[s]) is None else "windows",
-            "n_boot": boot_of[s],
-        }  # fmt: skip
-        if lst[0].diagnostics:
-            spaces_doc[s]["diagnostics"] = lst[0].diagnostics
-        point_boot[s] = {}
-        for n in items[s]:
-            boot = np.mean([o.boot[n] for o in lst], axis=0)
-            point_boot[s][n] = boot
-            entry = _summary([o.point[n] for o in lst], boot)
-            entry.update(n_items=counts[s][n], matched_n=matched_n)
-            entry.update(n_boot=boot_of[s])
-            results[n].setdefault("fgd_spaces", {})[s] = entry
+    by_space, sanity, boot_of = _run_spaces(runner, p, n_boot)
+    spaces_doc, point_boot = _score_spaces(by_space, runner, results, boot_of)
     for s, message in space_errors.items():
         spaces_doc[s] = {"status": "failed", "error": message}
         if p.sanity:
@@ -459,51 +238,233 @@ def evaluate_systems(
     for n in ok:
         results[n]["fgd"] = dict(results[n]["fgd_spaces"][p.default_space])
         results[n]["fgd"]["space"] = p.default_space
-
-    # diversity: average pairwise distance of each system's windows (default space's items)
-    d_items = items[p.default_space]
-    picks_d = {n: matched_sample(p.seed + 4, x.shape[0], matched_n) for n, x in d_items.items()}
+    diversity, test_diversity = _diversity(spaces[p.default_space], runner.context)
     for n in ok:
-        results[n]["diversity"] = mean_pairwise_distance(d_items[n][picks_d[n]])
-    test_diversity = mean_pairwise_distance(
-        test_items[p.default_space][matched_sample(p.seed + 4, halves_n[p.default_space] * 2,
-                                                   matched_n)]
+        results[n]["diversity"] = diversity[n]
+    for n, entry in _memorisation(split, systems, ok).items():
+        results[n]["memorisation"] = entry
+    pairwise = {
+        s: pairwise_table(
+            point_boot[s], {n: results[n]["fgd_spaces"][s]["mean"] for n in point_boot[s]},
+            alpha=p.alpha,
+        )
+        for s in point_boot
+        if not p.sanity or sanity.get(s, {}).get("passed")
+    }  # fmt: skip
+    protocol_doc = _protocol_doc(
+        p, split, runner.context, n_boot, boot_of, spaces_doc, test_diversity, sorted(pairwise)
+    )
+    return EvaluationResult(
+        results, protocol_doc, sanity, spaces_doc, pairwise.get(p.default_space, []),
+        _parameters(split, reference_description), pairwise,
     )  # fmt: skip
 
-    # leakage, calibrated on new motion of the train speakers
+
+def _check_default_space(p: Protocol) -> None:
+    if p.default_space not in p.spaces:
+        raise MetricsError(
+            f"the default feature space {p.default_space!r} is not among the spaces scored "
+            f"({list(p.spaces)})",
+            field="fgd.default_space",
+        )
+
+
+def _recipes(
+    p: Protocol, rate_hz: float, unit_length: int
+) -> tuple[dict[str, Any], dict[str, str]]:
+    """Every space's recipe, and the error of each space that cannot be made (raised for the
+    default space)."""
+    recipes: dict[str, Any] = {}
+    errors: dict[str, str] = {}
+    for s in p.spaces:
+        try:
+            recipes[s] = make_space(
+                s, rate_hz=float(rate_hz), unit_length=unit_length,
+                params=p.space_params.get(s, {}),
+            )  # fmt: skip
+        except GestureDataError as err:
+            errors[s] = str(err)
+    if p.default_space in errors:
+        raise MetricsError(
+            f"the default feature space cannot be used: {errors[p.default_space]}",
+            field="fgd.default_space",
+        )
+    return recipes, errors
+
+
+def _task_context(p: Protocol, split: Split, spaces: Mapping[str, SpaceItems]) -> TaskContext:
+    """The matched sample size (checked), the fit seeds and the limits every task shares."""
+    from gesturedata.robots import get_robot
+
+    counts = {s: it.counts for s, it in spaces.items()}
+    halves_n = {s: it.test.shape[0] // 2 for s, it in spaces.items()}
+    candidates = [v for s in spaces for v in counts[s].values()] + list(halves_n.values())
+    matched_n = int(min(candidates)) if candidates else 0
+    if matched_n < MIN_MATCHED:
+        small = {s: {"test_half": halves_n[s], **counts[s]} for s in spaces}
+        raise MetricsError(
+            f"matched sample size {matched_n} is below {MIN_MATCHED}: items per space and system "
+            f"{small}; generate more seconds, use longer recordings or a larger test fraction",
+            field="matched_n",
+            value=matched_n,
+        )
+    test_u = split.test_units
+    seeds = p.seeds
+    lower, upper, _ = get_robot(test_u.robot).limits(test_u.joints)
+    fit_seeds = np.random.default_rng(seeds.fits).integers(0, 2**31 - 1, size=p.fits).tolist()
+    return TaskContext(
+        seeds=seeds, fit_seeds=tuple(int(x) for x in fit_seeds), matched_n=matched_n,
+        unit_length=test_u.unit_length, rate_hz=float(test_u.rate_hz),
+        joints=tuple(test_u.joints), lower=lower, upper=upper,
+    )  # fmt: skip
+
+
+def _run_spaces(
+    runner: SpaceRunner, p: Protocol, n_boot: int
+) -> tuple[dict[str, list[SpaceTaskResult]], dict[str, Any], dict[str, int]]:
+    """Score every space; with the battery, its verdicts, and the spaces that pass it scored again
+    with ``n_boot`` draws.
+
+    With the battery, every space is scored with the requested draws first; only the spaces that
+    pass it can rank systems, and only their pairwise decisions need B large enough for Holm:
+    they are scored again with ``n_boot`` draws (same fits, same items).
+
+    Returns
+    -------
+    by_space
+        Per space that ran, its fits' results.
+    sanity
+        Per space that did not fail, the battery's verdict (empty without the battery).
+    boot_of
+        Per space, the draws its scores have.
+    """
+    first_boot = int(p.n_boot) if p.sanity else n_boot
+    errors = runner.errors
+    first = runner.tasks(list(runner.spaces), first_boot, p.sanity)
+    by_space = runner.run(first, "feature spaces × fit seeds")
+    sanity: dict[str, Any] = {}
+    if p.sanity:
+        for s, lst in by_space.items():
+            if s not in errors:
+                sanity[s] = battery_verdict(lst, first_boot)
+        ranking = [s for s in by_space if s not in errors and sanity[s]["passed"]]
+        if ranking and n_boot > first_boot:
+            again = runner.run(runner.tasks(ranking, n_boot, False), "ranking spaces, more draws")
+            for s in ranking:
+                if s not in errors:
+                    by_space[s] = again[s]
+    boot_of = {s: (n_boot if not p.sanity or sanity.get(s, {}).get("passed") else first_boot)
+               for s in by_space}  # fmt: skip
+    return by_space, sanity, boot_of
+
+
+def _score_spaces(
+    by_space: Mapping[str, list[SpaceTaskResult]],
+    runner: SpaceRunner,
+    results: dict[str, dict[str, Any]],
+    boot_of: Mapping[str, int],
+) -> tuple[dict[str, Any], dict[str, dict[str, F64]]]:
+    """Each space's entry of ``spaces`` and every system's score in it (into
+    ``results[name]["fgd_spaces"]``), with the bootstrap distributions of the scores."""
+    spaces_doc: dict[str, Any] = {}
+    point_boot: dict[str, dict[str, F64]] = {}
+    for s, lst in by_space.items():
+        if s in runner.errors:
+            continue
+        it = runner.spaces[s]
+        spaces_doc[s] = _space_doc(lst, it, runner.context.fit_seeds, boot_of[s])
+        point_boot[s] = {}
+        counts = it.counts
+        for n in it.systems:
+            boot = np.mean([o.boot[n] for o in lst], axis=0)
+            point_boot[s][n] = boot
+            entry = summary([o.point[n] for o in lst], boot)
+            entry.update(n_items=counts[n], matched_n=runner.context.matched_n)
+            entry.update(n_boot=boot_of[s])
+            results[n].setdefault("fgd_spaces", {})[s] = entry
+    return spaces_doc, point_boot
+
+
+def _space_doc(
+    lst: Sequence[SpaceTaskResult], it: SpaceItems, fit_seeds: Sequence[int], n_boot: int
+) -> dict[str, Any]:
+    """One space's entry of ``spaces``: its description, fits, noise floor and item counts."""
+    floor = summary([o.floor for o in lst], np.mean([o.floor_boot for o in lst], axis=0))
+    doc = {
+        "status": "ok",
+        "description": lst[0].description,
+        "per_fit": [{"fit_seed": int(fit_seeds[o.fit_index]), **{k: v for k, v in
+                     o.description.items() if k.startswith(("gmm_", "ae_"))}} for o in lst],
+        "noise_floor": floor,
+        "n_test_items": int(it.test.shape[0]),
+        "n_test_blocks": int(np.unique(it.test_blocks).size),
+        "n_reference_items": int(it.reference.shape[0]),
+        "window": it.window,
+        "items": "units" if it.window is None else "windows",
+        "n_boot": n_boot,
+    }  # fmt: skip
+    if lst[0].diagnostics:
+        doc["diagnostics"] = lst[0].diagnostics
+    return doc
+
+
+def _diversity(it: SpaceItems, c: TaskContext) -> tuple[dict[str, Any], Any]:
+    """Average pairwise distance of each system's matched sample (the default space's items),
+    and of the test part's."""
+    per_system = {
+        n: mean_pairwise_distance(x[matched_sample(c.seeds.matched, x.shape[0], c.matched_n)])
+        for n, x in it.systems.items()
+    }
+    halves = it.test.shape[0] // 2
+    test = mean_pairwise_distance(it.test[matched_sample(c.seeds.matched, halves * 2, c.matched_n)])
+    return per_system, test
+
+
+def _memorisation(
+    split: Split, systems: Mapping[str, SystemMotion], ok: Sequence[str]
+) -> dict[str, Any]:
+    """The leakage check of every scored system, calibrated on new motion of the train
+    speakers."""
     train_flat = split.train_units.flat().astype(np.float64)
-    early, late = holdout_units(split, length)
+    early, late = holdout_units(split, split.test_units.unit_length)
     calibration = nearest_distances(late, early) if early.size and late.size else np.zeros(0)
+    out: dict[str, Any] = {}
     for n in ok:
         if not train_flat.shape[0]:
-            results[n]["memorisation"] = {
+            out[n] = {
                 "flagged": False,
                 "statement": "not checked: no train part (split none; trained elsewhere)",
             }
         elif systems[n].played or n != "human":
             u = systems[n].units.reshape(systems[n].units.shape[0], -1)
-            results[n]["memorisation"] = memorisation(u, train_flat, calibration)
+            out[n] = memorisation(u, train_flat, calibration)
         else:
-            results[n]["memorisation"] = {"flagged": False, "statement": "is the train part"}
+            out[n] = {"flagged": False, "statement": "is the train part"}
+    return out
 
-    ranked = {s: {n: results[n]["fgd_spaces"][s]["mean"] for n in point_boot[s]}
-              for s in point_boot}  # fmt: skip
-    pairwise = {
-        s: pairwise_table(point_boot[s], ranked[s], alpha=p.alpha)
-        for s in point_boot
-        if not p.sanity or sanity.get(s, {}).get("passed")
-    }
-    protocol_doc = {
+
+def _protocol_doc(
+    p: Protocol,
+    split: Split,
+    c: TaskContext,
+    n_boot: int,
+    boot_of: Mapping[str, int],
+    spaces_doc: Mapping[str, Any],
+    test_diversity: Any,
+    ranking_spaces: list[str],
+) -> dict[str, Any]:
+    """The ``protocol`` section of one evaluation."""
+    return {
         "split": split.description,
-        "matched_n": matched_n,
+        "matched_n": c.matched_n,
         "transition": p.transition,
         "default_space": p.default_space,
         "scored_against": "human test part (all its items); each system: matched_n items drawn "
         "without replacement",
-        "fit_seeds": [int(x) for x in fit_seeds],
+        "fit_seeds": [int(x) for x in c.fit_seeds],
         "n_boot": n_boot,
         "n_boot_requested": p.n_boot,
-        "n_boot_spaces": boot_of,
+        "n_boot_spaces": dict(boot_of),
         "bootstrap": f"paired block bootstrap: stretches of {p.block_s:g} s of the test part and "
         "of every system's matched sample are resampled whole (the test part's draws shared by "
         "every system); p = min(1, 2 (k + 1) / (B + 1)), k the draws on the minority side; B "
@@ -511,22 +472,23 @@ def evaluate_systems(
         "requested number for the others (they do not rank)",
         "noise_floor": {s: d["noise_floor"] for s, d in spaces_doc.items() if d["status"] == "ok"},
         "test_diversity": test_diversity,
-        "ranking_spaces": sorted(pairwise),
+        "ranking_spaces": ranking_spaces,
         **{k: v for k, v in p.to_dict().items() if k != "n_boot"},
     }
-    parameters = {
+
+
+def _parameters(split: Split, reference_description: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The ``parameters`` section: units, frame, rate, unit length, joints, the reference."""
+    test_u = split.test_units
+    return {
         "units": {"jerk": "m/s^3", "path_length": "m", "head_jerk": "rad/s^3",
                   "fgd": "squared feature units", "diversity": "rad"},
         "frame": "torso",
-        "rate_hz": rate,
-        "unit_length": length,
-        "joints": list(joints),
+        "rate_hz": float(test_u.rate_hz),
+        "unit_length": test_u.unit_length,
+        "joints": list(test_u.joints),
         "reference": dict(reference_description or {}),
     }  # fmt: skip
-    return EvaluationResult(
-        results, protocol_doc, sanity, spaces_doc, pairwise.get(p.default_space, []), parameters,
-        pairwise,
-    )  # fmt: skip
 
 
 def bootstrap_size(requested: int, n_systems: int, alpha: float) -> int:

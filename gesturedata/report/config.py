@@ -8,15 +8,81 @@ from __future__ import annotations
 
 import glob
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from gesturedata.errors import ConfigError
+from gesturedata.evaluation.evaluate import Protocol
+from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES
+from gesturedata.evaluation.split import SplitSpec
 
-__all__ = ["ReportConfig", "load_config"]
+__all__ = ["FgdConfig", "ReportConfig", "load_config"]
 
 _KNOWN_SECTIONS = {"data", "reference", "generators", "fgd", "questionnaire", "split", "playback"}
+
+
+@dataclass(frozen=True)
+class FgdConfig:
+    """The feature spaces and how they are scored (``[fgd]`` of report.toml; ``evaluate``'s
+    ``--space``, ``--repeats``, ``--bootstrap``, ``--n-components``, ``--covariance-type``).
+
+    Attributes
+    ----------
+    n_components, covariance_type
+        The GMM-posterior space's mixture.
+    repeats
+        Fit seeds per space (shared by every system).
+    seed
+        Seed of the fit seeds, draws, matched samples and degradations.
+    spaces, default_space
+        The spaces scored and the one of ``systems.NAME.fgd`` and the pairwise table.
+    bootstrap
+        Paired bootstrap draws asked for.
+    window
+        Frames per window of the windowed spaces (0: each space's default).
+    """
+
+    n_components: int = 16
+    covariance_type: str = "full"
+    repeats: int = 10
+    seed: int = 0
+    spaces: tuple[str, ...] = DEFAULT_SPACES
+    default_space: str = DEFAULT_SPACE
+    bootstrap: int = 200
+    window: int = 0
+
+    def protocol(self, transition: str, *, sanity: bool = True) -> Protocol:
+        """The :class:`~gesturedata.evaluation.Protocol` that scores with these settings."""
+        space_params: dict[str, dict[str, Any]] = {
+            "gmm_posterior": {
+                "n_components": self.n_components,
+                "covariance_type": self.covariance_type,
+            }
+        }
+        if self.window:
+            space_params.update(
+                {"posvel": {"window": self.window}, "autoencoder": {"window": self.window}}
+            )
+        return Protocol(
+            transition=transition, spaces=self.spaces, default_space=self.default_space,
+            space_params=space_params, fits=self.repeats, n_boot=self.bootstrap, seed=self.seed,
+            sanity=sanity,
+        )  # fmt: skip
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready view (the ``config.fgd`` of ``metrics.json``)."""
+        return {
+            "n_components": self.n_components,
+            "covariance_type": self.covariance_type,
+            "repeats": self.repeats,
+            "seed": self.seed,
+            "spaces": list(self.spaces),
+            "default_space": self.default_space,
+            "bootstrap": self.bootstrap,
+            "window": self.window,
+        }
 
 
 @dataclass(frozen=True)
@@ -46,10 +112,10 @@ class ReportConfig:
     seed
         Seed of training and sampling.
     fgd
-        ``n_components``, ``covariance_type``, ``repeats`` (fit seeds per space), ``seed``,
-        ``spaces``, ``default_space``, ``bootstrap``, ``window`` (frames; 0: the default).
+        The feature spaces and their scoring (:class:`FgdConfig`).
     split
-        ``method`` (auto, by-speaker, by-time), ``fraction``, ``test_speakers``, ``seed``.
+        The held-out split (:class:`~gesturedata.evaluation.SplitSpec`: auto,
+        leave-one-speaker-out, by-speaker or by-time).
     transition
         Playback of unit-based systems (``[playback] transition``: ``minjerk`` or ``none``).
     velocity
@@ -74,13 +140,13 @@ class ReportConfig:
     generator_params: dict[str, dict[str, Any]] = field(default_factory=dict)
     seconds: float = 300.0
     seed: int = 0
-    fgd: dict[str, Any] = field(default_factory=dict)
+    fgd: FgdConfig = field(default_factory=FgdConfig)
     questionnaire_files: tuple[Path, ...] = ()
     questionnaire_systems: tuple[str, ...] = ()
     scale: str = "1-5"
     alpha: float = 0.05
     correction: str = "bonferroni"
-    split: dict[str, Any] = field(default_factory=dict)
+    split: SplitSpec = field(default_factory=SplitSpec)
     transition: str = "minjerk"
     questionnaire_simulated: bool = False
     velocity: str = "plan"
@@ -104,14 +170,19 @@ class ReportConfig:
             "generator_params": self.generator_params,
             "seconds": self.seconds,
             "seed": self.seed,
-            "fgd": self.fgd,
+            "fgd": self.fgd.to_dict(),
             "questionnaire_files": [str(p) for p in self.questionnaire_files],
             "questionnaire_systems": list(self.questionnaire_systems),
             "scale": self.scale,
             "alpha": self.alpha,
             "correction": self.correction,
             "questionnaire_simulated": self.questionnaire_simulated,
-            "split": self.split,
+            "split": {
+                "method": self.split.method,
+                "fraction": self.split.fraction,
+                "test_speakers": list(self.split.test_speakers),
+                "seed": self.split.seed,
+            },
             "transition": self.transition,
         }
 
@@ -154,14 +225,67 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
             problems.append(
                 f"unknown section [{key}] (known: {', '.join(sorted(_KNOWN_SECTIONS))})"
             )
-    data = _section(doc, "data", problems)
-    ref = _section(doc, "reference", problems)
-    gens = _section(doc, "generators", problems)
-    fgd = _section(doc, "fgd", problems)
-    quest = _section(doc, "questionnaire", problems)
-    split_sec = _section(doc, "split", problems)
-    playback = _section(doc, "playback", problems)
+    sections = {name: _section(doc, name, problems) for name in _SECTION_ORDER}
+    data = _data_section(sections["data"], base, problems)
+    reference = _reference_section(sections["reference"], base, problems)
+    gens = _generators_section(sections["generators"], problems)
+    fgd = _fgd_section(sections["fgd"], problems)
+    split = _split_section(sections["split"], problems)
+    transition = sections["playback"].get("transition", "minjerk")
+    if transition not in ("minjerk", "none"):
+        problems.append(f"playback.transition: {transition!r} is not minjerk or none")
+    quest = _questionnaire_section(sections["questionnaire"], base, problems)
+    if problems:
+        listing = "\n  - ".join(problems)
+        raise ConfigError(
+            f"{source} has {len(problems)} problem(s); fix them and run again:\n  - {listing}",
+            path=source,
+        )
+    return ReportConfig(
+        source=source,
+        recordings=data.recordings,
+        fps=data.fps,
+        robot=data.robot,
+        rate_hz=data.rate_hz,
+        unit_length=data.unit_length,
+        stride=data.stride,
+        velocity=data.velocity,
+        robot_recording=data.robot_recording,
+        reference=reference,
+        generators=gens.names,
+        generator_params=gens.params,
+        seconds=gens.seconds,
+        seed=gens.seed,
+        fgd=fgd,
+        questionnaire_files=quest.files,
+        questionnaire_systems=quest.systems,
+        scale=quest.scale,
+        alpha=quest.alpha,
+        correction=quest.correction,
+        split=split,
+        transition=str(transition),
+        questionnaire_simulated=quest.simulated,
+    )
 
+
+_SECTION_ORDER = ("data", "reference", "generators", "fgd", "questionnaire", "split", "playback")
+
+
+@dataclass(frozen=True)
+class _DataSection:
+    """``[data]``, validated."""
+
+    recordings: tuple[Path, ...]
+    robot_recording: Path | None
+    robot: str
+    rate_hz: float
+    fps: float | None
+    velocity: str
+    unit_length: int
+    stride: int
+
+
+def _data_section(data: Mapping[str, Any], base: Path, problems: list[str]) -> _DataSection:
     recordings: list[Path] = []
     for pattern in _str_list(data.get("recordings", []), "data.recordings", problems):
         full = pattern if Path(pattern).is_absolute() else str(base / pattern)
@@ -193,24 +317,46 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
     velocity = data.get("velocity", "plan")
     if velocity not in ("plan", "rate-limit"):
         problems.append(f'data.velocity: {velocity!r} is not "plan" or "rate-limit"')
-    unit_length = _positive_int(data.get("unit_length", 4), "data.unit_length", problems)
-    stride = _positive_int(data.get("stride", 4), "data.stride", problems)
+    return _DataSection(
+        recordings=tuple(recordings),
+        robot_recording=robot_recording,
+        robot=str(robot),
+        rate_hz=rate_hz,
+        fps=fps,
+        velocity=str(velocity),
+        unit_length=_positive_int(data.get("unit_length", 4), "data.unit_length", problems),
+        stride=_positive_int(data.get("stride", 4), "data.stride", problems),
+    )
 
-    reference: str | tuple[Path, ...] = "builtin"
+
+def _reference_section(
+    ref: Mapping[str, Any], base: Path, problems: list[str]
+) -> str | tuple[Path, ...]:
     ref_value = ref.get("animations", "builtin")
-    if ref_value != "builtin":
-        paths = []
-        for p in _str_list(
-            ref_value if isinstance(ref_value, list) else [ref_value],
-            "reference.animations",
-            problems,
-        ):
-            rp = _resolve(base, p)
-            if not rp.exists():
-                problems.append(f"reference.animations: {p!r} does not exist")
-            paths.append(rp)
-        reference = tuple(paths)
+    if ref_value == "builtin":
+        return "builtin"
+    paths = []
+    for p in _str_list(
+        ref_value if isinstance(ref_value, list) else [ref_value], "reference.animations", problems
+    ):
+        rp = _resolve(base, p)
+        if not rp.exists():
+            problems.append(f"reference.animations: {p!r} does not exist")
+        paths.append(rp)
+    return tuple(paths)
 
+
+@dataclass(frozen=True)
+class _GeneratorsSection:
+    """``[generators]``, validated."""
+
+    names: tuple[str, ...]
+    params: dict[str, dict[str, Any]]
+    seconds: float
+    seed: int
+
+
+def _generators_section(gens: Mapping[str, Any], problems: list[str]) -> _GeneratorsSection:
     from gesturedata.generators.registry import available_generators
 
     installed = {g.name: g for g in available_generators()}
@@ -229,81 +375,96 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
         if name not in names:
             problems.append(f"generators.params.{name}: {name!r} is not in generators.names")
     seconds = _positive(gens.get("seconds", 300.0), "generators.seconds", problems)
-    seed = gens.get("seed", 0)
-    if not isinstance(seed, int) or isinstance(seed, bool):
-        problems.append(f"generators.seed must be an integer, got {seed!r}")
-        seed = 0
+    seed = _int(gens.get("seed", 0), "generators.seed", problems)
+    return _GeneratorsSection(names, {k: dict(v) for k, v in params.items()}, seconds, seed)
 
-    fgd_cfg = {
-        "n_components": _positive_int(fgd.get("n_components", 16), "fgd.n_components", problems),
-        "covariance_type": fgd.get("covariance_type", "full"),
-        "repeats": _positive_int(fgd.get("repeats", 10), "fgd.repeats", problems),
-        "seed": fgd.get("seed", 0),
-    }
-    from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES, available_spaces
 
+def _fgd_section(fgd: Mapping[str, Any], problems: list[str]) -> FgdConfig:
+    from gesturedata.evaluation.spaces import available_spaces
+
+    n_components = _positive_int(fgd.get("n_components", 16), "fgd.n_components", problems)
+    covariance_type = fgd.get("covariance_type", "full")
+    repeats = _positive_int(fgd.get("repeats", 10), "fgd.repeats", problems)
+    seed = _int(fgd.get("seed", 0), "fgd.seed", problems)
     spaces = fgd.get("spaces", list(DEFAULT_SPACES))
     known_spaces = available_spaces()
     for name in _str_list(spaces, "fgd.spaces", problems):
         if name not in known_spaces:
             problems.append(f"fgd.spaces: unknown feature space {name!r} (known: {known_spaces})")
-    fgd_cfg["spaces"] = list(spaces) if isinstance(spaces, list) else []
-    fgd_cfg["default_space"] = fgd.get("default_space", DEFAULT_SPACE)
-    if fgd_cfg["default_space"] not in fgd_cfg["spaces"]:
-        problems.append(
-            f"fgd.default_space {fgd_cfg['default_space']!r} is not in fgd.spaces "
-            f"{fgd_cfg['spaces']}"
-        )
-    fgd_cfg["bootstrap"] = _positive_int(fgd.get("bootstrap", 200), "fgd.bootstrap", problems)
+    spaces = list(spaces) if isinstance(spaces, list) else []
+    default_space = fgd.get("default_space", DEFAULT_SPACE)
+    if default_space not in spaces:
+        problems.append(f"fgd.default_space {default_space!r} is not in fgd.spaces {spaces}")
+    bootstrap = _positive_int(fgd.get("bootstrap", 200), "fgd.bootstrap", problems)
     window = fgd.get("window", 0)
     if isinstance(window, bool) or not isinstance(window, int) or window < 0:
         problems.append(f"fgd.window must be a whole number of frames >= 0, got {window!r}")
         window = 0
-    fgd_cfg["window"] = window
-    split_cfg = {
-        "method": split_sec.get("method", "auto"),
-        "fraction": split_sec.get("fraction", 0.3),
-        "test_speakers": split_sec.get("test_speakers", []),
-        "seed": split_sec.get("seed", 0),
-    }
-    if split_cfg["method"] == "none":
+    if covariance_type not in ("full", "diag", "tied", "spherical"):
+        problems.append(
+            f"fgd.covariance_type: {covariance_type!r} is not one of full, diag, tied, spherical"
+        )
+    return FgdConfig(
+        n_components=n_components, covariance_type=str(covariance_type), repeats=repeats,
+        seed=seed, spaces=tuple(str(x) for x in spaces), default_space=str(default_space),
+        bootstrap=bootstrap, window=window,
+    )  # fmt: skip
+
+
+def _split_section(split: Mapping[str, Any], problems: list[str]) -> SplitSpec:
+    from gesturedata.evaluation.split import LOSO
+
+    method = split.get("method", "auto")
+    fraction = split.get("fraction", 0.3)
+    if method == "none":
         problems.append(
             'split.method: "none" is for `gesturedata evaluate --split none` (systems trained '
             "elsewhere, scored on all of --real); the report trains its generators on the train "
             "part, so it needs a split: auto, leave-one-speaker-out, by-speaker or by-time"
         )
-    elif split_cfg["method"] not in ("auto", "leave-one-speaker-out", "by-speaker", "by-time"):
+    elif method not in ("auto", LOSO, "by-speaker", "by-time"):
         problems.append(
-            f"split.method: {split_cfg['method']!r} is not one of auto, leave-one-speaker-out, "
-            "by-speaker, by-time"
+            f"split.method: {method!r} is not one of auto, leave-one-speaker-out, by-speaker, "
+            "by-time"
         )
-    frac = split_cfg["fraction"]
-    if isinstance(frac, bool) or not isinstance(frac, (int, float)) or not 0 < frac < 1:
-        problems.append(f"split.fraction must be between 0 and 1, got {frac!r}")
-    _str_list(split_cfg["test_speakers"], "split.test_speakers", problems)
-    transition = playback.get("transition", "minjerk")
-    if transition not in ("minjerk", "none"):
-        problems.append(f"playback.transition: {transition!r} is not minjerk or none")
+    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not 0 < fraction < 1:
+        problems.append(f"split.fraction must be between 0 and 1, got {fraction!r}")
+    test_speakers = _str_list(split.get("test_speakers", []), "split.test_speakers", problems)
+    seed = _int(split.get("seed", 0), "split.seed", problems)
+    if problems:
+        return SplitSpec()  # not used: the configuration is refused
+    return SplitSpec(str(method), float(fraction), tuple(test_speakers), seed)
+
+
+@dataclass(frozen=True)
+class _QuestionnaireSection:
+    """``[questionnaire]``, validated."""
+
+    files: tuple[Path, ...]
+    systems: tuple[str, ...]
+    scale: str
+    alpha: float
+    correction: str
+    simulated: bool
+
+
+def _questionnaire_section(
+    quest: Mapping[str, Any], base: Path, problems: list[str]
+) -> _QuestionnaireSection:
     simulated = quest.get("simulated", False)
     if not isinstance(simulated, bool):
         problems.append(f"questionnaire.simulated must be true or false, got {simulated!r}")
         simulated = False
-    if fgd_cfg["covariance_type"] not in ("full", "diag", "tied", "spherical"):
-        problems.append(
-            f"fgd.covariance_type: {fgd_cfg['covariance_type']!r} is not one of full, diag, "
-            "tied, spherical"
-        )
-
-    q_files: list[Path] = []
+    files: list[Path] = []
     for p in _str_list(quest.get("files", []), "questionnaire.files", problems):
         qp = _resolve(base, p)
         if not qp.exists():
             problems.append(f"questionnaire.files: {p!r} does not exist")
-        q_files.append(qp)
-    q_systems = tuple(_str_list(quest.get("systems", []), "questionnaire.systems", problems))
-    if q_files and len(q_systems) != 2:
+        files.append(qp)
+    systems = tuple(_str_list(quest.get("systems", []), "questionnaire.systems", problems))
+    if files and len(systems) != 2:
         problems.append(
-            f"questionnaire.systems must name exactly two systems to compare, got {list(q_systems)}"
+            f"questionnaire.systems must name exactly two systems to compare, got {list(systems)}"
         )
     correction = quest.get("correction", "bonferroni")
     if correction not in ("bonferroni", "holm"):
@@ -312,38 +473,17 @@ def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
     if not isinstance(alpha, (int, float)) or not 0 < alpha < 1:
         problems.append(f"questionnaire.alpha must be in (0, 1), got {alpha!r}")
         alpha = 0.05
+    return _QuestionnaireSection(
+        files=tuple(files), systems=systems, scale=str(quest.get("scale", "1-5")),
+        alpha=float(alpha), correction=str(correction), simulated=bool(simulated),
+    )  # fmt: skip
 
-    if problems:
-        listing = "\n  - ".join(problems)
-        raise ConfigError(
-            f"{source} has {len(problems)} problem(s); fix them and run again:\n  - {listing}",
-            path=source,
-        )
-    return ReportConfig(
-        source=source,
-        recordings=tuple(recordings),
-        fps=fps,
-        robot=str(robot),
-        rate_hz=rate_hz,
-        unit_length=unit_length,
-        stride=stride,
-        velocity=str(velocity),
-        robot_recording=robot_recording,
-        reference=reference,
-        generators=names,
-        generator_params={k: dict(v) for k, v in params.items()},
-        seconds=seconds,
-        seed=int(seed),
-        fgd=fgd_cfg,
-        questionnaire_files=tuple(q_files),
-        questionnaire_systems=q_systems,
-        scale=str(quest.get("scale", "1-5")),
-        alpha=float(alpha),
-        correction=str(correction),
-        split=split_cfg,
-        transition=str(transition),
-        questionnaire_simulated=bool(simulated),
-    )
+
+def _int(value: Any, key: str, problems: list[str]) -> int:
+    if not isinstance(value, int) or isinstance(value, bool):
+        problems.append(f"{key} must be an integer, got {value!r}")
+        return 0
+    return value
 
 
 def _section(doc: dict[str, Any], name: str, problems: list[str]) -> dict[str, Any]:

@@ -233,7 +233,6 @@ def _run_stages(
     ``tmp``'s outputs will have once moved into place (default: ``tmp``'s own)."""
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.evaluation import (
-        SplitSpec,
         cross_validated_document,
         load_reference_trajectories,
         make_folds,
@@ -249,16 +248,7 @@ def _run_stages(
         summary = stages.convert_dataset(config, list(config.recordings), ds_dir / "human")
         human = read_dataset(ds_dir / "human", check_sources=True)
     with timer.stage("split"):
-        sp = config.split
-        folds = make_folds(
-            human,
-            SplitSpec(
-                method=str(sp.get("method", "auto")),
-                fraction=float(sp.get("fraction", 0.3)),
-                test_speakers=tuple(sp.get("test_speakers", ())),
-                seed=int(sp.get("seed", 0)),
-            ),
-        )
+        folds = make_folds(human, config.split)
     if "fallback" in folds[0].description:
         say(f"[report] split: {folds[0].description['fallback']}")
     failed: dict[str, dict[str, Any]] = {}
@@ -280,7 +270,7 @@ def _run_stages(
         )
         reference, ref_desc = load_reference_trajectories(
             ref_spec, rate_hz=human.units.rate_hz, joints=human.units.joints,
-            seed=int(config.fgd["seed"]),
+            seed=config.fgd.seed,
         )  # fmt: skip
 
     jobs = []
@@ -297,7 +287,7 @@ def _run_stages(
     from gesturedata.evaluation.spaces import runtime_registered
 
     # spaces registered at run time (register_space) exist in this process only
-    local_only = set(config.fgd["spaces"]) & set(runtime_registered())
+    local_only = set(config.fgd.spaces) & set(runtime_registered())
     if workers > 1 and map_fn is map and not local_only:
         # folds are independent (own train part, generators, seeds): a process each, as many at
         # once as there are cores; the numbers are those of running them one after another.
@@ -324,7 +314,7 @@ def _run_stages(
     with timer.stage("pool folds"):
         pooled = cross_validated_document(
             [(r.split.description, r.evaluation) for r in runs],
-            default_space=str(config.fgd["default_space"]),
+            default_space=config.fgd.default_space,
             alpha=0.05,
         )
     first = runs[0]
@@ -374,7 +364,7 @@ def _run_stages(
     with timer.stage("speech-gesture synchrony"):
         from gesturedata.evaluation.synchrony_scores import add_synchrony
 
-        add_synchrony(results, human, seed=int(config.fgd["seed"]))
+        add_synchrony(results, human, seed=config.fgd.seed)
     for gen in config.generators:
         if gen in results and results[gen].get("status") == "ok":
             results[gen]["trained_on_units"] = [r.received.get(gen, 0) for r in runs]

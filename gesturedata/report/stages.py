@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from gesturedata.evaluation.evaluate import Protocol
 from gesturedata.evaluation.motion_scores import SystemMotion
 from gesturedata.evaluation.split import Split
 from gesturedata.evaluation.systems import system_from_dataset
@@ -281,28 +282,9 @@ def run_fold(
     return run
 
 
-def evaluation_protocol(config: ReportConfig) -> Any:
+def evaluation_protocol(config: ReportConfig) -> Protocol:
     """The :class:`~gesturedata.evaluation.Protocol` of a report configuration."""
-    from gesturedata.evaluation import Protocol
-
-    window = int(config.fgd.get("window", 0))
-    space_params: dict[str, dict[str, Any]] = {
-        "gmm_posterior": {
-            "n_components": int(config.fgd["n_components"]),
-            "covariance_type": str(config.fgd["covariance_type"]),
-        }
-    }
-    if window:
-        space_params.update({"posvel": {"window": window}, "autoencoder": {"window": window}})
-    return Protocol(
-        transition=config.transition,
-        spaces=tuple(config.fgd["spaces"]),
-        default_space=str(config.fgd["default_space"]),
-        space_params=space_params,
-        fits=int(config.fgd["repeats"]),
-        n_boot=int(config.fgd["bootstrap"]),
-        seed=int(config.fgd["seed"]),
-    )
+    return config.fgd.protocol(config.transition)
 
 
 def figures(

@@ -31,6 +31,8 @@ from typing import Any, Literal
 import numpy as np
 
 from gesturedata.errors import GestureDataError
+from gesturedata.evaluation.motion_scores import SystemMotion
+from gesturedata.evaluation.split import Split
 from gesturedata.report import stages
 from gesturedata.report.config import ReportConfig
 
@@ -231,39 +233,13 @@ def _run_stages(
 ) -> ReportDocument:
     """The stages, written into ``tmp``; provenance names the paths under ``final_root`` that
     ``tmp``'s outputs will have once moved into place (default: ``tmp``'s own)."""
-    from gesturedata.dataset.folder import read_dataset
-    from gesturedata.evaluation import (
-        cross_validated_document,
-        load_reference_trajectories,
-        make_folds,
-        system_from_dataset,
-    )
+    from gesturedata.evaluation import cross_validated_document, load_reference_trajectories
 
     timer = _Timer(say)
-    moved = None if final_root is None else (tmp, final_root)
     work = tmp / "work"
     ds_dir = work / "datasets"
-
-    with timer.stage("convert recordings"):
-        summary = stages.convert_dataset(config, list(config.recordings), ds_dir / "human")
-        human = read_dataset(ds_dir / "human", check_sources=True)
-    with timer.stage("split"):
-        folds = make_folds(human, config.split)
-    if "fallback" in folds[0].description:
-        say(f"[report] split: {folds[0].description['fallback']}")
-    failed: dict[str, dict[str, Any]] = {}
-    robot_sys = None
-    if config.robot_recording is not None:
-        with timer.stage("convert robot recording"):
-            try:
-                stages.convert_dataset(config, [config.robot_recording], ds_dir / "robot")
-                robot_sys = system_from_dataset(
-                    "robot", "recorded robot (/joint_states), as recorded",
-                    read_dataset(ds_dir / "robot"), transition=config.transition,
-                )  # fmt: skip
-            except GestureDataError as err:
-                failed["robot"] = {"status": "failed", "kind": "recorded robot", "error": str(err)}
-
+    summary, human, folds = _human_and_folds(config, ds_dir, timer, say)
+    robot_sys, failed = _robot_system(config, ds_dir, timer)
     with timer.stage("reference set"):
         ref_spec: Any = (
             config.reference if isinstance(config.reference, str) else list(config.reference)
@@ -272,93 +248,32 @@ def _run_stages(
             ref_spec, rate_hz=human.units.rate_hz, joints=human.units.joints,
             seed=config.fgd.seed,
         )  # fmt: skip
-
-    jobs = []
-    for k, fold in enumerate(folds):
-        tag = "" if len(folds) == 1 else f" (fold {k + 1}/{len(folds)}: test " + ", ".join(
-            fold.description["test_speakers"]) + ")"  # fmt: skip
-        fold_dir = ds_dir if len(folds) == 1 else work / "folds" / f"fold_{k + 1}" / "datasets"
-        jobs.append(
-            _FoldJob(config, fold, fold_dir, work, robot_sys, reference, ref_desc, tag, moved,
-                     live=progress is not None)
-        )  # fmt: skip
-    workers = min(len(jobs), os.cpu_count() or 1, _MAX_FOLD_WORKERS)
-    runs: list[stages.FoldRun] = []
-    from gesturedata.evaluation.spaces import runtime_registered
-
-    # spaces registered at run time (register_space) exist in this process only
-    local_only = set(config.fgd.spaces) & set(runtime_registered())
-    if workers > 1 and map_fn is map and not local_only:
-        # folds are independent (own train part, generators, seeds): a process each, as many at
-        # once as there are cores; the numbers are those of running them one after another.
-        # Spawned, not forked: polars and torch threads already ran in this process
-        from gesturedata.executors import LocalExecutor
-
-        pool = LocalExecutor(workers=workers, start_method="spawn")
-        with timer.stage(f"{len(jobs)} folds, {workers} at a time"):
-            for run, times, lines in pool.map(_run_fold_job, jobs):
-                for line in lines:
-                    say(line)
-                timer.times.update(times)
-                runs.append(run)
-    else:
-        cache: dict[tuple[str, ...], Any] = {}
-        for job in jobs:
-            runs.append(
-                stages.run_fold(
-                    config, job.fold, job.fold_dir, work, robot_sys, reference, ref_desc,
-                    timer=timer, tag=job.tag, say=say, progress=progress, map_fn=map_fn,
-                    bar=_bar_wrapper(progress), fit_cache=cache, moved=moved,
-                )
-            )  # fmt: skip
+    context = stages.FoldContext(
+        config, work, robot_sys, reference, ref_desc,
+        None if final_root is None else (tmp, final_root),
+    )  # fmt: skip
+    jobs = _fold_jobs(context, folds, ds_dir, live=progress is not None)
+    runs = _run_folds(jobs, timer, say=say, progress=progress, map_fn=map_fn)
     with timer.stage("pool folds"):
         pooled = cross_validated_document(
             [(r.split.description, r.evaluation) for r in runs],
             default_space=config.fgd.default_space,
             alpha=0.05,
         )
-    first = runs[0]
-    results = dict(pooled["systems"])
-    if "human" in results and len(runs) > 1:
-        results["human"]["kind"] = (
-            "human, other speakers (the train part of each fold), as recorded"
-        )
-    for r, job in zip(runs, jobs, strict=True):
-        for gen, why in r.failed.items():
-            # a generator that failed in any fold has no score over all speakers: failed
-            if results.get(gen, {}).get("status") != "failed":
-                results[gen] = dict(why, error=f"{job.tag.strip(' ()') or 'the split'}: "
-                                    f"{why['error']}")  # fmt: skip
-    results.update({k: v for k, v in failed.items() if k not in results})
-
+    results = _pooled_systems(pooled["systems"], runs, jobs, failed)
     questionnaire = None
     if config.questionnaire_files:
         with timer.stage("questionnaire statistics"):
             questionnaire = _questionnaire(config)
-
+    first = runs[0]
     with timer.stage("figures"):
         figs = stages.figures(
             config, first.systems, first.loss_logs, tmp, loss_groups=first.loss_groups
         )
-
     audit_links: dict[str, str] = {}
     if audits:
-        from gesturedata.audit import write_audit
-
         with timer.stage("audits"):
-            # the people as recorded (their 3-D keypoints beside the robot's retargeted motion):
-            # the train part of a split keeps joints only, so the whole human dataset is shown
-            rel = "audit/human_recordings.rrd"
-            write_audit(ds_dir / "human", tmp / rel, robot=config.robot)
-            audit_links["human"] = rel
-            for name, folder in first.folders.items():
-                if name == "human":
-                    continue
-                if name in first.systems and (folder / "manifest.json").exists():
-                    rel = f"audit/{folder.name}.rrd"
-                    write_audit(folder, tmp / rel, robot=config.robot)
-                    audit_links[name] = rel
-
+            audit_links = _audits(config, first, ds_dir, tmp)
     order = ["human", stages.SHUFFLED, "robot", *config.generators, "random"]
     results = {n: results[n] for n in order if n in results}
     with timer.stage("speech-gesture synchrony"):
@@ -388,6 +303,146 @@ def _run_stages(
     )
 
 
+def _human_and_folds(
+    config: ReportConfig, ds_dir: Path, timer: _Timer, say: Callable[[str], None]
+) -> tuple[Any, Any, list[Split]]:
+    """The recordings converted into the human dataset (its conversion summary and the dataset
+    read back) and its folds."""
+    from gesturedata.dataset.folder import read_dataset
+    from gesturedata.evaluation import make_folds
+
+    with timer.stage("convert recordings"):
+        summary = stages.convert_dataset(config, list(config.recordings), ds_dir / "human")
+        human = read_dataset(ds_dir / "human", check_sources=True)
+    with timer.stage("split"):
+        folds = make_folds(human, config.split)
+    if "fallback" in folds[0].description:
+        say(f"[report] split: {folds[0].description['fallback']}")
+    return summary, human, folds
+
+
+def _robot_system(
+    config: ReportConfig, ds_dir: Path, timer: _Timer
+) -> tuple[SystemMotion | None, dict[str, dict[str, Any]]]:
+    """The recorded robot as a system (None without one), or its failure by name."""
+    from gesturedata.dataset.folder import read_dataset
+    from gesturedata.evaluation import system_from_dataset
+
+    failed: dict[str, dict[str, Any]] = {}
+    if config.robot_recording is None:
+        return None, failed
+    with timer.stage("convert robot recording"):
+        try:
+            stages.convert_dataset(config, [config.robot_recording], ds_dir / "robot")
+            robot = system_from_dataset(
+                "robot", "recorded robot (/joint_states), as recorded",
+                read_dataset(ds_dir / "robot"), transition=config.transition,
+            )  # fmt: skip
+            return robot, failed
+        except GestureDataError as err:
+            failed["robot"] = {"status": "failed", "kind": "recorded robot", "error": str(err)}
+    return None, failed
+
+
+def _fold_jobs(
+    context: stages.FoldContext, folds: list[Split], ds_dir: Path, *, live: bool
+) -> list[_FoldJob]:
+    """One job per fold, with its tag (``" (fold k/n: test SPEAKER)"``, empty for one split)
+    and its datasets folder."""
+    jobs = []
+    for k, fold in enumerate(folds):
+        tag = "" if len(folds) == 1 else f" (fold {k + 1}/{len(folds)}: test " + ", ".join(
+            fold.description["test_speakers"]) + ")"  # fmt: skip
+        fold_dir = (
+            ds_dir if len(folds) == 1 else context.work / "folds" / f"fold_{k + 1}" / "datasets"
+        )
+        jobs.append(_FoldJob(context, fold, fold_dir, tag, live=live))
+    return jobs
+
+
+def _run_folds(
+    jobs: list[_FoldJob],
+    timer: _Timer,
+    *,
+    say: Callable[[str], None],
+    progress: ProgressFactory | None,
+    map_fn: Callable[..., Iterable[Any]],
+) -> list[stages.FoldRun]:
+    """Every fold: in worker processes when there are cores for it and the evaluation's map is
+    the built-in one, otherwise here one after another (feature spaces fitted once)."""
+    from gesturedata.evaluation.spaces import runtime_registered
+
+    workers = min(len(jobs), os.cpu_count() or 1, _MAX_FOLD_WORKERS)
+    runs: list[stages.FoldRun] = []
+    # spaces registered at run time (register_space) exist in this process only
+    local_only = set(jobs[0].context.config.fgd.spaces) & set(runtime_registered())
+    if workers > 1 and map_fn is map and not local_only:
+        # folds are independent (own train part, generators, seeds): a process each, as many at
+        # once as there are cores; the numbers are those of running them one after another.
+        # Spawned, not forked: polars and torch threads already ran in this process
+        from gesturedata.executors import LocalExecutor
+
+        pool = LocalExecutor(workers=workers, start_method="spawn")
+        with timer.stage(f"{len(jobs)} folds, {workers} at a time"):
+            for run, times, lines in pool.map(_run_fold_job, jobs):
+                for line in lines:
+                    say(line)
+                timer.times.update(times)
+                runs.append(run)
+        return runs
+    cache: dict[tuple[str, ...], Any] = {}
+    hooks = stages.FoldHooks(
+        timer=timer, say=say, progress=progress, map_fn=map_fn, bar=_bar_wrapper(progress),
+        fit_cache=cache,
+    )  # fmt: skip
+    for job in jobs:
+        runs.append(stages.run_fold(job.context, job.fold, job.fold_dir, tag=job.tag, hooks=hooks))
+    return runs
+
+
+def _pooled_systems(
+    pooled: dict[str, Any],
+    runs: list[stages.FoldRun],
+    jobs: list[_FoldJob],
+    failed: dict[str, dict[str, Any]],
+) -> dict[str, Any]:
+    """The pooled systems, with the human row named for folds and the generators that failed in
+    any fold (and the recorded robot, when it failed) marked failed."""
+    results = dict(pooled)
+    if "human" in results and len(runs) > 1:
+        results["human"]["kind"] = (
+            "human, other speakers (the train part of each fold), as recorded"
+        )
+    for r, job in zip(runs, jobs, strict=True):
+        for gen, why in r.failed.items():
+            # a generator that failed in any fold has no score over all speakers: failed
+            if results.get(gen, {}).get("status") != "failed":
+                results[gen] = dict(why, error=f"{job.tag.strip(' ()') or 'the split'}: "
+                                    f"{why['error']}")  # fmt: skip
+    results.update({k: v for k, v in failed.items() if k not in results})
+    return results
+
+
+def _audits(config: ReportConfig, first: stages.FoldRun, ds_dir: Path, tmp: Path) -> dict[str, str]:
+    """A rerun audit per system of the first fold; the people as recorded (their 3-D keypoints
+    beside the robot's retargeted motion): the train part of a split keeps joints only, so the
+    whole human dataset is shown."""
+    from gesturedata.audit import write_audit
+
+    links: dict[str, str] = {}
+    rel = "audit/human_recordings.rrd"
+    write_audit(ds_dir / "human", tmp / rel, robot=config.robot)
+    links["human"] = rel
+    for name, folder in first.folders.items():
+        if name == "human":
+            continue
+        if name in first.systems and (folder / "manifest.json").exists():
+            rel = f"audit/{folder.name}.rrd"
+            write_audit(folder, tmp / rel, robot=config.robot)
+            links[name] = rel
+    return links
+
+
 _MAX_FOLD_WORKERS = 4
 """At most this many folds run at once (each holds its generators and a GAN in memory)."""
 
@@ -396,15 +451,10 @@ _MAX_FOLD_WORKERS = 4
 class _FoldJob:
     """What one fold needs (picklable: it runs in a worker process)."""
 
-    config: ReportConfig
-    fold: Any
+    context: stages.FoldContext
+    fold: Split
     fold_dir: Path
-    work: Path
-    robot: Any
-    reference: Any
-    ref_desc: dict[str, Any]
     tag: str
-    moved: tuple[Path, Path] | None = None
     live: bool = False
     """Print stage and progress lines on stderr as they happen (the caller asked for progress:
     a terminal); otherwise the lines come back with the fold and nothing prints meanwhile."""
@@ -419,11 +469,11 @@ def _run_fold_job(job: _FoldJob) -> tuple[stages.FoldRun, dict[str, float], list
     say: Callable[[str], None] = print_line if job.live else lines.append
     progress: ProgressFactory | None = LineProgress(job.tag) if job.live else None
     timer = _Timer(say)
-    run = stages.run_fold(
-        job.config, job.fold, job.fold_dir, job.work, job.robot, job.reference, job.ref_desc,
-        timer=timer, tag=job.tag, say=say, progress=progress, map_fn=map,
-        bar=_bar_wrapper(progress), fit_cache={}, moved=job.moved,
+    hooks = stages.FoldHooks(
+        timer=timer, say=say, progress=progress, map_fn=map, bar=_bar_wrapper(progress),
+        fit_cache={},
     )  # fmt: skip
+    run = stages.run_fold(job.context, job.fold, job.fold_dir, tag=job.tag, hooks=hooks)
     return run, timer.times, lines
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,11 +18,14 @@ import numpy as np
 
 from gesturedata.evaluation.evaluate import Protocol
 from gesturedata.evaluation.motion_scores import SystemMotion
-from gesturedata.evaluation.split import Split
+from gesturedata.evaluation.split import Split, write_part
 from gesturedata.evaluation.systems import system_from_dataset
 from gesturedata.report.config import ReportConfig
+from gesturedata.types import JointTrajectory
 
 __all__ = [
+    "FoldContext",
+    "FoldHooks",
     "FoldRun",
     "GeneratorRun",
     "control_rows",
@@ -208,78 +211,137 @@ class FoldRun:
     loss_groups: dict[str, dict[str, list[str]]] = field(default_factory=dict)
 
 
+@dataclass(frozen=True, eq=False)
+class FoldContext:
+    """What every fold of a report shares (picklable: a fold may run in a worker process).
+
+    Attributes
+    ----------
+    config
+        The report configuration.
+    work
+        The report's work folder (the recorded robot's dataset is ``work/datasets/robot``).
+    robot
+        The recorded robot as a system, or None.
+    reference, reference_description
+        The reference trajectories and where they came from.
+    moved
+        See :func:`final_path`.
+    """
+
+    config: ReportConfig
+    work: Path
+    robot: SystemMotion | None
+    reference: Sequence[JointTrajectory]
+    reference_description: Mapping[str, Any]
+    moved: Moved = None
+
+
+@dataclass(frozen=True, eq=False)
+class FoldHooks:
+    """How one fold reports and runs its work.
+
+    Attributes
+    ----------
+    timer
+        Times the stages (``timer.stage(name)``, a context manager).
+    say
+        Called with a line per event (a failed generator).
+    progress
+        Progress bars for GAN epochs, or None.
+    map_fn, bar
+        The evaluation's ``map_fn`` and ``progress`` (:func:`~gesturedata.evaluation.
+        evaluate_systems`).
+    fit_cache
+        Feature spaces fitted by earlier folds, or None.
+    """
+
+    timer: Any
+    say: Callable[[str], None]
+    progress: ProgressFactory | None
+    map_fn: Callable[..., Any]
+    bar: Any
+    fit_cache: dict[tuple[str, ...], Any] | None = None
+
+
 def run_fold(
-    config: ReportConfig,
-    split: Split,
-    ds_dir: Path,
-    work: Path,
-    robot: SystemMotion | None,
-    reference: Any,
-    ref_desc: dict[str, Any],
-    *,
-    timer: Any,
-    tag: str,
-    say: Callable[[str], None],
-    progress: ProgressFactory | None,
-    map_fn: Callable[..., Any],
-    bar: Any,
-    fit_cache: dict[tuple[str, ...], Any] | None = None,
-    moved: Moved = None,
+    context: FoldContext, split: Split, ds_dir: Path, *, tag: str, hooks: FoldHooks
 ) -> FoldRun:
     """Train part, controls, generators (trained on this fold's train part) and the evaluation
-    of one fold (``fit_cache``: feature spaces fitted by earlier folds, see
-    :func:`~gesturedata.evaluation.evaluate_systems`; ``moved``: see :func:`final_path`)."""
-    from gesturedata.evaluation import continuous_system, evaluate_systems, write_part
+    of one fold (``hooks.fit_cache``: feature spaces fitted by earlier folds, see
+    :func:`~gesturedata.evaluation.evaluate_systems`; ``context.moved``: see
+    :func:`final_path`)."""
+    from gesturedata.evaluation import evaluate_systems
 
+    config, timer = context.config, hooks.timer
     with timer.stage(f"train part and controls{tag}"):
         train_path = write_part(
             split, "train", ds_dir / "human_train", unit_length=config.unit_length,
             stride=config.stride,
         )  # fmt: skip
         controls = control_rows(config, split, ds_dir)
+    systems = {"human": _human_row(split)}
+    if context.robot is not None:
+        systems["robot"] = context.robot
+    folders = {"human": ds_dir / "human_train", "robot": context.work / "datasets" / "robot",
+               SHUFFLED: ds_dir / "human_shuffled", "random": ds_dir / "random"}  # fmt: skip
+    run = FoldRun(split, systems, None, folders)
+    for gen in config.generators:
+        with timer.stage(f"train and generate {gen}{tag}"):
+            res = train_and_generate(
+                config, gen, train_path, ds_dir.parent, progress=hooks.progress,
+                out_dir=ds_dir / gen, moved=context.moved,
+            )  # fmt: skip
+        _add_generator(run, res, ds_dir, tag, hooks.say, config.transition)
+    systems.update(controls)
+    with timer.stage(f"evaluate{tag}"):
+        run.evaluation = evaluate_systems(
+            split, systems, context.reference, evaluation_protocol(config),
+            reference_description=context.reference_description, progress=hooks.bar,
+            map_fn=hooks.map_fn, fit_cache=hooks.fit_cache,
+        )  # fmt: skip
+    return run
+
+
+def _human_row(split: Split) -> SystemMotion:
+    """The human train part as the real-data row, named by which humans it holds."""
+    from gesturedata.evaluation import continuous_system
+
     speakers = ", ".join(split.description.get("train_speakers", []))
     who = (
         f"human, the same speakers ({speakers}) {_EARLIER}"
         if split.description.get("method") == "by-time"
         else f"human, other speakers ({speakers})"
     )
-    systems: dict[str, SystemMotion] = {
-        "human": continuous_system(
-            "human", f"{who}: the train part, as recorded", split.train, split.train_units
-        )
-    }
-    if robot is not None:
-        systems["robot"] = robot
-    folders = {"human": ds_dir / "human_train", "robot": work / "datasets" / "robot",
-               SHUFFLED: ds_dir / "human_shuffled", "random": ds_dir / "random"}  # fmt: skip
-    run = FoldRun(split, systems, None, folders)
-    for gen in config.generators:
-        with timer.stage(f"train and generate {gen}{tag}"):
-            res = train_and_generate(
-                config, gen, train_path, ds_dir.parent, progress=progress, out_dir=ds_dir / gen,
-                moved=moved,
-            )  # fmt: skip
-        if res.error is not None:
-            run.failed[gen] = {"status": "failed", "kind": f"generator '{gen}'", "error": res.error}
-            say(f"[report] generator {gen} failed{tag}: {res.error}")
-            continue
-        systems[gen] = system_from_dataset(
-            gen, f"generator '{gen}' (trained on the other speakers)", res.dataset,
-            transition=config.transition,
-        )  # fmt: skip
-        run.folders[gen] = ds_dir / gen
-        run.received[gen] = res.received_units
-        if res.curves:
-            run.loss_logs[gen] = res.curves
-            if res.curve_groups:
-                run.loss_groups[gen] = res.curve_groups
-    systems.update(controls)
-    with timer.stage(f"evaluate{tag}"):
-        run.evaluation = evaluate_systems(
-            split, systems, reference, evaluation_protocol(config), reference_description=ref_desc,
-            progress=bar, map_fn=map_fn, fit_cache=fit_cache,
-        )  # fmt: skip
-    return run
+    return continuous_system(
+        "human", f"{who}: the train part, as recorded", split.train, split.train_units
+    )
+
+
+def _add_generator(
+    run: FoldRun,
+    res: GeneratorRun,
+    ds_dir: Path,
+    tag: str,
+    say: Callable[[str], None],
+    transition: str,
+) -> None:
+    """A generator's system, folder, units and curves into ``run`` (or its failure)."""
+    gen = res.name
+    if res.error is not None:
+        run.failed[gen] = {"status": "failed", "kind": f"generator '{gen}'", "error": res.error}
+        say(f"[report] generator {gen} failed{tag}: {res.error}")
+        return
+    run.systems[gen] = system_from_dataset(
+        gen, f"generator '{gen}' (trained on the other speakers)", res.dataset,
+        transition=transition,
+    )  # fmt: skip
+    run.folders[gen] = ds_dir / gen
+    run.received[gen] = res.received_units
+    if res.curves:
+        run.loss_logs[gen] = res.curves
+        if res.curve_groups:
+            run.loss_groups[gen] = res.curve_groups
 
 
 def evaluation_protocol(config: ReportConfig) -> Protocol:

@@ -207,13 +207,8 @@ def evaluate_systems(
     """
     p = protocol or Protocol()
     _check_default_space(p)
-    names = list(systems)
-    motion = progress(map_fn(_safe_motion, [systems[n] for n in names]), "Table 1", len(names))
-    results: dict[str, dict[str, Any]] = {
-        name: {"kind": systems[name].kind, **res, **systems[name].info}
-        for name, res in zip(names, motion, strict=True)
-    }
-    ok = [n for n in names if results[n]["status"] == "ok"]
+    results = _motion_rows(systems, map_fn, progress)
+    ok = [n for n in systems if results[n]["status"] == "ok"]
     recipes, space_errors = _recipes(p, split.test_units.rate_hz, split.test_units.unit_length)
     scored = {n: systems[n] for n in ok}
     spaces = {
@@ -226,21 +221,8 @@ def evaluate_systems(
     n_boot = bootstrap_size(p.n_boot, len(ok), p.alpha)
     by_space, sanity, boot_of = _run_spaces(runner, p, n_boot)
     spaces_doc, point_boot = _score_spaces(by_space, runner, results, boot_of)
-    for s, message in space_errors.items():
-        spaces_doc[s] = {"status": "failed", "error": message}
-        if p.sanity:
-            sanity[s] = {"passed": False, "failed": [message], "status": "failed"}
-    if p.default_space in space_errors:
-        raise MetricsError(
-            f"the default feature space failed: {space_errors[p.default_space]}",
-            field="fgd.default_space",
-        )
-    for n in ok:
-        results[n]["fgd"] = dict(results[n]["fgd_spaces"][p.default_space])
-        results[n]["fgd"]["space"] = p.default_space
-    diversity, test_diversity = _diversity(spaces[p.default_space], runner.context)
-    for n in ok:
-        results[n]["diversity"] = diversity[n]
+    _record_failed_spaces(space_errors, spaces_doc, sanity, p)
+    test_diversity = _default_space_rows(results, ok, p, spaces[p.default_space], runner.context)
     for n, entry in _memorisation(split, systems, ok).items():
         results[n]["memorisation"] = entry
     pairwise = {
@@ -258,6 +240,34 @@ def evaluate_systems(
         results, protocol_doc, sanity, spaces_doc, pairwise.get(p.default_space, []),
         _parameters(split, reference_description), pairwise,
     )  # fmt: skip
+
+
+def _motion_rows(
+    systems: Mapping[str, SystemMotion], map_fn: Callable[..., Iterable[Any]], progress: ProgressFn
+) -> dict[str, dict[str, Any]]:
+    """Table 1 of every system (``status`` ``failed`` with the error where it failed)."""
+    names = list(systems)
+    motion = progress(map_fn(_safe_motion, [systems[n] for n in names]), "Table 1", len(names))
+    return {
+        name: {"kind": systems[name].kind, **res, **systems[name].info}
+        for name, res in zip(names, motion, strict=True)
+    }
+
+
+def _record_failed_spaces(
+    errors: Mapping[str, str], spaces_doc: dict[str, Any], sanity: dict[str, Any], p: Protocol
+) -> None:
+    """Each failed space's entry of ``spaces`` (and of ``sanity``, with the battery); raises when
+    the default space failed."""
+    for s, message in errors.items():
+        spaces_doc[s] = {"status": "failed", "error": message}
+        if p.sanity:
+            sanity[s] = {"passed": False, "failed": [message], "status": "failed"}
+    if p.default_space in errors:
+        raise MetricsError(
+            f"the default feature space failed: {errors[p.default_space]}",
+            field="fgd.default_space",
+        )
 
 
 def _check_default_space(p: Protocol) -> None:
@@ -406,6 +416,24 @@ def _space_doc(
     if lst[0].diagnostics:
         doc["diagnostics"] = lst[0].diagnostics
     return doc
+
+
+def _default_space_rows(
+    results: dict[str, dict[str, Any]],
+    ok: Sequence[str],
+    p: Protocol,
+    it: SpaceItems,
+    c: TaskContext,
+) -> Any:
+    """Every scored system's ``fgd`` (its default space's score) and ``diversity``; returns the
+    test part's diversity."""
+    for n in ok:
+        results[n]["fgd"] = dict(results[n]["fgd_spaces"][p.default_space])
+        results[n]["fgd"]["space"] = p.default_space
+    diversity, test_diversity = _diversity(it, c)
+    for n in ok:
+        results[n]["diversity"] = diversity[n]
+    return test_diversity
 
 
 def _diversity(it: SpaceItems, c: TaskContext) -> tuple[dict[str, Any], Any]:

@@ -201,46 +201,11 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
     stride = int(dataset.manifest.get("stride", length))
     train: dict[str, JointTrajectory] = {}
     test: dict[str, JointTrajectory] = {}
-    held: list[str] = []
     if method == NONE:
-        if spec.test_speakers:
-            raise MetricsError(
-                f"split.test_speakers {list(spec.test_speakers)} choose who to hold out, while "
-                "split none holds out everything (the whole dataset is the test part); leave "
-                "test_speakers out, or use by-speaker",
-                field="split.test_speakers",
-                value=list(spec.test_speakers),
-            )
+        _check_none(spec)
         test = dict(trajs)
     elif method == "by-speaker":
-        if len(speakers) < 2:
-            raise MetricsError(
-                f"a by-speaker split needs at least 2 speakers; {dataset.path} has "
-                f"{len(speakers)} ({speakers}); use --split by-time (or [split] method = "
-                '"by-time") or add recordings of other speakers',
-                field="split.method",
-                value=len(speakers),
-            )
-        if spec.test_speakers:
-            unknown = sorted(set(spec.test_speakers) - set(speakers))
-            if unknown:
-                raise MetricsError(
-                    f"split.test_speakers {unknown} are not speakers of {dataset.path} "
-                    f"(speakers: {speakers})",
-                    field="split.test_speakers",
-                    value=unknown,
-                )
-            held = sorted(spec.test_speakers)
-        else:
-            k = min(len(speakers) - 1, max(1, round(spec.fraction * len(speakers))))
-            order = np.random.default_rng(spec.seed).permutation(len(speakers))
-            held = sorted(speakers[i] for i in order[:k])
-        if len(held) >= len(speakers):
-            raise MetricsError(
-                f"split.test_speakers holds every speaker ({held}); leave at least one for "
-                "training",
-                field="split.test_speakers",
-            )
+        held = _held_speakers(spec, speakers, dataset.path)
         for name, traj in trajs.items():
             (test if speaker_of[name] in held else train)[name] = traj
     else:
@@ -251,6 +216,78 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
     units = dataset.units
     train_units = _units(train, speaker_of, length, stride, units)
     test_units = _units(test, speaker_of, length, stride, units)
+    split = Split(
+        method,
+        {n: t for n, t in train.items() if t.n_frames},
+        {n: t for n, t in test.items() if t.n_frames},
+        {n: speaker_of[n] for n in train},
+        {n: speaker_of[n] for n in test},
+        train_units,
+        test_units,
+        _description(dataset, spec, method, speakers, (train, test), speaker_of, train_units,
+                     test_units),
+        _origins(dataset),
+    )  # fmt: skip
+    check_split(split)
+    return split
+
+
+def _check_none(spec: SplitSpec) -> None:
+    """Split none holds out everything: test speakers make no sense with it."""
+    if spec.test_speakers:
+        raise MetricsError(
+            f"split.test_speakers {list(spec.test_speakers)} choose who to hold out, while "
+            "split none holds out everything (the whole dataset is the test part); leave "
+            "test_speakers out, or use by-speaker",
+            field="split.test_speakers",
+            value=list(spec.test_speakers),
+        )
+
+
+def _held_speakers(spec: SplitSpec, speakers: list[str], where: Any) -> list[str]:
+    """The speakers a by-speaker split holds out: ``spec.test_speakers``, or drawn with
+    ``spec.seed`` (``round(fraction * speakers)``, at least one, at most all but one)."""
+    if len(speakers) < 2:
+        raise MetricsError(
+            f"a by-speaker split needs at least 2 speakers; {where} has "
+            f"{len(speakers)} ({speakers}); use --split by-time (or [split] method = "
+            '"by-time") or add recordings of other speakers',
+            field="split.method",
+            value=len(speakers),
+        )
+    if spec.test_speakers:
+        unknown = sorted(set(spec.test_speakers) - set(speakers))
+        if unknown:
+            raise MetricsError(
+                f"split.test_speakers {unknown} are not speakers of {where} (speakers: {speakers})",
+                field="split.test_speakers",
+                value=unknown,
+            )
+        held = sorted(spec.test_speakers)
+    else:
+        k = min(len(speakers) - 1, max(1, round(spec.fraction * len(speakers))))
+        order = np.random.default_rng(spec.seed).permutation(len(speakers))
+        held = sorted(speakers[i] for i in order[:k])
+    if len(held) >= len(speakers):
+        raise MetricsError(
+            f"split.test_speakers holds every speaker ({held}); leave at least one for training",
+            field="split.test_speakers",
+        )
+    return held
+
+
+def _description(
+    dataset: Any,
+    spec: SplitSpec,
+    method: str,
+    speakers: list[str],
+    parts: tuple[dict[str, JointTrajectory], dict[str, JointTrajectory]],
+    speaker_of: dict[str, str],
+    train_units: UnitSet,
+    test_units: UnitSet,
+) -> dict[str, Any]:
+    """The split's JSON-able description (:attr:`Split.description`)."""
+    train, test = parts
     desc: dict[str, Any] = {
         "method": method,
         "requested": spec.method,
@@ -272,24 +309,16 @@ def split_dataset(dataset: Any, spec: SplitSpec | None = None) -> Split:
         desc["dataset_manifest_sha256"] = sha256_path(manifest_file)
     if method == NONE:
         desc["dataset"] = str(dataset.path)
-    origin = {
+    return desc
+
+
+def _origins(dataset: Any) -> dict[str, str]:
+    """Recording name → the sha256 of its source file (the original's, for a derived one)."""
+    return {
         str(src["name"]): str(src.get("origin_sha256") or src.get("sha256") or "")
         for src in dataset.manifest.get("sources", [])
         if "name" in src
     }
-    split = Split(
-        method,
-        {n: t for n, t in train.items() if t.n_frames},
-        {n: t for n, t in test.items() if t.n_frames},
-        {n: speaker_of[n] for n in train},
-        {n: speaker_of[n] for n in test},
-        train_units,
-        test_units,
-        desc,
-        origin,
-    )
-    check_split(split)
-    return split
 
 
 def _why(method: str, fraction: float) -> str:

@@ -266,10 +266,56 @@ def write_tables(doc: dict[str, Any], folder: Path) -> dict[str, str]:
     return out
 
 
-def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
+Block = tuple[str, str, Any]
+"""(kind, title, payload) of one block of the report: ``table``, ``text``, ``list``,
+``warning``, ``greyed``, ``figure`` or ``links``."""
+
+
+def _sections(doc: dict[str, Any]) -> list[Block]:
     """(kind, title, payload) blocks shared by the Markdown and HTML writers."""
+    blocks = [*_data_blocks(doc)]
+    failed = {n: s for n, s in doc["systems"].items() if s.get("status") != "ok"}
+    if failed:
+        blocks.append(
+            ("list", "Systems that failed",
+             [f"{n}: {s.get('error', 'unknown error')}" for n, s in failed.items()])
+        )  # fmt: skip
+    blocks.append(("text", "Protocol", protocol_text(doc)))
+    blocks.append(("text", "How to read these tables", how_to_read(doc)))
+    blocks.append(("table", "Systems compared", systems_rows(doc, _ok_systems(doc))))
+    blocks.extend(_table1_blocks(doc))
+    blocks.extend(_table2_blocks(doc))
+    if doc.get("sanity"):
+        blocks.append(("table", "Sanity battery — degraded test half A against half B",
+                       sanity_rows(doc)))  # fmt: skip
+        blocks.append(("text", "", battery_note(doc)))
+    blocks.extend(_pairwise_blocks(doc))
+    blocks.extend(_memorisation_blocks(doc))
+    if doc.get("questionnaire"):
+        q = doc["questionnaire"]
+        blocks.append(("table", "Table 3 — questionnaire (Wilcoxon signed-rank)", table3_rows(doc)))
+        blocks.append(("text", "", table3_note(q)))
+    for key, title in (
+        ("elbow_clouds", "Elbows' motion paths (Zabala et al., Fig. 8)"),
+        ("joint_curves", "Joint curves"),
+        ("speed_histograms", "Hand speed histograms"),
+        ("loss_curves", "Training curves (GAN): losses and D's output"),
+    ):
+        if key in doc["figures"]:
+            blocks.append(("figure", title, (doc["figures"][key], figure_caption(doc, key))))
+    if doc.get("audits"):
+        blocks.append(("text", "Rerun audits", audits_note(doc)))
+        blocks.append(("links", "", {system_label(doc, n): rel
+                                     for n, rel in doc["audits"].items()}))  # fmt: skip
+    timing_rows = [[k, fmt(v, 2)] for k, v in doc["timings_s"].items()]
+    blocks.append(("table", "Stage timings (s)", (["stage", "seconds"], timing_rows)))
+    return blocks
+
+
+def _data_blocks(doc: dict[str, Any]) -> list[Block]:
+    """The data summary, the recordings, the retargeting's shape error and the recordings that
+    did not convert."""
     data = doc["data"]
-    blocks: list[tuple[str, str, Any]] = []
     summary = [
         ["recordings", str(len(data["recordings"]))],
         ["speakers", str(len({r["speaker"] for r in data["recordings"]}))],
@@ -283,7 +329,7 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
             f"{doc['reference'].get('kind')} — {doc['reference'].get('frames')} frames",
         ],
     ]
-    blocks.append(("table", "Data", (["what", "value"], summary)))
+    blocks: list[Block] = [("table", "Data", (["what", "value"], summary))]
     rec_rows = [
         [r["name"], r["speaker"], r["format"], str(r["source_frames"]), str(r["frames"]),
          str(r["segments"]), str(r["units"]), str(r["dropped_frames"]), r["sha256"][:12]]
@@ -299,19 +345,16 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
         blocks.append(
             ("list", "Recordings that did not convert", [f"{p}: {r}" for p, r in data["failures"]])
         )
-    failed = {n: s for n, s in doc["systems"].items() if s.get("status") != "ok"}
-    if failed:
-        blocks.append(
-            ("list", "Systems that failed",
-             [f"{n}: {s.get('error', 'unknown error')}" for n, s in failed.items()])
-        )  # fmt: skip
-    pr = doc["protocol"]
-    blocks.append(("text", "Protocol", protocol_text(doc)))
-    blocks.append(("text", "How to read these tables", how_to_read(doc)))
-    blocks.append(("table", "Systems compared", systems_rows(doc, _ok_systems(doc))))
-    blocks.append(("table", "Table 1 — motion measures (forward kinematics, torso frame)",
-                   table1_rows(doc)))  # fmt: skip
-    blocks.append(("text", "", TABLE1_NOTE))
+    return blocks
+
+
+def _table1_blocks(doc: dict[str, Any]) -> list[Block]:
+    """Table 1, its note, speech-gesture synchrony and, with folds, where every fold's values
+    are."""
+    blocks: list[Block] = [
+        ("table", "Table 1 — motion measures (forward kinematics, torso frame)", table1_rows(doc)),
+        ("text", "", TABLE1_NOTE),
+    ]
     sync = synchrony_rows(doc)
     if sync is not None:
         blocks.append(("table", "Speech–gesture synchrony", sync))
@@ -327,8 +370,16 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
                 "(systems.NAME.table1_folds).",
             )
         )
+    return blocks
+
+
+def _table2_blocks(doc: dict[str, Any]) -> list[Block]:
+    """Table 2 of every space: ranked, greyed (fails the battery) or failed, with its note; the
+    legend after the first."""
+    pr = doc["protocol"]
     san = doc.get("sanity") or {}
     ranking = set(pr.get("ranking_spaces") or [])
+    blocks: list[Block] = []
     legend_done = False
     for sp, info in doc.get("spaces", {}).items():
         default = sp == pr["default_space"]
@@ -353,60 +404,48 @@ def _sections(doc: dict[str, Any]) -> list[tuple[str, str, Any]]:
         if not legend_done:
             blocks.append(("text", "", table2_legend(doc)))
             legend_done = True
-    if san:
-        blocks.append(("table", "Sanity battery — degraded test half A against half B",
-                       sanity_rows(doc)))  # fmt: skip
-        blocks.append(("text", "", battery_note(doc)))
+    return blocks
+
+
+def _pairwise_blocks(doc: dict[str, Any]) -> list[Block]:
+    """The default space's pairwise table and what it says, or why there is none."""
+    pr = doc["protocol"]
     pw = pairwise_rows(doc)
-    if pw[1]:
-        n_dist = sum(1 for r in doc["pairwise"] if r["distinguishable"])
-        n_unres = sum(1 for r in doc["pairwise"] if r.get("unresolved"))
-        blocks.append(("table", f"Pairwise comparisons — space '{pr['default_space']}'", pw))
-        blocks.append(
-            ("text", "",
-             f"{n_dist} of {len(doc['pairwise'])} differences are distinguishable from noise; "
-             f"{n_unres} change sign between folds (unresolved). B = {pr['n_boot']} block "
-             f"bootstrap draws per fold (smallest p {fmt(2.0 / (pr['n_boot'] + 1))}); Holm at "
-             f"α = {doc['pairwise'][0]['alpha']} (the family-wise error rate) within each fold. "
-             "FGD(A) − FGD(B) < 0: A is closer to the held-out speaker; 95% CI: percentile "
-             "interval of the bootstrap differences.")
-        )  # fmt: skip
-    else:
-        blocks.append(
-            ("text", f"Pairwise comparisons — space '{pr['default_space']}'",
+    title = f"Pairwise comparisons — space '{pr['default_space']}'"
+    if not pw[1]:
+        return [
+            ("text", title,
              f"No pairwise table: the default space '{pr['default_space']}' does not pass the "
              "sanity battery in every fold, and a space that fails never ranks systems.")
-        )  # fmt: skip
+        ]  # fmt: skip
+    n_dist = sum(1 for r in doc["pairwise"] if r["distinguishable"])
+    n_unres = sum(1 for r in doc["pairwise"] if r.get("unresolved"))
+    return [
+        ("table", title, pw),
+        ("text", "",
+         f"{n_dist} of {len(doc['pairwise'])} differences are distinguishable from noise; "
+         f"{n_unres} change sign between folds (unresolved). B = {pr['n_boot']} block "
+         f"bootstrap draws per fold (smallest p {fmt(2.0 / (pr['n_boot'] + 1))}); Holm at "
+         f"α = {doc['pairwise'][0]['alpha']} (the family-wise error rate) within each fold. "
+         "FGD(A) − FGD(B) < 0: A is closer to the held-out speaker; 95% CI: percentile "
+         "interval of the bootstrap differences."),
+    ]  # fmt: skip
+
+
+def _memorisation_blocks(doc: dict[str, Any]) -> list[Block]:
+    """The memorisation check and who it flags (nothing without rows)."""
     mem = memorisation_rows(doc)
-    if mem[1]:
-        flagged = [r[0] for r in mem[1] if r[-1].startswith("FLAGGED")]
-        blocks.append(("table", "Memorisation check (nearest-neighbour distances of units)", mem))
-        blocks.append(
-            ("text", "",
-             "A system is flagged when its median distance to the train part is below half the "
-             "distance of new motion of the train speakers (the last 30 % of each train "
-             "recording against the rest). Flagged: "
-             f"{', '.join(flagged) if flagged else 'none'}.")
-        )  # fmt: skip
-    if doc.get("questionnaire"):
-        q = doc["questionnaire"]
-        blocks.append(("table", "Table 3 — questionnaire (Wilcoxon signed-rank)", table3_rows(doc)))
-        blocks.append(("text", "", table3_note(q)))
-    for key, title in (
-        ("elbow_clouds", "Elbows' motion paths (Zabala et al., Fig. 8)"),
-        ("joint_curves", "Joint curves"),
-        ("speed_histograms", "Hand speed histograms"),
-        ("loss_curves", "Training curves (GAN): losses and D's output"),
-    ):
-        if key in doc["figures"]:
-            blocks.append(("figure", title, (doc["figures"][key], figure_caption(doc, key))))
-    if doc.get("audits"):
-        blocks.append(("text", "Rerun audits", audits_note(doc)))
-        blocks.append(("links", "", {system_label(doc, n): rel
-                                     for n, rel in doc["audits"].items()}))  # fmt: skip
-    timing_rows = [[k, fmt(v, 2)] for k, v in doc["timings_s"].items()]
-    blocks.append(("table", "Stage timings (s)", (["stage", "seconds"], timing_rows)))
-    return blocks
+    if not mem[1]:
+        return []
+    flagged = [r[0] for r in mem[1] if r[-1].startswith("FLAGGED")]
+    return [
+        ("table", "Memorisation check (nearest-neighbour distances of units)", mem),
+        ("text", "",
+         "A system is flagged when its median distance to the train part is below half the "
+         "distance of new motion of the train speakers (the last 30 % of each train "
+         "recording against the rest). Flagged: "
+         f"{', '.join(flagged) if flagged else 'none'}."),
+    ]  # fmt: skip
 
 
 def write_markdown(doc: dict[str, Any], path: Path) -> Path:

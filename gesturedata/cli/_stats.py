@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from gesturedata.cli._common import emit_json, json_option
 from gesturedata.errors import StatsError
+
+if TYPE_CHECKING:
+    from gesturedata.metrics.stats.questionnaire import QuestionnaireTable
 
 __all__ = ["command"]
 
@@ -97,39 +101,73 @@ def command(
     as_json: bool,
 ) -> None:
     """Compare two systems' ratings per item (Zabala et al. (2022), Table 3)."""
-    from gesturedata.metrics.stats import (
-        compare_systems,
-        decisions_from_p_values,
-        format_table,
-        parse_scale,
-        read_questionnaire,
-    )
+    from gesturedata.metrics.stats import compare_systems, format_table
 
     if p_values is not None:
         if csv_files:
             raise click.UsageError("give either CSV files or --p-values, not both")
-        dec = decisions_from_p_values(
-            _parse_p_values(p_values),
-            alpha=alpha,
-            correction=correction,  # type: ignore[arg-type]
-        )
-        if as_json:
-            emit_json(dec.to_dict())
-            return
-        width = max(len(n) for n in dec.items)
-        click.echo(f"{'item'.ljust(width)}  p         p adj.    sig.")
-        for row in dec.to_dict()["items"]:
-            click.echo(
-                f"{row['item'].ljust(width)}  {row['p_value']:<8.3g}  {row['p_adjusted']:<8.3g}  "
-                f"{'*' if row['significant'] else ''}"
-            )
-        click.echo(
-            f"* significant at alpha = {alpha:g} with {correction} correction over "
-            f"m = {dec.n_comparisons} (alpha per test = {dec.alpha_per_test:.4g})"
-        )
+        _decide_from_p_values(p_values, alpha, correction, as_json)
         return
     if not csv_files:
         raise click.UsageError("give questionnaire CSV files (or --p-values)")
+    table, pair = _read_table(csv_files, systems, scale, form, pattern, item_columns)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        report = compare_systems(
+            table,
+            pair[0],
+            pair[1],
+            alpha=alpha,
+            correction=correction,  # type: ignore[arg-type]
+            zero_method=zero_method,  # type: ignore[arg-type]
+        )
+    for w in caught:
+        click.echo(f"warning: {w.message}", err=True)
+    if as_json:
+        emit_json(report.to_dict())
+        return
+    for line in table.columns:
+        click.echo(line, err=True)
+    click.echo(format_table(report))
+
+
+def _decide_from_p_values(p_values: str, alpha: float, correction: str, as_json: bool) -> None:
+    """``--p-values``: the decisions of raw p values alone, printed (or as JSON)."""
+    from gesturedata.metrics.stats import decisions_from_p_values
+
+    dec = decisions_from_p_values(
+        _parse_p_values(p_values),
+        alpha=alpha,
+        correction=correction,  # type: ignore[arg-type]
+    )
+    if as_json:
+        emit_json(dec.to_dict())
+        return
+    width = max(len(n) for n in dec.items)
+    click.echo(f"{'item'.ljust(width)}  p         p adj.    sig.")
+    for row in dec.to_dict()["items"]:
+        click.echo(
+            f"{row['item'].ljust(width)}  {row['p_value']:<8.3g}  {row['p_adjusted']:<8.3g}  "
+            f"{'*' if row['significant'] else ''}"
+        )
+    click.echo(
+        f"* significant at alpha = {alpha:g} with {correction} correction over "
+        f"m = {dec.n_comparisons} (alpha per test = {dec.alpha_per_test:.4g})"
+    )
+
+
+def _read_table(
+    csv_files: tuple[Path, ...],
+    systems: str | None,
+    scale: str,
+    form: str,
+    pattern: str,
+    item_columns: tuple[str, ...],
+) -> tuple[QuestionnaireTable, list[str]]:
+    """The questionnaire table and the two systems to compare (``--systems A,B``, or the
+    table's own when it has at most two)."""
+    from gesturedata.metrics.stats import parse_scale, read_questionnaire
+
     pair = None
     if systems is not None:
         pair = [s.strip() for s in systems.split(",")]
@@ -153,21 +191,4 @@ def command(
             )
         # one system only is reported by compare_systems with a clear message
         pair = [table.systems[0], table.systems[-1]]
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        report = compare_systems(
-            table,
-            pair[0],
-            pair[1],
-            alpha=alpha,
-            correction=correction,  # type: ignore[arg-type]
-            zero_method=zero_method,  # type: ignore[arg-type]
-        )
-    for w in caught:
-        click.echo(f"warning: {w.message}", err=True)
-    if as_json:
-        emit_json(report.to_dict())
-        return
-    for line in table.columns:
-        click.echo(line, err=True)
-    click.echo(format_table(report))
+    return table, pair

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 from collections.abc import Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -173,38 +174,80 @@ def command(
     from gesturedata.cli._common import progress
     from gesturedata.dataset import read_dataset
     from gesturedata.evaluation import (
-        Protocol,
         SplitSpec,
-        continuous_system,
         cross_validated_document,
         evaluate_systems,
         load_reference_trajectories,
         make_folds,
-        overlap_warning,
-        system_from_dataset,
-        write_part,
     )
     from gesturedata.evaluation.spaces import DEFAULT_SPACES
-    from gesturedata.report.render import (
-        memorisation_rows,
-        pairwise_rows,
-        sanity_rows,
-        table1_rows,
-        table2_rows,
-    )
-    from gesturedata.util.files import atomic_file
+    from gesturedata.evaluation.synchrony_scores import add_synchrony
+    from gesturedata.report.config import FgdConfig
 
     specs = _parse_systems(system_specs)
-    refuse_existing(
-        [
-            output,
-            *(
-                output.with_name(f"{output.stem}_{t}.csv")
-                for t in ("table1", "table2", "sanity", "pairwise", "memorisation")
-            ),
-        ],
-        force,
+    refuse_existing(_outputs(output), force)
+    _check_options(specs, reference, split_method, write_train_part)
+    real = read_dataset(real_path)
+    folds = make_folds(real, SplitSpec(split_method, split_fraction, tuple(test_speakers), seed))
+    if "fallback" in folds[0].description and not as_json:
+        click.echo(f"split: {folds[0].description['fallback']}", err=True)
+    if len(folds) > 1 and write_train_part is not None and FOLD_KEY not in str(write_train_part):
+        raise click.BadParameter(
+            f"{len(folds)} folds have {len(folds)} train parts; put {FOLD_KEY} in the path "
+            f"(e.g. parts/{FOLD_KEY}) so that each fold's is written",
+            param_hint="--write-train-part",
+        )
+    ref, ref_desc = load_reference_trajectories(
+        reference, rate_hz=real.units.rate_hz, joints=real.units.joints, seed=seed
     )
+    fgd = FgdConfig(
+        n_components=n_components, covariance_type=covariance_type, repeats=repeats, seed=seed,
+        spaces=tuple(spaces) or DEFAULT_SPACES, default_space=default_space, bootstrap=bootstrap,
+    )  # fmt: skip
+    protocol = fgd.protocol(transition, sanity=sanity)
+
+    def bar(items: Iterable[Any], desc: str, total: int) -> Iterable[Any]:
+        return progress(items, desc=desc, total=total, quiet=quiet or as_json)
+
+    if len(folds) > 1:
+        _warn_one_dataset_for_all_folds(specs, len(folds))
+    runs = _FoldRuns(real, specs, write_train_part, transition)
+    map_fn, ex = map_function(executor, ray_address)
+    try:
+        evaluated = [
+            (split.description, evaluate_systems(
+                split, runs.systems(split), ref, protocol, reference_description=ref_desc,
+                progress=bar, map_fn=map_fn,
+            ))
+            for split in folds
+        ]  # fmt: skip
+    finally:
+        if ex is not None:
+            ex.close()
+    doc = cross_validated_document(evaluated, default_space=default_space, alpha=protocol.alpha)
+    own = {n: read_dataset(p) for n, p in specs.items() if FOLD_KEY not in str(p)}
+    add_synchrony(doc["systems"], real, own, seed=int(protocol.seed))
+    if runs.overlaps:
+        doc["warnings"] = runs.overlaps
+    tables = _write_outputs(doc, output)
+    if as_json:
+        emit_json(nan_to_none(doc))
+        return
+    _print_summary(doc, tables, output, default_space)
+
+
+_TABLES = ("table1", "table2", "sanity", "pairwise", "memorisation")
+
+
+def _outputs(output: Path) -> list[Path]:
+    """metrics.json and the tables beside it."""
+    return [output, *(output.with_name(f"{output.stem}_{t}.csv") for t in _TABLES)]
+
+
+def _check_options(
+    specs: dict[str, Path], reference: str, split_method: str, write_train_part: Path | None
+) -> None:
+    """The options that contradict each other or name nothing."""
     if "human" in specs:
         raise click.BadParameter(
             "'human' names the real data's train part; give the system another name",
@@ -221,95 +264,82 @@ def command(
             "--split none has no train part to write (all of --real is the test part)",
             param_hint="--write-train-part",
         )
-    real = read_dataset(real_path)
-    folds = make_folds(real, SplitSpec(split_method, split_fraction, tuple(test_speakers), seed))
-    if "fallback" in folds[0].description and not as_json:
-        click.echo(f"split: {folds[0].description['fallback']}", err=True)
-    many = len(folds) > 1
-    if many and write_train_part is not None and FOLD_KEY not in str(write_train_part):
-        raise click.BadParameter(
-            f"{len(folds)} folds have {len(folds)} train parts; put {FOLD_KEY} in the path "
-            f"(e.g. parts/{FOLD_KEY}) so that each fold's is written",
-            param_hint="--write-train-part",
-        )
-    ref, ref_desc = load_reference_trajectories(
-        reference, rate_hz=real.units.rate_hz, joints=real.units.joints, seed=seed
-    )
-    chosen = tuple(spaces) or DEFAULT_SPACES
-    protocol = Protocol(
-        transition=transition,
-        spaces=chosen,
-        default_space=default_space,
-        space_params={
-            "gmm_posterior": {"n_components": n_components, "covariance_type": covariance_type}
-        },
-        fits=repeats,
-        n_boot=bootstrap,
-        seed=seed,
-        sanity=sanity,
-    )
 
-    def bar(items: Iterable[Any], desc: str, total: int) -> Iterable[Any]:
-        return progress(items, desc=desc, total=total, quiet=quiet or as_json)
 
-    if many:
-        from gesturedata.evaluation.systems import is_played_dataset
+def _warn_one_dataset_for_all_folds(specs: dict[str, Path], n_folds: int) -> None:
+    """Warn about a generated system given as one dataset for every fold (its generator may
+    have seen the held-out speaker)."""
+    from gesturedata.dataset import read_dataset
+    from gesturedata.evaluation.systems import is_played_dataset
 
-        for name, path in specs.items():
-            if FOLD_KEY not in str(path) and is_played_dataset(read_dataset(path)):
-                click.echo(
-                    f"warning: system {name!r} is one generated dataset ({path}) for all "
-                    f"{len(folds)} folds: if its generator was trained on these speakers, each "
-                    f"fold scores it against a speaker it saw; train one per fold (on "
-                    f"--write-train-part parts/{FOLD_KEY}) and pass {name}=.../{FOLD_KEY}",
-                    err=True,
-                )
-    evaluated = []
-    overlaps: list[str] = []
-    map_fn, ex = map_function(executor, ray_address)
-    try:
-        for split in folds:
-            held = "+".join(split.description.get("test_speakers", [])) or "test"
-            if write_train_part is not None:
-                write_part(
-                    split,
-                    "train",
-                    Path(str(write_train_part).replace(FOLD_KEY, held)),
-                    unit_length=real.units.unit_length,
-                    stride=int(real.manifest.get("stride", real.units.unit_length)),
-                )
-            systems = {}
-            if split.train_units.n_units:  # split none: no train part, no human row
-                systems["human"] = continuous_system("human", "human train part", split.train,
-                                                     split.train_units)  # fmt: skip
-            for name, path in specs.items():
-                fold_path = Path(str(path).replace(FOLD_KEY, held))
-                data = read_dataset(fold_path)
-                why = overlap_warning(name, data.manifest, split)
-                if why is not None and why not in overlaps:
-                    overlaps.append(why)
-                    click.echo(f"warning: {why}", err=True)
-                systems[name] = system_from_dataset(name, name, data, transition=transition)
-            result = evaluate_systems(
-                split,
-                systems,
-                ref,
-                protocol,
-                reference_description=ref_desc,
-                progress=bar,
-                map_fn=map_fn,
+    for name, path in specs.items():
+        if FOLD_KEY not in str(path) and is_played_dataset(read_dataset(path)):
+            click.echo(
+                f"warning: system {name!r} is one generated dataset ({path}) for all "
+                f"{n_folds} folds: if its generator was trained on these speakers, each "
+                f"fold scores it against a speaker it saw; train one per fold (on "
+                f"--write-train-part parts/{FOLD_KEY}) and pass {name}=.../{FOLD_KEY}",
+                err=True,
             )
-            evaluated.append((split.description, result))
-    finally:
-        if ex is not None:
-            ex.close()
-    doc = cross_validated_document(evaluated, default_space=default_space, alpha=protocol.alpha)
-    from gesturedata.evaluation.synchrony_scores import add_synchrony
 
-    own = {n: read_dataset(p) for n, p in specs.items() if FOLD_KEY not in str(p)}
-    add_synchrony(doc["systems"], real, own, seed=int(protocol.seed))
-    if overlaps:
-        doc["warnings"] = overlaps
+
+@dataclass(eq=False)
+class _FoldRuns:
+    """Every fold's systems: the human train part (none with split none) and each --system's
+    dataset of that fold, writing the train part where asked; ``overlaps`` collects the
+    warnings about systems trained on the test part (each printed once)."""
+
+    real: Any
+    specs: dict[str, Path]
+    write_train_part: Path | None
+    transition: str
+    overlaps: list[str] = field(default_factory=list)
+
+    def systems(self, split: Any) -> dict[str, Any]:
+        from gesturedata.dataset import read_dataset
+        from gesturedata.evaluation import (
+            continuous_system,
+            overlap_warning,
+            system_from_dataset,
+            write_part,
+        )
+
+        held = "+".join(split.description.get("test_speakers", [])) or "test"
+        if self.write_train_part is not None:
+            write_part(
+                split,
+                "train",
+                Path(str(self.write_train_part).replace(FOLD_KEY, held)),
+                unit_length=self.real.units.unit_length,
+                stride=int(self.real.manifest.get("stride", self.real.units.unit_length)),
+            )
+        systems = {}
+        if split.train_units.n_units:  # split none: no train part, no human row
+            systems["human"] = continuous_system("human", "human train part", split.train,
+                                                 split.train_units)  # fmt: skip
+        for name, path in self.specs.items():
+            data = read_dataset(Path(str(path).replace(FOLD_KEY, held)))
+            why = overlap_warning(name, data.manifest, split)
+            if why is not None and why not in self.overlaps:
+                self.overlaps.append(why)
+                click.echo(f"warning: {why}", err=True)
+            systems[name] = system_from_dataset(name, name, data, transition=self.transition)
+        return systems
+
+
+def _write_outputs(
+    doc: dict[str, Any], output: Path
+) -> dict[str, tuple[list[str], list[list[str]]]]:
+    """metrics.json and the tables as CSV beside it; returns the tables written."""
+    from gesturedata.report.render import (
+        memorisation_rows,
+        pairwise_rows,
+        sanity_rows,
+        table1_rows,
+        table2_rows,
+    )
+    from gesturedata.util.files import atomic_file
+
     with atomic_file(output) as tmp:
         text = json.dumps(
             nan_to_none(round_for_json(doc)), indent=2, default=json_default, allow_nan=False
@@ -328,9 +358,16 @@ def command(
             w.writerow(header)
             w.writerows(rows)
         tables[name] = (header, rows)
-    if as_json:
-        emit_json(nan_to_none(doc))
-        return
+    return tables
+
+
+def _print_summary(
+    doc: dict[str, Any],
+    tables: dict[str, tuple[list[str], list[list[str]]]],
+    output: Path,
+    default_space: str,
+) -> None:
+    """The split, the tables and the failed systems, for a terminal."""
     pr = doc["protocol"]
     if pr["n_folds"] > 1:
         tau = pr["rank_agreement"]

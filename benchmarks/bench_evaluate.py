@@ -25,7 +25,7 @@ from benchmarks._timing import timed
 
 
 def _folds(tmp: Path) -> tuple[list[Any], Any, Any]:
-    from gesturedata.dataset import convert, read_dataset
+    from gesturedata.dataset import ConvertOptions, convert, read_dataset
     from gesturedata.demo import write_demo
     from gesturedata.evaluation import SplitSpec, load_reference_trajectories, make_folds
 
@@ -34,7 +34,7 @@ def _folds(tmp: Path) -> tuple[list[Any], Any, Any]:
     names = ("speaker_a.mcap", "speaker_b.bag", "speaker_c_openpose", "speaker_d_openpose")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        convert([rec / n for n in names], tmp / "ds", fps=30.0)
+        convert([rec / n for n in names], tmp / "ds", ConvertOptions(fps=30.0))
     ds = read_dataset(tmp / "ds")
     ref, _ = load_reference_trajectories(
         "builtin", rate_hz=ds.units.rate_hz, joints=ds.units.joints, seed=0

@@ -13,7 +13,12 @@ boundaries, and for raw 2-D recordings the image-space skeletons; timelines ``ti
 from __future__ import annotations
 
 from gesturedata.audit.joints import joint_groups, log_joint_series
-from gesturedata.audit.skeleton import log_skeleton_2d, log_skeleton_3d, robot_skeleton
+from gesturedata.audit.skeleton import (
+    SkeletonStyle,
+    log_skeleton_2d,
+    log_skeleton_3d,
+    robot_skeleton,
+)
 from gesturedata.audit.write import (
     AuditItem,
     audit_blueprint,
@@ -24,6 +29,7 @@ from gesturedata.audit.write import (
 
 __all__ = [
     "AuditItem",
+    "SkeletonStyle",
     "audit_blueprint",
     "joint_groups",
     "log_joint_series",

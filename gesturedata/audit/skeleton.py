@@ -8,6 +8,7 @@ keeps its layout index as ``keypoint_id`` so it can be told apart in the viewer.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,6 +20,7 @@ from gesturedata.types import F64
 __all__ = [
     "ROBOT_BONES",
     "ROBOT_POINTS",
+    "SkeletonStyle",
     "confidence_colors",
     "log_skeleton_2d",
     "log_skeleton_3d",
@@ -37,6 +39,26 @@ forward-kinematics points of :meth:`RobotModel.forward_kinematics`."""
 ROBOT_BONES: tuple[tuple[int, int], ...] = (
     (0, 1), (1, 2), (1, 3), (3, 4), (4, 5), (5, 6), (1, 7), (7, 8), (8, 9), (9, 10),
 )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SkeletonStyle:
+    """How :func:`log_skeleton_3d` draws a skeleton.
+
+    Attributes
+    ----------
+    color
+        One sRGB colour (0 … 255) for points and bones; None colours them by confidence (red
+        low, green high) where a confidence is given, else grey.
+    offset_m
+        (3,) translation added to every point, m (to place two skeletons side by side).
+    radius_m
+        Point radius, m.
+    """
+
+    color: tuple[int, int, int] | None = None
+    offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius_m: float = 0.015
 
 
 def time_columns(times_s: F64, frames: npt.ArrayLike) -> list[rr.TimeColumn]:
@@ -149,10 +171,8 @@ def log_skeleton_3d(
     indexes: list[rr.TimeColumn],
     *,
     confidence: npt.NDArray[Any] | None = None,
-    color: tuple[int, int, int] | None = None,
-    offset_m: Sequence[float] = (0.0, 0.0, 0.0),
-    radius_m: float = 0.015,
     labels: Sequence[str] | None = None,
+    style: SkeletonStyle | None = None,
 ) -> None:
     """Log a 3-D skeleton: ``{entity}/points`` (Points3D) and ``{entity}/bones`` (LineStrips3D).
 
@@ -170,20 +190,18 @@ def log_skeleton_3d(
     indexes
         Time columns of length T (see :func:`time_columns`).
     confidence
-        (T, K) in [0, 1]: colours points and bones (red low, green high) unless ``color``.
-    color
-        One sRGB colour for everything.
-    offset_m
-        (3,) translation added to every point, m (to place two skeletons side by side).
-    radius_m
-        Point radius, m.
+        (T, K) in [0, 1]: colours points and bones (red low, green high) unless
+        ``style.color``.
     labels
         K point names, logged once as an annotation context.
+    style
+        Colour, offset (m) and point radius (m) (:class:`SkeletonStyle`; default its defaults).
     """
-    pts = np.asarray(points_m, dtype=np.float32) + np.asarray(offset_m, dtype=np.float32)
+    st = style if style is not None else SkeletonStyle()
+    pts = np.asarray(points_m, dtype=np.float32) + np.asarray(st.offset_m, dtype=np.float32)
     conf = None if confidence is None else np.asarray(confidence, dtype=np.float32)
     _log_skeleton(
-        rec, entity, pts, conf, bones, indexes, color=color, radius=radius_m, labels=labels
+        rec, entity, pts, conf, bones, indexes, color=st.color, radius=st.radius_m, labels=labels
     )
 
 

@@ -37,6 +37,7 @@ from gesturedata.audit.joints import GROUP_TITLES, log_joint_series
 from gesturedata.audit.skeleton import (
     ROBOT_BONES,
     ROBOT_POINTS,
+    SkeletonStyle,
     log_skeleton_2d,
     log_skeleton_3d,
     robot_skeleton,
@@ -44,6 +45,7 @@ from gesturedata.audit.skeleton import (
 )
 from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import AuditError
+from gesturedata.ingest import ReadOptions
 from gesturedata.layouts import bones, layout_points
 from gesturedata.types import JointTrajectory, KeypointSequence, PeopleSequence
 from gesturedata.util.files import atomic_file
@@ -135,10 +137,8 @@ def log_recording(rec: rr.RecordingStream, item: AuditItem, *, robot: str) -> di
             robot_skeleton(fk),
             ROBOT_BONES,
             idx,
-            color=(250, 140, 20),
-            offset_m=ROBOT_OFFSET_M,
-            radius_m=0.012,
             labels=ROBOT_POINTS,
+            style=SkeletonStyle(color=(250, 140, 20), offset_m=ROBOT_OFFSET_M, radius_m=0.012),
         )
     lower, upper = _limits(model, traj.joints)
     starts, _ = unit_starts(traj.segment_ids(), length=item.unit_length, stride=item.stride)
@@ -226,7 +226,7 @@ def _items_from_source(
     robot: str | None,
     topic: str | None,
     fps: float | None,
-    read_options: dict[str, Any] | None = None,
+    read_options: ReadOptions | None = None,
 ) -> tuple[list[AuditItem], str]:
     if source.is_dir() and (source / "manifest.json").is_file():
         from gesturedata.dataset.folder import read_dataset
@@ -266,12 +266,11 @@ def _items_from_source(
                 value=robot,
             )
         return [AuditItem(source.stem, traj)], traj_robot
-    from gesturedata.pipeline import recording_to_trajectory
+    from gesturedata.pipeline import PipelineOptions, recording_to_trajectory
 
     robot = robot or "pepper"
-    res = recording_to_trajectory(
-        source, topic=topic, fps=fps, robot=robot, read_options=read_options
-    )
+    opts = PipelineOptions(read=read_options) if read_options is not None else None
+    res = recording_to_trajectory(source, opts, topic=topic, fps=fps, robot=robot)
     name = source.name if source.is_dir() or not source.suffix else source.stem
     return [AuditItem(name, res.trajectory, res.keypoints, res.raw)], robot
 
@@ -283,7 +282,7 @@ def write_audit(
     robot: str | None = None,
     topic: str | None = None,
     fps: float | None = None,
-    read_options: dict[str, Any] | None = None,
+    read_options: ReadOptions | None = None,
 ) -> Path:
     """Write a rerun recording of a dataset folder or one recording (contents in the module
     docstring), with its blueprint.
@@ -300,8 +299,9 @@ def write_audit(
     topic, fps
         For a recording: keypoint topic, and frame rate when the file has no timestamps, Hz.
     read_options
-        For a recording: further :func:`gesturedata.ingest.read` options (BVH ``units``, ``up``,
-        ``mapping``, ``keep_tpose``).
+        For a recording: further :func:`gesturedata.ingest.read` options
+        (:class:`~gesturedata.ingest.ReadOptions`: BVH ``units``, ``up``, ``mapping``,
+        ``keep_tpose``; MediaPipe image landmarks).
 
     Returns
     -------

@@ -47,6 +47,7 @@ def command(
     """Write a rerun recording of SOURCE (a recording or a dataset folder): the human and robot
     skeletons side by side and the joint curves with limits. Open it with `rerun FILE.rrd`."""
     from gesturedata.audit import write_audit
+    from gesturedata.ingest import ReadOptions
 
     refuse_existing(out, force)
     path = write_audit(
@@ -55,10 +56,10 @@ def command(
         robot=robot,
         topic=topic,
         fps=fps,
-        read_options={
+        read_options=ReadOptions(
             **bvh_read_options(units, up, mapping, keep_tpose),
             **mediapipe_read_options(image_coords, image_size),
-        },
+        ),
     )
     if as_json:
         emit_json({"out": str(path), "bytes": path.stat().st_size})

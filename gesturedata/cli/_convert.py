@@ -172,7 +172,10 @@ def command(
     are left out with a note unless --include-robot. Exit code 1 when any file failed (the
     others are converted)."""
     from gesturedata.dataset.conversion import FileReport, convert
+    from gesturedata.dataset.convert_options import ConvertOptions, RunOptions
     from gesturedata.executors import get_executor
+    from gesturedata.ingest import ReadOptions
+    from gesturedata.retarget import RetargetParams
 
     inputs = list(paths) + (read_list(from_list) if from_list is not None else [])
     if not inputs:
@@ -203,9 +206,7 @@ def command(
     if executor != "local" or ray_address is not None:
         ex = get_executor(executor, workers=jobs, address=ray_address)
     try:
-        summary = convert(
-            inputs,
-            out,
+        options = ConvertOptions(
             topic=topic,
             robot=robot,
             rate_hz=rate_hz,
@@ -213,24 +214,32 @@ def command(
             stride=stride,
             fps=fps,
             mirror=mirror,
-            force=force,
-            strict=strict,
-            jobs=jobs,
             moving_only=moving_only,
-            speakers=list(speakers) if speakers else None,
-            progress=tick,
-            read_options={
+            include_robot=include_robot,
+            speech=speech,
+            read=ReadOptions(
                 **bvh_read_options(units, up, mapping, keep_tpose),
                 **mediapipe_read_options(image_coords, image_size),
-            },
-            executor=ex,
-            on_file=report,
-            cli_wording=True,
-            include_robot=include_robot,
-            retarget_params=retarget_params(velocity, reach_sweeps),
+            ),
+            retarget=RetargetParams.from_overrides(retarget_params(velocity, reach_sweeps)),
+        )
+        run = RunOptions(
+            strict=strict,
             ship_inputs=ship_inputs,
             skip_unreachable=skip_unreachable,
-            speech=speech,
+            progress=tick,
+            on_file=report,
+            hints="cli",
+        )
+        summary = convert(
+            inputs,
+            out,
+            options,
+            speakers=list(speakers) if speakers else None,
+            force=force,
+            jobs=jobs,
+            executor=ex,
+            run=run,
         )
     finally:
         bar.close()

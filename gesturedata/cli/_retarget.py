@@ -81,25 +81,25 @@ def command(
 ) -> None:
     """Turn the recording PATH into a robot joint trajectory written to -o TRAJECTORY.parquet."""
     from gesturedata.dataset.trajectory_io import write_trajectory
-    from gesturedata.pipeline import recording_to_trajectory
+    from gesturedata.ingest import ReadOptions
+    from gesturedata.normalize import NormalizeParams
+    from gesturedata.pipeline import PipelineOptions, recording_to_trajectory
+    from gesturedata.retarget import RetargetParams
 
     refuse_existing(output, force)
-    result = recording_to_trajectory(
-        path,
-        topic=topic,
-        fps=fps,
-        robot=robot,
-        rate_hz=rate_hz,
-        mirror=mirror,
-        person=person,
-        method=method.replace("-", "_"),
-        solver=solver.replace("-", "_"),
+    options = PipelineOptions(
         salvage=salvage,
-        read_options={
+        read=ReadOptions(
             **bvh_read_options(units, up, mapping, keep_tpose),
             **mediapipe_read_options(image_coords, image_size),
-        },
-        retarget_params=retarget_params(velocity, reach_sweeps),
+        ),
+        normalize=NormalizeParams(person=person),
+        method=method.replace("-", "_"),
+        solver=solver.replace("-", "_"),
+        retarget=RetargetParams.from_overrides(retarget_params(velocity, reach_sweeps)),
+    )
+    result = recording_to_trajectory(
+        path, options, topic=topic, fps=fps, robot=robot, rate_hz=rate_hz, mirror=mirror
     )
     write_trajectory(result.trajectory, output)
     summary = {**result.summary, "output": str(output)}

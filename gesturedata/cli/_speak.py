@@ -87,21 +87,19 @@ def command(
 ) -> None:
     """Gestures for TEXT (or --text-file), synchronised with its words, written to -o."""
     from gesturedata.dataset.trajectory_io import write_trajectory
-    from gesturedata.speech import speak
+    from gesturedata.speech import SpeakOptions, speak
 
     if (text is None) == (text_file is None):
         raise click.UsageError("give the text either as an argument or with --text-file")
     refuse_existing(output, force)
     source = text_file.read_text(encoding="utf-8") if text_file is not None else str(text)
-    res = speak(
-        source,
-        textgrid=textgrid,
-        expressivity=expressivity,
-        rate_hz=rate_hz,
+    options = SpeakOptions(
         syllables_per_s=syllables_per_s,
-        seed=seed,
         tagger=tagger,
         selection="sample" if sample else "most_likely",
+    )
+    res = speak(
+        source, options, textgrid=textgrid, expressivity=expressivity, rate_hz=rate_hz, seed=seed
     )
     write_trajectory(res.trajectory, output)
     doc = {"output": str(output), **res.summary()}

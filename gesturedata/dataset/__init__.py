@@ -4,7 +4,9 @@ The stage after retargeting: a joint trajectory is cut into units of movement (L
 of J joints, never across a gap), several recordings go into one dataset folder
 (``manifest.json`` + ``frames.parquet`` + ``units.parquet``, written atomically), and a dataset
 can be exported for training code (NumPy ``.npz``), spreadsheets (CSV) and the LeRobot v3 layout.
-Names other than :func:`convert` are loaded lazily. :func:`convert` is bound here eagerly: its
+``convert`` takes a :class:`ConvertOptions` (what the dataset holds) and a :class:`RunOptions`
+(how the run goes), both in :mod:`.convert_options`. Names other than :func:`convert` are loaded
+lazily. :func:`convert` is bound here eagerly: its
 module has the same name, and importing a submodule would otherwise shadow the function.
 """
 
@@ -16,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): never run
     from gesturedata.dataset._parquet import keypoints_on_frames
     from gesturedata.dataset.conversion import ConvertSummary, convert
+    from gesturedata.dataset.convert_options import ConvertOptions, RunOptions
     from gesturedata.dataset.export import export_csv, export_npz
     from gesturedata.dataset.folder import DATASET_FORMAT, DatasetRecording, write_dataset
     from gesturedata.dataset.lerobot import export_lerobot
@@ -24,9 +27,11 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): neve
 
 __all__ = [
     "DATASET_FORMAT",
+    "ConvertOptions",
     "ConvertSummary",
     "Dataset",
     "DatasetRecording",
+    "RunOptions",
     "convert",
     "cut_units",
     "export_csv",
@@ -48,6 +53,8 @@ _WHERE = {
     "read_dataset": "reader",
     "write_dataset": "folder",
     "ConvertSummary": "conversion",
+    "ConvertOptions": "convert_options",
+    "RunOptions": "convert_options",
     "convert": "conversion",
     "export_csv": "export",
     "export_npz": "export",

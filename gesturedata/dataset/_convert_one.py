@@ -1,7 +1,8 @@
 """One recording to a dataset recording: the work of one :func:`~.conversion.convert` task.
 
 Everything here runs in a worker (a pool process, a Ray task) and must pickle: the options are a
-frozen dataclass and :func:`convert_task` a module-level function.
+frozen dataclass (:class:`~gesturedata.dataset.convert_options.ConvertOptions`) and
+:func:`convert_task` a module-level function.
 """
 
 from __future__ import annotations
@@ -9,18 +10,18 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from gesturedata.dataset.convert_options import ConvertOptions
 from gesturedata.errors import DatasetError
 from gesturedata.types import JointTrajectory
 
 __all__ = [
     "ANIMATION_SUFFIXES",
-    "ConvertOptions",
     "convert_one",
     "convert_task",
     "given_speech",
@@ -34,25 +35,6 @@ ANIMATION_SUFFIXES = (".qianim", ".xar", ".py")
 """File suffixes read as Choregraphe animations (joint values, no retargeting)."""
 
 _MEDIAPIPE_TAILS = ("_body_world", "_hands_world", "_body", "_hands")
-
-
-@dataclass(frozen=True)
-class ConvertOptions:
-    """What every file of one conversion shares (see :func:`~.conversion.convert`)."""
-
-    topic: str | None
-    robot: str
-    rate_hz: float
-    fps: float | None
-    mirror: bool
-    moving_only: bool
-    read_options: tuple[tuple[str, Any], ...] = ()
-    """Further reader options, sorted ``(name, value)`` pairs (BVH units, up, mapping, T-pose)."""
-    retarget_params: tuple[tuple[str, Any], ...] = ()
-    """Retarget parameter overrides, sorted ``(name, value)`` pairs (``velocity_plan``...)."""
-    speech: str | None = None
-    """A speech sidecar file (one recording) or a folder of sidecars (:func:`given_speech`);
-    None: found beside each recording."""
 
 
 def _rest_pose(joints: Sequence[str]) -> dict[str, float]:
@@ -119,18 +101,17 @@ def convert_one(
             "dropped_frames": 0,
         }
     else:
-        from gesturedata.pipeline import recording_to_trajectory
+        from gesturedata.pipeline import PipelineOptions, recording_to_trajectory
 
         with _trial_file_digest(p) as trial_digest:
             res = recording_to_trajectory(
                 p,
+                PipelineOptions(read=opts.read, retarget=opts.retarget),
                 topic=opts.topic,
                 fps=opts.fps,
                 robot=opts.robot,
                 rate_hz=opts.rate_hz,
                 mirror=opts.mirror,
-                read_options=dict(opts.read_options),
-                retarget_params=dict(opts.retarget_params),
             )
             digest = trial_digest.result() if trial_digest is not None else None
         prov = (res.keypoints if res.keypoints is not None else res.trajectory).provenance
@@ -173,14 +154,19 @@ def _moving_only(traj: JointTrajectory) -> JointTrajectory:
 
 def pipeline_defaults() -> dict[str, Any]:
     """The normalisation and retargeting parameters :func:`convert` leaves at their defaults,
-    read from the pipeline's signature so the manifest records what actually ran."""
-    import inspect
+    read from :class:`~gesturedata.pipeline.PipelineOptions` so the manifest records what
+    actually ran."""
+    from gesturedata.pipeline import PipelineOptions
 
-    from gesturedata.pipeline import recording_to_trajectory
-
-    sig = inspect.signature(recording_to_trajectory)
-    keep = ("person", "method", "salvage", "confidence_threshold", "max_gap_s", "cutoff_hz")
-    return {k: sig.parameters[k].default for k in keep if k in sig.parameters}
+    d = PipelineOptions()
+    return {
+        "person": d.normalize.person,
+        "method": d.method,
+        "salvage": d.salvage,
+        "confidence_threshold": d.normalize.confidence_threshold,
+        "max_gap_s": d.normalize.max_gap_s,
+        "cutoff_hz": d.normalize.cutoff_hz,
+    }
 
 
 def convert_task(
@@ -241,7 +227,7 @@ def given_speech(speech: str | Path | None, files: Sequence[Path]) -> str | None
 
 
 def speech_of(
-    p: Path, traj: JointTrajectory, source: dict[str, Any], given: str | None = None
+    p: Path, traj: JointTrajectory, source: dict[str, Any], given: str | Path | None = None
 ) -> Any:
     """The speech sidecar of recording ``p`` (``given``: a sidecar file, or a folder where it
     is found by the recording's name; else found by name beside the recording,

@@ -21,9 +21,8 @@ from __future__ import annotations
 
 import os
 import time
-from collections import Counter
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +30,6 @@ import numpy as np
 
 from gesturedata.dataset._convert_one import (
     ANIMATION_SUFFIXES,
-    ConvertOptions,
     convert_one,
     convert_task,
     given_speech,
@@ -50,6 +48,8 @@ from gesturedata.dataset._remote_inputs import (
 )
 from gesturedata.dataset._robot_hold import RobotHold, robot_note
 from gesturedata.dataset._stream import DatasetStream, streaming_dataset
+from gesturedata.dataset.convert_options import ConvertOptions, RunOptions
+from gesturedata.dataset.file_report import FileReport, warning_kind
 from gesturedata.dataset.folder import DatasetRecording
 from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import DatasetError
@@ -61,56 +61,19 @@ from gesturedata.executors import (
     Outcome,
     TaskError,
 )
-from gesturedata.types import DEFAULT_RATE_HZ
+from gesturedata.ingest import ReadOptions
 
 __all__ = [
     "ANIMATION_SUFFIXES",
     "ConvertOptions",
     "ConvertSummary",
     "FileReport",
+    "RunOptions",
     "convert",
     "convert_one",
     "convert_task",
     "warning_kind",
 ]
-
-Progress = Callable[[int, int, str], None]
-"""``progress(done, total, path)`` called after each file (in input order)."""
-
-
-@dataclass(frozen=True)
-class FileReport:
-    """One file's result, handed to ``on_file`` as soon as it is known (in input order).
-
-    Attributes
-    ----------
-    path
-        The file as given.
-    ok
-        True when it converted.
-    reason
-        Why it failed ("" when it converted).
-    warnings
-        ``(kind, message)`` of each warning its conversion emitted.
-    """
-
-    path: str
-    ok: bool
-    reason: str
-    warnings: tuple[tuple[str, str], ...]
-
-    def warning_counts(self) -> dict[str, int]:
-        """Warnings by kind (:func:`warning_kind`), most frequent first."""
-        return dict(Counter(warning_kind(k, m) for k, m in self.warnings).most_common())
-
-
-def warning_kind(category: str, message: str) -> str:
-    """A warning's kind for summaries: the stage a message names first (``"retarget: ..."`` ->
-    ``retarget``), else the warning class's name."""
-    head, sep, _ = message.partition(": ")
-    if sep and head.isidentifier() and head.islower():
-        return head
-    return category
 
 
 @dataclass(frozen=True)
@@ -204,10 +167,10 @@ class ConvertSummary:
         }
 
 
-def _reason(err: TaskError, opts: ConvertOptions, path: Path, cli_wording: bool) -> str:
+def _reason(err: TaskError, opts: ConvertOptions, path: Path, cli_hints: bool) -> str:
     """A failed file's reason as the user reads it."""
     if err.field == "fps" and opts.fps is None and err.kind == "IngestError":
-        how = "--fps, e.g. --fps 30" if cli_wording else "fps=..., e.g. fps=30"
+        how = "--fps, e.g. --fps 30" if cli_hints else "fps=..., e.g. fps=30"
         return (
             f"IngestError: {path} holds no timestamps (an OpenPose JSON folder); give its "
             f"frame rate with {how}"
@@ -222,29 +185,13 @@ def _reason(err: TaskError, opts: ConvertOptions, path: Path, cli_wording: bool)
 def convert(
     paths: Sequence[str | Path],
     out: str | Path,
+    options: ConvertOptions | None = None,
     *,
-    topic: str | None = None,
-    robot: str = "pepper",
-    rate_hz: float = DEFAULT_RATE_HZ,
-    unit_length: int = 4,
-    stride: int = 4,
-    fps: float | None = None,
-    mirror: bool = False,
-    force: bool = False,
-    strict: bool = False,
-    jobs: int | None = None,
-    moving_only: bool = False,
     speakers: Sequence[str] | None = None,
-    progress: Progress | None = None,
+    force: bool = False,
+    jobs: int | None = None,
     executor: Executor | None = None,
-    on_file: Callable[[FileReport], None] | None = None,
-    cli_wording: bool = False,
-    read_options: dict[str, Any] | None = None,
-    include_robot: bool = False,
-    retarget_params: dict[str, Any] | None = None,
-    ship_inputs: str = "auto",
-    skip_unreachable: bool = False,
-    speech: str | Path | None = None,
+    run: RunOptions | None = None,
 ) -> ConvertSummary:
     """Convert recordings into one dataset folder of units of movement.
 
@@ -256,59 +203,27 @@ def convert(
         or Choregraphe animations.
     out
         Dataset folder to write (atomically).
-    topic, fps, mirror
-        Passed to the pipeline (keypoint topic; frame rate of a file without timestamps, Hz;
-        mirror left and right).
-    robot
-        Robot model name (``"pepper"`` or ``"nao"``); the dataset holds its ``unit_joints``.
-    rate_hz
-        Dataset frame rate, Hz.
-    unit_length, stride
-        Unit length L and stride, frames.
+    options
+        What the dataset holds (:class:`~gesturedata.dataset.convert_options.ConvertOptions`:
+        topic, robot, rate_hz, unit_length, stride, fps, mirror, moving_only, include_robot,
+        speech, reader options and retarget parameters); default all at their defaults. A
+        conversion with robot ``/joint_states`` recordings among human keypoint recordings
+        leaves them out (each noted in ``skipped`` and the manifest's ``skipped``) unless
+        ``include_robot``: a recorded robot is no speaker of a human dataset (``convert
+        recordings/*`` of the demo would otherwise train and score on it as a fourth person).
+    speakers
+        One speaker label per path (default: the recording name).
     force
         Replace an existing dataset (also one another process wrote while this one converted).
-    strict
-        Stop at the first file that fails (raise) instead of converting the others.
     jobs
         Local worker processes when no ``executor`` is given (default ``min(files, cpu
         count)``; 1 converts in this process).
-    moving_only
-        Keep only moving stretches (needs :mod:`gesturedata.recognition`).
-    speakers
-        One speaker label per path (default: the recording name).
-    progress
-        Called as ``progress(done, total, path)`` after each file.
     executor
         Where the per-file tasks run (default: a :class:`~gesturedata.executors.LocalExecutor`
         of ``jobs`` processes, closed at the end; a given executor is left open).
-    on_file
-        Called with each file's :class:`FileReport` (in input order).
-    cli_wording
-        Word hints for command-line users (``--fps``) rather than for API users (``fps=``).
-    read_options
-        Further :func:`gesturedata.ingest.read` options (BVH ``units``, ``up``, ``mapping``,
-        ``keep_tpose``).
-    retarget_params
-        Overrides of :data:`gesturedata.retarget.DEFAULTS` for every recording (e.g.
-        ``{"velocity_plan": False}``: the frame-by-frame rate limiter instead of the planned
-        velocity stage), recorded in the manifest's ``params.retarget``.
-    include_robot
-        Keep robot ``/joint_states`` recordings in a dataset that also holds human keypoint
-        recordings. Without it they are left out of such a mixed conversion (each noted in
-        ``skipped`` and the manifest's ``skipped``): a recorded robot is no speaker of a human
-        dataset (``convert recordings/*`` of the demo would otherwise train and score on it as a
-        fourth person). A conversion without keypoint recordings keeps them.
-    speech
-        A speech sidecar for the one recording converted, or a folder of sidecars named like the
-        recordings (``talk.wav``, ``talk.envelope.csv``, ``talk.TextGrid``); default: found
-        beside each recording (docs/dataset.md, "Speech beside motion").
-    ship_inputs
-        ``"auto"``: send the bytes of the inputs that some node of the executor cannot see
-        (probed once per node) through its object store; ``"always"``: of every input;
-        ``"never"``: none (every node must see the inputs at the same absolute paths).
-    skip_unreachable
-        List an input that a node cannot read as failed and convert the others, instead of
-        failing the run with nothing written.
+    run
+        How the run goes (:class:`~gesturedata.dataset.convert_options.RunOptions`: strict,
+        ship_inputs, skip_unreachable, progress and on_file callbacks); default its defaults.
 
     Returns
     -------
@@ -318,15 +233,17 @@ def convert(
     Raises
     ------
     DatasetError
-        When no file converts (the message lists each file's reason), or ``strict`` and one fails,
-        or the output exists without ``force``.
+        When no file converts (the message lists each file's reason), or ``run.strict`` and one
+        fails, or the output exists without ``force``.
     GestureDataError
         When the output appeared while converting (another process wrote it) without ``force``.
     ExecutorError
-        When a node cannot read an input (not shipped) and not ``skip_unreachable``: nothing is
-        written.
+        When a node cannot read an input (not shipped) and not ``run.skip_unreachable``: nothing
+        is written.
     """
-    _check_rates(rate_hz, fps)
+    opts = options if options is not None else ConvertOptions()
+    how = run if run is not None else RunOptions()
+    _check_rates(opts.rate_hz, opts.fps)
     for p in paths:
         if isinstance(p, str) and "://" in p:
             raise DatasetError(
@@ -364,40 +281,38 @@ def convert(
     target = Path(out)
     if jobs is not None and jobs < 1:
         raise DatasetError(f"--jobs must be >= 1, got {jobs}", field="jobs", value=jobs)
-    opts = ConvertOptions(
-        topic,
-        robot,
-        float(rate_hz),
-        fps,
-        mirror,
-        moving_only,
-        tuple(sorted(_resolved(read_options or {}).items())),
-        tuple(sorted((retarget_params or {}).items())),
-        speech=given_speech(speech, files),
+    # what every task receives: the rate a float, a BVH mapping file and the speech sidecar
+    # made absolute (a task may run elsewhere)
+    opts = replace(
+        opts,
+        rate_hz=float(opts.rate_hz),
+        read=_resolved(opts.read),
+        speech=given_speech(opts.speech, files),
     )
     own = executor is None
     ex = LocalExecutor(min(len(files), jobs or LocalExecutor().workers)) if own else executor
     assert ex is not None
     names = recording_names(files)
+    changed = opts.retarget.changed()
     params = {
-        "robot": robot,
-        "rate_hz": float(rate_hz),
-        "unit_length": int(unit_length),
-        "stride": int(stride),
-        "topic": topic,
-        "fps": fps,
-        "mirror": bool(mirror),
-        "moving_only": bool(moving_only),
-        "include_robot": bool(include_robot),
+        "robot": opts.robot,
+        "rate_hz": opts.rate_hz,
+        "unit_length": int(opts.unit_length),
+        "stride": int(opts.stride),
+        "topic": opts.topic,
+        "fps": opts.fps,
+        "mirror": bool(opts.mirror),
+        "moving_only": bool(opts.moving_only),
+        "include_robot": bool(opts.include_robot),
         **pipeline_defaults(),
-        **({"retarget": dict(sorted(retarget_params.items()))} if retarget_params else {}),
+        **({"retarget": dict(sorted(changed.items()))} if changed else {}),
         "inputs": [str(f) for f in files],
     }
     # relative paths resolved here, on the driver; a BVH mapping file goes where its input goes
-    mapping = _mapping(opts)
+    mapping = opts.read.mapping
     extra = [Path(mapping)] if mapping is not None else []
     specs = [input_spec(f, extra if f.suffix.lower() == ".bvh" else []) for f in files]
-    ship = plan_shipping(ex, specs, ship_inputs)
+    ship = plan_shipping(ex, specs, how.ship_inputs)
     args = [
         (opts, names[i], speakers[i] if speakers is not None else names[i])
         for i, f in enumerate(files)
@@ -409,7 +324,8 @@ def convert(
     info: list[dict[str, Any]] = []
     walls: list[float] = []
     robot_out: list[tuple[str, str]] = []
-    hold = RobotHold(include_robot)
+    hold = RobotHold(opts.include_robot)
+    unit_length, stride = opts.unit_length, opts.stride
     dropped = 0
     cpu_s = write_s = 0.0
     try:
@@ -425,9 +341,10 @@ def convert(
                 warns.extend(
                     {"path": str(f), "kind": w.kind, "message": w.message} for w in out_.warnings
                 )
-                reason = "" if out_.error is None else _reason(out_.error, opts, f, cli_wording)
+                cli = how.hints == "cli"
+                reason = "" if out_.error is None else _reason(out_.error, opts, f, cli)
                 unreachable = out_.error is not None and out_.error.kind == UNREACHABLE
-                if unreachable and not skip_unreachable:
+                if unreachable and not how.skip_unreachable:
                     raise ExecutorError(
                         f"{reason}\nnothing was written: a node that cannot read an input "
                         "fails the run (skip_unreachable / --skip-unreachable converts the "
@@ -446,12 +363,12 @@ def convert(
                         t0 = time.perf_counter()
                         dropped += _add(ds, o, names[j], args[j][2], specs[j], info)
                         write_s += time.perf_counter() - t0
-                if on_file is not None:
+                if how.on_file is not None:
                     pairs = tuple((w.kind, w.message) for w in out_.warnings)
-                    on_file(FileReport(str(f), out_.error is None, reason, pairs))
-                if progress is not None:
-                    progress(i + 1, len(files), str(f))
-                if out_.error is not None and strict:
+                    how.on_file(FileReport(str(f), out_.error is None, reason, pairs))
+                if how.progress is not None:
+                    how.progress(i + 1, len(files), str(f))
+                if out_.error is not None and how.strict:
                     raise DatasetError(
                         f"{f}: {reason} (--strict stops at the first failure)", path=f
                     )
@@ -495,18 +412,11 @@ def convert(
     )
 
 
-def _resolved(read_options: dict[str, Any]) -> dict[str, Any]:
-    """``read_options`` with a BVH ``mapping`` file made absolute (a task may run elsewhere)."""
-    mapping = read_options.get("mapping")
-    if mapping is None:
-        return read_options
-    return {**read_options, "mapping": os.path.abspath(mapping)}
-
-
-def _mapping(opts: ConvertOptions) -> str | None:
-    """The BVH mapping file the tasks read, if one was given."""
-    value = dict(opts.read_options).get("mapping")
-    return None if value is None else str(value)
+def _resolved(read: ReadOptions) -> ReadOptions:
+    """``read`` with a BVH ``mapping`` file made absolute (a task may run elsewhere)."""
+    if read.mapping is None:
+        return read
+    return replace(read, mapping=os.path.abspath(read.mapping))
 
 
 def _check_rates(rate_hz: Any, fps: Any) -> None:

@@ -117,7 +117,7 @@ class RulesGenerator(GeneratorBase):
 
     def sample(self, n: int, rng: np.random.Generator) -> npt.NDArray[np.float32]:
         """``n`` units (n, L, J) of the spoken corpus, from a random paragraph on (wrapping)."""
-        from gesturedata.speech import speak
+        from gesturedata.speech import SpeakOptions, speak
 
         if self._meta is None:
             raise ModelError("the rules generator is not trained; call fit or load first")
@@ -133,12 +133,11 @@ class RulesGenerator(GeneratorBase):
         while frames < n * length:
             res = speak(
                 paras[(start + k) % len(paras)],
+                SpeakOptions(syllables_per_s=self.params["syllables_per_s"], selection="sample"),
                 expressivity=self.params["expressivity"],
                 rate_hz=float(self._meta["rate_hz"]),
-                syllables_per_s=self.params["syllables_per_s"],
                 seed=rng,
                 robot=str(self._meta["robot"]),
-                selection="sample",
             )
             t = res.trajectory
             cols = [t.joints.index(j) for j in joints]

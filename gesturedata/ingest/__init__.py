@@ -7,7 +7,8 @@ MediaPipe CSV trials and BVH motion capture (any common rig, or a TOML mapping);
 (:class:`~gesturedata.types.PeopleSequence`), depth images, camera intrinsics and robot joint
 states. ``inspect`` lists what a recording holds. See ``docs/ingest.md`` for every format.
 
-Public names: ``read``, ``read_mediapipe``, ``inspect``, ``InspectResult``, ``TopicInfo``,
+Public names: ``read``, ``ReadOptions`` (the reader options beyond topic, rate and salvage),
+``read_mediapipe``, ``inspect``, ``InspectResult``, ``TopicInfo``,
 ``SUPPORTED_FORMATS``, ``KEYPOINTS_SCHEMA``, ``KEYPOINTS_JSONSCHEMA``, ``keypoints_json``;
 speech sidecars: ``read_speech``, ``find_speech``, ``SpeechTrack``. For the dataset stage above
 (which files a folder holds, and what a source is): ``detect_format``, ``check_reachable``,
@@ -39,6 +40,7 @@ from gesturedata.ingest._speech import (
     find_speech,
     read_speech,
 )
+from gesturedata.ingest.read_options import ReadOptions
 from gesturedata.types import Recording
 
 __all__ = [
@@ -48,6 +50,7 @@ __all__ = [
     "SPEECH_SUFFIXES",
     "SUPPORTED_FORMATS",
     "InspectResult",
+    "ReadOptions",
     "SpeechTrack",
     "TopicInfo",
     "check_alignment",
@@ -67,19 +70,11 @@ __all__ = [
 
 def read(
     path: str | Path,
+    options: ReadOptions | None = None,
     *,
     topic: str | None = None,
     fps: float | None = None,
     salvage: bool = False,
-    depth_topic: str | None = None,
-    camera_info_topic: str | None = None,
-    joint_states_topic: str | None = None,
-    units: str | None = None,
-    up: str | None = None,
-    mapping: str | Path | None = None,
-    keep_tpose: bool = False,
-    image_coords: bool = False,
-    image_size: tuple[int, int] | None = None,
 ) -> Recording:
     """Read a recording into core types.
 
@@ -88,6 +83,19 @@ def read(
     path
         An MCAP file, a ROS 1 ``.bag``, a rosbag2 folder, an OpenPose JSON folder, a MediaPipe
         CSV trial (any of its files, or their common prefix), or a BVH file.
+    options
+        Further reader options (:class:`~gesturedata.ingest.read_options.ReadOptions`): the depth,
+        camera-info and joint-state streams to read (None picks them when present); BVH only
+        (ignored elsewhere) the length unit (default guessed from the stature), the up axis
+        (default from the rest pose), a rig mapping file (TOML; default ``bvh-mapping.toml``
+        beside the file when present, else the rig found by name) and whether to keep a
+        converter's T-pose first frame (dropped by default, counted as
+        ``counts["tpose_frames_dropped"]``), see ``docs/ingest.md``, "BVH"; MediaPipe only
+        whether to read the image landmarks (lifted to metric 3-D) even where world landmark
+        files exist, and the video's (width, height) in pixels when known (else the aspect is
+        estimated from the recording; a trial without world files is always read from its image
+        landmarks, lifted), see ``docs/ingest.md``, "MediaPipe image landmarks". Default: all
+        at their defaults.
     topic
         Keypoint topic; None picks the only one (an error lists them when there are several).
         ROS4HRI ``/humans/bodies/<id>/skeleton2d`` topics together form one stream.
@@ -96,21 +104,6 @@ def read(
     salvage
         For a truncated or corrupt MCAP: read the messages before (and around) the damage instead
         of raising; ``Recording.counts`` says how many were lost.
-    depth_topic, camera_info_topic, joint_states_topic
-        Streams to read besides keypoints; None picks them when present.
-    units, up, mapping, keep_tpose
-        BVH only (ignored elsewhere): the length unit (``"m"``, ``"dm"``, ``"cm"``, ``"mm"``,
-        ``"inch"``, ``"cmu"``; default guessed from the stature), the up axis (``"y"``, ``"z"``,
-        ...; default from the rest pose), a rig mapping file (TOML; default
-        ``bvh-mapping.toml`` beside the file when present, else the rig found by name) and
-        whether to keep a converter's T-pose first frame (dropped by default, counted as
-        ``counts["tpose_frames_dropped"]``). See ``docs/ingest.md``, "BVH".
-    image_coords, image_size
-        MediaPipe only: read the image landmarks (lifted to metric 3-D) even where world
-        landmark files exist; the video's (width, height) in pixels, when known (else the
-        aspect is estimated from the recording). A trial without world files is always read
-        from its image landmarks, lifted. See ``docs/ingest.md``, "MediaPipe image landmarks".
-
     Returns
     -------
     Recording
@@ -132,21 +125,8 @@ def read(
     DroppedFramesWarning
         Out-of-order or repeated stamps were sorted / dropped, or NaN/inf points masked.
     """
-    return _read(
-        path,
-        topic=topic,
-        fps=fps,
-        salvage=salvage,
-        depth_topic=depth_topic,
-        camera_info_topic=camera_info_topic,
-        joint_states_topic=joint_states_topic,
-        units=units,
-        up=up,
-        mapping=mapping,
-        keep_tpose=keep_tpose,
-        image_coords=image_coords,
-        image_size=image_size,
-    )
+    opts = options if options is not None else ReadOptions()
+    return _read(path, topic=topic, fps=fps, salvage=salvage, **opts.as_kwargs())
 
 
 def read_mediapipe(

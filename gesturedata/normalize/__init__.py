@@ -17,7 +17,8 @@ them in this order:
 7. :func:`resample` — a uniform grid at ``rate_hz`` per segment, from the real timestamps.
 
 Filtering the body-frame points rather than the camera-frame ones removes trembling of the
-limbs relative to the torso, which is what the joint angles see.
+limbs relative to the torso, which is what the joint angles see. The parameters of the steps are
+one :class:`NormalizeParams` (:mod:`.normalize_params`).
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from gesturedata.normalize.filtering import (
     resample,
 )
 from gesturedata.normalize.lift import lift_to_3d, pixels_to_rays
+from gesturedata.normalize.normalize_params import DEFAULT_CONFIDENCE, NormalizeParams
 from gesturedata.normalize.speaker import pick_speaker, track_people
 from gesturedata.types import DEFAULT_RATE_HZ, KeypointSequence, Recording
 
@@ -52,6 +54,7 @@ __all__ = [
     "DEFAULT_CONFIDENCE",
     "DEFAULT_CUTOFF_HZ",
     "Convention",
+    "NormalizeParams",
     "convention_for",
     "default_cutoff_hz",
     "despike_depth",
@@ -67,22 +70,12 @@ __all__ = [
     "track_people",
 ]
 
-DEFAULT_CONFIDENCE = 0.3
-"""Default confidence threshold (OpenPose part scores; MediaPipe visibility)."""
-
 
 def normalize(
     rec: Recording,
+    params: NormalizeParams | None = None,
     *,
-    person: int | None = None,
-    confidence_threshold: float = DEFAULT_CONFIDENCE,
-    max_gap_s: float = 0.2,
-    cutoff_hz: float | None = None,
     rate_hz: float = DEFAULT_RATE_HZ,
-    window_px: int = 5,
-    convention: Convention | None = None,
-    core: tuple[str, ...] | None = None,
-    body_frame: bool = True,
 ) -> KeypointSequence:
     """Clean one recording's keypoints into the speaker's body-frame motion.
 
@@ -91,21 +84,12 @@ def normalize(
     rec
         What :func:`gesturedata.ingest.read` returned; needs ``people``, and for 2D keypoints
         also ``depth`` and ``camera_info``.
-    person
-        Track index of the speaker (default: the most consistently present, central one).
-    confidence_threshold
-        Points below it are missing, [0, 1].
-    max_gap_s
-        Longest gap interpolated, s; longer gaps split segments.
-    cutoff_hz
-        Low-pass cutoff, Hz. Default :func:`default_cutoff_hz` of ``rate_hz`` (4 Hz at 15 Hz),
-        lowered to 40 % of the input rate when the input is slower.
+    params
+        Speaker choice, confidence threshold, longest gap filled (s), low-pass cutoff (Hz),
+        depth window (pixels), source convention, core points and whether to go to the body
+        frame (:class:`NormalizeParams`; default its defaults).
     rate_hz
         Output frame rate, Hz.
-    window_px
-        Depth window side for lifting 2D points, pixels (odd).
-    convention
-        Source frame convention (:data:`CONVENTIONS`); default from the layout.
 
     Returns
     -------
@@ -118,6 +102,10 @@ def normalize(
     NormalizeError
         No keypoints; 2D keypoints without depth or camera info; and the steps' own errors.
     """
+    p = params if params is not None else NormalizeParams()
+    person, confidence_threshold, max_gap_s = p.person, p.confidence_threshold, p.max_gap_s
+    cutoff_hz, window_px, convention, core = p.cutoff_hz, p.window_px, p.convention, p.core
+    body_frame = p.body_frame
     src = rec.path
     if rec.people is None:
         raise NormalizeError(

@@ -5,8 +5,8 @@ retarget, or a recording's own ``/joint_states`` resampled), the stage between `
 :func:`recording_to_trajectory` is what ``gesturedata retarget`` runs and what ``convert`` calls
 per recording (:mod:`.chain`).
 
-Public names: ``recording_to_trajectory``, ``PipelineResult``, ``summarize``,
-``shape_error_of``.
+Public names: ``recording_to_trajectory``, ``PipelineOptions`` (the stages' options,
+:mod:`.pipeline_options`), ``PipelineResult``, ``summarize``, ``shape_error_of``.
 """
 
 from __future__ import annotations
@@ -17,5 +17,12 @@ from gesturedata.pipeline.chain import (
     shape_error_of,
     summarize,
 )
+from gesturedata.pipeline.pipeline_options import PipelineOptions
 
-__all__ = ["PipelineResult", "recording_to_trajectory", "shape_error_of", "summarize"]
+__all__ = [
+    "PipelineOptions",
+    "PipelineResult",
+    "recording_to_trajectory",
+    "shape_error_of",
+    "summarize",
+]

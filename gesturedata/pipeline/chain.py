@@ -9,7 +9,6 @@ joint states (``/joint_states``) is resampled to the output rate as it is.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -18,7 +17,8 @@ import numpy as np
 
 from gesturedata.errors import DroppedFramesWarning, GestureDataError, RetargetError
 from gesturedata.ingest import read
-from gesturedata.normalize import DEFAULT_CONFIDENCE, normalize
+from gesturedata.normalize import normalize
+from gesturedata.pipeline.pipeline_options import PipelineOptions
 from gesturedata.retarget import retarget
 from gesturedata.robots import KNOWN_ROBOTS, get_robot
 from gesturedata.types import (
@@ -137,21 +137,13 @@ def summarize(
 
 def recording_to_trajectory(
     source: str | Path | Recording,
+    options: PipelineOptions | None = None,
     *,
     topic: str | None = None,
     fps: float | None = None,
     robot: str = "pepper",
     rate_hz: float = DEFAULT_RATE_HZ,
     mirror: bool = False,
-    person: int | None = None,
-    method: str = "closed_form",
-    solver: str = "limit_aware",
-    salvage: bool = False,
-    confidence_threshold: float = DEFAULT_CONFIDENCE,
-    max_gap_s: float = 0.2,
-    cutoff_hz: float | None = None,
-    read_options: Mapping[str, Any] | None = None,
-    retarget_params: Mapping[str, Any] | None = None,
 ) -> PipelineResult:
     """Read a recording (or take one already read) and turn it into a robot joint trajectory.
 
@@ -160,7 +152,11 @@ def recording_to_trajectory(
     source
         A recording path (MCAP, ROS 1 bag, rosbag2 folder, OpenPose JSON folder, MediaPipe CSV)
         or a :class:`~gesturedata.types.Recording` from :func:`gesturedata.ingest.read`.
-    topic, fps, salvage
+    options
+        The stages' options (:class:`~gesturedata.pipeline.PipelineOptions`: salvage and
+        further reader options, normalisation parameters, arm method, solver and retarget
+        parameters); default all at their defaults.
+    topic, fps
         Passed to :func:`gesturedata.ingest.read` (ignored for a ``Recording``).
     robot
         ``"pepper"`` or ``"nao"``.
@@ -168,22 +164,6 @@ def recording_to_trajectory(
         Output frame rate, Hz.
     mirror
         Mirror imitation (swap left and right).
-    person
-        Speaker track index (default: picked automatically).
-    method
-        Arm inverse: ``"closed_form"`` or ``"pantilt"``.
-    solver
-        Joint limits: ``"limit_aware"`` (the in-limit arm pose of least shape error) or
-        ``"closed_form"`` (each joint clipped on its own); see
-        :func:`gesturedata.retarget.retarget`.
-    confidence_threshold, max_gap_s, cutoff_hz
-        Normalisation parameters (:func:`gesturedata.normalize.normalize`).
-    read_options
-        Further keyword arguments of :func:`gesturedata.ingest.read` (the BVH reader's
-        ``units``, ``up``, ``mapping``, ``keep_tpose``); ignored for a ``Recording``.
-    retarget_params
-        Overrides of :data:`gesturedata.retarget.DEFAULTS` (e.g. ``velocity_plan``,
-        ``reach_sweeps``).
 
     Returns
     -------
@@ -195,10 +175,11 @@ def recording_to_trajectory(
         From each stage; a recording with neither keypoints nor joint states is an error that
         says what the file holds.
     """
+    opts = options if options is not None else PipelineOptions()
     if isinstance(source, Recording):
         rec = source
     else:
-        rec = read(source, topic=topic, fps=fps, salvage=salvage, **dict(read_options or {}))
+        rec = read(source, opts.read, topic=topic, fps=fps, salvage=opts.salvage)
     if rec.people is None:
         if rec.joints is None:
             raise GestureDataError(
@@ -210,21 +191,14 @@ def recording_to_trajectory(
         joints = replace(rec.joints, robot=_joint_state_robot(rec.joints, robot, rec.path))
         traj = resample_trajectory(_fill_joint_gaps(joints), rate_hz)
         return PipelineResult(traj, None, None, rec, summarize(traj, None, rec))
-    keypoints = normalize(
-        rec,
-        person=person,
-        confidence_threshold=confidence_threshold,
-        max_gap_s=max_gap_s,
-        cutoff_hz=cutoff_hz,
-        rate_hz=rate_hz,
-    )
+    keypoints = normalize(rec, opts.normalize, rate_hz=rate_hz)
     traj = retarget(
         keypoints,
         robot=robot,
         mirror=mirror,
-        method=method,
-        solver=solver,
-        **dict(retarget_params or {}),
+        method=opts.method,
+        solver=opts.solver,
+        params=opts.retarget,
     )
     return PipelineResult(traj, keypoints, rec.people, rec, summarize(traj, keypoints, rec))
 

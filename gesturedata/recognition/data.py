@@ -180,13 +180,13 @@ class Recordings:
     def get(self, path: Path) -> tuple[JointTrajectory, list[Segment]]:
         """Trajectory (rad, ``rate_hz``) and detected segments of one recording."""
         if path not in self._cache:
-            from gesturedata.pipeline import recording_to_trajectory
+            from gesturedata.pipeline import PipelineOptions, recording_to_trajectory
 
             p = self.params
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 traj = recording_to_trajectory(
-                    path, method=p["method"], rate_hz=float(p["rate_hz"])
+                    path, PipelineOptions(method=p["method"]), rate_hz=float(p["rate_hz"])
                 ).trajectory
             for w in caught:
                 # hands and wrists do not enter the arm features: their fallbacks are not news

@@ -130,15 +130,15 @@ def hand_points(people: PeopleSequence, where: str) -> tuple[str, ...]:
 
 
 def _normalise(rec: Recording, core: tuple[str, ...], rate_hz: float) -> KeypointSequence:
-    from gesturedata.normalize import normalize
+    from gesturedata.normalize import NormalizeParams, normalize
 
     try:
-        return normalize(rec, rate_hz=rate_hz, core=core)
+        return normalize(rec, NormalizeParams(core=core), rate_hz=rate_hz)
     except NormalizeError as err:
         if err.field not in ("layout", "torso"):
             raise
     # no torso for the body frame: the source frame's metric points carry the same speeds
-    return normalize(rec, rate_hz=rate_hz, core=core, body_frame=False)
+    return normalize(rec, NormalizeParams(core=core, body_frame=False), rate_hz=rate_hz)
 
 
 def segment_recording(

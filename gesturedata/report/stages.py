@@ -61,12 +61,15 @@ class GeneratorRun:
 def convert_dataset(config: ReportConfig, paths: list[Path], out: Path) -> Any:
     """``convert`` with the report's dataset parameters."""
     from gesturedata.dataset.conversion import convert
+    from gesturedata.dataset.convert_options import ConvertOptions
+    from gesturedata.retarget import RetargetParams
 
-    return convert(
-        paths, out, robot=config.robot, rate_hz=config.rate_hz, unit_length=config.unit_length,
-        stride=config.stride, fps=config.fps, force=True,
-        retarget_params={} if config.velocity == "plan" else {"velocity_plan": False},
+    options = ConvertOptions(
+        robot=config.robot, rate_hz=config.rate_hz, unit_length=config.unit_length,
+        stride=config.stride, fps=config.fps,
+        retarget=RetargetParams(velocity_plan=config.velocity == "plan"),
     )  # fmt: skip
+    return convert(paths, out, options, force=True)
 
 
 Moved = tuple[Path, Path] | None

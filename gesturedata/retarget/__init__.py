@@ -11,8 +11,9 @@ position limits (coupled ones included) with the limit-aware solver
 counting clipped frames per joint and measuring the shape error per arm
 (:mod:`~gesturedata.retarget.shape`).
 
-Public names: ``retarget``, ``arm_angles``, ``DEFAULTS``, ``KNOWN_METHODS``, ``KNOWN_HEADS``,
-``KNOWN_SOLVERS``, ``SUPPORTED_LAYOUTS``.
+Public names: ``retarget``, ``RetargetParams`` (the tunable parameters, typed;
+:mod:`~gesturedata.retarget.retarget_params`), ``arm_angles``, ``DEFAULTS``, ``KNOWN_METHODS``,
+``KNOWN_HEADS``, ``KNOWN_SOLVERS``, ``SUPPORTED_LAYOUTS``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from gesturedata.retarget.core import (
     SUPPORTED_LAYOUTS,
     retarget,
 )
+from gesturedata.retarget.retarget_params import RetargetParams
 
 __all__ = [
     "DEFAULTS",
@@ -33,6 +35,7 @@ __all__ = [
     "KNOWN_METHODS",
     "KNOWN_SOLVERS",
     "SUPPORTED_LAYOUTS",
+    "RetargetParams",
     "arm_angles",
     "retarget",
 ]

@@ -14,6 +14,7 @@ from gesturedata.retarget import _armstage, hands, head, shape
 from gesturedata.retarget._fill import finite_rows, hold_last, norm_rows
 from gesturedata.retarget.head_depth import head_angles_lateral
 from gesturedata.retarget.limit_aware import SOLVER_DEFAULTS
+from gesturedata.retarget.retarget_params import RetargetParams
 from gesturedata.robots import RobotModel, get_robot
 from gesturedata.types import F64, JointTrajectory, KeypointSequence
 from gesturedata.util.threads import stage_threads
@@ -24,6 +25,7 @@ __all__ = [
     "KNOWN_METHODS",
     "KNOWN_SOLVERS",
     "SUPPORTED_LAYOUTS",
+    "RetargetParams",
     "retarget",
 ]
 
@@ -39,25 +41,14 @@ SUPPORTED_LAYOUTS: tuple[str, ...] = (
     "COCO_18",
 )
 
-DEFAULTS: dict[str, Any] = {
-    "singular_deg": 0.5,  # upper arm this close to the shoulder axis: hold ShoulderPitch
-    "straight_elbow_deg": 1.5,  # elbow this close to straight: hold ElbowYaw
-    "min_bone_m": 0.01,  # shorter upper arm / forearm: the frame counts as missing
-    "head_neutral_pitch": None,  # "3d" head: None = the speaker's median pitch, else rad
-    "head_yaw_range": (-0.5, 0.5),  # "seed" head: robot HeadYaw range (rad) for rangeConv
-    "head_pitch_range": (-0.3, 0.3),  # "seed" head: robot HeadPitch range (rad)
-    "wrist_yaw_max": 1.0,  # hands: WristYaw half range (rad) for rangeConv
-    "wrist_low_scale": 0.5,  # hands: range factor while the wrist is low (chest tablet)
-    "percentiles": (5.0, 95.0),  # per-speaker robust range of rangeConv
-    "torso_length_m": 0.5,  # fallback neck–hip length when the hips are missing
-    "velocity_plan": True,  # limit-aware arms: plan over windows (False: rate limiter alone)
-    **SOLVER_DEFAULTS,  # limit-aware solver: weights, iterations (limit_aware.SOLVER_DEFAULTS)
-}
-"""Retarget parameters and their defaults (every one is recorded in the provenance step)."""
+DEFAULTS: dict[str, Any] = RetargetParams().as_dict()
+"""Retarget parameters and their defaults (every one is recorded in the provenance step): the
+fields of :class:`~gesturedata.retarget.retarget_params.RetargetParams`, in order."""
 
 
-def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str, solver: str,
-           params: dict[str, Any]) -> tuple[RobotModel, dict[str, Any]]:  # fmt: skip
+def _check(
+    seq: KeypointSequence, robot: str, method: str, head_mode: str, solver: str
+) -> RobotModel:
     where = seq.provenance.file or "the keypoint sequence"
     if solver not in KNOWN_SOLVERS:
         raise RetargetError(
@@ -76,13 +67,6 @@ def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str, solve
             f"unknown head mapping {head_mode!r}; known: {', '.join(KNOWN_HEADS)}",
             field="head",
             value=head_mode,
-        )
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise RetargetError(
-            f"unknown retarget parameters {unknown}; known: {', '.join(DEFAULTS)}",
-            field="params",
-            value=unknown,
         )
     model = get_robot(robot)
     if seq.layout not in SUPPORTED_LAYOUTS:
@@ -115,43 +99,7 @@ def _check(seq: KeypointSequence, robot: str, method: str, head_mode: str, solve
         raise RetargetError(
             f"{where}: times must be strictly increasing", field="times", value="not increasing"
         )
-    p = {**DEFAULTS, **params}
-    for key in ("upper_arm_weight", "forearm_weight", "hand_weight", "tie_cost", "grid_cost"):
-        if not (isinstance(p[key], (int, float)) and np.isfinite(p[key]) and p[key] >= 0):
-            raise RetargetError(
-                f"{key} must be a finite number >= 0, got {p[key]!r}", field=key, value=p[key]
-            )
-    if p["upper_arm_weight"] + p["forearm_weight"] + p["hand_weight"] <= 0:
-        raise RetargetError(
-            "upper_arm_weight, forearm_weight and hand_weight are all 0; give one a weight > 0",
-            field="forearm_weight",
-            value=0,
-        )
-    if not isinstance(p["velocity_plan"], bool):
-        raise RetargetError(
-            f"velocity_plan must be true or false, got {p['velocity_plan']!r}",
-            field="velocity_plan",
-            value=p["velocity_plan"],
-        )
-    if not (isinstance(p["reach_sweeps"], int) and p["reach_sweeps"] >= 0):
-        raise RetargetError(
-            f"reach_sweeps must be an integer >= 0, got {p['reach_sweeps']!r}",
-            field="reach_sweeps",
-            value=p["reach_sweeps"],
-        )
-    if not (isinstance(p["max_iter"], int) and p["max_iter"] >= 1):
-        raise RetargetError(
-            f"max_iter must be an integer >= 1, got {p['max_iter']!r}",
-            field="max_iter",
-            value=p["max_iter"],
-        )
-    if not (isinstance(p["grid_step_deg"], (int, float)) and 0 < p["grid_step_deg"] <= 240):
-        raise RetargetError(
-            f"grid_step_deg must be in (0, 240], got {p['grid_step_deg']!r}",
-            field="grid_step_deg",
-            value=p["grid_step_deg"],
-        )
-    return model, p
+    return model
 
 
 def _plan_arms(
@@ -299,8 +247,10 @@ def _hands(
         lo, hi, _ = model.limits((f"{side}Hand",))
         yaw, opening, yv, ov = hands.hand_values(
             tips, pts[f"{hp}Wrist"], pts[f"{side}Wrist"][:, 2] - neck[:, 2], torso, side=side,
-            wrist_yaw_max=float(p["wrist_yaw_max"]), hand_range=(float(lo[0]), float(hi[0])),
-            low_scale=float(p["wrist_low_scale"]), percentiles=tuple(p["percentiles"]),
+            ranges=hands.HandRanges(
+                wrist_yaw_max=float(p["wrist_yaw_max"]), hand_range=(float(lo[0]), float(hi[0])),
+                low_scale=float(p["wrist_low_scale"]), percentiles=tuple(p["percentiles"]),
+            ),
         )  # fmt: skip
         for vals, ok, what, default in (
             (yaw, yv, "WristYaw", neutral[k, 0]),
@@ -369,7 +319,8 @@ def retarget(
     head: str = "3d",
     solver: str = "limit_aware",
     timings: dict[str, float] | None = None,
-    **params: Any,
+    params: RetargetParams | None = None,
+    **overrides: Any,
 ) -> JointTrajectory:
     """Map one speaker's body-frame keypoints onto a robot's 14 unit joints.
 
@@ -402,8 +353,12 @@ def retarget(
         A dict to receive the seconds the limit-aware solver spent in the constrained frames,
         per arm (``"L"``, ``"R"``); wall times are kept out of the provenance so that the same
         input always gives the same bytes.
-    **params
-        Overrides of :data:`DEFAULTS`.
+    params
+        The tunable parameters
+        (:class:`~gesturedata.retarget.retarget_params.RetargetParams`; default its defaults,
+        :data:`DEFAULTS`).
+    **overrides
+        Fields of ``params`` replaced by name (``retarget(seq, velocity_plan=False)``).
 
     Returns
     -------
@@ -429,7 +384,9 @@ def retarget(
         For an unknown robot, method, head mapping or parameter, points that are not metric 3-D
         body-frame, or a shoulder that is missing in every frame.
     """
-    model, p = _check(seq, robot, method, head, solver, params)
+    model = _check(seq, robot, method, head, solver)
+    rp = RetargetParams.from_overrides(overrides, params) if overrides else params
+    p = (rp or RetargetParams()).as_dict()
     pts = _Points(seq.points, seq.layout, bool(mirror))
     for name in ("LShoulder", "RShoulder"):
         if not finite_rows(pts[name]).any():

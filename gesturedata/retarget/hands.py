@@ -26,6 +26,7 @@ Zabala et al. (2022), section 3.2.3, eqs. 3–7; docs/retarget.md, "Head" and "H
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -33,9 +34,32 @@ import numpy as np
 from gesturedata.retarget._fill import finite_rows, norm_rows, range_conv
 from gesturedata.types import F64, BoolArr
 
-__all__ = ["hand_side", "hand_values"]
+__all__ = ["HandRanges", "hand_side", "hand_values"]
 
 Side = Literal["L", "R"]
+
+
+@dataclass(frozen=True)
+class HandRanges:
+    """The ranges :func:`hand_values` maps a speaker's hand onto.
+
+    Attributes
+    ----------
+    wrist_yaw_max
+        Half range of WristYaw (rad) the speaker's range maps onto.
+    hand_range
+        (closed, open) robot hand values (0 … 1).
+    low_scale
+        Factor on the WristYaw range while the wrist is low, dimensionless.
+    percentiles
+        Robust per-speaker range (lower, upper), percent (see
+        :func:`~gesturedata.retarget._fill.range_conv`).
+    """
+
+    wrist_yaw_max: float
+    hand_range: tuple[float, float]
+    low_scale: float = 0.5
+    percentiles: tuple[float, float] = (5.0, 95.0)
 
 
 def _frontal(p: F64) -> F64:
@@ -74,10 +98,7 @@ def hand_values(
     torso_length_m: float,
     *,
     side: Side,
-    wrist_yaw_max: float,
-    hand_range: tuple[float, float],
-    low_scale: float = 0.5,
-    percentiles: tuple[float, float] = (5.0, 95.0),
+    ranges: HandRanges,
 ) -> tuple[F64, F64, BoolArr, BoolArr]:
     """WristYaw (rad) and hand opening (0 … 1) of one hand, NaN where not measurable.
 
@@ -93,14 +114,9 @@ def hand_values(
         Neck–hip distance of the speaker (m).
     side
         ``"L"`` or ``"R"``.
-    wrist_yaw_max
-        Half range of WristYaw (rad) the speaker's range maps onto.
-    hand_range
-        (closed, open) robot hand values.
-    low_scale
-        Factor on the WristYaw range while the wrist is low.
-    percentiles
-        Robust per-speaker range (see :func:`~gesturedata.retarget._fill.range_conv`).
+    ranges
+        The WristYaw half range, the robot hand's range, the low-wrist factor and the robust
+        percentiles (:class:`HandRanges`).
 
     Returns
     -------
@@ -113,11 +129,12 @@ def hand_values(
     tp = np.hypot(tp_vec[:, 0], tp_vec[:, 1])
     signed = sgn * tp
     yaw_valid = np.isfinite(signed)
+    percentiles = ranges.percentiles
     unit = range_conv(signed, (-1.0, 1.0), percentiles=percentiles)
     low = np.nan_to_num(body_wrist_z, nan=0.0) < -0.5 * torso_length_m
-    half = np.where(low, low_scale * wrist_yaw_max, wrist_yaw_max)
+    half = np.where(low, ranges.low_scale * ranges.wrist_yaw_max, ranges.wrist_yaw_max)
     wrist_yaw = unit * half * (1.0 if side == "L" else -1.0)
     mw = norm_rows(tips["Middle"] - hand_wrist)
     open_valid = np.isfinite(mw)
-    opening = range_conv(mw, hand_range, percentiles=percentiles)
+    opening = range_conv(mw, ranges.hand_range, percentiles=percentiles)
     return wrist_yaw, opening, yaw_valid, open_valid

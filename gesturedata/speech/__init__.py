@@ -9,7 +9,8 @@ type per word with Gaussian weights (:mod:`.select`, eqs. 1–2); each gesture's
 Kochanek–Bartels splines with strokes on word boundaries (:mod:`.schedule`, :mod:`.tcb`), the
 head looking at the active hands. :func:`speak` runs it all.
 
-Public names: ``speak``, ``SpeechGestures``, ``SpeechError``, ``Word``, ``parse_text``,
+Public names: ``speak``, ``SpeakOptions``, ``SpeechGestures``, ``SpeechError``, ``Word``,
+``parse_text``,
 ``WordTiming``, ``estimate_timings``, ``read_textgrid``, ``match_textgrid``, ``count_syllables``,
 ``tagger``, ``BuiltinTagger``, ``Candidate``, ``candidates``, ``TYPE_WEIGHTS``, ``type_weight``,
 ``type_probabilities``, ``select_gestures``, ``LEXICON``, ``REST``, ``GESTURE_TYPES``,
@@ -24,7 +25,7 @@ from gesturedata.speech.lexicon import GESTURE_TYPES, LEXICON, REST, Template
 from gesturedata.speech.pos import BuiltinTagger, tagger
 from gesturedata.speech.schedule import STYLE_RANGES, GestureSpan, style_params
 from gesturedata.speech.select import TYPE_WEIGHTS, select_gestures, type_probabilities, type_weight
-from gesturedata.speech.speak import SpeechGestures, speak
+from gesturedata.speech.speak import SpeakOptions, SpeechGestures, speak
 from gesturedata.speech.tcb import tcb_evaluate, tcb_tangents
 from gesturedata.speech.text import SpeechError, Word, parse_text
 from gesturedata.speech.timing import (
@@ -44,6 +45,7 @@ __all__ = [
     "BuiltinTagger",
     "Candidate",
     "GestureSpan",
+    "SpeakOptions",
     "SpeechError",
     "SpeechGestures",
     "Template",

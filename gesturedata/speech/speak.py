@@ -18,7 +18,27 @@ from gesturedata.speech.text import SpeechError, Word, parse_text
 from gesturedata.speech.timing import WordTiming, estimate_timings, match_textgrid
 from gesturedata.types import DEFAULT_RATE_HZ, JointTrajectory, Provenance
 
-__all__ = ["SpeechGestures", "speak"]
+__all__ = ["SpeakOptions", "SpeechGestures", "speak"]
+
+
+@dataclass(frozen=True)
+class SpeakOptions:
+    """How :func:`speak` times the words, tags them and picks the gesture types.
+
+    Attributes
+    ----------
+    syllables_per_s
+        Speaking rate of the timing estimate, syllables per second (ignored with a TextGrid).
+    tagger
+        ``"builtin"`` (default) or ``"spacy"`` (the optional extra; only when named).
+    selection
+        ``"most_likely"`` (default: per word the gesture type of highest eq.-2 probability) or
+        ``"sample"`` (types drawn with eq. 2's probabilities, seeded).
+    """
+
+    syllables_per_s: float = 4.5
+    tagger: str = "builtin"
+    selection: str = "most_likely"
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,15 +110,13 @@ class SpeechGestures:
 
 def speak(
     text: str,
+    options: SpeakOptions | None = None,
     *,
     textgrid: str | Path | None = None,
     expressivity: float = 0.5,
     rate_hz: float = DEFAULT_RATE_HZ,
-    syllables_per_s: float = 4.5,
     seed: int | np.random.Generator = 0,
     robot: str = "pepper",
-    tagger: str = "builtin",
-    selection: str = "most_likely",
 ) -> SpeechGestures:
     """Gestures for spoken text, synchronised with its words.
 
@@ -106,29 +124,27 @@ def speak(
     ----------
     text
         Text with optional style tags (:func:`gesturedata.speech.text.parse_text`).
+    options
+        Speaking rate of the timing estimate (syllables/s), tagger and type selection
+        (:class:`SpeakOptions`; default its defaults).
     textgrid
         Praat TextGrid with the words' times; without one they are estimated.
     expressivity
         x in [0, 1] of the type selection (eqs. 1–2).
     rate_hz
         Output frame rate, Hz.
-    syllables_per_s
-        Speaking rate of the timing estimate (ignored with a TextGrid).
     seed
         Seed (or generator) of every random choice: types, lexemes, α, offsets.
     robot
         Robot whose forward kinematics and limits apply (Pepper's joint names).
-    tagger
-        ``"builtin"`` (default) or ``"spacy"`` (the optional extra; only when named).
-    selection
-        ``"most_likely"`` (default: per word the gesture type of highest eq.-2 probability) or
-        ``"sample"`` (types drawn with eq. 2's probabilities, seeded).
 
     Raises
     ------
     SpeechError
         For bad text, tags, TextGrid, expressivity or rate.
     """
+    opts = options if options is not None else SpeakOptions()
+    syllables_per_s, tagger, selection = opts.syllables_per_s, opts.tagger, opts.selection
     x = check_expressivity(expressivity)
     if not (isinstance(rate_hz, (int, float)) and np.isfinite(rate_hz) and rate_hz > 0):
         raise SpeechError(

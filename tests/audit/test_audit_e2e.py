@@ -12,7 +12,7 @@ import rerun as rr
 from click.testing import CliRunner
 
 from gesturedata.cli import _group
-from gesturedata.dataset import convert, read_dataset
+from gesturedata.dataset import ConvertOptions, convert, read_dataset
 from gesturedata.errors import AuditError, OutputExistsError
 
 RERUN = Path(sys.executable).parent / "rerun"
@@ -50,9 +50,9 @@ def test_audit_of_a_dataset_every_recording_every_frame(demo_recordings, tmp_pat
     convert(
         [demo_recordings / "speaker_c_openpose", demo_recordings / "robot_joint_states.mcap"],
         ds_dir,
-        fps=30.0,
+        # a person and the recorded robot, in one dataset on purpose
+        ConvertOptions(fps=30.0, include_robot=True),
         jobs=2,
-        include_robot=True,  # a person and the recorded robot, in one dataset on purpose
     )
     ds = read_dataset(ds_dir)
     out = tmp_path / "ds.rrd"

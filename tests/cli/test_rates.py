@@ -108,13 +108,13 @@ def test_the_bounds_themselves() -> None:
 
 
 def test_the_library_convert_refuses_the_same_rates(demo_recordings: Path, tmp_path: Path) -> None:
-    from gesturedata.dataset import convert
+    from gesturedata.dataset import ConvertOptions, convert
 
     src = demo_recordings / "speaker_c_openpose"
     cases = [({"fps": 5000.0}, "fps"), ({"fps": float("nan")}, "fps"),
              ({"rate_hz": float("inf")}, "rate_hz"), ({"rate_hz": 0.0}, "rate_hz")]  # fmt: skip
     for kwargs, field in cases:
         with pytest.raises(DatasetError) as info:
-            convert([src], tmp_path / "ds", **kwargs)  # type: ignore[arg-type]
+            convert([src], tmp_path / "ds", ConvertOptions(**kwargs))  # type: ignore[arg-type]
         assert info.value.field == field and "0 < x <= 1000" in str(info.value)
         assert not (tmp_path / "ds").exists()

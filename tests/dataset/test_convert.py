@@ -16,7 +16,7 @@ import pytest
 from click.testing import CliRunner
 
 from gesturedata.cli import _group
-from gesturedata.dataset.conversion import convert
+from gesturedata.dataset.conversion import ConvertOptions, RunOptions, convert
 from gesturedata.dataset.folder import read_dataset
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
@@ -77,7 +77,10 @@ def test_one_bad_file_among_many(animations, tmp_path):
         animations[1].stem,
     ]
     with pytest.raises(DatasetError, match="--strict"):
-        convert([animations[0], bad, animations[1]], tmp_path / "strict", jobs=1, strict=True)
+        convert(
+            [animations[0], bad, animations[1]], tmp_path / "strict", jobs=1,
+            run=RunOptions(strict=True),
+        )  # fmt: skip
     assert not (tmp_path / "strict").exists()
 
 
@@ -176,7 +179,7 @@ def test_kill_during_write_keeps_the_previous_dataset(animations, tmp_path, slow
 
 def test_moving_only_keeps_moving_stretches(animations, tmp_path):
     full = convert(animations[:3], tmp_path / "full", jobs=1)
-    moving = convert(animations[:3], tmp_path / "moving", jobs=1, moving_only=True)
+    moving = convert(animations[:3], tmp_path / "moving", ConvertOptions(moving_only=True), jobs=1)
     assert moving.files == 3 and not moving.failures
     assert 0 < moving.frames <= full.frames and moving.units <= full.units
     ds = read_dataset(tmp_path / "moving")

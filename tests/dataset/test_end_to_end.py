@@ -8,7 +8,7 @@ import numpy as np
 import polars as pl
 import pytest
 
-from gesturedata.dataset import convert, read_dataset
+from gesturedata.dataset import ConvertOptions, convert, read_dataset
 from gesturedata.dataset.lerobot import export_lerobot
 from gesturedata.dataset.units import cut_units
 from gesturedata.pipeline import recording_to_trajectory
@@ -22,7 +22,8 @@ def demo_dataset(demo_recordings, tmp_path_factory):
     out = tmp_path_factory.mktemp("e2e") / "demo"
     # a dataset of people and the recorded robot, asked for: robot recordings are left out of a
     # human dataset unless include_robot (tests/dataset/test_robot_recordings.py)
-    summary = convert([demo_recordings / n for n in DEMO], out, fps=30.0, include_robot=True)
+    opts = ConvertOptions(fps=30.0, include_robot=True)
+    summary = convert([demo_recordings / n for n in DEMO], out, opts)
     return out, summary
 
 

@@ -20,7 +20,7 @@ import pytest
 
 from gesturedata.dataset import read_dataset
 from gesturedata.dataset._parquet import DatasetRecording
-from gesturedata.dataset.conversion import convert
+from gesturedata.dataset.conversion import ConvertOptions, convert
 from gesturedata.dataset.folder import write_dataset
 from gesturedata.errors import DatasetError, GestureDataWarning
 from gesturedata.evaluation.synchrony_scores import add_synchrony, dataset_synchrony
@@ -62,7 +62,7 @@ def _textgrid(path: Path, words: list[tuple[float, float, str]], end: float) -> 
 def _convert(inputs: list[Path], out: Path, **kw: object) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GestureDataWarning)
-        convert(inputs, out, **kw)  # type: ignore[arg-type]
+        convert(inputs, out, ConvertOptions(**kw))  # type: ignore[arg-type]
 
 
 def test_an_envelope_sidecar_becomes_a_frame_column_and_a_manifest_entry(

@@ -12,7 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from gesturedata.cli import _group
-from gesturedata.dataset import convert, read_dataset
+from gesturedata.dataset import ConvertOptions, convert, read_dataset
 from gesturedata.evaluation.evaluate import windows_of
 
 # several seconds each (child processes, real conversions): in the fuller target, which CI runs
@@ -40,7 +40,7 @@ def _generated(dataset: Path, out: Path) -> Path:
 def world(demo_recordings: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("overlap")
     human = root / "human"
-    convert([demo_recordings / s for s in SPEAKERS], human, fps=30.0)
+    convert([demo_recordings / s for s in SPEAKERS], human, ConvertOptions(fps=30.0))
     return {"root": root, "human": human, "whole": _generated(human, root / "whole")}
 
 

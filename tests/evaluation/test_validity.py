@@ -16,7 +16,13 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from gesturedata.dataset import DatasetRecording, convert, read_dataset, write_dataset
+from gesturedata.dataset import (
+    ConvertOptions,
+    DatasetRecording,
+    convert,
+    read_dataset,
+    write_dataset,
+)
 from gesturedata.evaluation import (
     Protocol,
     SplitSpec,
@@ -82,8 +88,8 @@ TOYS = ("toy_log_rms_vel", "toy_log_rms_acc")
 def demo_rates(demo_recordings: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[int, Any]:
     tmp = tmp_path_factory.mktemp("validity")
     hi = convert(
-        [demo_recordings / n for n in SPEAKERS], tmp / "hz30", fps=30.0, rate_hz=30.0,
-        unit_length=8, stride=8,
+        [demo_recordings / n for n in SPEAKERS], tmp / "hz30",
+        ConvertOptions(fps=30.0, rate_hz=30.0, unit_length=8, stride=8),
     )  # fmt: skip
     assert not hi.failures
     ds30 = read_dataset(tmp / "hz30")

@@ -17,7 +17,7 @@ from click.testing import CliRunner
 from hooks import AlwaysCrash, CrashOnce, WrappedExecutor
 
 from gesturedata.cli import _group
-from gesturedata.dataset.conversion import convert
+from gesturedata.dataset.conversion import ConvertOptions, convert
 from gesturedata.executors import WORKER_DIED, LocalExecutor
 
 ray = pytest.importorskip(
@@ -79,7 +79,7 @@ def _same(a: Path, b: Path) -> None:
 
 def test_convert_on_ray_equals_local_byte_for_byte(ray_instance, demo, mediapipe, tmp_path):
     inputs = [*sorted(demo.iterdir()), *mediapipe[:2]]
-    local = convert(inputs, tmp_path / "local", fps=30.0, jobs=2)
+    local = convert(inputs, tmp_path / "local", ConvertOptions(fps=30.0), jobs=2)
     # the CLI, as a user runs it (Ray already initialised here: the executor attaches to it)
     args = ["convert", "--executor", "ray", *map(str, inputs), "--fps", "30", "-o"]
     res = CliRunner().invoke(_group, [*args, str(tmp_path / "ray"), "--json"])

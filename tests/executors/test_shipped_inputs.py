@@ -15,7 +15,7 @@ import pytest
 from click.testing import CliRunner
 
 from gesturedata.cli import _group
-from gesturedata.dataset.conversion import convert
+from gesturedata.dataset.conversion import ConvertOptions, RunOptions, convert
 
 ROOT = Path(__file__).resolve().parents[2]
 FILES = ("manifest.json", "frames.parquet", "units.parquet")
@@ -40,8 +40,11 @@ def test_shipped_inputs_give_the_dataset_read_in_place(demo, tmp_path):
     # a file, a ROS 1 bag, an OpenPose folder (several files), a MediaPipe trial
     inputs = [demo / "speaker_a.mcap", demo / "speaker_b.bag", demo / "speaker_c_openpose",
               demo / "commands" / "user_2_body_world.csv"]  # fmt: skip
-    here = convert(inputs, tmp_path / "here", fps=30.0, jobs=2, ship_inputs="never")
-    shipped = convert(inputs, tmp_path / "shipped", fps=30.0, jobs=2, ship_inputs="always")
+    opts = ConvertOptions(fps=30.0)
+    here = convert(inputs, tmp_path / "here", opts, jobs=2, run=RunOptions(ship_inputs="never"))
+    shipped = convert(
+        inputs, tmp_path / "shipped", opts, jobs=2, run=RunOptions(ship_inputs="always")
+    )
     assert here.files == shipped.files == 4 and not shipped.failures
     _same(tmp_path / "here", tmp_path / "shipped")
     # the copies' paths never reach the dataset: sources and warnings name the inputs

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gesturedata.errors import IngestError
-from gesturedata.ingest import inspect, read
+from gesturedata.ingest import ReadOptions, inspect, read
 from gesturedata.ingest._bvh_fk import additive_position_joints, forward_kinematics
 from gesturedata.ingest._bvh_parse import parse_bvh
 
@@ -105,7 +105,7 @@ def test_makehuman_single_frame_is_one_frame(bvh_dir: Path) -> None:
 def test_cmu_tpose_first_frame_detected_and_droppable(bvh_dir: Path) -> None:
     path = bvh_dir / "cmu_13_26_direct_traffic_wave__mb_rig.bvh"
     assert inspect(path).bvh["tpose_first_frame"] is True  # type: ignore[index]
-    kept = read(path, keep_tpose=True).people
+    kept = read(path, ReadOptions(keep_tpose=True)).people
     dropped = read(path).people
     assert kept is not None and dropped is not None
     assert kept.n_frames == 3029 and dropped.n_frames == 3028
@@ -341,14 +341,14 @@ def test_user_mapping_file_and_its_errors(tmp_path: Path, bvh_dir: Path) -> None
         'RWrist = "Rpalm"\nLHip = "LeftHip"\nRHip = "RightHip"\nLKnee = "LeftKnee"\n'
         'RKnee = "RightKnee"\nLAnkle = "LeftAnkle"\nRAnkle = "RightAnkle"\n'
     )
-    mine = read(path, mapping=mapping).people
+    mine = read(path, ReadOptions(mapping=mapping)).people
     ref = read(bvh_dir / "test_mocapbank.bvh").people
     assert mine is not None and ref is not None
     np.testing.assert_allclose(mine.points, ref.points, atol=1e-6, equal_nan=True)
     assert mine.provenance.steps[0]["mapping"] == "user mapping"
     mapping.write_text('[joints]\nHead = "Nope"\n')
     with pytest.raises(IngestError, match="names joint 'Nope' for Head"):
-        read(path, mapping=mapping)
+        read(path, ReadOptions(mapping=mapping))
     # a mapping file beside the files is found without a flag
     (tmp_path / "bvh-mapping.toml").write_text(
         mapping.read_text().replace("Nope", "Head")

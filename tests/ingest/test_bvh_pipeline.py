@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from gesturedata import layouts
-from gesturedata.ingest import read
+from gesturedata.ingest import ReadOptions, read
 from gesturedata.ingest._bvh import resolve
 from gesturedata.ingest._bvh_fk import forward_kinematics
 from gesturedata.normalize import pick_speaker, to_body_frame
@@ -54,7 +54,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 def test_arm_directions_in_the_body_frame_match_the_bvh(bvh_dir: Path, name: str) -> None:
     path = bvh_dir / name
     fk, up, _ = _fk_points(path)
-    rec = read(path, keep_tpose=True)
+    rec = read(path, ReadOptions(keep_tpose=True))
     assert rec.people is not None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -134,7 +134,7 @@ def test_cmu_13_26_right_hand_above_the_head(bvh_dir: Path) -> None:
 def test_units_and_up_overrides_are_recorded(bvh_dir: Path) -> None:
     path = bvh_dir / "zup_xzy_spine3_rig__pybvh_example.bvh"
     a = read(path).people
-    b = read(path, units="cm", up="z").people
+    b = read(path, ReadOptions(units="cm", up="z")).people
     assert a is not None and b is not None
     sa, sb = a.provenance.steps[0], b.provenance.steps[0]
     assert (sa["units"], sa["units_source"], sa["up_source"]) == ("inch", "guessed", "guessed")

@@ -19,7 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from gesturedata import layouts
 from gesturedata.errors import GestureDataWarning
-from gesturedata.ingest import inspect, read
+from gesturedata.ingest import ReadOptions, inspect, read
 
 LAYOUT = "BODY_25+HANDS"
 pytestmark = pytest.mark.filterwarnings("ignore:Gimbal lock detected")  # the test's Euler angles
@@ -397,7 +397,7 @@ def test_an_implausible_stature_is_warned_about_with_the_way_out(tmp_path: Path)
         read(path)
     with warnings.catch_warnings():
         warnings.simplefilter("error", GestureDataWarning)
-        rec = read(path, units="cm")  # given: no guess to warn about
+        rec = read(path, ReadOptions(units="cm"))  # given: no guess to warn about
     assert rec.people is not None
 
 

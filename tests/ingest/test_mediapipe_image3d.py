@@ -18,9 +18,9 @@ from click.testing import CliRunner
 
 from gesturedata.cli import _group
 from gesturedata.errors import GestureDataWarning, IngestError
-from gesturedata.ingest import read, read_mediapipe
+from gesturedata.ingest import ReadOptions, read, read_mediapipe
 from gesturedata.ingest._mediapipe_lift import SHOULDER_WIDTH_M, estimate_lift, lift_landmarks
-from gesturedata.pipeline import recording_to_trajectory
+from gesturedata.pipeline import PipelineOptions, recording_to_trajectory
 
 ARM = tuple(
     f"{s}{j}" for s in "LR" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
@@ -42,7 +42,8 @@ def _csv(path: Path) -> np.ndarray:
 def _arm_angles(path: Path, **read_options: object) -> np.ndarray:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GestureDataWarning)
-        traj = recording_to_trajectory(path, read_options=read_options).trajectory
+        opts = PipelineOptions(read=ReadOptions(**read_options))  # type: ignore[arg-type]
+        traj = recording_to_trajectory(path, opts).trajectory
     return traj.q[:, [traj.joints.index(j) for j in ARM]]
 
 
@@ -122,7 +123,7 @@ def test_a_trial_without_world_files_reads_as_metric_3d_with_its_lift_recorded(
 ) -> None:
     for suffix in ("_body.csv", "_hands.csv"):
         shutil.copy(_flesh(shared_data) / f"{TRIAL}{suffix}", tmp_path / f"{TRIAL}{suffix}")
-    rec = read(tmp_path / f"{TRIAL}_body.csv", image_size=(1080, 1920))
+    rec = read(tmp_path / f"{TRIAL}_body.csv", ReadOptions(image_size=(1080, 1920)))
     seq = rec.people
     assert seq is not None and seq.space == "metric" and seq.points.shape[-1] == 3
     step = next(s for s in seq.provenance.steps if s["step"] == "monocular_lift")
@@ -149,7 +150,7 @@ def test_too_few_frames_with_both_arms_asks_for_the_image_size(
     with pytest.raises(IngestError, match=r"only 20 frames show both arms.*--image-size"):
         read(tmp_path / f"{TRIAL}_body.csv")
     # with the size given, the depth scale falls back to the documented prior
-    rec = read(tmp_path / f"{TRIAL}_body.csv", image_size=(1080, 1920))
+    rec = read(tmp_path / f"{TRIAL}_body.csv", ReadOptions(image_size=(1080, 1920)))
     assert rec.people is not None
     step = next(s for s in rec.people.provenance.steps if s["step"] == "monocular_lift")
     assert step["depth_source"] == "prior"

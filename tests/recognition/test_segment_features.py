@@ -108,13 +108,15 @@ def test_segment_too_short_for_the_fft_is_a_clear_error() -> None:
 
 @pytest.mark.filterwarnings("ignore::gesturedata.errors.GestureDataWarning")
 def test_real_mediapipe_recordings_segment(shared_data: Path) -> None:
-    from gesturedata.pipeline import recording_to_trajectory
+    from gesturedata.pipeline import PipelineOptions, recording_to_trajectory
 
     files = sorted((shared_data / "keypoints/mediapipe_flesh").glob("*_body_world.csv"))
     assert len(files) == 7
     report = {}
     for p in files:
-        traj = recording_to_trajectory(p, method="pantilt", rate_hz=30.0).trajectory
+        traj = recording_to_trajectory(
+            p, PipelineOptions(method="pantilt"), rate_hz=30.0
+        ).trajectory
         found = segment_trajectory(traj)
         report[p.name.split("_p0_")[1].split("_")[0]] = [(g.start_s, g.stop_s) for g in found]
         for g in found:

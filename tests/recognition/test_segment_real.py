@@ -80,9 +80,9 @@ def _scores(
 def _fixed_threshold(rec: Recording, threshold: float, min_rest: float) -> list[Interval]:
     """Baseline: fastest wrist speed above a fixed threshold, split at still times >= min_rest,
     on the same normalised wrists (30 Hz body frame), gestures under 0.2 s dropped."""
-    from gesturedata.normalize import normalize
+    from gesturedata.normalize import NormalizeParams, normalize
 
-    seq = normalize(rec, rate_hz=30.0, core=("LWrist", "RWrist"))
+    seq = normalize(rec, NormalizeParams(core=("LWrist", "RWrist")), rate_hz=30.0)
     idx = [layouts.index(seq.layout, n) for n in ("LWrist", "RWrist")]
     v = np.linalg.norm(np.gradient(seq.points[:, idx].astype(float), seq.times, axis=0), axis=2)
     moving = np.flatnonzero(np.nanmax(v, axis=1) > threshold)

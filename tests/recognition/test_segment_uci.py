@@ -106,9 +106,9 @@ def _scores(
 
 def _baseline_speed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     """Fastest wrist speed (m/s) of the normalised wrists, np.gradient, 0.1 s moving average."""
-    from gesturedata.normalize import normalize
+    from gesturedata.normalize import NormalizeParams, normalize
 
-    seq = normalize(rec, rate_hz=30.0, core=("LWrist", "RWrist"))
+    seq = normalize(rec, NormalizeParams(core=("LWrist", "RWrist")), rate_hz=30.0)
     idx = [layouts.index(seq.layout, n) for n in ("LWrist", "RWrist")]
     v = np.linalg.norm(np.gradient(seq.points[:, idx].astype(float), seq.times, axis=0), axis=2)
     s = np.nan_to_num(np.nanmax(v, axis=1))

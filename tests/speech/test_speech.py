@@ -15,6 +15,7 @@ from scipy import stats
 from gesturedata.speech import (
     LEXICON,
     REST,
+    SpeakOptions,
     SpeechError,
     candidates,
     match_textgrid,
@@ -216,7 +217,8 @@ def test_goodbye_high_expressivity_waves_low_expressivity_beats_or_nothing() -> 
     high = [select_gestures(per, 0.95, rng)[0].lexeme for _ in range(200)]
     assert high.count("wave") > 180
     text = "We are building large bridges between the mountains and the sea, believe me."
-    res = [speak(text, expressivity=0.05, seed=s, selection="sample").chosen for s in range(10)]
+    sample = SpeakOptions(selection="sample")
+    res = [speak(text, sample, expressivity=0.05, seed=s).chosen for s in range(10)]
     kinds = [g for r in res for g, *_ in r]
     assert (kinds.count("beat") + kinds.count("none")) / len(kinds) > 0.85
 

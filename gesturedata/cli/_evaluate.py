@@ -8,7 +8,7 @@ import json
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -27,6 +27,9 @@ from gesturedata.cli._common import (
     seed_option,
 )
 from gesturedata.errors import GestureDataError
+
+if TYPE_CHECKING:
+    from gesturedata.evaluation.document import MetricsDocument
 
 __all__ = ["command"]
 
@@ -328,7 +331,7 @@ class _FoldRuns:
 
 
 def _write_outputs(
-    doc: dict[str, Any], output: Path
+    doc: MetricsDocument, output: Path
 ) -> dict[str, tuple[list[str], list[list[str]]]]:
     """metrics.json and the tables as CSV beside it; returns the tables written."""
     from gesturedata.report.render import (
@@ -362,7 +365,7 @@ def _write_outputs(
 
 
 def _print_summary(
-    doc: dict[str, Any],
+    doc: MetricsDocument,
     tables: dict[str, tuple[list[str], list[list[str]]]],
     output: Path,
     default_space: str,
@@ -400,7 +403,7 @@ def _print_summary(
     click.echo(f"written: {output} and {', '.join(f'{output.stem}_{k}.csv' for k in tables)}")
 
 
-def _synchrony_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+def _synchrony_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]]:
     from gesturedata.report.synchrony_table import synchrony_rows
 
     got = synchrony_rows(doc)

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesturedata.errors import GestureDataError, MetricsError
+from gesturedata.evaluation.document import ProtocolRecord
 from gesturedata.evaluation.motion_scores import SystemMotion, run_motion_task
 from gesturedata.evaluation.pairwise import (
     holdout_units,
@@ -142,7 +143,7 @@ class EvaluationResult:
     that passes."""
 
     systems: dict[str, dict[str, Any]]
-    protocol: dict[str, Any]
+    protocol: ProtocolRecord
     sanity: dict[str, Any]
     spaces: dict[str, Any]
     pairwise: list[dict[str, Any]]
@@ -480,8 +481,9 @@ def _protocol_doc(
     spaces_doc: Mapping[str, Any],
     test_diversity: Any,
     ranking_spaces: list[str],
-) -> dict[str, Any]:
-    """The ``protocol`` section of one evaluation."""
+) -> ProtocolRecord:
+    """The ``protocol`` section of one evaluation (the :class:`Protocol`'s fields after the
+    numbers it gave; ``transition`` and ``default_space`` among those)."""
     return {
         "split": split.description,
         "matched_n": c.matched_n,
@@ -501,7 +503,13 @@ def _protocol_doc(
         "noise_floor": {s: d["noise_floor"] for s, d in spaces_doc.items() if d["status"] == "ok"},
         "test_diversity": test_diversity,
         "ranking_spaces": ranking_spaces,
-        **{k: v for k, v in p.to_dict().items() if k != "n_boot"},
+        "spaces": list(p.spaces),
+        "space_params": {k: dict(v) for k, v in p.space_params.items()},
+        "fits": p.fits,
+        "seed": p.seed,
+        "sanity": p.sanity,
+        "alpha": p.alpha,
+        "block_s": p.block_s,
     }
 
 

@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from gesturedata.evaluation.document import FoldRecord, MetricsDocument, ProtocolRecord
+
 __all__ = ["cross_validated_document", "kendall_tau_b", "pool_folds", "t_interval"]
 
 
@@ -219,7 +221,7 @@ def _rank_agreement(fold_names: list[str], systems_per_fold: list[dict[str, Any]
     }
 
 
-def _fold_doc(name: str, desc: dict[str, Any], r: Any) -> dict[str, Any]:
+def _fold_doc(name: str, desc: dict[str, Any], r: Any) -> FoldRecord:
     """One entry of ``folds`` (:func:`pool_folds`): the fold's speakers, split, protocol numbers,
     per-space scores of every system that ran, sanity and pairwise tables."""
     return {
@@ -308,7 +310,7 @@ def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: st
 
 def cross_validated_document(
     folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: str, alpha: float
-) -> dict[str, Any]:
+) -> MetricsDocument:
     """The metrics document of a (possibly one-fold) evaluation: :func:`pool_folds` plus the
     protocol of the folds, as ``evaluate`` and ``report`` write it.
 
@@ -331,27 +333,27 @@ def cross_validated_document(
     descs = [d for d, _ in folds]
     results = [r for _, r in folds]
     first = results[0]
-    protocol = dict(first.protocol)
+    protocol: ProtocolRecord = first.protocol.copy()
     many = len(results) > 1
-    protocol.update(
-        split={**descs[0], "folds": descs},
-        scheme=descs[0].get("scheme"),
-        n_folds=len(results),
-        folds=[f["name"] for f in pooled["folds"]],
-        matched_n=[r.protocol["matched_n"] for r in results] if many else first.protocol[
-            "matched_n"],
-        rank_agreement=pooled["rank_agreement"],
-        rank_agreement_spaces=pooled["rank_agreement_spaces"],
-        ranking_spaces=pooled["ranking_spaces"],
-        pooling=(
-            "one fold per held-out speaker; a system's score is the mean over folds with a "
-            "Student's t interval over folds (the speaker is the unit); a pair is "
-            "distinguishable only when its difference has one sign in every fold and every "
-            "fold's Holm-corrected block-bootstrap test rejects; a sign change is unresolved"
-            if many
-            else "one split: intervals from the block bootstrap within it"
-        ),
-    )  # fmt: skip
+    # assigned in this order, the pooled keys follow the fold's own in metrics.json
+    protocol["split"] = {**descs[0], "folds": descs}
+    protocol["scheme"] = descs[0].get("scheme")
+    protocol["n_folds"] = len(results)
+    protocol["folds"] = [f["name"] for f in pooled["folds"]]
+    protocol["matched_n"] = (
+        [r.protocol["matched_n"] for r in results] if many else first.protocol["matched_n"]
+    )
+    protocol["rank_agreement"] = pooled["rank_agreement"]
+    protocol["rank_agreement_spaces"] = pooled["rank_agreement_spaces"]
+    protocol["ranking_spaces"] = pooled["ranking_spaces"]
+    protocol["pooling"] = (
+        "one fold per held-out speaker; a system's score is the mean over folds with a "
+        "Student's t interval over folds (the speaker is the unit); a pair is "
+        "distinguishable only when its difference has one sign in every fold and every "
+        "fold's Holm-corrected block-bootstrap test rejects; a sign change is unresolved"
+        if many
+        else "one split: intervals from the block bootstrap within it"
+    )
     spaces = {s: dict(d) for s, d in first.spaces.items()}
     for s in spaces:
         spaces[s]["fold_status"] = [r.spaces.get(s, {}).get("status") for r in results]

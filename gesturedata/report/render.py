@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from gesturedata.evaluation.document import MetricsDocument
 from gesturedata.report._study_links import study_link_blocks
 from gesturedata.report.synchrony_table import SYNCHRONY_NOTE, synchrony_rows
 from gesturedata.report.wording import (
@@ -49,11 +50,11 @@ __all__ = [
 _EFFECTORS = ("LHand", "RHand", "LElbow", "RElbow")
 
 
-def _ok_systems(doc: dict[str, Any]) -> list[str]:
+def _ok_systems(doc: MetricsDocument) -> list[str]:
     return [n for n, s in doc["systems"].items() if s.get("status") == "ok"]
 
 
-def table1_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+def table1_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]]:
     """Table 1 (Zabala et al.): rows effector × measure, one column per system; jerk within units
     and at unit boundaries are separate rows."""
     systems = _ok_systems(doc)
@@ -80,7 +81,7 @@ def table1_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     return header, rows
 
 
-def _default_space(doc: dict[str, Any]) -> str:
+def _default_space(doc: MetricsDocument) -> str:
     return str(doc.get("protocol", {}).get("default_space", "kinematic"))
 
 
@@ -88,7 +89,9 @@ def _span(values: Sequence[float]) -> str:
     return f"{fmt(min(values))}–{fmt(max(values))}" if len(values) > 1 else "—"
 
 
-def table2_rows(doc: dict[str, Any], space: str | None = None) -> tuple[list[str], list[list[str]]]:
+def table2_rows(
+    doc: MetricsDocument, space: str | None = None
+) -> tuple[list[str], list[list[str]]]:
     """Table 2: FGD of every system against the held-out human test part in one feature space
     (default: the protocol's default space): the mean over folds with its 95 % interval (over
     folds, the speaker as the unit; within the one split, the block bootstrap), the range over
@@ -119,7 +122,7 @@ def table2_rows(doc: dict[str, Any], space: str | None = None) -> tuple[list[str
     return header, rows
 
 
-def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+def sanity_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]]:
     """The sanity battery: one column per feature space, one row per degradation; each cell has
     the value as a multiple of the fold's noise floor, one per fold (``!`` marks a check that
     failed: a gross degradation closer than the human row, or any degradation within the floor's
@@ -168,7 +171,7 @@ def sanity_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     return header, rows
 
 
-def pairwise_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+def pairwise_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]]:
     """Pairwise differences in the default space (only when it passes the battery): the mean over
     folds, every fold's difference, and the decision (Holm within each fold, the same sign and a
     rejection in every fold to be distinguishable; a sign change is unresolved)."""
@@ -184,7 +187,7 @@ def pairwise_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     return header, rows
 
 
-def memorisation_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+def memorisation_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]]:
     """The leakage check per system."""
     header = ["system", "median nearest-neighbour distance to the train part (rad)",
               "the same for new motion of the train speakers (rad)", "threshold (rad)",
@@ -201,7 +204,7 @@ def memorisation_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     return header, rows
 
 
-def table3_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+def table3_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]]:
     """Table 3 (Zabala et al.): questionnaire means ± SD, Wilcoxon p, adjusted p, decision."""
     q = doc.get("questionnaire")
     if not q:
@@ -243,7 +246,7 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
-def write_tables(doc: dict[str, Any], folder: Path) -> dict[str, str]:
+def write_tables(doc: MetricsDocument, folder: Path) -> dict[str, str]:
     """Write ``table1.csv``, ``table2.csv`` and (with a questionnaire) ``table3.csv``."""
     folder.mkdir(parents=True, exist_ok=True)
     out = {}
@@ -271,7 +274,7 @@ Block = tuple[str, str, Any]
 ``warning``, ``greyed``, ``figure`` or ``links``."""
 
 
-def _sections(doc: dict[str, Any]) -> list[Block]:
+def _sections(doc: MetricsDocument) -> list[Block]:
     """(kind, title, payload) blocks shared by the Markdown and HTML writers."""
     blocks = [*_data_blocks(doc)]
     failed = {n: s for n, s in doc["systems"].items() if s.get("status") != "ok"}
@@ -312,7 +315,7 @@ def _sections(doc: dict[str, Any]) -> list[Block]:
     return blocks
 
 
-def _data_blocks(doc: dict[str, Any]) -> list[Block]:
+def _data_blocks(doc: MetricsDocument) -> list[Block]:
     """The data summary, the recordings, the retargeting's shape error and the recordings that
     did not convert."""
     data = doc["data"]
@@ -348,7 +351,7 @@ def _data_blocks(doc: dict[str, Any]) -> list[Block]:
     return blocks
 
 
-def _table1_blocks(doc: dict[str, Any]) -> list[Block]:
+def _table1_blocks(doc: MetricsDocument) -> list[Block]:
     """Table 1, its note, speech-gesture synchrony and, with folds, where every fold's values
     are."""
     blocks: list[Block] = [
@@ -373,7 +376,7 @@ def _table1_blocks(doc: dict[str, Any]) -> list[Block]:
     return blocks
 
 
-def _table2_blocks(doc: dict[str, Any]) -> list[Block]:
+def _table2_blocks(doc: MetricsDocument) -> list[Block]:
     """Table 2 of every space: ranked, greyed (fails the battery) or failed, with its note; the
     legend after the first."""
     pr = doc["protocol"]
@@ -407,7 +410,7 @@ def _table2_blocks(doc: dict[str, Any]) -> list[Block]:
     return blocks
 
 
-def _pairwise_blocks(doc: dict[str, Any]) -> list[Block]:
+def _pairwise_blocks(doc: MetricsDocument) -> list[Block]:
     """The default space's pairwise table and what it says, or why there is none."""
     pr = doc["protocol"]
     pw = pairwise_rows(doc)
@@ -432,7 +435,7 @@ def _pairwise_blocks(doc: dict[str, Any]) -> list[Block]:
     ]  # fmt: skip
 
 
-def _memorisation_blocks(doc: dict[str, Any]) -> list[Block]:
+def _memorisation_blocks(doc: MetricsDocument) -> list[Block]:
     """The memorisation check and who it flags (nothing without rows)."""
     mem = memorisation_rows(doc)
     if not mem[1]:
@@ -448,7 +451,7 @@ def _memorisation_blocks(doc: dict[str, Any]) -> list[Block]:
     ]  # fmt: skip
 
 
-def write_markdown(doc: dict[str, Any], path: Path) -> Path:
+def write_markdown(doc: MetricsDocument, path: Path) -> Path:
     """Write ``report.md``."""
     out = [
         "# gesturedata report",
@@ -528,7 +531,7 @@ def _html_table(
     return "".join(parts)
 
 
-def write_html(doc: dict[str, Any], path: Path, *, root: Path) -> Path:
+def write_html(doc: MetricsDocument, path: Path, *, root: Path) -> Path:
     """Write a self-contained ``report.html`` (figures embedded as base64 PNG).
 
     Parameters

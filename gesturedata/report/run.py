@@ -16,6 +16,7 @@ the end, so an interrupted run (Ctrl-C) leaves the previous report intact.
 from __future__ import annotations
 
 import contextlib
+import copy
 import json
 import os
 import platform
@@ -23,7 +24,7 @@ import shutil
 import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any, Literal
@@ -31,6 +32,7 @@ from typing import Any, Literal
 import numpy as np
 
 from gesturedata.errors import GestureDataError
+from gesturedata.evaluation.document import FoldRecord, MetricsDocument, ProtocolRecord
 from gesturedata.evaluation.motion_scores import SystemMotion
 from gesturedata.evaluation.split import Split
 from gesturedata.report import stages
@@ -74,7 +76,7 @@ class ReportDocument:
     config: dict[str, Any]
     data: dict[str, Any]
     reference: dict[str, Any]
-    protocol: dict[str, Any]
+    protocol: ProtocolRecord
     systems: dict[str, dict[str, Any]]
     sanity: dict[str, Any]
     spaces: dict[str, Any]
@@ -87,12 +89,33 @@ class ReportDocument:
     versions: dict[str, str]
     gesturedata_version: str = ""
     tables: dict[str, str] = field(default_factory=dict)
-    folds: list[dict[str, Any]] = field(default_factory=list)
+    folds: list[FoldRecord] = field(default_factory=list)
     pairwise_spaces: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
 
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON document (``metrics.json``)."""
-        return {"generated_by": "gesturedata report", **asdict(self)}
+    def to_dict(self) -> MetricsDocument:
+        """The JSON document (``metrics.json``; a deep copy: sections in field order)."""
+        doc: MetricsDocument = {
+            "generated_by": "gesturedata report",
+            "config": self.config,
+            "data": self.data,
+            "reference": self.reference,
+            "protocol": self.protocol,
+            "systems": self.systems,
+            "sanity": self.sanity,
+            "spaces": self.spaces,
+            "pairwise": self.pairwise,
+            "questionnaire": self.questionnaire,
+            "parameters": self.parameters,
+            "figures": self.figures,
+            "audits": self.audits,
+            "timings_s": self.timings_s,
+            "versions": self.versions,
+            "gesturedata_version": self.gesturedata_version,
+            "tables": self.tables,
+            "folds": self.folds,
+            "pairwise_spaces": self.pairwise_spaces,
+        }
+        return copy.deepcopy(doc)
 
 
 @dataclass(frozen=True)
@@ -110,7 +133,7 @@ class ReportResult:
     html: Path
     markdown: Path
     metrics: Path
-    document: dict[str, Any]
+    document: MetricsDocument
 
 
 class _Timer:

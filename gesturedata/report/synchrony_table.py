@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from gesturedata.evaluation.document import MetricsDocument
 from gesturedata.report.wording import system_label
 
 __all__ = ["SYNCHRONY_NOTE", "synchrony_rows"]
@@ -23,7 +24,7 @@ def _f(x: Any, digits: int = 3) -> str:
     return "–" if x is None else f"{float(x):.{digits}g}"
 
 
-def synchrony_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]] | None:
+def synchrony_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]] | None:
     """(header, rows) of the table, or None when no system has speech timing."""
     systems = doc.get("systems") or {}
     if not any((s.get("synchrony") or {}).get("status") == "ok" for s in systems.values()):

@@ -12,6 +12,8 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from gesturedata.evaluation.document import MetricsDocument
+
 __all__ = [
     "HUMAN_EARLIER",
     "HUMAN_OTHER_SPEAKERS",
@@ -36,7 +38,7 @@ __all__ = [
 ]
 
 
-def _split(doc: dict[str, Any]) -> dict[str, Any]:
+def _split(doc: MetricsDocument) -> dict[str, Any]:
     return dict((doc.get("protocol") or {}).get("split") or {})
 
 
@@ -46,7 +48,7 @@ HUMAN_EARLIER = "human, same speakers, earlier in time (train part)"
 """The ``human`` row of a by-time split (the first part of every recording)."""
 
 
-def human_label(doc: dict[str, Any]) -> str:
+def human_label(doc: MetricsDocument) -> str:
     """What the ``human`` row is: the train part of the split — other speakers (leave one
     speaker out, by speaker) or the same speakers' earlier motion (by time)."""
     spl = _split(doc)
@@ -56,12 +58,12 @@ def human_label(doc: dict[str, Any]) -> str:
     return HUMAN_OTHER_SPEAKERS
 
 
-def system_label(doc: dict[str, Any], name: str) -> str:
+def system_label(doc: MetricsDocument, name: str) -> str:
     """The name a table shows for system ``name`` (``human`` says which humans)."""
     return human_label(doc) if name == "human" else name
 
 
-def systems_rows(doc: dict[str, Any], names: Sequence[str]) -> tuple[list[str], list[list[str]]]:
+def systems_rows(doc: MetricsDocument, names: Sequence[str]) -> tuple[list[str], list[list[str]]]:
     """One row per system: the name the tables use, what it is, and what it was trained on."""
     rows = []
     for name in names:
@@ -127,7 +129,7 @@ def sentence(text: str) -> str:
     return text if text.endswith((".", "!", "?")) else text + "."
 
 
-def figure_caption(doc: dict[str, Any], key: str) -> str:
+def figure_caption(doc: MetricsDocument, key: str) -> str:
     """What a figure shows, and of which fold (the figures are drawn from the first fold)."""
     folds = doc.get("folds") or []
     human = human_label(doc)
@@ -178,7 +180,7 @@ def fmt(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
-def fold_batteries(doc: dict[str, Any], space: str) -> list[tuple[str, dict[str, Any]]]:
+def fold_batteries(doc: MetricsDocument, space: str) -> list[tuple[str, dict[str, Any]]]:
     """(fold name, battery) of a space in every fold (one entry for a single split)."""
     entry = (doc.get("sanity") or {}).get(space) or {}
     if "per_fold" in entry:
@@ -186,7 +188,7 @@ def fold_batteries(doc: dict[str, Any], space: str) -> list[tuple[str, dict[str,
     return [("", entry)]
 
 
-def how_to_read(doc: dict[str, Any]) -> str:
+def how_to_read(doc: MetricsDocument) -> str:
     return (
         "Every system is scored against people it was not trained on: with "
         "leave-one-speaker-out each speaker is held out once, the generators are trained on the "
@@ -214,7 +216,7 @@ TABLE1_NOTE = (
 )
 
 
-def audits_note(doc: dict[str, Any]) -> str:
+def audits_note(doc: MetricsDocument) -> str:
     """How to open the audits: a real file of this report as the example."""
     first = next(iter((doc.get("audits") or {}).values()), "audit/FILE.rrd")
     return (
@@ -224,7 +226,7 @@ def audits_note(doc: dict[str, Any]) -> str:
     )
 
 
-def table2_legend(doc: dict[str, Any]) -> str:
+def table2_legend(doc: MetricsDocument) -> str:
     n_folds = int(doc["protocol"].get("n_folds") or 1)
     ci = (
         f"Student's t interval over the {n_folds} folds (t with {n_folds - 1} degrees of "
@@ -241,7 +243,7 @@ def table2_legend(doc: dict[str, Any]) -> str:
     )
 
 
-def battery_note(doc: dict[str, Any]) -> str:
+def battery_note(doc: MetricsDocument) -> str:
     folds = [f.get("name", "") for f in doc.get("folds") or []]
     order = f", in the fold order {' · '.join(folds)}" if len(folds) > 1 else ""
     return (
@@ -257,7 +259,7 @@ def battery_note(doc: dict[str, Any]) -> str:
     )
 
 
-def protocol_text(doc: dict[str, Any]) -> str:
+def protocol_text(doc: MetricsDocument) -> str:
     pr = doc["protocol"]
     spl = pr["split"]
     folds = doc.get("folds") or []
@@ -314,7 +316,7 @@ def protocol_text(doc: dict[str, Any]) -> str:
     )
 
 
-def statue_warning(doc: dict[str, Any], space: str) -> str:
+def statue_warning(doc: MetricsDocument, space: str) -> str:
     """Words for the degradations that score closer to the held-out speaker than the human row
     in some fold of ``space`` ('' when none)."""
     from gesturedata.evaluation.sanity import DEGRADATIONS, GROSS
@@ -349,7 +351,7 @@ def statue_warning(doc: dict[str, Any], space: str) -> str:
     return " ".join(parts)
 
 
-def space_note(doc: dict[str, Any], space: str, info: dict[str, Any]) -> str:
+def space_note(doc: MetricsDocument, space: str, info: dict[str, Any]) -> str:
     nf = info["noise_floor"]
     win = "" if info["window"] is None else f" of {info['window']} frames"
     diag = info.get("diagnostics", {}).get("all")

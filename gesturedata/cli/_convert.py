@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import sys
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -24,6 +25,9 @@ from gesturedata.cli._common import (
 from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read_options
 from gesturedata.cli._velocity_options import retarget_params, velocity_options
 from gesturedata.errors import DatasetError
+
+if TYPE_CHECKING:
+    from gesturedata.dataset.file_report import FileReport
 
 
 def read_list(path: Path) -> list[Path]:
@@ -131,39 +135,14 @@ def read_list(path: Path) -> list[Path]:
 @quiet_option
 @json_option
 def command(
-    paths: tuple[Path, ...],
-    out: Path,
-    from_list: Path | None,
-    topic: str | None,
-    robot: str,
-    rate_hz: float,
-    unit_length: int,
-    stride: int,
-    fps: float | None,
-    mirror: bool,
-    include_robot: bool,
-    speakers: tuple[str, ...],
-    force: bool,
-    strict: bool,
-    jobs: int | None,
-    executor: str,
-    ray_address: str | None,
-    ship_inputs: str,
-    skip_unreachable: bool,
-    moving_only: bool,
-    speech: Path | None,
-    velocity: str,
-    reach_sweeps: int,
-    units: str | None,
-    up: str | None,
-    mapping: Path | None,
-    keep_tpose: bool,
-    image_coords: bool,
-    image_size: tuple[int, int] | None,
-    verbose: bool,
-    quiet: bool,
-    as_json: bool,
-) -> None:
+    paths: tuple[Path, ...], out: Path, from_list: Path | None, topic: str | None, robot: str,
+    rate_hz: float, unit_length: int, stride: int, fps: float | None, mirror: bool,
+    include_robot: bool, speakers: tuple[str, ...], force: bool, strict: bool, jobs: int | None,
+    executor: str, ray_address: str | None, ship_inputs: str, skip_unreachable: bool,
+    moving_only: bool, speech: Path | None, velocity: str, reach_sweeps: int, units: str | None,
+    up: str | None, mapping: Path | None, keep_tpose: bool, image_coords: bool,
+    image_size: tuple[int, int] | None, verbose: bool, quiet: bool, as_json: bool,
+) -> None:  # fmt: skip
     """Convert recordings (MCAP, ROS 1 bags, rosbag2 folders, OpenPose JSON folders, MediaPipe
     CSV, robot /joint_states recordings, Choregraphe animations, BVH files or folders of them)
     into one dataset folder of units of movement, one task per file (locally, or on Ray with
@@ -171,7 +150,7 @@ def command(
     the manifest and with -v). Robot /joint_states recordings among human keypoint recordings
     are left out with a note unless --include-robot. Exit code 1 when any file failed (the
     others are converted)."""
-    from gesturedata.dataset.conversion import FileReport, convert
+    from gesturedata.dataset.conversion import convert
     from gesturedata.dataset.convert_options import ConvertOptions, RunOptions
     from gesturedata.executors import get_executor
     from gesturedata.ingest import ReadOptions
@@ -180,12 +159,47 @@ def command(
     inputs = list(paths) + (read_list(from_list) if from_list is not None else [])
     if not inputs:
         raise click.UsageError("give recordings as PATHS or with --from-list FILE")
+    options = ConvertOptions(
+        topic=topic, robot=robot, rate_hz=rate_hz, unit_length=unit_length, stride=stride,
+        fps=fps, mirror=mirror, moving_only=moving_only, include_robot=include_robot,
+        speech=speech,
+        read=ReadOptions(
+            **bvh_read_options(units, up, mapping, keep_tpose),
+            **mediapipe_read_options(image_coords, image_size),
+        ),
+        retarget=RetargetParams.from_overrides(retarget_params(velocity, reach_sweeps)),
+    )  # fmt: skip
     bar = progress_bar(
-        total=len(inputs),
-        desc="convert",
-        unit="file",
+        total=len(inputs), desc="convert", unit="file",
         disable=quiet or as_json or not sys.stderr.isatty(),
-    )
+    )  # fmt: skip
+    tick, report = _callbacks(bar, verbose, as_json)
+    run = RunOptions(
+        strict=strict, ship_inputs=ship_inputs, skip_unreachable=skip_unreachable,
+        progress=tick, on_file=report, hints="cli",
+    )  # fmt: skip
+    ex = None  # local: convert sizes its own pool from --jobs and the number of files
+    if executor != "local" or ray_address is not None:
+        ex = get_executor(executor, workers=jobs, address=ray_address)
+    try:
+        summary = convert(
+            inputs, out, options, speakers=list(speakers) if speakers else None, force=force,
+            jobs=jobs, executor=ex, run=run,
+        )  # fmt: skip
+    finally:
+        bar.close()
+        if ex is not None:
+            ex.close()
+    _print_outcome(summary, verbose, as_json)
+    if summary.failures:
+        sys.exit(1)
+
+
+def _callbacks(
+    bar: Any, verbose: bool, as_json: bool
+) -> tuple[Callable[[int, int, str], None], Callable[[FileReport], None]]:
+    """``convert``'s progress callback (the bar, named after the file just done) and per-file
+    report (its warnings counted by kind on stderr; every one with ``-v``; none with ``--json``)."""
 
     def tick(done: int, total: int, path: str) -> None:
         bar.set_postfix_str(Path(path).name, refresh=False)
@@ -202,52 +216,13 @@ def command(
             for kind, message in rep.warnings:
                 bar.write(f"  {kind}: {message}", file=sys.stderr)
 
-    ex = None  # local: convert sizes its own pool from --jobs and the number of files
-    if executor != "local" or ray_address is not None:
-        ex = get_executor(executor, workers=jobs, address=ray_address)
-    try:
-        options = ConvertOptions(
-            topic=topic,
-            robot=robot,
-            rate_hz=rate_hz,
-            unit_length=unit_length,
-            stride=stride,
-            fps=fps,
-            mirror=mirror,
-            moving_only=moving_only,
-            include_robot=include_robot,
-            speech=speech,
-            read=ReadOptions(
-                **bvh_read_options(units, up, mapping, keep_tpose),
-                **mediapipe_read_options(image_coords, image_size),
-            ),
-            retarget=RetargetParams.from_overrides(retarget_params(velocity, reach_sweeps)),
-        )
-        run = RunOptions(
-            strict=strict,
-            ship_inputs=ship_inputs,
-            skip_unreachable=skip_unreachable,
-            progress=tick,
-            on_file=report,
-            hints="cli",
-        )
-        summary = convert(
-            inputs,
-            out,
-            options,
-            speakers=list(speakers) if speakers else None,
-            force=force,
-            jobs=jobs,
-            executor=ex,
-            run=run,
-        )
-    finally:
-        bar.close()
-        if ex is not None:
-            ex.close()
-    doc = summary.to_dict()
+    return tick, report
+
+
+def _print_outcome(summary: Any, verbose: bool, as_json: bool) -> None:
+    """The summary (JSON, or the text table), then what was skipped and what failed (stderr)."""
     if as_json:
-        emit_json(doc)
+        emit_json(summary.to_dict())
     else:
         _print_summary(summary)
     for path, reason in summary.skipped:
@@ -257,8 +232,6 @@ def command(
     if verbose:
         for path, tb in summary.tracebacks:
             click.echo(f"traceback of {path}:\n{tb}", err=True)
-    if summary.failures:
-        sys.exit(1)
 
 
 def _print_summary(summary: Any) -> None:

@@ -7,14 +7,16 @@ recordings taken as they are (no retargeting). Results come back in input order 
 streamed into the dataset folder one recording at a time (:mod:`gesturedata.dataset._stream`),
 so this process holds one recording's arrays at a time and the bytes do not depend on the
 executor or on scheduling. Robot ``/joint_states`` recordings among human keypoint recordings
-are left out, with a note, unless ``include_robot`` (:mod:`gesturedata.dataset._robot_hold`).
+are left out, with a note, unless ``options.include_robot``
+(:mod:`gesturedata.dataset._robot_hold`).
 A file that fails is reported with its reason; converting nothing is an error listing every
 file's reason. Inputs reach every node (:mod:`gesturedata.dataset._remote_inputs`): relative
-paths are resolved here, and an input a node cannot see travels as bytes (``ship_inputs``); a
-node that cannot read an input fails the whole run with nothing written, naming the node,
-unless ``skip_unreachable``: never a dataset of whatever landed on the other nodes. The folder
+paths are resolved here, and an input a node cannot see travels as bytes (``run.ship_inputs``);
+a node that cannot read an input fails the whole run with nothing written, naming the node,
+unless ``run.skip_unreachable``: never a dataset of whatever landed on the other nodes. The folder
 appears atomically, and never replaces one that another process wrote meanwhile unless
-``force``.
+``force``. What the dataset holds is one :class:`ConvertOptions`, how the run goes one
+:class:`RunOptions` (:mod:`gesturedata.dataset.convert_options`).
 """
 
 from __future__ import annotations

@@ -18,4 +18,3 @@ def test_read_options_cover_the_readers_keywords() -> None:
     defaults = {n: inspect.signature(private_read).parameters[n].default for n in wanted}
     assert ReadOptions().as_kwargs() == defaults
     assert len(inspect.signature(read).parameters) <= 8
-

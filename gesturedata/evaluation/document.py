@@ -11,7 +11,96 @@ from __future__ import annotations
 
 from typing import Any, TypedDict
 
-__all__ = ["FoldRecord", "MetricsDocument", "ProtocolRecord"]
+__all__ = [
+    "FoldRecord",
+    "MetricsDocument",
+    "PairwiseRow",
+    "ParametersRecord",
+    "PooledFolds",
+    "ProtocolRecord",
+    "ScoreSummary",
+    "SpaceRecord",
+]
+
+
+class ScoreSummary(TypedDict, total=False):
+    """A score over fit seeds with its bootstrap interval (a system's FGD in one space, a noise
+    floor); a system's also says how many items it had and was scored with."""
+
+    mean: float
+    std: float
+    values: list[float]
+    ci95: list[float]
+    se_bootstrap: float
+    bootstrap_bias: float
+    n_items: int
+    matched_n: int
+    n_boot: int
+    space: str
+
+
+class SpaceRecord(TypedDict, total=False):
+    """One entry of ``spaces``: a space that ran (``status`` ``ok``: its description, fits, noise
+    floor, items and draws) or failed (``error``); pooled, ``fold_status`` per fold."""
+
+    status: str
+    error: str
+    description: Any
+    per_fit: list[Any]
+    noise_floor: ScoreSummary
+    n_test_items: int
+    n_test_blocks: int
+    n_reference_items: int
+    window: int | None
+    items: str
+    n_boot: int
+    diagnostics: Any
+    fold_status: list[Any]
+
+
+class PairwiseRow(TypedDict, total=False):
+    """One row of a pairwise table: systems ``a`` and ``b``, FGD(a) − FGD(b), its interval, the
+    bootstrap p and the decision (pooled over folds: every fold's too)."""
+
+    a: str
+    b: str
+    difference: float
+    ci95: list[float]
+    p_bootstrap: float
+    distinguishable: bool
+    decision: str
+    correction: str
+    alpha: float
+    unresolved: bool
+    fold_differences: list[float]
+    folds: list[str]
+    fold_p_bootstrap: list[float]
+    fold_distinguishable: list[bool]
+
+
+class ParametersRecord(TypedDict):
+    """``parameters``: the units of the measures, the frame, the rate, the unit length, the
+    joints and the reference set's description."""
+
+    units: dict[str, str]
+    frame: str
+    rate_hz: float
+    unit_length: int
+    joints: list[str]
+    reference: Any
+
+
+class PooledFolds(TypedDict):
+    """:func:`~gesturedata.evaluation.pool_folds`: the folds pooled."""
+
+    systems: Any
+    sanity: Any
+    pairwise: list[PairwiseRow]
+    pairwise_spaces: dict[str, list[PairwiseRow]]
+    ranking_spaces: list[str]
+    rank_agreement: Any
+    rank_agreement_spaces: Any
+    folds: list[FoldRecord]
 
 
 class ProtocolRecord(TypedDict, total=False):
@@ -28,7 +117,7 @@ class ProtocolRecord(TypedDict, total=False):
     n_boot_requested: int
     n_boot_spaces: dict[str, int]
     bootstrap: str
-    noise_floor: Any
+    noise_floor: dict[str, ScoreSummary]
     test_diversity: Any
     ranking_spaces: list[str]
     spaces: list[str]
@@ -74,10 +163,10 @@ class MetricsDocument(TypedDict, total=False):
     protocol: ProtocolRecord
     systems: Any
     sanity: Any
-    spaces: Any
-    pairwise: list[Any]
+    spaces: dict[str, SpaceRecord]
+    pairwise: list[PairwiseRow]
     questionnaire: Any
-    parameters: Any
+    parameters: ParametersRecord
     figures: dict[str, str]
     audits: dict[str, str]
     timings_s: dict[str, float]
@@ -85,5 +174,5 @@ class MetricsDocument(TypedDict, total=False):
     gesturedata_version: str
     tables: dict[str, str]
     folds: list[FoldRecord]
-    pairwise_spaces: dict[str, list[Any]]
+    pairwise_spaces: dict[str, list[PairwiseRow]]
     warnings: list[str]

@@ -26,7 +26,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesturedata.errors import GestureDataError, MetricsError
-from gesturedata.evaluation.document import ProtocolRecord
+from gesturedata.evaluation.document import (
+    PairwiseRow,
+    ParametersRecord,
+    ProtocolRecord,
+    SpaceRecord,
+)
 from gesturedata.evaluation.motion_scores import SystemMotion, run_motion_task
 from gesturedata.evaluation.pairwise import (
     holdout_units,
@@ -145,10 +150,10 @@ class EvaluationResult:
     systems: dict[str, dict[str, Any]]
     protocol: ProtocolRecord
     sanity: dict[str, Any]
-    spaces: dict[str, Any]
-    pairwise: list[dict[str, Any]]
-    parameters: dict[str, Any]
-    pairwise_spaces: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    spaces: dict[str, SpaceRecord]
+    pairwise: list[PairwiseRow]
+    parameters: ParametersRecord
+    pairwise_spaces: dict[str, list[PairwiseRow]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready view."""
@@ -256,7 +261,10 @@ def _motion_rows(
 
 
 def _record_failed_spaces(
-    errors: Mapping[str, str], spaces_doc: dict[str, Any], sanity: dict[str, Any], p: Protocol
+    errors: Mapping[str, str],
+    spaces_doc: dict[str, SpaceRecord],
+    sanity: dict[str, Any],
+    p: Protocol,
 ) -> None:
     """Each failed space's entry of ``spaces`` (and of ``sanity``, with the battery); raises when
     the default space failed."""
@@ -374,10 +382,10 @@ def _score_spaces(
     runner: SpaceRunner,
     results: dict[str, dict[str, Any]],
     boot_of: Mapping[str, int],
-) -> tuple[dict[str, Any], dict[str, dict[str, F64]]]:
+) -> tuple[dict[str, SpaceRecord], dict[str, dict[str, F64]]]:
     """Each space's entry of ``spaces`` and every system's score in it (into
     ``results[name]["fgd_spaces"]``), with the bootstrap distributions of the scores."""
-    spaces_doc: dict[str, Any] = {}
+    spaces_doc: dict[str, SpaceRecord] = {}
     point_boot: dict[str, dict[str, F64]] = {}
     for s, lst in by_space.items():
         if s in runner.errors:
@@ -390,18 +398,19 @@ def _score_spaces(
             boot = np.mean([o.boot[n] for o in lst], axis=0)
             point_boot[s][n] = boot
             entry = summary([o.point[n] for o in lst], boot)
-            entry.update(n_items=counts[n], matched_n=runner.context.matched_n)
-            entry.update(n_boot=boot_of[s])
+            entry["n_items"] = counts[n]
+            entry["matched_n"] = runner.context.matched_n
+            entry["n_boot"] = boot_of[s]
             results[n].setdefault("fgd_spaces", {})[s] = entry
     return spaces_doc, point_boot
 
 
 def _space_doc(
     lst: Sequence[SpaceTaskResult], it: SpaceItems, fit_seeds: Sequence[int], n_boot: int
-) -> dict[str, Any]:
+) -> SpaceRecord:
     """One space's entry of ``spaces``: its description, fits, noise floor and item counts."""
     floor = summary([o.floor for o in lst], np.mean([o.floor_boot for o in lst], axis=0))
-    doc = {
+    doc: SpaceRecord = {
         "status": "ok",
         "description": lst[0].description,
         "per_fit": [{"fit_seed": int(fit_seeds[o.fit_index]), **{k: v for k, v in
@@ -478,7 +487,7 @@ def _protocol_doc(
     c: TaskContext,
     n_boot: int,
     boot_of: Mapping[str, int],
-    spaces_doc: Mapping[str, Any],
+    spaces_doc: Mapping[str, SpaceRecord],
     test_diversity: Any,
     ranking_spaces: list[str],
 ) -> ProtocolRecord:
@@ -513,7 +522,7 @@ def _protocol_doc(
     }
 
 
-def _parameters(split: Split, reference_description: Mapping[str, Any] | None) -> dict[str, Any]:
+def _parameters(split: Split, reference_description: Mapping[str, Any] | None) -> ParametersRecord:
     """The ``parameters`` section: units, frame, rate, unit length, joints, the reference."""
     test_u = split.test_units
     return {

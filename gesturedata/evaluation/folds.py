@@ -24,7 +24,14 @@ from typing import Any
 
 import numpy as np
 
-from gesturedata.evaluation.document import FoldRecord, MetricsDocument, ProtocolRecord
+from gesturedata.evaluation.document import (
+    FoldRecord,
+    MetricsDocument,
+    PairwiseRow,
+    PooledFolds,
+    ProtocolRecord,
+    SpaceRecord,
+)
 
 __all__ = ["cross_validated_document", "kendall_tau_b", "pool_folds", "t_interval"]
 
@@ -151,13 +158,13 @@ def _pool_sanity(fold_names: list[str], per_fold: list[dict[str, Any]]) -> dict[
     return out
 
 
-def _pool_pairwise(fold_names: list[str], tables: list[list[dict[str, Any]]], alpha: float
-                   ) -> list[dict[str, Any]]:  # fmt: skip
-    by_pair: dict[tuple[str, str], list[dict[str, Any]]] = {}
+def _pool_pairwise(fold_names: list[str], tables: list[list[PairwiseRow]], alpha: float
+                   ) -> list[PairwiseRow]:  # fmt: skip
+    by_pair: dict[tuple[str, str], list[PairwiseRow]] = {}
     for table in tables:
         for r in table:
             by_pair.setdefault((r["a"], r["b"]), []).append(r)
-    rows = []
+    rows: list[PairwiseRow] = []
     for (a, b), rs in by_pair.items():
         if len(rs) != len(tables):
             continue
@@ -165,7 +172,7 @@ def _pool_pairwise(fold_names: list[str], tables: list[list[dict[str, Any]]], al
         signs = {int(np.sign(d)) for d in diffs} - {0}  # an exact tie takes neither side
         every = all(bool(r["distinguishable"]) for r in rs)
         if len(tables) == 1:
-            rows.append(dict(rs[0], fold_differences=diffs))
+            rows.append({**rs[0], "fold_differences": diffs})
             continue
         if len(signs) > 1:
             decision, dist = "unresolved: the difference changes sign between folds", False
@@ -245,7 +252,7 @@ def _fold_doc(name: str, desc: dict[str, Any], r: Any) -> FoldRecord:
 
 
 def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: str, alpha: float
-               ) -> dict[str, Any]:  # fmt: skip
+               ) -> PooledFolds:  # fmt: skip
     """Pool per-fold evaluations (module docstring).
 
     Parameters
@@ -354,7 +361,7 @@ def cross_validated_document(
         if many
         else "one split: intervals from the block bootstrap within it"
     )
-    spaces = {s: dict(d) for s, d in first.spaces.items()}
+    spaces: dict[str, SpaceRecord] = {s: d.copy() for s, d in first.spaces.items()}
     for s in spaces:
         spaces[s]["fold_status"] = [r.spaces.get(s, {}).get("status") for r in results]
     return {

@@ -25,6 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from gesturedata.evaluation.document import PairwiseRow
+
 __all__ = [
     "HOLDOUT_FRACTION",
     "MEMORISATION_FRACTION",
@@ -158,7 +160,7 @@ def holm(p_values: list[float], alpha: float) -> list[bool]:
 
 
 def pairwise_table(boot: Mapping[str, F64], point: Mapping[str, float], *,
-                   alpha: float = 0.05) -> list[dict[str, Any]]:  # fmt: skip
+                   alpha: float = 0.05) -> list[PairwiseRow]:  # fmt: skip
     """Every pair of systems: difference, 95 % interval, bootstrap p, Holm decision.
 
     Parameters
@@ -170,7 +172,7 @@ def pairwise_table(boot: Mapping[str, F64], point: Mapping[str, float], *,
     alpha
         Family-wise level.
     """
-    rows: list[dict[str, Any]] = []
+    rows: list[PairwiseRow] = []
     for a, b in itertools.combinations(list(boot), 2):
         d = np.asarray(boot[a]) - np.asarray(boot[b])
         d = d - (d.mean() - (point[a] - point[b]))  # shift out the resampling bias

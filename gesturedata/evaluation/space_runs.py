@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from gesturedata.evaluation.document import ScoreSummary
 from gesturedata.evaluation.motion_scores import SystemMotion
 from gesturedata.evaluation.sanity import DEGRADATIONS, judge_battery
 from gesturedata.evaluation.scoring import (
@@ -303,7 +304,7 @@ class SpaceRunner:
         return {s: sorted(lst, key=lambda o: o.fit_index) for s, lst in grouped.items()}
 
 
-def summary(values: list[float], boot: F64) -> dict[str, Any]:
+def summary(values: list[float], boot: F64) -> ScoreSummary:
     """Mean/std/values over fits and the bias-shifted percentile interval of the bootstrap.
 
     Resampling with replacement repeats items, which inflates a Fréchet distance (fewer distinct

@@ -32,7 +32,14 @@ from typing import Any, Literal
 import numpy as np
 
 from gesturedata.errors import GestureDataError
-from gesturedata.evaluation.document import FoldRecord, MetricsDocument, ProtocolRecord
+from gesturedata.evaluation.document import (
+    FoldRecord,
+    MetricsDocument,
+    PairwiseRow,
+    ParametersRecord,
+    ProtocolRecord,
+    SpaceRecord,
+)
 from gesturedata.evaluation.motion_scores import SystemMotion
 from gesturedata.evaluation.split import Split
 from gesturedata.report import stages
@@ -79,10 +86,10 @@ class ReportDocument:
     protocol: ProtocolRecord
     systems: dict[str, dict[str, Any]]
     sanity: dict[str, Any]
-    spaces: dict[str, Any]
-    pairwise: list[dict[str, Any]]
+    spaces: dict[str, SpaceRecord]
+    pairwise: list[PairwiseRow]
     questionnaire: dict[str, Any] | None
-    parameters: dict[str, Any]
+    parameters: ParametersRecord
     figures: dict[str, str]
     audits: dict[str, str]
     timings_s: dict[str, float]
@@ -90,7 +97,7 @@ class ReportDocument:
     gesturedata_version: str = ""
     tables: dict[str, str] = field(default_factory=dict)
     folds: list[FoldRecord] = field(default_factory=list)
-    pairwise_spaces: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    pairwise_spaces: dict[str, list[PairwiseRow]] = field(default_factory=dict)
 
     def to_dict(self) -> MetricsDocument:
         """The JSON document (``metrics.json``; a deep copy: sections in field order)."""

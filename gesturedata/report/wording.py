@@ -12,7 +12,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from gesturedata.evaluation.document import MetricsDocument
+from gesturedata.evaluation.document import MetricsDocument, SpaceRecord
 
 __all__ = [
     "HUMAN_EARLIER",
@@ -93,7 +93,7 @@ def clipped_text(clipped: dict[str, int], frames: int) -> tuple[str, str]:
     return label, value + (f"; most: {top}" if top else "")
 
 
-def fits_text(info: dict[str, Any], fits_requested: int) -> str:
+def fits_text(info: SpaceRecord, fits_requested: int) -> str:
     """How many fits a space's numbers come from, in words: "fitted once" for a space whose fit
     uses no random numbers, "identical over 3 fits" when the fits agree to the last digit, else
     the spread of the noise floor over fits."""
@@ -351,10 +351,10 @@ def statue_warning(doc: MetricsDocument, space: str) -> str:
     return " ".join(parts)
 
 
-def space_note(doc: MetricsDocument, space: str, info: dict[str, Any]) -> str:
+def space_note(doc: MetricsDocument, space: str, info: SpaceRecord) -> str:
     nf = info["noise_floor"]
     win = "" if info["window"] is None else f" of {info['window']} frames"
-    diag = info.get("diagnostics", {}).get("all")
+    diag = (info.get("diagnostics") or {}).get("all")
     extra = ""
     if diag:
         extra = (

@@ -30,6 +30,8 @@ from gesturedata.errors import GestureDataError
 
 if TYPE_CHECKING:
     from gesturedata.evaluation.document import MetricsDocument
+    from gesturedata.evaluation.motion_scores import SystemMotion
+    from gesturedata.evaluation.split import Split
 
 __all__ = ["command"]
 
@@ -298,7 +300,7 @@ class _FoldRuns:
     transition: str
     overlaps: list[str] = field(default_factory=list)
 
-    def systems(self, split: Any) -> dict[str, Any]:
+    def systems(self, split: Split) -> dict[str, SystemMotion]:
         from gesturedata.dataset import read_dataset
         from gesturedata.evaluation import (
             continuous_system,
@@ -316,7 +318,7 @@ class _FoldRuns:
                 unit_length=self.real.units.unit_length,
                 stride=int(self.real.manifest.get("stride", self.real.units.unit_length)),
             )
-        systems = {}
+        systems: dict[str, SystemMotion] = {}
         if split.train_units.n_units:  # split none: no train part, no human row
             systems["human"] = continuous_system("human", "human train part", split.train,
                                                  split.train_units)  # fmt: skip

@@ -12,7 +12,9 @@ from __future__ import annotations
 from typing import Any, TypedDict
 
 __all__ = [
+    "Diversity",
     "FoldRecord",
+    "MemorisationRecord",
     "MetricsDocument",
     "PairwiseRow",
     "ParametersRecord",
@@ -20,7 +22,56 @@ __all__ = [
     "ProtocolRecord",
     "ScoreSummary",
     "SpaceRecord",
+    "SplitDescription",
 ]
+
+
+class SplitDescription(TypedDict, total=False):
+    """A split's description (:attr:`~gesturedata.evaluation.Split.description`): how it was
+    made, who is in each part, how much, and the dataset it split; a fold's also says which
+    fold it is (``fold``, ``n_folds``, ``scheme``, ``fallback``); pooled, ``folds`` has every
+    fold's."""
+
+    method: str
+    requested: str
+    fraction: float | None
+    seed: int
+    speakers: list[str]
+    train_speakers: list[str]
+    test_speakers: list[str]
+    train_units: int
+    test_units: int
+    train_frames: int
+    test_frames: int
+    why: str
+    dataset_manifest_sha256: str
+    dataset: str
+    fold: int
+    n_folds: int
+    scheme: str
+    fallback: str
+    folds: list[SplitDescription]
+
+
+class Diversity(TypedDict):
+    """A system's diversity: the mean distance between its items (rad) and how many there
+    were."""
+
+    mean_pairwise_distance: float
+    items: int
+
+
+class MemorisationRecord(TypedDict, total=False):
+    """The leakage check of one system: its median nearest-neighbour distance to the train part
+    against new motion of the train speakers, and the verdict in words."""
+
+    median_nn_to_train: float
+    median_nn_new_motion: float
+    threshold: float
+    ratio: float
+    copies: float
+    flagged: bool
+    statement: str
 
 
 class ScoreSummary(TypedDict, total=False):

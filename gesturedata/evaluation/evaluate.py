@@ -27,6 +27,9 @@ from numpy.typing import NDArray
 
 from gesturedata.errors import GestureDataError, MetricsError
 from gesturedata.evaluation.document import (
+    Diversity,
+    MemorisationRecord,
+    MetricsDocument,
     PairwiseRow,
     ParametersRecord,
     ProtocolRecord,
@@ -155,7 +158,7 @@ class EvaluationResult:
     parameters: ParametersRecord
     pairwise_spaces: dict[str, list[PairwiseRow]] = field(default_factory=dict)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> MetricsDocument:
         """JSON-ready view."""
         return {
             "protocol": self.protocol,
@@ -434,7 +437,7 @@ def _default_space_rows(
     p: Protocol,
     it: SpaceItems,
     c: TaskContext,
-) -> Any:
+) -> Diversity:
     """Every scored system's ``fgd`` (its default space's score) and ``diversity``; returns the
     test part's diversity."""
     for n in ok:
@@ -446,7 +449,7 @@ def _default_space_rows(
     return test_diversity
 
 
-def _diversity(it: SpaceItems, c: TaskContext) -> tuple[dict[str, Any], Any]:
+def _diversity(it: SpaceItems, c: TaskContext) -> tuple[dict[str, Diversity], Diversity]:
     """Average pairwise distance of each system's matched sample (the default space's items),
     and of the test part's."""
     per_system = {
@@ -460,13 +463,13 @@ def _diversity(it: SpaceItems, c: TaskContext) -> tuple[dict[str, Any], Any]:
 
 def _memorisation(
     split: Split, systems: Mapping[str, SystemMotion], ok: Sequence[str]
-) -> dict[str, Any]:
+) -> dict[str, MemorisationRecord]:
     """The leakage check of every scored system, calibrated on new motion of the train
     speakers."""
     train_flat = split.train_units.flat().astype(np.float64)
     early, late = holdout_units(split, split.test_units.unit_length)
     calibration = nearest_distances(late, early) if early.size and late.size else np.zeros(0)
-    out: dict[str, Any] = {}
+    out: dict[str, MemorisationRecord] = {}
     for n in ok:
         if not train_flat.shape[0]:
             out[n] = {
@@ -488,7 +491,7 @@ def _protocol_doc(
     n_boot: int,
     boot_of: Mapping[str, int],
     spaces_doc: Mapping[str, SpaceRecord],
-    test_diversity: Any,
+    test_diversity: Diversity,
     ranking_spaces: list[str],
 ) -> ProtocolRecord:
     """The ``protocol`` section of one evaluation (the :class:`Protocol`'s fields after the

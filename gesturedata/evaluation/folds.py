@@ -31,6 +31,7 @@ from gesturedata.evaluation.document import (
     PooledFolds,
     ProtocolRecord,
     SpaceRecord,
+    SplitDescription,
 )
 
 __all__ = ["cross_validated_document", "kendall_tau_b", "pool_folds", "t_interval"]
@@ -228,7 +229,7 @@ def _rank_agreement(fold_names: list[str], systems_per_fold: list[dict[str, Any]
     }
 
 
-def _fold_doc(name: str, desc: dict[str, Any], r: Any) -> FoldRecord:
+def _fold_doc(name: str, desc: SplitDescription, r: Any) -> FoldRecord:
     """One entry of ``folds`` (:func:`pool_folds`): the fold's speakers, split, protocol numbers,
     per-space scores of every system that ran, sanity and pairwise tables."""
     return {
@@ -251,7 +252,7 @@ def _fold_doc(name: str, desc: dict[str, Any], r: Any) -> FoldRecord:
     }  # fmt: skip
 
 
-def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: str, alpha: float
+def pool_folds(folds: Sequence[tuple[SplitDescription, Any]], *, default_space: str, alpha: float
                ) -> PooledFolds:  # fmt: skip
     """Pool per-fold evaluations (module docstring).
 
@@ -316,7 +317,7 @@ def pool_folds(folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: st
 
 
 def cross_validated_document(
-    folds: Sequence[tuple[dict[str, Any], Any]], *, default_space: str, alpha: float
+    folds: Sequence[tuple[SplitDescription, Any]], *, default_space: str, alpha: float
 ) -> MetricsDocument:
     """The metrics document of a (possibly one-fold) evaluation: :func:`pool_folds` plus the
     protocol of the folds, as ``evaluate`` and ``report`` write it.

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gesturedata.evaluation.document import PairwiseRow
+from gesturedata.evaluation.document import Diversity, MemorisationRecord, PairwiseRow
 
 __all__ = [
     "HOLDOUT_FRACTION",
@@ -87,7 +87,7 @@ def holdout_units(split: Any, length: int) -> tuple[F64, F64]:
     )
 
 
-def memorisation(system: F64, train: F64, calibration: F64) -> dict[str, Any]:
+def memorisation(system: F64, train: F64, calibration: F64) -> MemorisationRecord:
     """Leakage check of one system's units (N, L*J) against the human train part.
 
     Parameters
@@ -131,7 +131,7 @@ def memorisation(system: F64, train: F64, calibration: F64) -> dict[str, Any]:
     }
 
 
-def mean_pairwise_distance(x: F64) -> dict[str, Any]:
+def mean_pairwise_distance(x: F64) -> Diversity:
     """Diversity: the mean Euclidean distance (rad, over all values of an item) between every
     pair of distinct items of ``x`` (N, D)."""
     n = int(x.shape[0])

@@ -26,6 +26,7 @@ from typing import Any, Final
 import numpy as np
 
 from gesturedata.errors import MetricsError
+from gesturedata.evaluation.document import SplitDescription
 from gesturedata.types import JointTrajectory, UnitSet
 
 __all__ = [
@@ -118,7 +119,7 @@ class Split:
     test_speakers: dict[str, str]
     train_units: UnitSet
     test_units: UnitSet
-    description: dict[str, Any] = field(default_factory=dict)
+    description: SplitDescription = field(default_factory=lambda: SplitDescription())
     source_sha256: dict[str, str] = field(default_factory=dict)
 
 
@@ -285,10 +286,10 @@ def _description(
     speaker_of: dict[str, str],
     train_units: UnitSet,
     test_units: UnitSet,
-) -> dict[str, Any]:
+) -> SplitDescription:
     """The split's JSON-able description (:attr:`Split.description`)."""
     train, test = parts
-    desc: dict[str, Any] = {
+    desc: SplitDescription = {
         "method": method,
         "requested": spec.method,
         "fraction": None if method == NONE else spec.fraction,
@@ -382,12 +383,10 @@ def make_folds(dataset: Any, spec: SplitSpec | None = None) -> list[Split]:
             raise MetricsError(
                 f"fold {i + 1} of {len(specs)}{who}: {err}", field=err.field, value=err.value
             ) from err
-        fold.description.update(
-            fold=i,
-            n_folds=len(specs),
-            requested=spec.method,
-            scheme=LOSO if len(specs) > 1 else fold.method,
-        )
+        fold.description["fold"] = i
+        fold.description["n_folds"] = len(specs)
+        fold.description["requested"] = spec.method
+        fold.description["scheme"] = LOSO if len(specs) > 1 else fold.method
         if fallback:
             fold.description["fallback"] = fallback
         folds.append(fold)

@@ -159,7 +159,7 @@ def _curve_groups(meta: dict[str, Any]) -> dict[str, list[str]]:
     return {str(k): [str(c) for c in v] for k, v in groups.items() if isinstance(v, list)}
 
 
-def control_rows(config: ReportConfig, split: Split, ds_dir: Path) -> dict[str, Any]:
+def control_rows(config: ReportConfig, split: Split, ds_dir: Path) -> dict[str, SystemMotion]:
     """The ``human (units shuffled)`` control and the uniform-random baseline as systems.
 
     The shuffled row holds every train unit once, in the order
@@ -179,7 +179,7 @@ def control_rows(config: ReportConfig, split: Split, ds_dir: Path) -> dict[str, 
     u = split.train_units
     rate, joints, robot = float(u.rate_hz), tuple(u.joints), str(u.robot)
     n = int(np.ceil(config.seconds * u.rate_hz / u.unit_length - 1e-9))
-    out: dict[str, Any] = {}
+    out: dict[str, SystemMotion] = {}
     for name, kind, units, params in (
         (SHUFFLED, "human train units in random order, played like a generator's",
          shuffled_units(split, config.seed),

@@ -11,16 +11,66 @@ import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 from gesturedata.errors import ConfigError
 from gesturedata.evaluation.evaluate import Protocol
 from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES
 from gesturedata.evaluation.split import SplitSpec
 
-__all__ = ["FgdConfig", "ReportConfig", "load_config"]
+__all__ = ["ConfigRecord", "FgdConfig", "FgdRecord", "ReportConfig", "SplitRecord", "load_config"]
 
 _KNOWN_SECTIONS = {"data", "reference", "generators", "fgd", "questionnaire", "split", "playback"}
+
+
+class FgdRecord(TypedDict):
+    """``config.fgd`` of ``metrics.json`` (:meth:`FgdConfig.to_dict`)."""
+
+    n_components: int
+    covariance_type: str
+    repeats: int
+    seed: int
+    spaces: list[str]
+    default_space: str
+    bootstrap: int
+    window: int
+
+
+class SplitRecord(TypedDict):
+    """``config.split`` of ``metrics.json``."""
+
+    method: str
+    fraction: float
+    test_speakers: list[str]
+    seed: int
+
+
+class ConfigRecord(TypedDict):
+    """``config`` of ``metrics.json`` (:meth:`ReportConfig.to_dict`: paths as strings)."""
+
+    source: str | None
+    recordings: list[str]
+    fps: float | None
+    robot: str
+    rate_hz: float
+    velocity: str
+    unit_length: int
+    stride: int
+    robot_recording: str | None
+    reference: str | list[str]
+    generators: list[str]
+    generator_params: Any
+    seconds: float
+    seed: int
+    fgd: FgdRecord
+    questionnaire_files: list[str]
+    questionnaire_systems: list[str]
+    scale: str
+    alpha: float
+    correction: str
+    questionnaire_simulated: bool
+    split: SplitRecord
+    transition: str
 
 
 @dataclass(frozen=True)
@@ -71,7 +121,7 @@ class FgdConfig:
             sanity=sanity,
         )  # fmt: skip
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> FgdRecord:
         """JSON-ready view (the ``config.fgd`` of ``metrics.json``)."""
         return {
             "n_components": self.n_components,
@@ -151,7 +201,7 @@ class ReportConfig:
     questionnaire_simulated: bool = False
     velocity: str = "plan"
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> ConfigRecord:
         """JSON-ready view (paths as strings) for the report's provenance."""
         return {
             "source": None if self.source is None else str(self.source),

@@ -43,7 +43,7 @@ from gesturedata.evaluation.document import (
 from gesturedata.evaluation.motion_scores import SystemMotion
 from gesturedata.evaluation.split import Split
 from gesturedata.report import stages
-from gesturedata.report.config import ReportConfig
+from gesturedata.report.config import ConfigRecord, ReportConfig
 
 __all__ = ["ReportDocument", "ReportResult", "run_report"]
 
@@ -80,7 +80,7 @@ class ReportDocument:
         The pooled pairwise table of every space fit to rank systems.
     """
 
-    config: dict[str, Any]
+    config: ConfigRecord
     data: dict[str, Any]
     reference: dict[str, Any]
     protocol: ProtocolRecord
@@ -353,12 +353,12 @@ def _human_and_folds(
 
 def _robot_system(
     config: ReportConfig, ds_dir: Path, timer: _Timer
-) -> tuple[SystemMotion | None, dict[str, dict[str, Any]]]:
+) -> tuple[SystemMotion | None, dict[str, stages.FailedSystem]]:
     """The recorded robot as a system (None without one), or its failure by name."""
     from gesturedata.dataset.folder import read_dataset
     from gesturedata.evaluation import system_from_dataset
 
-    failed: dict[str, dict[str, Any]] = {}
+    failed: dict[str, stages.FailedSystem] = {}
     if config.robot_recording is None:
         return None, failed
     with timer.stage("convert robot recording"):
@@ -434,7 +434,7 @@ def _pooled_systems(
     pooled: dict[str, Any],
     runs: list[stages.FoldRun],
     jobs: list[_FoldJob],
-    failed: dict[str, dict[str, Any]],
+    failed: dict[str, stages.FailedSystem],
 ) -> dict[str, Any]:
     """The pooled systems, with the human row named for folds and the generators that failed in
     any fold (and the recorded robot, when it failed) marked failed."""

@@ -12,7 +12,7 @@ import traceback
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -24,6 +24,7 @@ from gesturedata.report.config import ReportConfig
 from gesturedata.types import JointTrajectory
 
 __all__ = [
+    "FailedSystem",
     "FoldContext",
     "FoldHooks",
     "FoldRun",
@@ -200,6 +201,14 @@ def control_rows(config: ReportConfig, split: Split, ds_dir: Path) -> dict[str, 
     return out
 
 
+class FailedSystem(TypedDict):
+    """A system that could not be scored: ``status`` ``failed``, what it is, and why."""
+
+    status: str
+    kind: str
+    error: str
+
+
 @dataclass
 class FoldRun:
     """One fold of the report: its split, systems, evaluation and where its datasets are."""
@@ -208,7 +217,7 @@ class FoldRun:
     systems: dict[str, SystemMotion]
     evaluation: Any
     folders: dict[str, Path]
-    failed: dict[str, dict[str, Any]] = field(default_factory=dict)
+    failed: dict[str, FailedSystem] = field(default_factory=dict)
     loss_logs: dict[str, dict[str, list[float]]] = field(default_factory=dict)
     received: dict[str, int] = field(default_factory=dict)
     loss_groups: dict[str, dict[str, list[str]]] = field(default_factory=dict)

@@ -31,6 +31,7 @@ keep the earlier candidate (the per-frame best poses first).
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -167,12 +168,87 @@ def _q_box(pb: Problem, q: F64) -> tuple[F64, F64]:
     return lo, hi
 
 
+def feasible_spans(
+    q_best: F64, times: F64, stretch: npt.NDArray[np.int64], vmax: F64
+) -> list[tuple[int, int]]:
+    """The shortest stretches ``[s0, s1]`` (frame indices, both included) around each pair of
+    consecutive best poses farther apart than the velocity limits allow, such that the best
+    pose at ``s1`` is reachable from the one at ``s0`` (per joint ``|Δq| ≤ v Δt``): outside
+    them the best poses can be played exactly, inside them every plan has to leave them.
+
+    ``q_best``: (T, 4) rad; ``times``: (T,) s; ``stretch``: (T,) ids (no span crosses a change);
+    ``vmax``: (4,) rad/s. Overlapping spans are merged and grown again until reachable; a span
+    that cannot be made reachable within its stretch runs to the stretch's ends.
+    """
+    n = q_best.shape[0]
+    dt = np.diff(times)
+    same = np.diff(stretch) == 0
+    bad = np.flatnonzero(same & (np.abs(np.diff(q_best, axis=0)) > vmax * dt[:, None]).any(axis=1))
+    first = np.searchsorted(stretch, stretch, side="left")
+    last = np.searchsorted(stretch, stretch, side="right") - 1
+
+    def reachable(a: npt.NDArray[np.int64], b: npt.NDArray[np.int64]) -> BoolArr:
+        gap = np.abs(q_best[b] - q_best[a])
+        return np.asarray((gap <= vmax * (times[b] - times[a])[:, None] + 1e-12).all(axis=1))
+
+    def grow(a: int, b: int) -> tuple[int, int]:
+        lo, hi = int(first[a]), int(last[b])
+        for length in range(b - a, hi - lo + 1):
+            starts = np.arange(max(lo, b - length), min(a, hi - length) + 1)
+            if starts.size:
+                ok = reachable(starts, starts + length)
+                if ok.any():
+                    s0 = int(starts[np.argmax(ok)])
+                    return s0, s0 + length
+        return lo, hi
+
+    spans: list[tuple[int, int]] = []
+    for i in bad.tolist():
+        if spans and spans[-1][0] <= i and i + 1 <= spans[-1][1]:
+            continue  # inside the span before: already left to the plan
+        s0, s1 = grow(i, i + 1)
+        while spans and s0 <= spans[-1][1]:  # meets the span before: merge (grow if apart)
+            p0, p1 = spans.pop()
+            s0, s1 = min(s0, p0), max(s1, p1)
+            if not reachable(np.array([s0]), np.array([s1]))[0]:
+                s0, s1 = grow(s0, s1)
+        spans.append((s0, s1))
+    assert all(s1 < n for _, s1 in spans)
+    return spans
+
+
+def _pinned(
+    q_best: F64, a: int, b: int, spans: list[tuple[int, int]], t: F64, vmax: F64
+) -> tuple[F64, F64, F64]:
+    """The per-frame best poses of window ``[a, b)`` with each span inside it kept within the
+    band from which its end pose is reachable and which its start pose reaches: (N, 4) target,
+    and (N, 4) lower and upper bounds (±inf outside the spans)."""
+    x = q_best[a:b].copy()
+    lo = np.full_like(x, -np.inf)
+    hi = np.full_like(x, np.inf)
+    for s0, s1 in spans:
+        if s0 < a or s1 >= b:
+            continue
+        tt = t[s0 : s1 + 1]
+        up = vmax[None, :] * (tt - tt[0])[:, None]
+        down = vmax[None, :] * (tt[-1] - tt)[:, None]
+        blo = np.maximum(q_best[s0] - up, q_best[s1] - down)
+        bhi = np.maximum(np.minimum(q_best[s0] + up, q_best[s1] + down), blo)
+        lo[s0 - a : s1 + 1 - a], hi[s0 - a : s1 + 1 - a] = blo, bhi
+    return np.minimum(np.maximum(x, lo), hi), lo, hi
+
+
 def _windows(
-    need: BoolArr, times: F64, stretch: npt.NDArray[np.int64], tail_s: float
+    need: BoolArr,
+    times: F64,
+    stretch: npt.NDArray[np.int64],
+    tail_s: float,
+    spans: list[tuple[int, int]] | None = None,
 ) -> list[tuple[int, int, int]]:
     """Merged windows ``(a, b, c)`` around the frames in ``need``: planned frames ``[a, b)``
-    (``LEAD_S`` before to ``LAG_S`` after), catch-up frames ``[b, c)`` counted in the cost,
-    never across a change of stretch; windows whose spans ``[a, c)`` overlap are merged."""
+    (``LEAD_S`` before to ``LAG_S`` after, widened to hold every one of ``spans`` they meet),
+    catch-up frames ``[b, c)`` counted in the cost, never across a change of stretch; windows
+    whose spans ``[a, c)`` overlap are merged."""
     out: list[tuple[int, int, int]] = []
     idx = np.flatnonzero(need)
     if idx.size == 0:
@@ -188,6 +264,7 @@ def _windows(
         if times[t0] - times[first] <= FREE_START_S:
             a = first  # from the stretch's free start: it may begin on the other branch
         b = min(last, int(np.searchsorted(times, times[t1] + LAG_S, side="right")))
+        a, b = _widen(a, b, spans or [])
         c = min(last, int(np.searchsorted(times, times[b - 1] + tail_s, side="right")))
         if (
             out
@@ -200,6 +277,20 @@ def _windows(
         else:
             out.append((a, b, c))
     return out
+
+
+def _widen(a: int, b: int, spans: list[tuple[int, int]]) -> tuple[int, int]:
+    """``[a, b)`` widened until it holds every span (``[s0, s1]``, sorted) it meets."""
+    k = bisect.bisect_left(spans, (a, -1))
+    k = max(k - 1, 0)
+    while k < len(spans):
+        s0, s1 = spans[k]
+        if s0 >= b:
+            break
+        if s1 >= a:
+            a, b = min(a, s0), max(b, s1 + 1)
+        k += 1
+    return a, b
 
 
 def _continue(
@@ -239,9 +330,13 @@ def _plan_batch(
     g: fk.ArmGeometry,
     out: F64,
     plan: VelocityPlan,
+    pins: tuple[list[tuple[int, int]], F64],
 ) -> None:
     """Plan a batch of windows at once (one loop over frames for every candidate of every
-    window, padded to the longest); writes the chosen plans into ``out``."""
+    window, padded to the longest); writes the chosen plans into ``out``. ``pins``: the
+    :func:`feasible_spans` and the (T,) times, s, for the pinned candidate."""
+    spans, t = pins
+    bands: dict[int, tuple[F64, F64]] = {}  # candidate row -> its band (the pinned one)
     rows_t: list[F64] = []  # per candidate: (N_w, 4) plan over [a, b)
     rows_w: list[int] = []  # its window
     labels: list[str] = []
@@ -258,6 +353,9 @@ def _plan_batch(
         for k in np.unique(np.linspace(1, b - a - 1, SWITCHES).astype(int)).tolist():
             if 0 < k < b - a:
                 cands.append((f"switch at +{k}", np.concatenate([h[:k], th[k:]])))
+        pinned, lo, hi = _pinned(q_best, a, b, spans, t, vmax)
+        bands[len(rows_t) + len(cands)] = (lo, hi)
+        cands.append(("pinned per-frame best", pinned))
         for name, x in cands:
             rows_t.append(x)
             rows_w.append(w)
@@ -284,6 +382,9 @@ def _plan_batch(
         uf[r, :nf], ff[r, :nf] = u_t[a:c], f_t[a:c]
         mask[r, :nf] = True
     zl = _zero_lag(tw, vmax, dtw)
+    for r, (lo, hi) in bands.items():  # the pinned candidate's tracker stays in its band
+        nw = lo.shape[0]
+        zl[r, :nw] = np.minimum(np.maximum(zl[r, :nw], lo), hi)
     tgt = np.concatenate([full, full])
     for r, (x, w) in enumerate(zip(rows_t, rows_w, strict=True)):
         nw = windows[w][1] - windows[w][0]
@@ -370,9 +471,13 @@ def plan_arm(
     rows = np.flatnonzero(moved.any(axis=1))
     need[rows] = _errors(y0[rows], u_t[rows], f_t[rows], g) - e_best[rows] > PLAN_MIN_DEG
     out = y0.copy()
+    spans = feasible_spans(q_best, t, stretch, vmax)
+    solver = (pb, max_iter)
     if not need.any():
+        _guard(out, q_best, spans, stretch, (u_t, f_t), t, new, robot, names, g, solver, plan)
         return out, plan
-    windows = _windows(need, t, stretch, _TAIL_S)
+    windows = _windows(need, t, stretch, _TAIL_S, spans)
+    pins = (spans, t)
     # the best poses on each ElbowYaw half, where the per-frame best is on the other half
     inside = np.zeros(n, dtype=bool)
     for a, b, _ in windows:
@@ -392,7 +497,7 @@ def plan_arm(
     for lo in range(0, len(windows), _BATCH):
         part = slice(lo, lo + _BATCH)
         _plan_batch(windows[part], guess[part], q_best, pos_q, neg_q, u_t, f_t, dt, vmax,
-                    robot, names, g, spec_out, spec_plan)  # fmt: skip
+                    robot, names, g, spec_out, spec_plan, pins)  # fmt: skip
     done = 0  # out[:done] is final
     for w, (a, b, c) in enumerate(windows):
         if a > done:  # the rate limiter up to the window, from the state before it
@@ -408,8 +513,139 @@ def plan_arm(
             plan.chosen.append(spec_plan.chosen[w])
         else:
             _plan_batch([(a, b, c)], [start], q_best, pos_q, neg_q, u_t, f_t, dt, vmax,
-                        robot, names, g, out, plan)  # fmt: skip
+                        robot, names, g, out, plan, pins)  # fmt: skip
         done = c
     if done < n:
         out[done:] = _continue(q_best, out, done, n, t, new, robot, names)
+    _guard(out, q_best, spans, stretch, (u_t, f_t), t, new, robot, names, g, solver, plan)
     return out, plan
+
+
+GUARD_HOLD_S = 2.0
+"""How long after a span the guard's ElbowYaw-half reference stays on its half, s (then it
+returns to the per-frame best poses through the rate limiter)."""
+_CHUNK = 32
+"""Frames simulated at a time in :func:`_guard` before checking whether every candidate has
+caught up with its target."""
+
+
+def _guard(
+    out: F64,
+    q_best: F64,
+    spans: list[tuple[int, int]],
+    stretch: npt.NDArray[np.int64],
+    person: tuple[F64, F64],
+    t: F64,
+    new: BoolArr,
+    robot: RobotModel,
+    names: tuple[str, ...],
+    g: fk.ArmGeometry,
+    solver: tuple[Problem, int],
+    plan: VelocityPlan,
+) -> None:
+    """Make every region no worse than the two references, in place.
+
+    A region runs from a :func:`feasible_spans` span's first frame to the next span's (or its
+    stretch's end). In order, from the state the played arm is in before it, candidates are
+    played through the rate limiter: what was planned, the two references (the per-frame best
+    poses, and the best poses on each ElbowYaw half up to ``GUARD_HOLD_S`` after the span) and
+    the pinned per-frame best poses (kept,
+    within the span, in the band from which its last best pose is reachable; causal and
+    zero-lag). Of those whose summed shape error over the region is no more than the better
+    reference's, the one that leaves the best poses least after the span is played (nothing,
+    where it can), then the one of least error; ties keep the plan. Outside the spans the best
+    poses are reachable from one frame to the next, so a plan that meets them stays on them.
+    """
+    u_t, f_t = person
+    vmax = robot.limits(names)[2]
+    lims = vmax[None, :]
+    ends = np.searchsorted(stretch, stretch, side="right")  # each frame's stretch end
+    e_best = _errors(q_best, u_t, f_t, g)
+    regions = [
+        (s0, int(ends[s0]) if k + 1 == len(spans) else min(int(ends[s0]), spans[k + 1][0]))
+        for k, (s0, _) in enumerate(spans)
+    ]
+    # the best poses on each ElbowYaw half, over each span and GUARD_HOLD_S after it (then the
+    # per-frame best again): solved once for every region
+    near = np.zeros(q_best.shape[0], dtype=bool)
+    for (s0, s1), (_, r1) in zip(spans, regions, strict=True):
+        near[s0 : min(r1, int(np.searchsorted(t, t[s1] + GUARD_HOLD_S, side="right")))] = True
+    halves = []
+    for positive in (True, False):
+        x = q_best.copy()
+        idx = np.flatnonzero(near & ((q_best[:, 2] < 0) if positive else (q_best[:, 2] > 0)))
+        if idx.size:
+            x[idx] = _branch_best(solver[0], q_best[idx], u_t[idx], f_t[idx], positive, solver[1])
+        halves.append(x)
+    planned = out.copy()
+    moved = False  # whether an earlier region's end state differs from the plan's
+    for (s0, s1), (_, r1) in zip(spans, regions, strict=True):
+        free = bool(new[s0])
+        dt = _steps(t, s0, r1, free)
+        pinned, lo, hi = _pinned(q_best, s0, r1, [(s0, s1)], t, vmax)
+        m = s1 + 1 - s0  # the span's frames: past them the pinned target is the best poses
+        pin_zl = pinned.copy()
+        pin_zl[:m] = np.minimum(
+            np.maximum(_zero_lag(pinned[None, :m], vmax, dt[None, :m])[0], lo[:m]), hi[:m]
+        )
+        tg = np.stack([planned[s0:r1], q_best[s0:r1], halves[0][s0:r1], halves[1][s0:r1],
+                       pinned, pin_zl])  # fmt: skip
+        # a plan made from another state (an earlier region changed) goes through the limiter
+        run = tg if moved else tg[1:]
+        start = np.stack([x[0] if free else out[s0 - 1] for x in run])
+        y = _track(run, start, np.tile(dt, (len(run), 1)), lims, robot, names)
+        ys = y if moved else np.concatenate([tg[:1], y])
+        e = _errors(ys.reshape(-1, 4), np.tile(u_t[s0:r1], (len(ys), 1)),
+                    np.tile(f_t[s0:r1], (len(ys), 1)), g).reshape(len(ys), r1 - s0)  # fmt: skip
+        cost = e.sum(axis=1)
+        after = np.maximum(e[:, s1 + 1 - s0 :] - e_best[s1 + 1 : r1], 0.0).sum(axis=1)
+        fit = np.flatnonzero(cost <= cost[1:4].min() * (1 + 1e-12) + 1e-12)
+        pick = int(fit[np.lexsort((cost[fit], np.round(after[fit], 6)))[0]])
+        if pick:
+            out[s0:r1] = ys[pick]
+            plan.windows.append((s0, r1))
+            plan.chosen.append(_REGION_LABELS[pick])
+        moved = not np.array_equal(out[r1 - 1], planned[r1 - 1])
+
+
+_REGION_LABELS = (
+    "",
+    "per-frame best, through the rate limiter (region)",
+    "ElbowYaw >= 0, through the rate limiter (region)",
+    "ElbowYaw <= 0, through the rate limiter (region)",
+    "pinned per-frame best, causal (region)",
+    "pinned per-frame best, zero-lag (region)",
+)
+
+
+def _steps(t: F64, a: int, b: int, free: bool) -> F64:
+    """(b - a,) the step into each frame of ``[a, b)``, s (0 into a free start)."""
+    dt = np.diff(t[a - 1 : b]) if a > 0 else np.concatenate([[0.0], np.diff(t[:b])])
+    if free:
+        dt[0] = 0.0
+    return dt
+
+
+def _track(
+    target: F64, start: F64, dt: F64, vmax: F64, robot: RobotModel, names: tuple[str, ...]
+) -> F64:
+    """:func:`_limit` of (K, N, 4) ``target`` from (K, 4) ``start``, in chunks: once every
+    candidate has reached its target and the rest of each target is within the velocity limits
+    from frame to frame, the rest is the target itself."""
+    n = target.shape[1]
+    step = vmax[None, :, :] * dt[:, 1:, None]
+    jumps = (np.abs(np.diff(target, axis=1)) > step * (1 + 1e-12) + 1e-15).any(axis=2)  # (K, N-1)
+    later = np.flip(np.cumsum(np.flip(jumps, axis=1), axis=1), axis=1) > 0  # a jump at or after
+    y = np.empty_like(target)
+    prev = start
+    for lo in range(0, n, _CHUNK):
+        hi = min(lo + _CHUNK, n)
+        y[:, lo:hi] = _limit(target[:, lo:hi], prev, vmax[0], dt[:, lo:hi], robot, names)
+        prev = y[:, hi - 1]
+        if hi == n:
+            break
+        caught = np.all(np.abs(prev - target[:, hi - 1]) <= 1e-12, axis=1)
+        if caught.all() and not later[:, hi - 1].any():
+            y[:, hi:] = target[:, hi:]
+            break
+    return y

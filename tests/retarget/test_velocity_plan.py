@@ -303,3 +303,29 @@ def test_mocap_plays_no_worse_than_both_references_in_every_region(
         # 0.3 degrees per frame for the solver's and the oracle's own small differences
         assert got <= min(sums) + 0.3 * (r1 - s0), (clip, side, s0, r1, got, sums)
     print(f"{clip} {side}: {len(spans)} regions, played minus the better reference <= {worst:.1f}")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_feasible_spans_match_an_exhaustive_search(seed: int) -> None:
+    """The stage's spans equal this test's exhaustive search on random walks with jumps (and
+    every span's end is reachable from its start, and no violating pair lies outside one)."""
+    from gesturedata.retarget._velocity import feasible_spans
+
+    rng = np.random.default_rng(seed)
+    n = 200
+    times = np.cumsum(rng.uniform(0.02, 0.04, n))
+    vmax = np.array([7.0, 9.0, 7.0, 9.0])
+    q = np.cumsum(rng.normal(0.0, 0.08, (n, 4)), axis=0)
+    jumps = rng.choice(n - 1, 8, replace=False) + 1
+    for j in jumps:
+        q[j:] += rng.normal(0.0, 0.8, 4)
+    got = feasible_spans(q, times, np.zeros(n, dtype=np.int64), vmax)
+    want = _spans(q, times, vmax)
+    assert got == want
+    step = vmax * np.diff(times)[:, None]
+    bad = np.flatnonzero((np.abs(np.diff(q, axis=0)) > step).any(axis=1))
+    assert bad.size >= 4
+    for i in bad:
+        assert any(s0 <= i and i + 1 <= s1 for s0, s1 in got), i
+    for s0, s1 in got:
+        assert np.all(np.abs(q[s1] - q[s0]) <= vmax * (times[s1] - times[s0]) + 1e-12)

@@ -300,3 +300,11 @@ def test_entry_point_space_is_found(world: dict[str, Any]) -> None:
     assert "posvel_plugin" in available_spaces()
     recipe = make_space("posvel_plugin", rate_hz=25.0, unit_length=4)
     assert recipe.window == 12
+
+
+def test_seed_streams_are_the_protocols_seed_and_its_old_offsets() -> None:
+    # the named streams replace `seed + k`: the same integers, so the same numbers
+    from gesturedata.evaluation.space_runs import SeedStreams
+
+    s = Protocol(seed=11).seeds
+    assert s == SeedStreams(fits=11, bootstrap=12, matched=15, sanity=16)

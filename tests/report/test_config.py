@@ -147,3 +147,59 @@ def test_split_none_is_for_evaluate_not_the_report(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as info:
         load_config(path)
     assert "evaluate --split none" in str(info.value) and "needs a split" in str(info.value)
+
+
+def test_typed_sections_give_the_protocol_and_the_split(tmp_path: Path) -> None:
+    # [fgd] and [split] become an FgdConfig and a SplitSpec: the Protocol and the split come from
+    # them (nothing downstream applies defaults of its own), and config.fgd / config.split in
+    # metrics.json keep their keys and values
+    (tmp_path / "rec.mcap").write_bytes(b"")
+    path = _write(
+        tmp_path,
+        """
+[data]
+recordings = ["rec.mcap"]
+[fgd]
+spaces = ["kinematic", "posvel"]
+repeats = 2
+bootstrap = 50
+window = 9
+seed = 7
+[split]
+method = "by-speaker"
+test_speakers = ["b"]
+seed = 3
+""",
+    )
+    config = load_config(path)
+    p = config.fgd.protocol(config.transition)
+    assert (p.spaces, p.default_space, p.fits, p.n_boot, p.seed) == (
+        ("kinematic", "posvel"), "kinematic", 2, 50, 7,
+    )  # fmt: skip
+    assert p.space_params == {
+        "gmm_posterior": {"n_components": 16, "covariance_type": "full"},
+        "posvel": {"window": 9},
+        "autoencoder": {"window": 9},
+    }
+    assert (config.split.method, config.split.test_speakers, config.split.seed) == (
+        "by-speaker", ("b",), 3,
+    )  # fmt: skip
+    doc = config.to_dict()
+    assert doc["fgd"] == {
+        "n_components": 16, "covariance_type": "full", "repeats": 2, "seed": 7,
+        "spaces": ["kinematic", "posvel"], "default_space": "kinematic", "bootstrap": 50,
+        "window": 9,
+    }  # fmt: skip
+    assert doc["split"] == {"method": "by-speaker", "fraction": 0.3, "test_speakers": ["b"],
+                            "seed": 3}  # fmt: skip
+
+
+def test_a_seed_that_is_not_an_integer_is_a_problem(tmp_path: Path) -> None:
+    (tmp_path / "rec.mcap").write_bytes(b"")
+    path = _write(
+        tmp_path, '[data]\nrecordings = ["rec.mcap"]\n[fgd]\nseed = "x"\n[split]\nseed = 1.5\n'
+    )
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    assert "fgd.seed must be an integer, got 'x'" in str(err.value)
+    assert "split.seed must be an integer, got 1.5" in str(err.value)

@@ -14,6 +14,7 @@ from rosbags.rosbag1 import Writer as Bag1Writer
 
 from gesturedata.demo._stream_writers import Message
 from gesturedata.util.files import atomic_file
+from gesturedata.util.ros2_mcap import add_ros2_messages
 
 __all__ = ["make_readable", "write_bag1", "write_mcap"]
 
@@ -35,25 +36,10 @@ def write_mcap(path: Path, messages: Iterable[Message], store: Any) -> dict[str,
     -------
     Message count per topic.
     """
-    counts: dict[str, int] = {}
-    channels: dict[str, int] = {}
     with atomic_file(path) as tmp, tmp.open("wb") as fh:
         writer = Writer(fh, chunk_size=1 << 20, compression=CompressionType.ZSTD)
         writer.start(profile="ros2", library=_LIBRARY)
-        for m in messages:
-            if m.topic not in channels:
-                text, _ = store.generate_msgdef(m.msgtype, ros_version=2)
-                schema = writer.register_schema(m.msgtype, "ros2msg", text.encode())
-                channels[m.topic] = writer.register_channel(m.topic, "cdr", schema)
-            seq = counts.get(m.topic, 0)
-            writer.add_message(
-                channels[m.topic],
-                log_time=m.log_ns,
-                data=bytes(store.serialize_cdr(m.msg, m.msgtype)),
-                publish_time=m.log_ns,
-                sequence=seq,
-            )
-            counts[m.topic] = seq + 1
+        counts = add_ros2_messages(writer, messages, store)
         writer.finish()  # type: ignore[no-untyped-call]  # mcap's writer lacks annotations
         make_readable(tmp)
     return counts

@@ -39,6 +39,7 @@ from gesturedata.robot_export._meta import ExportResult, limited_pieces, metadat
 from gesturedata.robot_export._source import ExportSource, Piece, load_source
 from gesturedata.types import F64
 from gesturedata.util.files import atomic_file
+from gesturedata.util.ros2_mcap import add_ros2_messages
 
 __all__ = [
     "GAP_S",
@@ -184,22 +185,7 @@ def _write_mcap(out: Path, msgs: list[_Msg], store: Any, info: str) -> None:
         writer = Writer(fh, chunk_size=1 << 20, compression=CompressionType.ZSTD)
         writer.start(profile="ros2", library=_LIBRARY)
         writer.add_metadata("gesturedata.export", {"json": info})
-        channels: dict[str, int] = {}
-        seq: dict[str, int] = {}
-        for m in msgs:
-            if m.topic not in channels:
-                text, _ = store.generate_msgdef(m.msgtype, ros_version=2)
-                schema = writer.register_schema(m.msgtype, "ros2msg", text.encode())
-                channels[m.topic] = writer.register_channel(m.topic, "cdr", schema)
-            n = seq.get(m.topic, 0)
-            writer.add_message(
-                channels[m.topic],
-                log_time=m.log_ns,
-                data=bytes(store.serialize_cdr(m.msg, m.msgtype)),
-                publish_time=m.log_ns,
-                sequence=n,
-            )
-            seq[m.topic] = n + 1
+        add_ros2_messages(writer, msgs, store)
         writer.finish()  # type: ignore[no-untyped-call]  # mcap's writer lacks annotations
 
 

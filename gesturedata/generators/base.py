@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, ClassVar, Protocol, Self, runtime_checkable
+from typing import Any, ClassVar, Literal, Protocol, Self, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -27,6 +27,7 @@ __all__ = [
     "coerce_params",
     "parse_assignments",
     "read_json",
+    "read_versioned_json",
     "write_json",
 ]
 
@@ -273,4 +274,21 @@ def read_json(path: Path, what: str) -> dict[str, Any]:
         raise ModelError(f"{path} cannot be read as JSON ({err}); train again", path=path) from err
     if not isinstance(doc, dict):
         raise ModelError(f"{path} holds no JSON object; train again", path=path)
+    return doc
+
+
+def read_versioned_json(
+    path: Path, what: str, version: int, *, wording: Literal["reads", "expected"] = "reads"
+) -> dict[str, Any]:
+    """:func:`read_json`, then its ``format`` checked: another format version is a
+    :class:`ModelError` that says which one this gesturedata reads (``wording="reads"``) or
+    expects (``"expected"``)."""
+    doc = read_json(path, what)
+    if doc.get("format") != version:
+        wants = f"this gesturedata reads format {version}"
+        if wording == "expected":
+            wants = f"expected {version}"
+        raise ModelError(
+            f"{path} has format {doc.get('format')!r}; {wants}; train the model again", path=path
+        )
     return doc

@@ -37,7 +37,7 @@ from gesturedata.generators.base import (
     GeneratorBase,
     ProgressCallback,
     check_units,
-    read_json,
+    read_versioned_json,
     write_json,
 )
 from gesturedata.types import UnitSet
@@ -292,13 +292,7 @@ class GANGenerator(GeneratorBase):
         """Read what :meth:`save` wrote; weights load with ``torch.load(weights_only=True)``."""
         torch = _torch()
         folder = Path(folder)
-        meta = read_json(folder / _META, "the gan model")
-        if meta.get("format") != _FORMAT:
-            raise ModelError(
-                f"{folder / _META} has format {meta.get('format')!r}; this gesturedata reads "
-                f"format {_FORMAT}; train the model again",
-                path=folder / _META,
-            )
+        meta = read_versioned_json(folder / _META, "the gan model", _FORMAT)
         model = cls(**meta["params"])
         length, n_joints = int(meta["unit_length"]), int(meta["n_joints"])
         model._shape = (length, n_joints)

@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import ModelError
-from gesturedata.generators.base import GeneratorBase, check_units, read_json, write_json
+from gesturedata.generators.base import GeneratorBase, check_units, read_versioned_json, write_json
 from gesturedata.types import UnitSet
 
 __all__ = ["GMMGenerator"]
@@ -156,13 +156,7 @@ class GMMGenerator(GeneratorBase):
         from gesturedata.metrics.mixture import GaussianMixture
 
         folder = Path(folder)
-        meta = read_json(folder / _META, "the gmm model")
-        if meta.get("format") != _FORMAT:
-            raise ModelError(
-                f"{folder / _META} has format {meta.get('format')!r}; this gesturedata reads "
-                f"format {_FORMAT}; train the model again",
-                path=folder / _META,
-            )
+        meta = read_versioned_json(folder / _META, "the gmm model", _FORMAT)
         model = cls(**meta["params"])
         model._shape = (int(meta["unit_length"]), int(meta["n_joints"]))
         model._mixture = GaussianMixture.load(folder / _MIXTURE)

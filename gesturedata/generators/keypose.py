@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import ModelError
-from gesturedata.generators.base import GeneratorBase, check_units, read_json, write_json
+from gesturedata.generators.base import GeneratorBase, check_units, read_versioned_json, write_json
 from gesturedata.types import JointTrajectory, UnitSet
 
 __all__ = ["KeyPoseGenerator", "continuous_stretches"]
@@ -200,13 +200,7 @@ class KeyPoseGenerator(GeneratorBase):
     def load(cls, folder: Path) -> Self:
         """Read what :meth:`save` wrote."""
         folder = Path(folder)
-        meta = read_json(folder / _META, "the keypose model")
-        if meta.get("format") != _FORMAT:
-            raise ModelError(
-                f"{folder / _META} has format {meta.get('format')!r}; expected {_FORMAT}; "
-                "train the model again",
-                path=folder / _META,
-            )
+        meta = read_versioned_json(folder / _META, "the keypose model", _FORMAT, wording="expected")
         model = cls(**meta["params"])
         try:
             units = np.load(folder / _UNITS, allow_pickle=False)

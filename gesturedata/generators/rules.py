@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import ModelError
-from gesturedata.generators.base import GeneratorBase, check_units, read_json, write_json
+from gesturedata.generators.base import GeneratorBase, check_units, read_versioned_json, write_json
 from gesturedata.types import UnitSet
 
 __all__ = ["CORPUS", "RulesGenerator"]
@@ -156,13 +156,9 @@ class RulesGenerator(GeneratorBase):
     @classmethod
     def load(cls, folder: Path) -> Self:
         """Read what :meth:`save` wrote."""
-        meta = read_json(Path(folder) / _META, "the rules model")
-        if meta.get("format") != _FORMAT:
-            raise ModelError(
-                f"{Path(folder) / _META} has format {meta.get('format')!r}; expected {_FORMAT}; "
-                "train the model again",
-                path=Path(folder) / _META,
-            )
+        meta = read_versioned_json(
+            Path(folder) / _META, "the rules model", _FORMAT, wording="expected"
+        )
         model = cls(**meta["params"])
         model._meta = {k: meta[k] for k in ("joints", "robot", "rate_hz", "unit_length")}
         return model

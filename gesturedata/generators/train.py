@@ -21,7 +21,12 @@ from typing import Any
 import numpy as np
 
 from gesturedata.errors import ModelError
-from gesturedata.generators.base import ProgressCallback, coerce_params, read_json, write_json
+from gesturedata.generators.base import (
+    ProgressCallback,
+    coerce_params,
+    read_versioned_json,
+    write_json,
+)
 from gesturedata.generators.playback import units_to_trajectory
 from gesturedata.generators.registry import available_generators, load_generator
 from gesturedata.types import Provenance
@@ -214,13 +219,9 @@ def read_model(model_path: str | Path) -> dict[str, Any]:
             f"{model_path} is not a model folder; make one with `gesturedata train`",
             path=model_path,
         )
-    doc = read_json(model_path / "model.json", f"the model folder {model_path}")
-    if doc.get("format") != MODEL_FORMAT:
-        raise ModelError(
-            f"{model_path / 'model.json'} has format {doc.get('format')!r}; this gesturedata "
-            f"reads format {MODEL_FORMAT}; train the model again",
-            path=model_path / "model.json",
-        )
+    doc = read_versioned_json(
+        model_path / "model.json", f"the model folder {model_path}", MODEL_FORMAT
+    )
     needed = ("generator", "joints", "robot", "rate_hz", "unit_length")
     lacking = [k for k in needed if k not in doc]
     if lacking:

@@ -14,7 +14,6 @@ layout: ``<u32 header length><header><u32 data length><data>``, a header being f
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import random
 import struct
@@ -22,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from fuzz_codecs import compress, decompress
+from fuzz_mutate import mutated_copy
 
 MAGIC = b"#ROSBAG V2.0\n"
 OP_MSG, OP_HEADER, OP_INDEX, OP_CHUNK, OP_CHUNK_INFO, OP_CONN = 2, 3, 4, 5, 6, 7
@@ -485,12 +485,5 @@ _WEIGHTS = {
 
 def mutate(model: Bag, rng: random.Random) -> tuple[bytes, list[str]]:
     """One to three mutators applied to a copy of ``model``; the bag and the mutators' names."""
-    b = copy.deepcopy(model)
-    names = list(MUTATORS)
-    weights = [_WEIGHTS.get(n, 1) for n in names]
-    picked = rng.choices(names, weights, k=rng.choice((1, 1, 1, 2, 3)))
-    for name in picked:
-        # a field that an earlier mutator of this input broke: this one is skipped
-        with contextlib.suppress(struct.error, IndexError, ValueError):
-            MUTATORS[name](b, rng)
+    b, picked = mutated_copy(model, MUTATORS, _WEIGHTS, rng)
     return write(b), picked

@@ -20,6 +20,8 @@ import random
 import re
 from collections.abc import Callable
 
+from fuzz_mutate import pick_mutators
+
 _ARM = ("Shoulder", "Arm", "ForeArm", "Hand")
 _LEG = ("UpLeg", "Leg", "Foot")
 _ROT = "Zrotation Xrotation Yrotation"
@@ -315,9 +317,7 @@ _WEIGHTS = {"channels": 2, "frames": 2, "frame_time": 2, "rows": 2}
 
 def mutate(text: str, rng: random.Random) -> tuple[bytes, list[str]]:
     """One to three mutators applied to ``text``; the file's bytes and the mutators' names."""
-    names = list(MUTATORS)
-    weights = [_WEIGHTS.get(n, 1) for n in names]
-    picked = rng.choices(names, weights, k=rng.choice((1, 1, 1, 2, 3)))
+    picked = pick_mutators(MUTATORS, _WEIGHTS, rng)
     for name in picked:
         # a mutator with nothing to change here (an empty row, no such line) is skipped
         with contextlib.suppress(ValueError, IndexError):

@@ -13,7 +13,6 @@ specification (https://mcap.dev/spec): opcode u8, length u64, body; strings u32-
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import random
 import struct
@@ -23,6 +22,7 @@ from typing import Any
 
 import fuzz_json
 from fuzz_codecs import compress, decompress
+from fuzz_mutate import mutated_copy
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x01, 0x02, 0x03, 0x04, 0x05
@@ -602,12 +602,5 @@ _WEIGHTS = {"message_data": 4, "chunk_sizes": 2, "record_length": 2, "message_co
 
 def mutate(model: Mcap, rng: random.Random) -> tuple[bytes, list[str]]:
     """One to three mutators applied to a copy of ``model``; the file and the mutators' names."""
-    m = copy.deepcopy(model)
-    names = list(MUTATORS)
-    weights = [_WEIGHTS.get(n, 1) for n in names]
-    picked = rng.choices(names, weights, k=rng.choice((1, 1, 1, 2, 3)))
-    for name in picked:
-        # a field that an earlier mutator of this input broke: this one is skipped
-        with contextlib.suppress(struct.error, IndexError, ValueError):
-            MUTATORS[name](m, rng)
+    m, picked = mutated_copy(model, MUTATORS, _WEIGHTS, rng)
     return write(m), picked

@@ -28,7 +28,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 MEM_CAP = 2 << 30
 CPU_S = float(os.environ.get("GESTUREDATA_FUZZ_CPU_S", "10"))
-WALL_S = 20.0
+WALL_S = 60.0
+"""Wall-clock bound per input, s: a guard against reads that block, six times the CPU bound so
+that a busy machine (inputs of a few CPU seconds at a load of 4 per core) does not trip it."""
 BUDGET_S = float(os.environ.get("GESTUREDATA_FUZZ_BUDGET_S", "250"))
 INPUTS_PER_KIND = int(os.environ.get("GESTUREDATA_FUZZ_INPUTS", "20000"))
 WORKERS = 2

@@ -37,7 +37,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
-from gesturedata.metrics._gmm_numerics import _SPARSE_RESP
+from gesturedata.metrics._gmm_numerics import full_covariances, masses_and_means
 
 __all__ = ["FullEM"]
 
@@ -217,28 +217,17 @@ class FullEM:
     def m_step(self, resp: F64, reg_covar: float) -> tuple[F64, F64, F64]:
         """``nk`` (K,), means (K, D), covariances (K, D, D) from responsibilities (N, K).
 
-        As :func:`gesturedata.metrics._gmm_numerics.estimate_parameters`: a component whose
-        responsibilities are sparse (see ``_SPARSE_RESP`` there) sums over its active rows only;
-        the others take the blocked moments of all rows, in threads.
+        The M-step of :func:`gesturedata.metrics._gmm_numerics.estimate_parameters`
+        (:func:`~gesturedata.metrics._gmm_numerics.full_covariances`: a component whose
+        responsibilities are sparse sums over its active rows only), but the other components
+        take the blocked moments of all rows, in threads.
         """
         X = self.centred
-        n, d = X.shape
-        nk = resp.sum(axis=0) + 10.0 * np.finfo(np.float64).eps
-        means = (resp.T @ X) / nk[:, None]
-        cov = np.empty((self.n_components, d, d))
-        active = resp > _SPARSE_RESP
-        dense: list[int] = []
-        for j in range(self.n_components):
-            rows = np.flatnonzero(active[:, j])
-            kept = resp[rows, j]
-            if rows.size > n // 2 or nk[j] - kept.sum() > _SPARSE_RESP * nk[j]:
-                dense.append(j)
-                continue
-            b = X[rows] * np.sqrt(kept)[:, None]
-            cov[j] = b.T @ b  # numpy routes A.T @ A to a symmetric rank-k update
-        if dense:
-            cov[dense] = self.moments(np.ascontiguousarray(resp[:, dense]))[:, :d, :d]
-        cov /= nk[:, None, None]
-        cov -= means[:, :, None] * means[:, None, :]
-        cov[:, np.arange(d), np.arange(d)] += reg_covar
-        return nk, means, cov
+        d = X.shape[1]
+        nk, means = masses_and_means(X, resp)
+
+        def dense_scatter(r: F64) -> F64:
+            out: F64 = self.moments(np.ascontiguousarray(r))[:, :d, :d]
+            return out
+
+        return nk, means, full_covariances(X, resp, nk, means, reg_covar, dense_scatter)

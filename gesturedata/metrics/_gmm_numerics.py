@@ -19,7 +19,9 @@ per fit); round-off is then relative to the data's spread, not to its offset.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from typing import Final
 
 import numpy as np
@@ -267,7 +269,36 @@ largest ``|x|^2`` (x centred), far below the 1e-6 agreement with scikit-learn th
 separated data most rows drop out of most components (sparse EM)."""
 
 
-def _full_covariances(X: F64, resp: F64, nk: F64, means: F64, reg_covar: float) -> F64:
+def _blocked_scatter(X: F64, resp: F64) -> F64:
+    """(K', D, D) sums ``sum_n r_nj x_n x_n^T`` over all rows, block by block, for the
+    responsibilities ``resp`` (N, K') of the components that take the dense path."""
+    n, d = X.shape
+    sqrt_resp = np.sqrt(resp)
+    out = np.zeros((resp.shape[1], d, d))
+    block = min(_BLOCK, n)
+    buf = np.empty((block, d))
+    for start in range(0, n, block):
+        stop = min(start + block, n)
+        b = buf[: stop - start]
+        xs = X[start:stop]
+        for j in range(resp.shape[1]):
+            np.multiply(xs, sqrt_resp[start:stop, j, None], out=b)
+            out[j] += b.T @ b
+    return out
+
+
+def full_covariances(
+    X: F64,
+    resp: F64,
+    nk: F64,
+    means: F64,
+    reg_covar: float,
+    dense_scatter: Callable[[F64], F64] | None = None,
+) -> F64:
+    """(K, D, D) covariances of a ``full`` mixture from responsibilities ``resp`` (N, K), masses
+    ``nk`` and ``means``: a component whose responsibilities are sparse (``_SPARSE_RESP``) sums
+    over its active rows only; the others over all rows with ``dense_scatter`` (responsibilities
+    (N, K') -> (K', D, D) scatter sums; by default row blocks in this thread)."""
     n, d = X.shape
     k = means.shape[0]
     cov = np.zeros((k, d, d))
@@ -282,20 +313,20 @@ def _full_covariances(X: F64, resp: F64, nk: F64, means: F64, reg_covar: float) 
         b = X[rows] * np.sqrt(kept)[:, None]
         cov[j] = b.T @ b  # numpy routes A.T @ A to a symmetric rank-k update
     if dense:
-        sqrt_resp = np.sqrt(resp[:, dense])
-        block = min(_BLOCK, n)
-        buf = np.empty((block, d))
-        for start in range(0, n, block):
-            stop = min(start + block, n)
-            b = buf[: stop - start]
-            xs = X[start:stop]
-            for i, j in enumerate(dense):
-                np.multiply(xs, sqrt_resp[start:stop, i, None], out=b)
-                cov[j] += b.T @ b
+        scatter = dense_scatter or functools.partial(_blocked_scatter, X)
+        cov[dense] = scatter(resp[:, dense])
     cov /= nk[:, None, None]
     cov -= means[:, :, None] * means[:, None, :]
     cov[:, np.arange(d), np.arange(d)] += reg_covar
     return cov
+
+
+def masses_and_means(X: F64, resp: F64) -> tuple[F64, F64]:
+    """Component masses ``nk`` (K,), with ``10 * eps`` added (as scikit-learn) so that empty
+    components do not divide by zero, and means (K, D)."""
+    nk = resp.sum(axis=0) + 10.0 * np.finfo(np.float64).eps
+    means = (resp.T @ X) / nk[:, None]
+    return nk, means
 
 
 def estimate_parameters(
@@ -306,11 +337,10 @@ def estimate_parameters(
     ``X`` (N, D) should be centred on its mean (see the module notes). ``nk`` has ``10 * eps``
     added (as scikit-learn), so empty components do not divide by zero.
     """
-    nk = resp.sum(axis=0) + 10.0 * np.finfo(np.float64).eps
-    means = (resp.T @ X) / nk[:, None]
+    nk, means = masses_and_means(X, resp)
     d = X.shape[1]
     if covariance_type == "full":
-        cov = _full_covariances(X, resp, nk, means, reg_covar)
+        cov = full_covariances(X, resp, nk, means, reg_covar)
     elif covariance_type == "tied":
         cov = (X.T @ X - (nk * means.T) @ means) / nk.sum()
         cov = 0.5 * (cov + cov.T)

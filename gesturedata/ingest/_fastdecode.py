@@ -15,6 +15,7 @@ relative to the end of that header) and ``"ros1"`` (packed, no alignment, header
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -33,6 +34,10 @@ _R0 = _B0 + 3 * (_BODY + _FACE)
 _L0 = _R0 + 3 * _HAND
 
 Decoded = tuple[F64, I64, I64]
+U8 = npt.NDArray[np.uint8]
+BoolArr = npt.NDArray[np.bool_]
+_Parts = list[tuple[npt.NDArray[np.intp], F64]]
+"""Blocks of decoded messages: their indices and (R, P, K, 3) values."""
 """(N, P, K, 3) float64 (x, y, confidence; NaN in empty slots), (N,) int64 header stamps in ns,
 (N,) int64 number of people in each message."""
 
@@ -41,7 +46,7 @@ def _align(x: I64, n: int) -> I64:
     return (x + (n - 1)) // n * n
 
 
-def _gather_u32(buf: npt.NDArray[np.uint8], col: I64) -> I64:
+def _gather_u32(buf: U8, col: I64) -> I64:
     """Little-endian uint32 at byte ``col[i]`` of row i (0 where out of range)."""
     n, width = buf.shape
     safe = np.clip(col, 0, max(width - 4, 0))
@@ -128,36 +133,26 @@ def decode_openpose(
     people
         (N,) int64 humans in each message.
     """
-    n_msgs = len(datas)
-    parts: list[tuple[npt.NDArray[np.intp], F64]] = []
-    stamps = np.zeros(n_msgs, np.int64)
-    slow: list[int] = []
-    for idx, buf in _groups(datas):
-        if buf.shape[1] == 0:
-            slow.extend(idx.tolist())
-            continue
-        first, count, _ = _openpose_offsets(buf, encoding)
-        stamps[idx] = _stamps(buf, signed=encoding == "cdr")
-        slow.extend(idx[first < 0].tolist())
-        for f0, c in {(int(f), int(c)) for f, c in zip(first, count, strict=True) if f >= 0}:
-            rows = np.flatnonzero((first == f0) & (count == c))
-            vals = np.full((len(rows), c, 67, 3), np.nan)
-            for j in range(c):
-                block = _f64_block(buf[rows], f0 + j * HUMAN_BYTES, 419)
-                vals[:, j, :_BODY] = block[:, _B0 : _B0 + 3 * _BODY].reshape(-1, _BODY, 3)
-                vals[:, j, _BODY : _BODY + _HAND] = block[:, _L0 : _L0 + 3 * _HAND].reshape(
-                    -1, _HAND, 3
-                )
-                vals[:, j, _BODY + _HAND :] = block[:, _R0 : _R0 + 3 * _HAND].reshape(-1, _HAND, 3)
-            parts.append((idx[rows], vals))
-    for i in slow:
-        if generic is None:
-            raise ValueError(f"message {i} does not match the OpenPoseHumanList layout")
-        vals1, stamp = openpose_from_msg(generic(datas[i]))
-        parts.append((np.array([i]), vals1[None]))
-        stamps[i] = stamp
-    values, people = _stack(parts, n_msgs, 67)
-    return values, stamps, people
+    return _decode_many(
+        datas, encoding, generic, _openpose_group, openpose_from_msg, "OpenPoseHumanList", 67
+    )
+
+
+def _openpose_group(buf: U8, encoding: str) -> tuple[BoolArr, _Parts]:
+    first, count, _ = _openpose_offsets(buf, encoding)
+    parts: _Parts = []
+    for f0, c in {(int(f), int(c)) for f, c in zip(first, count, strict=True) if f >= 0}:
+        rows = np.flatnonzero((first == f0) & (count == c))
+        vals = np.full((len(rows), c, 67, 3), np.nan)
+        for j in range(c):
+            block = _f64_block(buf[rows], f0 + j * HUMAN_BYTES, 419)
+            vals[:, j, :_BODY] = block[:, _B0 : _B0 + 3 * _BODY].reshape(-1, _BODY, 3)
+            vals[:, j, _BODY : _BODY + _HAND] = block[:, _L0 : _L0 + 3 * _HAND].reshape(
+                -1, _HAND, 3
+            )
+            vals[:, j, _BODY + _HAND :] = block[:, _R0 : _R0 + 3 * _HAND].reshape(-1, _HAND, 3)
+        parts.append((rows, vals))
+    return first >= 0, parts
 
 
 def decode_skeleton2d(
@@ -175,40 +170,65 @@ def decode_skeleton2d(
     people
         (N,) int64, all ones.
     """
+    return _decode_many(
+        datas, encoding, generic, _skeleton2d_group, skeleton_from_msg, "Skeleton2D", 18
+    )
+
+
+def _skeleton2d_group(buf: U8, encoding: str) -> tuple[BoolArr, _Parts]:
+    n = buf.shape[0]
+    l1 = _gather_u32(buf, np.full(n, 12))
+    if encoding == "cdr":
+        start = 4 + _align(12 + l1, 4)
+        ok = (buf[:, 0] == 0) & (buf[:, 1] == 1)
+    else:
+        start = 16 + l1
+        ok = np.ones(n, bool)
+    ok &= (l1 >= 0) & (start + 216 == buf.shape[1])
+    parts: _Parts = []
+    for s0 in {int(s) for s in start[ok]}:
+        rows = np.flatnonzero(ok & (start == s0))
+        block = np.ascontiguousarray(buf[rows, s0 : s0 + 216]).view("<f4")
+        parts.append((rows, block.astype(np.float64).reshape(-1, 1, 18, 3)))
+    return ok, parts
+
+
+def _decode_many(
+    datas: Sequence[bytes],
+    encoding: str,
+    generic: Callable[[bytes], object] | None,
+    group: Callable[[U8, str], tuple[BoolArr, _Parts]],
+    from_msg: Callable[[Any], tuple[F64, int]],
+    layout: str,
+    k: int,
+) -> Decoded:
+    """The batch decoder of a fixed-layout message: ``group`` reads the messages of one size
+    (rows of ``buf``) that fit ``layout`` (the bool per row, and values (R, P, k, 3) per block of
+    rows); the others, and empty messages, are decoded one by one by ``generic`` and read by
+    ``from_msg``."""
     n_msgs = len(datas)
-    parts: list[tuple[npt.NDArray[np.intp], F64]] = []
+    parts: _Parts = []
     stamps = np.zeros(n_msgs, np.int64)
     slow: list[int] = []
     for idx, buf in _groups(datas):
         if buf.shape[1] == 0:
             slow.extend(idx.tolist())
             continue
-        n = buf.shape[0]
-        l1 = _gather_u32(buf, np.full(n, 12))
-        if encoding == "cdr":
-            start = 4 + _align(12 + l1, 4)
-            ok = (buf[:, 0] == 0) & (buf[:, 1] == 1)
-        else:
-            start = 16 + l1
-            ok = np.ones(n, bool)
-        ok &= (l1 >= 0) & (start + 216 == buf.shape[1])
+        ok, blocks = group(buf, encoding)
         stamps[idx] = _stamps(buf, signed=encoding == "cdr")
         slow.extend(idx[~ok].tolist())
-        for s0 in {int(s) for s in start[ok]}:
-            rows = np.flatnonzero(ok & (start == s0))
-            block = np.ascontiguousarray(buf[rows, s0 : s0 + 216]).view("<f4")
-            parts.append((idx[rows], block.astype(np.float64).reshape(-1, 1, 18, 3)))
+        parts.extend((idx[rows], vals) for rows, vals in blocks)
     for i in slow:
         if generic is None:
-            raise ValueError(f"message {i} does not match the Skeleton2D layout")
-        vals1, stamp = skeleton_from_msg(generic(datas[i]))
+            raise ValueError(f"message {i} does not match the {layout} layout")
+        vals1, stamp = from_msg(generic(datas[i]))
         parts.append((np.array([i]), vals1[None]))
         stamps[i] = stamp
-    values, people = _stack(parts, n_msgs, 18)
+    values, people = _stack(parts, n_msgs, k)
     return values, stamps, people
 
 
-def _stack(parts: list[tuple[npt.NDArray[np.intp], F64]], n: int, k: int) -> tuple[F64, I64]:
+def _stack(parts: _Parts, n: int, k: int) -> tuple[F64, I64]:
     p = max((v.shape[1] for _, v in parts), default=0)
     out = np.full((n, p, k, 3), np.nan)
     people = np.zeros(n, np.int64)

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import tempfile
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import click
 
@@ -19,8 +22,6 @@ from gesturedata.cli._common import (
 )
 
 __all__ = ["command"]
-
-F = TypeVar("F", bound=Callable[..., Any])
 
 
 def _params(
@@ -101,13 +102,43 @@ _lan_options = [
 ]
 
 
-def _apply(options: list[Any]) -> Callable[[F], F]:
-    def deco(f: F) -> F:
-        for o in reversed(options):
-            f = o(f)
-        return f
+@dataclass(frozen=True)
+class _LanArgs:
+    """The segmentation and LAN options of ``fit`` and ``evaluate``, as given."""
 
-    return deco
+    threshold: float | None
+    min_rest: float | None
+    m: int | None
+    rate: float | None
+    method: str | None
+    sigma: str
+    sigma_z: float
+    k: int
+
+    def kwargs(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`~gesturedata.recognition.workflow.fit` and
+        ``evaluate`` (``--sigma`` checked here)."""
+        return {
+            "sigma": _sigma(self.sigma),
+            "sigma_z": self.sigma_z,
+            "k": self.k,
+            "params": _params(self.threshold, self.min_rest, self.m, self.rate, self.method),
+        }
+
+
+def _lan_arguments(f: Callable[..., None]) -> Callable[..., None]:
+    """The options of :class:`_LanArgs`, passed to ``f`` as one ``lan`` argument."""
+
+    @functools.wraps(f)
+    def wrapper(**kw: Any) -> None:
+        names = [field.name for field in dataclasses.fields(_LanArgs)]
+        lan = _LanArgs(**{name: kw.pop(name) for name in names})
+        f(lan=lan, **kw)
+
+    out: Callable[..., None] = wrapper
+    for o in reversed(_pipeline_options + _lan_options):
+        out = o(out)
+    return out
 
 
 @click.group("recognize")
@@ -119,33 +150,16 @@ def command() -> None:
 @click.argument("demos", nargs=-1, required=True)
 @output_option("Model folder to write.", dest="output")
 @click.option("--force", is_flag=True, help="Replace an existing model folder.")
-@_apply(_pipeline_options + _lan_options)
+@_lan_arguments
 @json_option
 def fit_cmd(
-    demos: tuple[str, ...],
-    output: Path,
-    force: bool,
-    threshold: float | None,
-    min_rest: float | None,
-    m: int | None,
-    rate: float | None,
-    method: str | None,
-    sigma: str,
-    sigma_z: float,
-    k: int,
-    as_json: bool,
+    demos: tuple[str, ...], output: Path, force: bool, lan: _LanArgs, as_json: bool
 ) -> None:
     """Fit a model from DEMOS: labels CSVs (recording,label,start_s,stop_s[,user]) or recordings
     per label (LABEL=PATH, or PATH named after its label)."""
     from gesturedata.recognition.workflow import fit
 
-    model = fit(
-        demos,
-        sigma=_sigma(sigma),
-        sigma_z=sigma_z,
-        k=k,
-        params=_params(threshold, min_rest, m, rate, method),
-    )
+    model = fit(demos, **lan.kwargs())
     model.save(output, force=force)
     counts = model.params["demos_per_label"]
     doc = {
@@ -223,7 +237,7 @@ def predict_cmd(
 @seed_option("Seed of the --demo recordings.")
 @click.option("--train-users", help="Comma-separated users to train on (default: first half).")
 @click.option("--test-users", help="Comma-separated users to test on (default: the others).")
-@_apply(_pipeline_options + _lan_options)
+@_lan_arguments
 @json_option
 def evaluate_cmd(
     data: tuple[str, ...],
@@ -231,14 +245,7 @@ def evaluate_cmd(
     seed: int,
     train_users: str | None,
     test_users: str | None,
-    threshold: float | None,
-    min_rest: float | None,
-    m: int | None,
-    rate: float | None,
-    method: str | None,
-    sigma: str,
-    sigma_z: float,
-    k: int,
+    lan: _LanArgs,
     as_json: bool,
 ) -> None:
     """Train on some users and test on held-out users: accuracy, confusion table and per-user
@@ -254,10 +261,7 @@ def evaluate_cmd(
             sources,
             train_users=train_users.split(",") if train_users else None,
             test_users=test_users.split(",") if test_users else None,
-            sigma=_sigma(sigma),
-            sigma_z=sigma_z,
-            k=k,
-            params=_params(threshold, min_rest, m, rate, method),
+            **lan.kwargs(),
         )
 
     if demo:

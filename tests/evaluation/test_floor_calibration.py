@@ -14,8 +14,8 @@ pytestmark = pytest.mark.slow
 def _floor_and_bounds(
     fitted: object, windows: np.ndarray, blocks: np.ndarray
 ) -> tuple[float, float, float]:
-    from gesturedata.evaluation.evaluate import _summary
     from gesturedata.evaluation.scoring import _boot_fd, _boot_stats, block_counts, fd_of_features
+    from gesturedata.evaluation.space_runs import summary
 
     f = fitted.transform(windows)  # type: ignore[attr-defined]
     half = f.shape[0] // 2
@@ -26,7 +26,7 @@ def _floor_and_bounds(
         fb,
         block_counts(blocks[half : 2 * half], 400, 3),
     )
-    lo, hi = _summary([floor], boot)["ci95"]
+    lo, hi = summary([floor], boot)["ci95"]
     return floor, float(lo), float(hi)
 
 

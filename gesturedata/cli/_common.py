@@ -21,6 +21,7 @@ import numpy as np
 from gesturedata.errors import OutputExistsError
 from gesturedata.robots import KNOWN_ROBOTS
 from gesturedata.types import DEFAULT_RATE_HZ, MAX_RATE_HZ, rate_hz_problem
+from gesturedata.util.json_round import json_default as values_json_default
 from gesturedata.util.json_round import round_for_json
 
 __all__ = [
@@ -209,16 +210,11 @@ def refuse_existing(paths: Path | Sequence[Path], force: bool) -> None:
 
 
 def json_default(obj: Any) -> Any:
-    """JSON encoder for numpy scalars and arrays, paths and tuples."""
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
+    """JSON encoder: sets sorted, the rest as :func:`gesturedata.util.json_round.json_default`
+    (numpy scalars and arrays, paths)."""
     if isinstance(obj, (set, frozenset)):
         return sorted(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+    return values_json_default(obj)
 
 
 def emit_json(doc: Any) -> None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,7 +28,6 @@ __all__ = [
     "frames_columns",
     "frames_part",
     "frames_table",
-    "json_default",
     "keypoints_on_frames",
     "unit_columns",
     "units_table",
@@ -176,13 +174,3 @@ def units_table(units: UnitSet) -> pl.DataFrame:
     values = pl.DataFrame({c: pl.Series(flat[:, i], dtype=pl.Float32) for i, c in enumerate(names)})
     index: pl.DataFrame = units.index.cast(INDEX_SCHEMA)
     return pl.concat([index, values], how="horizontal")
-
-
-def json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

@@ -25,11 +25,12 @@ from typing import Any
 import polars as pl
 
 from gesturedata.dataset import folder as _folder
-from gesturedata.dataset._parquet import DATASET_FORMAT, frames_table, json_default, units_table
-from gesturedata.dataset.folder import DatasetRecording, recording_entry
+from gesturedata.dataset._parquet import DATASET_FORMAT, frames_table, units_table
+from gesturedata.dataset.folder import DatasetRecording, check_next_recording, recording_entry
 from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
 from gesturedata.util.files import atomic_dir, open_output
+from gesturedata.util.json_round import json_default
 
 __all__ = ["DatasetStream", "merge_parts", "streaming_dataset"]
 
@@ -77,22 +78,10 @@ class DatasetStream:
             For a name already added, or another robot or joint set than the first recording's.
         """
         t = rec.trajectory
-        if rec.name in self._names:
-            raise DatasetError(
-                f"two recordings are named {rec.name!r}; give each recording a unique name",
-                field="name",
-                value=rec.name,
-            )
-        if self.joints is None:
+        if self.joints is None or self.robot is None:  # the first recording (no names yet)
             self.joints, self.robot = t.joints, t.robot
             self.clipped = dict.fromkeys(t.joints, 0)
-        elif t.joints != self.joints or t.robot != self.robot:
-            raise DatasetError(
-                f"recording {rec.name!r} has robot {t.robot!r} joints {list(t.joints)}, the first "
-                f"has {self.robot!r} {list(self.joints)}; a dataset holds one robot's joints",
-                field="joints",
-                value=rec.name,
-            )
+        check_next_recording(rec, self._names, self.joints, self.robot)
         self._names.add(rec.name)
         units, dropped = cut_units(
             t, length=self.unit_length, stride=self.stride, recording=rec.name, speaker=rec.speaker

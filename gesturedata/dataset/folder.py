@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from collections.abc import Set as AbstractSet
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +48,6 @@ from gesturedata.dataset._parquet import (
     DATASET_FORMAT,
     DatasetRecording,
     frames_table,
-    json_default,
     unit_columns,
     units_table,
 )
@@ -58,11 +58,13 @@ from gesturedata.dataset.units import cut_units
 from gesturedata.errors import DatasetError
 from gesturedata.types import JointTrajectory, UnitSet
 from gesturedata.util.files import atomic_dir, open_output, recover_target
+from gesturedata.util.json_round import json_default
 
 __all__ = [
     "DATASET_FORMAT",
     "Dataset",
     "DatasetRecording",
+    "check_next_recording",
     "check_target",
     "read_dataset",
     "recording_entry",
@@ -78,22 +80,33 @@ def _check_recordings(recordings: Sequence[DatasetRecording]) -> tuple[tuple[str
     first = recordings[0].trajectory
     names: set[str] = set()
     for rec in recordings:
-        t = rec.trajectory
-        if rec.name in names:
-            raise DatasetError(
-                f"two recordings are named {rec.name!r}; give each recording a unique name",
-                field="name",
-                value=rec.name,
-            )
+        check_next_recording(rec, names, first.joints, first.robot)
         names.add(rec.name)
-        if t.joints != first.joints or t.robot != first.robot:
-            raise DatasetError(
-                f"recording {rec.name!r} has robot {t.robot!r} joints {list(t.joints)}, the first "
-                f"has {first.robot!r} {list(first.joints)}; a dataset holds one robot's joints",
-                field="joints",
-                value=rec.name,
-            )
     return first.joints, first.robot
+
+
+def check_next_recording(
+    rec: DatasetRecording,
+    names: AbstractSet[str],
+    joints: tuple[str, ...],
+    robot: str,
+) -> None:
+    """Refuse a recording whose name one of ``names`` (those already in the dataset) is, or whose
+    robot and joints are not the first recording's ``robot`` and ``joints``."""
+    t = rec.trajectory
+    if rec.name in names:
+        raise DatasetError(
+            f"two recordings are named {rec.name!r}; give each recording a unique name",
+            field="name",
+            value=rec.name,
+        )
+    if t.joints != joints or t.robot != robot:
+        raise DatasetError(
+            f"recording {rec.name!r} has robot {t.robot!r} joints {list(t.joints)}, the first "
+            f"has {robot!r} {list(joints)}; a dataset holds one robot's joints",
+            field="joints",
+            value=rec.name,
+        )
 
 
 def check_target(target: Path, force: bool) -> None:

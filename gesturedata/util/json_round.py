@@ -7,11 +7,12 @@ and ``evaluate``'s ``metrics.json``): ``15.000000000000053`` Hz is 15 Hz and a k
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["RATE_DIGITS", "TIME_DIGITS", "round_for_json"]
+__all__ = ["RATE_DIGITS", "TIME_DIGITS", "json_default", "round_for_json"]
 
 RATE_DIGITS = 9
 """Decimals of a rate in printed JSON (1e-9 Hz): ``15.000000000000053`` is 15."""
@@ -45,3 +46,15 @@ def round_for_json(obj: Any, _digits_now: int | None = None) -> Any:
     if _digits_now is not None and isinstance(obj, (float, np.floating)) and np.isfinite(obj):
         return round(float(obj), _digits_now)
     return obj
+
+
+def json_default(obj: Any) -> Any:
+    """``default`` of :func:`json.dumps` for numpy scalars and arrays and paths (their values, as
+    lists and strings); anything else is a ``TypeError``."""
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

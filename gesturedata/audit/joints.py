@@ -17,7 +17,7 @@ import numpy.typing as npt
 import rerun as rr
 
 from gesturedata.audit.skeleton import time_columns
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, JointTrajectory
 
 __all__ = ["GROUP_TITLES", "joint_groups", "log_joint_series"]
 
@@ -132,43 +132,38 @@ def log_joint_series(
                 )
             if traj.clipped is not None and traj.clipped[:, j].any():
                 at = np.flatnonzero(traj.clipped[:, j])
-                path = f"{base}/clipped/{joint}"
-                rr.log(
-                    path,
-                    rr.SeriesPoints(
-                        colors=[230, 30, 30],
-                        markers="cross",
-                        names=f"{joint} clipped",
-                        marker_sizes=4.0,
-                    ),
-                    static=True,
-                    recording=rec,
-                    strict=True,
+                style = rr.SeriesPoints(
+                    colors=[230, 30, 30],
+                    markers="cross",
+                    names=f"{joint} clipped",
+                    marker_sizes=4.0,
                 )
-                rr.send_columns(
-                    path,
-                    indexes=time_columns(traj.times[at], at),
-                    columns=rr.Scalars.columns(scalars=traj.q[at, j]),
-                    recording=rec,
-                    strict=True,
-                )
+                _marks(rec, f"{base}/clipped/{joint}", style, traj.times[at], at, traj.q[at, j])
         if unit_starts is not None and unit_starts.size:
             floor = float(np.min([lower[traj.joints.index(j)] for j in joints]))
-            path = f"{base}/unit_start"
-            rr.log(
-                path,
-                rr.SeriesPoints(
-                    colors=[120, 120, 120], markers="up", names="unit start", marker_sizes=3.0
-                ),
-                static=True,
-                recording=rec,
-                strict=True,
+            style = rr.SeriesPoints(
+                colors=[120, 120, 120], markers="up", names="unit start", marker_sizes=3.0
             )
-            rr.send_columns(
-                path,
-                indexes=time_columns(traj.times[unit_starts], unit_starts),
-                columns=rr.Scalars.columns(scalars=np.full(unit_starts.size, floor)),
-                recording=rec,
-                strict=True,
-            )
+            values = np.full(unit_starts.size, floor)
+            _marks(rec, f"{base}/unit_start", style, traj.times[unit_starts], unit_starts, values)
     return groups
+
+
+def _marks(
+    rec: rr.RecordingStream,
+    path: str,
+    style: rr.SeriesPoints,
+    times_s: F64,
+    frames: npt.ArrayLike,
+    values: F64,
+) -> None:
+    """Markers of ``style`` (logged static at ``path``) with the scalar ``values`` at ``frames``
+    (``times_s``)."""
+    rr.log(path, style, static=True, recording=rec, strict=True)
+    rr.send_columns(
+        path,
+        indexes=time_columns(times_s, frames),
+        columns=rr.Scalars.columns(scalars=values),
+        recording=rec,
+        strict=True,
+    )

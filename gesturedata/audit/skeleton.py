@@ -106,24 +106,15 @@ def _log_skeleton(
     dims = points.shape[2]
     valid = np.isfinite(points).all(axis=-1)
     ids = np.broadcast_to(np.arange(n_points, dtype=np.uint16), (n_frames, n_points))[valid]
-    if color is None and confidence is not None:
-        colors = confidence_colors(confidence[valid])
-    else:
-        colors = np.tile(np.asarray(color or (200, 200, 200), dtype=np.uint8), (ids.shape[0], 1))
+    point_conf = None if confidence is None else confidence[valid]
     archetype = rr.Points3D if dims == 3 else rr.Points2D
     cols = archetype.columns(
         positions=points[valid].astype(np.float32),
-        colors=colors,
+        colors=_colors(color, point_conf, ids.shape[0]),
         keypoint_ids=ids,
         radii=np.full(ids.shape[0], radius, dtype=np.float32),
     )
-    rr.send_columns(
-        f"{entity}/points",
-        indexes=indexes,
-        columns=cols.partition(valid.sum(axis=1)),
-        recording=rec,
-        strict=True,
-    )
+    _send_per_frame(rec, f"{entity}/points", indexes, cols, valid)
     if labels is not None:
         rr.log(
             f"{entity}/points",
@@ -144,20 +135,39 @@ def _log_skeleton(
     if not bones:
         return
     strips, ok = _bone_arrays(points, bones)
+    bone_conf = None
     if confidence is not None and color is None:
         pairs = np.asarray(bones, dtype=np.int64).reshape(-1, 2)
-        bone_conf = np.minimum(confidence[:, pairs[:, 0]], confidence[:, pairs[:, 1]])
-        bone_colors = confidence_colors(bone_conf[ok])
-    else:
-        bone_colors = np.tile(
-            np.asarray(color or (200, 200, 200), dtype=np.uint8), (int(ok.sum()), 1)
-        )
+        bone_conf = np.minimum(confidence[:, pairs[:, 0]], confidence[:, pairs[:, 1]])[ok]
     strip_type = rr.LineStrips3D if dims == 3 else rr.LineStrips2D
-    bone_cols = strip_type.columns(strips=strips[ok].astype(np.float32), colors=bone_colors)
+    bone_cols = strip_type.columns(
+        strips=strips[ok].astype(np.float32), colors=_colors(color, bone_conf, int(ok.sum()))
+    )
+    _send_per_frame(rec, f"{entity}/bones", indexes, bone_cols, ok)
+
+
+def _colors(
+    color: tuple[int, int, int] | None, confidence: npt.NDArray[Any] | None, n: int
+) -> npt.NDArray[np.uint8]:
+    """(n, 3) colours of ``n`` items: by their ``confidence`` (n,) when no ``color`` is given,
+    else ``color`` (grey when None)."""
+    if color is None and confidence is not None:
+        return confidence_colors(confidence)
+    return np.tile(np.asarray(color or (200, 200, 200), dtype=np.uint8), (n, 1))
+
+
+def _send_per_frame(
+    rec: rr.RecordingStream,
+    entity: str,
+    indexes: list[rr.TimeColumn],
+    cols: Any,
+    present: npt.NDArray[np.bool_],
+) -> None:
+    """Send the columns ``cols`` of the items ``present`` (T, M) marks, each frame's own."""
     rr.send_columns(
-        f"{entity}/bones",
+        entity,
         indexes=indexes,
-        columns=bone_cols.partition(ok.sum(axis=1)),
+        columns=cols.partition(present.sum(axis=1)),
         recording=rec,
         strict=True,
     )

@@ -261,15 +261,20 @@ def _decode_uniform(
         slots = np.arange(m) - np.repeat(np.cumsum(counts) - counts, counts)
         values[rows, slots, :, :d] = pts
         values[rows, slots, :, d] = conf
-    meta = {
+    return values, stamps, counts, _stream_meta(first, layout, space, k, d)
+
+
+def _stream_meta(doc: dict[str, Any], layout: str, space: str, k: int, d: int) -> dict[str, Any]:
+    """What a stream's first message says of all: layout, space, frame id, image size; ``k``
+    points of ``d`` coordinates."""
+    return {
         "layout": layout,
         "space": space,
-        "frame_id": str(first.get("frame_id", "")),
-        "image_size": tuple(first["image_size"]) if first.get("image_size") else None,
+        "frame_id": str(doc.get("frame_id", "")),
+        "image_size": tuple(doc["image_size"]) if doc.get("image_size") else None,
         "k": k,
         "d": d,
     }
-    return values, stamps, counts, meta
 
 
 @contextlib.contextmanager
@@ -348,14 +353,7 @@ def decode_keypoints_json(
                 k = n_points(layout)
             except (KeyError, ValueError) as err:
                 raise JsonKeypointError(f"{where} names an unknown layout {layout!r}") from err
-            meta = {
-                "layout": layout,
-                "space": space,
-                "frame_id": str(doc.get("frame_id", "")),
-                "image_size": tuple(doc["image_size"]) if doc.get("image_size") else None,
-                "k": k,
-                "d": 0,
-            }
+            meta = _stream_meta(doc, layout, space, k, 0)
         elif (layout, space) != (meta["layout"], meta["space"]):
             raise JsonKeypointError(
                 f"{where} switches to layout {layout!r} / space {space!r} from "

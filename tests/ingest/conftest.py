@@ -24,6 +24,15 @@ collection time (``from conftest import SHARED_DATA``); their tests still take t
 fixture, which skips (or fails in CI) when the folder is absent."""
 
 
+@pytest.fixture(scope="module")
+def bvh_dir(shared_data: Path) -> Path:
+    """``../shared/data/bvh`` (skip when it is absent)."""
+    d = shared_data / "bvh"
+    if not d.is_dir():
+        pytest.skip(f"no BVH data at {d}")
+    return d
+
+
 @pytest.fixture
 def openpose_recording(tmp_path: Path) -> Callable[..., tuple[Path, np.ndarray, list[int]]]:
     """Factory: (container, n, people) -> (path, stored values, stamps)."""

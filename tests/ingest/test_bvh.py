@@ -34,14 +34,6 @@ EXPECTED = {
 }  # fmt: skip
 
 
-@pytest.fixture(scope="module")
-def bvh_dir(shared_data: Path) -> Path:
-    d = shared_data / "bvh"
-    if not d.is_dir():
-        pytest.skip(f"no BVH data at {d}")
-    return d
-
-
 def _file_facts(path: Path) -> tuple[int, int, float, int]:
     """Frames, joints, frame time and data rows counted from the text with regexes."""
     text = path.read_text()

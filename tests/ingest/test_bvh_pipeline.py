@@ -29,14 +29,6 @@ RIGS = [
 ]
 
 
-@pytest.fixture(scope="module")
-def bvh_dir(shared_data: Path) -> Path:
-    d = shared_data / "bvh"
-    if not d.is_dir():
-        pytest.skip(f"no BVH data at {d}")
-    return d
-
-
 def _fk_points(path: Path) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
     """Mapped joint positions (T, 3) in the file's frame and units, the up vector, frame time."""
     res = resolve(path)

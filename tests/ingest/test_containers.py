@@ -280,30 +280,23 @@ def test_depth_and_camera_info(tmp_path: Path) -> None:
             frame_id="depth_optical",
         )
 
-    raw16 = [
-        T["sensor_msgs/msg/Image"](
-            header=hdr(s),
-            height=6,
-            width=8,
-            encoding="16UC1",
-            is_bigendian=0,
-            step=16,
-            data=d.view(np.uint8).ravel(),
-        )
-        for d, s in zip(depth_mm, stamps, strict=True)
-    ]
-    raw32 = [
-        T["sensor_msgs/msg/Image"](
-            header=hdr(s),
-            height=6,
-            width=8,
-            encoding="32FC1",
-            is_bigendian=0,
-            step=32,
-            data=d.view(np.uint8).ravel(),
-        )
-        for d, s in zip(depth_m, stamps, strict=True)
-    ]
+    def images(depth: np.ndarray, encoding: str) -> list[object]:
+        """One raw 6 x 8 ``Image`` per frame of ``depth``, row step 8 x its item size."""
+        return [
+            T["sensor_msgs/msg/Image"](
+                header=hdr(s),
+                height=6,
+                width=8,
+                encoding=encoding,
+                is_bigendian=0,
+                step=8 * d.itemsize,
+                data=d.view(np.uint8).ravel(),
+            )
+            for d, s in zip(depth, stamps, strict=True)
+        ]
+
+    raw16 = images(depth_mm, "16UC1")
+    raw32 = images(depth_m, "32FC1")
     comp = []
     for d, s in zip(depth_mm, stamps, strict=True):
         ok, png = cv2.imencode(".png", d)

@@ -189,11 +189,18 @@ def test_zstd_one_call_and_stream_agree() -> None:
     assert _decompress(_chunk_body(len(data), plain, "zstd", crc ^ 1))[2] == "chunk CRC mismatch"
 
 
-def test_crc_mismatch_names_the_file_and_chunk(tmp_path: Path) -> None:
-    stored = make_people(30, [1])
-    stamps = [1_700_000_000_000_000_000 + i * 33_333_333 for i in range(30)]
+def _one_person_mcap(tmp_path: Path, frames: int, chunk_size: int) -> Path:
+    """``a.mcap``: ``frames`` OpenPose messages of one person at 30 Hz on ``/openpose/humans``,
+    zstd chunks of about ``chunk_size`` bytes."""
+    stored = make_people(frames, [1])
+    stamps = [1_700_000_000_000_000_000 + i * 33_333_333 for i in range(frames)]
     datas = serialize(openpose_msgs(stored, stamps, 2), OP, 2)
-    path = write_mcap(tmp_path / "a.mcap", {"/openpose/humans": (OP, datas, stamps)}, "zstd", 2000)
+    topics = {"/openpose/humans": (OP, datas, stamps)}
+    return write_mcap(tmp_path / "a.mcap", topics, "zstd", chunk_size)
+
+
+def test_crc_mismatch_names_the_file_and_chunk(tmp_path: Path) -> None:
+    path = _one_person_mcap(tmp_path, 30, 2000)
     src = McapSource([path], path)
     chunk = src._files[0]._summary.chunk_indexes[1].chunk_start_offset
     src.close()
@@ -211,10 +218,7 @@ def test_crc_mismatch_names_the_file_and_chunk(tmp_path: Path) -> None:
 
 
 def test_the_chunk_thread_ends_with_the_iteration(tmp_path: Path) -> None:
-    stored = make_people(40, [1])
-    stamps = [1_700_000_000_000_000_000 + i * 33_333_333 for i in range(40)]
-    datas = serialize(openpose_msgs(stored, stamps, 2), OP, 2)
-    path = write_mcap(tmp_path / "a.mcap", {"/openpose/humans": (OP, datas, stamps)}, "zstd", 1500)
+    path = _one_person_mcap(tmp_path, 40, 1500)
     src = McapSource([path], path)
 
     def chunk_threads() -> list[threading.Thread]:

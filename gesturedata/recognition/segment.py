@@ -180,24 +180,10 @@ def segment_trajectory(
     """
     names = _pick_channels(traj.joints, joints, ARM_JOINTS, traj.provenance.file)
     cols = [traj.joints.index(j) for j in names]
-    if threshold_rad_s is not None:
-        speeds = joint_speeds(traj.times, traj.q[:, cols], traj.segments)
-        return segment_speeds(
-            traj.times,
-            speeds,
-            threshold=threshold_rad_s,
-            min_rest_s=DEFAULT_MIN_REST_S if min_rest_s is None else min_rest_s,
-            min_length_s=DEFAULT_MIN_LENGTH_S if min_length_s is None else min_length_s,
-            channels=names,
-            segments=traj.segments,
-        )
-    p = (params or DEFAULT_JOINT_PARAMS).with_(min_rest_s=min_rest_s, min_length_s=min_length_s)
     q = traj.q[:, cols].astype(np.float64)
-    ids = bridge_gaps(traj.times, traj.segments, p.max_gap_s)
-    speeds = joint_speeds(traj.times, q, ids)
-    return segment_motion(
-        traj.times, speeds, p, channels=names, segments=ids, positions=q[:, :, None]
-    )[0]
+    p = params or DEFAULT_JOINT_PARAMS
+    limits = (threshold_rad_s, min_rest_s, min_length_s)
+    return _segment_channels(traj.times, q, q[:, :, None], traj.segments, names, p, limits)
 
 
 def segment_keypoints(
@@ -239,20 +225,39 @@ def segment_keypoints(
     names = _pick_channels(tuple(names_all), points, default, seq.provenance.file)
     idx = [layouts.index(seq.layout, n) for n in names]
     pts = seq.points[:, idx, :].astype(np.float64)
-    if threshold_m_s is not None:
+    p = params or DEFAULT_KEYPOINT_PARAMS
+    limits = (threshold_m_s, min_rest_s, min_length_s)
+    return _segment_channels(seq.times, pts, pts, seq.segments, names, p, limits)
+
+
+def _segment_channels(
+    times: F64,
+    values: F64,
+    positions: F64,
+    segments: I32 | None,
+    names: list[str],
+    params: SegmentParams,
+    limits: tuple[float | None, float | None, float | None],
+) -> list[Segment]:
+    """Gestures by the speed of ``values`` (T, C) or (T, C, D) (channels ``names``; ``positions``
+    (T, C, D) for holds): with an absolute threshold (``limits``: threshold, min rest, min
+    length) :func:`segment_speeds` over the input segments, else :func:`segment_motion` with
+    ``params`` (min rest and length overridden) over the segments with short gaps bridged."""
+    threshold, min_rest_s, min_length_s = limits
+    if threshold is not None:
         return segment_speeds(
-            seq.times,
-            joint_speeds(seq.times, pts, seq.segments),
-            threshold=threshold_m_s,
+            times,
+            joint_speeds(times, values, segments),
+            threshold=threshold,
             min_rest_s=DEFAULT_MIN_REST_S if min_rest_s is None else min_rest_s,
             min_length_s=DEFAULT_MIN_LENGTH_S if min_length_s is None else min_length_s,
             channels=names,
-            segments=seq.segments,
+            segments=segments,
         )
-    p = (params or DEFAULT_KEYPOINT_PARAMS).with_(min_rest_s=min_rest_s, min_length_s=min_length_s)
-    ids = bridge_gaps(seq.times, seq.segments, p.max_gap_s)
-    speeds = joint_speeds(seq.times, pts, ids)
-    return segment_motion(seq.times, speeds, p, channels=names, segments=ids, positions=pts)[0]
+    p = params.with_(min_rest_s=min_rest_s, min_length_s=min_length_s)
+    ids = bridge_gaps(times, segments, p.max_gap_s)
+    speeds = joint_speeds(times, values, ids)
+    return segment_motion(times, speeds, p, channels=names, segments=ids, positions=positions)[0]
 
 
 def _pick_channels(

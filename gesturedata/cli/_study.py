@@ -7,7 +7,13 @@ from pathlib import Path
 
 import click
 
-from gesturedata.cli._common import emit_json, force_option, json_option, refuse_existing
+from gesturedata.cli._common import (
+    emit_json,
+    force_option,
+    json_option,
+    output_option,
+    refuse_existing,
+)
 
 __all__ = ["command"]
 
@@ -21,8 +27,7 @@ def command() -> None:
 @click.argument("csv_files", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--manifest", "-m", required=True, type=click.Path(path_type=Path),
               help="The study's manifest.json (or the study folder).")  # fmt: skip
-@click.option("--output", "-o", "out", required=True, type=click.Path(path_type=Path),
-              help="Ratings CSV to write (participant, system, item, rating, ...).")  # fmt: skip
+@output_option("Ratings CSV to write (participant, system, item, rating, ...).")
 @force_option
 @json_option
 def collect(

@@ -28,7 +28,9 @@ __all__ = [
     "parse_assignments",
     "read_json",
     "read_versioned_json",
+    "unit_shape",
     "write_json",
+    "write_unit_meta",
 ]
 
 ProgressCallback = Callable[[int, int], None]
@@ -292,3 +294,17 @@ def read_versioned_json(
             f"{path} has format {doc.get('format')!r}; {wants}; train the model again", path=path
         )
     return doc
+
+
+def write_unit_meta(
+    path: Path, version: int, params: Mapping[str, Any], shape: tuple[int, int], **extra: Any
+) -> None:
+    """Write the metadata of a model of units: format ``version``, parameters, the unit shape
+    (``unit_length``, ``n_joints``), then ``extra`` (:func:`unit_shape` reads the shape back)."""
+    doc = {"format": version, "params": params, "unit_length": shape[0], "n_joints": shape[1]}
+    write_json(path, doc | extra)
+
+
+def unit_shape(meta: Mapping[str, Any]) -> tuple[int, int]:
+    """(unit length, joints) of what :func:`write_unit_meta` wrote."""
+    return int(meta["unit_length"]), int(meta["n_joints"])

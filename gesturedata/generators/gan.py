@@ -38,7 +38,8 @@ from gesturedata.generators.base import (
     ProgressCallback,
     check_units,
     read_versioned_json,
-    write_json,
+    unit_shape,
+    write_unit_meta,
 )
 from gesturedata.types import UnitSet
 
@@ -275,17 +276,8 @@ class GANGenerator(GeneratorBase):
         folder = Path(folder)
         state = {"generator": self._gen.state_dict(), "discriminator": self._disc.state_dict()}
         torch.save(state, folder / _WEIGHTS)
-        write_json(
-            folder / _META,
-            {
-                "format": _FORMAT,
-                "params": self.params,
-                "unit_length": self._shape[0],
-                "n_joints": self._shape[1],
-                "mid": self._mid.tolist(),
-                "half": self._half.tolist(),
-            },
-        )
+        mid, half = self._mid.tolist(), self._half.tolist()
+        write_unit_meta(folder / _META, _FORMAT, self.params, self._shape, mid=mid, half=half)
 
     @classmethod
     def load(cls, folder: Path) -> Self:
@@ -294,7 +286,7 @@ class GANGenerator(GeneratorBase):
         folder = Path(folder)
         meta = read_versioned_json(folder / _META, "the gan model", _FORMAT)
         model = cls(**meta["params"])
-        length, n_joints = int(meta["unit_length"]), int(meta["n_joints"])
+        length, n_joints = unit_shape(meta)
         model._shape = (length, n_joints)
         model._mid = np.asarray(meta["mid"], dtype=np.float32)
         model._half = np.asarray(meta["half"], dtype=np.float32)

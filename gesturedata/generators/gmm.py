@@ -19,7 +19,13 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import ModelError
-from gesturedata.generators.base import GeneratorBase, check_units, read_versioned_json, write_json
+from gesturedata.generators.base import (
+    GeneratorBase,
+    check_units,
+    read_versioned_json,
+    unit_shape,
+    write_unit_meta,
+)
 from gesturedata.types import UnitSet
 
 __all__ = ["GMMGenerator"]
@@ -140,15 +146,7 @@ class GMMGenerator(GeneratorBase):
             raise ModelError("the gmm generator is not trained; nothing to save")
         folder = Path(folder)
         self._mixture.save(folder / _MIXTURE)
-        write_json(
-            folder / _META,
-            {
-                "format": _FORMAT,
-                "params": self.params,
-                "unit_length": self._shape[0],
-                "n_joints": self._shape[1],
-            },
-        )
+        write_unit_meta(folder / _META, _FORMAT, self.params, self._shape)
 
     @classmethod
     def load(cls, folder: Path) -> Self:
@@ -158,7 +156,7 @@ class GMMGenerator(GeneratorBase):
         folder = Path(folder)
         meta = read_versioned_json(folder / _META, "the gmm model", _FORMAT)
         model = cls(**meta["params"])
-        model._shape = (int(meta["unit_length"]), int(meta["n_joints"]))
+        model._shape = unit_shape(meta)
         model._mixture = GaussianMixture.load(folder / _MIXTURE)
         return model
 

@@ -285,21 +285,44 @@ def _posture_axes(pos: F64, n_dims: int) -> tuple[F64, F64, F64, float]:
 
 
 @dataclass(frozen=True)
-class _FittedPosVel:
-    window: int
-    rate_hz: float
+class _PostureMotionScales:
+    """The reference's standardisation of posture (then its principal axes) and motion."""
+
     pos_mean: F64
     pos_scale: F64
     components: F64
     mot_mean: F64
     mot_scale: F64
+    explained: float
+
+    @classmethod
+    def fit(cls, pos: F64, mot: F64, n_dims: int) -> _PostureMotionScales:
+        pm, ps, comp, explained = _posture_axes(pos, n_dims)
+        mm, ms = _zscore(mot)
+        return cls(pm, ps, comp, mm, ms, explained)
+
+    @property
+    def dim(self) -> int:
+        """Posture axes plus motion values."""
+        return int(self.components.shape[1] + self.mot_mean.shape[0])
+
+    def apply(self, pos: F64, mot: F64) -> list[F64]:
+        """The projected posture and the standardised motion features."""
+        p = ((pos - self.pos_mean) / self.pos_scale) @ self.components
+        m = (mot - self.mot_mean) / self.mot_scale
+        return [p, m]
+
+
+@dataclass(frozen=True)
+class _FittedPosVel:
+    window: int
+    rate_hz: float
+    scales: _PostureMotionScales
     info: dict[str, Any]
 
     def transform(self, X: F64) -> F64:
         pos, mot = posvel_features(X, self.window, self.rate_hz)
-        p = ((pos - self.pos_mean) / self.pos_scale) @ self.components
-        m = (mot - self.mot_mean) / self.mot_scale
-        return np.concatenate([p, m], axis=1)
+        return np.concatenate(self.scales.apply(pos, mot), axis=1)
 
     def describe(self) -> dict[str, Any]:
         return dict(self.info)
@@ -355,13 +378,12 @@ class PosVelSpace:
                 value=len(reference),
             )
         pos, mot = posvel_features(reference, self.window, self.rate_hz)
-        pm, ps, comp, explained = _posture_axes(pos, self.n_dims)
-        mm, ms = _zscore(mot)
+        scales = _PostureMotionScales.fit(pos, mot, self.n_dims)
         info = self.describe() | {
-            "feature_dim": int(comp.shape[1] + mot.shape[1]),
-            "explained_variance": explained,
+            "feature_dim": scales.dim,
+            "explained_variance": scales.explained,
         }
-        return _FittedPosVel(self.window, self.rate_hz, pm, ps, comp, mm, ms, info)
+        return _FittedPosVel(self.window, self.rate_hz, scales, info)
 
 
 def kinematic_features(
@@ -416,11 +438,7 @@ class _FittedKinematic:
     rate_hz: float
     v_floor: float
     a_floor: float
-    pos_mean: F64
-    pos_scale: F64
-    components: F64
-    mot_mean: F64
-    mot_scale: F64
+    scales: _PostureMotionScales
     skew_scale: float
     info: dict[str, Any]
 
@@ -428,9 +446,7 @@ class _FittedKinematic:
         pos, mot, skew = kinematic_features(
             X, self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor
         )
-        p = ((pos - self.pos_mean) / self.pos_scale) @ self.components
-        m = (mot - self.mot_mean) / self.mot_scale
-        return np.concatenate([p, m, skew / self.skew_scale], axis=1)
+        return np.concatenate([*self.scales.apply(pos, mot), skew / self.skew_scale], axis=1)
 
     def describe(self) -> dict[str, Any]:
         return dict(self.info)
@@ -522,16 +538,15 @@ class KinematicSpace:
         pos, mot, skew = kinematic_features(
             reference, self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor
         )
-        pm, ps, comp, explained = _posture_axes(pos, self.n_dims)
-        mm, ms = _zscore(mot)
+        scales = _PostureMotionScales.fit(pos, mot, self.n_dims)
         # one scale for every joint's skewness (a per-joint scale would blow up a joint whose
         # reference motion is symmetric)
         skew_scale = float(max(np.sqrt((skew**2).mean()), 0.1))
         info = self.describe() | {
-            "feature_dim": int(comp.shape[1] + mot.shape[1] + skew.shape[1]),
-            "explained_variance": explained,
+            "feature_dim": scales.dim + int(skew.shape[1]),
+            "explained_variance": scales.explained,
         }
         return _FittedKinematic(
-            self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor, pm, ps, comp, mm,
-            ms, skew_scale, info,
+            self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor, scales, skew_scale,
+            info,
         )  # fmt: skip

@@ -13,8 +13,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 
+from gesturedata.errors import DroppedFramesWarning, IngestError
+from gesturedata.ingest import read
 from gesturedata.ingest.msgdefs import OPENPOSE_HUMAN_LIST, typestore
+from gesturedata.types import Recording
 
 OP = OPENPOSE_HUMAN_LIST
 
@@ -177,3 +181,14 @@ def raw_mcap(
     out.append(_rec(0x02, struct.pack("<QQI", 0, 0, 0)))
     out.append(magic)
     return b"".join(out)
+
+
+def read_damaged(bad: Path, blob: bytes, refusal: str) -> Recording:
+    """Write ``blob`` to ``bad``; check that a plain read refuses it (an ``IngestError`` matching
+    ``refusal``) and that ``salvage=True`` reads it with a ``DroppedFramesWarning`` of frames
+    lost; the salvaged recording."""
+    bad.write_bytes(blob)
+    with pytest.raises(IngestError, match=refusal):
+        read(bad)
+    with pytest.warns(DroppedFramesWarning, match="lost"):
+        return read(bad, salvage=True)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import SHARED_DATA
-from ingest_builders import OP, make_people, openpose_msgs, serialize, write_mcap
+from ingest_builders import OP, make_people, openpose_msgs, read_damaged, serialize, write_mcap
 
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest import SUPPORTED_FORMATS, inspect, read
@@ -83,12 +83,7 @@ def test_corrupt_chunk_salvaged_around(tmp_path: Path, openpose_recording) -> No
     blob = bytearray(path.read_bytes())
     mid = len(blob) // 3
     blob[mid : mid + 64] = bytes(64)  # zero a stretch inside a chunk; the summary survives
-    bad = tmp_path / "bad.mcap"
-    bad.write_bytes(bytes(blob))
-    with pytest.raises(IngestError, match=r"corrupt.*at byte \d+.*salvage"):
-        read(bad)
-    with pytest.warns(DroppedFramesWarning, match="lost"):
-        rec = read(bad, salvage=True)
+    rec = read_damaged(tmp_path / "bad.mcap", bytes(blob), r"corrupt.*at byte \d+.*salvage")
     assert full is not None and rec.people is not None
     lost = rec.counts["salvaged_lost"]
     assert lost > 0 and rec.people.n_frames == full.n_frames - lost

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ingest_builders import OP, make_people, openpose_msgs, serialize
+from ingest_builders import OP, make_people, openpose_msgs, read_damaged, serialize
 
 from gesturedata.errors import DroppedFramesWarning, IngestError
 from gesturedata.ingest import read
@@ -120,12 +120,8 @@ def test_corrupt_chunk_counts_lost_messages(
     hit = starts[1] if compression else starts[len(starts) // 3]
     assert len(starts) >= 3
     blob[hit + shift : hit + shift + 16] = bytes([fill]) * 16
-    bad = tmp_path / "bad.bag"
-    bad.write_bytes(bytes(blob))
-    with pytest.raises(IngestError, match=r"breaks in the chunk at byte \d+ of \d+.*salvage"):
-        read(bad)
-    with pytest.warns(DroppedFramesWarning, match="lost"):
-        rec = read(bad, salvage=True)
+    refusal = r"breaks in the chunk at byte \d+ of \d+.*salvage"
+    rec = read_damaged(tmp_path / "bad.bag", bytes(blob), refusal)
     got = rec.people
     assert got is not None
     lost = rec.counts["salvaged_lost"]

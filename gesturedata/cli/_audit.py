@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
 from gesturedata.cli._common import (
     emit_json,
     force_option,
@@ -16,7 +16,10 @@ from gesturedata.cli._common import (
     refuse_existing,
     robot_option,
 )
-from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read_options
+from gesturedata.cli._reader_options import reader_options
+
+if TYPE_CHECKING:
+    from gesturedata.ingest import ReadOptions
 
 
 @click.command("audit")
@@ -26,8 +29,7 @@ from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read
 @click.option("--topic", default=None, help="Recording: keypoint topic to read.")
 @fps_option(help="Recording: frame rate of files without timestamps, Hz.")
 @force_option
-@bvh_options
-@mediapipe_options
+@reader_options
 @json_option
 def command(
     source: Path,
@@ -36,18 +38,12 @@ def command(
     topic: str | None,
     fps: float | None,
     force: bool,
-    units: str | None,
-    up: str | None,
-    mapping: Path | None,
-    keep_tpose: bool,
-    image_coords: bool,
-    image_size: tuple[int, int] | None,
+    read_options: ReadOptions,
     as_json: bool,
 ) -> None:
     """Write a rerun recording of SOURCE (a recording or a dataset folder): the human and robot
     skeletons side by side and the joint curves with limits. Open it with `rerun FILE.rrd`."""
     from gesturedata.audit import write_audit
-    from gesturedata.ingest import ReadOptions
 
     refuse_existing(out, force)
     path = write_audit(
@@ -56,10 +52,7 @@ def command(
         robot=robot,
         topic=topic,
         fps=fps,
-        read_options=ReadOptions(
-            **bvh_read_options(units, up, mapping, keep_tpose),
-            **mediapipe_read_options(image_coords, image_size),
-        ),
+        read_options=read_options,
     )
     if as_json:
         emit_json({"out": str(path), "bytes": path.stat().st_size})

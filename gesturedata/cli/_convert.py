@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
 from gesturedata.cli._common import (
     emit_json,
     executor_options_for,
@@ -22,12 +21,13 @@ from gesturedata.cli._common import (
     rate_option,
     robot_option,
 )
-from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read_options
+from gesturedata.cli._reader_options import reader_options
 from gesturedata.cli._velocity_options import retarget_params, velocity_options
 from gesturedata.errors import DatasetError
 
 if TYPE_CHECKING:
     from gesturedata.dataset.file_report import FileReport
+    from gesturedata.ingest import ReadOptions
 
 
 def read_list(path: Path) -> list[Path]:
@@ -129,8 +129,7 @@ def read_list(path: Path) -> list[Path]:
     "folder of sidecars named like the recordings (default: found beside each recording).",
 )
 @velocity_options
-@bvh_options
-@mediapipe_options
+@reader_options
 @click.option("--verbose", "-v", is_flag=True, help="Print every warning (and tracebacks).")
 @quiet_option
 @json_option
@@ -139,9 +138,8 @@ def command(
     rate_hz: float, unit_length: int, stride: int, fps: float | None, mirror: bool,
     include_robot: bool, speakers: tuple[str, ...], force: bool, strict: bool, jobs: int | None,
     executor: str, ray_address: str | None, ship_inputs: str, skip_unreachable: bool,
-    moving_only: bool, speech: Path | None, velocity: str, reach_sweeps: int, units: str | None,
-    up: str | None, mapping: Path | None, keep_tpose: bool, image_coords: bool,
-    image_size: tuple[int, int] | None, verbose: bool, quiet: bool, as_json: bool,
+    moving_only: bool, speech: Path | None, velocity: str, reach_sweeps: int,
+    read_options: ReadOptions, verbose: bool, quiet: bool, as_json: bool,
 ) -> None:  # fmt: skip
     """Convert recordings (MCAP, ROS 1 bags, rosbag2 folders, OpenPose JSON folders, MediaPipe
     CSV, robot /joint_states recordings, Choregraphe animations, BVH files or folders of them)
@@ -153,7 +151,6 @@ def command(
     from gesturedata.dataset.conversion import convert
     from gesturedata.dataset.convert_options import ConvertOptions, RunOptions
     from gesturedata.executors import get_executor
-    from gesturedata.ingest import ReadOptions
     from gesturedata.retarget import RetargetParams
 
     inputs = list(paths) + (read_list(from_list) if from_list is not None else [])
@@ -163,10 +160,7 @@ def command(
         topic=topic, robot=robot, rate_hz=rate_hz, unit_length=unit_length, stride=stride,
         fps=fps, mirror=mirror, moving_only=moving_only, include_robot=include_robot,
         speech=speech,
-        read=ReadOptions(
-            **bvh_read_options(units, up, mapping, keep_tpose),
-            **mediapipe_read_options(image_coords, image_size),
-        ),
+        read=read_options,
         retarget=RetargetParams.from_overrides(retarget_params(velocity, reach_sweeps)),
     )  # fmt: skip
     bar = progress_bar(

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from gesturedata.cli._bvh_options import bvh_options, bvh_read_options
 from gesturedata.cli._common import (
     emit_json,
     force_option,
@@ -18,8 +18,11 @@ from gesturedata.cli._common import (
     refuse_existing,
     robot_option,
 )
-from gesturedata.cli._mediapipe_options import mediapipe_options, mediapipe_read_options
+from gesturedata.cli._reader_options import reader_options
 from gesturedata.cli._velocity_options import retarget_params, velocity_options
+
+if TYPE_CHECKING:
+    from gesturedata.ingest import ReadOptions
 
 __all__ = ["command"]
 
@@ -52,8 +55,7 @@ __all__ = ["command"]
 )
 @velocity_options
 @click.option("--salvage", is_flag=True, help="Read what is readable of a damaged recording.")
-@bvh_options
-@mediapipe_options
+@reader_options
 @force_option
 @json_option
 def command(
@@ -70,18 +72,12 @@ def command(
     velocity: str,
     reach_sweeps: int,
     salvage: bool,
-    units: str | None,
-    up: str | None,
-    mapping: Path | None,
-    keep_tpose: bool,
-    image_coords: bool,
-    image_size: tuple[int, int] | None,
+    read_options: ReadOptions,
     force: bool,
     as_json: bool,
 ) -> None:
     """Turn the recording PATH into a robot joint trajectory written to -o TRAJECTORY.parquet."""
     from gesturedata.dataset.trajectory_io import write_trajectory
-    from gesturedata.ingest import ReadOptions
     from gesturedata.normalize import NormalizeParams
     from gesturedata.pipeline import PipelineOptions, recording_to_trajectory
     from gesturedata.retarget import RetargetParams
@@ -89,10 +85,7 @@ def command(
     refuse_existing(output, force)
     options = PipelineOptions(
         salvage=salvage,
-        read=ReadOptions(
-            **bvh_read_options(units, up, mapping, keep_tpose),
-            **mediapipe_read_options(image_coords, image_size),
-        ),
+        read=read_options,
         normalize=NormalizeParams(person=person),
         method=method.replace("-", "_"),
         solver=solver.replace("-", "_"),

@@ -38,10 +38,10 @@ class Seed:
 
 def _seed_mcap(d: Path) -> Path:
     import numpy as np
-    from ingest_builders import OP, msgdef
+    from ingest_builders import keypoint_channels
     from mcap.writer import Writer
 
-    from gesturedata.ingest import KEYPOINTS_JSONSCHEMA, KEYPOINTS_SCHEMA, keypoints_json
+    from gesturedata.ingest import keypoints_json
 
     topics = openpose_topics()
     _, cdr, stamps = topics[OP_TOPIC]
@@ -50,12 +50,7 @@ def _seed_mcap(d: Path) -> Path:
     with path.open("wb") as fh:
         w = Writer(fh, chunk_size=4096, enable_crcs=False)  # mutations reach the decoders
         w.start(profile="ros2", library="gesturedata-fuzz")
-        js = w.register_schema(
-            KEYPOINTS_SCHEMA, "jsonschema", json.dumps(KEYPOINTS_JSONSCHEMA).encode()
-        )
-        jc = w.register_channel(KP_TOPIC, "json", js)
-        cs = w.register_schema(OP, "ros2msg", msgdef(OP).encode())
-        cc = w.register_channel(OP_TOPIC, "cdr", cs)
+        jc, cc = keypoint_channels(w, KP_TOPIC, OP_TOPIC)
         for i, t in enumerate(stamps):
             pts = rng.uniform(0, 600, (1, 25, 2))
             data = keypoints_json(pts, None, stamp_ns=t, layout="BODY_25", space="pixel")

@@ -8,6 +8,7 @@ the library that it shares code with.
 
 from __future__ import annotations
 
+import json
 import struct
 from pathlib import Path
 from typing import Any
@@ -16,7 +17,7 @@ import numpy as np
 import pytest
 
 from gesturedata.errors import DroppedFramesWarning, IngestError
-from gesturedata.ingest import read
+from gesturedata.ingest import KEYPOINTS_JSONSCHEMA, KEYPOINTS_SCHEMA, read
 from gesturedata.ingest.msgdefs import OPENPOSE_HUMAN_LIST, typestore
 from gesturedata.types import Recording
 
@@ -96,6 +97,17 @@ def serialize(msgs: list[Any], typename: str, ros: int = 2) -> list[bytes]:
 
 def msgdef(typename: str) -> str:
     return typestore(2).generate_msgdef(typename, ros_version=2)[0]
+
+
+def keypoint_channels(writer: Any, json_topic: str, cdr_topic: str) -> tuple[int, int]:
+    """Register on a started mcap ``writer`` a channel of gesturedata keypoints JSON on
+    ``json_topic`` and one of CDR OpenPose messages on ``cdr_topic``; their channel ids."""
+    js = writer.register_schema(
+        KEYPOINTS_SCHEMA, "jsonschema", json.dumps(KEYPOINTS_JSONSCHEMA).encode()
+    )
+    jc = writer.register_channel(json_topic, "json", js)
+    cs = writer.register_schema(OP, "ros2msg", msgdef(OP).encode())
+    return jc, writer.register_channel(cdr_topic, "cdr", cs)
 
 
 def write_mcap(

@@ -13,15 +13,14 @@ from __future__ import annotations
 
 import io
 import itertools
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from ingest_builders import OP, make_people, msgdef, openpose_msgs, serialize, to_layout
+from ingest_builders import OP, keypoint_channels, make_people, openpose_msgs, serialize, to_layout
 
-from gesturedata.ingest import KEYPOINTS_JSONSCHEMA, KEYPOINTS_SCHEMA, inspect, keypoints_json, read
+from gesturedata.ingest import KEYPOINTS_SCHEMA, inspect, keypoints_json, read
 
 N = 12
 T0 = 1_700_000_000_000_000_000
@@ -133,12 +132,7 @@ def write_variant(v: dict[str, Any], p: dict[str, Any]) -> bytes:
         use_summary_offsets=v["so"],
     )
     w.start(profile="ros2", library="gesturedata-variant-tests")
-    js = w.register_schema(
-        KEYPOINTS_SCHEMA, "jsonschema", json.dumps(KEYPOINTS_JSONSCHEMA).encode()
-    )
-    jc = w.register_channel(JSON_TOPIC, "json", js)
-    cs = w.register_schema(OP, "ros2msg", msgdef(OP).encode())
-    cc = w.register_channel(CDR_TOPIC, "cdr", cs)
+    jc, cc = keypoint_channels(w, JSON_TOPIC, CDR_TOPIC)
     if v["extra"]:
         w.add_attachment(T0, T0, "calib.txt", "text/plain", b"fx 500\n" * 50)
         w.add_metadata("session", {"speaker": "p0", "site": "lab"})

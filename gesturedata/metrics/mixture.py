@@ -220,12 +220,17 @@ class GaussianMixture:
         return log_norm, weighted
 
     def _m_step(self, X: F64, log_resp: F64) -> None:
-        nk, self.means_, self.covariances_ = nx.estimate_parameters(
-            X, np.exp(log_resp), self.reg_covar, self.covariance_type
+        self._take_m_step(
+            *nx.estimate_parameters(X, np.exp(log_resp), self.reg_covar, self.covariance_type)
         )
+
+    def _take_m_step(self, nk: F64, means: F64, covariances: F64) -> None:
+        """The parameters an M-step found: weights from the masses ``nk``, means, covariances
+        and their precision factors."""
         self.weights_ = nk / nk.sum()
+        self.means_, self.covariances_ = means, covariances
         self.precisions_cholesky_ = nx.precisions_cholesky_from_covariances(
-            self.covariances_, self.covariance_type, self.reg_covar, self._data_scale
+            covariances, self.covariance_type, self.reg_covar, self._data_scale
         )
 
     def _em_iteration(self, X: F64, em: FullEM | None) -> float:
@@ -238,11 +243,7 @@ class GaussianMixture:
         total = em.e_step(
             self.weights_, self.means_, self.precisions_cholesky_, np.asarray(log_det), em.resp
         )
-        nk, self.means_, self.covariances_ = em.m_step(em.resp, self.reg_covar)
-        self.weights_ = nk / nk.sum()
-        self.precisions_cholesky_ = nx.precisions_cholesky_from_covariances(
-            self.covariances_, "full", self.reg_covar, self._data_scale
-        )
+        self._take_m_step(*em.m_step(em.resp, self.reg_covar))  # em: covariance_type "full"
         return float(total / X.shape[0])
 
     def fit(self, X: ArrayLike) -> GaussianMixture:

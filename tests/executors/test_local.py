@@ -3,6 +3,7 @@ that die with the driver, cancellation by Ctrl-C, and two converts racing for on
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import math
@@ -12,6 +13,7 @@ import subprocess
 import sys
 import time
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -112,18 +114,27 @@ def _wait_for_workers(proc: subprocess.Popen, pid_dir: Path, n: int) -> set[int]
     raise AssertionError("the workers never started")
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_workers_die_with_a_killed_driver_and_no_dataset_is_left(animations, tmp_path):
-    out = tmp_path / "ds"
-    proc = _start(out, animations, tmp_path / "pids")
+@contextlib.contextmanager
+def _running_convert(
+    out: Path, files: list[Path], pid_dir: Path
+) -> Iterator[tuple[subprocess.Popen, set[int]]]:
+    """A convert of ``files`` into ``out`` and its two pool workers, once they run; the convert is
+    killed on leaving when it still runs."""
+    proc = _start(out, files, pid_dir)
     try:
-        workers = _wait_for_workers(proc, tmp_path / "pids", 2)
-        assert workers <= _children(proc.pid)  # they are its pool processes
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(10)
+        yield proc, _wait_for_workers(proc, pid_dir, 2)
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_workers_die_with_a_killed_driver_and_no_dataset_is_left(animations, tmp_path):
+    out = tmp_path / "ds"
+    with _running_convert(out, animations, tmp_path / "pids") as (proc, workers):
+        assert workers <= _children(proc.pid)  # they are its pool processes
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
     deadline = time.monotonic() + 10
     while any(_alive(p) for p in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -134,16 +145,11 @@ def test_workers_die_with_a_killed_driver_and_no_dataset_is_left(animations, tmp
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_ctrl_c_cancels_the_tasks_and_leaves_no_partial_dataset(animations, tmp_path):
     out = tmp_path / "ds"
-    proc = _start(out, animations, tmp_path / "pids")
-    try:
-        workers = _wait_for_workers(proc, tmp_path / "pids", 2)
+    with _running_convert(out, animations, tmp_path / "pids") as (proc, workers):
         t0 = time.monotonic()
         os.kill(proc.pid, signal.SIGINT)
         proc.wait(20)
         stopped_s = time.monotonic() - t0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
     assert proc.returncode == 130, proc.stderr.read().decode()
     assert stopped_s < 15  # the 30 s tasks were cancelled, not waited for
     assert not any(_alive(p) for p in workers)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import os
 import sys
+import time
 from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from multiprocessing.queues import SimpleQueue
@@ -59,6 +60,11 @@ def test_adapter_sees_the_workers_and_closes_the_writer(pool):
         p.join()
     close_result_writer(pool)
     assert pool._result_queue._writer.closed  # type: ignore[attr-defined]
+    # the pool's manager thread may reap a killed worker before this thread's join does, and the
+    # exit code is set once its waitpid returns: wait for it (a hang guard, not a timing check)
+    deadline = time.monotonic() + 60.0
+    while any(p.exitcode is None for p in procs) and time.monotonic() < deadline:
+        time.sleep(0.01)
     assert all(p.exitcode is not None for p in procs)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesturedata.evaluation.document import Diversity, MemorisationRecord, PairwiseRow
+from gesturedata.metrics.stats.correction import holm_rejections
 
 __all__ = [
     "HOLDOUT_FRACTION",
@@ -147,16 +148,9 @@ def mean_pairwise_distance(x: F64) -> Diversity:
 
 
 def holm(p_values: list[float], alpha: float) -> list[bool]:
-    """Holm's step-down rejections for ``p_values`` at family-wise level ``alpha``."""
-    m = len(p_values)
-    order = np.argsort(p_values, kind="stable")
-    reject = [False] * m
-    for rank, i in enumerate(order):
-        if p_values[i] <= alpha / (m - rank):
-            reject[i] = True
-        else:
-            break
-    return reject
+    """Holm's step-down rejections for ``p_values`` at family-wise level ``alpha``
+    (:func:`gesturedata.metrics.stats.correction.holm_rejections`)."""
+    return [bool(x) for x in holm_rejections(p_values, alpha)]
 
 
 def pairwise_table(boot: Mapping[str, F64], point: Mapping[str, float], *,

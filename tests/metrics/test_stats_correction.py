@@ -114,3 +114,22 @@ def test_bad_p_values(p: list[float], method: str, message: str) -> None:
 def test_bad_alpha() -> None:
     with pytest.raises(StatsError, match="alpha"):
         decisions_from_p_values(TABLE3, alpha=1.5)
+
+
+def test_holm_rejections_by_brute_force() -> None:
+    """Against the definition: a hypothesis is rejected when it and every hypothesis of smaller
+    p are at most alpha / (m - rank) (exact thresholds count as rejections; ties by position)."""
+    from gesturedata.metrics.stats.correction import holm_rejections
+
+    rng = np.random.default_rng(11)
+    alpha = 0.05
+    for m in (1, 2, 5, 9):
+        for _ in range(40):
+            p = rng.choice([alpha / k for k in range(1, m + 1)] + list(rng.uniform(0, 0.2, m)), m)
+            order = sorted(range(m), key=lambda i: (p[i], i))
+            want = [False] * m
+            for rank, i in enumerate(order):
+                if all(p[order[j]] <= alpha / (m - j) for j in range(rank + 1)):
+                    want[i] = True
+            assert holm_rejections(p, alpha).tolist() == want, p
+    assert holm_rejections([], alpha).size == 0

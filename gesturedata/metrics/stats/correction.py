@@ -20,7 +20,13 @@ import numpy.typing as npt
 
 from gesturedata.errors import StatsError
 
-__all__ = ["Correction", "Decisions", "adjust_p_values", "decisions_from_p_values"]
+__all__ = [
+    "Correction",
+    "Decisions",
+    "adjust_p_values",
+    "decisions_from_p_values",
+    "holm_rejections",
+]
 
 Correction = Literal["bonferroni", "holm"]
 
@@ -89,6 +95,20 @@ def thresholds(p: npt.ArrayLike, alpha: float, method: Correction) -> npt.NDArra
     order = np.argsort(arr, kind="stable")
     out = np.empty(m, dtype=np.float64)
     out[order] = alpha / (m - np.arange(m))
+    return out
+
+
+def holm_rejections(p: npt.ArrayLike, alpha: float) -> npt.NDArray[np.bool_]:
+    """(m,) Holm's step-down rejections: in increasing order of p, each p-value is rejected while
+    it and every smaller one are at most its :func:`thresholds` (α/(m - rank)); the first that is
+    not stops the procedure. Input order; an empty sequence gives an empty result."""
+    if np.asarray(p).size == 0:
+        return np.zeros(0, dtype=bool)
+    arr = _check_p(p)
+    order = np.argsort(arr, kind="stable")
+    ok = np.logical_and.accumulate(arr[order] <= thresholds(arr, alpha, "holm")[order])
+    out = np.zeros(arr.size, dtype=bool)
+    out[order] = ok
     return out
 
 

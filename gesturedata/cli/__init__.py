@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import importlib
 import sys
-from typing import Any
+from typing import Any, NotRequired, TypedDict
 
 import click
 
@@ -97,11 +97,21 @@ def _wants_json(args: list[str]) -> bool:
     return "--json" in head
 
 
+class _ErrorDocument(TypedDict):
+    """An error as ``--json`` prints it: the message, the error class, the file (or None) and,
+    when the error names one, the field (:attr:`GestureDataError.field`)."""
+
+    error: str
+    kind: str
+    path: str | None
+    field: NotRequired[str]
+
+
 def _error_document(err: BaseException, kind: str, path: str | None) -> None:
     from gesturedata.cli._common import emit_json
 
     field = getattr(err, "field", None)
-    doc: dict[str, Any] = {"error": str(err), "kind": kind, "path": path}
+    doc: _ErrorDocument = {"error": str(err), "kind": kind, "path": path}
     if field is not None:
         doc["field"] = field
     emit_json(doc)

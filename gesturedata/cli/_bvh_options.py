@@ -5,16 +5,46 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypedDict, TypeVar
 
 import click
 
-__all__ = ["bvh_lines", "bvh_options", "bvh_read_options"]
+__all__ = ["BvhInfoRecord", "BvhReadOptions", "bvh_lines", "bvh_options", "bvh_read_options"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 _UNITS = ("m", "dm", "cm", "mm", "inch", "cmu")
 _UP = ("x", "y", "z", "-x", "-y", "-z")
+
+
+class BvhReadOptions(TypedDict, total=False):
+    """The BVH options given (only those given), as keyword arguments of
+    :class:`~gesturedata.ingest.ReadOptions` and :func:`gesturedata.ingest.inspect`."""
+
+    units: str
+    up: str
+    mapping: str
+    keep_tpose: bool
+
+
+class BvhInfoRecord(TypedDict):
+    """``InspectResult.bvh``: :meth:`gesturedata.ingest._bvh.BvhInfo.to_dict`'s fields (the
+    stature in file units and in metres, the frame time in seconds)."""
+
+    joints: list[str]
+    n_frames: int
+    frame_time_s: float
+    rate_hz: float
+    channels: int
+    units: str
+    units_source: str
+    stature: float
+    stature_m: float
+    up: str
+    up_source: str
+    mapping: str
+    mapped: dict[str, str]
+    tpose_first_frame: bool
 
 
 def bvh_options(fn: F) -> F:
@@ -49,9 +79,9 @@ def bvh_options(fn: F) -> F:
 
 def bvh_read_options(
     units: str | None, up: str | None, mapping: Path | None, keep_tpose: bool
-) -> dict[str, Any]:
+) -> BvhReadOptions:
     """The options given, as keyword arguments of :func:`gesturedata.ingest.read`."""
-    out: dict[str, Any] = {}
+    out: BvhReadOptions = {}
     if units is not None:
         out["units"] = units.lower()
     if up is not None:
@@ -63,7 +93,7 @@ def bvh_read_options(
     return out
 
 
-def bvh_lines(info: dict[str, Any]) -> list[str]:
+def bvh_lines(info: BvhInfoRecord) -> list[str]:
     """The lines ``inspect`` prints about a BVH file (``InspectResult.bvh``)."""
     tpose = (
         "; frame 0 is a T-pose (dropped unless --keep-tpose)" if info["tpose_first_frame"] else ""

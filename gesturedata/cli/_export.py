@@ -4,7 +4,7 @@ or a trajectory -> a robot (Choregraphe .qianim, ROS 2 MCAP, ROS 1 bag, NAOqi sc
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TypedDict
 
 import click
 
@@ -19,6 +19,23 @@ from gesturedata.cli._common import (
 
 _LEARNING = ("npz", "csv", "lerobot")
 _ROBOT = ("qianim", "ros2", "ros1", "naoqi")
+
+
+class _RobotExportDocument(TypedDict):
+    """``export --json`` for a robot format: the files written, the robot and its rate (Hz),
+    what one item holds, the counts, the values the limits changed (``position_clipped`` and
+    ``velocity_limited`` per joint, ``total``) and the source (``path``, ``kind``, ``sha256``)."""
+
+    format: str
+    out: str
+    files: list[str]
+    robot: str
+    rate_hz: float
+    per: str
+    items: int
+    frames: int
+    limits: dict[str, dict[str, int] | int]
+    source: dict[str, str]
 
 
 @click.command("export")
@@ -117,7 +134,7 @@ def _robot_export(
     refuse_existing(targets, force)
     src = load_source(source, robot=robot)
     result = export_robot(fmt, src, out, per=per, fps=fps, force=force)
-    doc: dict[str, Any] = {
+    doc: _RobotExportDocument = {
         "format": fmt,
         "out": str(result.path),
         "files": [str(f) for f in result.files],

@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import cast
 
 import click
 
-from gesturedata.cli._bvh_options import bvh_lines, bvh_options, bvh_read_options
+from gesturedata.cli._bvh_options import (
+    BvhInfoRecord,
+    bvh_lines,
+    bvh_options,
+    bvh_read_options,
+)
 from gesturedata.cli._common import emit_json, json_option
 from gesturedata.ingest import InspectResult, inspect
 
@@ -63,7 +69,8 @@ def format_inspect(res: InspectResult) -> list[str]:
     lines.append(f"needs:       {' '.join(res.needs) if res.needs else 'no options'}")
     lines.extend(f"note:        {n}" for n in res.notes)
     if res.bvh is not None:
-        lines.extend(bvh_lines(res.bvh))
+        # InspectResult.bvh is BvhInfo.to_dict(), the fields BvhInfoRecord names
+        lines.extend(bvh_lines(cast(BvhInfoRecord, res.bvh)))
     return lines
 
 
@@ -83,7 +90,8 @@ def command(
     type/count/rate/role of the recording at PATH, what gesturedata reads from it, and which
     options reading it needs (e.g. --fps for an OpenPose folder). Robot animations (.qianim,
     .xar, Choregraphe .py) and /joint_states recordings show as convert takes them."""
-    res = inspect(path, **bvh_read_options(units, up, mapping, False))
+    given = bvh_read_options(units, up, mapping, False)
+    res = inspect(path, units=given.get("units"), up=given.get("up"), mapping=given.get("mapping"))
     if as_json:
         emit_json(res.to_dict())
         return

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, TypedDict
 
 import click
 
@@ -16,7 +16,21 @@ from gesturedata.cli._common import (
     seed_option,
 )
 
+if TYPE_CHECKING:
+    from gesturedata.keypose import KeyPoseResult
+
 __all__ = ["command"]
+
+
+class _ImitateOptions(TypedDict):
+    """Keyword arguments of :func:`gesturedata.keypose.imitate` (also recorded in the written
+    dataset's ``params.keypose``): the similarity threshold, the read-out's ε and seed, and
+    whether the robot's limits apply."""
+
+    threshold: float
+    epsilon: float
+    seed: int
+    limits: bool
 
 
 @click.command("keypose")
@@ -58,22 +72,23 @@ def command(
     from gesturedata.keypose import imitate
 
     refuse_existing(output, force)
-    opts: dict[str, Any] = {
+    opts: _ImitateOptions = {
         "threshold": threshold,
         "epsilon": epsilon,
         "seed": seed,
         "limits": not no_limits,
     }
-    if path.is_dir():
+    from_dataset = path.is_dir()
+    per: dict[str, KeyPoseResult] = {}
+    if from_dataset:
         from gesturedata.dataset.folder import DatasetRecording, read_dataset, write_dataset
 
         ds = read_dataset(path)
         recs = []
-        per: dict[str, Any] = {}
         speakers = {r["name"]: r["speaker"] for r in ds.manifest.get("recordings", [])}
         for name, traj in ds.trajectories().items():
             res = imitate(traj, **opts)
-            per[name] = res.summary()
+            per[name] = res
             speaker = str(speakers.get(name, name))
             recs.append(
                 DatasetRecording(
@@ -92,18 +107,21 @@ def command(
             params={"keypose": opts, "source_dataset": str(path)},
             force=force,
         )
-        doc: dict[str, Any] = {"input": str(path), "output": str(output), "recordings": per}
     else:
         from gesturedata.dataset.trajectory_io import read_trajectory, write_trajectory
 
         res = imitate(read_trajectory(path), **opts)
         write_trajectory(res.trajectory, output)
-        doc = {"input": str(path), "output": str(output), **res.summary()}
-        per = {path.name: res.summary()}
+        per[path.name] = res
     if as_json:
-        emit_json(doc)
+        summaries = {name: r.summary() for name, r in per.items()}
+        if from_dataset:
+            emit_json({"input": str(path), "output": str(output), "recordings": summaries})
+        else:
+            emit_json({"input": str(path), "output": str(output), **summaries[path.name]})
         return
-    for name, s in per.items():
+    for name, r in per.items():
+        s = r.summary()
         worst = max(s["rmse_per_joint_rad"].items(), key=lambda kv: kv[1])
         click.echo(
             f"{name}: {s['key_postures']} key postures of {s['frames']} frames "

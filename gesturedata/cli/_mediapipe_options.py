@@ -5,13 +5,22 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypedDict, TypeVar
 
 import click
 
-__all__ = ["mediapipe_options", "mediapipe_read_options"]
+__all__ = ["MediapipeReadOptions", "mediapipe_options", "mediapipe_read_options"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+class MediapipeReadOptions(TypedDict, total=False):
+    """The MediaPipe options given (only those given), as keyword arguments of
+    :class:`~gesturedata.ingest.ReadOptions`: the image landmarks wanted, the video's
+    (width, height) in pixels."""
+
+    image_coords: bool
+    image_size: tuple[int, int]
 
 
 def _image_size(ctx: click.Context, param: click.Parameter, value: str | None) -> Any:
@@ -46,11 +55,11 @@ def mediapipe_options(fn: F) -> F:
 
 def mediapipe_read_options(
     image_coords: bool, image_size: tuple[int, int] | None
-) -> dict[str, Any]:
+) -> MediapipeReadOptions:
     """The options given, as keyword arguments of :func:`gesturedata.ingest.read`."""
-    out: dict[str, Any] = {}
+    out: MediapipeReadOptions = {}
     if image_coords:
         out["image_coords"] = True
     if image_size is not None:
-        out["image_size"] = tuple(image_size)
+        out["image_size"] = (image_size[0], image_size[1])
     return out

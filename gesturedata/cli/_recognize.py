@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import click
 
@@ -30,8 +31,10 @@ def _params(
     m: int | None,
     rate: float | None,
     method: str | None,
-) -> dict[str, Any]:
-    out: dict[str, Any] = {}
+) -> dict[str, float | str]:
+    """The overrides of the recognition pipeline's parameters given (``threshold_rad_s``,
+    ``min_rest_s``, ``m``, ``rate_hz``, ``method``; a method's ``-`` as ``_``)."""
+    out: dict[str, float | str] = {}
     for key, v in (
         ("threshold_rad_s", threshold),
         ("min_rest_s", min_rest),
@@ -102,6 +105,17 @@ _lan_options = [
 ]
 
 
+class _LanKwargs(TypedDict):
+    """Keyword arguments of :func:`~gesturedata.recognition.workflow.fit` and ``evaluate``: the
+    attractor width (rad, or ``pooled`` / ``per_class``), sigma_z (rad), the k-NN baseline's
+    neighbours and the pipeline's overrides (:func:`_params`)."""
+
+    sigma: float | str
+    sigma_z: float
+    k: int
+    params: dict[str, float | str]
+
+
 @dataclass(frozen=True)
 class _LanArgs:
     """The segmentation and LAN options of ``fit`` and ``evaluate``, as given."""
@@ -115,7 +129,7 @@ class _LanArgs:
     sigma_z: float
     k: int
 
-    def kwargs(self) -> dict[str, Any]:
+    def kwargs(self) -> _LanKwargs:
         """The keyword arguments of :func:`~gesturedata.recognition.workflow.fit` and
         ``evaluate`` (``--sigma`` checked here)."""
         return {
@@ -256,23 +270,21 @@ def evaluate_cmd(
     if demo == bool(data):
         raise click.UsageError("give labels CSVs as DATA or --demo (one of them)")
 
-    def run(sources: list[str]) -> dict[str, Any]:
-        return evaluate(
+    with contextlib.ExitStack() as stack:
+        sources = list(data)
+        if demo:
+            from gesturedata.demo.commands import write_commands
+
+            tmp = stack.enter_context(tempfile.TemporaryDirectory(prefix="gesturedata-commands-"))
+            sources = [str(write_commands(tmp, seed=seed)[0])]
+        result = evaluate(
             sources,
             train_users=train_users.split(",") if train_users else None,
             test_users=test_users.split(",") if test_users else None,
             **lan.kwargs(),
         )
-
     if demo:
-        from gesturedata.demo.commands import write_commands
-
-        with tempfile.TemporaryDirectory(prefix="gesturedata-commands-") as tmp:
-            labels = write_commands(tmp, seed=seed)[0]
-            result = run([str(labels)])
         result["demo_seed"] = seed
-    else:
-        result = run(list(data))
     if as_json:
         emit_json(result)
         return

@@ -3,13 +3,21 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypedDict, TypeVar
 
 import click
 
-__all__ = ["retarget_params", "velocity_options"]
+__all__ = ["VelocityOverrides", "retarget_params", "velocity_options"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+class VelocityOverrides(TypedDict, total=False):
+    """The :class:`~gesturedata.retarget.RetargetParams` fields that ``--velocity`` and
+    ``--reach-sweeps`` set (only those away from their defaults)."""
+
+    velocity_plan: bool
+    reach_sweeps: int
 
 
 def velocity_options(fn: F) -> F:
@@ -34,9 +42,9 @@ def velocity_options(fn: F) -> F:
     return fn
 
 
-def retarget_params(velocity: str, reach_sweeps: int) -> dict[str, Any]:
+def retarget_params(velocity: str, reach_sweeps: int) -> VelocityOverrides:
     """The retarget parameter overrides the two options stand for (none at their defaults)."""
-    out: dict[str, Any] = {}
+    out: VelocityOverrides = {}
     if velocity != "plan":
         out["velocity_plan"] = False
     if reach_sweeps:

@@ -6,19 +6,44 @@ together in one :class:`~gesturedata.errors.ConfigError`, before any work starts
 
 from __future__ import annotations
 
+import datetime
 import glob
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypedDict
+from typing import TypeAlias, TypedDict
 
 from gesturedata.errors import ConfigError
 from gesturedata.evaluation.evaluate import Protocol
 from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES
 from gesturedata.evaluation.split import SplitSpec
 
-__all__ = ["ConfigRecord", "FgdConfig", "FgdRecord", "ReportConfig", "SplitRecord", "load_config"]
+__all__ = [
+    "ConfigRecord",
+    "FgdConfig",
+    "FgdRecord",
+    "ReportConfig",
+    "SplitRecord",
+    "TomlTable",
+    "TomlValue",
+    "load_config",
+]
+
+TomlValue: TypeAlias = (
+    str
+    | int
+    | float
+    | bool
+    | datetime.datetime
+    | datetime.date
+    | datetime.time
+    | list["TomlValue"]
+    | dict[str, "TomlValue"]
+)
+"""A value :mod:`tomllib` reads: a string, number, boolean, date/time, array or table."""
+TomlTable: TypeAlias = dict[str, TomlValue]
+"""A TOML table (a whole document, a ``[section]``, an inline table): key -> value."""
 
 _KNOWN_SECTIONS = {"data", "reference", "generators", "fgd", "questionnaire", "split", "playback"}
 
@@ -59,7 +84,7 @@ class ConfigRecord(TypedDict):
     robot_recording: str | None
     reference: str | list[str]
     generators: list[str]
-    generator_params: Any
+    generator_params: dict[str, TomlTable]
     seconds: float
     seed: int
     fgd: FgdRecord
@@ -105,7 +130,7 @@ class FgdConfig:
 
     def protocol(self, transition: str, *, sanity: bool = True) -> Protocol:
         """The :class:`~gesturedata.evaluation.Protocol` that scores with these settings."""
-        space_params: dict[str, dict[str, Any]] = {
+        space_params: dict[str, dict[str, int | str]] = {
             "gmm_posterior": {
                 "n_components": self.n_components,
                 "covariance_type": self.covariance_type,
@@ -156,7 +181,7 @@ class ReportConfig:
     generators
         Generator names to train and sample, in order.
     generator_params
-        Per generator, its parameters.
+        Per generator, its parameters (its ``[generators.params.NAME]`` table).
     seconds
         Seconds each generator produces.
     seed
@@ -187,7 +212,7 @@ class ReportConfig:
     robot_recording: Path | None
     reference: str | tuple[Path, ...]
     generators: tuple[str, ...]
-    generator_params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    generator_params: dict[str, TomlTable] = field(default_factory=dict)
     seconds: float = 300.0
     seed: int = 0
     fgd: FgdConfig = field(default_factory=FgdConfig)
@@ -268,7 +293,7 @@ def load_config(path: str | Path, *, root: str | Path | None = None) -> ReportCo
     return _validate(doc, source=path, base=base)
 
 
-def _validate(doc: dict[str, Any], *, source: Path, base: Path) -> ReportConfig:
+def _validate(doc: TomlTable, *, source: Path, base: Path) -> ReportConfig:
     problems: list[str] = []
     for key in doc:
         if key not in _KNOWN_SECTIONS:
@@ -335,7 +360,7 @@ class _DataSection:
     stride: int
 
 
-def _data_section(data: Mapping[str, Any], base: Path, problems: list[str]) -> _DataSection:
+def _data_section(data: Mapping[str, TomlValue], base: Path, problems: list[str]) -> _DataSection:
     recordings: list[Path] = []
     for pattern in _str_list(data.get("recordings", []), "data.recordings", problems):
         full = pattern if Path(pattern).is_absolute() else str(base / pattern)
@@ -380,7 +405,7 @@ def _data_section(data: Mapping[str, Any], base: Path, problems: list[str]) -> _
 
 
 def _reference_section(
-    ref: Mapping[str, Any], base: Path, problems: list[str]
+    ref: Mapping[str, TomlValue], base: Path, problems: list[str]
 ) -> str | tuple[Path, ...]:
     ref_value = ref.get("animations", "builtin")
     if ref_value == "builtin":
@@ -401,12 +426,12 @@ class _GeneratorsSection:
     """``[generators]``, validated."""
 
     names: tuple[str, ...]
-    params: dict[str, dict[str, Any]]
+    params: dict[str, TomlTable]
     seconds: float
     seed: int
 
 
-def _generators_section(gens: Mapping[str, Any], problems: list[str]) -> _GeneratorsSection:
+def _generators_section(gens: Mapping[str, TomlValue], problems: list[str]) -> _GeneratorsSection:
     from gesturedata.generators.registry import available_generators
 
     installed = {g.name: g for g in available_generators()}
@@ -421,15 +446,20 @@ def _generators_section(gens: Mapping[str, Any], problems: list[str]) -> _Genera
     if not isinstance(params, dict):
         problems.append("generators.params must be a table of tables")
         params = {}
-    for name in params:
+    tables: dict[str, TomlTable] = {}
+    for name, table in params.items():
         if name not in names:
             problems.append(f"generators.params.{name}: {name!r} is not in generators.names")
+        if isinstance(table, dict):
+            tables[name] = dict(table)
+        else:
+            problems.append(f"generators.params.{name} must be a table, got {table!r}")
     seconds = _positive(gens.get("seconds", 300.0), "generators.seconds", problems)
     seed = _int(gens.get("seed", 0), "generators.seed", problems)
-    return _GeneratorsSection(names, {k: dict(v) for k, v in params.items()}, seconds, seed)
+    return _GeneratorsSection(names, tables, seconds, seed)
 
 
-def _fgd_section(fgd: Mapping[str, Any], problems: list[str]) -> FgdConfig:
+def _fgd_section(fgd: Mapping[str, TomlValue], problems: list[str]) -> FgdConfig:
     from gesturedata.evaluation.spaces import available_spaces
 
     n_components = _positive_int(fgd.get("n_components", 16), "fgd.n_components", problems)
@@ -461,7 +491,7 @@ def _fgd_section(fgd: Mapping[str, Any], problems: list[str]) -> FgdConfig:
     )  # fmt: skip
 
 
-def _split_section(split: Mapping[str, Any], problems: list[str]) -> SplitSpec:
+def _split_section(split: Mapping[str, TomlValue], problems: list[str]) -> SplitSpec:
     from gesturedata.evaluation.split import LOSO
 
     method = split.get("method", "auto")
@@ -479,6 +509,7 @@ def _split_section(split: Mapping[str, Any], problems: list[str]) -> SplitSpec:
         )
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not 0 < fraction < 1:
         problems.append(f"split.fraction must be between 0 and 1, got {fraction!r}")
+        fraction = 0.3
     test_speakers = _str_list(split.get("test_speakers", []), "split.test_speakers", problems)
     seed = _int(split.get("seed", 0), "split.seed", problems)
     if problems:
@@ -499,7 +530,7 @@ class _QuestionnaireSection:
 
 
 def _questionnaire_section(
-    quest: Mapping[str, Any], base: Path, problems: list[str]
+    quest: Mapping[str, TomlValue], base: Path, problems: list[str]
 ) -> _QuestionnaireSection:
     simulated = quest.get("simulated", False)
     if not isinstance(simulated, bool):
@@ -529,14 +560,14 @@ def _questionnaire_section(
     )  # fmt: skip
 
 
-def _int(value: Any, key: str, problems: list[str]) -> int:
+def _int(value: TomlValue, key: str, problems: list[str]) -> int:
     if not isinstance(value, int) or isinstance(value, bool):
         problems.append(f"{key} must be an integer, got {value!r}")
         return 0
     return value
 
 
-def _section(doc: dict[str, Any], name: str, problems: list[str]) -> dict[str, Any]:
+def _section(doc: TomlTable, name: str, problems: list[str]) -> TomlTable:
     value = doc.get(name, {})
     if not isinstance(value, dict):
         problems.append(f"[{name}] must be a table")
@@ -549,32 +580,32 @@ def _resolve(base: Path, value: str) -> Path:
     return p if p.is_absolute() else base / p
 
 
-def _str_list(value: Any, key: str, problems: list[str]) -> list[str]:
+def _str_list(value: TomlValue, key: str, problems: list[str]) -> list[str]:
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
         problems.append(f"{key} must be a list of strings, got {value!r}")
         return []
-    return list(value)
+    return [v for v in value if isinstance(v, str)]
 
 
-def _positive(value: Any, key: str, problems: list[str]) -> float:
+def _positive(value: TomlValue, key: str, problems: list[str]) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
         problems.append(f"{key} must be a positive number, got {value!r}")
         return 1.0
     return float(value)
 
 
-def _rate(value: Any, key: str, problems: list[str]) -> float:
+def _rate(value: TomlValue, key: str, problems: list[str]) -> float:
     """A rate, Hz, checked as every rate option is (:func:`gesturedata.types.rate_hz_problem`)."""
     from gesturedata.types import DEFAULT_RATE_HZ, rate_hz_problem
 
     why = rate_hz_problem(value)
-    if why is not None:
-        problems.append(f"{key}: {value!r} {why}")
-        return DEFAULT_RATE_HZ
-    return float(value)
+    if why is None and isinstance(value, (int, float)):  # a rate is a TOML integer or float
+        return float(value)
+    problems.append(f"{key}: {value!r} {why}")
+    return DEFAULT_RATE_HZ
 
 
-def _positive_int(value: Any, key: str, problems: list[str]) -> int:
+def _positive_int(value: TomlValue, key: str, problems: list[str]) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
         problems.append(f"{key} must be a positive integer, got {value!r}")
         return 1

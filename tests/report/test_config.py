@@ -203,3 +203,16 @@ def test_a_seed_that_is_not_an_integer_is_a_problem(tmp_path: Path) -> None:
         load_config(path)
     assert "fgd.seed must be an integer, got 'x'" in str(err.value)
     assert "split.seed must be an integer, got 1.5" in str(err.value)
+
+
+def test_generator_params_that_are_not_a_table_are_a_problem(tmp_path: Path) -> None:
+    (tmp_path / "rec.mcap").write_bytes(b"")
+    path = _write(
+        tmp_path,
+        '[data]\nrecordings = ["rec.mcap"]\n[generators]\nnames = ["gmm"]\n'
+        '[generators.params]\ngmm = [["n_components", 4]]\n',
+    )
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    assert "generators.params.gmm must be a table, got [['n_components', 4]]" in str(err.value)
+    assert "1 problem(s)" in str(err.value)

@@ -179,9 +179,10 @@ def command(
     from gesturedata.cli._common import progress
     from gesturedata.dataset import read_dataset
     from gesturedata.evaluation import (
+        FoldEvaluation,
+        FoldEvaluator,
         SplitSpec,
-        cross_validated_document,
-        evaluate_systems,
+        evaluate_cross_validated,
         load_reference_trajectories,
         make_folds,
     )
@@ -217,19 +218,17 @@ def command(
     if len(folds) > 1:
         _warn_one_dataset_for_all_folds(specs, len(folds))
     runs = _FoldRuns(real, specs, write_train_part, transition)
+    evaluator = FoldEvaluator(ref, protocol, ref_desc)
     map_fn, ex = map_function(executor, ray_address)
+
+    def run_fold(split: Split) -> FoldEvaluation:
+        return evaluator(split, runs.systems(split), map_fn=map_fn, progress=bar)
+
     try:
-        evaluated = [
-            (split.description, evaluate_systems(
-                split, runs.systems(split), ref, protocol, reference_description=ref_desc,
-                progress=bar, map_fn=map_fn,
-            ))
-            for split in folds
-        ]  # fmt: skip
+        doc = evaluate_cross_validated(folds, run_fold, protocol).document
     finally:
         if ex is not None:
             ex.close()
-    doc = cross_validated_document(evaluated, default_space=default_space, alpha=protocol.alpha)
     own = {n: read_dataset(p) for n, p in specs.items() if FOLD_KEY not in str(p)}
     add_synchrony(doc["systems"], real, own, seed=int(protocol.seed))
     if runs.overlaps:

@@ -5,14 +5,23 @@ Used by ``gesturedata evaluate`` and ``gesturedata report``. The human data are 
 dataset is the test part, for systems trained elsewhere); in every fold the
 generators train on the train part and every system — generators, baselines, the
 ``human (units shuffled)`` control and the human train part as the real-data row — is scored
-against the human test part at one matched sample size (:func:`evaluate_systems`); the folds are
-pooled with the speaker as the unit (:func:`pool_folds`). :func:`overlap_warning` says when a
+against the human test part at one matched sample size (:func:`evaluate_systems`, per fold by a
+:class:`FoldEvaluator`); the folds are pooled with the speaker as the unit (:func:`pool_folds`).
+:func:`evaluate_cross_validated` is the one orchestration of both verbs: every fold run, then
+pooled into the metrics document. :func:`overlap_warning` says when a
 generated system was trained on recordings of the test part (from the manifests' hashes). See
 docs/metrics.md for why each choice was made.
 """
 
 from __future__ import annotations
 
+from gesturedata.evaluation.cross_validation import (
+    CrossValidation,
+    EvaluatedFold,
+    FoldEvaluation,
+    FoldEvaluator,
+    evaluate_cross_validated,
+)
 from gesturedata.evaluation.evaluate import EvaluationResult, Protocol, evaluate_systems
 from gesturedata.evaluation.folds import cross_validated_document, kendall_tau_b, pool_folds
 from gesturedata.evaluation.motion_scores import SystemMotion, run_motion_task
@@ -34,7 +43,11 @@ from gesturedata.evaluation.systems import (
 )
 
 __all__ = [
+    "CrossValidation",
+    "EvaluatedFold",
     "EvaluationResult",
+    "FoldEvaluation",
+    "FoldEvaluator",
     "Protocol",
     "Split",
     "SplitSpec",
@@ -43,6 +56,7 @@ __all__ = [
     "concat_trajectories",
     "continuous_system",
     "cross_validated_document",
+    "evaluate_cross_validated",
     "evaluate_systems",
     "kendall_tau_b",
     "load_reference_trajectories",

@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import dataclasses
 import json
 import os
 import platform
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -32,6 +33,7 @@ from typing import Any, Literal
 import numpy as np
 
 from gesturedata.errors import GestureDataError
+from gesturedata.evaluation.cross_validation import CrossValidation, FoldEvaluator
 from gesturedata.evaluation.document import (
     FoldRecord,
     MetricsDocument,
@@ -263,7 +265,7 @@ def _run_stages(
 ) -> ReportDocument:
     """The stages, written into ``tmp``; provenance names the paths under ``final_root`` that
     ``tmp``'s outputs will have once moved into place (default: ``tmp``'s own)."""
-    from gesturedata.evaluation import cross_validated_document, load_reference_trajectories
+    from gesturedata.evaluation import load_reference_trajectories
 
     timer = _Timer(say)
     work = tmp / "work"
@@ -278,18 +280,13 @@ def _run_stages(
             ref_spec, rate_hz=human.units.rate_hz, joints=human.units.joints,
             seed=config.fgd.seed,
         )  # fmt: skip
+    evaluator = FoldEvaluator(reference, stages.evaluation_protocol(config), ref_desc)
     context = stages.FoldContext(
-        config, work, robot_sys, reference, ref_desc,
-        None if final_root is None else (tmp, final_root),
-    )  # fmt: skip
+        config, work, robot_sys, evaluator, None if final_root is None else (tmp, final_root)
+    )
     jobs = _fold_jobs(context, folds, ds_dir, live=progress is not None)
-    runs = _run_folds(jobs, timer, say=say, progress=progress, map_fn=map_fn)
-    with timer.stage("pool folds"):
-        pooled = cross_validated_document(
-            [(r.split.description, r.evaluation) for r in runs],
-            default_space=config.fgd.default_space,
-            alpha=0.05,
-        )
+    evaluated = _run_folds(jobs, timer, say=say, progress=progress, map_fn=map_fn)
+    pooled, runs = evaluated.document, [r.built for r in evaluated.folds]
     results = _pooled_systems(pooled["systems"], runs, jobs, failed)
     questionnaire = None
     if config.questionnaire_files:
@@ -397,13 +394,15 @@ def _run_folds(
     say: Callable[[str], None],
     progress: ProgressFactory | None,
     map_fn: Callable[..., Iterable[Any]],
-) -> list[stages.FoldRun]:
-    """Every fold: in worker processes when there are cores for it and the evaluation's map is
-    the built-in one, otherwise here one after another (feature spaces fitted once)."""
+) -> CrossValidation[stages.FoldRun]:
+    """Every fold, pooled (:func:`~gesturedata.evaluation.evaluate_cross_validated`): in worker
+    processes when there are cores for it and the evaluation's map is the built-in one,
+    otherwise here one after another (feature spaces fitted once)."""
+    from gesturedata.evaluation import evaluate_cross_validated
     from gesturedata.evaluation.spaces import runtime_registered
 
+    protocol = jobs[0].context.evaluator.protocol
     workers = min(len(jobs), os.cpu_count() or 1, _MAX_FOLD_WORKERS)
-    runs: list[stages.FoldRun] = []
     # spaces registered at run time (register_space) exist in this process only
     local_only = set(jobs[0].context.config.fgd.spaces) & set(runtime_registered())
     if workers > 1 and map_fn is map and not local_only:
@@ -413,26 +412,32 @@ def _run_folds(
         from gesturedata.executors import LocalExecutor
 
         pool = LocalExecutor(workers=workers, start_method="spawn")
-        with timer.stage(f"{len(jobs)} folds, {workers} at a time"):
-            for run, times, lines in pool.map(_run_fold_job, jobs):
-                for line in lines:
-                    say(line)
-                timer.times.update(times)
-                runs.append(run)
-        return runs
-    cache: dict[tuple[str, ...], Any] = {}
+
+        def in_workers(
+            fn: Callable[[_FoldJob], stages.FoldRun], folds: Sequence[_FoldJob]
+        ) -> Iterator[stages.FoldRun]:
+            with timer.stage(f"{len(folds)} folds, {workers} at a time"):
+                for run in pool.map(fn, folds):
+                    for line in run.lines:
+                        say(line)
+                    timer.times.update(run.times)
+                    yield run
+
+        return evaluate_cross_validated(jobs, _run_fold_job, protocol, map_folds=in_workers)
     hooks = stages.FoldHooks(
         timer=timer, say=say, progress=progress, map_fn=map_fn, bar=_bar_wrapper(progress),
-        fit_cache=cache,
+        fit_cache={},
     )  # fmt: skip
-    for job in jobs:
-        runs.append(stages.run_fold(job.context, job.fold, job.fold_dir, tag=job.tag, hooks=hooks))
-    return runs
+
+    def here(job: _FoldJob) -> stages.FoldRun:
+        return stages.run_fold(job.context, job.fold, job.fold_dir, tag=job.tag, hooks=hooks)
+
+    return evaluate_cross_validated(jobs, here, protocol)
 
 
 def _pooled_systems(
     pooled: dict[str, Any],
-    runs: list[stages.FoldRun],
+    runs: list[stages.FoldSystems],
     jobs: list[_FoldJob],
     failed: dict[str, stages.FailedSystem],
 ) -> dict[str, Any]:
@@ -453,7 +458,9 @@ def _pooled_systems(
     return results
 
 
-def _audits(config: ReportConfig, first: stages.FoldRun, ds_dir: Path, tmp: Path) -> dict[str, str]:
+def _audits(
+    config: ReportConfig, first: stages.FoldSystems, ds_dir: Path, tmp: Path
+) -> dict[str, str]:
     """A rerun audit per system of the first fold; the people as recorded (their 3-D keypoints
     beside the robot's retargeted motion): the train part of a split keeps joints only, so the
     whole human dataset is shown."""
@@ -490,9 +497,9 @@ class _FoldJob:
     a terminal); otherwise the lines come back with the fold and nothing prints meanwhile."""
 
 
-def _run_fold_job(job: _FoldJob) -> tuple[stages.FoldRun, dict[str, float], list[str]]:
-    """One fold in a worker: its run, its stage timings and its progress lines (none when they
-    were printed live)."""
+def _run_fold_job(job: _FoldJob) -> stages.FoldRun:
+    """One fold in a worker: its run, with its stage timings and its progress lines (none when
+    they were printed live)."""
     from gesturedata.report.progress import LineProgress, print_line
 
     lines: list[str] = []
@@ -504,7 +511,7 @@ def _run_fold_job(job: _FoldJob) -> tuple[stages.FoldRun, dict[str, float], list
         fit_cache={},
     )  # fmt: skip
     run = stages.run_fold(job.context, job.fold, job.fold_dir, tag=job.tag, hooks=hooks)
-    return run, timer.times, lines
+    return dataclasses.replace(run, times=dict(timer.times), lines=tuple(lines))
 
 
 def _bar_wrapper(progress: ProgressFactory | None) -> Any:

@@ -9,25 +9,28 @@ from __future__ import annotations
 
 import json
 import traceback
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypedDict
 
 import numpy as np
 
-from gesturedata.evaluation.evaluate import Protocol
+from gesturedata.evaluation.cross_validation import FoldEvaluation, FoldEvaluator
+from gesturedata.evaluation.document import SplitDescription
+from gesturedata.evaluation.evaluate import EvaluationResult, Protocol
 from gesturedata.evaluation.motion_scores import SystemMotion
+from gesturedata.evaluation.space_runs import FitCache
 from gesturedata.evaluation.split import Split, write_part
 from gesturedata.evaluation.systems import system_from_dataset
 from gesturedata.report.config import ReportConfig
-from gesturedata.types import JointTrajectory
 
 __all__ = [
     "FailedSystem",
     "FoldContext",
     "FoldHooks",
     "FoldRun",
+    "FoldSystems",
     "GeneratorRun",
     "control_rows",
     "convert_dataset",
@@ -210,17 +213,51 @@ class FailedSystem(TypedDict):
 
 
 @dataclass
-class FoldRun:
-    """One fold of the report: its split, systems, evaluation and where its datasets are."""
+class FoldSystems:
+    """What one fold of the report built: its split, systems, where their datasets are, the
+    generators that failed, and each generator's training units and curves."""
 
     split: Split
     systems: dict[str, SystemMotion]
-    evaluation: Any
     folders: dict[str, Path]
     failed: dict[str, FailedSystem] = field(default_factory=dict)
     loss_logs: dict[str, dict[str, list[float]]] = field(default_factory=dict)
     received: dict[str, int] = field(default_factory=dict)
     loss_groups: dict[str, dict[str, list[str]]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class FoldRun:
+    """One fold of the report: what it built and its evaluation (an
+    :class:`~gesturedata.evaluation.EvaluatedFold`); from a worker process, also its stage
+    times and the progress lines it did not print.
+
+    Attributes
+    ----------
+    built
+        The fold's systems and datasets.
+    evaluation
+        The fold's systems scored (:class:`~gesturedata.evaluation.FoldEvaluator`).
+    times
+        Stage name → seconds, of a fold run in a worker (empty when the caller's timer has them).
+    lines
+        Progress lines to print, of a fold run in a worker that did not print them live.
+    """
+
+    built: FoldSystems
+    evaluation: FoldEvaluation
+    times: Mapping[str, float] = field(default_factory=dict)
+    lines: tuple[str, ...] = ()
+
+    @property
+    def description(self) -> SplitDescription:
+        """The fold's split description."""
+        return self.evaluation.description
+
+    @property
+    def result(self) -> EvaluationResult:
+        """The fold's evaluation."""
+        return self.evaluation.result
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,8 +272,8 @@ class FoldContext:
         The report's work folder (the recorded robot's dataset is ``work/datasets/robot``).
     robot
         The recorded robot as a system, or None.
-    reference, reference_description
-        The reference trajectories and where they came from.
+    evaluator
+        Scores a fold's systems (the reference set, where it came from, the protocol).
     moved
         See :func:`final_path`.
     """
@@ -244,8 +281,7 @@ class FoldContext:
     config: ReportConfig
     work: Path
     robot: SystemMotion | None
-    reference: Sequence[JointTrajectory]
-    reference_description: Mapping[str, Any]
+    evaluator: FoldEvaluator
     moved: Moved = None
 
 
@@ -273,7 +309,7 @@ class FoldHooks:
     progress: ProgressFactory | None
     map_fn: Callable[..., Any]
     bar: Any
-    fit_cache: dict[tuple[str, ...], Any] | None = None
+    fit_cache: FitCache | None = None
 
 
 def run_fold(
@@ -283,8 +319,6 @@ def run_fold(
     of one fold (``hooks.fit_cache``: feature spaces fitted by earlier folds, see
     :func:`~gesturedata.evaluation.evaluate_systems`; ``context.moved``: see
     :func:`final_path`)."""
-    from gesturedata.evaluation import evaluate_systems
-
     config, timer = context.config, hooks.timer
     with timer.stage(f"train part and controls{tag}"):
         train_path = write_part(
@@ -297,7 +331,7 @@ def run_fold(
         systems["robot"] = context.robot
     folders = {"human": ds_dir / "human_train", "robot": context.work / "datasets" / "robot",
                SHUFFLED: ds_dir / "human_shuffled", "random": ds_dir / "random"}  # fmt: skip
-    run = FoldRun(split, systems, None, folders)
+    run = FoldSystems(split, systems, folders)
     for gen in config.generators:
         with timer.stage(f"train and generate {gen}{tag}"):
             res = train_and_generate(
@@ -307,12 +341,10 @@ def run_fold(
         _add_generator(run, res, ds_dir, tag, hooks.say, config.transition)
     systems.update(controls)
     with timer.stage(f"evaluate{tag}"):
-        run.evaluation = evaluate_systems(
-            split, systems, context.reference, evaluation_protocol(config),
-            reference_description=context.reference_description, progress=hooks.bar,
-            map_fn=hooks.map_fn, fit_cache=hooks.fit_cache,
-        )  # fmt: skip
-    return run
+        evaluation = context.evaluator(
+            split, systems, progress=hooks.bar, map_fn=hooks.map_fn, fit_cache=hooks.fit_cache
+        )
+    return FoldRun(run, evaluation)
 
 
 def _human_row(split: Split) -> SystemMotion:
@@ -331,7 +363,7 @@ def _human_row(split: Split) -> SystemMotion:
 
 
 def _add_generator(
-    run: FoldRun,
+    run: FoldSystems,
     res: GeneratorRun,
     ds_dir: Path,
     tag: str,

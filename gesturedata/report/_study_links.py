@@ -15,21 +15,50 @@ import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict, cast
 
 __all__ = ["find_studies", "study_link_blocks"]
 
 _FORMAT = {"name": "gesturedata.study", "version": 1}  # gesturedata.stimuli.study.MANIFEST_FORMAT
 
 
-def _manifest(folder: Path) -> dict[str, Any] | None:
+class _StudySystem(TypedDict, total=False):
+    """A system of the study (the manifest has its robot, source and length too)."""
+
+    name: str
+
+
+class _StudyVersion(TypedDict, total=False):
+    """A counterbalanced questionnaire version: its number, its page (relative to the study
+    folder) and its clips in order."""
+
+    version: str
+    page: str
+    clips: list[str]
+
+
+class _StudyManifest(TypedDict, total=False):
+    """The fields of a study's ``manifest.json`` (:func:`gesturedata.stimuli.build_study`) that
+    the links read: the study's id, its clips (how many, seconds each), the layout, the systems
+    and the questionnaire versions."""
+
+    format: dict[str, str | int]
+    study: str
+    n_clips: int
+    clip_s: float
+    layout: str
+    systems: list[_StudySystem]
+    versions: list[_StudyVersion]
+
+
+def _manifest(folder: Path) -> _StudyManifest | None:
     try:
         doc = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         return None
     if not isinstance(doc, dict) or doc.get("format") != _FORMAT:
         return None
-    return doc
+    return cast(_StudyManifest, doc)  # a study manifest: its format says so
 
 
 def find_studies(report_dir: Path) -> list[Path]:

@@ -138,16 +138,16 @@ def sanity_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]]:
 
     def cell(s: str, key: str) -> str:
         out = []
-        for _f, b in per[s]:
-            if "noise_floor" not in b:
+        for b in per[s]:
+            if not b.ran:
                 return "failed"
-            fl = b["noise_floor"] or float("nan")
-            v = b[key] if key in b else b.get("noise_floor_ci95", [0, 0])[1]
+            fl = b.noise_floor or float("nan")
+            v = b.fgd.get(key, b.noise_floor_hi)
             if v is None or not math.isfinite(v):
                 out.append("—")  # human_train of split none: no train part
                 continue
             bad = key in DEGRADATIONS and (
-                not b["above_floor"][key] or (key in GROSS and not b["worse_than_human_train"][key])
+                not b.above_floor[key] or (key in GROSS and not b.worse_than_human_train[key])
             )
             out.append(f"{v / fl:.3g}{'!' if bad else ''}")
         return " · ".join(out)
@@ -155,7 +155,7 @@ def sanity_rows(doc: MetricsDocument) -> tuple[list[str], list[list[str]]]:
     rows = [
         [
             "noise floor, absolute (test half A vs half B, split in time)",
-            *(" · ".join(fmt(b.get("noise_floor")) for _f, b in per[s]) for s in spaces),
+            *(" · ".join(fmt(b.noise_floor) for b in per[s]) for s in spaces),
         ]
     ]
     rows.append(["noise floor's 95 % upper bound", *(cell(s, "_hi") for s in spaces)])

@@ -12,7 +12,9 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from gesturedata.evaluation.document import MetricsDocument, SpaceRecord
+from gesturedata.evaluation.document import MetricsDocument, SpaceRecord, SplitDescription
+from gesturedata.report.fold_battery import fold_batteries
+from gesturedata.report.records import QuestionnaireRecord
 
 __all__ = [
     "HUMAN_EARLIER",
@@ -38,8 +40,9 @@ __all__ = [
 ]
 
 
-def _split(doc: MetricsDocument) -> dict[str, Any]:
-    return dict((doc.get("protocol") or {}).get("split") or {})
+def _split(doc: MetricsDocument) -> SplitDescription:
+    split: SplitDescription = (doc.get("protocol") or {}).get("split") or SplitDescription()
+    return split
 
 
 HUMAN_OTHER_SPEAKERS = "human, other speakers (train part)"
@@ -180,14 +183,6 @@ def fmt(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
-def fold_batteries(doc: MetricsDocument, space: str) -> list[tuple[str, dict[str, Any]]]:
-    """(fold name, battery) of a space in every fold (one entry for a single split)."""
-    entry = (doc.get("sanity") or {}).get(space) or {}
-    if "per_fold" in entry:
-        return [(f, b or {}) for f, b in entry["per_fold"].items()]
-    return [("", entry)]
-
-
 def how_to_read(doc: MetricsDocument) -> str:
     return (
         "Every system is scored against people it was not trained on: with "
@@ -322,10 +317,10 @@ def statue_warning(doc: MetricsDocument, space: str) -> str:
     from gesturedata.evaluation.sanity import DEGRADATIONS, GROSS
 
     found: dict[str, list[str]] = {}
-    for fold, b in fold_batteries(doc, space):
+    for b in fold_batteries(doc, space):
         for k in DEGRADATIONS:
-            if k in b and not b["worse_than_human_train"][k]:
-                found.setdefault(k, []).append(fold or "the split")
+            if k in b.fgd and not b.worse_than_human_train[k]:
+                found.setdefault(k, []).append(b.fold or "the split")
     if not found:
         return ""
 
@@ -374,7 +369,7 @@ def space_note(doc: MetricsDocument, space: str, info: SpaceRecord) -> str:
     )
 
 
-def table3_note(q: dict[str, Any]) -> str:
+def table3_note(q: QuestionnaireRecord) -> str:
     """What Table 3's columns and symbols are (n, zeros, mean ± SD, V, p), the correction, the
     method and the source of the ratings."""
     a, b = q["systems"]

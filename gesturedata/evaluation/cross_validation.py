@@ -16,7 +16,11 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Generic, Protocol, TypeVar
 
-from gesturedata.evaluation.document import MetricsDocument, SplitDescription
+from gesturedata.evaluation.document import (
+    MetricsDocument,
+    ReferenceDescription,
+    SplitDescription,
+)
 from gesturedata.evaluation.evaluate import EvaluationResult, ProgressFn, evaluate_systems
 from gesturedata.evaluation.evaluate import Protocol as ScoringProtocol
 from gesturedata.evaluation.folds import cross_validated_document
@@ -90,7 +94,7 @@ class FoldEvaluator:
 
     reference: Sequence[JointTrajectory]
     protocol: ScoringProtocol
-    reference_description: Mapping[str, Any] | None = None
+    reference_description: ReferenceDescription | None = None
 
     def __call__(
         self,

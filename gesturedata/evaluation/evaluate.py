@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,7 +33,10 @@ from gesturedata.evaluation.document import (
     PairwiseRow,
     ParametersRecord,
     ProtocolRecord,
+    ReferenceDescription,
+    SanityVerdict,
     SpaceRecord,
+    SystemRecord,
 )
 from gesturedata.evaluation.motion_scores import SystemMotion, run_motion_task
 from gesturedata.evaluation.pairwise import (
@@ -58,6 +61,7 @@ from gesturedata.evaluation.space_runs import (
 )
 from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES, make_space
 from gesturedata.evaluation.split import Split
+from gesturedata.metrics.feature_spaces import FeatureSpace
 from gesturedata.types import JointTrajectory
 
 __all__ = [
@@ -125,8 +129,8 @@ class Protocol:
         """The named seed streams of :attr:`seed` (:class:`SeedStreams`)."""
         return SeedStreams.of(self.seed)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able view."""
+    def to_dict(self) -> ProtocolRecord:
+        """JSON-able view (the ``protocol`` keys that are the protocol's fields)."""
         return {
             "transition": self.transition,
             "spaces": list(self.spaces),
@@ -150,9 +154,9 @@ class EvaluationResult:
     battery (a space that fails never ranks); ``pairwise_spaces`` has the table of every space
     that passes."""
 
-    systems: dict[str, dict[str, Any]]
+    systems: dict[str, SystemRecord]
     protocol: ProtocolRecord
-    sanity: dict[str, Any]
+    sanity: dict[str, SanityVerdict]
     spaces: dict[str, SpaceRecord]
     pairwise: list[PairwiseRow]
     parameters: ParametersRecord
@@ -181,7 +185,7 @@ def evaluate_systems(
     reference: Sequence[JointTrajectory],
     protocol: Protocol | None = None,
     *,
-    reference_description: Mapping[str, Any] | None = None,
+    reference_description: ReferenceDescription | None = None,
     map_fn: Callable[..., Iterable[Any]] = map,
     progress: ProgressFn = _identity,
     fit_cache: FitCache | None = None,
@@ -253,12 +257,13 @@ def evaluate_systems(
 
 def _motion_rows(
     systems: Mapping[str, SystemMotion], map_fn: Callable[..., Iterable[Any]], progress: ProgressFn
-) -> dict[str, dict[str, Any]]:
+) -> dict[str, SystemRecord]:
     """Table 1 of every system (``status`` ``failed`` with the error where it failed)."""
     names = list(systems)
     motion = progress(map_fn(_safe_motion, [systems[n] for n in names]), "Table 1", len(names))
+    # a SystemRecord: the keys of its parts (mypy cannot merge partial TypedDicts with **)
     return {
-        name: {"kind": systems[name].kind, **res, **systems[name].info}
+        name: cast(SystemRecord, {"kind": systems[name].kind, **res, **systems[name].info})
         for name, res in zip(names, motion, strict=True)
     }
 
@@ -266,7 +271,7 @@ def _motion_rows(
 def _record_failed_spaces(
     errors: Mapping[str, str],
     spaces_doc: dict[str, SpaceRecord],
-    sanity: dict[str, Any],
+    sanity: dict[str, SanityVerdict],
     p: Protocol,
 ) -> None:
     """Each failed space's entry of ``spaces`` (and of ``sanity``, with the battery); raises when
@@ -293,10 +298,10 @@ def _check_default_space(p: Protocol) -> None:
 
 def _recipes(
     p: Protocol, rate_hz: float, unit_length: int
-) -> tuple[dict[str, Any], dict[str, str]]:
+) -> tuple[dict[str, FeatureSpace], dict[str, str]]:
     """Every space's recipe, and the error of each space that cannot be made (raised for the
     default space)."""
-    recipes: dict[str, Any] = {}
+    recipes: dict[str, FeatureSpace] = {}
     errors: dict[str, str] = {}
     for s in p.spaces:
         try:
@@ -343,7 +348,7 @@ def _task_context(p: Protocol, split: Split, spaces: Mapping[str, SpaceItems]) -
 
 def _run_spaces(
     runner: SpaceRunner, p: Protocol, n_boot: int
-) -> tuple[dict[str, list[SpaceTaskResult]], dict[str, Any], dict[str, int]]:
+) -> tuple[dict[str, list[SpaceTaskResult]], dict[str, SanityVerdict], dict[str, int]]:
     """Score every space; with the battery, its verdicts, and the spaces that pass it scored again
     with ``n_boot`` draws.
 
@@ -364,7 +369,7 @@ def _run_spaces(
     errors = runner.errors
     first = runner.tasks(list(runner.spaces), first_boot, p.sanity)
     by_space = runner.run(first, "feature spaces × fit seeds")
-    sanity: dict[str, Any] = {}
+    sanity: dict[str, SanityVerdict] = {}
     if p.sanity:
         for s, lst in by_space.items():
             if s not in errors:
@@ -383,7 +388,7 @@ def _run_spaces(
 def _score_spaces(
     by_space: Mapping[str, list[SpaceTaskResult]],
     runner: SpaceRunner,
-    results: dict[str, dict[str, Any]],
+    results: dict[str, SystemRecord],
     boot_of: Mapping[str, int],
 ) -> tuple[dict[str, SpaceRecord], dict[str, dict[str, F64]]]:
     """Each space's entry of ``spaces`` and every system's score in it (into
@@ -432,7 +437,7 @@ def _space_doc(
 
 
 def _default_space_rows(
-    results: dict[str, dict[str, Any]],
+    results: dict[str, SystemRecord],
     ok: Sequence[str],
     p: Protocol,
     it: SpaceItems,
@@ -441,7 +446,7 @@ def _default_space_rows(
     """Every scored system's ``fgd`` (its default space's score) and ``diversity``; returns the
     test part's diversity."""
     for n in ok:
-        results[n]["fgd"] = dict(results[n]["fgd_spaces"][p.default_space])
+        results[n]["fgd"] = results[n]["fgd_spaces"][p.default_space].copy()
         results[n]["fgd"]["space"] = p.default_space
     diversity, test_diversity = _diversity(it, c)
     for n in ok:
@@ -525,7 +530,9 @@ def _protocol_doc(
     }
 
 
-def _parameters(split: Split, reference_description: Mapping[str, Any] | None) -> ParametersRecord:
+def _parameters(
+    split: Split, reference_description: ReferenceDescription | None
+) -> ParametersRecord:
     """The ``parameters`` section: units, frame, rate, unit length, joints, the reference."""
     test_u = split.test_units
     return {
@@ -535,7 +542,7 @@ def _parameters(split: Split, reference_description: Mapping[str, Any] | None) -
         "rate_hz": float(test_u.rate_hz),
         "unit_length": test_u.unit_length,
         "joints": list(test_u.joints),
-        "reference": dict(reference_description or {}),
+        "reference": reference_description.copy() if reference_description else {},
     }  # fmt: skip
 
 
@@ -548,8 +555,9 @@ def bootstrap_size(requested: int, n_systems: int, alpha: float) -> int:
     return int(max(requested, need))
 
 
-def _safe_motion(system: SystemMotion) -> dict[str, Any]:
+def _safe_motion(system: SystemMotion) -> SystemRecord:
     try:
-        return {"status": "ok", **run_motion_task(system)}
+        # a SystemRecord: Table 1's keys and the status (mypy cannot merge partial TypedDicts)
+        return cast(SystemRecord, {"status": "ok", **run_motion_task(system)})
     except GestureDataError as err:
         return {"status": "failed", "error": f"{type(err).__name__}: {err}"}

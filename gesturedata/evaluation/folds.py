@@ -20,19 +20,27 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
 from gesturedata.evaluation.document import (
     FoldRecord,
+    FoldSystemScores,
+    MemorisationRecord,
     MetricsDocument,
     PairwiseRow,
     PooledFolds,
+    PooledSanity,
     ProtocolRecord,
+    RankAgreement,
+    SanityVerdict,
+    ScoreSummary,
     SpaceRecord,
     SplitDescription,
+    SystemRecord,
 )
+from gesturedata.evaluation.evaluate import EvaluationResult
 
 __all__ = ["cross_validated_document", "kendall_tau_b", "pool_folds", "t_interval"]
 
@@ -62,28 +70,34 @@ def t_interval(values: Sequence[float], level: float = 0.95) -> list[float]:
     return [float(v.mean() - half), float(v.mean() + half)]
 
 
-def _numeric_mean(dicts: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+_Shape = TypeVar("_Shape", bound=Mapping[str, Any])
+
+
+def _numeric_mean(dicts: Sequence[_Shape]) -> _Shape:
     """Key-wise mean of the numbers of ``dicts`` (nested dicts recursively; other values from the
-    first)."""
-    out: dict[str, Any] = {}
-    for k, v in dicts[0].items():
-        vals = [d.get(k) for d in dicts]
-        if isinstance(v, Mapping):
-            subs = [x for x in vals if isinstance(x, Mapping)]
-            out[k] = _numeric_mean(subs)
-        elif isinstance(v, (int, float)) and not isinstance(v, bool):
-            nums = [float(x) for x in vals if isinstance(x, (int, float)) and x == x]
-            out[k] = float(np.mean(nums)) if nums else float("nan")
-        else:
-            out[k] = v
-    return out
+    first): a record of the first's shape, its keys in its order."""
+    out = {k: _mean_value(v, [d.get(k) for d in dicts]) for k, v in dicts[0].items()}
+    return cast(_Shape, out)  # the first's keys, each value of the first's kind
 
 
-def _pooled_fgd(per_fold: list[dict[str, Any]], names: list[str]) -> dict[str, Any]:
+def _mean_value(first: Any, values: Sequence[Any]) -> Any:
+    """The mean of ``values`` (the folds' values of one key) where ``first`` is a number, the
+    key-wise mean where it is a mapping, else ``first``."""
+    if isinstance(first, Mapping):
+        return _numeric_mean([x for x in values if isinstance(x, Mapping)])
+    if isinstance(first, (int, float)) and not isinstance(first, bool):
+        nums = [float(x) for x in values if isinstance(x, (int, float)) and x == x]
+        return float(np.mean(nums)) if nums else float("nan")
+    return first
+
+
+def _pooled_fgd(per_fold: list[ScoreSummary], names: list[str]) -> ScoreSummary:
     values = [float(f["mean"]) for f in per_fold]
     if len(values) == 1:
-        out = dict(per_fold[0])
-        out.update(fold_values=values, n_folds=1, interval="block bootstrap within the fold")
+        out = per_fold[0].copy()
+        out["fold_values"] = values
+        out["n_folds"] = 1
+        out["interval"] = "block bootstrap within the fold"
         return out
     lo, hi = t_interval(values)
     return {
@@ -95,21 +109,30 @@ def _pooled_fgd(per_fold: list[dict[str, Any]], names: list[str]) -> dict[str, A
         "n_folds": len(values),
         "interval": "Student's t over folds (the held-out speaker is the unit)",
         "fold_ci95": [list(f["ci95"]) for f in per_fold],
-        "matched_n": [int(f.get("matched_n", 0)) for f in per_fold],
+        "matched_n": [_fold_n(f.get("matched_n")) for f in per_fold],
     }
 
 
-def _pool_system(name: str, entries: list[tuple[str, dict[str, Any]]], default_space: str
-                 ) -> dict[str, Any]:  # fmt: skip
+def _fold_n(value: int | list[int] | None) -> int:
+    """A fold's own ``matched_n`` (an int within a fold; 0 where there is none)."""
+    return int(value) if isinstance(value, int) else 0
+
+
+def _pool_system(name: str, entries: list[tuple[str, SystemRecord]], default_space: str
+                 ) -> SystemRecord:  # fmt: skip
     folds = [f for f, _ in entries]
     docs = [d for _, d in entries]
-    out = dict(docs[0])
-    for key in ("effectors", "head"):
-        if all(key in d for d in docs):
-            out[key] = _numeric_mean([d[key] for d in docs])
-    for key in ("duration_s", "fps", "n_units"):
-        if all(key in d for d in docs):
-            out[key] = float(np.mean([d[key] for d in docs]))
+    out = docs[0].copy()
+    if all("effectors" in d for d in docs):
+        out["effectors"] = _numeric_mean([d["effectors"] for d in docs])
+    if all("head" in d for d in docs):
+        out["head"] = _numeric_mean([d["head"] for d in docs])
+    if all("duration_s" in d for d in docs):
+        out["duration_s"] = float(np.mean([d["duration_s"] for d in docs]))
+    if all("fps" in d for d in docs):
+        out["fps"] = float(np.mean([d["fps"] for d in docs]))
+    if all("n_units" in d for d in docs):
+        out["n_units"] = float(np.mean([d["n_units"] for d in docs]))
     if len(docs) > 1:
         out["table1_folds"] = {f: {"effectors": d.get("effectors"), "head": d.get("head")}
                                for f, d in entries}  # fmt: skip
@@ -118,30 +141,38 @@ def _pool_system(name: str, entries: list[tuple[str, dict[str, Any]]], default_s
         s: _pooled_fgd([d["fgd_spaces"][s] for d in docs], folds) for s in sorted(spaces)
     }
     if default_space in out["fgd_spaces"]:
-        out["fgd"] = dict(out["fgd_spaces"][default_space], space=default_space)
+        out["fgd"] = out["fgd_spaces"][default_space].copy()
+        out["fgd"]["space"] = default_space
     if all("diversity" in d for d in docs):
         vals = [float(d["diversity"]["mean_pairwise_distance"]) for d in docs]
         out["diversity"] = {"mean_pairwise_distance": float(np.mean(vals)), "fold_values": vals}
-    mems = [d.get("memorisation") for d in docs]
-    if all(isinstance(m, Mapping) for m in mems):
-        flagged = [f for f, m in zip(folds, mems, strict=True) if m and m.get("flagged")]
-        out["memorisation"] = {
-            **_numeric_mean([dict(m or {}) for m in mems]),
-            "flagged": bool(flagged),
-            "flagged_in_folds": flagged,
-            "per_fold": {f: m for f, m in zip(folds, mems, strict=True)},
-        }
-        if flagged and len(docs) > 1:
-            out["memorisation"]["statement"] = (
-                f"flagged in {len(flagged)} of {len(docs)} folds ({', '.join(flagged)}): "
-                + str((mems[folds.index(flagged[0])] or {}).get("statement", ""))
-            )
+    mems = [d["memorisation"] for d in docs if "memorisation" in d]
+    if len(mems) == len(docs):
+        out["memorisation"] = _pooled_memorisation(folds, mems)
     out["n_folds"] = len(docs)
     return out
 
 
-def _pool_sanity(fold_names: list[str], per_fold: list[dict[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
+def _pooled_memorisation(folds: list[str], mems: list[MemorisationRecord]) -> MemorisationRecord:
+    """The leakage check over folds: the folds' numbers averaged, flagged when flagged in any
+    fold (the statement says in which), every fold's check."""
+    flagged = [f for f, m in zip(folds, mems, strict=True) if m.get("flagged")]
+    out = _numeric_mean(mems)
+    out["flagged"] = bool(flagged)
+    out["flagged_in_folds"] = flagged
+    out["per_fold"] = dict(zip(folds, mems, strict=True))
+    if flagged and len(mems) > 1:
+        out["statement"] = (
+            f"flagged in {len(flagged)} of {len(mems)} folds ({', '.join(flagged)}): "
+            + str(mems[folds.index(flagged[0])].get("statement", ""))
+        )
+    return out
+
+
+def _pool_sanity(
+    fold_names: list[str], per_fold: list[dict[str, SanityVerdict]]
+) -> dict[str, PooledSanity]:
+    out: dict[str, PooledSanity] = {}
     spaces = sorted(set().union(*(set(s) for s in per_fold)))
     for s in spaces:
         docs = [(f, d.get(s)) for f, d in zip(fold_names, per_fold, strict=True)]
@@ -206,8 +237,9 @@ def _pool_pairwise(fold_names: list[str], tables: list[list[PairwiseRow]], alpha
     return rows
 
 
-def _rank_agreement(fold_names: list[str], systems_per_fold: list[dict[str, Any]], space: str
-                    ) -> dict[str, Any]:  # fmt: skip
+def _rank_agreement(
+    fold_names: list[str], systems_per_fold: list[dict[str, SystemRecord]], space: str
+) -> RankAgreement:
     common = sorted(
         set.intersection(*({n for n, d in s.items() if space in d.get("fgd_spaces", {})}
                            for s in systems_per_fold))
@@ -229,7 +261,7 @@ def _rank_agreement(fold_names: list[str], systems_per_fold: list[dict[str, Any]
     }
 
 
-def _fold_doc(name: str, desc: SplitDescription, r: Any) -> FoldRecord:
+def _fold_doc(name: str, desc: SplitDescription, r: EvaluationResult) -> FoldRecord:
     """One entry of ``folds`` (:func:`pool_folds`): the fold's speakers, split, protocol numbers,
     per-space scores of every system that ran, sanity and pairwise tables."""
     return {
@@ -241,19 +273,26 @@ def _fold_doc(name: str, desc: SplitDescription, r: Any) -> FoldRecord:
         "n_boot": r.protocol.get("n_boot"),
         "noise_floor": r.protocol.get("noise_floor"),
         "test_diversity": r.protocol.get("test_diversity"),
-        "systems": {
-            n: {"fgd": {s: v["mean"] for s, v in d.get("fgd_spaces", {}).items()},
-                "fgd_ci95": {s: v["ci95"] for s, v in d.get("fgd_spaces", {}).items()},
-                "diversity": d.get("diversity", {}).get("mean_pairwise_distance")}
-            for n, d in r.systems.items() if d.get("status") == "ok"
-        },
+        "systems": {n: _fold_scores(d) for n, d in r.systems.items() if d.get("status") == "ok"},
         "sanity": r.sanity,
         "pairwise": r.pairwise_spaces,
     }  # fmt: skip
 
 
-def pool_folds(folds: Sequence[tuple[SplitDescription, Any]], *, default_space: str, alpha: float
-               ) -> PooledFolds:  # fmt: skip
+def _fold_scores(d: SystemRecord) -> FoldSystemScores:
+    """One system's entry of a fold's ``systems``: FGD and interval per space, diversity."""
+    scores = d.get("fgd_spaces", {})
+    diversity = d.get("diversity")
+    return {
+        "fgd": {s: v["mean"] for s, v in scores.items()},
+        "fgd_ci95": {s: v["ci95"] for s, v in scores.items()},
+        "diversity": None if diversity is None else diversity.get("mean_pairwise_distance"),
+    }
+
+
+def pool_folds(
+    folds: Sequence[tuple[SplitDescription, EvaluationResult]], *, default_space: str, alpha: float
+) -> PooledFolds:
     """Pool per-fold evaluations (module docstring).
 
     Parameters
@@ -265,7 +304,7 @@ def pool_folds(folds: Sequence[tuple[SplitDescription, Any]], *, default_space: 
 
     Returns
     -------
-    dict
+    PooledFolds
         ``systems`` (pooled, each with ``n_folds``), ``sanity`` (per space: ``passed`` in every
         fold, ``failed`` with the fold named, ``per_fold``), ``pairwise`` (default space, when it
         passes), ``pairwise_spaces``, ``rank_agreement`` (default space) and
@@ -278,7 +317,7 @@ def pool_folds(folds: Sequence[tuple[SplitDescription, Any]], *, default_space: 
     ]
     results = [r for _, r in folds]
     all_systems = list(dict.fromkeys(n for r in results for n in r.systems))
-    systems: dict[str, Any] = {}
+    systems: dict[str, SystemRecord] = {}
     for n in all_systems:
         entries = [
             (f, r.systems[n]) for f, r in zip(names, results, strict=True)
@@ -292,7 +331,7 @@ def pool_folds(folds: Sequence[tuple[SplitDescription, Any]], *, default_space: 
     spaces = sorted(set.intersection(*(set(r.spaces) for r in results)))
     # without the battery (--no-sanity) every space ranks, as within a fold
     battery_ran = any(r.sanity for r in results)
-    ranking_spaces = [s for s in spaces if not battery_ran or sanity.get(s, {}).get("passed")]
+    ranking_spaces = [s for s in spaces if not battery_ran or (s in sanity and sanity[s]["passed"])]
     pairwise_spaces = {
         s: _pool_pairwise(names, [r.pairwise_spaces.get(s, []) for r in results], alpha)
         for s in ranking_spaces
@@ -310,14 +349,16 @@ def pool_folds(folds: Sequence[tuple[SplitDescription, Any]], *, default_space: 
         "pairwise": pairwise_spaces.get(default_space, []),
         "pairwise_spaces": pairwise_spaces,
         "ranking_spaces": ranking_spaces,
-        "rank_agreement": agreement.get(default_space, {}).get("mean_kendall_tau"),
+        "rank_agreement": (
+            agreement[default_space]["mean_kendall_tau"] if default_space in agreement else None
+        ),
         "rank_agreement_spaces": agreement,
         "folds": fold_docs,
     }
 
 
 def cross_validated_document(
-    folds: Sequence[tuple[SplitDescription, Any]], *, default_space: str, alpha: float
+    folds: Sequence[tuple[SplitDescription, EvaluationResult]], *, default_space: str, alpha: float
 ) -> MetricsDocument:
     """The metrics document of a (possibly one-fold) evaluation: :func:`pool_folds` plus the
     protocol of the folds, as ``evaluate`` and ``report`` write it.
@@ -331,7 +372,7 @@ def cross_validated_document(
 
     Returns
     -------
-    dict
+    MetricsDocument
         ``systems``, ``protocol`` (the first fold's, with ``split`` naming every fold,
         ``scheme``, ``n_folds``, ``folds``, ``matched_n`` per fold, ``rank_agreement`` and
         ``pooling``), ``sanity``, ``spaces`` (with ``fold_status``), ``pairwise``,
@@ -349,7 +390,7 @@ def cross_validated_document(
     protocol["n_folds"] = len(results)
     protocol["folds"] = [f["name"] for f in pooled["folds"]]
     protocol["matched_n"] = (
-        [r.protocol["matched_n"] for r in results] if many else first.protocol["matched_n"]
+        [_fold_n(r.protocol["matched_n"]) for r in results] if many else first.protocol["matched_n"]
     )
     protocol["rank_agreement"] = pooled["rank_agreement"]
     protocol["rank_agreement_spaces"] = pooled["rank_agreement_spaces"]

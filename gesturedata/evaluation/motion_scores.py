@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gesturedata.evaluation.document import SystemInfo, Table1Record
 from gesturedata.metrics.battery import EFFECTORS
 from gesturedata.types import JointTrajectory
 
@@ -40,7 +40,8 @@ class SystemMotion:
     units
         (N, L, J) the system's units (flattened for the unit-based feature spaces).
     info
-        Anything else to record (e.g. playback parameters).
+        How the motion was made (``motion``; for played units the transition, its frames and
+        the values clipped), recorded in the system's entry of ``systems``.
     played
         True for unit-based systems (played by
         :func:`~gesturedata.generators.playback.play_units_smoothly`).
@@ -52,7 +53,7 @@ class SystemMotion:
     unit_of_frame: tuple[I64, ...]
     units: NDArray[np.float64]
     played: bool
-    info: dict[str, Any] = field(default_factory=dict)
+    info: SystemInfo = field(default_factory=lambda: SystemInfo())
 
 
 def unit_grid(segments: NDArray[np.int32], length: int) -> I64:
@@ -115,7 +116,7 @@ def _concat(trajs: Sequence[JointTrajectory], owners: Sequence[I64]) -> tuple[Jo
     return concat_trajectories(list(trajs)), np.concatenate(list(owners))
 
 
-def run_motion_task(system: SystemMotion) -> dict[str, Any]:
+def run_motion_task(system: SystemMotion) -> Table1Record:
     """Table 1 of one system: :func:`~gesturedata.metrics.motion_battery` of its motion, plus
     :func:`jerk_split` per effector (``effectors.EFF.jerk_within`` …). Pure: depends only on
     ``system``."""
@@ -123,13 +124,20 @@ def run_motion_task(system: SystemMotion) -> dict[str, Any]:
     from gesturedata.robots import get_robot
 
     traj, owner = _concat(system.trajectories, system.unit_of_frame)
-    battery = motion_battery(traj).to_dict()
+    measured = motion_battery(traj)
     pos = get_robot(traj.robot).forward_kinematics(traj.q, traj.joints)
     seg = traj.segment_ids()
+    effectors = {k: dict(v) for k, v in measured.effectors.items()}
     for eff in EFFECTORS:
-        battery["effectors"][eff].update(
-            jerk_split(np.asarray(pos[eff], dtype=np.float64), seg, owner, battery["fps"])
+        effectors[eff].update(
+            jerk_split(np.asarray(pos[eff], dtype=np.float64), seg, owner, measured.fps)
         )
-    battery["n_units"] = int(system.units.shape[0])
-    battery["played"] = system.played
-    return battery
+    return {
+        "effectors": effectors,
+        "head": dict(measured.head),
+        "duration_s": measured.duration_s,
+        "fps": measured.fps,
+        "parameters": dict(measured.parameters),
+        "n_units": int(system.units.shape[0]),
+        "played": system.played,
+    }

@@ -22,14 +22,48 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict, cast
 
 from gesturedata.evaluation.split import Split
 
-__all__ = ["overlap_warning", "seen_test_recordings", "trained_on"]
+__all__ = ["TrainedOn", "TrainingSource", "overlap_warning", "seen_test_recordings", "trained_on"]
 
 
-def trained_on(manifest: Mapping[str, Any]) -> dict[str, Any] | None:
+class TrainingSource(TypedDict, total=False):
+    """One source recording of a training dataset: its name, speaker and sha256 (for a part of
+    a split, of the recording it was cut from)."""
+
+    name: str
+    speaker: str
+    sha256: str
+
+
+class TrainingSplit(TypedDict, total=False):
+    """The split a training dataset is a part of: its method, the part, fraction and seed, the
+    speakers, and the sha256 of the split dataset's manifest."""
+
+    method: str
+    part: str
+    fraction: float | None
+    seed: int
+    train_speakers: list[str]
+    test_speakers: list[str]
+    dataset_manifest_sha256: str
+
+
+class TrainedOn(TypedDict, total=False):
+    """What a model was trained on, as ``model.json``'s ``dataset`` and a generated manifest's
+    ``params.generate.trained_on`` hold it (:mod:`gesturedata.generators.train`): the dataset's
+    path, its manifest's sha256, its units, its sources and the split it is a part of."""
+
+    path: str
+    manifest_sha256: str
+    n_units: int
+    sources: list[TrainingSource]
+    split: TrainingSplit
+
+
+def trained_on(manifest: Mapping[str, Any]) -> TrainedOn | None:
     """What the generated dataset with ``manifest`` was trained on, or None (not generated).
 
     From ``params.generate.trained_on``; for datasets generated before that field existed, from
@@ -40,7 +74,7 @@ def trained_on(manifest: Mapping[str, Any]) -> dict[str, Any] | None:
         return None
     known = gen.get("trained_on")
     if isinstance(known, Mapping) and known:
-        return dict(known)
+        return cast(TrainedOn, dict(known))  # read from JSON: the shape generators.train writes
     model = gen.get("model")
     if not model:
         return None
@@ -52,7 +86,7 @@ def trained_on(manifest: Mapping[str, Any]) -> dict[str, Any] | None:
     data = doc.get("dataset") if isinstance(doc, dict) else None
     if not isinstance(data, dict):
         return None
-    out = dict(data)
+    out = cast(TrainedOn, dict(data))  # read from JSON: the shape generators.train writes
     if "sources" not in out and out.get("path"):
         from gesturedata.generators.train import training_sources
 
@@ -61,7 +95,10 @@ def trained_on(manifest: Mapping[str, Any]) -> dict[str, Any] | None:
         except (OSError, UnicodeDecodeError, json.JSONDecodeError):
             return out
         if isinstance(man, dict):
-            out.update(training_sources(man))
+            made_of = training_sources(man)
+            out["sources"] = made_of["sources"]
+            if "split" in made_of:
+                out["split"] = made_of["split"]
     return out
 
 
@@ -76,7 +113,7 @@ def _time_disjoint(train_split: Mapping[str, Any], split: Split) -> bool:
     )
 
 
-def seen_test_recordings(info: Mapping[str, Any], split: Split) -> list[str]:
+def seen_test_recordings(info: TrainedOn, split: Split) -> list[str]:
     """The recordings of ``split``'s test part that a system trained on ``info``
     (:func:`trained_on`) was trained on (module docstring), sorted; empty when none."""
     test = sorted(split.test)

@@ -15,11 +15,11 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from gesturedata.errors import MetricsError
+from gesturedata.evaluation.document import ReferenceDescription
 from gesturedata.types import JointTrajectory, UnitSet
 from gesturedata.util.files import sha256_path
 from gesturedata.util.trajectory import select_joints
@@ -62,7 +62,7 @@ def concat_trajectories(trajs: Sequence[JointTrajectory]) -> JointTrajectory:
 
 
 _REFERENCE_CACHE: dict[
-    tuple[str, float, tuple[str, ...], int], tuple[list[JointTrajectory], dict[str, Any]]
+    tuple[str, float, tuple[str, ...], int], tuple[list[JointTrajectory], ReferenceDescription]
 ] = {}
 
 
@@ -72,7 +72,7 @@ def load_reference_trajectories(
     rate_hz: float,
     joints: tuple[str, ...],
     seed: int = 0,
-) -> tuple[list[JointTrajectory], dict[str, Any]]:
+) -> tuple[list[JointTrajectory], ReferenceDescription]:
     """The reference animations as joint trajectories at ``rate_hz`` over ``joints``.
 
     Parameters are those of :func:`load_reference_units`. Results are cached per process by
@@ -80,7 +80,7 @@ def load_reference_trajectories(
 
     Returns
     -------
-    (list of JointTrajectory, dict)
+    (list of JointTrajectory, ReferenceDescription)
         The trajectories (joints a reference animation does not move hold Pepper's rest value)
         and a description (source, files and hashes, filled joints).
     """
@@ -91,7 +91,7 @@ def load_reference_trajectories(
     key = (repr(spec), float(rate_hz), tuple(joints), int(seed))
     if key in _REFERENCE_CACHE:
         cached, cdesc = _REFERENCE_CACHE[key]
-        return list(cached), dict(cdesc)
+        return list(cached), cdesc.copy()
     rest = {
         k: (v if k.endswith("Hand") else float(np.deg2rad(v))) for k, v in REST_POSE_DEG.items()
     }
@@ -103,7 +103,9 @@ def load_reference_trajectories(
     ):
         ds = read_dataset(spec, check_sources=False)
         trajs = list(ds.trajectories().values())
-        desc: dict[str, Any] = {"source": str(spec), "kind": "dataset", "sha256": sha256_path(spec)}
+        desc: ReferenceDescription = {
+            "source": str(spec), "kind": "dataset", "sha256": sha256_path(spec)
+        }  # fmt: skip
     else:
         with tempfile.TemporaryDirectory(prefix="gesturedata-reference-") as tmp:
             if str(spec) == "builtin":
@@ -125,7 +127,7 @@ def load_reference_trajectories(
     desc["filled_joints"] = sorted({j for t in trajs for j in joints if j not in t.joints})
     desc["frames"] = int(sum(t.n_frames for t in trajs))
     trajs = [select_joints(t, joints, fill=rest) for t in trajs]
-    _REFERENCE_CACHE[key] = (list(trajs), dict(desc))
+    _REFERENCE_CACHE[key] = (list(trajs), desc.copy())
     return trajs, desc
 
 
@@ -137,7 +139,7 @@ def load_reference_units(
     joints: tuple[str, ...],
     stride: int = 1,
     seed: int = 0,
-) -> tuple[UnitSet, dict[str, Any]]:
+) -> tuple[UnitSet, ReferenceDescription]:
     """Units of movement of the reference set the feature spaces are fitted on.
 
     Parameters
@@ -160,7 +162,7 @@ def load_reference_units(
 
     Returns
     -------
-    (UnitSet, dict)
+    (UnitSet, ReferenceDescription)
         The units and a description (source, files and their hashes, frames, units, filled joints).
     """
     from gesturedata.dataset import cut_units
@@ -186,5 +188,6 @@ def load_reference_units(
             ],
         }
     )
-    desc.update(units=int(units.shape[0]), unit_stride=stride)
+    desc["units"] = int(units.shape[0])
+    desc["unit_stride"] = stride
     return UnitSet(units, joints, trajs[0].robot or "pepper", rate_hz, index), desc

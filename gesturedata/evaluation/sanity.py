@@ -25,10 +25,12 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from typing import Any, Final
+from typing import Final, cast
 
 import numpy as np
 from numpy.typing import NDArray
+
+from gesturedata.evaluation.document import SanityVerdict
 
 __all__ = [
     "DEGRADATIONS",
@@ -176,7 +178,7 @@ def judge_battery(
     floor: float,
     floor_ci95: Sequence[float],
     human_train: float,
-) -> dict[str, Any]:
+) -> SanityVerdict:
     """Pass or fail a space on the battery's values (module docstring).
 
     Parameters
@@ -193,7 +195,7 @@ def judge_battery(
 
     Returns
     -------
-    dict
+    SanityVerdict
         Every value, ``noise_floor``, ``noise_floor_ci95``, ``human_train``,
         ``worse_than_human_train`` and ``above_floor`` (per degradation), ``standard_errors``,
         ``monotonic_in_noise``, ``failed`` (the reasons, in words) and ``passed``.
@@ -217,22 +219,19 @@ def judge_battery(
         for k in DEGRADATIONS
         if not above[k]
     ]
-    return {
-        **{k: float(values[k]) for k in DEGRADATIONS},
-        "noise_floor": float(floor),
-        "noise_floor_ci95": [float(floor_ci95[0]), hi],
-        "human_train": float(human_train),
-        "worse_than_human_train": worse,
-        "above_floor": above,
-        "standard_errors": {k: float(errors[k]) for k in DEGRADATIONS},
-        "monotonic_in_noise": monotonic,
-        "gross": list(GROSS),
-        "subtle": list(SUBTLE),
-        "failed": failed,
-        "passed": not failed,
-        **(
-            {}
-            if compared
-            else {"not_judged": ["worse than other people: no train part (split none)"]}
-        ),
-    }
+    # SanityVerdict names every degradation of DEGRADATIONS (tests/evaluation/test_document.py)
+    verdict = cast(SanityVerdict, {k: float(values[k]) for k in DEGRADATIONS})
+    verdict["noise_floor"] = float(floor)
+    verdict["noise_floor_ci95"] = [float(floor_ci95[0]), hi]
+    verdict["human_train"] = float(human_train)
+    verdict["worse_than_human_train"] = worse
+    verdict["above_floor"] = above
+    verdict["standard_errors"] = {k: float(errors[k]) for k in DEGRADATIONS}
+    verdict["monotonic_in_noise"] = monotonic
+    verdict["gross"] = list(GROSS)
+    verdict["subtle"] = list(SUBTLE)
+    verdict["failed"] = failed
+    verdict["passed"] = not failed
+    if not compared:
+        verdict["not_judged"] = ["worse than other people: no train part (split none)"]
+    return verdict

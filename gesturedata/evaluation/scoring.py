@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from gesturedata.evaluation.document import SpaceDiagnostics
 from gesturedata.evaluation.sanity import DEGRADATIONS, degrade
 from gesturedata.metrics.frechet import frechet_terms
 
@@ -228,7 +229,7 @@ class SpaceTaskResult:
     floor_boot: F64 = field(default_factory=lambda: np.zeros(0))
     battery: dict[str, float] = field(default_factory=dict)
     battery_boot: dict[str, F64] = field(default_factory=dict)
-    diagnostics: dict[str, Any] = field(default_factory=dict)
+    diagnostics: SpaceDiagnostics = field(default_factory=lambda: SpaceDiagnostics())
     description: dict[str, Any] = field(default_factory=dict)
     error: str | None = None
     fitted: Any = None
@@ -359,7 +360,7 @@ def _battery(
     return battery, battery_boot
 
 
-def _posterior_diagnostics(task: SpaceTask, fitted: Any) -> dict[str, Any]:
+def _posterior_diagnostics(task: SpaceTask, fitted: Any) -> SpaceDiagnostics:
     """How informative a posterior space's features are (empty for other spaces)."""
     if not hasattr(fitted, "posteriors"):
         return {}

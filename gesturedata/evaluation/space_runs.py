@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gesturedata.evaluation.document import ScoreSummary
+from gesturedata.evaluation.document import SanityVerdict, ScoreSummary
 from gesturedata.evaluation.motion_scores import SystemMotion
 from gesturedata.evaluation.sanity import DEGRADATIONS, judge_battery
 from gesturedata.evaluation.scoring import (
@@ -325,7 +325,7 @@ def summary(values: list[float], boot: F64) -> ScoreSummary:
     }
 
 
-def battery_verdict(results: Sequence[SpaceTaskResult], n_boot: int) -> dict[str, Any]:
+def battery_verdict(results: Sequence[SpaceTaskResult], n_boot: int) -> SanityVerdict:
     """The sanity battery's verdict of one space from its fits' results (means over fits of the
     degradations' scores and of their bootstrap spreads, against the noise floor)."""
     floor = summary([o.floor for o in results], np.mean([o.floor_boot for o in results], axis=0))

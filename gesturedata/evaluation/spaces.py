@@ -24,7 +24,7 @@ Built-in spaces
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any, Final
 
 from gesturedata.errors import MetricsError
@@ -110,7 +110,7 @@ def runtime_registered() -> list[str]:
     return sorted(_REGISTERED)
 
 
-def _plugins() -> dict[str, Any]:
+def _plugins() -> dict[str, EntryPoint]:
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 
 

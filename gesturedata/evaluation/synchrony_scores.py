@@ -14,11 +14,13 @@ speech, the recorded robot) gets ``{"status": "no speech"}``.
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
+from gesturedata.evaluation.document import SynchronyRecord, SystemRecord
 from gesturedata.metrics.synchrony import (
     SIGMA_S,
     beat_alignment,
@@ -27,6 +29,9 @@ from gesturedata.metrics.synchrony import (
     speech_lag,
 )
 
+if TYPE_CHECKING:
+    from gesturedata.dataset import Dataset
+
 __all__ = ["CONTROL_SHIFTS", "NO_SPEECH", "add_synchrony", "dataset_synchrony"]
 
 F64 = npt.NDArray[np.float64]
@@ -34,11 +39,11 @@ F64 = npt.NDArray[np.float64]
 CONTROL_SHIFTS = 20
 """Shifts of the control per recording (its score is their mean)."""
 
-NO_SPEECH: dict[str, Any] = {"status": "no speech"}
+NO_SPEECH: SynchronyRecord = {"status": "no speech"}
 """The record of a system whose motion has no speech timing."""
 
 
-def _hand_speed(ds: Any, name: str) -> tuple[F64, float]:
+def _hand_speed(ds: Dataset, name: str) -> tuple[F64, float]:
     from gesturedata.robots import get_robot
 
     traj = ds.trajectory(name)
@@ -63,7 +68,7 @@ def _speech_beats(env: F64, onset: npt.NDArray[np.bool_], rate: float) -> F64:
     return np.unique(np.concatenate(beats))
 
 
-def dataset_synchrony(ds: Any, *, seed: int = 0) -> dict[str, Any]:
+def dataset_synchrony(ds: Dataset, *, seed: int = 0) -> SynchronyRecord:
     """Beat alignment and lag of a dataset's recordings with their speech (module docstring).
 
     Parameters
@@ -75,7 +80,7 @@ def dataset_synchrony(ds: Any, *, seed: int = 0) -> dict[str, Any]:
 
     Returns
     -------
-    dict
+    SynchronyRecord
         ``status`` (``"ok"`` or ``"no speech"``); with speech: ``beat_alignment`` (pooled over
         the kinematic beats of every recording, 0..1), ``control_beat_alignment`` (the same
         against shifted speech), ``lag_s`` (median over recordings of the hand-speed lag behind
@@ -109,7 +114,7 @@ def dataset_synchrony(ds: Any, *, seed: int = 0) -> dict[str, Any]:
         if ok.all() and np.ptp(env) > 0 and speed.std() > 0:
             lags.append(speech_lag(speed, env, rate)[0])
     if not scores:
-        return dict(NO_SPEECH)
+        return NO_SPEECH.copy()
     w = np.array([s[0] for s in scores], dtype=np.float64)
     return {
         "status": "ok",
@@ -125,9 +130,9 @@ def dataset_synchrony(ds: Any, *, seed: int = 0) -> dict[str, Any]:
 
 
 def add_synchrony(
-    systems: dict[str, Any],
-    human: Any,
-    datasets: dict[str, Any] | None = None,
+    systems: Mapping[str, SystemRecord],
+    human: Dataset,
+    datasets: Mapping[str, Dataset] | None = None,
     *,
     seed: int = 0,
 ) -> None:
@@ -139,10 +144,9 @@ def add_synchrony(
         if not isinstance(res, dict):
             continue
         if name == "human":
-            res["synchrony"] = dict(
-                dataset_synchrony(human, seed=seed), over="every human recording"
-            )
+            res["synchrony"] = dataset_synchrony(human, seed=seed)
+            res["synchrony"]["over"] = "every human recording"
         elif datasets is not None and name in datasets:
             res["synchrony"] = dataset_synchrony(datasets[name], seed=seed)
         else:
-            res["synchrony"] = dict(NO_SPEECH)
+            res["synchrony"] = NO_SPEECH.copy()

@@ -28,7 +28,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 
@@ -39,13 +39,22 @@ from gesturedata.evaluation.document import (
     MetricsDocument,
     PairwiseRow,
     ParametersRecord,
+    PooledSanity,
     ProtocolRecord,
+    ReferenceDescription,
     SpaceRecord,
+    SystemRecord,
 )
 from gesturedata.evaluation.motion_scores import SystemMotion
 from gesturedata.evaluation.split import Split
 from gesturedata.report import stages
 from gesturedata.report.config import ConfigRecord, ReportConfig
+from gesturedata.report.data_summary import DataSummary, data_summary
+from gesturedata.report.records import QuestionnaireRecord
+
+if TYPE_CHECKING:
+    from gesturedata.dataset import Dataset
+    from gesturedata.dataset.conversion import ConvertSummary
 
 __all__ = ["ReportDocument", "ReportResult", "run_report"]
 
@@ -83,14 +92,14 @@ class ReportDocument:
     """
 
     config: ConfigRecord
-    data: dict[str, Any]
-    reference: dict[str, Any]
+    data: DataSummary
+    reference: ReferenceDescription
     protocol: ProtocolRecord
-    systems: dict[str, dict[str, Any]]
-    sanity: dict[str, Any]
+    systems: dict[str, SystemRecord]
+    sanity: dict[str, PooledSanity]
     spaces: dict[str, SpaceRecord]
     pairwise: list[PairwiseRow]
-    questionnaire: dict[str, Any] | None
+    questionnaire: QuestionnaireRecord | None
     parameters: ParametersRecord
     figures: dict[str, str]
     audits: dict[str, str]
@@ -312,7 +321,7 @@ def _run_stages(
             results[gen]["trained_on_units"] = [r.received.get(gen, 0) for r in runs]
     return ReportDocument(
         config=config.to_dict(),
-        data=_data_summary(summary, human),
+        data=data_summary(summary, human),
         reference=ref_desc,
         protocol=pooled["protocol"],
         systems=results,
@@ -332,7 +341,7 @@ def _run_stages(
 
 def _human_and_folds(
     config: ReportConfig, ds_dir: Path, timer: _Timer, say: Callable[[str], None]
-) -> tuple[Any, Any, list[Split]]:
+) -> tuple[ConvertSummary, Dataset, list[Split]]:
     """The recordings converted into the human dataset (its conversion summary and the dataset
     read back) and its folds."""
     from gesturedata.dataset.folder import read_dataset
@@ -436,11 +445,11 @@ def _run_folds(
 
 
 def _pooled_systems(
-    pooled: dict[str, Any],
+    pooled: dict[str, SystemRecord],
     runs: list[stages.FoldSystems],
     jobs: list[_FoldJob],
     failed: dict[str, stages.FailedSystem],
-) -> dict[str, Any]:
+) -> dict[str, SystemRecord]:
     """The pooled systems, with the human row named for folds and the generators that failed in
     any fold (and the recorded robot, when it failed) marked failed."""
     results = dict(pooled)
@@ -451,11 +460,16 @@ def _pooled_systems(
     for r, job in zip(runs, jobs, strict=True):
         for gen, why in r.failed.items():
             # a generator that failed in any fold has no score over all speakers: failed
-            if results.get(gen, {}).get("status") != "failed":
-                results[gen] = dict(why, error=f"{job.tag.strip(' ()') or 'the split'}: "
-                                    f"{why['error']}")  # fmt: skip
-    results.update({k: v for k, v in failed.items() if k not in results})
+            if gen not in results or results[gen].get("status") != "failed":
+                where = job.tag.strip(" ()") or "the split"
+                results[gen] = _failed(why, f"{where}: {why['error']}")
+    results.update({k: _failed(v, v["error"]) for k, v in failed.items() if k not in results})
     return results
+
+
+def _failed(why: stages.FailedSystem, error: str) -> SystemRecord:
+    """A system's entry of ``systems`` when it could not be scored."""
+    return {"status": why["status"], "kind": why["kind"], "error": error}
 
 
 def _audits(
@@ -527,7 +541,7 @@ def _bar_wrapper(progress: ProgressFactory | None) -> Any:
     return wrap
 
 
-def _questionnaire(config: ReportConfig) -> dict[str, Any]:
+def _questionnaire(config: ReportConfig) -> QuestionnaireRecord:
     from gesturedata.metrics.stats.compare import compare_systems
     from gesturedata.metrics.stats.questionnaire import parse_scale, read_questionnaire
 
@@ -536,7 +550,11 @@ def _questionnaire(config: ReportConfig) -> dict[str, Any]:
     correction: Literal["bonferroni", "holm"] = (
         "holm" if config.correction == "holm" else "bonferroni"
     )
-    rep = compare_systems(table, a, b, alpha=config.alpha, correction=correction).to_dict()
+    # StatsReport.to_dict's keys, which QuestionnaireRecord names (with the three set below)
+    rep = cast(
+        QuestionnaireRecord,
+        compare_systems(table, a, b, alpha=config.alpha, correction=correction).to_dict(),
+    )
     rep["systems"] = [a, b]
     rep["files"] = [str(p) for p in config.questionnaire_files]
     rep["note"] = _questionnaire_note(config)
@@ -553,45 +571,6 @@ def _questionnaire_note(config: ReportConfig) -> str:
             "simulated = true) to show the table's shape; not data from people."
         )
     return ""
-
-
-def _data_summary(summary: Any, human: Any) -> dict[str, Any]:
-    """The report's data section from the conversion summary and the dataset manifest."""
-    from gesturedata.report.shape_table import shape_error_rows
-
-    man = human.manifest
-    per_rec = {r["name"]: r for r in man.get("recordings", [])}
-    recs = []
-    for src in man.get("sources", []):
-        name = src.get("name", Path(src.get("path", "")).name)
-        rec = per_rec.get(name, {})
-        dropped = sum(int(st.get("dropped_frames", 0)) for st in rec.get("steps", []))
-        recs.append(
-            {
-                "name": name,
-                "speaker": src.get("speaker", name),
-                "path": src.get("path", ""),
-                "format": src.get("format", ""),
-                "sha256": src.get("sha256", ""),
-                "source_frames": int(src.get("frames", 0)),
-                "frames": int(rec.get("frames", 0)),
-                "segments": int(rec.get("segments", 0)),
-                "units": int(rec.get("units", 0)),
-                "dropped_frames": dropped,
-            }
-        )
-    s = summary.to_dict() if hasattr(summary, "to_dict") else dict(summary)
-    return {
-        "recordings": recs,
-        "frames": int(s.get("frames", 0)),
-        "units": int(human.units.n_units),
-        "rate_hz": float(human.units.rate_hz),
-        "dropped_frames": int(s.get("dropped_frames", 0)),
-        "clipped_frames": {k: int(v) for k, v in (s.get("clipped_frames") or {}).items()},
-        "failures": [[f["path"], f["reason"]] for f in s.get("failures", [])],
-        "skipped": [[f["path"], f["reason"]] for f in s.get("skipped", [])],
-        "shape_error": shape_error_rows(man),  # issue 12: per recording and arm
-    }
 
 
 def _jsonable(obj: Any) -> Any:

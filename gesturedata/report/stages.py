@@ -20,6 +20,7 @@ from gesturedata.evaluation.cross_validation import FoldEvaluation, FoldEvaluato
 from gesturedata.evaluation.document import SplitDescription
 from gesturedata.evaluation.evaluate import EvaluationResult, Protocol
 from gesturedata.evaluation.motion_scores import SystemMotion
+from gesturedata.evaluation.provenance import TrainedOn
 from gesturedata.evaluation.space_runs import FitCache
 from gesturedata.evaluation.split import Split, write_part
 from gesturedata.evaluation.systems import system_from_dataset
@@ -126,7 +127,7 @@ def train_and_generate(
             model, seconds=config.seconds, out=out, seed=config.seed, force=True,
             model_recorded_as=final_path(model, moved),
         )  # fmt: skip
-        meta = json.loads((model / "model.json").read_text(encoding="utf-8"))
+        meta: _ModelJson = json.loads((model / "model.json").read_text(encoding="utf-8"))
         return GeneratorRun(
             gen,
             # its sources are named by their final paths (``moved``), which exist only once the
@@ -143,8 +144,24 @@ def train_and_generate(
         return GeneratorRun(gen, error=f"{type(err).__name__}: {err}")
 
 
-def _curves(meta: dict[str, Any]) -> dict[str, list[float]]:
-    training = meta.get("training", {}) or {}
+class _Training(TypedDict, total=False):
+    """``training`` of a model's ``model.json``: its curves (name → one value per epoch) and
+    how to group them into panels (y label → curve names)."""
+
+    curves: dict[str, list[float]]
+    curve_groups: dict[str, list[str]]
+
+
+class _ModelJson(TypedDict, total=False):
+    """What the report reads of a model's ``model.json`` (:mod:`gesturedata.generators.train`
+    writes it; read back from JSON, so each value is checked before use)."""
+
+    training: _Training
+    dataset: TrainedOn
+
+
+def _curves(meta: _ModelJson) -> dict[str, list[float]]:
+    training = meta.get("training")
     log = training.get("curves", {}) if isinstance(training, dict) else {}
     return {
         k: [float(x) for x in v]
@@ -153,10 +170,10 @@ def _curves(meta: dict[str, Any]) -> dict[str, list[float]]:
     }
 
 
-def _curve_groups(meta: dict[str, Any]) -> dict[str, list[str]]:
+def _curve_groups(meta: _ModelJson) -> dict[str, list[str]]:
     """A model's ``training.curve_groups``: panel y label → curve names (the GAN's losses, in
     nats, apart from D's mean output, a probability)."""
-    training = meta.get("training", {}) or {}
+    training = meta.get("training")
     groups = training.get("curve_groups", {}) if isinstance(training, dict) else {}
     if not isinstance(groups, dict):
         return {}

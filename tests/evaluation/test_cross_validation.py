@@ -7,7 +7,7 @@ import pickle
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, get_type_hints
 
 import pytest
 from generator_helpers import make_dataset
@@ -28,9 +28,27 @@ from gesturedata.evaluation import (
     played_system,
     random_units,
 )
-from gesturedata.evaluation.document import SplitDescription
+from gesturedata.evaluation.document import (
+    Diversity,
+    FoldRecord,
+    FoldSystemScores,
+    MemorisationRecord,
+    MetricsDocument,
+    PairwiseRow,
+    ParametersRecord,
+    PooledSanity,
+    ProtocolRecord,
+    RankAgreement,
+    ReferenceDescription,
+    SanityVerdict,
+    ScoreSummary,
+    SpaceRecord,
+    SplitDescription,
+    SystemRecord,
+)
 from gesturedata.evaluation.evaluate import EvaluationResult
 from gesturedata.evaluation.motion_scores import SystemMotion
+from gesturedata.evaluation.sanity import DEGRADATIONS, judge_battery
 
 PROTOCOL = Protocol(spaces=("kinematic",), default_space="kinematic", fits=1, n_boot=60,
                     sanity=False)  # fmt: skip
@@ -152,3 +170,60 @@ def test_the_evaluator_pickles(folds_and_reference: tuple[list[Split], Any]) -> 
     again = pickle.loads(pickle.dumps(FoldEvaluator(ref, PROTOCOL, desc)))
     assert again.protocol == PROTOCOL and again.reference_description == desc
     assert len(again.reference) == len(ref)
+
+
+def _keys(record_type: Any) -> set[str]:
+    return set(get_type_hints(record_type))
+
+
+def test_the_document_holds_the_keys_its_types_name(
+    folds_and_reference: tuple[list[Split], Any],
+) -> None:
+    """Every record of the pooled document has only keys its TypedDict names (so a reader
+    typed against document.py sees every key metrics.json holds)."""
+    folds, (ref, desc) = folds_and_reference
+    protocol = Protocol(spaces=("kinematic", "posvel"), default_space="kinematic", fits=1,
+                        n_boot=60)  # fmt: skip
+    evaluator = FoldEvaluator(ref, protocol, desc)
+    doc = evaluate_cross_validated(folds, lambda s: evaluator(s, _systems(s)), protocol).document
+    assert set(doc) <= _keys(MetricsDocument)
+    assert set(doc["protocol"]) <= _keys(ProtocolRecord)
+    assert set(doc["parameters"]) <= _keys(ParametersRecord)
+    assert set(doc["parameters"]["reference"]) <= _keys(ReferenceDescription)
+    for record in doc["systems"].values():
+        assert set(record) <= _keys(SystemRecord)
+        for score in (record["fgd"], *record["fgd_spaces"].values()):
+            assert set(score) <= _keys(ScoreSummary)
+        assert set(record["memorisation"]) <= _keys(MemorisationRecord)
+        for per_fold in record["memorisation"]["per_fold"].values():
+            assert set(per_fold) <= _keys(MemorisationRecord)
+        assert set(record["diversity"]) <= _keys(Diversity)
+    for pooled in doc["sanity"].values():
+        assert set(pooled) == _keys(PooledSanity)
+        for verdict in pooled["per_fold"].values():
+            assert verdict is not None and set(verdict) <= _keys(SanityVerdict)
+    for space in doc["spaces"].values():
+        assert set(space) <= _keys(SpaceRecord)
+    for agreement in doc["protocol"]["rank_agreement_spaces"].values():
+        assert set(agreement) == _keys(RankAgreement)
+    for fold in doc["folds"]:
+        assert set(fold) == _keys(FoldRecord)
+        for scores in fold["systems"].values():
+            assert set(scores) == _keys(FoldSystemScores)
+        assert set(fold["split"]) <= _keys(SplitDescription)
+    for row in doc["pairwise"]:
+        assert set(row) <= _keys(PairwiseRow)
+
+
+def test_the_sanity_verdict_names_every_degradation() -> None:
+    """SanityVerdict lists the degradations by name (a TypedDict needs literal keys): the two
+    lists agree, and a verdict holds only the keys the type names."""
+    degradation_keys = {k for k, t in get_type_hints(SanityVerdict).items() if t is float} - {
+        "noise_floor", "human_train"
+    }  # fmt: skip
+    assert degradation_keys == set(DEGRADATIONS)
+    values = {k: 1.0 + i for i, k in enumerate(DEGRADATIONS)}
+    verdict = judge_battery(values, dict.fromkeys(DEGRADATIONS, 0.1), 0.5, [0.4, 0.6], float("nan"))
+    assert set(verdict) <= _keys(SanityVerdict)
+    assert list(verdict)[: len(DEGRADATIONS)] == list(DEGRADATIONS)
+    assert verdict["not_judged"] and verdict["passed"]

@@ -1,8 +1,9 @@
 """The evaluation's document, as ``metrics.json`` holds it: its sections by name.
 
-``gesturedata evaluate`` writes :func:`~gesturedata.evaluation.cross_validated_document`'s
-:class:`MetricsDocument`; ``gesturedata report`` writes the same sections and its own (the data,
-the configuration, figures, audits, timings). The renderers read either. JSON-shaped
+``gesturedata evaluate`` writes :func:`~gesturedata.evaluation.evaluate_cross_validated`'s
+:class:`MetricsDocument` (:func:`~gesturedata.evaluation.cross_validated_document` of the
+folds); ``gesturedata report`` writes the same sections and its own (the data, the
+configuration, figures, audits, timings). The renderers read either. JSON-shaped
 (:class:`typing.TypedDict`): the keys are fixed and checked by the type checker, the values are
 what ``json`` reads back.
 """
@@ -406,8 +407,9 @@ class MetricsDocument(TypedDict, total=False):
     data: Any
     reference: Any
     protocol: ProtocolRecord
-    # name → SystemRecord and space → PooledSanity (PooledFolds has them typed); Any here until
-    # the readers in report/ (render, fold_battery) stop reading them with ``(x or {}).get``
+    # systems: name → SystemRecord; sanity: space → PooledSanity (SanityVerdict in one
+    # EvaluationResult.to_dict); PooledFolds has them typed. Any here until the readers in
+    # report/ (render.py, fold_battery.py) stop reading them with ``(x or {}).get``
     systems: Any
     sanity: Any
     spaces: dict[str, SpaceRecord]

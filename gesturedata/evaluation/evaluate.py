@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar, cast
 
 import numpy as np
-from numpy.typing import NDArray
 
 from gesturedata.errors import GestureDataError, MetricsError
 from gesturedata.evaluation.document import (
@@ -62,7 +61,7 @@ from gesturedata.evaluation.space_runs import (
 from gesturedata.evaluation.spaces import DEFAULT_SPACE, DEFAULT_SPACES, make_space
 from gesturedata.evaluation.split import Split
 from gesturedata.metrics.feature_spaces import FeatureSpace
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, JointTrajectory
 
 __all__ = [
     "EvaluationResult",
@@ -77,8 +76,6 @@ T = TypeVar("T")
 R = TypeVar("R")
 MapFn = Callable[[Callable[[T], R], Iterable[T]], Iterable[R]]
 ProgressFn = Callable[[Iterable[Any], str, int], Iterable[Any]]
-F64 = NDArray[np.float64]
-I64 = NDArray[np.int64]
 
 #: Fewest items per system and per half of the test part a feature space needs.
 MIN_MATCHED = 10

@@ -17,11 +17,9 @@ from numpy.typing import NDArray
 
 from gesturedata.evaluation.document import SystemInfo, Table1Record
 from gesturedata.metrics.battery import EFFECTORS
-from gesturedata.types import JointTrajectory
+from gesturedata.types import I64, JointTrajectory
 
 __all__ = ["SystemMotion", "jerk_split", "run_motion_task", "unit_grid"]
-
-I64 = NDArray[np.int64]
 
 
 @dataclass(frozen=True, eq=False)

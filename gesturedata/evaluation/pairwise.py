@@ -23,10 +23,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from gesturedata.evaluation.document import Diversity, MemorisationRecord, PairwiseRow
 from gesturedata.metrics.stats.correction import holm_rejections
+from gesturedata.types import F64
 
 __all__ = [
     "HOLDOUT_FRACTION",
@@ -38,8 +38,6 @@ __all__ = [
     "nearest_distances",
     "pairwise_table",
 ]
-
-F64 = NDArray[np.float64]
 
 
 def nearest_distances(a: F64, b: F64, *, chunk: int = 512) -> F64:

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesturedata.evaluation.document import SanityVerdict
+from gesturedata.types import F64
 
 __all__ = [
     "DEGRADATIONS",
@@ -43,7 +44,6 @@ __all__ = [
     "mirror_map",
 ]
 
-F64 = NDArray[np.float64]
 
 NOISE_LEVELS: Final = (0.01, 0.02, 0.05, 0.1, 0.2)
 #: Frequency of the ``sine`` degradation, Hz.

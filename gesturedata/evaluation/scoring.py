@@ -26,11 +26,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from gesturedata.evaluation.document import SpaceDiagnostics
 from gesturedata.evaluation.sanity import DEGRADATIONS, degrade
 from gesturedata.metrics.frechet import frechet_terms
+from gesturedata.types import F64, I64
 
 __all__ = [
     "SpaceTask",
@@ -44,9 +44,6 @@ __all__ = [
     "sqrt_psd",
     "time_blocks",
 ]
-
-F64 = NDArray[np.float64]
-I64 = NDArray[np.int64]
 
 
 def bootstrap_draws(seed: int, n: int, n_boot: int) -> I64:

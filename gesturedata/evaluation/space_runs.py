@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from gesturedata.evaluation.document import SanityVerdict, ScoreSummary
 from gesturedata.evaluation.motion_scores import SystemMotion
@@ -27,7 +26,7 @@ from gesturedata.evaluation.scoring import (
 )
 from gesturedata.evaluation.spaces import space_window
 from gesturedata.evaluation.split import Split
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, I64, JointTrajectory
 
 __all__ = [
     "FitCache",
@@ -42,8 +41,6 @@ __all__ = [
     "windows_of",
 ]
 
-F64 = NDArray[np.float64]
-I64 = NDArray[np.int64]
 ProgressFn = Callable[[Iterable[Any], str, int], Iterable[Any]]
 FitCache = MutableMapping[tuple[str, ...], Any]
 """Fitted feature spaces by (space, recipe, fit seed, reference hash)."""

@@ -28,13 +28,13 @@ from gesturedata.metrics.synchrony import (
     kinematic_beats,
     speech_lag,
 )
+from gesturedata.types import F64
 
 if TYPE_CHECKING:
     from gesturedata.dataset import Dataset
 
 __all__ = ["CONTROL_SHIFTS", "NO_SPEECH", "add_synchrony", "dataset_synchrony"]
 
-F64 = npt.NDArray[np.float64]
 
 CONTROL_SHIFTS = 20
 """Shifts of the control per recording (its score is their mean)."""

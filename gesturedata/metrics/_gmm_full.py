@@ -35,13 +35,12 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Final
 
 import numpy as np
-from numpy.typing import NDArray
 
 from gesturedata.metrics._gmm_numerics import full_covariances, masses_and_means
+from gesturedata.types import F64
 
 __all__ = ["FullEM"]
 
-F64 = NDArray[np.float64]
 
 _BLOCK: Final = 256
 """Samples per block: residuals (m, K*D) and weighted samples (m, K*(D+1)) of K = 16, D = 56

@@ -15,12 +15,11 @@ import math
 from typing import Final
 
 import numpy as np
-from numpy.typing import NDArray
+
+from gesturedata.types import F64, I64
 
 __all__ = ["INIT_METHODS", "initial_responsibilities", "kmeans", "kmeans_plusplus"]
 
-F64 = NDArray[np.float64]
-I64 = NDArray[np.int64]
 
 INIT_METHODS: Final = ("kmeans", "k-means++", "random", "random_from_data")
 

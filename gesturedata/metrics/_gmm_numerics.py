@@ -26,9 +26,9 @@ from typing import Final
 
 import numpy as np
 import scipy.linalg
-from numpy.typing import NDArray
 
 from gesturedata.errors import MetricsError
+from gesturedata.types import F64
 
 __all__ = [
     "COVARIANCE_TYPES",
@@ -43,7 +43,6 @@ __all__ = [
     "precisions_from_cholesky",
 ]
 
-F64 = NDArray[np.float64]
 
 COVARIANCE_TYPES: Final = ("full", "tied", "diag", "spherical")
 

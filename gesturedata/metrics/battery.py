@@ -12,15 +12,13 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
-import numpy.typing as npt
 
 from gesturedata.errors import MetricsError
 from gesturedata.metrics.motion import mean_jerk, path_length
-from gesturedata.types import JointTrajectory
+from gesturedata.types import F64, JointTrajectory
 
 __all__ = ["EFFECTORS", "MotionBattery", "motion_battery"]
 
-F64 = npt.NDArray[np.float64]
 
 EFFECTORS: tuple[str, ...] = ("LHand", "RHand", "LElbow", "RElbow")
 """Points of Zabala et al. (2022) Table 1, as named by the robots' forward kinematics."""

@@ -21,11 +21,11 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from gesturedata.errors import MetricsError
 from gesturedata.metrics.mixture import GaussianMixture
+from gesturedata.types import F64
 
 __all__ = [
     "FeatureSpace",
@@ -37,8 +37,6 @@ __all__ = [
     "posterior_diagnostics",
     "sum_to_zero_basis",
 ]
-
-F64 = NDArray[np.float64]
 
 
 @runtime_checkable

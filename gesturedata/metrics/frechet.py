@@ -22,13 +22,13 @@ from dataclasses import dataclass
 from typing import Final
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from gesturedata.errors import MetricsError
+from gesturedata.types import F64
 
 __all__ = ["FrechetTerms", "frechet_distance", "frechet_distance_from_stats", "frechet_terms"]
 
-F64 = NDArray[np.float64]
 
 #: Relative size (to the largest eigenvalue) below which a negative eigenvalue is round-off.
 _ROUNDOFF: Final = 1e-9

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any, Final
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from gesturedata.errors import MetricsError
 from gesturedata.metrics.feature_spaces import (
@@ -43,6 +43,7 @@ from gesturedata.metrics.frechet import (
     frechet_distance_from_stats,
     frechet_terms,
 )
+from gesturedata.types import F64
 
 __all__ = [
     "FGDResult",
@@ -58,7 +59,6 @@ __all__ = [
     "sum_to_zero_basis",
 ]
 
-F64 = NDArray[np.float64]
 
 _CACHE_SIZE: Final = 32
 _fitted_cache: OrderedDict[tuple[object, str, int], FittedSpace] = OrderedDict()

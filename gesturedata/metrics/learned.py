@@ -19,13 +19,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from gesturedata.errors import MetricsError
+from gesturedata.types import F64
 
 __all__ = ["AutoencoderSpace", "torch_available"]
-
-F64 = NDArray[np.float64]
 
 
 def torch_available() -> bool:

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.linalg import solve_triangular
 from threadpoolctl import threadpool_info, threadpool_limits
 
@@ -32,12 +32,11 @@ from gesturedata.metrics import _gmm_numerics as nx
 from gesturedata.metrics._gmm_full import FullEM
 from gesturedata.metrics._gmm_init import INIT_METHODS, initial_responsibilities
 from gesturedata.metrics._gmm_io import load_model_files, save_model_files
+from gesturedata.types import F64, I64
 from gesturedata.util.files import atomic_dir
 
 __all__ = ["GaussianMixture"]
 
-F64 = NDArray[np.float64]
-I64 = NDArray[np.int64]
 
 _FIT_ATTRS: Final = ("weights_", "means_", "covariances_", "precisions_cholesky_")
 

@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import MetricsError
+from gesturedata.types import F64
 
 __all__ = [
     "SpeedHistogram",
@@ -34,8 +35,6 @@ __all__ = [
     "path_length",
     "speed_histogram",
 ]
-
-F64 = npt.NDArray[np.float64]
 
 
 def _check_positions(x: npt.ArrayLike, min_frames: int, what: str) -> F64:

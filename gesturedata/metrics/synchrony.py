@@ -23,6 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gesturedata.errors import MetricsError
+from gesturedata.types import F64
 
 __all__ = [
     "MIN_PROMINENCE",
@@ -34,7 +35,6 @@ __all__ = [
     "speech_lag",
 ]
 
-F64 = npt.NDArray[np.float64]
 
 SIGMA_S: Final = 0.1
 """Width σ of the beat alignment score's Gaussian, s."""

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +15,7 @@ from gesturedata.audit.skeleton import confidence_colors
 from gesturedata.layouts import n_points
 from gesturedata.robots import get_robot
 from gesturedata.types import JointTrajectory, KeypointSequence, PeopleSequence
+from tests.audit._rrd import rows_by_entity
 
 RERUN = Path(sys.executable).parent / "rerun"
 
@@ -44,14 +44,6 @@ def _item(n_frames: int = 45, name: str = "talk") -> AuditItem:
     return AuditItem(name, traj, kp, raw)
 
 
-def _rows_by_entity(path: Path) -> dict[str, int]:
-    rows: dict[str, int] = defaultdict(int)
-    for chunk in rr.chunk.RrdReader(path).stream():
-        if not chunk.is_static:
-            rows[chunk.entity_path] += chunk.num_rows
-    return rows
-
-
 def test_audit_verified_and_read_back_by_rerun(tmp_path):
     item = _item()
     out = write_items([item], tmp_path / "a.rrd")
@@ -60,7 +52,7 @@ def test_audit_verified_and_read_back_by_rerun(tmp_path):
     reader = rr.chunk.RrdReader(out)
     assert [r.application_id for r in reader.recordings()] == ["gesturedata_audit"]
     assert reader.blueprints(), "the blueprint is stored in the file"
-    rows = _rows_by_entity(out)
+    rows = rows_by_entity(out)
     n = item.trajectory.n_frames
     for entity in ("human/points", "human/bones", "robot/points", "robot/bones"):
         assert rows[f"/talk/world/{entity}"] == n, entity
@@ -99,7 +91,7 @@ def test_audit_contents_per_frame(tmp_path):
 
 def test_several_recordings_as_tabs_and_rrd_print(tmp_path):
     out = write_items([_item(10, "a"), _item(14, "b")], tmp_path / "c.rrd")
-    rows = _rows_by_entity(out)
+    rows = rows_by_entity(out)
     assert rows["/a/world/robot/points"] == 10 and rows["/b/world/robot/points"] == 14
     res = subprocess.run([str(RERUN), "rrd", "print", str(out)], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr

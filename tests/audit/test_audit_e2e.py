@@ -4,29 +4,20 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from collections import defaultdict
 from pathlib import Path
 
 import pytest
-import rerun as rr
 from click.testing import CliRunner
 
 from gesturedata.cli import _group
 from gesturedata.dataset import ConvertOptions, convert, read_dataset
 from gesturedata.errors import AuditError, OutputExistsError
+from tests.audit._rrd import rows_by_entity
 
 RERUN = Path(sys.executable).parent / "rerun"
 
 # rerun recordings of whole datasets, checked with rerun: in the fuller target (make test-slow)
 pytestmark = pytest.mark.slow
-
-
-def _rows(path: Path) -> dict[str, int]:
-    rows: dict[str, int] = defaultdict(int)
-    for chunk in rr.chunk.RrdReader(path).stream():
-        if not chunk.is_static:
-            rows[chunk.entity_path] += chunk.num_rows
-    return rows
 
 
 def test_audit_of_a_2d_recording_has_the_image_skeleton(demo_recordings, tmp_path):
@@ -37,7 +28,7 @@ def test_audit_of_a_2d_recording_has_the_image_skeleton(demo_recordings, tmp_pat
     assert res.exit_code == 0, res.output
     # read back with the SDK; `rerun rrd verify` runs on the dataset audit below (it takes
     # ~70 us per bone per frame, so each test verifies one file)
-    rows = _rows(out)
+    rows = rows_by_entity(out)
     frames = rows["/speaker_a/joints/head/HeadYaw"]
     assert frames > 1000
     assert rows["/speaker_a/world/human/points"] == frames
@@ -59,7 +50,7 @@ def test_audit_of_a_dataset_every_recording_every_frame(demo_recordings, tmp_pat
     res = CliRunner().invoke(_group, ["audit", str(ds_dir), "-o", str(out)])
     assert res.exit_code == 0, res.output
     assert subprocess.run([str(RERUN), "rrd", "verify", str(out)], check=False).returncode == 0
-    rows = _rows(out)
+    rows = rows_by_entity(out)
     for name, traj in ds.trajectories().items():
         assert rows[f"/{name}/world/robot/points"] == traj.n_frames
         for joint in ("HeadPitch", "LShoulderPitch", "RElbowRoll"):
@@ -88,7 +79,7 @@ def test_audit_of_a_trajectory_file_has_the_robot_and_its_joints(tmp_path):
     assert res.exit_code == 0, res.output
     verified = subprocess.run([str(RERUN), "rrd", "verify", str(out)], capture_output=True)
     assert verified.returncode == 0, verified.stderr
-    rows = _rows(out)
+    rows = rows_by_entity(out)
     assert rows["/s/world/robot/bones"] == traj.n_frames
     assert rows["/s/joints/right_arm/RElbowRoll"] == traj.n_frames
     assert not any(path.startswith("/s/world/human") for path in rows)

@@ -39,6 +39,7 @@ import numpy.typing as npt
 
 from gesturedata.retarget import _armfk as fk
 from gesturedata.retarget._gn import Problem, gauss_newton
+from gesturedata.retarget._region_dp import pose_grid, region_plans
 from gesturedata.robots import RobotModel
 from gesturedata.types import F64, BoolArr
 
@@ -521,6 +522,14 @@ def plan_arm(
     return out, plan
 
 
+DP_TOLERANCES_DEG = (0.0, 5.0)
+"""The guard's joint searches over a region (:func:`~gesturedata.retarget._region_dp.region_plans`):
+after the span, the best poses only (0) and poses at most this much worse than them, degrees."""
+SEARCH_AFTER_DEG = 1.0
+"""The guard searches the joints over a region whose chosen plan is more than this above the
+best poses on a frame after the span, degrees ..."""
+SEARCH_GAP_DEG = 2.0
+"""... or more than this above them on average over the region, degrees a frame."""
 GUARD_HOLD_S = 2.0
 """How long after a span the guard's ElbowYaw-half reference stays on its half, s (then it
 returns to the per-frame best poses through the rate limiter)."""
@@ -577,6 +586,7 @@ def _guard(
         if idx.size:
             x[idx] = _branch_best(solver[0], q_best[idx], u_t[idx], f_t[idx], positive, solver[1])
         halves.append(x)
+    grid = pose_grid(robot.name, names[0][0], solver[0])
     planned = out.copy()
     moved = False  # whether an earlier region's end state differs from the plan's
     for (s0, s1), (_, r1) in zip(spans, regions, strict=True):
@@ -595,17 +605,53 @@ def _guard(
         start = np.stack([x[0] if free else out[s0 - 1] for x in run])
         y = _track(run, start, np.tile(dt, (len(run), 1)), lims, robot, names)
         ys = y if moved else np.concatenate([tg[:1], y])
-        e = _errors(ys.reshape(-1, 4), np.tile(u_t[s0:r1], (len(ys), 1)),
-                    np.tile(f_t[s0:r1], (len(ys), 1)), g).reshape(len(ys), r1 - s0)  # fmt: skip
-        cost = e.sum(axis=1)
-        after = np.maximum(e[:, s1 + 1 - s0 :] - e_best[s1 + 1 : r1], 0.0).sum(axis=1)
-        fit = np.flatnonzero(cost <= cost[1:4].min() * (1 + 1e-12) + 1e-12)
-        pick = int(fit[np.lexsort((cost[fit], np.round(after[fit], 6)))[0]])
+        e = _region_errors(ys, u_t[s0:r1], f_t[s0:r1], g)
+        pick = _pick(e, e_best[s1 + 1 : r1], s1 + 1 - s0)
+        if _search_needed(e[pick], e_best[s0:r1], s1 + 1 - s0):
+            # the joint search over the region (_region_dp), from the state before it
+            begin = None if free else out[s0 - 1]
+            dps = region_plans(
+                grid, q_best, e_best, person, t, (s0, s1, r1), begin, vmax, DP_TOLERANCES_DEG
+            )
+            extra = np.stack([pinned if x is None else x for x in dps])
+            st = np.stack([x[0] if free else out[s0 - 1] for x in extra])
+            y = _track(extra, st, np.tile(dt, (len(extra), 1)), lims, robot, names)
+            ys = np.concatenate([ys, y])
+            e = np.concatenate([e, _region_errors(y, u_t[s0:r1], f_t[s0:r1], g)])
+            pick = _pick(e, e_best[s1 + 1 : r1], s1 + 1 - s0)
         if pick:
             out[s0:r1] = ys[pick]
             plan.windows.append((s0, r1))
             plan.chosen.append(_REGION_LABELS[pick])
         moved = not np.array_equal(out[r1 - 1], planned[r1 - 1])
+
+
+def _region_errors(ys: F64, u: F64, f: F64, g: fk.ArmGeometry) -> F64:
+    """(K, N) shape error (degrees) of K plans (K, N, 4) of one region's N frames."""
+    k, n = ys.shape[:2]
+    e = _errors(ys.reshape(-1, 4), np.tile(u, (k, 1)), np.tile(f, (k, 1)), g)
+    return e.reshape(k, n)
+
+
+def _pick(e: F64, e_best_after: F64, m: int) -> int:
+    """The guard's choice among the plans of one region (rows of ``e``, (K, N) degrees; rows
+    1-3 are the references; ``m`` frames of the span first, then ``e_best_after`` (N - m,) the
+    best poses' error): of the plans no worse than the better reference, the one that leaves
+    the best poses least after the span, then the one of least error; ties keep the first."""
+    cost = e.sum(axis=1)
+    after = np.maximum(e[:, m:] - e_best_after, 0.0).sum(axis=1)
+    fit = np.flatnonzero(cost <= cost[1:4].min() * (1 + 1e-12) + 1e-12)
+    return int(fit[np.lexsort((cost[fit], np.round(after[fit], 6)))[0]])
+
+
+def _search_needed(e: F64, e_best: F64, m: int) -> bool:
+    """Whether the chosen plan (``e``: (N,) degrees over the region, ``m`` frames of span
+    first) leaves room for the joint search: after the span more than ``SEARCH_AFTER_DEG``
+    above the best poses on some frame, or over the region more than ``SEARCH_GAP_DEG`` a frame
+    above them on average."""
+    extra = e - e_best
+    late = bool(extra[m:].size) and float(extra[m:].max()) > SEARCH_AFTER_DEG
+    return late or float(extra.mean()) > SEARCH_GAP_DEG
 
 
 _REGION_LABELS = (
@@ -615,6 +661,7 @@ _REGION_LABELS = (
     "ElbowYaw <= 0, through the rate limiter (region)",
     "pinned per-frame best, causal (region)",
     "pinned per-frame best, zero-lag (region)",
+    *(f"joint search, after the span within {tol:g} deg (region)" for tol in DP_TOLERANCES_DEG),
 )
 
 

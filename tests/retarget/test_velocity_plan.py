@@ -254,17 +254,19 @@ def _spans(best: np.ndarray, times: np.ndarray, vmax: np.ndarray) -> list[tuple[
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("clip", "side"),
-    # 13_26 (directing traffic) is left out: there the oracle's best poses take another of two
-    # nearly equal configurations on some frames, its stretches differ from the solver's and
-    # two regions are 16 and 27 degree-frames worse than the better reference (docs/retarget.md)
-    [("cmu_13_14_laugh__daz_rig_cm.bvh", "L"), ("cmu_13_14_laugh__daz_rig_cm.bvh", "R")],
+    [
+        (clip, side)
+        for clip in ("cmu_13_14_laugh__daz_rig_cm.bvh", "cmu_13_26_direct_traffic_wave__mb_rig.bvh")
+        for side in ("L", "R")
+    ],
 )
 def test_mocap_plays_no_worse_than_both_references_in_every_region(
     shared_data: Path, clip: str, side: str
 ) -> None:
     """Real mocap (30 Hz) that moves faster than Pepper: per region (from a stretch the best
     poses cannot be followed through to the next), the played error is no more than that of
-    either reference started from the state the played arm is in before the region."""
+    either reference started from the state the played arm is in before the region; outside
+    the stretches the played pose is the best one (added error p95 <= 0.5, max <= 8.7 deg)."""
     from gesturedata.ingest import read
     from gesturedata.layouts import index
     from gesturedata.normalize import normalize
@@ -302,7 +304,15 @@ def test_mocap_plays_no_worse_than_both_references_in_every_region(
         worst = max(worst, got - min(sums))
         # 0.3 degrees per frame for the solver's and the oracle's own small differences
         assert got <= min(sums) + 0.3 * (r1 - s0), (clip, side, s0, r1, got, sums)
-    print(f"{clip} {side}: {len(spans)} regions, played minus the better reference <= {worst:.1f}")
+    outside = np.ones(len(times), dtype=bool)
+    for s0, s1 in spans:
+        outside[s0 : s1 + 1] = False
+    added = e_played[outside] - _err(oracle, best, u, f)[outside]
+    p95, top = np.percentile(added, 95), added.max()
+    print(f"{clip} {side}: {len(spans)} regions, played minus the better reference <= {worst:.1f}; "
+          f"outside the stretches added p95 {p95:.2f} max {top:.2f}")  # fmt: skip
+    assert p95 <= 0.5
+    assert top <= 8.7
 
 
 @pytest.mark.parametrize("seed", range(6))

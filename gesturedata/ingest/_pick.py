@@ -31,6 +31,21 @@ def no_keypoints_error(path: Path, stats: list[TopicStats]) -> IngestError:
     )
 
 
+def _asked(path: Path, stats: list[TopicStats], name: str, field: str) -> TopicStats:
+    """The topic ``name`` given by option ``field`` (``"topic"`` or an extra stream's role);
+    an error that lists the topics when the container has none of that name."""
+    by_name = {s.name: s for s in stats}
+    if name in by_name:
+        return by_name[name]
+    asked_as = "" if field == "topic" else f" (asked as {field})"
+    raise IngestError(
+        f"{path} has no topic {name!r}{asked_as}; it has {list_topics(stats)}",
+        path=path,
+        field=field,
+        value=name,
+    )
+
+
 def group_name(topics: list[TopicStats]) -> str:
     """Name for several ROS4HRI per-body topics read as one stream."""
     return "/humans/bodies/*/skeleton2d" if len(topics) > 1 else topics[0].name
@@ -41,16 +56,8 @@ def keypoint_topics(path: Path, stats: list[TopicStats], topic: str | None) -> l
 
     Several ``hri_msgs/Skeleton2D`` topics (one per body) form one stream, a person slot each.
     """
-    by_name = {s.name: s for s in stats}
     if topic is not None:
-        if topic not in by_name:
-            raise IngestError(
-                f"{path} has no topic {topic!r}; it has {list_topics(stats)}",
-                path=path,
-                field="topic",
-                value=topic,
-            )
-        st = by_name[topic]
+        st = _asked(path, stats, topic, "topic")
         if st.msgtype == SCHEMALESS_JSON:
             # a JSON channel without a schema: read as the project's keypoint channel when asked
             return [
@@ -88,16 +95,8 @@ def aux_topic(
 ) -> str | None:
     """The depth / camera_info / joint_states topic: the one asked for, else the first present
     (for camera info: preferably beside ``near``, the depth topic)."""
-    by_name = {s.name: s for s in stats}
     if asked is not None:
-        if asked not in by_name:
-            raise IngestError(
-                f"{path} has no topic {asked!r} (asked as {role}); it has {list_topics(stats)}",
-                path=path,
-                field=role,
-                value=asked,
-            )
-        return asked
+        return _asked(path, stats, asked, role).name
     cands = [s.name for s in stats if role_of(s.name, s.msgtype) == role and s.count > 0]
     if not cands:
         return None

@@ -4,7 +4,7 @@ the pipeline and ``convert`` pass on unchanged (and that pickles to a worker).""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -53,15 +53,5 @@ class ReadOptions:
     image_size: tuple[int, int] | None = None
 
     def as_kwargs(self) -> dict[str, Any]:
-        """The options as keyword arguments of the readers, by name."""
-        return {
-            "depth_topic": self.depth_topic,
-            "camera_info_topic": self.camera_info_topic,
-            "joint_states_topic": self.joint_states_topic,
-            "units": self.units,
-            "up": self.up,
-            "mapping": self.mapping,
-            "keep_tpose": self.keep_tpose,
-            "image_coords": self.image_coords,
-            "image_size": self.image_size,
-        }
+        """The options as keyword arguments of the readers, by name (every field, in order)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}

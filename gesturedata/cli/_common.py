@@ -32,6 +32,8 @@ __all__ = [
     "RATE_HZ",
     "FiniteFloatRange",
     "RateHz",
+    "choice_option",
+    "count_option",
     "emit_json",
     "executor_options",
     "executor_options_for",
@@ -115,6 +117,22 @@ RATE_HZ = RateHz()
 """The shared :class:`RateHz` instance: ``click.option("--fps", type=RATE_HZ)``."""
 
 
+def choice_option(*decls: str, choices: Sequence[str], default: str, help: str) -> Callable[[F], F]:
+    """An option that takes one of ``choices`` (case-sensitive), ``default`` shown in the help;
+    ``decls`` as for :func:`click.option` (the flag, then optionally the parameter's name)."""
+    return click.option(
+        *decls, type=click.Choice(choices), default=default, show_default=True, help=help
+    )
+
+
+def count_option(*decls: str, minimum: int, default: int, help: str) -> Callable[[F], F]:
+    """A whole-number option ``>= minimum``, ``default`` shown in the help; ``decls`` as for
+    :func:`click.option`."""
+    return click.option(
+        *decls, type=click.IntRange(min=minimum), default=default, show_default=True, help=help
+    )
+
+
 def robot_option(
     *, default: str | None = "pepper", help: str = "Robot to retarget onto."
 ) -> Callable[[F], F]:
@@ -191,9 +209,7 @@ def output_option(
 
 def seed_option(help: str = "Random seed.") -> Callable[[F], F]:
     """``--seed``: a whole number >= 0, default 0; ``help`` says what it seeds."""
-    return click.option(
-        "--seed", type=click.IntRange(min=0), default=0, show_default=True, help=help
-    )
+    return count_option("--seed", minimum=0, default=0, help=help)
 
 
 def refuse_existing(paths: Path | Sequence[Path], force: bool) -> None:
@@ -279,11 +295,10 @@ def executor_options_for(local: str) -> Callable[[F], F]:
             help="Ray cluster to attach to (default: $GESTUREDATA_RAY_ADDRESS, else a new "
             "local Ray).",
         )(fn)
-        fn = click.option(
+        fn = choice_option(
             "--executor",
-            type=click.Choice(["local", "ray"]),
+            choices=["local", "ray"],
             default="local",
-            show_default=True,
             help=f"Where the tasks run: local ({local}) or ray (Ray Core tasks, extra "
             "gesturedata[ray]); the results are the same.",
         )(fn)

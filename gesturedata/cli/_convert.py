@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from gesturedata.cli._common import (
+    choice_option,
+    count_option,
     emit_json,
     executor_options_for,
     fps_option,
@@ -62,19 +64,9 @@ def read_list(path: Path) -> list[Path]:
 @click.option("--topic", default=None, help="Keypoint topic to read (default: found by type).")
 @robot_option()
 @rate_option(help="Dataset frame rate, Hz (also the sampling rate of Choregraphe .py exports).")
-@click.option(
-    "--unit-length",
-    type=click.IntRange(min=1),
-    default=4,
-    show_default=True,
-    help="Poses per unit of movement.",
-)
-@click.option(
-    "--stride",
-    type=click.IntRange(min=1),
-    default=4,
-    show_default=True,
-    help="Frames between the starts of consecutive units.",
+@count_option("--unit-length", minimum=1, default=4, help="Poses per unit of movement.")
+@count_option(
+    "--stride", minimum=1, default=4, help="Frames between the starts of consecutive units."
 )
 @fps_option()
 @click.option("--mirror", is_flag=True, help="Swap left and right (the robot mirrors the person).")
@@ -103,11 +95,10 @@ def read_list(path: Path) -> list[Path]:
     "--executor ray and no cluster named, the CPUs of its own new local Ray instance.",
 )
 @executor_options_for("a pool of worker processes, --jobs")
-@click.option(
+@choice_option(
     "--ship-inputs",
-    type=click.Choice(["auto", "always", "never"]),
+    choices=["auto", "always", "never"],
     default="auto",
-    show_default=True,
     help="Send the recordings' bytes to the Ray nodes through the object store: auto for the "
     "files some node cannot see (probed once per node), always, or never (a shared file "
     "system at the same paths on every node).",

@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from gesturedata.cli._common import (
+    choice_option,
+    count_option,
     emit_json,
     executor_options_for,
     force_option,
@@ -76,12 +78,11 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     "{test_speaker} names each fold's dataset (one without it is used in every fold).",
 )
 @output_option("metrics.json to write (tables go beside it as CSV).", dest="output")
-@click.option(
+@choice_option(
     "--split",
     "split_method",
-    type=click.Choice(["auto", "leave-one-speaker-out", "by-speaker", "by-time", "none"]),
+    choices=["auto", "leave-one-speaker-out", "by-speaker", "by-time", "none"],
     default="auto",
-    show_default=True,
     help="Held-out split: leave-one-speaker-out (one fold per speaker; what auto does with >= 3 "
     "speakers), by-speaker (one split), by-time, or none (all of --real is the test part, for "
     "systems trained elsewhere: no human row, no memorisation check). With folds, put "
@@ -107,11 +108,10 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     help="Also write the train part as a dataset folder (to train generators on); with folds "
     "the path must hold {test_speaker}.",
 )
-@click.option(
+@choice_option(
     "--transition",
-    type=click.Choice(["minjerk", "none"]),
+    choices=["minjerk", "none"],
     default="minjerk",
-    show_default=True,
     help="Playback between units of unit-based systems.",
 )
 @click.option(
@@ -133,32 +133,19 @@ def _parse_systems(values: tuple[str, ...]) -> dict[str, Path]:
     help="Run the sanity battery of every feature space.",
 )
 @seed_option("Seed of the fit seeds, bootstrap draws, matched samples and split.")
-@click.option(
-    "--repeats",
-    type=click.IntRange(min=1),
-    default=3,
-    show_default=True,
-    help="Fit seeds per feature space (shared by all systems).",
+@count_option(
+    "--repeats", minimum=1, default=3, help="Fit seeds per feature space (shared by all systems)."
 )
-@click.option(
-    "--bootstrap",
-    type=click.IntRange(min=10),
-    default=200,
-    show_default=True,
-    help="Paired bootstrap draws over test items.",
+@count_option(
+    "--bootstrap", minimum=10, default=200, help="Paired bootstrap draws over test items."
 )
-@click.option(
-    "--n-components",
-    type=click.IntRange(min=2),
-    default=16,
-    show_default=True,
-    help="Components of the GMM-posterior space.",
+@count_option(
+    "--n-components", minimum=2, default=16, help="Components of the GMM-posterior space."
 )
-@click.option(
+@choice_option(
     "--covariance-type",
-    type=click.Choice(["full", "diag", "tied", "spherical"]),
+    choices=["full", "diag", "tied", "spherical"],
     default="full",
-    show_default=True,
     help="Covariance of the GMM-posterior space's mixture components.",
 )
 @executor_options_for("in this process")

@@ -9,6 +9,7 @@ from typing import TypedDict
 import click
 
 from gesturedata.cli._common import (
+    choice_option,
     emit_json,
     force_option,
     json_option,
@@ -58,11 +59,10 @@ class _RobotExportDocument(TypedDict):
     default=None,
     help="Robot exports: the target robot (default: the data's); another robot's data is refused.",
 )
-@click.option(
+@choice_option(
     "--per",
-    type=click.Choice(["sequence", "recording"]),
+    choices=["sequence", "recording"],
     default="sequence",
-    show_default=True,
     help="qianim, naoqi: one animation per unit sequence (a segment of a recording) or per "
     "recording. ros1/ros2 always hold one JointTrajectory per unit sequence.",
 )

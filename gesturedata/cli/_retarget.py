@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import click
 
 from gesturedata.cli._common import (
+    choice_option,
     emit_json,
     force_option,
     fps_option,
@@ -45,11 +46,10 @@ __all__ = ["command"]
     help="Speaker track index (default: picked automatically).",
 )
 @method_option()
-@click.option(
+@choice_option(
     "--solver",
-    type=click.Choice(["limit-aware", "closed-form"]),
+    choices=["limit-aware", "closed-form"],
     default="limit-aware",
-    show_default=True,
     help="Joint limits: the in-limit arm pose of least shape error, or clip each joint "
     "(closed-form, the behaviour before).",
 )

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from gesturedata.cli._common import (
+    choice_option,
     emit_json,
     force_option,
     json_option,
@@ -56,11 +57,10 @@ __all__ = ["command"]
     "Seed of every random choice (the gesture types drawn with --sample, the motion's "
     "variation); the same seed gives the same file."
 )
-@click.option(
+@choice_option(
     "--tagger",
-    type=click.Choice(TAGGERS),
+    choices=TAGGERS,
     default="builtin",
-    show_default=True,
     help="Part-of-speech tagger: the built-in one, or spaCy (the optional extra "
     "gesturedata[spacy]; used only when chosen here).",
 )

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from gesturedata.cli._common import emit_json, json_option
+from gesturedata.cli._common import choice_option, emit_json, json_option
 from gesturedata.errors import StatsError
 
 if TYPE_CHECKING:
@@ -49,11 +49,10 @@ def _parse_p_values(text: str) -> dict[str, float]:
     show_default=True,
     help="Family-wise alpha, in (0, 1).",
 )
-@click.option(
+@choice_option(
     "--correction",
-    type=click.Choice(["bonferroni", "holm"]),
+    choices=["bonferroni", "holm"],
     default="bonferroni",
-    show_default=True,
     help="Multiple-comparison correction over the items: bonferroni (alpha / m for every "
     "item) or holm (step-down, as powerful or more).",
 )
@@ -69,20 +68,18 @@ def _parse_p_values(text: str) -> dict[str, float]:
     show_default=True,
     help="Wide-form column pattern.",
 )
-@click.option(
+@choice_option(
     "--form",
-    type=click.Choice(["auto", "long", "wide"]),
+    choices=["auto", "long", "wide"],
     default="auto",
-    show_default=True,
     help="CSV layout: long (one rating a row: participant, system, item, rating columns), wide "
     "(one participant a row, a column per item and system, see --pattern) or auto (long when "
     "the header has system, item and rating columns).",
 )
-@click.option(
+@choice_option(
     "--zero-method",
-    type=click.Choice(["wilcox", "pratt", "zsplit"]),
+    choices=["wilcox", "pratt", "zsplit"],
     default="wilcox",
-    show_default=True,
     help="Zero differences: drop (R), Pratt, or split.",
 )
 @click.option("--p-values", "p_values", help="Decide from raw p-values alone: 'item=p,...'.")

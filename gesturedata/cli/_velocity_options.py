@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, TypedDict, TypeVar
 
-import click
+from gesturedata.cli._common import choice_option, count_option
 
 __all__ = ["VelocityOverrides", "retarget_params", "velocity_options"]
 
@@ -22,19 +22,17 @@ class VelocityOverrides(TypedDict, total=False):
 
 def velocity_options(fn: F) -> F:
     """``--velocity plan|rate-limit`` and ``--reach-sweeps N``."""
-    fn = click.option(
+    fn = count_option(
         "--reach-sweeps",
-        type=click.IntRange(min=0),
+        minimum=0,
         default=0,
-        show_default=True,
         help="Re-solve frames that move faster than the robot can within reach, this many "
         "sweeps (opt-in; slower).",
     )(fn)
-    fn = click.option(
+    fn = choice_option(
         "--velocity",
-        type=click.Choice(["plan", "rate-limit"]),
+        choices=["plan", "rate-limit"],
         default="plan",
-        show_default=True,
         help="Velocity limits of the limit-aware arms: plan over windows around what the robot "
         "cannot follow (least shape error, docs/retarget.md), or the frame-by-frame rate "
         "limiter.",

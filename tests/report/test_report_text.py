@@ -184,18 +184,24 @@ def _doc(method: str = "leave-one-speaker-out") -> dict[str, Any]:
     }
 
 
+def write_sample_report(folder: Path) -> dict[str, str]:
+    """Write the report of :func:`_doc` into ``folder`` (its figures as stand-in PNG bytes) and
+    return its text: ``{"md": ..., "html": ...}``."""
+    doc = _doc()
+    (folder / "figures").mkdir()
+    for rel in doc["figures"].values():
+        (folder / rel).write_bytes(b"\x89PNG\r\n\x1a\n not a real picture")
+    write_markdown(doc, folder / "report.md")
+    write_html(doc, folder / "report.html", root=folder)
+    return {
+        "md": (folder / "report.md").read_text(encoding="utf-8"),
+        "html": (folder / "report.html").read_text(encoding="utf-8"),
+    }
+
+
 @pytest.fixture()
 def rendered(tmp_path: Path) -> dict[str, str]:
-    doc = _doc()
-    (tmp_path / "figures").mkdir()
-    for rel in doc["figures"].values():
-        (tmp_path / rel).write_bytes(b"\x89PNG\r\n\x1a\n not a real picture")
-    write_markdown(doc, tmp_path / "report.md")
-    write_html(doc, tmp_path / "report.html", root=tmp_path)
-    return {
-        "md": (tmp_path / "report.md").read_text(encoding="utf-8"),
-        "html": (tmp_path / "report.html").read_text(encoding="utf-8"),
-    }
+    return write_sample_report(tmp_path)
 
 
 def _section(md: str, heading: str) -> str:

@@ -35,9 +35,7 @@ def test_the_written_report_links_the_study(tmp_path: Path, two_systems: dict[st
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "report"))
-    from test_report_text import _doc
-
-    from gesturedata.report.render import write_html, write_markdown
+    from test_report_text import write_sample_report
 
     reports = tmp_path / "reports"
     reports.mkdir()
@@ -45,14 +43,8 @@ def test_the_written_report_links_the_study(tmp_path: Path, two_systems: dict[st
         systems=tuple(two_systems.items()), out=tmp_path / "studies" / "pilot", clip_s=1.0,
         render=RenderOptions(width_px=96, height_px=72, fps=5.0, web=False),
     ))  # fmt: skip
-    doc = _doc()
-    (reports / "figures").mkdir()
-    for rel in doc["figures"].values():
-        (reports / rel).write_bytes(b"\x89PNG\r\n\x1a\n not a real picture")
-    write_markdown(doc, reports / "report.md")
-    write_html(doc, reports / "report.html", root=reports)
-    md = (reports / "report.md").read_text()
-    html = (reports / "report.html").read_text()
+    text = write_sample_report(reports)
+    md, html = text["md"], text["html"]
     assert "Stimuli and user study" in md and "Stimuli and user study" in html
     for rel in ("../studies/pilot/study/version-1.html", "../studies/pilot/manifest.json"):
         assert rel in md and f"href='{rel}'" in html.replace('"', "'")

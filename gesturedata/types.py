@@ -128,11 +128,9 @@ class Provenance:
 
 
 @dataclass(frozen=True, eq=False)
-class PeopleSequence:
-    """Keypoints of every detected person per frame, as a reader found them.
-
-    Person slots are in message order and carry no identity across frames (OpenPose re-orders
-    people); :func:`gesturedata.normalize.pick_speaker` tracks them into one person.
+class _KeypointStream:
+    """The fields every keypoint sequence starts with (:class:`PeopleSequence`,
+    :class:`KeypointSequence`): points over time in one layout, space and frame.
 
     Attributes
     ----------
@@ -141,19 +139,17 @@ class PeopleSequence:
     start_ns
         Absolute time of ``times == 0``, ns since the Unix epoch (0 when unknown).
     points
-        (T, P, K, D) float32, D = 2 or 3, NaN where a point is missing or a slot is empty.
+        (T, ..., K, D) float32, D = 2 or 3, NaN where a point is missing (the subclass says what
+        stands between T and K).
     confidence
-        (T, P, K) float32 in [0, 1]; 0 where missing.
+        (T, ..., K) float32 in [0, 1]; 0 where missing.
     layout
         Layout name from :mod:`gesturedata.layouts`, e.g. ``"BODY_25+HANDS"``.
     space
         Coordinate space (see :data:`Space`).
     frame_id
-        Coordinate frame of the points (camera optical frame for pixels).
-    provenance
-        Source and steps.
-    image_size
-        (width, height) in pixels when known, else None.
+        Coordinate frame of the points (the camera optical frame for pixels, ``"body"`` once in
+        the body frame).
     """
 
     times: F64
@@ -163,13 +159,36 @@ class PeopleSequence:
     layout: str
     space: Space
     frame_id: str = ""
-    provenance: Provenance = field(default_factory=Provenance)
-    image_size: tuple[int, int] | None = None
 
     @property
     def n_frames(self) -> int:
         """Number of frames T."""
         return int(self.times.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class PeopleSequence(_KeypointStream):
+    """Keypoints of every detected person per frame, as a reader found them.
+
+    Person slots are in message order and carry no identity across frames (OpenPose re-orders
+    people); :func:`gesturedata.normalize.pick_speaker` tracks them into one person.
+
+    Attributes
+    ----------
+    times, start_ns, layout, space, frame_id
+        As for every keypoint sequence (``times`` (T,) seconds from ``start_ns``).
+    points
+        (T, P, K, D) float32, D = 2 or 3, NaN where a point is missing or a slot is empty.
+    confidence
+        (T, P, K) float32 in [0, 1]; 0 where missing.
+    provenance
+        Source and steps.
+    image_size
+        (width, height) in pixels when known, else None.
+    """
+
+    provenance: Provenance = field(default_factory=Provenance)
+    image_size: tuple[int, int] | None = None
 
     @property
     def n_slots(self) -> int:
@@ -178,25 +197,17 @@ class PeopleSequence:
 
 
 @dataclass(frozen=True, eq=False)
-class KeypointSequence:
+class KeypointSequence(_KeypointStream):
     """One person's keypoints over time.
 
     Attributes
     ----------
-    times
-        (T,) float64, seconds from ``start_ns``, strictly increasing.
-    start_ns
-        Absolute time of ``times == 0``, ns since the Unix epoch (0 when unknown).
+    times, start_ns, layout, space, frame_id
+        As for every keypoint sequence (``times`` (T,) seconds from ``start_ns``).
     points
         (T, K, D) float32, D = 2 or 3, NaN where missing.
     confidence
         (T, K) float32 in [0, 1].
-    layout
-        Layout name from :mod:`gesturedata.layouts`.
-    space
-        Coordinate space (see :data:`Space`).
-    frame_id
-        Coordinate frame of the points (``"body"`` once in the body frame).
     person
         Person index or id chosen by speaker selection, None when there was only one.
     segments
@@ -208,22 +219,10 @@ class KeypointSequence:
         (width, height) in pixels when known, else None.
     """
 
-    times: F64
-    start_ns: int
-    points: F32
-    confidence: F32
-    layout: str
-    space: Space
-    frame_id: str = ""
     person: int | None = None
     segments: I32 | None = None
     provenance: Provenance = field(default_factory=Provenance)
     image_size: tuple[int, int] | None = None
-
-    @property
-    def n_frames(self) -> int:
-        """Number of frames T."""
-        return int(self.times.shape[0])
 
     def segment_ids(self) -> I32:
         """(T,) int32 segment ids (zeros when none were set)."""

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Generic, TypeVar
 
-__all__ = ["Timed", "raw_mcap_payloads", "timed"]
+__all__ = ["Timed", "prepared_recording", "raw_mcap_payloads", "timed"]
 
 T = TypeVar("T")
 
@@ -59,3 +59,15 @@ def raw_mcap_payloads(path: Path, *, keep: bool = True) -> Timed[tuple[int, list
         return n, out
 
     return timed(scan)
+
+
+def prepared_recording(bench: str, make: Callable[[], Path], n_messages: int) -> Path:
+    """``make()``: a benchmark's input recording, written or found in the cache; prints its path,
+    size and message count and how long it took to be ready, after the benchmark's name."""
+    t = time.perf_counter()
+    path = make()
+    print(
+        f"{bench}: recording {path} ({path.stat().st_size / 1e6:.0f} MB, {n_messages} messages), "
+        f"ready in {time.perf_counter() - t:.1f} s"
+    )
+    return path

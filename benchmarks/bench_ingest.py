@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks._timing import raw_mcap_payloads
+from benchmarks._timing import prepared_recording, raw_mcap_payloads
 
 RATE_HZ = 30.0
 SECONDS = 3600
@@ -83,12 +83,7 @@ def main() -> bool:
 
     from gesturedata.ingest import read
 
-    t = time.perf_counter()
-    path = _recording()
-    print(
-        f"ingest: recording {path} ({path.stat().st_size / 1e6:.0f} MB, {N_MSGS} messages), "
-        f"ready in {time.perf_counter() - t:.1f} s"
-    )
+    path = prepared_recording("ingest", _recording, N_MSGS)
 
     raw = raw_mcap_payloads(path, keep=False)
     raw_s, n = raw.wall_s, raw.value[0]

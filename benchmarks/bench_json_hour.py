@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import gc
 import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from benchmarks._timing import raw_mcap_payloads, timed
+from benchmarks._timing import prepared_recording, raw_mcap_payloads, timed
 from benchmarks.bench_convert import (
     HOUR_S,
     RATE_HZ,
@@ -112,12 +111,7 @@ def main() -> bool:
     from gesturedata.dataset import convert
     from gesturedata.ingest import read
 
-    t = time.perf_counter()
-    path = _recording()
-    print(
-        f"json_hour: recording {path} ({path.stat().st_size / 1e6:.0f} MB, {N_MSGS} messages), "
-        f"ready in {time.perf_counter() - t:.1f} s"
-    )
+    path = prepared_recording("json_hour", _recording, N_MSGS)
     raw = raw_mcap_payloads(path)
     payloads = raw.value[1]
     parse = timed(lambda: _parse_all(payloads))

@@ -15,7 +15,7 @@ Frames: the scene is in the robot's ``torso`` frame (X forward, Y left, Z up, me
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -267,6 +267,16 @@ class Rasterizer:
             if ells is not None and len(ells.radii_m):
                 self._cast_ellipsoids(buf, ells)
 
+    def _box_rays(
+        self, boxes: npt.NDArray[np.int64]
+    ) -> Iterator[tuple[int, tuple[int, int, int, int], F32]]:
+        """``(k, (y0, y1, x0, x1), rays)`` of every non-empty screen box ``k`` of ``boxes``
+        (rows ``y0, y1, x0, x1``, half-open), with the box's (h, w, 3) ray directions."""
+        for k, row in enumerate(boxes):
+            y0, y1, x0, x1 = (int(v) for v in row)
+            if y1 > y0 and x1 > x0:
+                yield k, (y0, y1, x0, x1), self._rays[y0:y1, x0:x1]
+
     def _commit(
         self, buf: _Buffers, t: F32, normal: F32, color: F64, box: tuple[int, int, int, int]
     ) -> None:
@@ -290,12 +300,7 @@ class Rasterizer:
         baoa_all = np.einsum("pk,pk->p", ba_all, oa_all)
         oaoa_all = np.einsum("pk,pk->p", oa_all, oa_all)
         obob_all = np.einsum("pk,pk->p", oa_all - ba_all, oa_all - ba_all)
-        boxes = self._capsule_boxes(c)
-        for k in range(len(c.radius_m)):
-            y0, y1, x0, x1 = (int(v) for v in boxes[k])
-            if y1 <= y0 or x1 <= x0:
-                continue
-            rd = self._rays[y0:y1, x0:x1]
+        for k, box, rd in self._box_rays(self._capsule_boxes(c)):
             r2 = float(c.radius_m[k]) ** 2
             ba = ba_all[k].astype(np.float32)
             baba, baoa = float(baba_all[k]), float(baoa_all[k])
@@ -319,16 +324,11 @@ class Rasterizer:
                 h = np.clip((p @ ba) / np.float32(baba), 0.0, 1.0)
                 p -= h[..., None] * ba
             p *= np.float32(1.0 / np.sqrt(r2))
-            self._commit(buf, t, p, c.color[k], (y0, y1, x0, x1))
+            self._commit(buf, t, p, c.color[k], box)
 
     def _cast_ellipsoids(self, buf: _Buffers, e: Ellipsoid) -> None:
         """Ray–ellipsoid intersection in the ellipsoid's frame scaled to a unit sphere."""
-        boxes = self._ellipsoid_boxes(e)
-        for k in range(len(e.radii_m)):
-            y0, y1, x0, x1 = (int(v) for v in boxes[k])
-            if y1 <= y0 or x1 <= x0:
-                continue
-            rd = self._rays[y0:y1, x0:x1]
+        for k, box, rd in self._box_rays(self._ellipsoid_boxes(e)):
             rot, radii = e.rotation[k], e.radii_m[k]
             if radii[0] == radii[1] == radii[2]:  # a sphere: no change of frame needed
                 oc = (self._eye - e.center_m[k]).astype(np.float32)
@@ -337,7 +337,7 @@ class Rasterizer:
                 t = -b - np.sqrt(b * b - np.float32(oc @ oc - r * r))
                 n = t[..., None] * rd + oc
                 n *= np.float32(1.0 / r)
-                self._commit(buf, t, n, e.color[k], (y0, y1, x0, x1))
+                self._commit(buf, t, n, e.color[k], box)
                 continue
             o = ((rot.T @ (self._eye - e.center_m[k])) / radii).astype(np.float32)
             d = rd @ (rot / radii[None, :]).astype(np.float32)  # ray directions, unit-sphere frame
@@ -348,7 +348,7 @@ class Rasterizer:
             s = t[..., None] * d + o  # on the unit sphere
             n = (s / radii.astype(np.float32)) @ rot.T.astype(np.float32)
             n /= np.linalg.norm(n, axis=-1, keepdims=True)
-            self._commit(buf, t, n, e.color[k], (y0, y1, x0, x1))
+            self._commit(buf, t, n, e.color[k], box)
 
     # ------------------------------------------------------------------------------ shading
     def _shade(self, normal: F32, albedo: F32) -> U8:

@@ -68,6 +68,20 @@ def folds_and_reference(
     return folds, (ref, desc)
 
 
+@pytest.fixture()
+def folds_and_evaluator(
+    folds_and_reference: tuple[list[Split], Any],
+) -> tuple[list[Split], FoldEvaluator]:
+    """The folds and the evaluator of :data:`PROTOCOL` against their reference set."""
+    folds, (ref, desc) = folds_and_reference
+    return folds, FoldEvaluator(ref, PROTOCOL, desc)
+
+
+def _scored(evaluator: FoldEvaluator) -> Callable[[Split], FoldEvaluation]:
+    """The plain fold run: ``evaluator`` over the fold's systems of :func:`_systems`."""
+    return lambda split: evaluator(split, _systems(split))
+
+
 def _systems(split: Split) -> dict[str, SystemMotion]:
     u = split.train_units
     return {
@@ -103,8 +117,7 @@ class _CallerRecord:
 def test_the_document_is_the_folds_pooled(folds_and_reference: tuple[list[Split], Any]) -> None:
     folds, (ref, desc) = folds_and_reference
     assert len(folds) == 3
-    evaluator = FoldEvaluator(ref, PROTOCOL, desc)
-    got = evaluate_cross_validated(folds, lambda s: evaluator(s, _systems(s)), PROTOCOL)
+    got = evaluate_cross_validated(folds, _scored(FoldEvaluator(ref, PROTOCOL, desc)), PROTOCOL)
     direct = [
         (s.description, evaluate_systems(s, _systems(s), ref, PROTOCOL, reference_description=desc))
         for s in folds
@@ -117,10 +130,9 @@ def test_the_document_is_the_folds_pooled(folds_and_reference: tuple[list[Split]
 
 
 def test_the_callers_map_and_records_come_back_in_fold_order(
-    folds_and_reference: tuple[list[Split], Any],
+    folds_and_evaluator: tuple[list[Split], FoldEvaluator],
 ) -> None:
-    folds, (ref, desc) = folds_and_reference
-    evaluator = FoldEvaluator(ref, PROTOCOL, desc)
+    folds, evaluator = folds_and_evaluator
     seen: list[str] = []
 
     def run_fold(split: Split) -> _CallerRecord:
@@ -136,7 +148,7 @@ def test_the_callers_map_and_records_come_back_in_fold_order(
         return [done[i] for i in range(len(items))]
 
     got = evaluate_cross_validated(folds, run_fold, PROTOCOL, map_folds=backwards)
-    plain = evaluate_cross_validated(folds, lambda s: evaluator(s, _systems(s)), PROTOCOL)
+    plain = evaluate_cross_validated(folds, _scored(evaluator), PROTOCOL)
     assert seen == ["speaker2", "speaker1", "speaker0"]
     assert [r.tag for r in got.folds] == ["speaker0", "speaker1", "speaker2"]
     assert _text(got.document) == _text(plain.document)
@@ -144,11 +156,10 @@ def test_the_callers_map_and_records_come_back_in_fold_order(
 
 
 def test_a_generator_map_is_consumed_before_pooling(
-    folds_and_reference: tuple[list[Split], Any],
+    folds_and_evaluator: tuple[list[Split], FoldEvaluator],
 ) -> None:
     """The report's worker map is a generator that prints each fold's lines as it arrives."""
-    folds, (ref, desc) = folds_and_reference
-    evaluator = FoldEvaluator(ref, PROTOCOL, desc)
+    folds, evaluator = folds_and_evaluator
     events: list[str] = []
 
     def lazily(fn: Callable[[Split], FoldEvaluation], items: Sequence[Split]) -> Iterator[Any]:
@@ -158,8 +169,7 @@ def test_a_generator_map_is_consumed_before_pooling(
             yield out
         events.append("all folds")
 
-    got = evaluate_cross_validated(folds, lambda s: evaluator(s, _systems(s)), PROTOCOL,
-                                   map_folds=lazily)  # fmt: skip
+    got = evaluate_cross_validated(folds, _scored(evaluator), PROTOCOL, map_folds=lazily)
     assert events == ["['speaker0']", "['speaker1']", "['speaker2']", "all folds"]
     assert len(got.folds) == 3
 
@@ -184,8 +194,9 @@ def test_the_document_holds_the_keys_its_types_name(
     folds, (ref, desc) = folds_and_reference
     protocol = Protocol(spaces=("kinematic", "posvel"), default_space="kinematic", fits=1,
                         n_boot=60)  # fmt: skip
-    evaluator = FoldEvaluator(ref, protocol, desc)
-    doc = evaluate_cross_validated(folds, lambda s: evaluator(s, _systems(s)), protocol).document
+    doc = evaluate_cross_validated(
+        folds, _scored(FoldEvaluator(ref, protocol, desc)), protocol
+    ).document
     assert set(doc) <= _keys(MetricsDocument)
     assert set(doc["protocol"]) <= _keys(ProtocolRecord)
     assert set(doc["parameters"]) <= _keys(ParametersRecord)

@@ -68,19 +68,11 @@ def camera_for(robot: str, width_px: int, height_px: int) -> Camera:
 
 
 def _points_model(model: RobotModel) -> RobotModel:
-    """``model`` with the effector points the body needs (links of the kinematic chain)."""
+    """``model`` with the effector points the body needs (links of the kinematic chain): the
+    model's own arm points (the hands at the gripper frames), the head at its link's origin
+    instead of the camera, and the leg links the model has."""
     zero = (0.0, 0.0, 0.0)
-    pts: dict[str, tuple[str, tuple[float, ...]]] = {
-        "LShoulder": ("LShoulder", zero),
-        "LElbow": ("LElbow", zero),
-        "LWrist": ("l_wrist", zero),
-        "LGrip": ("l_gripper", zero),
-        "RShoulder": ("RShoulder", zero),
-        "RElbow": ("RElbow", zero),
-        "RWrist": ("r_wrist", zero),
-        "RGrip": ("r_gripper", zero),
-        "Head": ("Head", zero),
-    }
+    pts = {**model.points, "Head": ("Head", zero)}
     links = {j.child for j in model.table}
     for name in ("Hip", "Tibia", "LThigh", "LTibia", "l_ankle", "RThigh", "RTibia", "r_ankle"):
         if name in links:
@@ -171,7 +163,7 @@ def body_frames(model: RobotModel, q: F64) -> BodyFrames:
     for side, sign in (("L", 1.0), ("R", -1.0)):
         shoulder, elbow = poses[f"{side}Shoulder"][1], poses[f"{side}Elbow"][1]
         wrist = poses[f"{side}Wrist"][1]
-        r_grip, grip = poses[f"{side}Grip"]
+        r_grip, grip = poses[f"{side}Hand"]
         a_list += [shoulder, elbow, wrist]
         b_list += [elbow, wrist, grip]
         radius += [s["upper"], s["fore"], s["fore"] * 0.8]

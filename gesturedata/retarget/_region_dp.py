@@ -152,7 +152,7 @@ class _Programme:
     q_best: F64
     e_best: F64
     person: tuple[F64, F64]
-    s1: int
+    admit: list[int]  # per programme frame: 0 the best pose only, 1 within the tolerance, 2 any
     start: F64 | None
     start_step: F64
     tolerance_deg: float
@@ -195,14 +195,14 @@ def _solve(
     for i in range(n - 1, -1, -1):
         fr, box = pr.frames[i], boxes[i]
         shape = tuple(int(x) for x in box[1] - box[0])
-        if i == n - 1 or (fr >= pr.s1 and pr.tolerance_deg <= 0.0):
+        if pr.admit[i] == 0:
             c = np.full(shape, inf, dtype=F32)
         else:
             key = (id(level), fr, np.concatenate(box).tobytes())
             if key not in costs:
                 costs[key] = level.cost(box, u_t[fr], f_t[fr])
             c = costs[key].copy()
-            if fr > pr.s1:
+            if pr.admit[i] == 1:
                 c[c > pr.e_best[fr] + pr.tolerance_deg] = inf
         c *= F32(pr.weights[i])
         cb = float(pr.e_best[fr]) * float(pr.weights[i])
@@ -266,7 +266,7 @@ def region_plans(
     e_best: F64,
     person: tuple[F64, F64],
     times: F64,
-    span: tuple[int, int, int],
+    region: tuple[list[tuple[int, int]], int],
     start: F64 | None,
     vmax: F64,
     tolerances_deg: tuple[float, ...],
@@ -284,28 +284,42 @@ def region_plans(
         (T, 3) unit upper-arm and forearm directions of the person.
     times
         (T,) s.
-    span
-        ``(s0, s1, r1)``: the span's first and last frame and the region's end (exclusive).
+    region
+        The spans ``[(s0, s1), ...]`` (first and last frame of each, in order) the region holds,
+        and its end (exclusive): the programme runs from the first span's first frame to
+        ``HOLD_S`` after the last span's last frame (at most to the end).
     start
-        (4,) the state before ``s0``, or None for a free start (a stretch's first frame).
+        (4,) the state before the first frame, or None for a free start (a stretch's first
+        frame).
     vmax
         (4,) velocity limits, rad/s.
     tolerances_deg
-        After the span, poses at most this far above the best pose's error are admitted
-        (one plan per tolerance; 0: the best poses only).
+        Outside the spans, poses at most this far above the best pose's error are admitted
+        (one plan per tolerance; 0: the best poses only, and each span ends on its best pose).
 
     Returns
     -------
     list of (r1 - s0, 4) or None
-        Each plan's poses from ``s0`` (rad); the best poses past the programme's end.
+        Each plan's poses from the first frame (rad); the best poses past the programme's end.
     """
-    s0, s1, r1 = span
+    spans, r1 = region
+    s0, s1 = spans[0][0], spans[-1][1]
     end = min(r1 - 1, int(np.searchsorted(times, times[s1] + HOLD_S, side="right")) - 1)
     end = max(end, s1)
     frames = _frames(s0, end, times)
+    inside = np.zeros(end + 1 - s0, dtype=np.int64)  # 2 within a span, 1 at its last frame
+    for a, b in spans:
+        inside[a - s0 : b - s0] = 2
+        inside[b - s0] = max(inside[b - s0], 1)
     costs: dict[tuple[int, int, bytes], NDArray[np.float32]] = {}
     out: list[F64 | None] = []
     for tol in tolerances_deg:
+        admit = [
+            0 if i == len(frames) - 1 else
+            (2 if inside[fr - s0] == 2 or (inside[fr - s0] == 1 and tol > 0.0) else
+             (1 if tol > 0.0 else 0))
+            for i, fr in enumerate(frames)
+        ]  # fmt: skip
         pr = _Programme(
             frames=frames,
             steps=[vmax * float(times[b] - times[a]) for a, b in itertools.pairwise(frames)],
@@ -313,7 +327,7 @@ def region_plans(
             q_best=q_best,
             e_best=e_best,
             person=person,
-            s1=s1,
+            admit=admit,
             start=start,
             start_step=vmax * float(times[s0] - times[s0 - 1]) if start is not None else vmax,
             tolerance_deg=float(tol),

@@ -522,9 +522,10 @@ def plan_arm(
     return out, plan
 
 
-DP_TOLERANCES_DEG = (0.0, 5.0)
+DP_TOLERANCES_DEG = (0.0, 5.0, float("inf"))
 """The guard's joint searches over a region (:func:`~gesturedata.retarget._region_dp.region_plans`):
-after the span, the best poses only (0) and poses at most this much worse than them, degrees."""
+after the span, the best poses only (0), poses at most this much worse than them (degrees), and
+any pose (where the arm starts too far away to meet the best poses by the span's end)."""
 SEARCH_AFTER_DEG = 1.0
 """The guard searches the joints over a region whose chosen plan is more than this above the
 best poses on a frame after the span, degrees ..."""
@@ -611,7 +612,7 @@ def _guard(
             # the joint search over the region (_region_dp), from the state before it
             begin = None if free else out[s0 - 1]
             dps = region_plans(
-                grid, q_best, e_best, person, t, (s0, s1, r1), begin, vmax, DP_TOLERANCES_DEG
+                grid, q_best, e_best, person, t, ([(s0, s1)], r1), begin, vmax, DP_TOLERANCES_DEG
             )
             extra = np.stack([pinned if x is None else x for x in dps])
             st = np.stack([x[0] if free else out[s0 - 1] for x in extra])

@@ -40,7 +40,14 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize(
     ("seed", "tolerance", "free"),
-    [(0, 0.0, False), (1, 5.0, False), (2, 30.0, True), (3, 0.0, True)],
+    [
+        (0, 0.0, False),
+        (1, 5.0, False),
+        (2, 30.0, True),
+        (3, 0.0, True),
+        (4, 5.0, True),
+        (5, float("inf"), False),
+    ],
 )
 def test_the_programme_finds_the_least_cost_path_of_a_brute_force_search(
     seed: int, tolerance: float, free: bool
@@ -75,7 +82,10 @@ def test_the_programme_finds_the_least_cost_path_of_a_brute_force_search(
         q_best=q_best,
         e_best=e_best,
         person=(u, f),
-        s1=s1,
+        admit=[
+            0 if t == n_frames - 1 or (t >= s1 and tolerance <= 0.0) else (1 if t > s1 else 2)
+            for t in range(n_frames)
+        ],
         start=start,
         start_step=step,
         tolerance_deg=tolerance,

@@ -17,7 +17,7 @@ Zabala et al. (2022), "Modeling and evaluating beat gestures for social robots",
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -65,6 +65,17 @@ class FeatureSpace(Protocol):
         ...
 
 
+@dataclass(frozen=True)
+class _Fitted:
+    """What every fitted space of this package keeps for :meth:`FittedSpace.describe`: the
+    ``info`` of its fit (a keyword-only field, after the subclass's own)."""
+
+    info: dict[str, Any] = field(kw_only=True)
+
+    def describe(self) -> dict[str, Any]:
+        return dict(self.info)
+
+
 def sum_to_zero_basis(k: int) -> F64:
     """Orthonormal basis (K, K-1) of ``{p : sum(p) = 0}`` (normalised Helmert contrasts).
 
@@ -82,10 +93,9 @@ def sum_to_zero_basis(k: int) -> F64:
 
 
 @dataclass(frozen=True)
-class _FittedPosteriors:
+class _FittedPosteriors(_Fitted):
     model: GaussianMixture
     basis: F64
-    info: dict[str, Any]
 
     def transform(self, X: F64) -> F64:
         with threadpool_limits(1):
@@ -97,9 +107,6 @@ class _FittedPosteriors:
         with threadpool_limits(1):
             post: F64 = self.model.predict_proba(X)
         return post
-
-    def describe(self) -> dict[str, Any]:
-        return dict(self.info)
 
 
 def posterior_diagnostics(post: F64) -> dict[str, Any]:
@@ -195,7 +202,7 @@ class GMMPosteriorSpace:
             "gmm_n_iter": int(model.n_iter_),
             "gmm_lower_bound": float(model.lower_bound_),
         }
-        return _FittedPosteriors(model, sum_to_zero_basis(self.n_components), info)
+        return _FittedPosteriors(model, sum_to_zero_basis(self.n_components), info=info)
 
     def _fit_model(self, reference: F64, seed: int) -> GaussianMixture:
         return GaussianMixture(
@@ -312,18 +319,14 @@ class _PostureMotionScales:
 
 
 @dataclass(frozen=True)
-class _FittedPosVel:
+class _FittedPosVel(_Fitted):
     window: int
     rate_hz: float
     scales: _PostureMotionScales
-    info: dict[str, Any]
 
     def transform(self, X: F64) -> F64:
         pos, mot = posvel_features(X, self.window, self.rate_hz)
         return np.concatenate(self.scales.apply(pos, mot), axis=1)
-
-    def describe(self) -> dict[str, Any]:
-        return dict(self.info)
 
 
 @dataclass(frozen=True)
@@ -381,7 +384,7 @@ class PosVelSpace:
             "feature_dim": scales.dim,
             "explained_variance": scales.explained,
         }
-        return _FittedPosVel(self.window, self.rate_hz, scales, info)
+        return _FittedPosVel(self.window, self.rate_hz, scales, info=info)
 
 
 def kinematic_features(
@@ -430,7 +433,7 @@ def kinematic_features(
 
 
 @dataclass(frozen=True)
-class _FittedKinematic:
+class _FittedKinematic(_Fitted):
     window: int
     lag: int
     rate_hz: float
@@ -438,16 +441,12 @@ class _FittedKinematic:
     a_floor: float
     scales: _PostureMotionScales
     skew_scale: float
-    info: dict[str, Any]
 
     def transform(self, X: F64) -> F64:
         pos, mot, skew = kinematic_features(
             X, self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor
         )
         return np.concatenate([*self.scales.apply(pos, mot), skew / self.skew_scale], axis=1)
-
-    def describe(self) -> dict[str, Any]:
-        return dict(self.info)
 
 
 @dataclass(frozen=True)
@@ -546,5 +545,5 @@ class KinematicSpace:
         }
         return _FittedKinematic(
             self.window, self.lag, self.rate_hz, self.v_floor, self.a_floor, scales, skew_scale,
-            info,
+            info=info,
         )  # fmt: skip

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from gesturedata.errors import MetricsError
+from gesturedata.metrics.feature_spaces import _Fitted
 from gesturedata.types import F64
 
 __all__ = ["AutoencoderSpace", "torch_available"]
@@ -34,11 +35,10 @@ def torch_available() -> bool:
 
 
 @dataclass(frozen=True)
-class _FittedAE:
+class _FittedAE(_Fitted):
     encoder: Any
     mean: F64
     scale: F64
-    info: dict[str, Any]
 
     def transform(self, X: F64) -> F64:
         import torch
@@ -47,9 +47,6 @@ class _FittedAE:
         with torch.no_grad():
             out = self.encoder(torch.from_numpy(z)).numpy().astype(np.float64)
         return np.asarray(out, dtype=np.float64)
-
-    def describe(self) -> dict[str, Any]:
-        return dict(self.info)
 
 
 @dataclass(frozen=True)
@@ -153,4 +150,4 @@ class AutoencoderSpace:
             "ae_last_batch_loss": loss_value,
             "ae_reconstruction_mse": full,
         }
-        return _FittedAE(encoder, mean, scale, info)
+        return _FittedAE(encoder, mean, scale, info=info)

@@ -522,10 +522,10 @@ def plan_arm(
     return out, plan
 
 
-DP_TOLERANCES_DEG = (0.0, 5.0, float("inf"))
+DP_TOLERANCES_DEG = (0.0, 5.0)
 """The guard's joint searches over a region (:func:`~gesturedata.retarget._region_dp.region_plans`):
-after the span, the best poses only (0), poses at most this much worse than them (degrees), and
-any pose (where the arm starts too far away to meet the best poses by the span's end)."""
+after the span, the best poses only (0) and poses at most this much worse than them, degrees
+(where neither exists, the arm starting too far away to meet them, one search admits any pose)."""
 SEARCH_AFTER_DEG = 1.0
 """The guard searches the joints over a region whose chosen plan is more than this above the
 best poses on a frame after the span, degrees ..."""
@@ -611,9 +611,12 @@ def _guard(
         if _search_needed(e[pick], e_best[s0:r1], s1 + 1 - s0):
             # the joint search over the region (_region_dp), from the state before it
             begin = None if free else out[s0 - 1]
+            region = ([(s0, s1)], r1)
             dps = region_plans(
-                grid, q_best, e_best, person, t, ([(s0, s1)], r1), begin, vmax, DP_TOLERANCES_DEG
+                grid, q_best, e_best, person, t, region, begin, vmax, DP_TOLERANCES_DEG
             )
+            if all(x is None for x in dps):  # too far from the best poses to meet them
+                dps = region_plans(grid, q_best, e_best, person, t, region, begin, vmax, (np.inf,))
             extra = np.stack([pinned if x is None else x for x in dps])
             st = np.stack([x[0] if free else out[s0 - 1] for x in extra])
             y = _track(extra, st, np.tile(dt, (len(extra), 1)), lims, robot, names)
@@ -662,7 +665,8 @@ _REGION_LABELS = (
     "ElbowYaw <= 0, through the rate limiter (region)",
     "pinned per-frame best, causal (region)",
     "pinned per-frame best, zero-lag (region)",
-    *(f"joint search, after the span within {tol:g} deg (region)" for tol in DP_TOLERANCES_DEG),
+    "joint search, after the span the best poses only (region; or any pose where it cannot)",
+    *(f"joint search, after the span within {tol:g} deg (region)" for tol in DP_TOLERANCES_DEG[1:]),
 )
 
 

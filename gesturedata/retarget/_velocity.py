@@ -25,8 +25,12 @@ before the window, so every plan is within the velocity (and coupled position) l
   the person is faster than the robot.
 
 Because the two references are among the candidates, the played error over every window is
-never above the better of them. Deterministic: no random numbers, fixed candidate order, ties
-keep the earlier candidate (the per-frame best poses first).
+never above the better of them. A guard then walks the *regions* (from each stretch where the
+best poses cannot be played to the next) and, where its choice still lags the best poses after
+the stretch or costs much more than them, adds the plans of a joint search over the arm's four
+joints in time (:mod:`gesturedata.retarget._region_dp`) to the candidates. Deterministic: no
+random numbers, fixed candidate order, ties keep the earlier candidate (the per-frame best poses
+first).
 """
 
 from __future__ import annotations
@@ -565,6 +569,10 @@ def _guard(
     reference's, the one that leaves the best poses least after the span is played (nothing,
     where it can), then the one of least error; ties keep the plan. Outside the spans the best
     poses are reachable from one frame to the next, so a plan that meets them stays on them.
+    Where the choice is more than ``SEARCH_AFTER_DEG`` off the best poses after the span, or
+    ``SEARCH_GAP_DEG`` a frame over the region, the joint search's plans
+    (:func:`~gesturedata.retarget._region_dp.region_plans`) join the candidates and the choice
+    is made again.
     """
     u_t, f_t = person
     vmax = robot.limits(names)[2]

@@ -148,10 +148,11 @@ def _repeat(items: list[Any], n: int) -> _Raw:
 
 
 def _object(data: bytes) -> dict[str, Any] | None:
-    """``data`` parsed as a JSON object; None when it is not JSON or not an object."""
+    """``data`` parsed as a JSON object; None when it is not JSON, not an object, or nested too
+    deeply for the json module (an earlier mutation of the same message nested it)."""
     try:
         doc = json.loads(data)
-    except ValueError:
+    except (ValueError, RecursionError):
         return None
     return doc if isinstance(doc, dict) else None
 

@@ -339,3 +339,65 @@ def test_feasible_spans_match_an_exhaustive_search(seed: int) -> None:
         assert any(s0 <= i and i + 1 <= s1 for s0, s1 in got), i
     for s0, s1 in got:
         assert np.all(np.abs(q[s1] - q[s0]) <= vmax * (times[s1] - times[s0]) + 1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rate", [15.0, 60.0])
+def test_mediapipe_trials_play_the_best_pose_outside_the_stretches(
+    shared_data: Path, rate: float
+) -> None:
+    """The seven FLESH MediaPipe trials (world landmarks), both arms, at 15 and 60 Hz: outside
+    the oracle's stretches the played pose is the best one (added error p95 <= 0.5, max <= 8.7
+    deg), and no region plays worse than the better reference started from the played state."""
+    from gesturedata.ingest import read
+    from gesturedata.layouts import index
+    from gesturedata.normalize import normalize
+
+    files = sorted((shared_data / "keypoints" / "mediapipe_flesh").glob("*_body_world.csv"))
+    assert len(files) == 7
+    model = get_robot("pepper")
+    added_all: list[np.ndarray] = []
+    for path in files:
+        seq = normalize(read(path), rate_hz=rate)
+        out = retarget(seq)
+        p = np.asarray(seq.points, dtype=np.float64)
+        times = np.asarray(seq.times, dtype=np.float64)
+        for side in ("L", "R"):
+            sh, el, wr = (
+                p[:, index(seq.layout, f"{side}{j}")] for j in ("Shoulder", "Elbow", "Wrist")
+            )
+            ok = np.isfinite(sh).all(1) & np.isfinite(el).all(1) & np.isfinite(wr).all(1)
+            u = (el - sh) / np.linalg.norm(el - sh, axis=1, keepdims=True)
+            f = (wr - el) / np.linalg.norm(wr - el, axis=1, keepdims=True)
+            names = tuple(f"{side}{j}" for j in ARM)
+            played = out.q[:, [list(model.unit_joints).index(n) for n in names]][ok]
+            u, f, t = u[ok], f[ok], times[ok]
+            oracle = Oracle(model, side)
+            best = _solve_all(oracle, u, f)
+            spans = _spans(best, t, model.limits(list(names))[2])
+            e_played, e_best = _err(oracle, played, u, f), _err(oracle, best, u, f)
+            outside = np.ones(t.size, dtype=bool)
+            for s0, s1 in spans:
+                outside[s0 : s1 + 1] = False
+            added_all.append(e_played[outside] - e_best[outside])
+            starts = [s0 for s0, _ in spans] + [t.size]
+            for k, (s0, _) in enumerate(spans):
+                r1 = starts[k + 1]
+                sums = []
+                for target in (
+                    best,
+                    *(_solve_all(_half(oracle, pos), u, f) for pos in (True, False)),
+                ):
+                    if s0 == 0:
+                        y = _rate_limit(target[:r1], t[:r1], model, names)
+                    else:
+                        q = np.concatenate([played[s0 - 1 : s0], target[s0:r1]])
+                        y = _rate_limit(q, t[s0 - 1 : r1], model, names)[1:]
+                    sums.append(float(_err(oracle, y, u[s0:r1], f[s0:r1]).sum()))
+                got = float(e_played[s0:r1].sum())
+                assert got <= min(sums) + 0.3 * (r1 - s0), (path.name, side, s0, r1, got, sums)
+    added = np.concatenate(added_all)
+    print(f"{rate:g} Hz: outside the stretches added p95 {np.percentile(added, 95):.2f} "
+          f"max {added.max():.2f}")  # fmt: skip
+    assert np.percentile(added, 95) <= 0.5
+    assert added.max() <= 8.7

@@ -251,6 +251,54 @@ def _spans(best: np.ndarray, times: np.ndarray, vmax: np.ndarray) -> list[tuple[
     return out
 
 
+def _arm_directions(seq, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    """(T, 3) unit upper-arm and forearm directions of one side of a normalised sequence, and
+    (T,) whether its shoulder, elbow and wrist are all there."""
+    from gesturedata.layouts import index
+
+    p = np.asarray(seq.points, dtype=np.float64)
+    sh, el, wr = (p[:, index(seq.layout, f"{side}{j}")] for j in ("Shoulder", "Elbow", "Wrist"))
+    ok = np.isfinite(sh).all(1) & np.isfinite(el).all(1) & np.isfinite(wr).all(1)
+    u = (el - sh) / np.linalg.norm(el - sh, axis=1, keepdims=True)
+    f = (wr - el) / np.linalg.norm(wr - el, axis=1, keepdims=True)
+    return u, f, ok
+
+
+def _against_oracle(  # type: ignore[no-untyped-def]
+    played: np.ndarray, u: np.ndarray, f: np.ndarray, times: np.ndarray, model, side: str, what: str
+) -> tuple[np.ndarray, float, int]:
+    """Assert that no region (from one of the oracle's stretches to the next) plays worse than
+    the better reference started from the played state, within 0.3 degrees a frame for the
+    solver's and the oracle's own small differences. Returns the added error on the frames
+    outside the stretches (degrees), the largest excess over the better reference and the
+    number of stretches."""
+    names = tuple(f"{side}{j}" for j in ARM)
+    oracle = Oracle(model, side)
+    best = _solve_all(oracle, u, f)
+    spans = _spans(best, times, model.limits(list(names))[2])
+    halves = [_solve_all(_half(oracle, pos), u, f) for pos in (True, False)] if spans else []
+    e_played = _err(oracle, played, u, f)
+    starts = [s0 for s0, _ in spans] + [len(times)]
+    worst = 0.0
+    for k, (s0, _) in enumerate(spans):
+        r1 = starts[k + 1]
+        sums = []
+        for target in (best, *halves):
+            if s0 == 0:  # the recording's start: free
+                y = _rate_limit(target[:r1], times[:r1], model, names)
+            else:
+                q = np.concatenate([played[s0 - 1 : s0], target[s0:r1]])
+                y = _rate_limit(q, times[s0 - 1 : r1], model, names)[1:]
+            sums.append(float(_err(oracle, y, u[s0:r1], f[s0:r1]).sum()))
+        got = float(e_played[s0:r1].sum())
+        worst = max(worst, got - min(sums))
+        assert got <= min(sums) + 0.3 * (r1 - s0), (what, side, s0, r1, got, sums)
+    outside = np.ones(len(times), dtype=bool)
+    for s0, s1 in spans:
+        outside[s0 : s1 + 1] = False
+    return e_played[outside] - _err(oracle, best, u, f)[outside], worst, len(spans)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("clip", "side"),
@@ -268,48 +316,18 @@ def test_mocap_plays_no_worse_than_both_references_in_every_region(
     either reference started from the state the played arm is in before the region; outside
     the stretches the played pose is the best one (added error p95 <= 0.5, max <= 8.7 deg)."""
     from gesturedata.ingest import read
-    from gesturedata.layouts import index
     from gesturedata.normalize import normalize
 
     seq = normalize(read(shared_data / "bvh" / clip))
-    p = np.asarray(seq.points, dtype=np.float64)
-    sh, el, wr = (p[:, index(seq.layout, f"{side}{j}")] for j in ("Shoulder", "Elbow", "Wrist"))
-    u = (el - sh) / np.linalg.norm(el - sh, axis=1, keepdims=True)
-    f = (wr - el) / np.linalg.norm(wr - el, axis=1, keepdims=True)
+    u, f, _ = _arm_directions(seq, side)
     times = np.asarray(seq.times, dtype=np.float64)
     model = get_robot("pepper")
-    names = tuple(f"{side}{j}" for j in ARM)
-    cols = [list(model.unit_joints).index(n) for n in names]
+    cols = [list(model.unit_joints).index(f"{side}{j}") for j in ARM]
     played = retarget(seq).q[:, cols]
-    oracle = Oracle(model, side)
-    best = _solve_all(oracle, u, f)
-    vmax = model.limits(list(names))[2]
-    spans = _spans(best, times, vmax)
-    assert len(spans) >= 3, "the clip must move faster than the robot somewhere"
-    halves = [_solve_all(_half(oracle, pos), u, f) for pos in (True, False)]
-    e_played = _err(oracle, played, u, f)
-    starts = [s0 for s0, _ in spans] + [len(times)]
-    worst = 0.0
-    for k, (s0, _) in enumerate(spans):
-        r1 = starts[k + 1]
-        sums = []
-        for target in (best, *halves):
-            if s0 == 0:  # the recording's start: free
-                y = _rate_limit(target[:r1], times[:r1], model, names)
-            else:
-                q = np.concatenate([played[s0 - 1 : s0], target[s0:r1]])
-                y = _rate_limit(q, times[s0 - 1 : r1], model, names)[1:]
-            sums.append(float(_err(oracle, y, u[s0:r1], f[s0:r1]).sum()))
-        got = float(e_played[s0:r1].sum())
-        worst = max(worst, got - min(sums))
-        # 0.3 degrees per frame for the solver's and the oracle's own small differences
-        assert got <= min(sums) + 0.3 * (r1 - s0), (clip, side, s0, r1, got, sums)
-    outside = np.ones(len(times), dtype=bool)
-    for s0, s1 in spans:
-        outside[s0 : s1 + 1] = False
-    added = e_played[outside] - _err(oracle, best, u, f)[outside]
+    added, worst, n_spans = _against_oracle(played, u, f, times, model, side, clip)
+    assert n_spans >= 3, "the clip must move faster than the robot somewhere"
     p95, top = np.percentile(added, 95), added.max()
-    print(f"{clip} {side}: {len(spans)} regions, played minus the better reference <= {worst:.1f}; "
+    print(f"{clip} {side}: {n_spans} regions, played minus the better reference <= {worst:.1f}; "
           f"outside the stretches added p95 {p95:.2f} max {top:.2f}")  # fmt: skip
     assert p95 <= 0.5
     assert top <= 8.7
@@ -350,7 +368,6 @@ def test_mediapipe_trials_play_the_best_pose_outside_the_stretches(
     the oracle's stretches the played pose is the best one (added error p95 <= 0.5, max <= 8.7
     deg), and no region plays worse than the better reference started from the played state."""
     from gesturedata.ingest import read
-    from gesturedata.layouts import index
     from gesturedata.normalize import normalize
 
     files = sorted((shared_data / "keypoints" / "mediapipe_flesh").glob("*_body_world.csv"))
@@ -360,42 +377,12 @@ def test_mediapipe_trials_play_the_best_pose_outside_the_stretches(
     for path in files:
         seq = normalize(read(path), rate_hz=rate)
         out = retarget(seq)
-        p = np.asarray(seq.points, dtype=np.float64)
         times = np.asarray(seq.times, dtype=np.float64)
         for side in ("L", "R"):
-            sh, el, wr = (
-                p[:, index(seq.layout, f"{side}{j}")] for j in ("Shoulder", "Elbow", "Wrist")
-            )
-            ok = np.isfinite(sh).all(1) & np.isfinite(el).all(1) & np.isfinite(wr).all(1)
-            u = (el - sh) / np.linalg.norm(el - sh, axis=1, keepdims=True)
-            f = (wr - el) / np.linalg.norm(wr - el, axis=1, keepdims=True)
-            names = tuple(f"{side}{j}" for j in ARM)
-            played = out.q[:, [list(model.unit_joints).index(n) for n in names]][ok]
-            u, f, t = u[ok], f[ok], times[ok]
-            oracle = Oracle(model, side)
-            best = _solve_all(oracle, u, f)
-            spans = _spans(best, t, model.limits(list(names))[2])
-            e_played, e_best = _err(oracle, played, u, f), _err(oracle, best, u, f)
-            outside = np.ones(t.size, dtype=bool)
-            for s0, s1 in spans:
-                outside[s0 : s1 + 1] = False
-            added_all.append(e_played[outside] - e_best[outside])
-            starts = [s0 for s0, _ in spans] + [t.size]
-            for k, (s0, _) in enumerate(spans):
-                r1 = starts[k + 1]
-                sums = []
-                for target in (
-                    best,
-                    *(_solve_all(_half(oracle, pos), u, f) for pos in (True, False)),
-                ):
-                    if s0 == 0:
-                        y = _rate_limit(target[:r1], t[:r1], model, names)
-                    else:
-                        q = np.concatenate([played[s0 - 1 : s0], target[s0:r1]])
-                        y = _rate_limit(q, t[s0 - 1 : r1], model, names)[1:]
-                    sums.append(float(_err(oracle, y, u[s0:r1], f[s0:r1]).sum()))
-                got = float(e_played[s0:r1].sum())
-                assert got <= min(sums) + 0.3 * (r1 - s0), (path.name, side, s0, r1, got, sums)
+            u, f, ok = _arm_directions(seq, side)
+            played = out.q[:, [list(model.unit_joints).index(f"{side}{j}") for j in ARM]][ok]
+            added, _, _ = _against_oracle(played, u[ok], f[ok], times[ok], model, side, path.name)
+            added_all.append(added)
     added = np.concatenate(added_all)
     print(f"{rate:g} Hz: outside the stretches added p95 {np.percentile(added, 95):.2f} "
           f"max {added.max():.2f}")  # fmt: skip

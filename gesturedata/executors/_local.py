@@ -137,20 +137,27 @@ class LocalExecutor(Executor):
                 if next_out >= n:
                     break
                 alone = len(in_flight) == 1 and deaths[next(iter(in_flight.values()))] > 0
+                broken = False
                 while pending and not alone and pending[0] < next_out + window:
                     i = pending[0]
                     if deaths[i] > 0 and in_flight:
                         break  # a suspect runs alone: wait for the others to finish
+                    try:
+                        fut = pool.submit(_pool_task, fn, i, items[i])
+                    except BrokenProcessPool:
+                        # a worker died since the last wait: ``i`` never started (it stays
+                        # first in line, uncharged), and the tasks in flight are sorted out below
+                        broken = True
+                        break
                     pending.popleft()
-                    in_flight[pool.submit(_pool_task, fn, i, items[i])] = i
+                    in_flight[fut] = i
                     if deaths[i] > 0:
                         break
                 # short waits: a signal (Ctrl-C) may land on a pool thread, and the main thread
                 # raises KeyboardInterrupt only when it runs Python code again
                 finished, _ = cf.wait(in_flight, timeout=_POLL_S, return_when=cf.FIRST_COMPLETED)
-                if not finished and stuck.expired(pool):
+                if not finished and not broken and stuck.expired(pool):
                     _kill_workers(pool)  # the pool then breaks, and the loop below restarts it
-                broken = False
                 for fut in finished:
                     i = in_flight.pop(fut)
                     try:

@@ -277,3 +277,33 @@ def test_a_worker_that_dies_as_it_sends_its_result_is_charged_and_the_map_ends(t
         assert lines[1] == f"1 {WORKER_DIED}" or lines[1].startswith(sent), (delay, lines[1][:80])
         died.append(lines[1] == f"1 {WORKER_DIED}")
     assert died[0] and died[1], died  # killed while pickling: always charged
+
+
+def _die_soon_after_returning(i: int) -> int:
+    """Task 0 returns at once, and a forked killer kills its idle worker 0.2 s later."""
+    if i == 0:
+        me = os.getpid()
+        if os.fork() == 0:
+            time.sleep(0.2)
+            os.kill(me, signal.SIGKILL)
+            os._exit(0)
+    return i * 10
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="the killer is a forked process")
+def test_a_pool_that_breaks_between_two_submits_is_restarted_and_no_task_is_charged():
+    """The race CI met: a worker dies while the driver is away (here the consumer is busy with
+    the first outcome for 1 s, and the window lets only one task run), so the pool is broken
+    when the map submits the next task. Before the fix ``submit`` raised BrokenProcessPool out
+    of the map; now the map starts a new pool, and since the next task never ran it is not
+    charged with the death: every task ends with its value."""
+    ex = LocalExecutor(2, max_retries=0)  # a charged death would fail its task at once
+    got = []
+    with ex.map_ordered(_die_soon_after_returning, [0, 1, 2], window=1) as stream:
+        for out in stream:
+            got.append((out.index, out.value, out.error))
+            if out.index == 0:
+                time.sleep(1.0)  # the killer acts while the driver is away
+    ex.close()
+    assert got == [(0, 0, None), (1, 10, None), (2, 20, None)]
+    assert ex.pool_starts == 2  # the broken pool was replaced once

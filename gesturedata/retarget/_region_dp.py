@@ -41,8 +41,10 @@ REFINE_CELLS = 2
 """The second pass searches within this many first-pass cells of the first pass's poses."""
 HOLD_S = 0.6
 """How long after a span the programme may stay off the best poses, s."""
-DP_RATE_HZ = 15.0
-"""Rate of the programme's frames: above it, every ``round(rate / DP_RATE_HZ)``-th frame."""
+DP_RATE_HZ = 30.0
+"""Rate of the programme's frames: above it, every ``round(rate / DP_RATE_HZ)``-th frame (15 Hz
+was too coarse for 30 Hz mocap: the poses interpolated between its frames cost 13_26's left arm
+13 degree-frames more than the better reference over frames 304-335)."""
 
 F32 = np.float32
 I64 = NDArray[np.int64]

@@ -26,9 +26,10 @@ before the window, so every plan is within the velocity (and coupled position) l
 
 Because the two references are among the candidates, the played error over every window is
 never above the better of them. A guard then walks the *regions* (from each stretch where the
-best poses cannot be played to the next) and, where its choice still lags the best poses after
-the stretch or costs much more than them, adds the plans of a joint search over the arm's four
-joints in time (:mod:`gesturedata.retarget._region_dp`) to the candidates. Deterministic: no
+best poses cannot be played to the next; stretches at most ``JOIN_S`` apart are one) and, where
+its choice still lags the best poses after the stretch or costs much more than them, adds the
+plans of a joint search over the arm's four joints in time
+(:mod:`gesturedata.retarget._region_dp`) to the candidates. Deterministic: no
 random numbers, fixed candidate order, ties keep the earlier candidate (the per-frame best poses
 first).
 """
@@ -145,10 +146,19 @@ def _errors(q: F64, u: F64, f: F64, g: fk.ArmGeometry) -> F64:
     )
 
 
-def _branch_best(pb: Problem, q0: F64, u: F64, f: F64, positive: bool, max_iter: int) -> F64:
-    """(N, 4) the best pose with ElbowYaw in one half of its range (``EY ≥ 0`` or ``≤ 0``):
-    Gauss–Newton within that half from ``q0`` with ElbowYaw at the half's limit (where the
-    per-frame best of the other half flips to)."""
+def _half_candidates(
+    pb: Problem,
+    q0: F64,
+    u: F64,
+    f: F64,
+    positive: bool,
+    max_iter: int,
+    starts: tuple[float, ...],
+) -> tuple[F64, BoolArr]:
+    """The best poses with ElbowYaw in one half of its range (``EY ≥ 0`` or ``≤ 0``), from
+    each of several starts: Gauss–Newton within that half from ``q0`` with ElbowYaw at each of
+    ``starts`` (fractions of the half's limit). Returns (S, N, 4) poses and (S, N) whether each
+    is within ``_HALF_TIE_DEG`` of the frame's least error."""
     n = q0.shape[0]
     lo = np.tile(pb.xlo, (n, 1))
     hi = np.tile(pb.xhi, (n, 1))
@@ -157,11 +167,59 @@ def _branch_best(pb: Problem, q0: F64, u: F64, f: F64, positive: bool, max_iter:
     else:
         hi[:, 2] = 0.0
     uv, fv = fk.as_vec(u), fk.as_vec(f)
-    q = q0.copy()
-    q[:, 2] = hi[0, 2] if positive else lo[0, 2]  # where a flip lands: that half's limit
-    x0 = np.clip(pb.to_x(np.clip(q, *_q_box(pb, q))), lo, hi)
-    x, _, _, _ = gauss_newton(pb, x0, uv, fv, max_iter, (lo, hi))
-    return pb.to_q(x)
+    limit = pb.xhi[2] if positive else pb.xlo[2]
+    cands, errs = [], []
+    for frac in starts:
+        q = q0.copy()
+        q[:, 2] = frac * limit
+        x0 = np.clip(pb.to_x(np.clip(q, *_q_box(pb, q))), lo, hi)
+        x, _, _, _ = gauss_newton(pb, x0, uv, fv, max_iter, (lo, hi))
+        cands.append(pb.to_q(x))
+        errs.append(_errors(cands[-1], u, f, pb.g))
+    e = np.stack(errs)
+    return np.stack(cands), e <= e.min(axis=0) + _HALF_TIE_DEG
+
+
+def _resolve_ties(c: F64, tie: BoolArr, prev: F64 | None) -> F64:
+    """(N, 4) one pose a frame of ``c`` (S, N, 4) among its ties ``tie`` (S, N): where several
+    starts fit equally well (a nearly straight elbow: ElbowYaw free), the one nearest the pose
+    before (``prev``, then the previous frame's pick), so that the poses do not jump between
+    equal ones; otherwise the first start's."""
+    pick = np.argmax(tie, axis=0)
+    n = c.shape[1]
+    # ties that are other poses (starts that met in one minimum are not a choice)
+    other = tie & (np.abs(c - c[pick, np.arange(n)]).max(axis=2) > _SAME_POSE_RAD)
+    for i in np.flatnonzero(other.any(axis=0)):
+        ref = prev if i == 0 else c[pick[i - 1], i - 1]
+        if ref is None:
+            continue
+        opts = np.flatnonzero(tie[:, i])
+        pick[i] = opts[int(np.argmin(np.abs(c[opts, i] - ref).sum(axis=1)))]
+    out: F64 = c[pick, np.arange(n)]
+    return out
+
+
+def _branch_best(pb: Problem, q0: F64, u: F64, f: F64, positive: bool, max_iter: int) -> F64:
+    """(N, 4) the best pose with ElbowYaw in one half of its range from one start, ElbowYaw at
+    the half's limit (where the per-frame best of the other half flips to): the windows' plans
+    (:func:`_half_candidates`)."""
+    out: F64 = _half_candidates(pb, q0, u, f, positive, max_iter, (1.0,))[0][0]
+    return out
+
+
+_HALF_STARTS = (1.0, 0.5, 0.0)
+"""ElbowYaw starts of the guard's ElbowYaw-half references (:func:`_half_candidates`), as
+fractions of the half's limit: where the per-frame best of the other half flips to, the middle
+and the boundary. One start stays in a local minimum on a nearly straight or a folded elbow
+(13_26 at 30 Hz: up to 52° above the oracle's best pose on the half)."""
+_HALF_TIE_DEG = 0.5
+"""Starts of :func:`_half_candidates` whose results fit within this of the best are ties,
+degrees."""
+_SAME_POSE_RAD = 0.02
+"""Tied results closer than this on every joint are one pose, rad."""
+_STRAIGHT_ER_RAD = 0.17
+"""An elbow bent less than this is nearly straight (ElbowYaw then hardly moves the hand), rad
+(10°)."""
 
 
 def _q_box(pb: Problem, q: F64) -> tuple[F64, F64]:
@@ -535,6 +593,10 @@ SEARCH_AFTER_DEG = 1.0
 best poses on a frame after the span, degrees ..."""
 SEARCH_GAP_DEG = 2.0
 """... or more than this above them on average over the region, degrees a frame."""
+JOIN_S = 0.07
+"""Spans that start at most this long after the last one ends are decided together, as one
+region, s: too few frames between them to settle on the best poses (at 30 Hz a frame between
+them; at 15 Hz spans that touch)."""
 GUARD_HOLD_S = 2.0
 """How long after a span the guard's ElbowYaw-half reference stays on its half, s (then it
 returns to the per-frame best poses through the rate limiter)."""
@@ -560,9 +622,13 @@ def _guard(
     """Make every region no worse than the two references, in place.
 
     A region runs from a :func:`feasible_spans` span's first frame to the next span's (or its
-    stretch's end). In order, from the state the played arm is in before it, candidates are
+    stretch's end); spans that start at most ``JOIN_S`` after the one before ends are one
+    region, decided together (deciding the first alone can leave the arm where no plan reaches
+    the best poses after the second: 131_01's right arm at 30 Hz, 25.7° after it). In order,
+    from the state the played arm is in before it, candidates are
     played through the rate limiter: what was planned, the two references (the per-frame best
-    poses, and the best poses on each ElbowYaw half up to ``GUARD_HOLD_S`` after the span) and
+    poses, and the best poses on each ElbowYaw half up to ``GUARD_HOLD_S`` after the span,
+    from ``_HALF_STARTS``, equal ones chosen nearest the state before the region) and
     the pinned per-frame best poses (kept,
     within the span, in the band from which its last best pose is reachable; causal and
     zero-lag). Of those whose summed shape error over the region is no more than the better
@@ -579,6 +645,14 @@ def _guard(
     lims = vmax[None, :]
     ends = np.searchsorted(stretch, stretch, side="right")  # each frame's stretch end
     e_best = _errors(q_best, u_t, f_t, g)
+    groups: list[list[tuple[int, int]]] = []  # spans that touch are decided together
+    for sp in spans:
+        last = groups[-1][-1][1] if groups else -1
+        if groups and stretch[sp[0]] == stretch[last] and t[sp[0]] - t[last] <= JOIN_S + 1e-9:
+            groups[-1].append(sp)
+        else:
+            groups.append([sp])
+    spans = [(gr[0][0], gr[-1][1]) for gr in groups]
     regions = [
         (s0, int(ends[s0]) if k + 1 == len(spans) else min(int(ends[s0]), spans[k + 1][0]))
         for k, (s0, _) in enumerate(spans)
@@ -588,27 +662,28 @@ def _guard(
     near = np.zeros(q_best.shape[0], dtype=bool)
     for (s0, s1), (_, r1) in zip(spans, regions, strict=True):
         near[s0 : min(r1, int(np.searchsorted(t, t[s1] + GUARD_HOLD_S, side="right")))] = True
-    halves = []
+    halves = []  # per half: the poses, and each start's poses and ties on the frames solved
     for positive in (True, False):
-        x = q_best.copy()
         idx = np.flatnonzero(near & ((q_best[:, 2] < 0) if positive else (q_best[:, 2] > 0)))
-        if idx.size:
-            x[idx] = _branch_best(solver[0], q_best[idx], u_t[idx], f_t[idx], positive, solver[1])
-        halves.append(x)
+        c, tie = _half_candidates(
+            solver[0], q_best[idx], u_t[idx], f_t[idx], positive, solver[1], _HALF_STARTS
+        )
+        halves.append((idx, c, tie))
     grid = pose_grid(robot.name, names[0][0], solver[0])
     planned = out.copy()
     moved = False  # whether an earlier region's end state differs from the plan's
-    for (s0, s1), (_, r1) in zip(spans, regions, strict=True):
+    for (s0, s1), (_, r1), group in zip(spans, regions, groups, strict=True):
         free = bool(new[s0])
         dt = _steps(t, s0, r1, free)
-        pinned, lo, hi = _pinned(q_best, s0, r1, [(s0, s1)], t, vmax)
+        pinned, lo, hi = _pinned(q_best, s0, r1, group, t, vmax)
         m = s1 + 1 - s0  # the span's frames: past them the pinned target is the best poses
         pin_zl = pinned.copy()
         pin_zl[:m] = np.minimum(
             np.maximum(_zero_lag(pinned[None, :m], vmax, dt[None, :m])[0], lo[:m]), hi[:m]
         )
-        tg = np.stack([planned[s0:r1], q_best[s0:r1], halves[0][s0:r1], halves[1][s0:r1],
-                       pinned, pin_zl])  # fmt: skip
+        prev = None if free else out[s0 - 1]
+        half_tg = [_region_half(h, q_best, s0, r1, prev) for h in halves]
+        tg = np.stack([planned[s0:r1], q_best[s0:r1], *half_tg, pinned, pin_zl])
         # a plan made from another state (an earlier region changed) goes through the limiter
         run = tg if moved else tg[1:]
         start = np.stack([x[0] if free else out[s0 - 1] for x in run])
@@ -619,7 +694,7 @@ def _guard(
         if _search_needed(e[pick], e_best[s0:r1], s1 + 1 - s0):
             # the joint search over the region (_region_dp), from the state before it
             begin = None if free else out[s0 - 1]
-            region = ([(s0, s1)], r1)
+            region = (group, r1)
             dps = region_plans(
                 grid, q_best, e_best, person, t, region, begin, vmax, DP_TOLERANCES_DEG
             )
@@ -636,6 +711,28 @@ def _guard(
             plan.windows.append((s0, r1))
             plan.chosen.append(_REGION_LABELS[pick])
         moved = not np.array_equal(out[r1 - 1], planned[r1 - 1])
+
+
+def _region_half(
+    half: tuple[npt.NDArray[np.int64], F64, BoolArr],
+    q_best: F64,
+    s0: int,
+    r1: int,
+    prev: F64 | None,
+) -> F64:
+    """(r1 - s0, 4) one ElbowYaw half's best poses over a region: the per-frame best poses where
+    they are on that half, elsewhere the half's (``half``: frames solved, each start's poses and
+    ties, :func:`_half_candidates`) with ties resolved from the state ``prev`` before the
+    region."""
+    idx, c, tie = half
+    a, b = np.searchsorted(idx, [s0, r1])
+    n = r1 - s0
+    cs = np.repeat(q_best[None, s0:r1], c.shape[0], axis=0)
+    ts = np.zeros((c.shape[0], n), dtype=bool)
+    ts[0] = True
+    cs[:, idx[a:b] - s0] = c[:, a:b]
+    ts[:, idx[a:b] - s0] = tie[:, a:b]
+    return _resolve_ties(cs, ts, prev)
 
 
 def _region_errors(ys: F64, u: F64, f: F64, g: fk.ArmGeometry) -> F64:

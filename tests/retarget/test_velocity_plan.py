@@ -264,6 +264,23 @@ def _arm_directions(seq, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return u, f, ok
 
 
+JOIN_S = 0.07
+"""Spans at most this far apart (s) make one stretch: too few frames lie between them for any
+plan to settle on the best poses (at 30 Hz one frame; at 15 Hz none)."""
+
+
+def _stretches(spans: list[tuple[int, int]], times: np.ndarray) -> list[tuple[int, int]]:
+    """The stretches of the criterion: this test's spans, those at most ``JOIN_S`` apart
+    joined."""
+    out: list[tuple[int, int]] = []
+    for s0, s1 in spans:
+        if out and times[s0] - times[out[-1][1]] <= JOIN_S + 1e-9:
+            out[-1] = (out[-1][0], s1)
+        else:
+            out.append((s0, s1))
+    return out
+
+
 def _against_oracle(  # type: ignore[no-untyped-def]
     played: np.ndarray, u: np.ndarray, f: np.ndarray, times: np.ndarray, model, side: str, what: str
 ) -> tuple[np.ndarray, float, int]:
@@ -275,7 +292,7 @@ def _against_oracle(  # type: ignore[no-untyped-def]
     names = tuple(f"{side}{j}" for j in ARM)
     oracle = Oracle(model, side)
     best = _solve_all(oracle, u, f)
-    spans = _spans(best, times, model.limits(list(names))[2])
+    spans = _stretches(_spans(best, times, model.limits(list(names))[2]), times)
     halves = [_solve_all(_half(oracle, pos), u, f) for pos in (True, False)] if spans else []
     e_played = _err(oracle, played, u, f)
     starts = [s0 for s0, _ in spans] + [len(times)]
@@ -299,35 +316,38 @@ def _against_oracle(  # type: ignore[no-untyped-def]
     return e_played[outside] - _err(oracle, best, u, f)[outside], worst, len(spans)
 
 
+_MOCAP_CASES = [
+    (clip, side, rate)
+    for clip in ("cmu_13_14_laugh__daz_rig_cm.bvh", "cmu_13_26_direct_traffic_wave__mb_rig.bvh")
+    for side in ("L", "R")
+    for rate in (15.0, 30.0)
+] + [("cmu_131_01_mj_start_walk_stop__3dsmax_rig_metres.bvh", "R", 30.0)]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    ("clip", "side"),
-    [
-        (clip, side)
-        for clip in ("cmu_13_14_laugh__daz_rig_cm.bvh", "cmu_13_26_direct_traffic_wave__mb_rig.bvh")
-        for side in ("L", "R")
-    ],
-)
+@pytest.mark.parametrize(("clip", "side", "rate"), _MOCAP_CASES)
 def test_mocap_plays_no_worse_than_both_references_in_every_region(
-    shared_data: Path, clip: str, side: str
+    shared_data: Path, clip: str, side: str, rate: float
 ) -> None:
-    """Real mocap (30 Hz) that moves faster than Pepper: per region (from a stretch the best
-    poses cannot be followed through to the next), the played error is no more than that of
-    either reference started from the state the played arm is in before the region; outside
-    the stretches the played pose is the best one (added error p95 <= 0.5, max <= 8.7 deg)."""
+    """Real mocap (BVH at 30 Hz, played at 15 Hz, the default, and at its own 30 Hz) that moves
+    faster than Pepper: per region (from a stretch the best poses cannot be followed through to
+    the next), the played error is no more than that of either reference started from the
+    state the played arm is in before the region; outside the stretches the played pose is the
+    best one (added error p95 <= 0.5, max <= 8.7 deg)."""
     from gesturedata.ingest import read
     from gesturedata.normalize import normalize
 
-    seq = normalize(read(shared_data / "bvh" / clip))
+    seq = normalize(read(shared_data / "bvh" / clip), rate_hz=rate)
     u, f, _ = _arm_directions(seq, side)
     times = np.asarray(seq.times, dtype=np.float64)
     model = get_robot("pepper")
     cols = [list(model.unit_joints).index(f"{side}{j}") for j in ARM]
     played = retarget(seq).q[:, cols]
     added, worst, n_spans = _against_oracle(played, u, f, times, model, side, clip)
-    assert n_spans >= 3, "the clip must move faster than the robot somewhere"
+    assert n_spans >= 1, "the clip must move faster than the robot somewhere"
     p95, top = np.percentile(added, 95), added.max()
-    print(f"{clip} {side}: {n_spans} regions, played minus the better reference <= {worst:.1f}; "
+    print(f"{clip} {side} {rate:g} Hz: {n_spans} regions, played minus the better reference "
+          f"<= {worst:.1f}; "
           f"outside the stretches added p95 {p95:.2f} max {top:.2f}")  # fmt: skip
     assert p95 <= 0.5
     assert top <= 8.7

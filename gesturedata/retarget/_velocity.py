@@ -37,7 +37,9 @@ first).
 from __future__ import annotations
 
 import bisect
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -166,18 +168,27 @@ def _half_candidates(
         lo[:, 2] = 0.0
     else:
         hi[:, 2] = 0.0
-    uv, fv = fk.as_vec(u), fk.as_vec(f)
     limit = pb.xhi[2] if positive else pb.xlo[2]
-    cands, errs = [], []
-    for frac in starts:
-        q = q0.copy()
+
+    def solve(rows: npt.NDArray[np.int64], frac: float) -> tuple[F64, F64]:
+        q = q0[rows].copy()
         q[:, 2] = frac * limit
-        x0 = np.clip(pb.to_x(np.clip(q, *_q_box(pb, q))), lo, hi)
-        x, _, _, _ = gauss_newton(pb, x0, uv, fv, max_iter, (lo, hi))
-        cands.append(pb.to_q(x))
-        errs.append(_errors(cands[-1], u, f, pb.g))
-    e = np.stack(errs)
-    return np.stack(cands), e <= e.min(axis=0) + _HALF_TIE_DEG
+        x0 = np.clip(pb.to_x(np.clip(q, *_q_box(pb, q))), lo[rows], hi[rows])
+        uv, fv = fk.as_vec(u[rows]), fk.as_vec(f[rows])
+        x, _, _, _ = gauss_newton(pb, x0, uv, fv, max_iter, (lo[rows], hi[rows]))
+        qx = pb.to_q(x)
+        return qx, _errors(qx, u[rows], f[rows], pb.g)
+
+    first, e_first = solve(np.arange(n), starts[0])
+    c = np.repeat(first[None], len(starts), axis=0)
+    e = np.repeat(e_first[None], len(starts), axis=0)
+    # the other starts where the first never left its ElbowYaw (no gradient there: a nearly
+    # straight elbow, or a local minimum at the limit)
+    stuck = np.flatnonzero(np.abs(first[:, 2] - starts[0] * limit) < _STUCK_RAD)
+    for k, frac in enumerate(starts[1:], start=1):
+        if stuck.size:
+            c[k, stuck], e[k, stuck] = solve(stuck, frac)
+    return c, e <= e.min(axis=0) + _HALF_TIE_DEG
 
 
 def _resolve_ties(c: F64, tie: BoolArr, prev: F64 | None) -> F64:
@@ -207,7 +218,7 @@ def _branch_best(pb: Problem, q0: F64, u: F64, f: F64, positive: bool, max_iter:
     return out
 
 
-_HALF_STARTS = (1.0, 0.5, 0.0)
+_HALF_STARTS = (1.0, 0.0)
 """ElbowYaw starts of the guard's ElbowYaw-half references (:func:`_half_candidates`), as
 fractions of the half's limit: where the per-frame best of the other half flips to, the middle
 and the boundary. One start stays in a local minimum on a nearly straight or a folded elbow
@@ -216,6 +227,8 @@ _HALF_TIE_DEG = 0.5
 """Starts of :func:`_half_candidates` whose results fit within this of the best are ties,
 degrees."""
 _SAME_POSE_RAD = 0.02
+_STUCK_RAD = 1e-6
+"""A first start's ElbowYaw within this of where it started has not moved, rad."""
 """Tied results closer than this on every joint are one pose, rad."""
 _STRAIGHT_ER_RAD = 0.17
 """An elbow bent less than this is nearly straight (ElbowYaw then hardly moves the hand), rad
@@ -229,6 +242,41 @@ def _q_box(pb: Problem, q: F64) -> tuple[F64, F64]:
     elo, ehi = pb.er_bounds(np.clip(q[:, 2], pb.lo[2], pb.hi[2]))
     lo[:, 3], hi[:, 3] = elo, ehi
     return lo, hi
+
+
+_GROW_BATCH = 8
+"""Span lengths :func:`feasible_spans` tries for every violating pair at once."""
+
+
+def _grow_short(
+    bad: npt.NDArray[np.int64],
+    first: npt.NDArray[np.int64],
+    last: npt.NDArray[np.int64],
+    reachable: Callable[[npt.NDArray[np.int64], npt.NDArray[np.int64]], BoolArr],
+) -> dict[int, tuple[int, int]]:
+    """The shortest reachable span ``[s0, s0 + length]`` (leftmost of equal length) around each
+    violating pair ``(i, i + 1)`` of ``bad``, for lengths up to ``_GROW_BATCH``, in one check:
+    ``{i: (s0, s1)}`` for the pairs that have one (``first``/``last``: each frame's stretch
+    bounds)."""
+    if bad.size == 0:
+        return {}
+    ii, ll, ss = [], [], []
+    for length in range(1, _GROW_BATCH + 1):
+        lo = np.maximum(first[bad], bad + 1 - length)
+        hi = np.minimum(bad, last[bad + 1] - length)
+        count = np.maximum(hi - lo + 1, 0)
+        rows = np.repeat(np.arange(bad.size), count)
+        offs = np.arange(rows.size) - np.repeat(np.cumsum(count) - count, count)
+        ii.append(rows)
+        ll.append(np.full(rows.size, length))
+        ss.append(lo[rows] + offs)
+    rows, lengths, starts = np.concatenate(ii), np.concatenate(ll), np.concatenate(ss)
+    ok = reachable(starts, starts + lengths)
+    order = np.lexsort((starts, lengths, rows))  # by pair, then length, then start
+    hit = order[ok[order]]
+    pair, at = np.unique(rows[hit], return_index=True)  # the first reachable one of each pair
+    return {int(bad[p]): (int(starts[hit[a]]), int(starts[hit[a]] + lengths[hit[a]]))
+            for p, a in zip(pair, at, strict=True)}  # fmt: skip
 
 
 def feasible_spans(
@@ -265,11 +313,15 @@ def feasible_spans(
                     return s0, s0 + length
         return lo, hi
 
+    # grow(i, i + 1) of every violating pair at once for the lengths up to _GROW_BATCH (most
+    # spans are that short); the rest, and merged spans, grow one at a time
+    short = _grow_short(bad, first, last, reachable)
+
     spans: list[tuple[int, int]] = []
     for i in bad.tolist():
         if spans and spans[-1][0] <= i and i + 1 <= spans[-1][1]:
             continue  # inside the span before: already left to the plan
-        s0, s1 = grow(i, i + 1)
+        s0, s1 = short.get(i) or grow(i, i + 1)
         while spans and s0 <= spans[-1][1]:  # meets the span before: merge (grow if apart)
             p0, p1 = spans.pop()
             s0, s1 = min(s0, p0), max(s1, p1)
@@ -537,7 +589,9 @@ def plan_arm(
     spans = feasible_spans(q_best, t, stretch, vmax)
     solver = (pb, max_iter)
     if not need.any():
-        _guard(out, q_best, spans, stretch, (u_t, f_t), t, new, robot, names, g, solver, plan)
+        _guard(
+            out, (q_best, e_best), spans, stretch, (u_t, f_t), t, new, robot, names, g, solver, plan
+        )
         return out, plan
     windows = _windows(need, t, stretch, _TAIL_S, spans)
     pins = (spans, t)
@@ -580,7 +634,7 @@ def plan_arm(
         done = c
     if done < n:
         out[done:] = _continue(q_best, out, done, n, t, new, robot, names)
-    _guard(out, q_best, spans, stretch, (u_t, f_t), t, new, robot, names, g, solver, plan)
+    _guard(out, (q_best, e_best), spans, stretch, (u_t, f_t), t, new, robot, names, g, solver, plan)
     return out, plan
 
 
@@ -597,6 +651,10 @@ JOIN_S = 0.07
 """Spans that start at most this long after the last one ends are decided together, as one
 region, s: too few frames between them to settle on the best poses (at 30 Hz a frame between
 them; at 15 Hz spans that touch)."""
+GUARD_SKIP_DEG = 0.1
+"""The guard keeps the plan of a region within this of the best poses a frame on average over
+it (and within ``SEARCH_AFTER_DEG`` of them after the span), degrees: no plan can be below the
+best poses, so none is better by more than this a frame."""
 GUARD_HOLD_S = 2.0
 """How long after a span the guard's ElbowYaw-half reference stays on its half, s (then it
 returns to the per-frame best poses through the rate limiter)."""
@@ -607,7 +665,7 @@ caught up with its target."""
 
 def _guard(
     out: F64,
-    q_best: F64,
+    best: tuple[F64, F64],
     spans: list[tuple[int, int]],
     stretch: npt.NDArray[np.int64],
     person: tuple[F64, F64],
@@ -625,26 +683,30 @@ def _guard(
     stretch's end); spans that start at most ``JOIN_S`` after the one before ends are one
     region, decided together (deciding the first alone can leave the arm where no plan reaches
     the best poses after the second: 131_01's right arm at 30 Hz, 25.7° after it). In order,
-    from the state the played arm is in before it, candidates are
-    played through the rate limiter: what was planned, the two references (the per-frame best
-    poses, and the best poses on each ElbowYaw half up to ``GUARD_HOLD_S`` after the span,
-    from ``_HALF_STARTS``, equal ones chosen nearest the state before the region) and
-    the pinned per-frame best poses (kept,
+    from the state the played arm is in before it, candidates are played through the rate
+    limiter: what was planned, the two references (the per-frame best poses, and the best poses
+    on each ElbowYaw half up to ``GUARD_HOLD_S`` after the span, from ``_HALF_STARTS``, equal
+    ones chosen nearest the state before the region) and the pinned per-frame best poses (kept,
     within the span, in the band from which its last best pose is reachable; causal and
     zero-lag). Of those whose summed shape error over the region is no more than the better
     reference's, the one that leaves the best poses least after the span is played (nothing,
     where it can), then the one of least error; ties keep the plan. Outside the spans the best
     poses are reachable from one frame to the next, so a plan that meets them stays on them.
-    Where the choice is more than ``SEARCH_AFTER_DEG`` off the best poses after the span, or
-    ``SEARCH_GAP_DEG`` a frame over the region, the joint search's plans
+
+    A region whose plan is within ``GUARD_SKIP_DEG`` a frame of the best poses (on average) and
+    within ``SEARCH_AFTER_DEG`` of them after the span is kept without candidates, unless the
+    region before changed the state it starts from; the other regions' candidates are tracked
+    in one batch from the planned state (:func:`_track_many`), and again where that state
+    changed. Where the choice is more than ``SEARCH_AFTER_DEG`` off the best poses after the
+    span, or ``SEARCH_GAP_DEG`` a frame over the region, the joint search's plans
     (:func:`~gesturedata.retarget._region_dp.region_plans`) join the candidates and the choice
     is made again.
     """
     u_t, f_t = person
+    q_best, e_best = best  # (T, 4) the per-frame best poses, (T,) their shape error (degrees)
     vmax = robot.limits(names)[2]
     lims = vmax[None, :]
     ends = np.searchsorted(stretch, stretch, side="right")  # each frame's stretch end
-    e_best = _errors(q_best, u_t, f_t, g)
     groups: list[list[tuple[int, int]]] = []  # spans that touch are decided together
     for sp in spans:
         last = groups[-1][-1][1] if groups else -1
@@ -657,39 +719,96 @@ def _guard(
         (s0, int(ends[s0]) if k + 1 == len(spans) else min(int(ends[s0]), spans[k + 1][0]))
         for k, (s0, _) in enumerate(spans)
     ]
-    # the best poses on each ElbowYaw half, over each span and GUARD_HOLD_S after it (then the
-    # per-frame best again): solved once for every region
-    near = np.zeros(q_best.shape[0], dtype=bool)
-    for (s0, s1), (_, r1) in zip(spans, regions, strict=True):
-        near[s0 : min(r1, int(np.searchsorted(t, t[s1] + GUARD_HOLD_S, side="right")))] = True
-    halves = []  # per half: the poses, and each start's poses and ties on the frames solved
-    for positive in (True, False):
-        idx = np.flatnonzero(near & ((q_best[:, 2] < 0) if positive else (q_best[:, 2] > 0)))
-        c, tie = _half_candidates(
-            solver[0], q_best[idx], u_t[idx], f_t[idx], positive, solver[1], _HALF_STARTS
-        )
-        halves.append((idx, c, tie))
     grid = pose_grid(robot.name, names[0][0], solver[0])
     planned = out.copy()
-    moved = False  # whether an earlier region's end state differs from the plan's
-    for (s0, s1), (_, r1), group in zip(spans, regions, groups, strict=True):
-        free = bool(new[s0])
-        dt = _steps(t, s0, r1, free)
-        pinned, lo, hi = _pinned(q_best, s0, r1, group, t, vmax)
+    e_planned = e_best.copy()  # the plan's shape error: the best poses' where it plays them
+    off = np.flatnonzero((planned != q_best).any(axis=1))
+    e_planned[off] = _errors(planned[off], u_t[off], f_t[off], g)
+    extra_p = e_planned - e_best
+    bounds = [(s0, r1) for (s0, _), (_, r1) in zip(spans, regions, strict=True)]
+    # the frames each region's ElbowYaw-half references stay on their half: the span and
+    # GUARD_HOLD_S after it (then the per-frame best again)
+    a0 = np.array([s0 for s0, _ in spans], dtype=np.int64)
+    a1 = np.array([s1 for _, s1 in spans], dtype=np.int64)
+    b1 = np.array([r1 for _, r1 in regions], dtype=np.int64)
+    holds = np.minimum(b1, np.searchsorted(t, t[a1] + GUARD_HOLD_S, side="right")).tolist()
+    # no plan is below the best poses: a region planned within GUARD_SKIP_DEG a frame of them
+    # (on average) and within SEARCH_AFTER_DEG of them after the span is kept as planned, unless
+    # an earlier region changes the state before it
+    csum = np.concatenate([[0.0], np.cumsum(extra_p)])
+    mean_extra = (csum[b1] - csum[a0]) / np.maximum(b1 - a0, 1)
+    late = np.zeros(len(spans))
+    has_after = a1 + 1 < b1
+    if has_after.any():  # the largest extra after each span (regions are disjoint and ordered)
+        cut = np.stack([a1[has_after] + 1, b1[has_after]], axis=1).ravel()
+        late[has_after] = np.maximum.reduceat(np.append(extra_p, 0.0), cut)[::2]
+    fine = ((mean_extra <= GUARD_SKIP_DEG) & (late <= SEARCH_AFTER_DEG)).tolist()
+    todo = [k for k, ok in enumerate(fine) if not ok]
+
+    def half_refs(ks: list[int]) -> list[tuple[npt.NDArray[np.int64], F64, BoolArr]]:
+        """Both halves' candidates on the held frames of regions ``ks``, in one solve each."""
+        near = np.zeros(q_best.shape[0], dtype=bool)
+        for k in ks:
+            near[bounds[k][0] : holds[k]] = True
+        out_h = []
+        for positive in (True, False):
+            idx = np.flatnonzero(near & ((q_best[:, 2] < 0) if positive else (q_best[:, 2] > 0)))
+            c, tie = _half_candidates(
+                solver[0], q_best[idx], u_t[idx], f_t[idx], positive, solver[1], _HALF_STARTS
+            )
+            out_h.append((idx, c, tie))
+        return out_h
+
+    def candidates(k: int, prev: F64 | None, halves: list[Any]) -> F64:
+        """(5, N, 4) region ``k``'s references and pinned plans (targets of the limiter)."""
+        (s0, s1), r1 = spans[k], bounds[k][1]
+        dt = dts[k]
+        pinned, lo, hi = _pinned(q_best, s0, r1, groups[k], t, vmax)
         m = s1 + 1 - s0  # the span's frames: past them the pinned target is the best poses
         pin_zl = pinned.copy()
         pin_zl[:m] = np.minimum(
             np.maximum(_zero_lag(pinned[None, :m], vmax, dt[None, :m])[0], lo[:m]), hi[:m]
         )
-        prev = None if free else out[s0 - 1]
         half_tg = [_region_half(h, q_best, s0, r1, prev) for h in halves]
-        tg = np.stack([planned[s0:r1], q_best[s0:r1], *half_tg, pinned, pin_zl])
-        # a plan made from another state (an earlier region changed) goes through the limiter
-        run = tg if moved else tg[1:]
-        start = np.stack([x[0] if free else out[s0 - 1] for x in run])
-        y = _track(run, start, np.tile(dt, (len(run), 1)), lims, robot, names)
-        ys = y if moved else np.concatenate([tg[:1], y])
-        e = _region_errors(ys, u_t[s0:r1], f_t[s0:r1], g)
+        return np.stack([q_best[s0:r1], *half_tg, pinned, pin_zl])
+
+    dts = {k: _steps(t, bounds[k][0], bounds[k][1], bool(new[bounds[k][0]])) for k in todo}
+    # the candidates of the regions to decide, from the planned state before each, tracked for
+    # all of them at once (speculative: used where that state is still the planned one)
+    halves = half_refs(todo)
+    cands = [candidates(k, None if new[spans[k][0]] else planned[spans[k][0] - 1], halves)
+             for k in todo]  # fmt: skip
+    starts = [
+        c[:, 0] if new[spans[k][0]] else np.tile(planned[spans[k][0] - 1], (c.shape[0], 1))
+        for c, k in zip(cands, todo, strict=True)
+    ]
+    tracked = dict(zip(todo, _track_many(cands, starts, [dts[k] for k in todo], vmax, robot,
+                                         names), strict=True))  # fmt: skip
+    frames = [np.arange(*bounds[k]) for k in todo]
+    e_spec = dict(zip(todo, _many_errors(list(tracked.values()), frames, person, g), strict=True))
+    spec = dict(zip(todo, cands, strict=True))
+    dirty = False  # whether the region before changed the state at its end
+    for k, ((s0, s1), (_, r1), group) in enumerate(zip(spans, regions, groups, strict=True)):
+        if fine[k] and not dirty:
+            continue
+        free = bool(new[s0])
+        changed = not free and not np.array_equal(out[s0 - 1], planned[s0 - 1])
+        dirty = False
+        if fine[k] and not changed:
+            continue
+        if k not in dts:
+            dts[k] = _steps(t, s0, r1, free)
+        dt = dts[k]
+        if not changed:
+            c = spec[k]
+            ys = np.concatenate([planned[None, s0:r1], tracked[k]])
+            e = np.concatenate([e_planned[None, s0:r1], e_spec[k]])
+        else:  # an earlier region changed the state: its candidates again from that state
+            c = candidates(k, out[s0 - 1], halves if k in spec else half_refs([k]))
+            run = np.concatenate([planned[None, s0:r1], c])
+            start = np.tile(out[s0 - 1], (len(run), 1))
+            ys = _track(run, start, np.tile(dt, (len(run), 1)), lims, robot, names)
+            e = _region_errors(ys, u_t[s0:r1], f_t[s0:r1], g)
         pick = _pick(e, e_best[s1 + 1 : r1], s1 + 1 - s0)
         if _search_needed(e[pick], e_best[s0:r1], s1 + 1 - s0):
             # the joint search over the region (_region_dp), from the state before it
@@ -700,17 +819,90 @@ def _guard(
             )
             if all(x is None for x in dps):  # too far from the best poses to meet them
                 dps = region_plans(grid, q_best, e_best, person, t, region, begin, vmax, (np.inf,))
-            extra = np.stack([pinned if x is None else x for x in dps])
+            extra = np.stack([c[3] if x is None else x for x in dps])  # c[3]: pinned
             st = np.stack([x[0] if free else out[s0 - 1] for x in extra])
             y = _track(extra, st, np.tile(dt, (len(extra), 1)), lims, robot, names)
             ys = np.concatenate([ys, y])
             e = np.concatenate([e, _region_errors(y, u_t[s0:r1], f_t[s0:r1], g)])
             pick = _pick(e, e_best[s1 + 1 : r1], s1 + 1 - s0)
-        if pick:
+        if pick or changed:  # the plan itself, from a changed state, through the limiter
             out[s0:r1] = ys[pick]
+        if pick:
             plan.windows.append((s0, r1))
             plan.chosen.append(_REGION_LABELS[pick])
-        moved = not np.array_equal(out[r1 - 1], planned[r1 - 1])
+        dirty = not np.array_equal(out[r1 - 1], planned[r1 - 1])
+
+
+def _track_many(
+    targets: list[F64],
+    starts: list[F64],
+    dts: list[F64],
+    vmax: F64,
+    robot: RobotModel,
+    names: tuple[str, ...],
+) -> list[F64]:
+    """:func:`_track` of many regions at once: ``targets`` (K_i, N_i, 4), ``starts`` (K_i, 4)
+    and ``dts`` (N_i,) per region; every plan of every region is simulated in one batch of
+    rows, ``_CHUNK`` frames at a time, and a row leaves the batch once it has reached its
+    target with no jump beyond the velocity limits left in it (the rest is the target)."""
+    if not targets:
+        return []
+    lens = np.concatenate([np.full(x.shape[0], x.shape[1]) for x in targets]).astype(np.int64)
+    flat = np.concatenate([x.reshape(-1, 4) for x in targets])  # row after row
+    flat_dt = np.concatenate([np.tile(d, x.shape[0]) for x, d in zip(targets, dts, strict=True)])
+    offs = np.concatenate([[0], np.cumsum(lens)[:-1]])
+    y = flat.copy()
+    # each row's last frame entered by a jump its limiter cannot follow (-1: none)
+    step = vmax[None, :] * flat_dt[1:, None]
+    jump = (np.abs(np.diff(flat, axis=0)) > step * (1 + 1e-12) + 1e-15).any(axis=1)
+    pos = np.arange(1, flat.shape[0])
+    last_jump = np.full(lens.size, -1, dtype=np.int64)
+    row_of = np.repeat(np.arange(lens.size), lens)
+    inner = row_of[1:] == row_of[:-1]  # a frame and the one before it in the same row
+    hits = pos[jump & inner]
+    np.maximum.at(last_jump, row_of[hits], hits - offs[row_of[hits]])
+    prev = np.concatenate(starts)
+    active = np.arange(lens.size)
+    lo = 0
+    while active.size:
+        idx = offs[active, None] + np.minimum(
+            lo + np.arange(_CHUNK)[None, :], lens[active, None] - 1
+        )
+        valid = lo + np.arange(_CHUNK)[None, :] < lens[active, None]
+        tg = flat[idx]
+        dt = np.where(valid, flat_dt[idx], 0.0)  # past a row's end: hold
+        out = _limit(tg, prev[active], vmax, dt, robot, names)
+        y[idx[valid]] = out[valid]
+        prev[active] = out[:, -1]
+        hi = lo + _CHUNK
+        caught = np.all(np.abs(out[:, -1] - tg[:, -1]) <= 1e-12, axis=1)
+        done = (lens[active] <= hi) | (caught & (last_jump[active] < hi))
+        for r in active[done & (lens[active] > hi)]:  # the rest is the target itself
+            y[offs[r] + hi : offs[r] + lens[r]] = flat[offs[r] + hi : offs[r] + lens[r]]
+        active = active[~done]
+        lo = hi
+    out_list, k = [], 0
+    for x in targets:
+        n_rows, n = x.shape[0], x.shape[1]
+        out_list.append(y[offs[k] : offs[k] + n_rows * n].reshape(n_rows, n, 4) if n_rows else x)
+        k += n_rows
+    return out_list
+
+
+def _many_errors(
+    ys: list[F64], frames: list[npt.NDArray[np.int64]], person: tuple[F64, F64], g: fk.ArmGeometry
+) -> list[F64]:
+    """(K_i, N_i) shape errors (degrees) of many regions' plans ``ys`` (K_i, N_i, 4) on their
+    ``frames`` (N_i,), in one call."""
+    if not ys:
+        return []
+    rows = np.concatenate([np.tile(fr, y.shape[0]) for y, fr in zip(ys, frames, strict=True)])
+    e = _errors(np.concatenate([y.reshape(-1, 4) for y in ys]), person[0][rows], person[1][rows], g)
+    out, k = [], 0
+    for y in ys:
+        out.append(e[k : k + y.shape[0] * y.shape[1]].reshape(y.shape[0], y.shape[1]))
+        k += y.shape[0] * y.shape[1]
+    return out
 
 
 def _region_half(

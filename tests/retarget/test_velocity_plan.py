@@ -408,3 +408,38 @@ def test_mediapipe_trials_play_the_best_pose_outside_the_stretches(
           f"max {added.max():.2f}")  # fmt: skip
     assert np.percentile(added, 95) <= 0.5
     assert added.max() <= 8.7
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_batched_tracking_equals_this_tests_rate_limiter_region_by_region(seed: int) -> None:
+    """The guard tracks the candidates of many regions in one batch (rows leave it once they
+    have caught up with their targets): each region's plans equal this test's own causal rate
+    limiter run on that region alone, from its own start state, free starts included."""
+    from gesturedata.retarget._velocity import _track_many
+
+    model = get_robot("pepper")
+    names = tuple(f"R{j}" for j in ARM)
+    lo, hi, vmax = model.limits(list(names))
+    rng = np.random.default_rng(seed)
+    targets, starts, dts = [], [], []
+    for _ in range(int(rng.integers(3, 12))):
+        n, k = int(rng.integers(1, 90)), int(rng.integers(1, 6))
+        walk = np.cumsum(rng.normal(0.0, 0.03, (k, n, 4)), axis=1)
+        jumps = rng.random((k, n, 1)) < 0.05  # a few jumps far beyond the limits
+        walk += np.cumsum(jumps * rng.normal(0.0, 1.0, (k, n, 4)), axis=1)
+        q = np.clip(walk + (lo + hi) / 2, lo, hi)
+        er_lo, er_hi = model.coupled_bounds(names[3], q[..., 2].ravel())
+        q[..., 3] = np.clip(q[..., 3].ravel(), er_lo, er_hi).reshape(k, n)
+        dt = rng.uniform(1 / 60, 1 / 15, n)
+        free = bool(rng.random() < 0.3)
+        if free:
+            dt[0] = 0.0
+        targets.append(q)
+        starts.append(q[:, 0] if free else np.tile(q[0, 0] + rng.normal(0, 0.5, 4), (k, 1)))
+        dts.append(dt)
+    got = _track_many(targets, starts, dts, vmax, model, names)
+    for q, st, dt, y in zip(targets, starts, dts, got, strict=True):
+        times = np.concatenate([[0.0], np.cumsum(dt)])
+        for row in range(q.shape[0]):
+            want = _rate_limit(np.concatenate([st[row : row + 1], q[row]]), times, model, names)
+            np.testing.assert_allclose(y[row], want[1:], atol=1e-9)

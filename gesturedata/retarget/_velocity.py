@@ -153,26 +153,26 @@ def _half_candidates(
     q0: F64,
     u: F64,
     f: F64,
-    positive: bool,
+    positive: bool | BoolArr,
     max_iter: int,
     starts: tuple[float, ...],
 ) -> tuple[F64, BoolArr]:
-    """The best poses with ElbowYaw in one half of its range (``EY ≥ 0`` or ``≤ 0``), from
-    each of several starts: Gauss–Newton within that half from ``q0`` with ElbowYaw at each of
-    ``starts`` (fractions of the half's limit). Returns (S, N, 4) poses and (S, N) whether each
-    is within ``_HALF_TIE_DEG`` of the frame's least error."""
+    """The best poses with ElbowYaw in one half of its range (``EY ≥ 0`` where ``positive``,
+    per frame or for all, else ``≤ 0``), from each of several starts: Gauss–Newton within that
+    half from ``q0`` with ElbowYaw at each of ``starts`` (fractions of the half's limit).
+    Returns (S, N, 4) poses and (S, N) whether each is within ``_HALF_TIE_DEG`` of the frame's
+    least error."""
     n = q0.shape[0]
+    pos = np.broadcast_to(np.asarray(positive, dtype=bool), (n,))
     lo = np.tile(pb.xlo, (n, 1))
     hi = np.tile(pb.xhi, (n, 1))
-    if positive:
-        lo[:, 2] = 0.0
-    else:
-        hi[:, 2] = 0.0
-    limit = pb.xhi[2] if positive else pb.xlo[2]
+    lo[pos, 2] = 0.0
+    hi[~pos, 2] = 0.0
+    limit = np.where(pos, pb.xhi[2], pb.xlo[2])  # (N,)
 
     def solve(rows: npt.NDArray[np.int64], frac: float) -> tuple[F64, F64]:
         q = q0[rows].copy()
-        q[:, 2] = frac * limit
+        q[:, 2] = frac * limit[rows]
         x0 = np.clip(pb.to_x(np.clip(q, *_q_box(pb, q))), lo[rows], hi[rows])
         uv, fv = fk.as_vec(u[rows]), fk.as_vec(f[rows])
         x, _, _, _ = gauss_newton(pb, x0, uv, fv, max_iter, (lo[rows], hi[rows]))
@@ -746,18 +746,19 @@ def _guard(
     todo = [k for k, ok in enumerate(fine) if not ok]
 
     def half_refs(ks: list[int]) -> list[tuple[npt.NDArray[np.int64], F64, BoolArr]]:
-        """Both halves' candidates on the held frames of regions ``ks``, in one solve each."""
+        """Both halves' candidates on the held frames of regions ``ks``, in one solve."""
         near = np.zeros(q_best.shape[0], dtype=bool)
         for k in ks:
             near[bounds[k][0] : holds[k]] = True
-        out_h = []
-        for positive in (True, False):
-            idx = np.flatnonzero(near & ((q_best[:, 2] < 0) if positive else (q_best[:, 2] > 0)))
-            c, tie = _half_candidates(
-                solver[0], q_best[idx], u_t[idx], f_t[idx], positive, solver[1], _HALF_STARTS
-            )
-            out_h.append((idx, c, tie))
-        return out_h
+        idx = [np.flatnonzero(near & ((q_best[:, 2] < 0) if pos else (q_best[:, 2] > 0)))
+               for pos in (True, False)]  # fmt: skip
+        rows = np.concatenate(idx)
+        positive = np.arange(rows.size) < idx[0].size
+        c, tie = _half_candidates(
+            solver[0], q_best[rows], u_t[rows], f_t[rows], positive, solver[1], _HALF_STARTS
+        )
+        m = idx[0].size
+        return [(idx[0], c[:, :m], tie[:, :m]), (idx[1], c[:, m:], tie[:, m:])]
 
     def candidates(k: int, prev: F64 | None, halves: list[Any]) -> F64:
         """(5, N, 4) region ``k``'s references and pinned plans (targets of the limiter)."""

@@ -647,6 +647,12 @@ SEARCH_AFTER_DEG = 1.0
 best poses on a frame after the span, degrees ..."""
 SEARCH_GAP_DEG = 2.0
 """... or more than this above them on average over the region, degrees a frame."""
+PICK_LAG_DEG = 3.0
+"""The guard's choice ranks plans by how much they leave the best poses after the span, but a
+lag of at most this on every frame after it counts as none (then the least error wins), degrees:
+a plan exactly on the best poses after the span at the price of far more error inside it is not
+preferred (13_26's right arm at 15 Hz: 576 against 455 degree-frames over frames 128-177, with a
+95° peak against 60°)."""
 JOIN_S = 0.07
 """Spans that start at most this long after the last one ends are decided together, as one
 region, s: too few frames between them to settle on the best poses (at 30 Hz a frame between
@@ -760,11 +766,14 @@ def _guard(
         m = idx[0].size
         return [(idx[0], c[:, :m], tie[:, :m]), (idx[1], c[:, m:], tie[:, m:])]
 
-    def candidates(k: int, prev: F64 | None, halves: list[Any]) -> F64:
-        """(5, N, 4) region ``k``'s references and pinned plans (targets of the limiter)."""
-        (s0, s1), r1 = spans[k], bounds[k][1]
-        dt = dts[k]
-        pinned, lo, hi = _pinned(q_best, s0, r1, groups[k], t, vmax)
+    def candidates_at(
+        span: tuple[int, int], r1: int, group: list[tuple[int, int]], dt: F64,
+        prev: F64 | None, halves: list[Any],
+    ) -> F64:  # fmt: skip
+        """(5, N, 4) the references and pinned plans (targets of the limiter) of the region
+        from ``span`` to ``r1`` holding the spans ``group``, from the state ``prev``."""
+        s0, s1 = span
+        pinned, lo, hi = _pinned(q_best, s0, r1, group, t, vmax)
         m = s1 + 1 - s0  # the span's frames: past them the pinned target is the best poses
         pin_zl = pinned.copy()
         pin_zl[:m] = np.minimum(
@@ -772,6 +781,49 @@ def _guard(
         )
         half_tg = [_region_half(h, q_best, s0, r1, prev) for h in halves]
         return np.stack([q_best[s0:r1], *half_tg, pinned, pin_zl])
+
+    def candidates(k: int, prev: F64 | None, halves: list[Any]) -> F64:
+        """:func:`candidates_at` of region ``k``."""
+        return candidates_at(spans[k], bounds[k][1], groups[k], dts[k], prev, halves)
+
+    def with_search(
+        group: list[tuple[int, int]], r1: int, prev: F64 | None, dt: F64,
+        ys: F64, e: F64, pinned: F64,
+    ) -> tuple[F64, F64, int]:  # fmt: skip
+        """Where the joint search is needed (:func:`_search_needed`), its plans appended to the
+        region's plans ``ys`` and errors ``e``; with the number appended."""
+        s0, s1 = group[0][0], group[-1][1]
+        pick = _pick(e, e_best[s1 + 1 : r1], s1 + 1 - s0)
+        if not _search_needed(e[pick], e_best[s0:r1], s1 + 1 - s0):
+            return ys, e, 0
+        region = (group, r1)
+        dps = region_plans(grid, q_best, e_best, person, t, region, prev, vmax, DP_TOLERANCES_DEG)
+        if all(x is None for x in dps):  # too far from the best poses to meet them
+            dps = region_plans(grid, q_best, e_best, person, t, region, prev, vmax, (np.inf,))
+        extra = np.stack([pinned if x is None else x for x in dps])
+        st = extra[:, 0] if prev is None else np.tile(prev, (len(extra), 1))
+        y = _track(extra, st, np.tile(dt, (len(extra), 1)), lims, robot, names)
+        e_y = _region_errors(y, u_t[s0:r1], f_t[s0:r1], g)
+        return np.concatenate([ys, y]), np.concatenate([e, e_y]), len(dps)
+
+    def one_by_one(
+        group: list[tuple[int, int]], r1: int, prev: F64 | None, halves: list[Any]
+    ) -> F64:
+        """(N, 4) the spans of a joined region decided one after another (each sub-region's
+        references and pinned plans from the state the one before leaves, by :func:`_pick`)."""
+        rows, state = [], prev
+        for j, (a, b) in enumerate(group):
+            rj = group[j + 1][0] if j + 1 < len(group) else r1
+            dtj = _steps(t, a, rj, state is None)
+            run = np.concatenate([planned[None, a:rj], candidates_at((a, b), rj, [(a, b)], dtj,
+                                                                      state, halves)])  # fmt: skip
+            st = run[:, 0] if state is None else np.tile(state, (len(run), 1))
+            ys_j = _track(run, st, np.tile(dtj, (len(run), 1)), lims, robot, names)
+            e_j = _region_errors(ys_j, u_t[a:rj], f_t[a:rj], g)
+            ys_j, e_j, _ = with_search([(a, b)], rj, state, dtj, ys_j, e_j, run[4])
+            rows.append(ys_j[_pick(e_j, e_best[b + 1 : rj], b + 1 - a)])
+            state = rows[-1][-1]
+        return np.concatenate(rows)
 
     dts = {k: _steps(t, bounds[k][0], bounds[k][1], bool(new[bounds[k][0]])) for k in todo}
     # the candidates of the regions to decide, from the planned state before each, tracked for
@@ -810,27 +862,21 @@ def _guard(
             start = np.tile(out[s0 - 1], (len(run), 1))
             ys = _track(run, start, np.tile(dt, (len(run), 1)), lims, robot, names)
             e = _region_errors(ys, u_t[s0:r1], f_t[s0:r1], g)
+        labels = list(_REGION_LABELS[: len(ys)])
+        if len(group) > 1:  # joined spans: deciding them one by one is a candidate too
+            sep = one_by_one(group, r1, None if free else out[s0 - 1],
+                             halves if k in spec else half_refs([k]))  # fmt: skip
+            ys = np.concatenate([ys, sep[None]])
+            e = np.concatenate([e, _region_errors(sep[None], u_t[s0:r1], f_t[s0:r1], g)])
+            labels.append("the spans decided one by one (region)")
+        ys, e, searched = with_search(group, r1, None if free else out[s0 - 1], dt, ys, e, c[3])
+        labels.extend(_REGION_LABELS[6 : 6 + searched])  # c[3]: the pinned plan
         pick = _pick(e, e_best[s1 + 1 : r1], s1 + 1 - s0)
-        if _search_needed(e[pick], e_best[s0:r1], s1 + 1 - s0):
-            # the joint search over the region (_region_dp), from the state before it
-            begin = None if free else out[s0 - 1]
-            region = (group, r1)
-            dps = region_plans(
-                grid, q_best, e_best, person, t, region, begin, vmax, DP_TOLERANCES_DEG
-            )
-            if all(x is None for x in dps):  # too far from the best poses to meet them
-                dps = region_plans(grid, q_best, e_best, person, t, region, begin, vmax, (np.inf,))
-            extra = np.stack([c[3] if x is None else x for x in dps])  # c[3]: pinned
-            st = np.stack([x[0] if free else out[s0 - 1] for x in extra])
-            y = _track(extra, st, np.tile(dt, (len(extra), 1)), lims, robot, names)
-            ys = np.concatenate([ys, y])
-            e = np.concatenate([e, _region_errors(y, u_t[s0:r1], f_t[s0:r1], g)])
-            pick = _pick(e, e_best[s1 + 1 : r1], s1 + 1 - s0)
         if pick or changed:  # the plan itself, from a changed state, through the limiter
             out[s0:r1] = ys[pick]
         if pick:
             plan.windows.append((s0, r1))
-            plan.chosen.append(_REGION_LABELS[pick])
+            plan.chosen.append(labels[pick])
         dirty = not np.array_equal(out[r1 - 1], planned[r1 - 1])
 
 
@@ -939,9 +985,12 @@ def _pick(e: F64, e_best_after: F64, m: int) -> int:
     """The guard's choice among the plans of one region (rows of ``e``, (K, N) degrees; rows
     1-3 are the references; ``m`` frames of the span first, then ``e_best_after`` (N - m,) the
     best poses' error): of the plans no worse than the better reference, the one that leaves
-    the best poses least after the span, then the one of least error; ties keep the first."""
+    the best poses least after the span (a lag of at most ``PICK_LAG_DEG`` on every frame counts
+    as none), then the one of least error; ties keep the first."""
     cost = e.sum(axis=1)
-    after = np.maximum(e[:, m:] - e_best_after, 0.0).sum(axis=1)
+    lag = np.maximum(e[:, m:] - e_best_after, 0.0)
+    # a lag after the span of at most PICK_LAG_DEG on every frame counts as none
+    after = np.where(lag.max(axis=1, initial=0.0) <= PICK_LAG_DEG, 0.0, lag.sum(axis=1))
     fit = np.flatnonzero(cost <= cost[1:4].min() * (1 + 1e-12) + 1e-12)
     return int(fit[np.lexsort((cost[fit], np.round(after[fit], 6)))[0]])
 

@@ -39,7 +39,6 @@ from __future__ import annotations
 import bisect
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -218,6 +217,9 @@ def _branch_best(pb: Problem, q0: F64, u: F64, f: F64, positive: bool, max_iter:
     return out
 
 
+_HalfRefs = tuple[npt.NDArray[np.int64], F64, BoolArr]
+"""One ElbowYaw half's references: the frames solved, each start's poses on them (S, n, 4) and
+whether each is a tie (S, n) (:func:`_half_candidates`)."""
 _HALF_STARTS = (1.0, 0.0)
 """ElbowYaw starts of the guard's ElbowYaw-half references (:func:`_half_candidates`), as
 fractions of the half's limit: where the per-frame best of the other half flips to, the middle
@@ -751,7 +753,7 @@ def _guard(
     fine = ((mean_extra <= GUARD_SKIP_DEG) & (late <= SEARCH_AFTER_DEG)).tolist()
     todo = [k for k, ok in enumerate(fine) if not ok]
 
-    def half_refs(ks: list[int]) -> list[tuple[npt.NDArray[np.int64], F64, BoolArr]]:
+    def half_refs(ks: list[int]) -> list[_HalfRefs]:
         """Both halves' candidates on the held frames of regions ``ks``, in one solve."""
         near = np.zeros(q_best.shape[0], dtype=bool)
         for k in ks:
@@ -768,7 +770,7 @@ def _guard(
 
     def candidates_at(
         span: tuple[int, int], r1: int, group: list[tuple[int, int]], dt: F64,
-        prev: F64 | None, halves: list[Any],
+        prev: F64 | None, halves: list[_HalfRefs],
     ) -> F64:  # fmt: skip
         """(5, N, 4) the references and pinned plans (targets of the limiter) of the region
         from ``span`` to ``r1`` holding the spans ``group``, from the state ``prev``."""
@@ -782,7 +784,7 @@ def _guard(
         half_tg = [_region_half(h, q_best, s0, r1, prev) for h in halves]
         return np.stack([q_best[s0:r1], *half_tg, pinned, pin_zl])
 
-    def candidates(k: int, prev: F64 | None, halves: list[Any]) -> F64:
+    def candidates(k: int, prev: F64 | None, halves: list[_HalfRefs]) -> F64:
         """:func:`candidates_at` of region ``k``."""
         return candidates_at(spans[k], bounds[k][1], groups[k], dts[k], prev, halves)
 
@@ -807,7 +809,7 @@ def _guard(
         return np.concatenate([ys, y]), np.concatenate([e, e_y]), len(dps)
 
     def one_by_one(
-        group: list[tuple[int, int]], r1: int, prev: F64 | None, halves: list[Any]
+        group: list[tuple[int, int]], r1: int, prev: F64 | None, halves: list[_HalfRefs]
     ) -> F64:
         """(N, 4) the spans of a joined region decided one after another (each sub-region's
         references and pinned plans from the state the one before leaves, by :func:`_pick`)."""
@@ -852,20 +854,20 @@ def _guard(
         if k not in dts:
             dts[k] = _steps(t, s0, r1, free)
         dt = dts[k]
+        hv = halves if k in spec else half_refs([k])  # this region's ElbowYaw-half references
         if not changed:
             c = spec[k]
             ys = np.concatenate([planned[None, s0:r1], tracked[k]])
             e = np.concatenate([e_planned[None, s0:r1], e_spec[k]])
         else:  # an earlier region changed the state: its candidates again from that state
-            c = candidates(k, out[s0 - 1], halves if k in spec else half_refs([k]))
+            c = candidates(k, out[s0 - 1], hv)
             run = np.concatenate([planned[None, s0:r1], c])
             start = np.tile(out[s0 - 1], (len(run), 1))
             ys = _track(run, start, np.tile(dt, (len(run), 1)), lims, robot, names)
             e = _region_errors(ys, u_t[s0:r1], f_t[s0:r1], g)
         labels = list(_REGION_LABELS[: len(ys)])
         if len(group) > 1:  # joined spans: deciding them one by one is a candidate too
-            sep = one_by_one(group, r1, None if free else out[s0 - 1],
-                             halves if k in spec else half_refs([k]))  # fmt: skip
+            sep = one_by_one(group, r1, None if free else out[s0 - 1], hv)
             ys = np.concatenate([ys, sep[None]])
             e = np.concatenate([e, _region_errors(sep[None], u_t[s0:r1], f_t[s0:r1], g)])
             labels.append("the spans decided one by one (region)")
@@ -953,7 +955,7 @@ def _many_errors(
 
 
 def _region_half(
-    half: tuple[npt.NDArray[np.int64], F64, BoolArr],
+    half: _HalfRefs,
     q_best: F64,
     s0: int,
     r1: int,

@@ -22,18 +22,25 @@ process, one after another) the benchmark reads, through an executor that clocks
 outcomes: each task's wall seconds alone (the executor's own timing), the driver's seconds
 storing each recording (from receiving an outcome to asking for the next), the set-up before
 the tasks and the final merge after them. It times a 2-worker pool's start and stop with empty
-tasks, and the calibration converts two of the recordings (of one length) alone, then together
-on 2 workers: their task times together over alone are the slowdown of tasks that run at once
-(two cores shared with each other, the driver and whatever else runs on the machine). The
-prediction for ``w`` workers replays these durations: the next free worker takes the next task
-in input order (at most ``2 w`` ahead of the driver, as the executor submits them), tasks run
-the slowdown times slower while two or more run, the driver stores each result in input order
-once it has arrived, then the final merge. Each round's components predict that round's
-2-worker run (the machine's other load drifts over minutes; a round's runs are a minute apart);
-the median of those predictions must fall within +-10 % of the median measured 2-worker run.
-The same replay with the components' medians, for a corpus of the five recordings repeated,
-gives the extrapolation to 8 and 64 workers. The machine is shared (2 cores): the cores other
-processes kept busy during each run are printed beside it.
+tasks, and the calibration converts two of the scaling recordings on 2 workers among
+six-minute recordings, so that the other worker is busy with other recordings all the while
+each runs: its task time there over its time in the round's 1-worker run is the slowdown of
+tasks that run at once (two cores shared with each other, the driver and whatever else runs on
+the machine), apart for a worker's first task (recording 2, converted
+first: a freshly forked worker) and its later ones (recording 4, converted third). On the
+development machine the first is 1.8-1.9 x (median of 5 rounds), the later 1.0-1.6 x: one
+factor for every task, from two equal recordings started together (the benchmark's earlier
+calibration), over-predicted the 2-worker run by 20-25 %. The prediction for ``w`` workers
+replays these durations: the next free worker takes the next task in input order (at most
+``2 w`` ahead of the driver, as the executor submits them), tasks run their slowdown times
+slower while two or more run, the driver stores each result in input order once it has
+arrived, then the final merge. The components' medians over the rounds predict
+the 2-worker run, which must fall within +-10 % of the median measured 2-worker run: the model
+checked is the one that extrapolates (the same replay with the same medians, for a corpus of
+the five recordings repeated, gives 8 and 64 workers). Each round's own components' prediction
+of that round's run is printed beside it (a burst of load within a round moves it by up to
+40 %; medians over ``SCALING_PAIRS`` rounds keep a burst out). The machine is shared (2
+cores): the cores other processes kept busy during each run are printed beside it.
 """
 
 from __future__ import annotations
@@ -65,8 +72,10 @@ SHORT_S = 360.0
 PAIRS = 3
 TARGET_RATIO = 1.25
 SCALING_MIN = (16.0, 12.0, 20.0, 12.0, 16.0)  # the scaling recordings, minutes, input order
-SCALING_PAIRS = 3
-CALIBRATE = (1, 3)  # two scaling recordings of one length, converted together on 2 workers
+SCALING_PAIRS = 5
+# the calibration: scaling recording 1 converted first (in a fresh worker) and recording 3 third
+# (in a worker that has converted before), each among six-minute recordings on 2 workers
+CALIBRATE_FIRST, CALIBRATE_LATER = 1, 3
 MODEL_TOLERANCE = 0.10
 EXTRAPOLATE = (8, 64)
 CORPUS_REPEAT = 64  # the extrapolation's corpus: the scaling recordings this many times
@@ -189,15 +198,18 @@ def _pool_s() -> float:
 
 
 def _replay(
-    tasks: Sequence[float], stores: Sequence[float], workers: int, speed: Callable[[int], float]
+    tasks: Sequence[float],
+    stores: Sequence[float],
+    workers: int,
+    speed: Callable[[int, int], float],
 ) -> float:
     """Seconds from the first task's start to the end of the last store.
 
     ``tasks`` and ``stores``: per recording, the task's seconds alone on an idle machine and the
     driver's seconds storing it. A free worker takes the next task in input order, at most ``2 *
     workers`` ahead of the result the driver waits for (the executor's window); while ``k``
-    tasks run, each runs at ``speed(k)`` (1: as alone); the driver stores the results in input
-    order, each once it has arrived and the one before is stored.
+    tasks run, task ``i`` runs at ``speed(k, i)`` (1: as alone); the driver stores the results
+    in input order, each once it has arrived and the one before is stored.
     """
     n, window = len(tasks), 2 * workers
     left: dict[int, float] = {}  # running task -> seconds of work left, as alone
@@ -214,13 +226,13 @@ def _replay(
         while len(left) < workers and nxt < n and (g := _gate(nxt, window, stored)) <= t:
             left[nxt] = tasks[nxt]
             nxt += 1
-        rate = speed(len(left))
-        events = [t + w / rate for w in left.values()]
+        rates = {i: speed(len(left), i) for i in left}
+        events = [t + w / rates[i] for i, w in left.items()]
         if len(left) < workers and nxt < n and (g := _gate(nxt, window, stored)) < float("inf"):
             events.append(g)
         now = min(events)
         for i in list(left):
-            left[i] -= (now - t) * rate
+            left[i] -= (now - t) * rates[i]
             if left[i] <= 1e-9:
                 del left[i]
                 ends[i] = now
@@ -244,10 +256,17 @@ class _Model:
     setup_s: float
     finish_s: float  # the final merge
     pool_s: float  # a 2-worker pool's start and stop
-    slowdown: float  # a task's wall while another runs / alone (the calibration)
+    slowdown: float  # a task's wall while another runs / alone: a worker's later tasks
+    first_slowdown: float  # the same for a worker's first task (a freshly forked process)
 
     @classmethod
-    def of(cls, ones: Sequence[_Run], pools: Sequence[float], slowdowns: Sequence[float]) -> _Model:
+    def of(
+        cls,
+        ones: Sequence[_Run],
+        pools: Sequence[float],
+        slowdowns: Sequence[tuple[float, float]],
+    ) -> _Model:
+        """Medians over rounds; ``slowdowns``: per round, (a worker's first task, later)."""
         med = statistics.median
         n = len(ones[0].tasks)
         return cls(
@@ -256,7 +275,8 @@ class _Model:
             med(r.setup_s for r in ones),
             med(r.finish_s for r in ones),
             med(pools),
-            med(slowdowns),
+            med(s for _, s in slowdowns),
+            med(f for f, _ in slowdowns),
         )
 
     def wall(self, workers: int, repeat: int = 1) -> float:
@@ -266,8 +286,10 @@ class _Model:
         if workers == 1:  # in this process, one after another
             return fixed + sum(tasks) + sum(stores)
 
-        def speed(k: int) -> float:
-            return 1.0 / self.slowdown if k > 1 else 1.0
+        def speed(k: int, i: int) -> float:  # the first w tasks are their workers' first
+            if k < 2:
+                return 1.0
+            return 1.0 / (self.first_slowdown if i < workers else self.slowdown)
 
         return fixed + self.pool_s + _replay(tasks, stores, workers, speed)
 
@@ -352,6 +374,17 @@ def _attached(
     return float(res.stdout.strip().splitlines()[-1])
 
 
+def _calibration_inputs(files: Sequence[Path], long_files: Sequence[Path]) -> list[list[Path]]:
+    """The calibration's two runs: a scaling recording first, then three six-minute ones; two
+    six-minute ones, a scaling recording, three more (distinct, none the warm-up's): the other
+    worker converts six-minute recordings all the while the scaling recording runs."""
+    bg = list(files[2:10])
+    return [
+        [long_files[CALIBRATE_FIRST], *bg[:3]],
+        [bg[3], bg[4], long_files[CALIBRATE_LATER], *bg[5:]],
+    ]
+
+
 def _write_inputs(root: Path) -> tuple[list[Path], list[Path]]:
     """The overhead part's and the scaling part's recordings, written on two processes."""
     from benchmarks.bench_convert import write_recording
@@ -393,16 +426,19 @@ def main() -> bool:
         files, long_files = _write_inputs(root)
 
         # scaling, before any Ray runs on the machine: alternated 1- and 2-worker runs
-        _local(files[:2], root / "ds_w", 2)  # the imports and a first pool, untimed
+        # untimed: the imports, a first pool, and a first conversion in this process (the
+        # 1-worker runs convert here: lazy imports and first calls would land in round 1)
+        _local(files[:2], root / "ds_w", 2)
+        _local(files[:2], root / "ds_w", 1)
         ones: list[_Run] = []
         twos: list[_Run] = []
-        calibrations: list[tuple[_Run, _Run]] = []  # the pair alone, then together
+        calibrations: list[tuple[_Run, _Run]] = []  # per round: the calibration's two runs
         pools: list[float] = []
-        pair = [long_files[i] for i in CALIBRATE]
+        first, later = _calibration_inputs(files, long_files)
         for _ in range(SCALING_PAIRS):
             ones.append(_local(long_files, root / "ds_1", 1))
             pools.append(_pool_s())
-            calibrations.append((_local(pair, root / "ds_c", 1), _local(pair, root / "ds_c", 2)))
+            calibrations.append((_local(first, root / "ds_c", 2), _local(later, root / "ds_c", 2)))
             twos.append(_local(long_files, root / "ds_2", 2))
         scaling_same = _same(root / "ds_1", root / "ds_2")
 
@@ -481,7 +517,7 @@ class _Scaling:
 
     ones: list[_Run]
     twos: list[_Run]
-    calibrations: list[tuple[_Run, _Run]]  # per round: the pair alone, then together
+    calibrations: list[tuple[_Run, _Run]]  # per round: the calibration's two runs
     pools: list[float]
     ray_s: float  # the 2-CPU cluster
     two_node_s: float  # two 1-CPU nodes
@@ -491,19 +527,20 @@ class _Scaling:
 def _scaling_report(m: _Scaling) -> bool:
     """Print the scaling part; True when the model's 2-worker prediction is within tolerance."""
     med = statistics.median
+    # per round: a calibrated recording's task among others over its task in the round's
+    # 1-worker run, (first in a fresh worker, in a worker that has converted before)
     slowdowns = [
-        statistics.mean(b / a for a, b in zip(alone.tasks, both.tasks, strict=True))
-        for alone, both in m.calibrations
+        (a.tasks[0] / one.tasks[CALIBRATE_FIRST], b.tasks[2] / one.tasks[CALIBRATE_LATER])
+        for one, (a, b) in zip(m.ones, m.calibrations, strict=True)
     ]
-    # each round's components predict that round's runs: measured within a minute of them, on
-    # a machine whose other load drifts over minutes (a busy round slows the 1-worker run and
-    # the calibration alike: medians taken apart would mix rounds)
+    # each round's own components, for the per-round lines; the check and the extrapolation
+    # take the components' medians over the rounds (one model)
     rounds = [_Model.of([a], [p], [s]) for a, p, s in zip(m.ones, m.pools, slowdowns, strict=True)]
     preds = [r.wall(2) for r in rounds]
-    model = _Model.of(m.ones, m.pools, slowdowns)  # medians: the extrapolation's components
+    model = _Model.of(m.ones, m.pools, slowdowns)
     n = len(model.tasks)
     one_wall, two_wall = med(r.wall_s for r in m.ones), med(r.wall_s for r in m.twos)
-    pred = {1: med(r.wall(1) for r in rounds), 2: med(preds)}
+    pred = {1: model.wall(1), 2: model.wall(2)}
     mins = "/".join(f"{x:.0f}" for x in SCALING_MIN)
     print(
         f"   scaling: {n} recordings of {mins} min, {len(m.ones)} rounds of local 1 worker, "
@@ -513,22 +550,27 @@ def _scaling_report(m: _Scaling) -> bool:
     print(
         "   model: wall(w) = set-up + pool start and stop + a replay of the tasks' times alone "
         "(the next free worker takes the next task in input order, at most 2w ahead of the "
-        "driver; while two or more run, each runs the calibration's slowdown times slower; "
+        "driver; while two or more run, each runs the calibration's slowdown times slower, the "
+        "slowdown of a recording converted while the other worker converts others, one for "
+        "each worker's first task and one for its later tasks; "
         "the driver stores each result in input order once it has arrived) + final merge; "
         "wall(1) = set-up + tasks + storing + final merge"
     )
     print(
-        "   measured (medians of the rounds; each round's own predict it): tasks alone "
+        "   measured (medians of the rounds): tasks alone "
         "(1-worker runs) "
         + "/".join(f"{t:.2f}" for t in model.tasks)
         + f" s (sum {sum(model.tasks):.1f} s); the driver storing each recording "
         + "/".join(f"{t:.2f}" for t in model.stores)
         + f" s; set-up {model.setup_s:.2f} s; final merge {model.finish_s:.2f} s; a 2-worker "
-        + f"pool's start and stop {model.pool_s:.2f} s; slowdown of two tasks at once "
-        + "(recordings "
-        + "+".join(str(i + 1) for i in CALIBRATE)
-        + f" converted alone, then together on 2 workers) {model.slowdown:.2f} x ("
-        + ", ".join(f"{x:.2f}" for x in slowdowns)
+        + f"pool's start and stop {model.pool_s:.2f} s; slowdown of tasks that run at once "
+        + f"(against the 1-worker run; recording {CALIBRATE_FIRST + 1} converted first among "
+        + "six-minute recordings on 2 workers, a worker's first task) "
+        + f"{model.first_slowdown:.2f} x ("
+        + ", ".join(f"{f:.2f}" for f, _ in slowdowns)
+        + f"), (recording {CALIBRATE_LATER + 1} converted third, a worker's later task) "
+        + f"{model.slowdown:.2f} x ("
+        + ", ".join(f"{x:.2f}" for _, x in slowdowns)
         + ")"
     )
     for k, (a, b) in enumerate(zip(m.ones, m.twos, strict=True)):
@@ -556,23 +598,26 @@ def _scaling_report(m: _Scaling) -> bool:
     serial = model.setup_s + sum(model.stores) + model.finish_s
     print(
         f"   extrapolation: the same replay for {big} recordings (these {n}, {CORPUS_REPEAT} "
-        f"times over), tasks that run at once {model.slowdown:.2f} x slower as here (nodes "
-        f"of a cluster may slow each other less), set-up and merge in proportion; what stays "
+        f"times over), while others run a worker's first task {model.first_slowdown:.2f} x and "
+        f"its later ones {model.slowdown:.2f} x slower as here (nodes of a cluster may slow "
+        f"each other less), set-up and merge in proportion; what stays "
         f"serial (set-up, storing, merge: {serial:.1f} s per {n} recordings) bounds the "
         f"speed-up at {pred[1] / serial:.1f} x"
     )
     err = pred[2] / two_wall - 1.0
     fits = abs(err) <= MODEL_TOLERANCE
-    unslowed = med(replace(r, slowdown=1.0).wall(2) for r in rounds)
-    pooled = model.wall(2)
+    unslowed = replace(model, slowdown=1.0, first_slowdown=1.0).wall(2)
+    one_factor = replace(model, first_slowdown=model.slowdown).wall(2)
+    per_round = med(preds)
     tasks_s = sum(model.tasks)
     naive = (one_wall - tasks_s) + tasks_s / 2
     print(
-        f"   model vs measured 2-worker local run (medians of the rounds): predicted "
-        f"{pred[2]:.2f} s, measured {two_wall:.2f} s, {err:+.1%} (target within "
-        f"+-{MODEL_TOLERANCE:.0%}: {'ok' if fits else 'MISSED'}); for comparison: the "
-        f"components' medians over the rounds predict {pooled:.2f} s "
-        f"({pooled / two_wall - 1:+.1%}), the replay without the slowdown "
+        f"   model vs measured 2-worker local run (the components' medians over the rounds "
+        f"against the median run): predicted {pred[2]:.2f} s, measured {two_wall:.2f} s, "
+        f"{err:+.1%} (target within +-{MODEL_TOLERANCE:.0%}: {'ok' if fits else 'MISSED'}); "
+        f"for comparison: the median of the rounds' own predictions {per_round:.2f} s "
+        f"({per_round / two_wall - 1:+.1%}), one slowdown for every task {one_factor:.2f} s "
+        f"({one_factor / two_wall - 1:+.1%}), the replay without the slowdown "
         f"{unslowed:.2f} s ({unslowed / two_wall - 1:+.1%}), the earlier serial + tasks / w "
         f"{naive:.2f} s ({naive / two_wall - 1:+.1%})"
     )

@@ -20,27 +20,28 @@ repeat an earlier input's only once):
 The model, stated and checked in the same run. From each 1-worker run (every task in this
 process, one after another) the benchmark reads, through an executor that clocks the stream of
 outcomes: each task's wall seconds alone (the executor's own timing), the driver's seconds
-storing each recording (from receiving an outcome to asking for the next), the set-up before
-the tasks and the final merge after them. It times a 2-worker pool's start and stop with empty
-tasks, and the calibration converts two of the scaling recordings on 2 workers among
-six-minute recordings, so that the other worker is busy with other recordings all the while
+storing each recording (from receiving an outcome to asking for the next), the set-up before the
+tasks and the final merge after them. It times a 2-worker pool's start and stop with empty
+tasks, and the calibration converts two of the scaling recordings on 2 workers beside companion
+recordings of their kind (written for it alone), so that the other worker converts all the while
 each runs: its task time there over its time in the round's 1-worker run is the slowdown of
 tasks that run at once (two cores shared with each other, the driver and whatever else runs on
-the machine), apart for a worker's first task (recording 2, converted
-first: a freshly forked worker) and its later ones (recording 4, converted third). On the
-development machine the first is 1.8-1.9 x (median of 5 rounds), the later 1.0-1.6 x: one
-factor for every task, from two equal recordings started together (the benchmark's earlier
-calibration), over-predicted the 2-worker run by 20-25 %. The prediction for ``w`` workers
-replays these durations: the next free worker takes the next task in input order (at most
-``2 w`` ahead of the driver, as the executor submits them), tasks run their slowdown times
-slower while two or more run, the driver stores each result in input order once it has
-arrived, then the final merge. The components' medians over the rounds predict
-the 2-worker run, which must fall within +-10 % of the median measured 2-worker run: the model
-checked is the one that extrapolates (the same replay with the same medians, for a corpus of
-the five recordings repeated, gives 8 and 64 workers). Each round's own components' prediction
-of that round's run is printed beside it (a burst of load within a round moves it by up to
-40 %; medians over ``SCALING_PAIRS`` rounds keep a burst out). The machine is shared (2
-cores): the cores other processes kept busy during each run are printed beside it.
+the machine), apart for a worker's first task (recording 2, converted first, in a freshly forked
+worker, beside a longer companion) and its later ones (recording 4, converted third, in the
+worker a short companion frees, beside companions of its length). One factor for every task,
+from two equal recordings started together (the benchmark's earlier calibration), over-predicted
+the 2-worker run by 24-25 %; companions of six minutes (a later calibration) under-predicted it
+by 7-9 % in three runs of four: a task beside short ones is slowed less. The prediction for
+``w`` workers replays these durations: the next free worker takes the next task in input order
+(at most ``2 w`` ahead of the driver, as the executor submits them), tasks run their slowdown
+times slower while two or more run, the driver stores each result in input order once it has
+arrived, then the final merge. The components' medians over the rounds predict the 2-worker run,
+which must fall within +-10 % of the median measured 2-worker run: the model checked is the one
+that extrapolates (the same replay with the same medians, for a corpus of the five recordings
+repeated, gives 8 and 64 workers). Each round's own components' prediction of that round's run
+is printed beside it (a burst of load within a round moves it by up to 50 %; medians over
+``SCALING_PAIRS`` rounds keep a burst out). The machine is shared (2 cores): the cores other
+processes kept busy during each run are printed beside it.
 """
 
 from __future__ import annotations
@@ -74,8 +75,11 @@ TARGET_RATIO = 1.25
 SCALING_MIN = (16.0, 12.0, 20.0, 12.0, 16.0)  # the scaling recordings, minutes, input order
 SCALING_PAIRS = 5
 # the calibration: scaling recording 1 converted first (in a fresh worker) and recording 3 third
-# (in a worker that has converted before), each among six-minute recordings on 2 workers
+# (in a worker that has converted before), each beside recordings of its own kind on 2 workers:
+# its companions' lengths, as multiples of its own (written apart, never converted elsewhere)
 CALIBRATE_FIRST, CALIBRATE_LATER = 1, 3
+FIRST_COMPANIONS = (4 / 3,)  # beside it from the start, longer: it runs beside another all along
+LATER_COMPANIONS = (0.5, 1.0, 1.0)  # the short one frees its worker, then two of its length
 MODEL_TOLERANCE = 0.10
 EXTRAPOLATE = (8, 64)
 CORPUS_REPEAT = 64  # the extrapolation's corpus: the scaling recordings this many times
@@ -374,27 +378,32 @@ def _attached(
     return float(res.stdout.strip().splitlines()[-1])
 
 
-def _calibration_inputs(files: Sequence[Path], long_files: Sequence[Path]) -> list[list[Path]]:
-    """The calibration's two runs: a scaling recording first, then three six-minute ones; two
-    six-minute ones, a scaling recording, three more (distinct, none the warm-up's): the other
-    worker converts six-minute recordings all the while the scaling recording runs."""
-    bg = list(files[2:10])
-    return [
-        [long_files[CALIBRATE_FIRST], *bg[:3]],
-        [bg[3], bg[4], long_files[CALIBRATE_LATER], *bg[5:]],
-    ]
+def _calibration_inputs(long_files: Sequence[Path], companions: Sequence[Path]) -> list[list[Path]]:
+    """The calibration's two runs: scaling recording ``CALIBRATE_FIRST`` first, beside a longer
+    companion; a short companion, one of the same length, scaling recording ``CALIBRATE_LATER``
+    (third: it starts in the worker the short one frees, beside the other companion), one more
+    of the same length. In both the other worker converts all the while it runs."""
+    c = list(companions)
+    first = [long_files[CALIBRATE_FIRST], *c[: len(FIRST_COMPANIONS)]]
+    short, *same = c[len(FIRST_COMPANIONS) :]
+    return [first, [short, same[0], long_files[CALIBRATE_LATER], *same[1:]]]
 
 
-def _write_inputs(root: Path) -> tuple[list[Path], list[Path]]:
-    """The overhead part's and the scaling part's recordings, written on two processes."""
+def _write_inputs(root: Path) -> tuple[list[Path], list[Path], list[Path]]:
+    """The overhead part's, the scaling part's and the calibration's companion recordings,
+    written on two processes."""
     from benchmarks.bench_convert import write_recording
 
     jobs = [(root / f"rec{i:02d}.mcap", SHORT_S, 100 + i) for i in range(N_FILES)]
     jobs += [(root / f"long{i}.mcap", m * 60.0, 200 + i) for i, m in enumerate(SCALING_MIN)]
+    lengths = [SCALING_MIN[CALIBRATE_FIRST] * f for f in FIRST_COMPANIONS]
+    lengths += [SCALING_MIN[CALIBRATE_LATER] * f for f in LATER_COMPANIONS]
+    jobs += [(root / f"cal{i}.mcap", m * 60.0, 300 + i) for i, m in enumerate(lengths)]
     with ProcessPoolExecutor(2, mp_context=get_context("spawn")) as pool:
         futs = [pool.submit(write_recording, p, duration_s=d, seed=s) for p, d, s in jobs]
         paths = [f.result() for f in futs]
-    return paths[:N_FILES], paths[N_FILES:]
+    k = N_FILES + len(SCALING_MIN)
+    return paths[:N_FILES], paths[N_FILES:k], paths[k:]
 
 
 def _ray_overhead(
@@ -423,7 +432,7 @@ def main() -> bool:
     load0 = os.getloadavg()
     root = Path(tempfile.mkdtemp(prefix="gdbench", dir="/tmp"))
     try:
-        files, long_files = _write_inputs(root)
+        files, long_files, companions = _write_inputs(root)
 
         # scaling, before any Ray runs on the machine: alternated 1- and 2-worker runs
         # untimed: the imports, a first pool, and a first conversion in this process (the
@@ -434,7 +443,7 @@ def main() -> bool:
         twos: list[_Run] = []
         calibrations: list[tuple[_Run, _Run]] = []  # per round: the calibration's two runs
         pools: list[float] = []
-        first, later = _calibration_inputs(files, long_files)
+        first, later = _calibration_inputs(long_files, companions)
         for _ in range(SCALING_PAIRS):
             ones.append(_local(long_files, root / "ds_1", 1))
             pools.append(_pool_s())
@@ -564,11 +573,12 @@ def _scaling_report(m: _Scaling) -> bool:
         + "/".join(f"{t:.2f}" for t in model.stores)
         + f" s; set-up {model.setup_s:.2f} s; final merge {model.finish_s:.2f} s; a 2-worker "
         + f"pool's start and stop {model.pool_s:.2f} s; slowdown of tasks that run at once "
-        + f"(against the 1-worker run; recording {CALIBRATE_FIRST + 1} converted first among "
-        + "six-minute recordings on 2 workers, a worker's first task) "
+        + f"(against the 1-worker run; recording {CALIBRATE_FIRST + 1} converted first beside "
+        + "a longer one on 2 workers, a worker's first task) "
         + f"{model.first_slowdown:.2f} x ("
         + ", ".join(f"{f:.2f}" for f, _ in slowdowns)
-        + f"), (recording {CALIBRATE_LATER + 1} converted third, a worker's later task) "
+        + f"), (recording {CALIBRATE_LATER + 1} converted third, beside recordings of its "
+        + "length, a worker's later task) "
         + f"{model.slowdown:.2f} x ("
         + ", ".join(f"{x:.2f}" for _, x in slowdowns)
         + ")"

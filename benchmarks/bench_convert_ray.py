@@ -74,9 +74,10 @@ PAIRS = 3
 TARGET_RATIO = 1.25
 SCALING_MIN = (16.0, 12.0, 20.0, 12.0, 16.0)  # the scaling recordings, minutes, input order
 SCALING_PAIRS = 5
-# the calibration: scaling recording 1 converted first (in a fresh worker) and recording 3 third
-# (in a worker that has converted before), each beside recordings of its own kind on 2 workers:
-# its companions' lengths, as multiples of its own (written apart, never converted elsewhere)
+# the calibration (indices into SCALING_MIN: the 2nd and 4th recordings): one converted first
+# (in a fresh worker), the other third (in a worker that has converted before), each beside
+# recordings of its kind on 2 workers; the companions' lengths as multiples of its own (written
+# for the calibration alone, never converted elsewhere)
 CALIBRATE_FIRST, CALIBRATE_LATER = 1, 3
 FIRST_COMPANIONS = (4 / 3,)  # beside it from the start, longer: it runs beside another all along
 LATER_COMPANIONS = (0.5, 1.0, 1.0)  # the short one frees its worker, then two of its length

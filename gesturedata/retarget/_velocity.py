@@ -222,16 +222,17 @@ _HalfRefs = tuple[npt.NDArray[np.int64], F64, BoolArr]
 whether each is a tie (S, n) (:func:`_half_candidates`)."""
 _HALF_STARTS = (1.0, 0.0)
 """ElbowYaw starts of the guard's ElbowYaw-half references (:func:`_half_candidates`), as
-fractions of the half's limit: where the per-frame best of the other half flips to, the middle
-and the boundary. One start stays in a local minimum on a nearly straight or a folded elbow
-(13_26 at 30 Hz: up to 52° above the oracle's best pose on the half)."""
+fractions of the half's limit: where the per-frame best of the other half flips to, and the
+boundary (tried only on the frames where the first start did not move, ``_STUCK_RAD``). One start
+alone stays in a local minimum on a nearly straight or a folded elbow (13_26 at 30 Hz: up to 52°
+above the oracle's best pose on the half)."""
 _HALF_TIE_DEG = 0.5
 """Starts of :func:`_half_candidates` whose results fit within this of the best are ties,
 degrees."""
 _SAME_POSE_RAD = 0.02
+"""Tied results closer than this on every joint are one pose, rad."""
 _STUCK_RAD = 1e-6
 """A first start's ElbowYaw within this of where it started has not moved, rad."""
-"""Tied results closer than this on every joint are one pose, rad."""
 _STRAIGHT_ER_RAD = 0.17
 """An elbow bent less than this is nearly straight (ElbowYaw then hardly moves the hand), rad
 (10°)."""

@@ -12,6 +12,15 @@ movement, dataset folders, exports), :mod:`gesturedata.generators` (plug-in gene
 
 from __future__ import annotations
 
+import importlib
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import sys
+import warnings
+from collections.abc import Sequence
+from types import ModuleType
+
 from gesturedata.errors import GestureDataError
 from gesturedata.types import (
     CameraInfo,
@@ -23,6 +32,53 @@ from gesturedata.types import (
     Recording,
     UnitSet,
 )
+
+MOVED_MODULES: dict[str, str] = {
+    "gesturedata.animations": "gesturedata.ingest.animations",
+    "gesturedata.trajectory": "gesturedata.util.trajectory",
+    "gesturedata.trajectory_bvh": "gesturedata.dataset.trajectory_bvh",
+}
+"""Old module paths that the documentation named -> where the modules live now.
+
+``import gesturedata.animations`` (and ``from gesturedata.trajectory import ...``) still work: the
+old name is bound to the module at its new place (the same object), with a
+:class:`DeprecationWarning` that names the new path. No file stands at the old place, so the top
+of the package holds only its core modules."""
+
+
+class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Resolves the old paths of :data:`MOVED_MODULES` to the modules at their new place."""
+
+    def find_spec(
+        self,
+        fullname: str,
+        path: Sequence[str] | None = None,
+        target: ModuleType | None = None,
+    ) -> importlib.machinery.ModuleSpec | None:
+        if fullname not in MOVED_MODULES:
+            return None
+        return importlib.util.spec_from_loader(fullname, self)
+
+    def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
+        new = MOVED_MODULES[spec.name]
+        warnings.warn(
+            f"{spec.name} moved to {new}; import it from there (the old path will go away)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        module = importlib.import_module(new)
+        spec.loader_state = module.__spec__  # the import system re-binds __spec__ to ``spec``
+        return module
+
+    def exec_module(self, module: ModuleType) -> None:
+        """Nothing to run (the module was loaded at its new place): its own spec put back."""
+        moved = module.__spec__
+        if moved is not None and moved.loader_state is not None:
+            module.__spec__ = moved.loader_state
+
+
+if not any(isinstance(f, _MovedModules) for f in sys.meta_path):
+    sys.meta_path.append(_MovedModules())
 
 
 def __getattr__(name: str) -> str:
@@ -40,6 +96,7 @@ def __getattr__(name: str) -> str:
 
 
 __all__ = [
+    "MOVED_MODULES",
     "CameraInfo",
     "DepthStream",
     "GestureDataError",

@@ -24,6 +24,8 @@ sys.path.insert(0, str(ROOT / "tests" / "structure"))
 import layering  # noqa: E402
 from import_graph import import_edges  # noqa: E402
 
+from gesturedata import MOVED_MODULES  # noqa: E402
+
 _Func = ast.FunctionDef | ast.AsyncFunctionDef
 
 
@@ -123,10 +125,10 @@ def main() -> int:
     print(f"  count: {len(wide)}")
 
     top = layering.top_level_modules(ROOT)
-    compat = sorted(set(top) & layering.COMPAT_MODULES)
-    real = [m for m in top if m not in layering.COMPAT_MODULES]
-    print(f"top-level modules: {len(real)} ({', '.join(real)})")
-    print(f"  compatibility re-exports at the top: {len(compat)} ({', '.join(compat)})")
+    print(f"top-level modules: {len(top)} ({', '.join(top)})")
+    print(f"  old paths resolved by gesturedata.MOVED_MODULES: {len(MOVED_MODULES)}")
+    for problem in layering.moved_problems(ROOT, MOVED_MODULES):
+        print(f"    {problem}")
 
     graph = import_edges(ROOT, function_level=True)
     upward = layering.upward_edges(graph, layering.LAYERS)

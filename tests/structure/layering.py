@@ -44,10 +44,6 @@ LAYERS: tuple[frozenset[str], ...] = (
 TOP_LEVEL_MODULES = frozenset({"__init__", "__main__", "errors", "types", "layouts"})
 """The only real modules at the top of the package."""
 
-COMPAT_MODULES = frozenset({"animations", "trajectory", "trajectory_bvh"})
-"""Documented old paths kept as thin re-exports of the new place. Nothing in the package imports
-them; each holds only its docstring, imports and ``__all__``."""
-
 
 def package_of(module: str) -> str:
     """``gesturedata.ingest._read`` -> ``ingest``; ``gesturedata.errors`` -> ``errors``;
@@ -66,9 +62,9 @@ def layer_index(layers: Sequence[Set[str]]) -> dict[str, int]:
 
 
 def unplaced_packages(graph: Mapping[str, Set[str]], layers: Sequence[Set[str]]) -> list[str]:
-    """Packages (and top-level modules) that no layer names, compatibility modules aside."""
+    """Packages (and top-level modules) that no layer names."""
     placed = layer_index(layers)
-    found = {package_of(m) for m in graph} - COMPAT_MODULES
+    found = {package_of(m) for m in graph}
     return sorted(found - set(placed))
 
 
@@ -80,8 +76,6 @@ def upward_edges(
     out = []
     for a, targets in graph.items():
         pa = package_of(a)
-        if pa in COMPAT_MODULES:
-            continue
         for b in targets:
             pb = package_of(b)
             if pa != pb and placed.get(pb, -1) > placed.get(pa, len(layers)):
@@ -99,25 +93,35 @@ def private_imports(graph: Mapping[str, Set[str]]) -> list[tuple[str, str]]:
     )
 
 
-def compat_problems(root: Path, graph: Mapping[str, Set[str]]) -> list[str]:
-    """What is wrong with the compatibility modules: imported from inside the package, or more
-    than docstring, imports and ``__all__``."""
+def _imported_names(tree: ast.Module) -> set[str]:
+    """Dotted names an import statement may load: ``import a.b`` -> a.b, ``from a import b`` ->
+    a and a.b (relative imports are not used in the package)."""
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            out.add(node.module)
+            out.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return out
+
+
+def moved_problems(root: Path, moved: Mapping[str, str]) -> list[str]:
+    """What is wrong with the moved modules' old paths (``gesturedata.MOVED_MODULES``, old path ->
+    new): a file still at the old place, a new place with no module, or an import of an old path
+    from inside the package (it would warn at every run)."""
+    modules = module_names(root)
     out = []
-    compat = {f"{PACKAGE}.{m}" for m in COMPAT_MODULES}
-    for a, targets in graph.items():
-        for b in sorted(targets & compat):
-            out.append(f"{a} imports the compatibility module {b}")
-    for name in sorted(compat):
-        path = root / PACKAGE / f"{name.split('.')[1]}.py"
-        if not path.exists():
-            continue
-        for node in ast.parse(path.read_text(encoding="utf-8")).body:
-            doc = isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
-            all_ = isinstance(node, ast.Assign) and [
-                t.id for t in node.targets if isinstance(t, ast.Name)
-            ] == ["__all__"]
-            if not (doc or all_ or isinstance(node, ast.ImportFrom)):
-                out.append(f"{name} line {node.lineno}: more than a re-export")
+    for old, new in sorted(moved.items()):
+        rel = Path(*old.split("."))
+        if (root / rel.with_suffix(".py")).exists() or (root / rel / "__init__.py").exists():
+            out.append(f"{old}: a module still stands at the old place")
+        if new not in modules:
+            out.append(f"{old}: its new place {new} is not a module of the package")
+    for name, path in sorted(modules.items()):
+        found = _imported_names(ast.parse(path.read_text(encoding="utf-8")))
+        for old in sorted(found & set(moved)):
+            out.append(f"{name} imports the old path {old}; import {moved[old]}")
     return out
 
 

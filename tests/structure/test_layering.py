@@ -8,21 +8,23 @@ Built from the sources with :mod:`ast` like the acyclicity test beside it, funct
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
-import layering
 from import_graph import import_edges
 from layering import (
-    COMPAT_MODULES,
     LAYERS,
     TOP_LEVEL_MODULES,
-    compat_problems,
+    moved_problems,
     name_collisions,
     private_imports,
     top_level_modules,
     unplaced_packages,
     upward_edges,
 )
+
+from gesturedata import MOVED_MODULES
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -49,8 +51,8 @@ def test_the_checks_find_each_kind_of_fault(tmp_path: Path) -> None:
             "high/__init__.py": "",
             "high/helper.py": "from gesturedata.low._own import x\n",  # another's private
             "high/_spaces.py": "from gesturedata import low\n",  # same name as low/spaces.py
-            "old.py": '"""Moved."""\nfrom gesturedata.low import x\n__all__ = ["x"]\n',
-            "fat.py": "from gesturedata.low import x\ny = 1\n",
+            "old.py": '"""Moved."""\n',  # a moved module's file left at its old place
+            "user.py": "def f():\n    from gesturedata.gone import x\n",  # imports an old path
         },
     )
     layers = (frozenset({"gesturedata", "errors"}), frozenset({"low"}), frozenset({"high"}))
@@ -63,15 +65,18 @@ def test_the_checks_find_each_kind_of_fault(tmp_path: Path) -> None:
     assert name_collisions(tmp_path, graph) == [
         ("gesturedata.high._spaces", "gesturedata.low.spaces")
     ]
-    assert unplaced_packages(graph, layers) == ["fat", "old", "stray"]
-    assert top_level_modules(tmp_path) == ["__init__", "errors", "fat", "old", "stray"]
-    original = layering.COMPAT_MODULES
-    try:
-        layering.COMPAT_MODULES = frozenset({"old", "fat"})
-        assert compat_problems(tmp_path, graph) == ["gesturedata.fat line 2: more than a re-export"]
-        assert unplaced_packages(graph, layers) == ["stray"]
-    finally:
-        layering.COMPAT_MODULES = original
+    assert unplaced_packages(graph, layers) == ["old", "stray", "user"]
+    assert top_level_modules(tmp_path) == ["__init__", "errors", "old", "stray", "user"]
+    moved = {
+        "gesturedata.old": "gesturedata.low.spaces",
+        "gesturedata.gone": "gesturedata.low.nowhere",
+        "gesturedata.fine": "gesturedata.high.helper",
+    }
+    assert moved_problems(tmp_path, moved) == [
+        "gesturedata.gone: its new place gesturedata.low.nowhere is not a module of the package",
+        "gesturedata.old: a module still stands at the old place",
+        "gesturedata.user imports the old path gesturedata.gone; import gesturedata.low.nowhere",
+    ]
 
 
 def test_every_package_has_a_layer() -> None:
@@ -92,8 +97,34 @@ def test_no_import_of_another_packages_private_module() -> None:
 
 
 def test_only_the_core_modules_sit_at_the_top() -> None:
-    assert set(top_level_modules(ROOT)) - COMPAT_MODULES == TOP_LEVEL_MODULES
-    assert compat_problems(ROOT, import_edges(ROOT, function_level=True)) == []
+    assert set(top_level_modules(ROOT)) == TOP_LEVEL_MODULES
+    assert moved_problems(ROOT, MOVED_MODULES) == []
+
+
+def test_an_old_path_is_the_module_at_its_new_place() -> None:
+    """Oracle: the module imported by its new path; the old path warns and names the new one.
+    Run in a fresh interpreter, where neither is imported yet."""
+    code = (
+        "import warnings, importlib\n"
+        "warnings.simplefilter('always')\n"
+        "from gesturedata import MOVED_MODULES\n"
+        "for old, new in MOVED_MODULES.items():\n"
+        "    with warnings.catch_warnings(record=True) as caught:\n"
+        "        a = importlib.import_module(old)\n"
+        "    b = importlib.import_module(new)\n"
+        "    assert a is b and b.__name__ == new and b.__spec__.name == new, old\n"
+        "    assert [str(w.message).split(';')[0] for w in caught] == [f'{old} moved to {new}']\n"
+        "    assert caught[0].category is DeprecationWarning\n"
+        "from gesturedata.trajectory import resample_trajectory\n"
+        "import gesturedata.util.trajectory as u\n"
+        "assert resample_trajectory is u.resample_trajectory\n"
+        "print('ok', len(MOVED_MODULES))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["ok", "3"]
 
 
 def test_no_module_name_in_two_packages_that_import_each_other() -> None:

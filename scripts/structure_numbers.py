@@ -90,6 +90,14 @@ def _is_public(path: Path) -> bool:
     return not any(p.startswith("_") and p != "__init__" for p in parts)
 
 
+def _print_ranked(title: str, found: dict[str, int], unit: str) -> None:
+    """``title``, then each name with its number, largest first, and the count."""
+    print(title)
+    for name, n in sorted(found.items(), key=lambda x: -x[1]):
+        print(f"  {name}: {n} {unit}")
+    print(f"  count: {len(found)}")
+
+
 def main() -> int:
     trees = {p: ast.parse(p.read_text(encoding="utf-8")) for p in sorted(PACKAGE.rglob("*.py"))}
 
@@ -102,27 +110,22 @@ def main() -> int:
     print(f"  total: {total}")
     print(f"  (whole package: {sum(count_dict_any(t) for t in trees.values())})")
 
-    print(f"functions over {LONG_LINES} lines ({', '.join(ORCHESTRATION)}):")
-    long = [
-        (f"{_module(p)}.{name}", n)
-        for p, t in trees.items()
-        if any(p.is_relative_to(PACKAGE / pkg) for pkg in ORCHESTRATION)
-        for name, n in long_functions(t)
-    ]
-    for name, n in sorted(long, key=lambda x: -x[1]):
-        print(f"  {name}: {n} lines")
-    print(f"  count: {len(long)}")
-
-    print(f"public functions with more than {WIDE_PARAMS} parameters:")
-    wide = [
-        (f"{_module(p)}.{name}", n)
-        for p, t in trees.items()
-        if _is_public(p)
-        for name, n in wide_public_functions(t)
-    ]
-    for name, n in sorted(wide, key=lambda x: -x[1]):
-        print(f"  {name}: {n} parameters")
-    print(f"  count: {len(wide)}")
+    orchestration = [p for p in trees if any(p.is_relative_to(PACKAGE / k) for k in ORCHESTRATION)]
+    _print_ranked(
+        f"functions over {LONG_LINES} lines ({', '.join(ORCHESTRATION)}):",
+        {f"{_module(p)}.{name}": n for p in orchestration for name, n in long_functions(trees[p])},
+        "lines",
+    )
+    _print_ranked(
+        f"public functions with more than {WIDE_PARAMS} parameters:",
+        {
+            f"{_module(p)}.{name}": n
+            for p, t in trees.items()
+            if _is_public(p)
+            for name, n in wide_public_functions(t)
+        },
+        "parameters",
+    )
 
     top = layering.top_level_modules(ROOT)
     print(f"top-level modules: {len(top)} ({', '.join(top)})")

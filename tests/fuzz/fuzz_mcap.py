@@ -130,25 +130,33 @@ def message_body(cid: int, seq: int, log: int, pub: int, data: bytes) -> bytes:
     return struct.pack("<HIQQ", cid, seq, log, pub) + data
 
 
-def schema_fields(body: bytes) -> tuple[int, bytes, bytes, bytes]:
-    (sid,) = struct.unpack_from("<H", body)
-    pos, parts = 2, []
-    for _ in range(3):
+def _prefixed(body: bytes, pos: int, k: int) -> tuple[list[bytes], int]:
+    """``k`` length-prefixed (u32) byte strings of ``body`` from ``pos``, and where they end."""
+    parts = []
+    for _ in range(k):
         (n,) = struct.unpack_from("<I", body, pos)
         parts.append(body[pos + 4 : pos + 4 + n])
         pos += 4 + n
-    return sid, parts[0], parts[1], parts[2]
+    return parts, pos
+
+
+def schema_fields(body: bytes) -> tuple[int, bytes, bytes, bytes]:
+    """id, name, encoding, data of a Schema record body."""
+    (sid,) = struct.unpack_from("<H", body)
+    (name, enc, data), _ = _prefixed(body, 2, 3)
+    return sid, name, enc, data
 
 
 def channel_fields(body: bytes) -> tuple[int, int, bytes, bytes, bytes]:
     """id, schema id, topic, message encoding, metadata (the map's bytes, length-prefixed)."""
     cid, sid = struct.unpack_from("<HH", body)
-    pos, parts = 4, []
-    for _ in range(2):
-        (n,) = struct.unpack_from("<I", body, pos)
-        parts.append(body[pos + 4 : pos + 4 + n])
-        pos += 4 + n
-    return cid, sid, parts[0], parts[1], body[pos:]
+    (topic, enc), pos = _prefixed(body, 4, 2)
+    return cid, sid, topic, enc, body[pos:]
+
+
+def channel_body(cid: int, sid: int, topic: bytes, enc: bytes, meta: bytes) -> bytes:
+    """A Channel record body of the fields :func:`channel_fields` reads."""
+    return struct.pack("<HH", cid, sid) + s(topic) + s(enc) + meta
 
 
 # -- writing ------------------------------------------------------------------------------------
@@ -308,6 +316,11 @@ def _of(m: Mcap, op: int) -> list[Record]:
     return [r for r in _all_records(m) if r.op == op]
 
 
+def _pick(found: list[Record], rng: random.Random) -> Record | None:
+    """One of ``found`` at random (None, drawing nothing, when there is none)."""
+    return rng.choice(found) if found else None
+
+
 def _messages(m: Mcap) -> list[Record]:
     return [r for r in _of(m, OP_MESSAGE) if len(r.body) >= 22]
 
@@ -454,15 +467,15 @@ def mut_channel_id(m: Mcap, rng: random.Random) -> None:
             cid = struct.unpack_from("<H", other.body)[0]
         else:
             sid = rng.choice((0, 7, 65535))
-        c.body = struct.pack("<HH", cid, sid) + s(topic) + s(enc) + meta
+        c.body = channel_body(cid, sid, topic, enc, meta)
 
 
 def mut_channel_fields(m: Mcap, rng: random.Random) -> None:
     """A channel's encoding or topic changed, or a string length prefix wrong."""
     chans = _of(m, OP_CHANNEL)
-    if not chans:
+    c = _pick(chans, rng)
+    if c is None:
         return
-    c = rng.choice(chans)
     cid, sid, topic, enc, meta = channel_fields(c.body)
     how = rng.choice(("encoding", "topic", "prefix", "metadata"))
     if how == "encoding":
@@ -476,15 +489,14 @@ def mut_channel_fields(m: Mcap, rng: random.Random) -> None:
         bad = rng.choice((0, len(topic) + 1, 2**31, 2**32 - 1))
         c.body = struct.pack("<HHI", cid, sid, bad) + topic + s(enc) + meta
     else:
-        c.body = struct.pack("<HH", cid, sid) + s(topic) + s(enc) + meta
+        c.body = channel_body(cid, sid, topic, enc, meta)
 
 
 def mut_schema_fields(m: Mcap, rng: random.Random) -> None:
     """A schema's name, encoding or definition changed (cut short, emptied, garbage)."""
-    schemas = _of(m, OP_SCHEMA)
-    if not schemas:
+    r = _pick(_of(m, OP_SCHEMA), rng)
+    if r is None:
         return
-    r = rng.choice(schemas)
     sid, name, enc, data = schema_fields(r.body)
     how = rng.choice(("name", "encoding", "data", "data", "id"))
     if how == "name":

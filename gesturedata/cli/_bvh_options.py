@@ -5,11 +5,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypedDict, TypeVar
+from typing import TYPE_CHECKING, Any, TypedDict, TypeVar
 
 import click
 
-__all__ = ["BvhInfoRecord", "BvhReadOptions", "bvh_lines", "bvh_options", "bvh_read_options"]
+if TYPE_CHECKING:
+    from gesturedata.ingest import BvhInfoRecord
+
+__all__ = ["BvhReadOptions", "bvh_lines", "bvh_options", "bvh_read_options"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -25,26 +28,6 @@ class BvhReadOptions(TypedDict, total=False):
     up: str
     mapping: str
     keep_tpose: bool
-
-
-class BvhInfoRecord(TypedDict):
-    """``InspectResult.bvh``: :meth:`gesturedata.ingest._bvh.BvhInfo.to_dict`'s fields (the
-    stature in file units and in metres, the frame time in seconds)."""
-
-    joints: list[str]
-    n_frames: int
-    frame_time_s: float
-    rate_hz: float
-    channels: int
-    units: str
-    units_source: str
-    stature: float
-    stature_m: float
-    up: str
-    up_source: str
-    mapping: str
-    mapped: dict[str, str]
-    tpose_first_frame: bool
 
 
 def bvh_options(fn: F) -> F:

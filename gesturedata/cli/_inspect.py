@@ -4,16 +4,10 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import cast
 
 import click
 
-from gesturedata.cli._bvh_options import (
-    BvhInfoRecord,
-    bvh_lines,
-    bvh_options,
-    bvh_read_options,
-)
+from gesturedata.cli._bvh_options import bvh_lines, bvh_options, bvh_read_options
 from gesturedata.cli._common import emit_json, json_option
 from gesturedata.ingest import InspectResult, inspect
 
@@ -69,8 +63,7 @@ def format_inspect(res: InspectResult) -> list[str]:
     lines.append(f"needs:       {' '.join(res.needs) if res.needs else 'no options'}")
     lines.extend(f"note:        {n}" for n in res.notes)
     if res.bvh is not None:
-        # InspectResult.bvh is BvhInfo.to_dict(), the fields BvhInfoRecord names
-        lines.extend(bvh_lines(cast(BvhInfoRecord, res.bvh)))
+        lines.extend(bvh_lines(res.bvh))
     return lines
 
 

@@ -12,8 +12,9 @@ module has the same name, and importing a submodule would otherwise shadow the f
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from gesturedata.util.lazy import lazy_attributes
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): never run
     from gesturedata.dataset._parquet import keypoints_on_frames
@@ -62,12 +63,4 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        module = importlib.import_module(f"gesturedata.dataset.{_WHERE[name]}")
-        return getattr(module, name)
-    raise AttributeError(f"module 'gesturedata.dataset' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE, __all__)

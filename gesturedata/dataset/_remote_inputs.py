@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gesturedata.executors import Blob, Executor, ExecutorError, node_name
+from gesturedata.executors import Blob, Executor, ExecutorError, call_captured, node_name
 
 __all__ = [
     "CHUNK_BYTES",
@@ -339,23 +339,18 @@ def _renamed(
                 text = text.replace(old, new)
         return text
 
-    error: Exception | None = None
-    value: Any = None
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            value = work(args)
-        except Exception as err:
-            message = getattr(err, "message", None)
-            if isinstance(message, str):  # a GestureDataError: its message is what it says
-                err.message = rename(message)  # type: ignore[attr-defined]
-                err.args = (err.message, *err.args[1:])  # type: ignore[attr-defined]
-            error = err
-    for w in caught:  # into the caller's record (the executor's), renamed
+    call = call_captured(work, args)
+    err = call.error
+    if err is not None:
+        message = getattr(err, "message", None)
+        if isinstance(message, str):  # a GestureDataError: its message is what it says
+            err.message = rename(message)  # type: ignore[attr-defined]
+            err.args = (err.message, *err.args[1:])  # type: ignore[attr-defined]
+    for w in call.caught:  # into the caller's record (the executor's), renamed
         warnings.warn_explicit(rename(str(w.message)), w.category, w.filename, w.lineno)
-    if error is not None:
-        raise error
-    return value
+    if err is not None:
+        raise err
+    return call.value
 
 
 def _unmirrored(value: Any, root: str) -> Any:

@@ -17,6 +17,7 @@ from gesturedata.dataset.units import INDEX_SCHEMA, empty_units
 from gesturedata.errors import DatasetError, GestureDataWarning
 from gesturedata.layouts import layout_points
 from gesturedata.types import JointTrajectory, KeypointSequence, Provenance, UnitSet
+from gesturedata.util.versioned import check_format_version
 
 __all__ = ["Dataset", "read_dataset"]
 
@@ -179,14 +180,16 @@ def read_dataset(path: str | Path, *, check_sources: bool = True) -> Dataset:
             field="format",
             value=fmt,
         )
-    if fmt.get("version") != DATASET_FORMAT["version"]:
-        raise DatasetError(
-            f"{root} is dataset format version {fmt.get('version')!r}; this gesturedata reads "
-            f"version {DATASET_FORMAT['version']}; convert the recordings again with this version",
-            path=root,
-            field="format.version",
-            value=fmt.get("version"),
-        )
+    check_format_version(
+        fmt,
+        "version",
+        DATASET_FORMAT["version"],
+        path=root,
+        remedy="convert the recordings again with this version",
+        error=DatasetError,
+        field="format.version",
+        what="is dataset format version",
+    )
     missing = [f for f in FILES if not (root / f).is_file()]
     if missing:
         raise DatasetError(f"{root} lacks {', '.join(missing)}; convert again", path=root)

@@ -29,6 +29,7 @@ from __future__ import annotations
 from gesturedata.executors._base import (
     WORKER_DIED,
     Blob,
+    CapturedCall,
     CapturedWarning,
     Executor,
     ExecutorError,
@@ -36,6 +37,7 @@ from gesturedata.executors._base import (
     TaskError,
     TaskFailedError,
     TaskStream,
+    call_captured,
     node_name,
 )
 from gesturedata.executors._local import LocalExecutor
@@ -44,6 +46,7 @@ __all__ = [
     "EXECUTORS",
     "WORKER_DIED",
     "Blob",
+    "CapturedCall",
     "CapturedWarning",
     "Executor",
     "ExecutorError",
@@ -52,6 +55,7 @@ __all__ = [
     "TaskError",
     "TaskFailedError",
     "TaskStream",
+    "call_captured",
     "get_executor",
     "node_name",
 ]

@@ -19,12 +19,13 @@ import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from types import TracebackType
-from typing import Any, Generic, TypeVar
+from typing import Any, Generic, Self, TypeVar
 
 from gesturedata.errors import GestureDataError
 
 __all__ = [
     "Blob",
+    "CapturedCall",
     "CapturedWarning",
     "Executor",
     "ExecutorError",
@@ -32,6 +33,7 @@ __all__ = [
     "TaskError",
     "TaskFailedError",
     "TaskStream",
+    "call_captured",
     "node_name",
 ]
 
@@ -142,6 +144,46 @@ class Outcome(Generic[R]):
         return self.value  # type: ignore[return-value]
 
 
+@dataclass(frozen=True)
+class CapturedCall(Generic[R]):
+    """What :func:`call_captured` saw of one call.
+
+    Attributes
+    ----------
+    value
+        What the function returned; None when it raised.
+    error
+        The exception it raised (with its traceback); None when it returned.
+    caught
+        Every warning it emitted, in order, as :func:`warnings.catch_warnings` records them
+        (category, message, file and line, so they can be emitted again as they were).
+    """
+
+    value: R | None
+    error: Exception | None
+    caught: tuple[warnings.WarningMessage, ...]
+
+
+def call_captured(fn: Callable[[T], R], arg: T) -> CapturedCall[R]:
+    """Run ``fn(arg)`` recording every warning it emits and catching the exception it raises.
+
+    Warnings are recorded whatever the filters say (``"always"``), none is printed; an
+    :class:`Exception` is returned, not raised (``KeyboardInterrupt`` and other
+    ``BaseException`` go through). :func:`run_task` builds an :class:`Outcome` from it; code that
+    wraps a task's work (e.g. to rewrite its messages) uses it to see the work's warnings and
+    error before the executor does.
+    """
+    error: Exception | None = None
+    value: R | None = None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            value = fn(arg)
+        except Exception as err:
+            error = err
+    return CapturedCall(value, error, tuple(caught))
+
+
 def run_task(fn: Callable[[Any], Any], index: int, task: Any) -> Outcome[Any]:
     """Run ``fn(task)`` capturing its warnings, its time, and any exception as data.
 
@@ -149,26 +191,23 @@ def run_task(fn: Callable[[Any], Any], index: int, task: Any) -> Outcome[Any]:
     pickles by reference.
     """
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    error: TaskError | None = None
-    value: Any = None
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            value = fn(task)
-        except Exception as err:
-            error = TaskError(
-                kind=type(err).__name__,
-                message=str(err),
-                user_error=isinstance(err, GestureDataError),
-                field=getattr(err, "field", None) if isinstance(err, GestureDataError) else None,
-                traceback="".join(traceback.format_exception(err)),
-                exception=_picklable(err),
-            )
+    call = call_captured(fn, task)
+    err = call.error
+    error = None
+    if err is not None:
+        error = TaskError(
+            kind=type(err).__name__,
+            message=str(err),
+            user_error=isinstance(err, GestureDataError),
+            field=getattr(err, "field", None) if isinstance(err, GestureDataError) else None,
+            traceback="".join(traceback.format_exception(err)),
+            exception=_picklable(err),
+        )
     return Outcome(
         index=index,
-        value=value,
+        value=call.value,
         error=error,
-        warnings=tuple(CapturedWarning(w.category.__name__, str(w.message)) for w in caught),
+        warnings=tuple(CapturedWarning(w.category.__name__, str(w.message)) for w in call.caught),
         cpu_s=time.process_time() - cpu0,
         wall_s=time.perf_counter() - wall0,
     )
@@ -183,7 +222,27 @@ def _picklable(err: BaseException) -> BaseException | None:
     return err
 
 
-class TaskStream(Iterator[Outcome[R]]):
+class _ReleasedOnExit(abc.ABC):
+    """A context manager that is its own ``with`` value and releases what it holds on leaving
+    the block (:meth:`_release`), whether the block raised or not; an exception goes on."""
+
+    @abc.abstractmethod
+    def _release(self) -> None:
+        """What leaving the ``with`` block does."""
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self._release()
+
+
+class TaskStream(Iterator[Outcome[R]], _ReleasedOnExit):
     """The outcomes of a map, in input order; :meth:`cancel` (or leaving a ``with`` block, or
     an exception such as ``KeyboardInterrupt`` while waiting) stops every task not yet done."""
 
@@ -202,19 +261,11 @@ class TaskStream(Iterator[Outcome[R]]):
         if close is not None:
             close()
 
-    def __enter__(self) -> TaskStream[R]:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def _release(self) -> None:
         self.cancel()
 
 
-class Executor(abc.ABC):
+class Executor(_ReleasedOnExit):
     """Runs a picklable function over tasks, in parallel, with ordered streaming results.
 
     Use as a context manager (``close`` releases the workers or the cluster connection)::
@@ -283,18 +334,10 @@ class Executor(abc.ABC):
         asks for no CPU of its own."""
         return {node_name(): fn(arg)}
 
-    def close(self) -> None:  # noqa: B027 - most executors hold nothing between maps
+    def close(self) -> None:  # empty: most executors hold nothing between maps
         """Release what the executor holds (worker processes, a cluster connection)."""
 
-    def __enter__(self) -> Executor:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def _release(self) -> None:
         self.close()
 
 

@@ -8,8 +8,9 @@ MediaPipe CSV trials and BVH motion capture (any common rig, or a TOML mapping);
 states. ``inspect`` lists what a recording holds. See ``docs/ingest.md`` for every format.
 
 Public names: ``read``, ``ReadOptions`` (the reader options beyond topic, rate and salvage),
-``read_mediapipe``, ``inspect``, ``InspectResult``, ``TopicInfo``,
-``SUPPORTED_FORMATS``, ``KEYPOINTS_SCHEMA``, ``KEYPOINTS_JSONSCHEMA``, ``keypoints_json``;
+``read_mediapipe``, ``inspect``, ``InspectResult``, ``TopicInfo``, ``BvhInfoRecord`` (the
+``InspectResult.bvh`` of a BVH file), ``SUPPORTED_FORMATS``, ``KEYPOINTS_SCHEMA``,
+``KEYPOINTS_JSONSCHEMA``, ``keypoints_json``;
 speech sidecars: ``read_speech``, ``find_speech``, ``SpeechTrack``. For the dataset stage above
 (which files a folder holds, and what a source is): ``detect_format``, ``check_reachable``,
 ``source_sha256``, ``MEDIAPIPE_SUFFIXES``, ``mediapipe_trial_prefix``, ``SPEECH_SUFFIXES``.
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gesturedata.ingest._bvh import expand_bvh_folders
+from gesturedata.ingest._bvh import BvhInfoRecord, expand_bvh_folders
 from gesturedata.ingest._common import KEYPOINTS_SCHEMA
 from gesturedata.ingest._formats import SUPPORTED_FORMATS
 from gesturedata.ingest._formats import detect as detect_format
@@ -49,6 +50,7 @@ __all__ = [
     "MEDIAPIPE_SUFFIXES",
     "SPEECH_SUFFIXES",
     "SUPPORTED_FORMATS",
+    "BvhInfoRecord",
     "InspectResult",
     "ReadOptions",
     "SpeechTrack",

@@ -24,7 +24,7 @@ import math
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -38,7 +38,16 @@ from gesturedata.ingest._bvh_structure import standing_stature, up_from_motion
 from gesturedata.types import F64, PeopleSequence, Provenance, Recording
 from gesturedata.util.files import sha256_path
 
-__all__ = ["LAYOUT", "UNITS", "BvhInfo", "bvh_info", "expand_bvh_folders", "read_bvh", "resolve"]
+__all__ = [
+    "LAYOUT",
+    "UNITS",
+    "BvhInfo",
+    "BvhInfoRecord",
+    "bvh_info",
+    "expand_bvh_folders",
+    "read_bvh",
+    "resolve",
+]
 
 
 LAYOUT = "BODY_25+HANDS"
@@ -56,6 +65,26 @@ _HUMAN_M = (1.2, 2.1)  # statures outside this range are warned about
 _CAMERA_M = 3.0  # distance of the virtual camera
 _MAPPING_SIDECAR = "bvh-mapping.toml"
 _AXES = "xyz"
+
+
+class BvhInfoRecord(TypedDict):
+    """:meth:`BvhInfo.to_dict` (``InspectResult.bvh``): the fields of :class:`BvhInfo`, the
+    joints as a list (the stature in file units and in metres, the frame time in seconds)."""
+
+    joints: list[str]
+    n_frames: int
+    frame_time_s: float
+    rate_hz: float
+    channels: int
+    units: str
+    units_source: str
+    stature: float
+    stature_m: float
+    up: str
+    up_source: str
+    mapping: str
+    mapped: dict[str, str]
+    tpose_first_frame: bool
 
 
 @dataclass(frozen=True)
@@ -98,8 +127,8 @@ class BvhInfo:
     mapped: dict[str, str]
     tpose_first_frame: bool
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every field."""
+    def to_dict(self) -> BvhInfoRecord:
+        """JSON-ready dict of every field (``InspectResult.bvh``)."""
         return {
             "joints": list(self.joints),
             "n_frames": self.n_frames,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gesturedata.ingest._common import TopicStats, role_of
 from gesturedata.ingest._formats import detect
@@ -18,6 +18,9 @@ from gesturedata.ingest._reader_boundary import reader_boundary
 from gesturedata.ingest._reader_limits import check_reachable
 from gesturedata.ingest.animations import read_animation
 from gesturedata.types import DEFAULT_RATE_HZ, PeopleSequence
+
+if TYPE_CHECKING:
+    from gesturedata.ingest._bvh import BvhInfoRecord
 
 __all__ = ["ANIMATION_FORMATS", "InspectResult", "TopicInfo", "inspect"]
 
@@ -95,7 +98,7 @@ class InspectResult:
     readable_as: tuple[str, ...] = ()
     needs: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
-    bvh: dict[str, Any] | None = None
+    bvh: BvhInfoRecord | None = None
     counts_from: str = ""
 
     @property

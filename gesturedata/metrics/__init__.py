@@ -16,8 +16,9 @@ others' dependencies.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from gesturedata.util.lazy import lazy_attributes
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers (py.typed): never run
     from gesturedata.metrics.battery import motion_battery
@@ -76,12 +77,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        module = importlib.import_module(f"gesturedata.metrics.{_LAZY[name]}")
-        return getattr(module, name)
-    raise AttributeError(f"module 'gesturedata.metrics' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return __all__
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, __all__)

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesturedata.errors import ModelError
+from gesturedata.util.versioned import check_format_version
 
 __all__ = ["FORMAT", "VERSION", "load_model_files", "save_model_files"]
 
@@ -72,14 +73,14 @@ def load_model_files(
             path=params_path,
             field="format",
         )
-    if doc.get("version") != VERSION:
-        raise ModelError(
-            f"{params_path} has format version {doc.get('version')!r}; this gesturedata reads "
-            f"version {VERSION}: re-fit and save the model with this version",
-            path=params_path,
-            field="version",
-            value=doc.get("version"),
-        )
+    check_format_version(
+        doc,
+        "version",
+        VERSION,
+        path=params_path,
+        remedy="re-fit and save the model with this version",
+        error=ModelError,
+    )
     params, fit = doc.get("params"), doc.get("fit")
     if not isinstance(params, dict) or not isinstance(fit, dict):
         raise ModelError(f"{params_path} lacks the 'params' or 'fit' object", path=params_path)

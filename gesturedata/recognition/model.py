@@ -26,6 +26,7 @@ from gesturedata.recognition.baseline import knn_predict, nearest_centroid_predi
 from gesturedata.recognition.lan import LanResult, run_lan
 from gesturedata.types import F64, I64
 from gesturedata.util.files import atomic_dir
+from gesturedata.util.versioned import check_format_version
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "RecognitionModel", "fit_model", "load_model"]
 
@@ -185,14 +186,14 @@ def load_model(folder: str | Path) -> RecognitionModel:
             path=meta,
             field="format",
         )
-    if doc.get("format_version") != FORMAT_VERSION:
-        raise ModelError(
-            f"{meta} has format version {doc.get('format_version')!r}; this gesturedata reads "
-            f"version {FORMAT_VERSION}; refit the model with `gesturedata recognize fit`",
-            path=meta,
-            field="format_version",
-            value=doc.get("format_version"),
-        )
+    check_format_version(
+        doc,
+        "format_version",
+        FORMAT_VERSION,
+        path=meta,
+        remedy="refit the model with `gesturedata recognize fit`",
+        error=ModelError,
+    )
     try:
         with np.load(arrays, allow_pickle=False) as z:
             a = {k: np.asarray(z[k]) for k in ("attractors", "sigma", "pi", "demos", "demo_labels")}

@@ -1,38 +1,15 @@
 """JSON shapes of the report document's own sections (the evaluation's are in
 :mod:`gesturedata.evaluation.document`): keys fixed and checked by the type checker, values as
-``json`` reads them back."""
+``json`` reads them back. An item of Table 3 (:class:`QuestionnaireItem`) is the record of
+:meth:`gesturedata.metrics.stats.ItemResult.to_dict`, defined beside it."""
 
 from __future__ import annotations
 
 from typing import TypedDict
 
+from gesturedata.metrics.stats.compare import ItemRecord as QuestionnaireItem
+
 __all__ = ["QuestionnaireItem", "QuestionnaireRecord"]
-
-
-class QuestionnaireItem(TypedDict):
-    """One questionnaire item of Table 3 (:meth:`gesturedata.metrics.stats.ItemResult.to_dict`):
-    participants who rated both systems, each system's mean and sample SD, the Wilcoxon
-    signed-rank V (``statistic``), p before and after the correction, the threshold, effect
-    sizes, the method, zero and tie counts, who was dropped and why a result is degenerate."""
-
-    item: str
-    n: int
-    mean_a: float
-    sd_a: float
-    mean_b: float
-    sd_b: float
-    statistic: float
-    p_value: float
-    p_adjusted: float
-    alpha_threshold: float
-    significant: bool
-    effect_size: float
-    rank_biserial: float
-    method: str
-    n_zeros: int
-    ties: bool
-    dropped: list[str]
-    note: str
 
 
 class QuestionnaireRecord(TypedDict):

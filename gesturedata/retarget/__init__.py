@@ -19,23 +19,9 @@ Public names: ``retarget``, ``RetargetParams`` (the tunable parameters, typed;
 from __future__ import annotations
 
 from gesturedata.retarget.arms import arm_angles
-from gesturedata.retarget.core import (
-    DEFAULTS,
-    KNOWN_HEADS,
-    KNOWN_METHODS,
-    KNOWN_SOLVERS,
-    SUPPORTED_LAYOUTS,
-    retarget,
-)
-from gesturedata.retarget.retarget_params import RetargetParams
+from gesturedata.retarget.core import *  # noqa: F403  (the names of core's __all__)
+from gesturedata.retarget.core import __all__
 
-__all__ = [
-    "DEFAULTS",
-    "KNOWN_HEADS",
-    "KNOWN_METHODS",
-    "KNOWN_SOLVERS",
-    "SUPPORTED_LAYOUTS",
-    "RetargetParams",
-    "arm_angles",
-    "retarget",
-]
+# core's names (listed once, in core.__all__) and arm_angles. Type checkers read the exports of
+# ``from ... import __all__``; a computed ``[*core.__all__]`` mypy would not follow.
+__all__ = [*__all__, "arm_angles"]

@@ -56,6 +56,7 @@ import numpy as np
 from gesturedata.errors import RetargetError
 from gesturedata.retarget._fill import finite_rows, norm_rows
 from gesturedata.retarget.arms import Side, _continuous, arm_geometry
+from gesturedata.retarget.retarget_params import reject_unknown_params
 from gesturedata.robots import RobotModel
 from gesturedata.types import F64
 
@@ -228,13 +229,7 @@ def _check(
             f"times must be ({shoulder.shape[0]},) like the points, got {times.shape}",
             field="times",
         )
-    unknown = sorted(set(params) - set(PANTILT_DEFAULTS))
-    if unknown:
-        raise RetargetError(
-            f"unknown pan-tilt parameters {unknown}; known: {', '.join(PANTILT_DEFAULTS)}",
-            field="params",
-            value=unknown,
-        )
+    reject_unknown_params(params, PANTILT_DEFAULTS, what="pan-tilt")
     p = {**PANTILT_DEFAULTS, **{k: float(v) for k, v in params.items()}}
     if not (p["eps0"] > 0 and 0 < p["b1"] < p["b2"] and 0 < p["feedback"] <= 1):
         raise RetargetError(

@@ -8,7 +8,7 @@ and the value).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Iterable, Mapping
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -16,7 +16,7 @@ import numpy as np
 
 from gesturedata.errors import RetargetError
 
-__all__ = ["RetargetParams"]
+__all__ = ["RetargetParams", "reject_unknown_params"]
 
 
 @dataclass(frozen=True)
@@ -103,14 +103,7 @@ class RetargetParams:
         RetargetError
             A name that is no field (listing the known ones), or a value out of its range.
         """
-        known = [f.name for f in fields(cls)]
-        unknown = sorted(set(overrides) - set(known))
-        if unknown:
-            raise RetargetError(
-                f"unknown retarget parameters {unknown}; known: {', '.join(known)}",
-                field="params",
-                value=unknown,
-            )
+        reject_unknown_params(overrides, [f.name for f in fields(cls)], what="retarget")
         return replace(base if base is not None else cls(), **dict(overrides))
 
     def as_dict(self) -> dict[str, Any]:
@@ -121,6 +114,33 @@ class RetargetParams:
         """The parameters that differ from the defaults, in field order."""
         default = RetargetParams()
         return {k: v for k, v in self.as_dict().items() if v != getattr(default, k)}
+
+
+def reject_unknown_params(given: Iterable[str], known: Collection[str], *, what: str) -> None:
+    """Refuse parameter names that are not among ``known``.
+
+    Parameters
+    ----------
+    given
+        The names passed (e.g. the keys of an overrides mapping).
+    known
+        The accepted names, in the order the message lists them.
+    what
+        Whose parameters, for the message: ``"retarget"``, ``"pan-tilt"``.
+
+    Raises
+    ------
+    RetargetError
+        "unknown <what> parameters [...]; known: ...", with ``field="params"`` and the sorted
+        unknown names as ``value``.
+    """
+    unknown = sorted(set(given) - set(known))
+    if unknown:
+        raise RetargetError(
+            f"unknown {what} parameters {unknown}; known: {', '.join(known)}",
+            field="params",
+            value=unknown,
+        )
 
 
 def _validate(p: RetargetParams) -> None:

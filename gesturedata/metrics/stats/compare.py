@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import polars as pl
@@ -24,7 +24,31 @@ from gesturedata.metrics.stats.correction import Correction, adjust_p_values, th
 from gesturedata.metrics.stats.questionnaire import QuestionnaireTable
 from gesturedata.metrics.stats.wilcoxon import MethodChoice, ZeroMethod, paired_wilcoxon
 
-__all__ = ["ItemResult", "StatsReport", "compare_systems", "format_table"]
+__all__ = ["ItemRecord", "ItemResult", "StatsReport", "compare_systems", "format_table"]
+
+
+class ItemRecord(TypedDict):
+    """One item's row as JSON (:meth:`ItemResult.to_dict`; Table 3 of ``metrics.json``): the
+    fields of :class:`ItemResult`, ``dropped`` as a list."""
+
+    item: str
+    n: int
+    mean_a: float
+    sd_a: float
+    mean_b: float
+    sd_b: float
+    statistic: float
+    p_value: float
+    p_adjusted: float
+    alpha_threshold: float
+    significant: bool
+    effect_size: float
+    rank_biserial: float
+    method: str
+    n_zeros: int
+    ties: bool
+    dropped: list[str]
+    note: str
 
 
 @dataclass(frozen=True)
@@ -84,8 +108,8 @@ class ItemResult:
     dropped: tuple[str, ...]
     note: str
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON form."""
+    def to_dict(self) -> ItemRecord:
+        """Plain-JSON form (:class:`ItemRecord`)."""
         return {
             "item": self.item,
             "n": self.n,

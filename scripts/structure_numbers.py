@@ -1,6 +1,6 @@
 """Print the structure numbers of issue 30: untyped dicts and long functions in the orchestration
 packages, wide public functions, the modules at the top, upward edges and cross-package private
-imports.
+imports, and the repeated code that the ``duplicates`` tool finds (where it is on PATH).
 
 Run from the repository root: ``python scripts/structure_numbers.py``. It reads the sources with
 :mod:`ast` (nothing is imported from ``gesturedata``); the layers come from
@@ -10,6 +10,8 @@ Run from the repository root: ``python scripts/structure_numbers.py``. It reads 
 from __future__ import annotations
 
 import ast
+import shutil
+import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,8 +25,6 @@ WIDE_PARAMS = 8
 sys.path.insert(0, str(ROOT / "tests" / "structure"))
 import layering  # noqa: E402
 from import_graph import import_edges  # noqa: E402
-
-from gesturedata import MOVED_MODULES  # noqa: E402
 
 _Func = ast.FunctionDef | ast.AsyncFunctionDef
 
@@ -90,6 +90,35 @@ def _is_public(path: Path) -> bool:
     return not any(p.startswith("_") and p != "__init__" for p in parts)
 
 
+def moved_modules(init: Path = PACKAGE / "__init__.py") -> dict[str, str]:
+    """``gesturedata.MOVED_MODULES`` (old path -> new module), read from the source."""
+    for node in ast.parse(init.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.AnnAssign | ast.Assign):
+            targets = [node.target] if isinstance(node, ast.AnnAssign) else node.targets
+            if any(isinstance(t, ast.Name) and t.id == "MOVED_MODULES" for t in targets):
+                assert node.value is not None
+                return dict(ast.literal_eval(node.value))
+    return {}
+
+
+def duplicates_line() -> str:
+    """The first line of ``duplicates`` over the repository (pairs of places sharing six or more
+    lines), or why it was not measured."""
+    tool = shutil.which("duplicates")
+    if tool is None:
+        return "not measured: the `duplicates` tool is not on PATH"
+    proc = subprocess.run(
+        [tool, "--most", "1", "--seconds", "120"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    lines = proc.stdout.splitlines()
+    return lines[0] if lines else f"not measured: the tool printed nothing ({proc.stderr.strip()})"
+
+
 def _print_ranked(title: str, found: dict[str, int], unit: str) -> None:
     """``title``, then each name with its number, largest first, and the count."""
     print(title)
@@ -129,8 +158,9 @@ def main() -> int:
 
     top = layering.top_level_modules(ROOT)
     print(f"top-level modules: {len(top)} ({', '.join(top)})")
-    print(f"  old paths resolved by gesturedata.MOVED_MODULES: {len(MOVED_MODULES)}")
-    for problem in layering.moved_problems(ROOT, MOVED_MODULES):
+    moved = moved_modules()
+    print(f"  old paths resolved by gesturedata.MOVED_MODULES: {len(moved)}")
+    for problem in layering.moved_problems(ROOT, moved):
         print(f"    {problem}")
 
     graph = import_edges(ROOT, function_level=True)
@@ -145,6 +175,7 @@ def main() -> int:
         print(f"{title}: {len(rows)}")
         for a, b in rows:
             print(f"  {a} {sep} {b}")
+    print(f"repeated code (issue 30 asks under 90 pairs): {duplicates_line()}")
     return 0
 
 

@@ -47,6 +47,13 @@ def test_counters_on_a_hand_written_module() -> None:
     assert s.wide_public_functions(tree) == [("wide", 9), ("C.wider", 9)]
 
 
+def test_moved_modules_read_from_the_source_are_the_packages() -> None:
+    """Oracle: the table the package itself holds (imported)."""
+    from gesturedata import MOVED_MODULES
+
+    assert _script().moved_modules() == MOVED_MODULES
+
+
 def test_it_prints_every_section() -> None:
     proc = subprocess.run(
         [sys.executable, str(SCRIPT)], capture_output=True, text=True, cwd=ROOT, timeout=120
@@ -60,5 +67,7 @@ def test_it_prints_every_section() -> None:
         "top-level modules: 5 (__init__, __main__, errors, layouts, types)",
         "upward edges (0 expected): 0",
         "cross-package private imports (0 expected):",
+        "old paths resolved by gesturedata.MOVED_MODULES: 3",
+        "repeated code (issue 30 asks under 90 pairs): ",
     ):
         assert title in out

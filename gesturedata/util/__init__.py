@@ -3,7 +3,8 @@ limits for array work (:mod:`.threads`), rounding and numpy values for JSON outp
 (:mod:`.json_round`), typestore messages into a ROS 2 MCAP file (:mod:`.ros2_mcap`, for the demo
 recordings and the ROS export), the operations on the core
 :class:`~gesturedata.types.JointTrajectory` that several stages apply (:mod:`.trajectory`:
-``resample_trajectory``, ``select_joints``) and the lazily loaded names of a package's
+``resample_trajectory``, ``select_joints``), the format-version check of a saved file
+(:mod:`.versioned`: ``check_format_version``) and the lazily loaded names of a package's
 ``__init__`` (:mod:`.lazy`: ``lazy_attributes``).
 
 Layer 1 of the package map (docs/architecture.md): imports only ``errors``, ``types`` and

@@ -84,7 +84,7 @@ def write_recording(path: Path, *, duration_s: float, seed: int) -> Path:
             person = "" if missed[i] else people[i % m]
             data = (head % stamps[i] + person + "]}").encode()
             w.add_message(chan, log_time=int(stamps[i]), data=data, publish_time=int(stamps[i]))
-        w.finish()
+        w.finish()  # type: ignore[no-untyped-call]  # mcap's writer lacks annotations
     return path
 
 

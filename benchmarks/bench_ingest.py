@@ -71,7 +71,7 @@ def _recording() -> Path:
             sec, nsec = divmod(t, 1_000_000_000)
             struct.pack_into("<iI", data, 4, sec, nsec)
             w.add_message(cid, log_time=t, data=bytes(data), publish_time=t)
-        w.finish()
+        w.finish()  # type: ignore[no-untyped-call]  # mcap's writer lacks annotations
     tmp.rename(path)
     return path
 
@@ -107,6 +107,8 @@ def main() -> bool:
             if len(sample) >= SAMPLE:
                 break
     decode = DecoderFactory().decoder_for("cdr", schema)
+    if decode is None:
+        raise RuntimeError(f"{path}: mcap-ros2 has no CDR decoder for its schema {schema!r}")
     t = time.perf_counter()
     for d in sample:
         decode(d)

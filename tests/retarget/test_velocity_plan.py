@@ -357,7 +357,7 @@ def test_mocap_plays_no_worse_than_both_references_in_every_region(
 def test_feasible_spans_match_an_exhaustive_search(seed: int) -> None:
     """The stage's spans equal this test's exhaustive search on random walks with jumps (and
     every span's end is reachable from its start, and no violating pair lies outside one)."""
-    from gesturedata.retarget._velocity import feasible_spans
+    from gesturedata.retarget._armtrack import feasible_spans
 
     rng = np.random.default_rng(seed)
     n = 200
@@ -415,7 +415,7 @@ def test_batched_tracking_equals_this_tests_rate_limiter_region_by_region(seed: 
     """The guard tracks the candidates of many regions in one batch (rows leave it once they
     have caught up with their targets): each region's plans equal this test's own causal rate
     limiter run on that region alone, from its own start state, free starts included."""
-    from gesturedata.retarget._velocity import _track_many
+    from gesturedata.retarget._guard import _track_many
 
     model = get_robot("pepper")
     names = tuple(f"R{j}" for j in ARM)

@@ -28,8 +28,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from gesturedata.dataset._convert_one import (
     ANIMATION_SUFFIXES,
     convert_one,
@@ -39,30 +37,19 @@ from gesturedata.dataset._convert_one import (
     pipeline_defaults,
     recording_names,
 )
-from gesturedata.dataset._inputs import expand_inputs
+from gesturedata.dataset._convert_tally import ConvertTally
+from gesturedata.dataset._inputs import Inputs, expand_inputs
 from gesturedata.dataset._remote_inputs import (
-    UNREACHABLE,
-    InputSpec,
     InputTasks,
     convert_input_task,
     input_spec,
     plan_shipping,
 )
-from gesturedata.dataset._robot_hold import RobotHold, robot_note
-from gesturedata.dataset._stream import DatasetStream, streaming_dataset
+from gesturedata.dataset._stream import streaming_dataset
 from gesturedata.dataset.convert_options import ConvertOptions, RunOptions
 from gesturedata.dataset.file_report import FileReport, warning_kind
-from gesturedata.dataset.folder import DatasetRecording
-from gesturedata.dataset.units import unit_starts
 from gesturedata.errors import DatasetError
-from gesturedata.executors import (
-    WORKER_DIED,
-    Executor,
-    ExecutorError,
-    LocalExecutor,
-    Outcome,
-    TaskError,
-)
+from gesturedata.executors import Executor, LocalExecutor
 from gesturedata.ingest import ReadOptions
 
 __all__ = [
@@ -169,21 +156,6 @@ class ConvertSummary:
         }
 
 
-def _reason(err: TaskError, opts: ConvertOptions, path: Path, cli_hints: bool) -> str:
-    """A failed file's reason as the user reads it."""
-    if err.field == "fps" and opts.fps is None and err.kind == "IngestError":
-        how = "--fps, e.g. --fps 30" if cli_hints else "fps=..., e.g. fps=30"
-        return (
-            f"IngestError: {path} holds no timestamps (an OpenPose JSON folder); give its "
-            f"frame rate with {how}"
-        )
-    if err.kind == WORKER_DIED:
-        return str(err)
-    if not err.user_error:
-        return f"{err} (an internal error of gesturedata, not of the file; -v shows the traceback)"
-    return str(err)
-
-
 def convert(
     paths: Sequence[str | Path],
     out: str | Path,
@@ -246,40 +218,7 @@ def convert(
     opts = options if options is not None else ConvertOptions()
     how = run if run is not None else RunOptions()
     _check_rates(opts.rate_hz, opts.fps)
-    for p in paths:
-        if isinstance(p, str) and "://" in p:
-            raise DatasetError(
-                f"{p} is a URL; convert reads files: copy the recordings to a disk the "
-                "converting machine sees (or mount the bucket, e.g. with s3fs or gcsfuse) and "
-                "pass those paths; with --executor ray the bytes then reach every node",
-                path=p,
-                field="paths",
-            )
-    if speakers is not None and len(speakers) != len(paths):
-        raise DatasetError(
-            f"{len(speakers)} speaker labels for {len(paths)} inputs; give one per input",
-            field="speakers",
-        )
-    # folders of BVH, MediaPipe or animation files opened, a MediaPipe trial's files read as one
-    # recording, duplicate files read once (noted in `skipped`)
-    given = expand_inputs([Path(p) for p in paths], speakers)
-    files, speakers = given.paths, given.speakers
-    if not files:
-        raise DatasetError("no input files given; pass recordings to convert", field="paths")
-    skipped = not_recordings(files)
-    if skipped and len(skipped) == len(files):
-        lines = "\n".join(f"  {p}: {r}" for p, r in skipped)
-        raise DatasetError(f"no input is a recording:\n{lines}", path=Path(out))
-    if skipped:
-        keep = [i for i, f in enumerate(files) if str(f) not in dict(skipped)]
-        files = [files[i] for i in keep]
-        if speakers is not None:
-            speakers = [speakers[i] for i in keep]
-    if speakers is not None and len(speakers) != len(files):
-        raise DatasetError(
-            f"{len(speakers)} speaker labels for {len(files)} files; give one per file",
-            field="speakers",
-        )
+    given, files, labels, skipped = _inputs(paths, speakers, Path(out))
     target = Path(out)
     if jobs is not None and jobs < 1:
         raise DatasetError(f"--jobs must be >= 1, got {jobs}", field="jobs", value=jobs)
@@ -295,8 +234,120 @@ def convert(
     ex = LocalExecutor(min(len(files), jobs or LocalExecutor().workers)) if own else executor
     assert ex is not None
     names = recording_names(files)
+    # relative paths resolved here, on the driver; a BVH mapping file goes where its input goes
+    mapping = opts.read.mapping
+    extra = [Path(mapping)] if mapping is not None else []
+    specs = [input_spec(f, extra if f.suffix.lower() == ".bvh" else []) for f in files]
+    ship = plan_shipping(ex, specs, how.ship_inputs)
+    spoken = labels if labels is not None else names
+    args = [(opts, names[i], spoken[i]) for i in range(len(files))]
+    tally = ConvertTally(files, names, spoken, specs, opts, how)
+    notes = [*skipped, *given.notes]  # with the robot recordings left out, the manifest's skipped
+    try:
+        with (
+            streaming_dataset(
+                target, unit_length=opts.unit_length, stride=opts.stride, force=force
+            ) as ds,
+            ex.map_ordered(
+                convert_input_task, InputTasks(ex, specs, ship, convert_task, args)
+            ) as stream,
+        ):
+            for outcome in stream:
+                tally.take(outcome, ds)
+            tally.add(ds, tally.hold.release())  # no human recording came: the robot ones stay
+            if not tally.info:
+                lines = "\n".join(f"  {p}: {r}" for p, r in [*tally.failures, *skipped])
+                raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
+            t0 = time.perf_counter()
+            left_out = [*notes, *tally.robot_out]
+            ds.finish(
+                _params(opts, files),
+                {
+                    "warnings": tally.warns,
+                    "skipped": [{"path": p, "reason": r} for p, r in left_out],
+                },
+            )
+            tally.write_s += time.perf_counter() - t0
+            clipped = dict(ds.clipped)
+    finally:
+        if own:
+            ex.close()
+    info = tally.info
+    return ConvertSummary(
+        out=target,
+        files=len(info),
+        frames=sum(d["frames"] for d in info),
+        segments=sum(d["segments"] for d in info),
+        units=sum(d["units"] for d in info),
+        dropped_frames=tally.dropped,
+        dropped_tail_frames=sum(r["dropped_tail_frames"] for r in ds.recordings),
+        clipped_frames=clipped,
+        failures=tuple(tally.failures),
+        recordings=tuple(info),
+        skipped=(*notes, *tally.robot_out),
+        cpu_s=tally.cpu_s,
+        jobs=ex.workers,
+        warnings=tuple(tally.warns),
+        executor=ex.name,
+        wall_s=tuple(tally.walls),
+        tracebacks=tuple(tally.tracebacks),
+        write_s=tally.write_s,
+    )
+
+
+def _inputs(
+    paths: Sequence[str | Path], speakers: Sequence[str] | None, out: Path
+) -> tuple[Inputs, list[Path], list[str] | None, list[tuple[str, str]]]:
+    """The inputs as files to convert: folders opened, a MediaPipe trial's files as one
+    recording, duplicates read once (noted), and the files that are no recordings left out
+    (with why), with their speaker labels.
+
+    Raises
+    ------
+    DatasetError
+        A URL among ``paths``; a speaker label count that is not one per input (or per file);
+        no input; no input that is a recording.
+    """
+    for p in paths:
+        if isinstance(p, str) and "://" in p:
+            raise DatasetError(
+                f"{p} is a URL; convert reads files: copy the recordings to a disk the "
+                "converting machine sees (or mount the bucket, e.g. with s3fs or gcsfuse) and "
+                "pass those paths; with --executor ray the bytes then reach every node",
+                path=p,
+                field="paths",
+            )
+    if speakers is not None and len(speakers) != len(paths):
+        raise DatasetError(
+            f"{len(speakers)} speaker labels for {len(paths)} inputs; give one per input",
+            field="speakers",
+        )
+    given = expand_inputs([Path(p) for p in paths], speakers)
+    files, labels = given.paths, given.speakers
+    if not files:
+        raise DatasetError("no input files given; pass recordings to convert", field="paths")
+    skipped = not_recordings(files)
+    if skipped and len(skipped) == len(files):
+        lines = "\n".join(f"  {p}: {r}" for p, r in skipped)
+        raise DatasetError(f"no input is a recording:\n{lines}", path=out)
+    if skipped:
+        keep = [i for i, f in enumerate(files) if str(f) not in dict(skipped)]
+        files = [files[i] for i in keep]
+        if labels is not None:
+            labels = [labels[i] for i in keep]
+    if labels is not None and len(labels) != len(files):
+        raise DatasetError(
+            f"{len(labels)} speaker labels for {len(files)} files; give one per file",
+            field="speakers",
+        )
+    return given, files, labels, skipped
+
+
+def _params(opts: ConvertOptions, files: list[Path]) -> dict[str, Any]:
+    """The manifest's ``params``: the options that shape the dataset, the pipeline's defaults,
+    the retarget parameters changed from theirs, and the inputs."""
     changed = opts.retarget.changed()
-    params = {
+    return {
         "robot": opts.robot,
         "rate_hz": opts.rate_hz,
         "unit_length": int(opts.unit_length),
@@ -310,108 +361,6 @@ def convert(
         **({"retarget": dict(sorted(changed.items()))} if changed else {}),
         "inputs": [str(f) for f in files],
     }
-    # relative paths resolved here, on the driver; a BVH mapping file goes where its input goes
-    mapping = opts.read.mapping
-    extra = [Path(mapping)] if mapping is not None else []
-    specs = [input_spec(f, extra if f.suffix.lower() == ".bvh" else []) for f in files]
-    ship = plan_shipping(ex, specs, how.ship_inputs)
-    args = [
-        (opts, names[i], speakers[i] if speakers is not None else names[i])
-        for i, f in enumerate(files)
-    ]
-    tasks = InputTasks(ex, specs, ship, convert_task, args)
-    failures: list[tuple[str, str]] = []
-    tracebacks: list[tuple[str, str]] = []
-    warns: list[dict[str, str]] = []
-    info: list[dict[str, Any]] = []
-    walls: list[float] = []
-    robot_out: list[tuple[str, str]] = []
-    hold = RobotHold(opts.include_robot)
-    unit_length, stride = opts.unit_length, opts.stride
-    dropped = 0
-    cpu_s = write_s = 0.0
-    try:
-        with (
-            streaming_dataset(target, unit_length=unit_length, stride=stride, force=force) as ds,
-            ex.map_ordered(convert_input_task, tasks) as stream,
-        ):
-            for out_ in stream:
-                i = out_.index
-                f = files[i]
-                cpu_s += out_.cpu_s
-                walls.append(out_.wall_s)
-                warns.extend(
-                    {"path": str(f), "kind": w.kind, "message": w.message} for w in out_.warnings
-                )
-                cli = how.hints == "cli"
-                reason = "" if out_.error is None else _reason(out_.error, opts, f, cli)
-                unreachable = out_.error is not None and out_.error.kind == UNREACHABLE
-                if unreachable and not how.skip_unreachable:
-                    raise ExecutorError(
-                        f"{reason}\nnothing was written: a node that cannot read an input "
-                        "fails the run (skip_unreachable / --skip-unreachable converts the "
-                        "others and lists it as failed)",
-                        path=f,
-                        field="node",
-                    )
-                if out_.error is not None:
-                    failures.append((str(f), reason))
-                    if not out_.error.user_error and out_.error.traceback:
-                        tracebacks.append((str(f), out_.error.traceback))
-                else:
-                    ready, left_out = hold.offer(i, out_)
-                    robot_out.extend((str(files[j]), robot_note()) for j in left_out)
-                    for j, o in ready:
-                        t0 = time.perf_counter()
-                        dropped += _add(ds, o, names[j], args[j][2], specs[j], info)
-                        write_s += time.perf_counter() - t0
-                if how.on_file is not None:
-                    pairs = tuple((w.kind, w.message) for w in out_.warnings)
-                    how.on_file(FileReport(str(f), out_.error is None, reason, pairs))
-                if how.progress is not None:
-                    how.progress(i + 1, len(files), str(f))
-                if out_.error is not None and how.strict:
-                    raise DatasetError(
-                        f"{f}: {reason} (--strict stops at the first failure)", path=f
-                    )
-            for j, o in hold.release():  # no human recording came: the robot ones stay
-                t0 = time.perf_counter()
-                dropped += _add(ds, o, names[j], args[j][2], specs[j], info)
-                write_s += time.perf_counter() - t0
-            if not info:
-                lines = "\n".join(f"  {p}: {r}" for p, r in [*failures, *skipped])
-                raise DatasetError(f"no file converted into a dataset:\n{lines}", path=target)
-            t0 = time.perf_counter()
-            all_skipped = [*skipped, *given.notes, *robot_out]
-            ds.finish(
-                params,
-                {"warnings": warns, "skipped": [{"path": p, "reason": r} for p, r in all_skipped]},
-            )
-            write_s += time.perf_counter() - t0
-            clipped = dict(ds.clipped)
-    finally:
-        if own:
-            ex.close()
-    return ConvertSummary(
-        out=target,
-        files=len(info),
-        frames=sum(d["frames"] for d in info),
-        segments=sum(d["segments"] for d in info),
-        units=sum(d["units"] for d in info),
-        dropped_frames=dropped,
-        dropped_tail_frames=sum(r["dropped_tail_frames"] for r in ds.recordings),
-        clipped_frames=clipped,
-        failures=tuple(failures),
-        recordings=tuple(info),
-        skipped=(*skipped, *given.notes, *robot_out),
-        cpu_s=cpu_s,
-        jobs=ex.workers,
-        warnings=tuple(warns),
-        executor=ex.name,
-        wall_s=tuple(walls),
-        tracebacks=tuple(tracebacks),
-        write_s=write_s,
-    )
 
 
 def _resolved(read: ReadOptions) -> ReadOptions:
@@ -430,35 +379,3 @@ def _check_rates(rate_hz: Any, fps: Any) -> None:
         why = None if value is None and key == "fps" else rate_hz_problem(value)
         if why is not None:
             raise DatasetError(f"{key} {value!r} {why}", field=key, value=value)
-
-
-def _add(
-    ds: DatasetStream,
-    out: Outcome[Any],
-    name: str,
-    speaker: str,
-    spec: InputSpec,
-    info: list[dict[str, Any]],
-) -> int:
-    """Stream one converted file into the dataset; returns the frames the pipeline dropped.
-    The source's ``path`` is resolved here (a task that read a shipped copy resolved the copy)."""
-    assert out.value is not None
-    traj, kp, source, frames_part = out.value
-    source["path"] = str(Path(spec.path).resolve())
-    dropped = int(source.pop("dropped_frames", 0))
-    kind = source.pop("kind")
-    entry = ds.add(DatasetRecording(name, speaker, traj, kp, source), frames_part)
-    starts, _ = unit_starts(traj.segment_ids(), length=ds.unit_length, stride=ds.stride)
-    info.append(
-        {
-            "name": name,
-            "speaker": speaker,
-            "path": spec.given,
-            "kind": kind,
-            "frames": traj.n_frames,
-            "segments": int(np.unique(traj.segment_ids()).size),
-            "units": int(starts.size),
-            "duration_s": entry["duration_s"],
-        }
-    )
-    return dropped

@@ -157,8 +157,6 @@ def build_study(
     """
     import time
 
-    from gesturedata import __version__
-
     cfg = _check_config(config)
     motions = [read_system(n, p) for n, p in cfg.systems]
     robots = {m.name: m.robot for m in motions}
@@ -181,39 +179,16 @@ def build_study(
     by_name = {m.name: m for m in motions}
     per_clip = round(cfg.clip_s * cfg.render.fps)
     total = per_clip * len(plan.clips)
-    done = 0
     t0 = time.perf_counter()
     with atomic_dir(cfg.out, force=cfg.force) as tmp:
         clips_dir = tmp / "study" / "clips"
         clips_dir.mkdir(parents=True)
-        written: list[Path] = []
         tasks = [
             ([by_name[s] for s in clip.systems], clip.start_s, clip.stop_s, clips_dir / clip.name,
              cfg.render)
             for clip in plan.clips
         ]  # fmt: skip
-        if cfg.jobs > 1 and len(tasks) > 1:
-            from gesturedata.executors import LocalExecutor
-
-            # spawn: this process has run polars (its threads), a forked child could hang
-            ex = LocalExecutor(min(cfg.jobs, len(tasks)), start_method="spawn")
-            try:
-                for files in ex.map(_render_task, tasks):
-                    written += files
-                    done += per_clip
-                    if on_frame is not None:
-                        on_frame(done, total)
-            finally:
-                ex.close()
-        else:
-            for task in tasks:
-
-                def progress(k: int, base: int = done) -> None:
-                    if on_frame is not None:
-                        on_frame(base + k, total)
-
-                written += render_clip(*task, on_frame=progress)
-                done += per_clip
+        written = _render_all(tasks, cfg.jobs, per_clip, on_frame)
         render_s = time.perf_counter() - t0
         pages = []
         for v in range(1, len(plan.versions) + 1):
@@ -221,56 +196,7 @@ def build_study(
             config_doc = page_config(plan, cfg.questionnaire, study_id, v, web=cfg.render.web)
             page.write_text(study_page(config_doc), encoding="utf-8")
             pages.append(cfg.out / "study" / page.name)
-        manifest = {
-            "format": MANIFEST_FORMAT,
-            "gesturedata_version": __version__,
-            "study": study_id,
-            "name": cfg.name,
-            "layout": plan.layout,
-            "n_clips": cfg.n_clips,
-            "clip_s": plan.clip_s,
-            "start_s": plan.start_s,
-            "seed": plan.seed,
-            "systems": [
-                {
-                    "name": m.name,
-                    "robot": m.robot,
-                    "source": m.source,
-                    "sha256": m.sha256,
-                    "seconds": round(m.duration_s, 6),
-                }
-                for m in motions
-            ],
-            "clips": [
-                {
-                    "name": c.name,
-                    "systems": list(c.systems),
-                    "targets": dict(zip(c.targets(), c.systems, strict=True)),
-                    "window": c.window,
-                    "start_s": c.start_s,
-                    "stop_s": c.stop_s,
-                    "files": [
-                        f"study/clips/{c.name}{ext}"
-                        for ext in ([".mp4", ".webm"] if cfg.render.web else [".mp4"])
-                    ],
-                }
-                for c in plan.clips
-            ],
-            "versions": [
-                {"version": str(v + 1), "page": f"study/version-{v + 1}.html", "clips": list(o)}
-                for v, o in enumerate(plan.versions)
-            ],
-            "questionnaire": cfg.questionnaire.to_dict(),
-            "render": {
-                **asdict(cfg.render),
-                "camera": {
-                    "elevation_deg": CAMERA_ELEVATION_DEG,
-                    "vfov_deg": CAMERA_VFOV_DEG,
-                    "distance_m, aim_z_m": FRAMING[motions[0].robot],
-                },
-                "codecs": {".mp4": "mp4v", ".webm": "VP8"},
-            },
-        }
+        manifest = _manifest(cfg, plan, study_id, motions)
         (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2), encoding="utf-8")
     return StudyResult(
         study=study_id,
@@ -281,3 +207,99 @@ def build_study(
         render_s=render_s,
         frames=total,
     )
+
+
+def _render_all(
+    tasks: list[tuple[Any, ...]],
+    jobs: int,
+    per_clip: int,
+    on_frame: Callable[[int, int], None] | None,
+) -> list[Path]:
+    """Render every clip (:func:`render_clip` of each task), in ``jobs`` worker processes when
+    more than one and more than one clip; the files written, in clip order. ``on_frame`` is
+    called with (frames written, frames in all): per frame in this process, per clip from
+    workers."""
+    total = per_clip * len(tasks)
+    written: list[Path] = []
+    done = 0
+    if jobs > 1 and len(tasks) > 1:
+        from gesturedata.executors import LocalExecutor
+
+        # spawn: this process has run polars (its threads), a forked child could hang
+        ex = LocalExecutor(min(jobs, len(tasks)), start_method="spawn")
+        try:
+            for files in ex.map(_render_task, tasks):
+                written += files
+                done += per_clip
+                if on_frame is not None:
+                    on_frame(done, total)
+        finally:
+            ex.close()
+        return written
+    for task in tasks:
+
+        def progress(k: int, base: int = done) -> None:
+            if on_frame is not None:
+                on_frame(base + k, total)
+
+        written += render_clip(*task, on_frame=progress)
+        done += per_clip
+    return written
+
+
+def _manifest(
+    cfg: StudyConfig, plan: StudyPlan, study_id: str, motions: list[SystemMotion]
+) -> dict[str, Any]:
+    """The study's ``manifest.json``: what was shown, from which files, how it was rendered."""
+    from gesturedata import __version__
+
+    return {
+        "format": MANIFEST_FORMAT,
+        "gesturedata_version": __version__,
+        "study": study_id,
+        "name": cfg.name,
+        "layout": plan.layout,
+        "n_clips": cfg.n_clips,
+        "clip_s": plan.clip_s,
+        "start_s": plan.start_s,
+        "seed": plan.seed,
+        "systems": [
+            {
+                "name": m.name,
+                "robot": m.robot,
+                "source": m.source,
+                "sha256": m.sha256,
+                "seconds": round(m.duration_s, 6),
+            }
+            for m in motions
+        ],
+        "clips": [
+            {
+                "name": c.name,
+                "systems": list(c.systems),
+                "targets": dict(zip(c.targets(), c.systems, strict=True)),
+                "window": c.window,
+                "start_s": c.start_s,
+                "stop_s": c.stop_s,
+                "files": [
+                    f"study/clips/{c.name}{ext}"
+                    for ext in ([".mp4", ".webm"] if cfg.render.web else [".mp4"])
+                ],
+            }
+            for c in plan.clips
+        ],
+        "versions": [
+            {"version": str(v + 1), "page": f"study/version-{v + 1}.html", "clips": list(o)}
+            for v, o in enumerate(plan.versions)
+        ],
+        "questionnaire": cfg.questionnaire.to_dict(),
+        "render": {
+            **asdict(cfg.render),
+            "camera": {
+                "elevation_deg": CAMERA_ELEVATION_DEG,
+                "vfov_deg": CAMERA_VFOV_DEG,
+                "distance_m, aim_z_m": FRAMING[motions[0].robot],
+            },
+            "codecs": {".mp4": "mp4v", ".webm": "VP8"},
+        },
+    }

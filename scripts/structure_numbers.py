@@ -107,22 +107,27 @@ def duplicates_line() -> str:
     tool = shutil.which("duplicates")
     if tool is None:
         return "not measured: the `duplicates` tool is not on PATH"
-    proc = subprocess.run(
-        [tool, "--most", "1", "--seconds", "120"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    try:
+        proc = subprocess.run(
+            [tool, "--most", "1", "--seconds", "40"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=60,
+            check=False,
+        )
+    except subprocess.TimeoutExpired:
+        return "not measured: the `duplicates` tool did not answer within 60 s"
     lines = proc.stdout.splitlines()
-    return lines[0] if lines else f"not measured: the tool printed nothing ({proc.stderr.strip()})"
+    if proc.returncode != 0 or not lines:
+        return f"not measured: the tool exited {proc.returncode} ({proc.stderr.strip()})"
+    return lines[0]
 
 
-def _print_ranked(title: str, found: dict[str, int], unit: str) -> None:
+def _print_ranked(title: str, found: list[tuple[str, int]], unit: str) -> None:
     """``title``, then each name with its number, largest first, and the count."""
     print(title)
-    for name, n in sorted(found.items(), key=lambda x: -x[1]):
+    for name, n in sorted(found, key=lambda x: -x[1]):
         print(f"  {name}: {n} {unit}")
     print(f"  count: {len(found)}")
 
@@ -142,17 +147,21 @@ def main() -> int:
     orchestration = [p for p in trees if any(p.is_relative_to(PACKAGE / k) for k in ORCHESTRATION)]
     _print_ranked(
         f"functions over {LONG_LINES} lines ({', '.join(ORCHESTRATION)}):",
-        {f"{_module(p)}.{name}": n for p in orchestration for name, n in long_functions(trees[p])},
+        [
+            (f"{_module(p)}.{name}", n)
+            for p in orchestration
+            for name, n in long_functions(trees[p])
+        ],
         "lines",
     )
     _print_ranked(
         f"public functions with more than {WIDE_PARAMS} parameters:",
-        {
-            f"{_module(p)}.{name}": n
+        [
+            (f"{_module(p)}.{name}", n)
             for p, t in trees.items()
             if _is_public(p)
             for name, n in wide_public_functions(t)
-        },
+        ],
         "parameters",
     )
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from gesturedata.ingest._bvh import BvhInfoRecord
 from gesturedata.ingest._common import TopicStats, role_of
 from gesturedata.ingest._formats import detect
 from gesturedata.ingest._inspect_storage import storage_info
@@ -18,9 +19,6 @@ from gesturedata.ingest._reader_boundary import reader_boundary
 from gesturedata.ingest._reader_limits import check_reachable
 from gesturedata.ingest.animations import read_animation
 from gesturedata.types import DEFAULT_RATE_HZ, PeopleSequence
-
-if TYPE_CHECKING:
-    from gesturedata.ingest._bvh import BvhInfoRecord
 
 __all__ = ["ANIMATION_FORMATS", "InspectResult", "TopicInfo", "inspect"]
 

@@ -316,7 +316,8 @@ class _Guard:
         return out
 
     def region_errors(self, ys: F64, s0: int, r1: int) -> F64:
-        """(K,) the summed shape errors of (K, r1 - s0, 4) plans of frames ``[s0, r1)``."""
+        """(K, r1 - s0) the per-frame shape errors of (K, r1 - s0, 4) plans of frames ``[s0, r1)``,
+        degrees."""
         return _region_errors(ys, self.person[0][s0:r1], self.person[1][s0:r1], self.g)
 
     def track(self, targets: F64, prev: F64 | None, dt: F64) -> F64:

@@ -1,6 +1,6 @@
 """A dynamic programme over a grid of arm poses for one region of the velocity stage.
 
-Inside a span of :func:`gesturedata.retarget._velocity.feasible_spans` no trajectory within the
+Inside a span of :func:`gesturedata.retarget._armtrack.feasible_spans` no trajectory within the
 velocity limits can play the best poses; the candidates of the stage's guard (references,
 branch switches, pinned best poses) are built from per-frame targets and may lag behind after
 the span, or cost more than needed inside it. Here the arm's four joints are searched jointly

@@ -120,8 +120,11 @@ def moved_problems(root: Path, moved: Mapping[str, str]) -> list[str]:
             out.append(f"{old}: its new place {new} is not a module of the package")
     for name, path in sorted(modules.items()):
         found = _imported_names(ast.parse(path.read_text(encoding="utf-8")))
-        for old in sorted(found & set(moved)):
-            out.append(f"{name} imports the old path {old}; import {moved[old]}")
+        hits = {n for n in found if any(n == o or n.startswith(o + ".") for o in moved)}
+        # the shortest name of each import (``from old import x`` may name ``old.x`` as well)
+        for old in sorted(n for n in hits if not any(n.startswith(m + ".") for m in hits)):
+            base = next(o for o in moved if old == o or old.startswith(o + "."))
+            out.append(f"{name} imports the old path {old}; import {moved[base]}{old[len(base) :]}")
     return out
 
 

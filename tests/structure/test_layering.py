@@ -53,6 +53,7 @@ def test_the_checks_find_each_kind_of_fault(tmp_path: Path) -> None:
             "high/_spaces.py": "from gesturedata import low\n",  # same name as low/spaces.py
             "old.py": '"""Moved."""\n',  # a moved module's file left at its old place
             "user.py": "def f():\n    from gesturedata.gone import x\n",  # imports an old path
+            "user2.py": "import gesturedata.fine.sub\n",  # a module below an old path
         },
     )
     layers = (frozenset({"gesturedata", "errors"}), frozenset({"low"}), frozenset({"high"}))
@@ -65,8 +66,8 @@ def test_the_checks_find_each_kind_of_fault(tmp_path: Path) -> None:
     assert name_collisions(tmp_path, graph) == [
         ("gesturedata.high._spaces", "gesturedata.low.spaces")
     ]
-    assert unplaced_packages(graph, layers) == ["old", "stray", "user"]
-    assert top_level_modules(tmp_path) == ["__init__", "errors", "old", "stray", "user"]
+    assert unplaced_packages(graph, layers) == ["old", "stray", "user", "user2"]
+    assert top_level_modules(tmp_path) == ["__init__", "errors", "old", "stray", "user", "user2"]
     moved = {
         "gesturedata.old": "gesturedata.low.spaces",
         "gesturedata.gone": "gesturedata.low.nowhere",
@@ -76,6 +77,8 @@ def test_the_checks_find_each_kind_of_fault(tmp_path: Path) -> None:
         "gesturedata.gone: its new place gesturedata.low.nowhere is not a module of the package",
         "gesturedata.old: a module still stands at the old place",
         "gesturedata.user imports the old path gesturedata.gone; import gesturedata.low.nowhere",
+        "gesturedata.user2 imports the old path gesturedata.fine.sub; import "
+        "gesturedata.high.helper.sub",
     ]
 
 
@@ -101,27 +104,36 @@ def test_only_the_core_modules_sit_at_the_top() -> None:
     assert moved_problems(ROOT, MOVED_MODULES) == []
 
 
-def test_an_old_path_is_the_module_at_its_new_place() -> None:
-    """Oracle: the module imported by its new path; the old path warns and names the new one.
-    Run in a fresh interpreter, where neither is imported yet."""
-    code = (
-        "import warnings, importlib\n"
+def test_an_old_path_is_the_module_at_its_new_place(tmp_path: Path) -> None:
+    """Oracle: the module imported by its new path; the old path (and a module below it) warns
+    at the importer's line and names the new one. Run in a fresh interpreter, where neither is
+    imported yet."""
+    script = tmp_path / "user.py"
+    script.write_text(
+        "import warnings, importlib, sys\n"
         "warnings.simplefilter('always')\n"
         "from gesturedata import MOVED_MODULES\n"
         "for old, new in MOVED_MODULES.items():\n"
         "    with warnings.catch_warnings(record=True) as caught:\n"
-        "        a = importlib.import_module(old)\n"
+        "        a = importlib.import_module(old)  # line 6\n"
         "    b = importlib.import_module(new)\n"
         "    assert a is b and b.__name__ == new and b.__spec__.name == new, old\n"
         "    assert [str(w.message).split(';')[0] for w in caught] == [f'{old} moved to {new}']\n"
         "    assert caught[0].category is DeprecationWarning\n"
+        "    assert (caught[0].filename, caught[0].lineno) == (__file__, 6), caught[0]\n"
         "from gesturedata.trajectory import resample_trajectory\n"
         "import gesturedata.util.trajectory as u\n"
         "assert resample_trajectory is u.resample_trajectory\n"
+        "import gesturedata.animations.dispatch as d\n"
+        "import gesturedata.ingest.animations.dispatch as e\n"
+        "assert d is e and 'gesturedata.animations.dispatch' in sys.modules\n"
+        "assert sum(type(f).__name__ == '_MovedModules' for f in sys.meta_path) == 1\n"
+        "importlib.reload(sys.modules['gesturedata'])\n"
+        "assert sum(type(f).__name__ == '_MovedModules' for f in sys.meta_path) == 1\n"
         "print('ok', len(MOVED_MODULES))\n"
     )
     proc = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120
+        [sys.executable, str(script)], capture_output=True, text=True, cwd=ROOT, timeout=120
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["ok", "3"]
